@@ -4,7 +4,7 @@ prints its result and returns a dict; ``main`` runs them all.
     python benchmarks/bench_aero.py            # all benchmarks
     python benchmarks/bench_aero.py kernel     # only the named ones
 
-Kernel: ``hsv_jsbsim.gasdynamics.oblique_shock`` on 10^6 random (Mach, theta) pairs against
+Kernel: ``hsv_jsbsim.aero.gasdynamics.oblique_shock`` on 10^6 random (Mach, theta) pairs against
 pygasflow's ``oblique_shockwave_solver`` on a 10^3 subsample, timed in the same run; the
 target is a per-element speed ratio of at least 1000.  pygasflow is a test dependency, so it
 is imported here, never by the package.
@@ -34,7 +34,7 @@ def bench_oblique_shock_kernel(n=10**6, n_ref=10**3, seed=0, repeat=5):
     2); prints and returns the ratio."""
     from pygasflow.solvers import oblique_shockwave_solver
 
-    from hsv_jsbsim.gasdynamics import oblique_shock
+    from hsv_jsbsim.aero.gasdynamics import oblique_shock
 
     rng = np.random.default_rng(seed)
     mach = rng.uniform(1.05, 30.0, n)
@@ -79,10 +79,10 @@ def bench_database(repeat=3, n_loop=200, seed=0):
     import resource
     import tracemalloc
 
-    from hsv_jsbsim import aerodb
-    from hsv_jsbsim import facetflow as ff
-    from hsv_jsbsim.fluctuation import prms
-    from hsv_jsbsim.geometry import default_vehicle
+    from hsv_jsbsim.aero import database as aerodb
+    from hsv_jsbsim.aero import facetflow as ff
+    from hsv_jsbsim.prms.levels import prms
+    from hsv_jsbsim.vehicle.geometry import default_vehicle
 
     vehicle = default_vehicle()
     grid = dict(mach=np.linspace(5.0, 25.0, 21), alpha_deg=np.linspace(-10.0, 20.0, 31),

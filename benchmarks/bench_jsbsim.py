@@ -1,4 +1,4 @@
-"""Speed of the JSBSim runs with injected fluctuation moments (hsv_jsbsim.simulation).
+"""Speed of the JSBSim runs with injected fluctuation moments (hsv_jsbsim.jsbsim.simulation).
 
 Prints, for the same aircraft and the same trimmed run:
 
@@ -6,7 +6,7 @@ Prints, for the same aircraft and the same trimmed run:
 * the per-step time of the simulation's step loop with the parametric sine and with the
   broadband injection (property-node API, precomputed signals, recording at the default
   stride) and their ratio to the baseline (target: at most 10 % slower),
-* the wall time of a 60 s run at dt 1 ms through :func:`hsv_jsbsim.simulation.simulate`
+* the wall time of a 60 s run at dt 1 ms through :func:`hsv_jsbsim.jsbsim.simulation.simulate`
   (target: under 2 s), with the full model and with the paper's assumptions (whose loop also
   computes the per-step compensation).
 
@@ -25,8 +25,8 @@ import math
 import statistics
 import time
 
-from hsv_jsbsim import simulation as sim
-from hsv_jsbsim.signals import synthesise
+from hsv_jsbsim.jsbsim import simulation as sim
+from hsv_jsbsim.prms.signals import synthesise
 
 
 def main(argv=None):

@@ -2,7 +2,7 @@
 
 Prints, all measured in this run:
 
-1. the chart time of ``hsv_jsbsim.mathieu.stability_chart`` over a in [-10, 120], b in [0, 120]
+1. the chart time of ``hsv_jsbsim.stability.mathieu.stability_chart`` over a in [-10, 120], b in [0, 120]
    1/s^2 (best of 5 after a warm-up);
 2. the max |k error| [log10/s] on 240 sampled grid points against an independent monodromy from
    ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-12, atol 1e-14, both unit initial states);
@@ -22,7 +22,7 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from hsv_jsbsim.mathieu import stability_chart
+from hsv_jsbsim.stability.mathieu import stability_chart
 
 LN10 = np.log(10.0)
 F_HZ = 1.0

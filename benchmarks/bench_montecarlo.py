@@ -77,7 +77,7 @@ def machine_ceiling(n: int = 4_000_000) -> float:
 
 
 def _once(study, out, workers):
-    from hsv_jsbsim.montecarlo import load_results, run_study
+    from hsv_jsbsim.batch.runner import load_results, run_study
 
     t0 = time.perf_counter()
     outcome = run_study(study, out, workers=workers, progress=False)
@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=2, help="repeats of each worker count")
     args = ap.parse_args(argv)
-    from hsv_jsbsim.study import load_study
+    from hsv_jsbsim.batch.study import load_study
 
     n_alt = 5
     study = load_study(STUDY.format(duration=args.duration, n_alt=n_alt,

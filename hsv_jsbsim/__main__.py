@@ -1,5 +1,5 @@
 import sys
 
-from .cli import main
+from hsv_jsbsim.cli import main
 
 sys.exit(main())

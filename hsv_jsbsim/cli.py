@@ -15,7 +15,7 @@ import argparse
 import importlib
 import sys
 
-from . import __version__
+from hsv_jsbsim import __version__
 
 #: Command modules, in the order their commands are listed by ``hsv --help``.
 COMMAND_MODULES = (

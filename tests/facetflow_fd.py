@@ -1,7 +1,7 @@
 """Central differences of the facet-flow coefficients in the body rates, shared by the tests of
 the damping derivatives (tests/test_facetflow.py, tests/test_aerodb.py)."""
 
-from hsv_jsbsim import facetflow as ff
+from hsv_jsbsim.aero import facetflow as ff
 
 
 def rate_central_difference(vehicle, coefficient, rate_index, h, mach, alpha_rad, beta_rad):

@@ -40,7 +40,7 @@ def write_minimal_aircraft(root: Path, name: str = "testbody", aerodynamics: str
     """Write ``root/aircraft/<name>/<name>.xml`` and return ``root``.
 
     ``aerodynamics`` is the inside of the ``<aerodynamics>`` element; ``aerodynamics_section``
-    (instead) a whole ``<aerodynamics>`` element, such as :func:`hsv_jsbsim.export.write_jsbsim`
+    (instead) a whole ``<aerodynamics>`` element, such as :func:`hsv_jsbsim.io.export.write_jsbsim`
     writes.  Reference values in m^2 and m, diagonal inertia (Ixx, Iyy, Izz) in kg m^2.
     """
     if aerodynamics_section is None:

@@ -1,4 +1,4 @@
-"""Tests of hsv_jsbsim.aerodb (the aero database) and the ``hsv aero`` commands.
+"""Tests of hsv_jsbsim.aero.database (the aero database) and the ``hsv aero`` commands.
 
 References: the facet-flow evaluation itself at finer central-difference steps (for the stored
 derivatives), NetCDF round trips, the paper's LaTeX source (for the transcribed tables) and each
@@ -16,11 +16,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from hsv_jsbsim import aerodb, cli
-from hsv_jsbsim import facetflow as ff
-from hsv_jsbsim import fluctuation
+from hsv_jsbsim import cli
+
+from hsv_jsbsim.aero import database as aerodb
+from hsv_jsbsim.aero import facetflow as ff
+from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.geometry import default_vehicle
+from hsv_jsbsim.vehicle.geometry import default_vehicle
 from facetflow_fd import rate_central_difference
 
 TEX = Path(__file__).resolve().parents[2] / "shared" / "seed" / "wei_huang_mathieu_hsv.tex"
@@ -196,7 +198,7 @@ def test_cli_table_csv(vehicle):
     np.testing.assert_array_equal(vals[:, 0], [-2, -1, 0, 1, 2])
     res = ff.evaluate(vehicle, 10.0, 0.0, np.radians(vals[:, 0]))
     np.testing.assert_allclose(vals[:, 6], res.Cn, rtol=1e-9, atol=1e-15)
-    from hsv_jsbsim.atmosphere import dynamic_pressure_Pa
+    from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
 
     qsb = float(dynamic_pressure_Pa(20000.0, 10.0)) * vehicle.s_ref_m2 * vehicle.b_ref_m
     np.testing.assert_allclose(vals[:, 8], res.Cn * qsb, rtol=1e-9, atol=1e-9)

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from hsv_jsbsim import aerodb
+from hsv_jsbsim.aero import database as aerodb
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.geometry import default_vehicle
+from hsv_jsbsim.vehicle.geometry import default_vehicle
 
 
 @pytest.fixture(scope="module")

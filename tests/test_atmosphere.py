@@ -4,7 +4,7 @@ import jsbsim
 import numpy as np
 import pytest
 
-from hsv_jsbsim.atmosphere import atmosphere, dynamic_pressure_Pa
+from hsv_jsbsim.aero.atmosphere import atmosphere, dynamic_pressure_Pa
 from hsv_jsbsim.errors import InputError
 
 from jsbsim_minimal import write_minimal_aircraft

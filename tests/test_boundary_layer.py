@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from hsv_jsbsim import boundary_layer as bl
+from hsv_jsbsim.aero import boundary_layer as bl
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.fluctuation import correlation_time_s
-from hsv_jsbsim.geometry import default_vehicle
+from hsv_jsbsim.prms.levels import correlation_time_s
+from hsv_jsbsim.vehicle.geometry import default_vehicle
 
 
 def test_incompressible_displacement_ratio_is_one_eighth():
@@ -68,8 +68,8 @@ def test_correlation_time_on_flow_aligned_faces_uses_the_freestream_edge_state()
     computed here by hand (adaptive quadrature for delta*/delta, Sutherland's law)."""
     import trimesh
 
-    from hsv_jsbsim.atmosphere import atmosphere
-    from hsv_jsbsim.geometry import Vehicle
+    from hsv_jsbsim.aero.atmosphere import atmosphere
+    from hsv_jsbsim.vehicle.geometry import Vehicle
 
     box = trimesh.creation.box(extents=(3.0, 1.0, 0.5))
     n = box.face_normals

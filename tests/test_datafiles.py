@@ -1,4 +1,4 @@
-"""hsv_jsbsim.datafiles: the one place the data folder is found, TOML read and outputs written."""
+"""hsv_jsbsim.io.files: the one place the data folder is found, TOML read and outputs written."""
 
 from __future__ import annotations
 
@@ -7,7 +7,15 @@ from contextlib import redirect_stderr, redirect_stdout
 
 import pytest
 
-from hsv_jsbsim import aerodb, cli, datafiles, export, geometry
+from hsv_jsbsim import cli
+
+from hsv_jsbsim.aero import database as aerodb
+
+from hsv_jsbsim.io import files as datafiles
+
+from hsv_jsbsim.io import export
+
+from hsv_jsbsim.vehicle import geometry
 from hsv_jsbsim.errors import InputError
 
 

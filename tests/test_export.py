@@ -22,7 +22,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from hsv_jsbsim import aerodb, cli, export, geometry
+from hsv_jsbsim import cli
+
+from hsv_jsbsim.aero import database as aerodb
+
+from hsv_jsbsim.io import export
+
+from hsv_jsbsim.vehicle import geometry
 from hsv_jsbsim.errors import InputError
 from jsbsim_minimal import write_minimal_aircraft
 
@@ -504,7 +510,7 @@ def test_jsbsim_section_adds_damping_and_drives_the_axes(db, tmp_path):
 
 
 def test_jsbsim_channel_properties_match_the_aircraft_writer():
-    from hsv_jsbsim import jsbsim_model
+    from hsv_jsbsim.jsbsim import aircraft as jsbsim_model
 
     for ch, prop in jsbsim_model.CHANNEL_POS_PROPS.items():
         assert export.JSBSIM_PROPERTIES[ch] == prop

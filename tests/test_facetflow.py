@@ -1,4 +1,4 @@
-"""Tests of hsv_jsbsim.facetflow against independent references.
+"""Tests of hsv_jsbsim.aero.facetflow against independent references.
 
 Oracles: pygasflow's oblique-shock and Prandtl-Meyer solvers (shock-expansion theory for a thin
 flat plate, NACA 1135 tables); the closed-body identity sum A n = 0; mirror symmetry of the
@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from hsv_jsbsim import facetflow as ff
-from hsv_jsbsim import gasdynamics as gd
+from hsv_jsbsim.aero import facetflow as ff
+from hsv_jsbsim.aero import gasdynamics as gd
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.geometry import ControlSurface, Vehicle, default_vehicle
+from hsv_jsbsim.vehicle.geometry import ControlSurface, Vehicle, default_vehicle
 from facetflow_fd import rate_central_difference
 
 COEFS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")

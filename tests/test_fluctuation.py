@@ -1,4 +1,4 @@
-"""Tests of hsv_jsbsim.fluctuation (steady part) and ``hsv prms plot``.
+"""Tests of hsv_jsbsim.prms.levels (steady part) and ``hsv prms plot``.
 
 References: Laganelli's correlation evaluated by hand, the definition of the sound pressure
 level, the flat-plate limit (a facet aligned with the flow sees the freestream), the paper's
@@ -14,11 +14,13 @@ from contextlib import redirect_stderr, redirect_stdout
 import numpy as np
 import pytest
 
-from hsv_jsbsim import cli, fluctuation
-from hsv_jsbsim import facetflow as ff
-from hsv_jsbsim.atmosphere import atmosphere
+from hsv_jsbsim import cli
+
+from hsv_jsbsim.prms import levels as fluctuation
+from hsv_jsbsim.aero import facetflow as ff
+from hsv_jsbsim.aero.atmosphere import atmosphere
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.geometry import default_vehicle
+from hsv_jsbsim.vehicle.geometry import default_vehicle
 
 
 @pytest.fixture(scope="module")

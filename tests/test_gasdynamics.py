@@ -1,4 +1,4 @@
-"""Tests of hsv_jsbsim.gasdynamics against independent references: pygasflow (a test-only
+"""Tests of hsv_jsbsim.aero.gasdynamics against independent references: pygasflow (a test-only
 dependency with its own solvers), NACA Report 1135 tables, exact asymptotics (Mach wave,
 linearised Ackeret theory, hypersonic limit of Cp_max) and shock-expansion theory for a thin
 flat plate."""
@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hsv_jsbsim import gasdynamics as gd
+from hsv_jsbsim.aero import gasdynamics as gd
 from hsv_jsbsim.errors import InputError
 
 RTOL_PYGASFLOW = 1e-9

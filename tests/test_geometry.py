@@ -1,4 +1,4 @@
-"""Tests of hsv_jsbsim.geometry against closed forms, the paper's numbers and each bad input.
+"""Tests of hsv_jsbsim.vehicle.geometry against closed forms, the paper's numbers and each bad input.
 
 Oracles (independent of trimesh and of the code under test):
 * F. Tonon, "Explicit exact formulas for the 3-D tetrahedron inertia tensor in terms of its
@@ -28,7 +28,7 @@ from scipy.spatial.transform import Rotation
 
 from hsv_jsbsim import cli
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.geometry import (
+from hsv_jsbsim.vehicle.geometry import (
     ControlSurface,
     UnphysicalInertiaWarning,
     Vehicle,

@@ -1,4 +1,4 @@
-"""Tests of hsv_jsbsim.growth against exact solutions.
+"""Tests of hsv_jsbsim.stability.growth against exact solutions.
 
 The reference growth rate is the Floquet exponent computed here from the monodromy matrix of
 the Mathieu equation beta'' + (a + b sin(2 pi f t)) beta = 0, integrated over one period with
@@ -14,7 +14,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.growth import GrowthWarning, estimate_growth, growth_rate
+from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth, growth_rate
 
 
 def mathieu_history(a, b, freq_hz, duration_s, dt_s=1e-3, damping=0.0, x0=(np.radians(1.0), 0.0)):
@@ -200,7 +200,7 @@ def test_slow_real_mode_is_ill_conditioned_and_recovered(f_hz, monkeypatch):
     the (beta, beta') pairs are collinear, which the estimate flags (condition > COND_MAX); its
     k is the exact one, from the 2-D map where it agrees with the scalar map and from the scalar
     map (``stroboscopic-1d``) otherwise -- forced here -- both within 0.1 %."""
-    from hsv_jsbsim import growth
+    from hsv_jsbsim.stability import growth
 
     t, beta, k_exact, lead = _slow_real_mode_record(f_hz)
     assert abs(lead.imag) < 1e-9 and -0.02 < k_exact < -0.005  # a slow real decaying mode
@@ -217,7 +217,7 @@ def test_slow_real_mode_is_ill_conditioned_and_recovered(f_hz, monkeypatch):
 
 def test_oscillation_is_well_conditioned():
     """A damped Mathieu oscillation fills the (beta, beta') plane: condition well under COND_MAX."""
-    from hsv_jsbsim import growth
+    from hsv_jsbsim.stability import growth
 
     t, beta = mathieu_history(20.0, 3.0, 1.0, duration_s=20.0, damping=0.2)
     est = growth.estimate_growth(t, beta, freq_hz=1.0)

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from scipy.interpolate import RegularGridInterpolator
 
-from hsv_jsbsim import aerodb
-from hsv_jsbsim import jsbsim_model as jm
+from hsv_jsbsim.aero import database as aerodb
+from hsv_jsbsim.jsbsim import aircraft as jm
 from hsv_jsbsim.cli import main as hsv_main
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.geometry import Vehicle, default_vehicle
+from hsv_jsbsim.vehicle.geometry import Vehicle, default_vehicle
 
 jsbsim.FGJSBBase().debug_lvl = 0
 
@@ -381,12 +381,17 @@ _NUMBER = re.compile(r"-?\d+\.\d*(?:e[-+]?\d+)?|-?\d+e[-+]?\d+")
 
 
 def _same_text_and_numbers(a: str, b: str) -> bool:
-    """Equal text, numbers equal to 1e-12 relative (last-bit libm differences between machines)."""
+    """Equal text, numbers equal to 1e-12 relative or 1e-10 absolute.
+
+    The absolute part is for coefficients near zero: they are sums of O(1) facet terms, so a
+    different numpy/scipy build changes them in the last bits of the terms, not of the sum
+    (seen: 4e-12 absolute, 3e-11 relative on a -0.006 coefficient, numpy 2.4 against the
+    build that wrote the committed files).  A stale aircraft differs by far more."""
     if _NUMBER.sub("#", a) != _NUMBER.sub("#", b):
         return False
     x = np.array(_NUMBER.findall(a), dtype=float)
     y = np.array(_NUMBER.findall(b), dtype=float)
-    return x.shape == y.shape and bool(np.allclose(x, y, rtol=1e-12, atol=1e-15))
+    return x.shape == y.shape and bool(np.allclose(x, y, rtol=1e-12, atol=1e-10))
 
 
 def test_committed_aircraft_and_scripts_are_current(repo_root, vehicle):

@@ -1,4 +1,4 @@
-"""Tests of the 4-state linear periodic lateral model (hsv_jsbsim.lateral).
+"""Tests of the 4-state linear periodic lateral model (hsv_jsbsim.stability.lateral).
 
 Independent references: the paper's Mathieu equation (mathieu.growth_rate, Hill's determinant)
 for assumptions="paper"; the rigid-body Euler equations with the full 3 x 3 inertia tensor for
@@ -12,9 +12,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from hsv_jsbsim import lateral, mathieu
+from hsv_jsbsim.stability import lateral
+
+from hsv_jsbsim.stability import mathieu
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.geometry import default_vehicle
+from hsv_jsbsim.vehicle.geometry import default_vehicle
 
 IB, IP, IR, IPHI = range(4)
 #: the rudder-channel loops other than the yaw damper switched off (sas override)
@@ -137,7 +139,7 @@ def test_full_growth_rate_against_solve_ivp(vehicle, freq_hz, alt_m, scale, roll
 
 
 def test_default_steps_converged(vehicle):
-    from hsv_jsbsim import floquet
+    from hsv_jsbsim.stability._core import floquet
 
     m = lateral.linear_model(vehicle, 10.0, np.array([20000.0, 35000.0, 50000.0]), 0.0)
     A0, A1 = m._stack(np.array([[0.0], [5.0], [20.0]]))
@@ -275,7 +277,9 @@ def _jsbsim_k(vehicle, f, s, k_pred, A1_max, assumptions, max_beta_deg=0.25):
     """One JSBSim run and its k (log10/s) over the window the expected k calls for."""
     import warnings
 
-    from hsv_jsbsim import growth, simulation
+    from hsv_jsbsim.stability import growth
+
+    from hsv_jsbsim.jsbsim import simulation
 
     # the forcing stiffens the system (p' gets s*A1 ~ 1e5 1/s^2 at 10 Hz, full): JSBSim's
     # step-held moment and Adams-Bashforth 2 need h sqrt(s max|A1|) small
@@ -321,7 +325,7 @@ def jsbsim_chain(vehicle):
             k_j, meth, dt, _ = _jsbsim_k(vehicle, f, s, k_ref, abs(b), "paper")
             out["paper"][(f, s)] = {"k_jsbsim": k_j, "k_ref": k_ref, "method": meth, "dt_s": dt}
             if "model" not in trim_model:   # the run's trim, from a 1 ms run
-                from hsv_jsbsim import simulation
+                from hsv_jsbsim.jsbsim import simulation
 
                 at = simulation.simulate(vehicle, ALT_M, MACH, beta0_deg=0.0, duration_s=0.001, dt_s=0.001,
                                          hold_mach=True).attrs

@@ -12,9 +12,9 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 from scipy.special import mathieu_a, mathieu_b
 
-from hsv_jsbsim import mathieu as m
-from hsv_jsbsim import hill
-from hsv_jsbsim.broadband import autocorrelation, sample_paths
+from hsv_jsbsim.stability import mathieu as m
+from hsv_jsbsim.stability._core import hill
+from hsv_jsbsim.stability._core.broadband import autocorrelation, sample_paths
 from hsv_jsbsim.errors import InputError
 
 LN10 = np.log(10.0)
@@ -315,7 +315,7 @@ def test_cli_chart_writes_figure(tmp_path):
 
 
 def test_plot_accepts_operating_points():
-    from hsv_jsbsim.plots_mathieu import stability_figure
+    from hsv_jsbsim.plots.mathieu import stability_figure
     import matplotlib.pyplot as plt
 
     fig, charts = stability_figure([1.0], n=20, points=[("20 km", 40.0, 5.0), ("50 km", 0.5, 0.01)])

@@ -25,10 +25,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hsv_jsbsim import montecarlo as mc
+from hsv_jsbsim.batch import runner as mc
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.mcstore import ResultStore, schema
-from hsv_jsbsim.study import LHS_SPAWN_KEY, load_study
+from hsv_jsbsim.batch.store import ResultStore, schema
+from hsv_jsbsim.batch.study import LHS_SPAWN_KEY, load_study
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -477,8 +477,10 @@ def test_a_study_on_an_external_dask_cluster_stores_every_run_once(reference, re
                                                 for k in ("run_id", "seed", "altitude_m", "mach")}))
     # the stored numbers are those of the physics modules for each run's own condition:
     # k_mathieu from one vectorised evaluation over all 20 conditions here ...
-    from hsv_jsbsim import fluctuation, mathieu, simulation
-    from hsv_jsbsim.geometry import load_vehicle
+    from hsv_jsbsim.prms import levels as fluctuation
+    from hsv_jsbsim.stability import mathieu
+    from hsv_jsbsim.jsbsim import simulation
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
 
     v = load_vehicle("htv2_like")
     c = fluctuation.mathieu_coefficients(v, df["mach"].to_numpy(), df["altitude_m"].to_numpy(), 0.0)
@@ -617,7 +619,7 @@ def test_the_example_studies_parse_and_smoke_is_12_runs_over_altitude_and_mach()
 
 
 def test_the_envelope_is_the_aircraft_tables_and_distributions_must_stay_inside():
-    from hsv_jsbsim import simulation
+    from hsv_jsbsim.jsbsim import simulation
 
     env = mc.flight_envelope("htv2_like")
     tables = simulation.aircraft_envelope(simulation.resolve_aircraft("htv2_like").xml_path)
@@ -641,8 +643,9 @@ def test_the_envelope_is_the_aircraft_tables_and_distributions_must_stay_inside(
 
 
 def test_a_cg_offset_moves_the_cg_of_the_jsbsim_aircraft_by_that_much():
-    from hsv_jsbsim import mcrun, simulation
-    from hsv_jsbsim.jsbsim_model import load_aircraft
+    from hsv_jsbsim.batch import worker as mcrun
+    from hsv_jsbsim.jsbsim import simulation
+    from hsv_jsbsim.jsbsim.aircraft import load_aircraft
 
     cache: dict = {}
     cg_x_in = []

@@ -1,4 +1,4 @@
-"""Tests of hsv_jsbsim.signals: the precomputed fluctuation modulations.
+"""Tests of hsv_jsbsim.prms.signals: the precomputed fluctuation modulations.
 
 The Ornstein-Uhlenbeck sequences are checked against moments computed here independently:
 the point samples against the OU autocorrelation exp(-|s|/tau), the step averages against a
@@ -12,7 +12,7 @@ from scipy.integrate import dblquad
 from scipy.signal import welch
 
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.signals import FluctuationSpec, laganelli_tau_s, ou_average_rms, synthesise
+from hsv_jsbsim.prms.signals import FluctuationSpec, laganelli_tau_s, ou_average_rms, synthesise
 
 N = 400_000
 

@@ -1,6 +1,6 @@
-"""JSBSim runs of the default vehicle (hsv_jsbsim.simulation) against independent predictions.
+"""JSBSim runs of the default vehicle (hsv_jsbsim.jsbsim.simulation) against independent predictions.
 
-The reference growth rates come from hsv_jsbsim.mathieu (Floquet exponent of the 1-DOF Mathieu
+The reference growth rates come from hsv_jsbsim.stability.mathieu (Floquet exponent of the 1-DOF Mathieu
 equation beta'' + (a + s b sin(2 pi f t)) beta = 0 with a, b of
 fluctuation.mathieu_coefficients): a different model solved by a different code, not JSBSim.
 Runs are short (<= 12 s simulated at dt 1 ms).
@@ -13,11 +13,11 @@ import sys
 import numpy as np
 import pytest
 
-from hsv_jsbsim import mathieu
+from hsv_jsbsim.stability import mathieu
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.fluctuation import mathieu_coefficients
-from hsv_jsbsim.geometry import default_vehicle
-from hsv_jsbsim.simulation import (
+from hsv_jsbsim.prms.levels import mathieu_coefficients
+from hsv_jsbsim.vehicle.geometry import default_vehicle
+from hsv_jsbsim.jsbsim.simulation import (
     COLUMNS,
     load_history,
     resolve_aircraft,
@@ -90,9 +90,9 @@ def _table_a(vehicle, coeffs):
     aero database (computed here by aerodb, not by JSBSim), not the derivative at 0 that
     fluctuation.mathieu_coefficients takes (they differ by 2 % for beta_1 = 1 deg: Cn(beta) of
     this vehicle stiffens with beta)."""
-    from hsv_jsbsim import aerodb
-    from hsv_jsbsim.predictions import table_mathieu_a
-    from hsv_jsbsim.simulation import aircraft_envelope
+    from hsv_jsbsim.aero import database as aerodb
+    from hsv_jsbsim.jsbsim.predictions import table_mathieu_a
+    from hsv_jsbsim.jsbsim.simulation import aircraft_envelope
 
     ref = resolve_aircraft(vehicle, "paper")
     beta1 = min(b for b in aircraft_envelope(ref.xml_path)["beta_breakpoints_deg"] if b > 0)
@@ -269,8 +269,8 @@ def test_predicted_growth_uses_the_runs_trim(vehicle):
     also within 5 %."""
     import warnings
 
-    from hsv_jsbsim import growth
-    from hsv_jsbsim.predictions import predicted_growth
+    from hsv_jsbsim.stability import growth
+    from hsv_jsbsim.jsbsim.predictions import predicted_growth
 
     fl = {"model": "sine", "freq_hz": 1.0, "scale": 1.0}
     df = simulate(vehicle, ALT, MACH, beta0_deg=0.01, duration_s=3.55, dt_s=0.001, fluctuation=fl, hold_mach=True)
@@ -296,7 +296,7 @@ def test_reused_fdm_flies_like_a_fresh_one():
     freshly loaded FDM (the Monte Carlo workers reuse FDMs this way)."""
     import numpy as np
 
-    from hsv_jsbsim.simulation import FDMPool, simulate
+    from hsv_jsbsim.jsbsim.simulation import FDMPool, simulate
 
     kw = dict(duration_s=3.0, fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 5.0})
     fresh = simulate("htv2_like", 25000.0, 8.0, **kw)

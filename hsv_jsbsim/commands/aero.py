@@ -6,12 +6,12 @@
   Mathieu coefficients a, b beside the paper's.  ``--csv`` prints ours only, header
   ``beta_deg,Cx,Cy,Cz,Cl,Cm,Cn,L_Nm,N_Nm``.
 * ``hsv aero build --out FILE.nc [--mach 5:25:1 --alpha -10:20:1 --beta -10:10:1 --rudder ...]``:
-  the aero database (:func:`hsv_jsbsim.aerodb.build`) to NetCDF, with a progress bar on stderr.
+  the aero database (:func:`hsv_jsbsim.aero.database.build`) to NetCDF, with a progress bar on stderr.
 * ``hsv aero mathieu --mach 10 --altitude 20000,50000 [--alpha 0]``: a, b [1/s^2] and
   sqrt(a)/(2 pi) [Hz] with their breakdown, beside the paper's.
 
 Ranges are ``start:stop:step`` (inclusive), comma lists or single numbers (write a leading
-minus as ``--beta=-5:5:1``).  Library side: :func:`hsv_jsbsim.aerodb.table`, :func:`format_table`,
+minus as ``--beta=-5:5:1``).  Library side: :func:`hsv_jsbsim.aero.database.table`, :func:`format_table`,
 :func:`format_mathieu`.
 """
 
@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from ..errors import InputError
+from hsv_jsbsim.errors import InputError
 
 # The library modules (xarray, the gas dynamics) are imported inside the handlers, so that
 # ``hsv --help`` and the other commands do not pay for them.
@@ -71,8 +71,8 @@ def _fmt(v, width, zero=1e-12):
 
 def format_table(df, vehicle, mach, altitude_m, alpha_deg) -> str:
     """Human-readable Table-1 layout, paper rows beside ours where the paper has them."""
-    from .. import aerodb
-    from ..atmosphere import dynamic_pressure_Pa
+    from hsv_jsbsim.aero import database as aerodb
+    from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
 
     qbar = float(dynamic_pressure_Pa(altitude_m, mach))
     lines = [
@@ -104,8 +104,8 @@ def format_table(df, vehicle, mach, altitude_m, alpha_deg) -> str:
 
 def format_mathieu(vehicle, mach, altitudes_m, alpha_deg) -> str:
     """a, b [1/s^2], sqrt(a)/(2 pi) [Hz] and the derivatives behind them, beside the paper's."""
-    from .. import fluctuation
-    from ..aerodb import PAPER_VEHICLES
+    from hsv_jsbsim.prms import levels as fluctuation
+    from hsv_jsbsim.aero.database import PAPER_VEHICLES
 
     alts = np.atleast_1d(np.asarray(altitudes_m, dtype=float))
     mc = fluctuation.mathieu_coefficients(vehicle, mach, alts, alpha_deg)
@@ -173,7 +173,7 @@ class ProgressBar:
 
 
 def _vehicle(args):
-    from ..geometry import load_vehicle
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
 
     return load_vehicle(args.vehicle)
 
@@ -192,8 +192,8 @@ def _condition(args):
 
 
 def _cmd_table(args):
-    from .. import aerodb
-    from ..atmosphere import check_altitude
+    from hsv_jsbsim.aero import database as aerodb
+    from hsv_jsbsim.aero.atmosphere import check_altitude
 
     vehicle, mach, alpha = _condition(args)
     altitude = _single(args.altitude, "--altitude")
@@ -212,8 +212,8 @@ def _cmd_table(args):
 
 
 def _cmd_build(args):
-    from .. import aerodb
-    from ..datafiles import check_output_path
+    from hsv_jsbsim.aero import database as aerodb
+    from hsv_jsbsim.io.files import check_output_path
 
     check_output_path(args.out)  # before the (longer) build
     vehicle = _vehicle(args)
@@ -235,7 +235,7 @@ def _cmd_build(args):
 
 
 def _cmd_mathieu(args):
-    from ..atmosphere import check_altitude
+    from hsv_jsbsim.aero.atmosphere import check_altitude
 
     vehicle, mach, alpha = _condition(args)
     alts = parse_range(args.altitude, "--altitude")

@@ -24,10 +24,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..geometry import load_vehicle
-    from ..jsbsim_model import build_aircraft_files, write_files
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
+    from hsv_jsbsim.jsbsim.aircraft import build_aircraft_files, write_files
 
-    from ..errors import InputError
+    from hsv_jsbsim.errors import InputError
 
     vehicle = load_vehicle(args.vehicle)
     try:

@@ -16,7 +16,7 @@ import warnings
 
 import numpy as np
 
-from .. import geometry
+from hsv_jsbsim.vehicle import geometry
 
 #: Vehicles whose report shows the paper's numbers beside ours.
 PAPER_VEHICLES = ("htv2_like", "htv2_paper_inertia")

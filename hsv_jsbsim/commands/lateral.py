@@ -19,7 +19,7 @@ import numpy as np
 
 
 def _vehicle(args):
-    from hsv_jsbsim.geometry import load_vehicle
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
 
     return load_vehicle(args.vehicle)
 
@@ -34,7 +34,7 @@ def _model_kw(args):
 
 
 def _k(args):
-    from hsv_jsbsim import lateral
+    from hsv_jsbsim.stability import lateral
 
     kw = _model_kw(args) if args.assumptions == "full" else {}
     m = lateral.linear_model(_vehicle(args), args.mach, args.altitude_km * 1000.0, args.alpha, args.assumptions, **kw)
@@ -66,7 +66,7 @@ def _maps_kw(args):
 
 
 def _chart(args):
-    from hsv_jsbsim.plots_lateral import save_stability_maps
+    from hsv_jsbsim.plots.lateral import save_stability_maps
 
     paths, ds = save_stability_maps(args.out, _vehicle(args), args.freq, **_maps_kw(args))
     for f in ds["freq"].values:
@@ -82,7 +82,7 @@ def _chart(args):
 
 
 def _yaw_damper(args):
-    from hsv_jsbsim import lateral
+    from hsv_jsbsim.stability import lateral
 
     veh = _vehicle(args)
     kw = _maps_kw(args)
@@ -104,7 +104,7 @@ def _yaw_damper(args):
 
 
 def _yaw_damper_check(args):
-    from hsv_jsbsim import lateral
+    from hsv_jsbsim.stability import lateral
 
     veh = _vehicle(args)
     lin_j = lateral.jsbsim_linearization(veh, args.mach, args.altitude_km * 1000.0, args.alpha)

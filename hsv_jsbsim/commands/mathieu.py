@@ -12,7 +12,7 @@ from __future__ import annotations
 
 
 def _k(args):
-    from hsv_jsbsim.mathieu import growth_rate
+    from hsv_jsbsim.stability.mathieu import growth_rate
 
     k = growth_rate(args.a, args.b, args.freq, damping=args.damping, method=args.method,
                     n_periods=args.periods)
@@ -23,7 +23,7 @@ def _k(args):
 
 
 def _chart(args):
-    from hsv_jsbsim.plots_mathieu import save_stability_figure
+    from hsv_jsbsim.plots.mathieu import save_stability_figure
 
     written = save_stability_figure(args.out, freqs_hz=args.freq, damping=args.damping, n=args.n,
                                     orders=args.orders)

@@ -1,4 +1,4 @@
-"""``hsv mc``: batch Monte Carlo over altitude and Mach (see :mod:`hsv_jsbsim.montecarlo`).
+"""``hsv mc``: batch Monte Carlo over altitude and Mach (see :mod:`hsv_jsbsim.batch.runner`).
 
 ``hsv mc run STUDY.toml --out DIR [--workers N] [--scheduler tcp://HOST:PORT] [--resume]``
     run a study into a results folder (progress bar on stderr, a summary line on stdout);
@@ -56,7 +56,7 @@ def _sigterm(signum, frame):  # pragma: no cover - exercised by hand
 
 
 def _run(args) -> int:
-    from ..montecarlo import run_study
+    from hsv_jsbsim.batch.runner import run_study
 
     signal.signal(signal.SIGTERM, _sigterm)  # flush finished rows on a polite kill
     outcome = run_study(args.study, args.out, workers=args.workers, scheduler=args.scheduler,
@@ -67,7 +67,7 @@ def _run(args) -> int:
 
 
 def _summarize(args) -> int:
-    from ..plots_mc import DEFAULT_K_THRESHOLD, summarize
+    from hsv_jsbsim.plots.montecarlo import DEFAULT_K_THRESHOLD, summarize
 
     thr = DEFAULT_K_THRESHOLD if args.k_threshold is None else args.k_threshold
     written = summarize(args.dir, args.out, k_threshold=thr)
@@ -77,8 +77,8 @@ def _summarize(args) -> int:
 
 
 def _one(args) -> int:
-    from ..montecarlo import run_one
-    from ..study import load_study
+    from hsv_jsbsim.batch.runner import run_one
+    from hsv_jsbsim.batch.study import load_study
 
     spec = load_study(args.study).spec(args.run_id)
     spec["save_history"] = False

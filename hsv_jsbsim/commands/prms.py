@@ -8,15 +8,15 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import InputError
-from .aero import parse_range
+from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.commands.aero import parse_range
 
 
 def _cmd_plot(args):
-    from ..atmosphere import check_altitude
-    from ..geometry import load_vehicle
-    from .. import plots_aero
-    from ..datafiles import check_output_path
+    from hsv_jsbsim.aero.atmosphere import check_altitude
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
+    from hsv_jsbsim.plots import aero as plots_aero
+    from hsv_jsbsim.io.files import check_output_path
 
     check_output_path(args.out)  # before the computation
     vehicle = load_vehicle(args.vehicle)

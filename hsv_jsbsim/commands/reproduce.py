@@ -1,4 +1,4 @@
-"""``hsv reproduce [--out DIR] [--quick]``: the paper end to end (see hsv_jsbsim.reproduce)."""
+"""``hsv reproduce [--out DIR] [--quick]``: the paper end to end (see hsv_jsbsim.report.reproduce)."""
 
 from pathlib import Path
 
@@ -14,7 +14,7 @@ def register(sub):
 
 
 def run(args):
-    from ..reproduce import reproduce
+    from hsv_jsbsim.report.reproduce import reproduce
 
     if args.out.exists() and not args.out.is_dir():
         raise NotADirectoryError(f"--out {args.out} exists and is not a folder")

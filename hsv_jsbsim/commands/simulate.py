@@ -2,23 +2,23 @@
 
 ``hsv simulate --altitude 20000 --mach 10 --beta0 1 --duration 20 --fluctuation sine --freq 1
 --scale 1 [--assumptions full|paper] --out run.parquet`` flies the vehicle's JSBSim aircraft
-(:func:`hsv_jsbsim.simulation.simulate`); ``hsv run scripts/FILE.xml [--fluctuation ...] --out
-run.csv`` runs a JSBSim script with the injection hook (:func:`~hsv_jsbsim.simulation.run_script`);
+(:func:`hsv_jsbsim.jsbsim.simulation.simulate`); ``hsv run scripts/FILE.xml [--fluctuation ...] --out
+run.csv`` runs a JSBSim script with the injection hook (:func:`~hsv_jsbsim.jsbsim.simulation.run_script`);
 both print the run's growth rate k beside the 1-DOF Mathieu prediction and the 4-state lateral
-model's (:func:`~hsv_jsbsim.predictions.predicted_growth`).  ``hsv plot run.parquet --out run.png``
-draws beta, p, r, phi and the injected moments (:func:`hsv_jsbsim.plots_sim.plot_history`).
+model's (:func:`~hsv_jsbsim.jsbsim.predictions.predicted_growth`).  ``hsv plot run.parquet --out run.png``
+draws beta, p, r, phi and the injected moments (:func:`hsv_jsbsim.plots.simulation.plot_history`).
 """
 
 from __future__ import annotations
 
 import math
 
-from ..errors import InputError
-from ..signals import MODELS
+from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.prms.signals import MODELS
 
 
 def _add_fluctuation_args(p):
-    g = p.add_argument_group("fluctuation (injected moments; see hsv_jsbsim.signals)")
+    g = p.add_argument_group("fluctuation (injected moments; see hsv_jsbsim.prms.signals)")
     g.add_argument("--fluctuation", choices=("none",) + MODELS, default="none",
                    help="fluctuation model (default none)")
     g.add_argument("--freq", type=float, default=None, metavar="HZ", help="forcing frequency [Hz] (sine models)")
@@ -103,7 +103,7 @@ def _predict(vehicle, altitude_m, mach, alpha_deg, fluctuation, assumptions, tau
     """The reduced models' k for a run; the lateral model at the run's own trim (``attrs``)."""
     if vehicle is None:
         return None
-    from ..predictions import predicted_growth
+    from hsv_jsbsim.jsbsim.predictions import predicted_growth
 
     attrs = attrs or {}
     return predicted_growth(vehicle, altitude_m, mach, alpha_deg, fluctuation, assumptions,
@@ -115,14 +115,14 @@ def _predict(vehicle, altitude_m, mach, alpha_deg, fluctuation, assumptions, tau
 def _variance(df):
     fl = df.attrs.get("fluctuation") or {}
     if fl.get("model") == "broadband" and fl.get("sampling", "average") == "average" and df.attrs.get("tau_s"):
-        from ..signals import ou_average_rms
+        from hsv_jsbsim.prms.signals import ou_average_rms
 
         return ou_average_rms(df.attrs["tau_s"], df.attrs["dt_s"]) ** 2
     return 1.0
 
 
 def _cmd_simulate(args):
-    from ..simulation import resolve_aircraft, save_history, simulate
+    from hsv_jsbsim.jsbsim.simulation import resolve_aircraft, save_history, simulate
 
     fl = _fluctuation(args)
     if args.out is not None and not str(args.out).lower().endswith((".csv", ".parquet")):
@@ -143,8 +143,8 @@ def _cmd_simulate(args):
 
 
 def _cmd_run(args):
-    from ..geometry import available_vehicles, load_vehicle
-    from ..simulation import run_script, save_history
+    from hsv_jsbsim.vehicle.geometry import available_vehicles, load_vehicle
+    from hsv_jsbsim.jsbsim.simulation import run_script, save_history
 
     fl = _fluctuation(args)
     if args.out is not None and not str(args.out).lower().endswith((".csv", ".parquet")):
@@ -170,8 +170,8 @@ def _cmd_run(args):
 
 
 def _cmd_plot(args):
-    from ..plots_sim import plot_history
-    from ..simulation import load_history
+    from hsv_jsbsim.plots.simulation import plot_history
+    from hsv_jsbsim.jsbsim.simulation import load_history
 
     df = load_history(args.history)
     plot_history(df, args.out)

@@ -23,7 +23,7 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from . import __version__
+from hsv_jsbsim import __version__
 
 
 @dataclass

@@ -1,7 +1,7 @@
-"""The stages of ``hsv reproduce`` (Wei & Huang end to end); see :mod:`hsv_jsbsim.report`.
+"""The stages of ``hsv reproduce`` (Wei & Huang end to end); see :mod:`hsv_jsbsim.report.document`.
 
-Each stage function takes a :class:`~hsv_jsbsim.report.Context` and returns a
-:class:`~hsv_jsbsim.report.Section`. Physics comes from the library modules; this module only
+Each stage function takes a :class:`~hsv_jsbsim.report.document.Context` and returns a
+:class:`~hsv_jsbsim.report.document.Section`. Physics comes from the library modules; this module only
 chooses the paper's conditions, calls them, and puts their numbers beside the paper's.
 """
 
@@ -12,15 +12,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .report import Context, Section, markdown_table, run_stages, write_report
+from hsv_jsbsim.report.document import Context, Section, markdown_table, run_stages, write_report
 
 #: The study files of the Monte Carlo stage.
-STUDIES_DIR = Path(__file__).resolve().parent.parent / "data" / "studies"
+STUDIES_DIR = Path(__file__).resolve().parents[2] / "data" / "studies"
 
 
 def stage_geometry(ctx: Context) -> Section:
     """Stage 1: the vehicle and its mass properties against the paper's."""
-    from .geometry import paper_mass_properties
+    from hsv_jsbsim.vehicle.geometry import paper_mass_properties
 
     mp = ctx.vehicle.mass_properties()
     paper = paper_mass_properties()
@@ -59,8 +59,8 @@ PAPER_MACH = 10.0
 
 def stage_tables(ctx: Context) -> Section:
     """Stage 2: the paper's Tables 1 and 2 beside ours; L_beta, N_beta per degree."""
-    from . import fluctuation
-    from .aerodb import paper_rows, table
+    from hsv_jsbsim.prms import levels as fluctuation
+    from hsv_jsbsim.aero.database import paper_rows, table
 
     beta = np.arange(-5.0, 5.0 + 1e-9, 1.0)
     parts, numbers, tables = [], {}, {}
@@ -113,7 +113,7 @@ def stage_prms(ctx: Context) -> Section:
     """Stage 3: the paper's Figure 3 and its 140 dB peak against ours."""
     import matplotlib.pyplot as plt
 
-    from .plots_aero import PAPER_PEAK_SPL_DB, figure3
+    from hsv_jsbsim.plots.aero import PAPER_PEAK_SPL_DB, figure3
 
     kwargs = {}
     if ctx.quick:
@@ -146,8 +146,9 @@ p_rms/q does not depend on altitude at fixed Mach (largest relative spread over 
 def stage_mathieu(ctx: Context) -> Section:
     """Stage 4: Figure 4 with exact transition curves and the vehicle's operating points; the
     paper's k beside the Floquet k."""
-    from . import fluctuation, mathieu
-    from .plots_mathieu import stability_figure
+    from hsv_jsbsim.prms import levels as fluctuation
+    from hsv_jsbsim.stability import mathieu
+    from hsv_jsbsim.plots.mathieu import stability_figure
 
     import matplotlib.pyplot as plt
 
@@ -201,7 +202,7 @@ def tongue_scale(a, b, freq_hz, k_min=0.02, scale_max=200.0):
     where the Floquet k >= ``k_min`` [log10/s], the scale of largest k in [s0, 2 s0]; None if
     there is no s0. Not the tongue's edge, where k is very sensitive to a (the JSBSim tables'
     a differs from the analytic one by about 0.1 %)."""
-    from . import mathieu
+    from hsv_jsbsim.stability import mathieu
 
     scales = np.arange(0.25, scale_max + 1e-9, 0.25)
     k = mathieu.growth_rate(a, scales * b, freq_hz)
@@ -240,9 +241,9 @@ def stage_jsbsim(ctx: Context) -> Section:
     """Stage 5: JSBSim runs at 20 km, Mach 10 under the paper's assumptions and full physics."""
     import matplotlib.pyplot as plt
 
-    from . import fluctuation
-    from .predictions import predicted_growth
-    from .simulation import simulate
+    from hsv_jsbsim.prms import levels as fluctuation
+    from hsv_jsbsim.jsbsim.predictions import predicted_growth
+    from hsv_jsbsim.jsbsim.simulation import simulate
 
     alt, mach = PAPER_ALTITUDES_M[0], PAPER_MACH
     mc = fluctuation.mathieu_coefficients(ctx.vehicle, mach, alt, 0.0)
@@ -294,7 +295,7 @@ def stage_jsbsim(ctx: Context) -> Section:
 The generated JSBSim aircraft flown from a trimmed condition at 20 km, Mach 10, alpha 0 with
 beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case), {duration:g} s per run, Adams-Bashforth rotational integrators, the p_rms moments
 injected by the per-step Python callback. k [log10/s] from the JSBSim time history
-(`hsv_jsbsim.growth.growth_rate`; under full physics and for the growing case fitted over {GROWTH_WINDOW_S[0]:g}-{GROWTH_WINDOW_S[1]:g} s: before the
+(`hsv_jsbsim.stability.growth.growth_rate`; under full physics and for the growing case fitted over {GROWTH_WINDOW_S[0]:g}-{GROWTH_WINDOW_S[1]:g} s: before the
 well-damped sideslip reaches round-off, and while a growing one is still small), beside the 1-DOF Mathieu prediction (a = {a:.4g}, b = {b:.4g}
 1/s^2 from the aero database) and the 4-state lateral model (beta, p, r, phi).
 
@@ -316,9 +317,9 @@ def stage_montecarlo(ctx: Context) -> Section:
     """Stage 6: a small Monte Carlo over altitude and Mach (k map)."""
     import shutil
 
-    from .montecarlo import load_results, run_study
-    from .plots_mc import summarize
-    from .study import load_study
+    from hsv_jsbsim.batch.runner import load_results, run_study
+    from hsv_jsbsim.plots.montecarlo import summarize
+    from hsv_jsbsim.batch.study import load_study
 
     study_path = STUDIES_DIR / ("reproduce_quick.toml" if ctx.quick else "reproduce.toml")
     study = load_study(study_path)
@@ -369,7 +370,8 @@ def _verdict(holds: bool | None) -> str:
 
 def stage_conclusions(ctx: Context) -> Section:
     """Stage 7: the paper's conclusions checked one by one against what the stages measured."""
-    from . import fluctuation, mathieu
+    from hsv_jsbsim.prms import levels as fluctuation
+    from hsv_jsbsim.stability import mathieu
 
     mc = fluctuation.mathieu_coefficients(ctx.vehicle, PAPER_MACH, np.array(PAPER_ALTITUDES_M), 0.0)
     a20, b20 = float(mc.a[0]), float(mc.b[0])
@@ -434,7 +436,7 @@ def stage_conclusions(ctx: Context) -> Section:
                      f"the SAS) predicts the 6-DOF runs to {err_full:.2g} log10/s. The SAS the vehicle needs to fly at "
                      f"all damps the sideslip so strongly that the paper's tongues are out of reach at these conditions.")
     # 8. external actuation: the yaw damper on the 4-state lateral model's worst case
-    from . import lateral
+    from hsv_jsbsim.stability import lateral
 
     n = 4 if ctx.quick else 6
     maps = lateral.stability_maps(ctx.vehicle, [1.0, 10.0, 100.0], altitudes_m=np.linspace(20e3, 60e3, n),
@@ -470,7 +472,7 @@ STAGES = [
 
 def reproduce(out_dir="reproduce_out", quick: bool = False, vehicle=None) -> Path:
     """Run every stage of the reproduction into ``out_dir``; return the path of ``report.md``."""
-    from .geometry import default_vehicle, load_vehicle
+    from hsv_jsbsim.vehicle.geometry import default_vehicle, load_vehicle
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

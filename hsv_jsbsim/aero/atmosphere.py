@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, check_finite
+from hsv_jsbsim.errors import InputError, check_finite
 
 #: Ratio of specific heats of air [-].
 GAMMA_AIR = 1.4

@@ -1,0 +1,184 @@
+"""One Monte Carlo run, inside a worker: the JSBSim run and the reduced-model predictions.
+
+:func:`evaluate` is what :func:`hsv_jsbsim.batch.runner.run_one` does for a run specification.
+It calls the physics modules and implements none of them; both predictions come from
+:func:`hsv_jsbsim.jsbsim.predictions.predicted_growth`, as for ``hsv simulate``:
+
+* ``k_jsbsim``: :func:`hsv_jsbsim.jsbsim.simulation.simulate` (trimmed start, Adams-Bashforth
+  integrators, the fluctuation injected each step) and its growth rate
+  ``attrs["k_log10_per_s"]`` (:func:`hsv_jsbsim.stability.growth.estimate_growth`: the stroboscopic
+  one-period-map fit for a single forcing frequency, the state-norm fit otherwise); a run that
+  diverged before three forcing periods, where that fit is impossible, gets the state-norm fit
+  of its record instead (``note`` says so);
+* ``k_mathieu``: the paper's 1-DOF equation beta'' + (a + s b g(t)) beta = 0 (Wei & Huang,
+  Eq. 9) with a, b from :func:`hsv_jsbsim.prms.levels.mathieu_coefficients` at the run's Mach,
+  altitude and angle of attack (the trimmed alpha of the JSBSim run) and s = ``prms_scale``:
+  :func:`hsv_jsbsim.stability.mathieu.growth_rate` (exact Floquet) for ``"sine"``; the same with b = 0
+  for ``"none"`` and the forced ``"sine-additive"`` (a forced, non-parametric term does not
+  change the homogeneous equation's growth); the small-noise asymptotic Lyapunov exponent
+  :func:`hsv_jsbsim.stability.mathieu.asymptotic_lyapunov` with the run's Ornstein-Uhlenbeck spectrum
+  (unit variance, the JSBSim run's tau) for ``"broadband"``;
+* ``k_lateral``: the 4-state lateral Floquet model of :mod:`hsv_jsbsim.stability.lateral` at the run's
+  trim (alpha and elevator), ``growth_rate(freq_hz, scale)`` with scale 0 when there is no
+  parametric term; NaN with a note for ``"broadband"`` and ``"multi-sine"``.
+
+A CG offset ``cg_offset_m`` builds a copy of the vehicle whose CG is moved along body x by that
+many metres (mass and inertia tensor about the CG unchanged: a ballast shift whose
+parallel-axis change is neglected); its aero database, JSBSim aircraft and Mathieu
+coefficients are all taken about the moved CG (each distinct offset writes its own aircraft
+once, in the simulation's cache).
+
+Per worker (``cache``): the vehicles and their resolved aircraft are kept between runs, and
+so are the loaded JSBSim FDMs
+(:class:`hsv_jsbsim.jsbsim.simulation.FDMPool`, one per aircraft, reset to their as-loaded state
+before each run).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+
+import numpy as np
+
+
+
+def envelope(vehicle_name: str) -> dict[str, tuple[float, float]]:
+    """[lo, hi] of altitude_m, mach, alpha_deg and beta0_deg for the vehicle's JSBSim runs.
+
+    Mach, alpha and beta from the breakpoints of the aircraft's own tables
+    (:func:`hsv_jsbsim.jsbsim.simulation.aircraft_envelope`; JSBSim clamps outside them); altitude from
+    the atmosphere model (0-86 km).  Writes the aircraft once if it does not exist yet.
+    """
+    from hsv_jsbsim.jsbsim import simulation
+
+    ref = simulation.resolve_aircraft(_vehicle(vehicle_name, 0.0, {}), "full")
+    env = simulation.aircraft_envelope(ref.xml_path) or {}
+    out = {"altitude_m": (0.0, 86000.0)}
+    if "mach" in env:
+        out["mach"] = tuple(env["mach"])
+    if "alpha_deg" in env:
+        out["alpha_deg"] = tuple(env["alpha_deg"])
+    if "beta_deg" in env:
+        out["beta0_deg"] = tuple(env["beta_deg"])
+    return out
+
+
+def _vehicle(name: str, cg_offset_m: float, cache: dict):
+    """The vehicle ``name`` (a name or path), with its CG moved by ``cg_offset_m`` along x."""
+    key = ("vehicle", name, float(cg_offset_m))
+    if key in cache:
+        return cache[key]
+    from hsv_jsbsim.vehicle.geometry import Vehicle, load_vehicle
+
+    base = cache.get(("vehicle", name, 0.0)) or load_vehicle(name)
+    cache[("vehicle", name, 0.0)] = base
+    if cg_offset_m == 0.0:
+        return base
+    mp = base.mass_properties()
+    cg = np.asarray(mp.cg, dtype=float) + np.array([float(cg_offset_m), 0.0, 0.0])
+    tag = f"{abs(cg_offset_m) * 1000:.3f}".replace(".", "p")
+    v = Vehicle(f"{base.name}_cg{'f' if cg_offset_m > 0 else 'a'}{tag}mm",
+                base.vertices_m, base.faces, face_names=base.facets.names,
+                control_surfaces=base.control_surfaces, density_kg_m3=base.density_kg_m3,
+                s_ref_m2=base.s_ref_m2, b_ref_m=base.b_ref_m, c_ref_m=base.c_ref_m, sas=base.sas,
+                mass_kg=mp.mass, cg_m=cg, inertia_kg_m2=np.asarray(mp.inertia),
+                allow_unphysical=True, source=base.source,
+                description=f"{base.name} with the CG moved {cg_offset_m:+g} m along body x")
+    cache[key] = v
+    return v
+
+
+def _aircraft(vehicle, assumptions: str, cache: dict):
+    key = ("aircraft", vehicle.name, id(vehicle), assumptions)
+    if key not in cache:
+        from hsv_jsbsim.jsbsim import simulation
+
+        cache[key] = simulation.resolve_aircraft(vehicle, assumptions)
+    return cache[key]
+
+
+def _fdm_pool(cache: dict):
+    """This worker's pool of loaded JSBSim FDMs (built here: an FDM cannot be pickled)."""
+    if "fdm_pool" not in cache:
+        from hsv_jsbsim.jsbsim.simulation import FDMPool
+
+        cache["fdm_pool"] = FDMPool()
+    return cache["fdm_pool"]
+
+
+def _fluctuation(spec: dict) -> dict | None:
+    model = spec["fluctuation"]
+    if model == "none":
+        return None
+    return {"model": model, "freq_hz": float(spec["freq_hz"]), "scale": float(spec["prms_scale"])} \
+        if model != "broadband" else {"model": model, "scale": float(spec["prms_scale"])}
+
+
+def evaluate(spec: dict, cache: dict) -> dict:
+    """The result row of one run (see :func:`hsv_jsbsim.batch.runner.run_one`)."""
+    from hsv_jsbsim.jsbsim import simulation
+    from hsv_jsbsim.jsbsim.predictions import predicted_growth
+
+    vehicle = _vehicle(spec["vehicle"], float(spec["cg_offset_m"]), cache)
+    ref = _aircraft(vehicle, "full", cache)
+    notes = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        t0 = time.perf_counter()
+        df = simulation.simulate(vehicle, spec["altitude_m"], spec["mach"],
+                                 alpha_deg=spec["alpha_deg"], beta0_deg=spec["beta0_deg"],
+                                 duration_s=spec["duration_s"], dt_s=spec["dt_s"],
+                                 fluctuation=_fluctuation(spec), seed=int(spec["seed"]),
+                                 assumptions=spec["assumptions"], root_dir=ref.root_dir,
+                                 fdm_pool=_fdm_pool(cache))
+        sim_time_s = time.perf_counter() - t0
+        attrs = df.attrs
+        alpha_c = float(attrs.get("alpha_trim_deg", spec["alpha_deg"])) \
+            if spec["assumptions"] == "full" else float(spec["alpha_deg"])
+        pred = predicted_growth(vehicle, spec["altitude_m"], spec["mach"], alpha_deg=alpha_c,
+                                fluctuation=_fluctuation(spec), assumptions=spec["assumptions"],
+                                tau_s=attrs.get("tau_s"), alpha_trim_deg=attrs.get("alpha_trim_deg"),
+                                elevator_trim_deg=attrs.get("elevator_trim_deg"))
+        k_m = math.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"])
+        k_l = math.nan if pred["k_lateral"] is None else float(pred["k_lateral"])
+        lat_note = "" if pred["k_lateral"] is not None else f"k_lateral NaN: {pred['lateral_note']}"
+    k_jsbsim = float(attrs.get("k_log10_per_s", math.nan))
+    if math.isnan(k_jsbsim) and len(df) >= 8:
+        # a run that diverged before the one-period map could be fitted: its state-norm
+        # growth (growth.estimate_growth, method "norm") is still the rate it left at
+        from hsv_jsbsim.stability import growth
+
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", growth.GrowthWarning)
+                est = growth.estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(),
+                                             method="norm")
+            k_jsbsim = float(est.k_log10_per_s)
+            notes.append(f"k_jsbsim by the state-norm fit over {df['time_s'].iloc[-1]:.3g} s "
+                         f"({attrs.get('k_note') or 'no one-period-map fit'})")
+        except Exception as exc:  # noqa: BLE001 - recorded, the row keeps NaN
+            notes.append(f"{attrs.get('k_note') or 'no k'}; norm fit impossible: {exc}")
+    else:
+        if attrs.get("k_note"):
+            notes.append(str(attrs["k_note"]))
+        if attrs.get("k_too_short"):
+            notes.append("k_jsbsim from a record too short to judge")
+    if lat_note:
+        notes.append(lat_note)
+    notes += sorted({f"{w.category.__name__}: {w.message}" for w in caught})
+    beta = df["beta_deg"].to_numpy(dtype=float)
+    row = {
+        "k_jsbsim": k_jsbsim,
+        "k_mathieu": k_m,
+        "k_lateral": k_l,
+        "max_abs_beta_deg": float(np.nanmax(np.abs(beta))) if beta.size else math.nan,
+        "diverged": bool(attrs.get("diverged", False)),
+        "alpha_trim_deg": alpha_c,
+        "sim_time_s": sim_time_s,
+        "note": "; ".join(notes),
+    }
+    if spec.get("save_history"):
+        row["history"] = df
+    return row

@@ -1,0 +1,718 @@
+"""Aero tables for other simulators: CSV, DAVE-ML 2.0, NetCDF, MATLAB ``.mat``, JSBSim.
+
+Every writer takes the aero database, the :class:`xarray.Dataset` of :func:`hsv_jsbsim.aero.database.build`
+(dims ``mach, alpha, beta, <deflections...>``, coordinates with ``units``), and writes its
+*tables*: every data variable without a ``facet`` dimension (the coefficients CX CY CZ Cl Cm Cn
+CL CD, the stability derivatives and the damping derivatives). NetCDF, the lossless format,
+also carries the per-facet variables.
+
+========  ===========================================================================  =====
+format    content                                                                      reader
+========  ===========================================================================  =====
+csv       tidy long table, one row per grid point, full double precision (exact)        :func:`read_csv`
+daveml    ANSI/AIAA S-119 DAVE-ML 2.0 ``DAVEfunc`` with check cases (:mod:`.daveml`)     :func:`read_daveml`
+netcdf    CF-style ``units`` / ``long_name`` attributes, via xarray                     :func:`read_netcdf`
+mat       MATLAB v5 file (scipy.io.savemat), arrays in Simulink n-D Lookup Table order  :func:`read_mat`
+jsbsim    the ``<aerodynamics>`` section alone, native N-D tables                       JSBSim
+========  ===========================================================================  =====
+
+Table formats (DAVE-ML, MATLAB, JSBSim) need at least two breakpoints per dimension, so a grid
+dimension with a single value is held fixed (dropped from the tables; the file says so).
+
+Every file is written to a temporary name in the destination folder and renamed into place
+(:func:`os.replace`) only when complete, so a failure leaves no partial file.
+
+Units: as in the database (degrees for angles and deflections, per radian for derivatives
+unless named ``_per_deg``); each format states them (CSV header lines, DAVE-ML ``units``,
+NetCDF/MATLAB attributes).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from hsv_jsbsim import __version__
+from hsv_jsbsim.io.daveml import (  # noqa: F401  (re-exported: the public DAVE-ML reader lives here too)
+    StaticShot,
+    check_tables,
+    daveml_document,
+    evaluate_tables,
+    read_daveml,
+    read_daveml_checkcases,
+    squeeze_singletons,
+    table_dims,
+    verify_checkcases,
+)
+from hsv_jsbsim.io.files import DATA_DIR, atomic_output, check_output_path, data_path, read_toml
+from hsv_jsbsim.errors import InputError
+
+__all__ = [
+    "FORMATS",
+    "GRIDS_DIR",
+    "DEFAULT_GRID",
+    "SMALL_GRID",
+    "JSBSIM_PROPERTIES",
+    "ExportGrid",
+    "load_grid",
+    "table_variables",
+    "write_csv",
+    "read_csv",
+    "write_daveml",
+    "read_daveml",
+    "read_daveml_checkcases",
+    "verify_checkcases",
+    "evaluate_tables",
+    "write_netcdf",
+    "read_netcdf",
+    "write_mat",
+    "read_mat",
+    "jsbsim_aerodynamics",
+    "write_jsbsim",
+    "export",
+    "export_vehicle",
+]
+
+#: Output formats and their usual file suffix.
+FORMATS = {"csv": ".csv", "daveml": ".dml", "netcdf": ".nc", "mat": ".mat", "jsbsim": ".xml"}
+
+#: Shipped export grids.
+GRIDS_DIR = DATA_DIR / "grids"
+DEFAULT_GRID = GRIDS_DIR / "export_default.toml"
+SMALL_GRID = GRIDS_DIR / "export_small.toml"
+
+COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn", "CL", "CD")
+BODY_COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
+DAMPING = ("Cl_p", "Cl_r", "Cn_p", "Cn_r", "CY_p", "CY_r", "Cm_q", "CZ_q", "CX_q")
+BASE_DIMS = ("mach", "alpha", "beta")
+CHANNELS = ("elevator", "aileron", "rudder")
+
+#: JSBSim properties feeding each table input by default: JSBSim's flight-condition properties and
+#: the channel positions ``fcs/<channel>-pos-deg`` of the aircraft that :mod:`hsv_jsbsim.jsbsim.aircraft`
+#: writes (``fcs/elevator-pos-deg`` and ``fcs/rudder-pos-deg`` are also JSBSim's own FCS outputs;
+#: ``fcs/aileron-pos-deg`` must be written by the host's FCS). Pass ``properties=`` to
+#: :func:`jsbsim_aerodynamics` for an aircraft that names them otherwise.
+JSBSIM_PROPERTIES = {
+    "mach": "velocities/mach",
+    "alpha": "aero/alpha-deg",
+    "beta": "aero/beta-deg",
+    "elevator": "fcs/elevator-pos-deg",
+    "aileron": "fcs/aileron-pos-deg",
+    "rudder": "fcs/rudder-pos-deg",
+}
+
+_LONG_NAMES = {
+    "mach": "Mach number",
+    "alpha": "angle of attack",
+    "beta": "angle of sideslip (positive with the wind from the right)",
+    "elevator": "elevator channel deflection",
+    "aileron": "aileron channel deflection",
+    "rudder": "rudder channel deflection",
+    "CX": "body-axis force coefficient X (forward)",
+    "CY": "body-axis force coefficient Y (right)",
+    "CZ": "body-axis force coefficient Z (down)",
+    "Cl": "rolling-moment coefficient about the CG (right wing down), on S_ref b_ref",
+    "Cm": "pitching-moment coefficient about the CG (nose up), on S_ref c_ref",
+    "Cn": "yawing-moment coefficient about the CG (nose right), on S_ref b_ref",
+    "CL": "lift coefficient (wind axes, up)",
+    "CD": "drag coefficient (wind axes, aft)",
+}
+
+
+# --------------------------------------------------------------------------------------------
+# the database's tables
+
+
+def table_variables(ds: xr.Dataset) -> list[str]:
+    """The data variables written as tables: all without a ``facet`` dim, coefficients first."""
+    names = [v for v in ds.data_vars if "facet" not in ds[v].dims and ds[v].ndim > 0]
+    if not names:
+        raise InputError("the aero database has no gridded tables (no data variable without a 'facet' dim)")
+    first = [v for v in COEFFICIENTS if v in names]
+    return first + [v for v in names if v not in first]
+
+
+def _units(ds: xr.Dataset, name: str) -> str:
+    """The units of a variable or coordinate: its ``units`` attribute, else inferred from the schema."""
+    units = ds[name].attrs.get("units")
+    if units is not None:
+        return str(units)
+    if name == "mach" or name in COEFFICIENTS:
+        return "1"
+    if name in ("alpha", "beta") or name in CHANNELS:
+        return "deg"
+    if name.endswith("_per_deg"):
+        return "1/deg"
+    if "_" in name:  # stability and damping derivatives: per radian
+        return "1/rad"
+    return "1"
+
+
+def _long_name(ds: xr.Dataset, name: str) -> str:
+    return str(ds[name].attrs.get("long_name", _LONG_NAMES.get(name, name)))
+
+
+def _column_name(ds: xr.Dataset, dim: str) -> str:
+    """A grid dim's column/variable name for people: the dim name plus ``_deg`` when in degrees."""
+    return f"{dim}_deg" if _units(ds, dim) == "deg" and not dim.endswith("_deg") else dim
+
+
+def _value_column_name(ds: xr.Dataset, name: str) -> str:
+    """A table's CSV column name: per-radian derivatives get ``_per_rad`` (``CY_beta_per_rad``)."""
+    return f"{name}_per_rad" if _units(ds, name) == "1/rad" and not name.endswith("_per_rad") else name
+
+
+def _with_units(ds: xr.Dataset, variables) -> xr.Dataset:
+    """``ds[variables]`` (plus their coordinates) with ``units`` and ``long_name`` on everything."""
+    out = ds[list(variables)].copy()
+    for name in list(out.data_vars) + list(out.coords):
+        out[name].attrs.setdefault("units", _units(ds, name))
+        out[name].attrs.setdefault("long_name", _long_name(ds, name))
+    out.attrs = dict(ds.attrs)
+    return out
+
+
+def _json_attrs(attrs: dict) -> dict:
+    """Attributes as JSON-able Python values (numpy scalars and arrays to lists)."""
+    out = {}
+    for k, v in attrs.items():
+        if isinstance(v, np.ndarray):
+            v = v.tolist()
+        elif isinstance(v, np.generic):
+            v = v.item()
+        elif isinstance(v, tuple):
+            v = list(v)
+        out[str(k)] = v
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# atomic output
+
+
+# check_output_path and atomic_output: hsv_jsbsim.io.files (one implementation for the package)
+
+
+# --------------------------------------------------------------------------------------------
+# CSV
+
+_CSV_META = "# meta "
+
+
+def _repr_float(x) -> str:
+    """Shortest decimal text that reads back as the same double (Python's repr)."""
+    return repr(float(x))
+
+
+def write_csv(ds: xr.Dataset, path) -> Path:
+    """Write the tables as a tidy long CSV: one row per grid point, exact doubles.
+
+    Columns: the grid dims (``mach, alpha_deg, beta_deg, <deflection>_deg...``, C order, the last
+    dim varying fastest) then every table variable, per-radian derivatives with the suffix
+    ``_per_rad`` (``CY_beta_per_rad``, ``Cl_p_per_rad``; ``_per_deg`` ones keep their names), so
+    the header row carries the units. Variables over fewer dims (the damping
+    derivatives, over mach, alpha, beta) repeat across the other dims. Lines starting ``#`` come
+    first: a description, then ``# meta {json}`` lines giving the dataset attributes and, per
+    column, its units, dims and long name. Floats are Python ``repr`` (shortest exact text).
+    """
+    variables = table_variables(ds)
+    dims = table_dims(ds, variables)
+    columns = {d: _column_name(ds, d) for d in dims}
+    var_columns = {v: _value_column_name(ds, v) for v in variables}
+    frame = ds[variables].reset_coords(drop=True).to_dataframe(dim_order=dims).rename(columns=var_columns)
+    frame.index = frame.index.set_names([columns[d] for d in dims])
+    lines = [
+        "# hsv_jsbsim aero database: tidy long format, one row per grid point, full double precision.",
+        f"# vehicle {ds.attrs.get('vehicle', '?')}; angles and deflections in deg; derivatives per rad "
+        "unless named _per_deg; damping derivatives depend on (mach, alpha, beta) only and repeat.",
+        _CSV_META + json.dumps({"attrs": _json_attrs(ds.attrs), "hsv_jsbsim_export": __version__}),
+    ]
+    for d in dims:
+        lines.append(_CSV_META + json.dumps({"column": columns[d], "dim": d, "units": _units(ds, d),
+                                             "long_name": _long_name(ds, d)}))
+    for v in variables:
+        lines.append(_CSV_META + json.dumps({"column": var_columns[v], "name": v, "dims": list(ds[v].dims),
+                                             "units": _units(ds, v), "long_name": _long_name(ds, v)}))
+    with atomic_output(path) as tmp:
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            f.write("\n".join(lines) + "\n")
+            frame.to_csv(f, float_format=_repr_float, lineterminator="\n")
+    return Path(path)
+
+
+def read_csv(path) -> xr.Dataset:
+    """Read a CSV written by :func:`write_csv` back into the database's tables (exact)."""
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"CSV file {str(path)!r} does not exist")
+    meta, n_comment = [], 0
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            if not line.startswith("#"):
+                break
+            n_comment += 1
+            if line.startswith(_CSV_META):
+                meta.append(json.loads(line[len(_CSV_META):]))
+    attrs = next((m["attrs"] for m in meta if "attrs" in m), {})
+    dim_cols = [m for m in meta if "dim" in m]
+    var_cols = [m for m in meta if "dims" in m]
+    if not dim_cols:
+        raise InputError(f"{str(path)!r} is not an hsv_jsbsim CSV export (no '# meta' column lines)")
+    # pandas >= 3 parses doubles exactly by default (and deprecates the option); older needs asking
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    frame = pd.read_csv(path, skiprows=n_comment, **exact)
+    missing = [m["column"] for m in dim_cols + var_cols if m["column"] not in frame.columns]
+    if missing:
+        raise InputError(f"CSV {str(path)!r} lacks the columns {missing}")
+    frame = frame.rename(columns={m["column"]: m["dim"] for m in dim_cols}).set_index([m["dim"] for m in dim_cols])
+    full = frame.to_xarray()
+    out = xr.Dataset(attrs=attrs)
+    for m in var_cols:
+        da = full[m["column"]]
+        if int(np.prod(da.shape)) != len(frame):
+            raise InputError(f"CSV {str(path)!r} is not a complete grid ({len(frame)} rows for shape {da.shape})")
+        for d in [d for d in da.dims if d not in m["dims"]]:
+            first = da.isel({d: 0})
+            if not bool((da == first).all()):
+                raise InputError(f"CSV column {m['column']!r} varies along {d!r}, which its metadata says it does not depend on")
+            da = first.drop_vars(d)
+        out[m.get("name", m["column"])] = da.transpose(*m["dims"]).assign_attrs(units=m["units"],
+                                                                               long_name=m["long_name"])
+    for m in dim_cols:
+        out[m["dim"]].attrs.update(units=m["units"], long_name=m["long_name"])
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# DAVE-ML
+
+
+def write_daveml(ds: xr.Dataset, path, *, vehicle=None, check_points=None, n_check_points: int = 3,
+                 variables=None, **header) -> Path:
+    """Write the tables as a DAVE-ML 2.0 file (see :mod:`hsv_jsbsim.io.daveml` for the content).
+
+    ``vehicle`` (optional): the :class:`~hsv_jsbsim.vehicle.geometry.Vehicle` the database was built
+    for; the facet-flow values at the check points are then computed and quoted in the check
+    cases' descriptions. ``header``: ``author``, ``organisation``, ``creation_date``.
+    """
+    variables = list(variables) if variables is not None else table_variables(ds)
+    text = daveml_document(_with_units(ds, variables), variables, vehicle=vehicle, check_points=check_points,
+                           n_check_points=n_check_points, **header)
+    with atomic_output(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+# --------------------------------------------------------------------------------------------
+# NetCDF
+
+#: Dataset units -> CF/UDUNITS spelling, and back.
+_CF_UNITS = {"deg": "degree", "1/deg": "degree-1", "1/rad": "radian-1", "rad": "radian"}
+_FROM_CF_UNITS = {v: k for k, v in _CF_UNITS.items()}
+
+
+def _netcdf_attr(value):
+    if isinstance(value, bool | np.bool_):
+        return int(value)
+    if value is None:
+        return "None"
+    if isinstance(value, dict):
+        return json.dumps(_json_attrs(value))
+    if isinstance(value, list | tuple) and value and isinstance(value[0], str):
+        return json.dumps(list(value))
+    return value
+
+
+def write_netcdf(ds: xr.Dataset, path) -> Path:
+    """Write the whole database (tables and per-facet variables) as CF-style NetCDF-4.
+
+    Every variable and coordinate gets ``units`` (UDUNITS spelling: ``1``, ``degree``,
+    ``radian-1``) and ``long_name``; global attributes add ``Conventions``, ``title``, ``source``,
+    ``history`` and ``references``. :func:`read_netcdf` restores the database's unit spelling.
+    """
+    out = ds.copy()
+    for name in list(out.data_vars) + list(out.coords):
+        if out[name].dtype.kind in "OUS":
+            out[name].attrs.setdefault("long_name", _long_name(ds, name))
+            continue
+        units = _units(ds, name)
+        out[name].attrs["units"] = _CF_UNITS.get(units, units)
+        out[name].attrs.setdefault("long_name", _long_name(ds, name))
+    attrs = {k: _netcdf_attr(v) for k, v in ds.attrs.items()}
+    attrs.update({
+        "Conventions": "CF-1.10",
+        "title": f"hsv_jsbsim aero database of {ds.attrs.get('vehicle', '?')}",
+        "source": f"hsv_jsbsim {__version__} facet-flow aerodynamics ({ds.attrs.get('method', '?')})",
+        "history": "written by hsv_jsbsim.io.export.write_netcdf",
+        "references": "Q. Wei and X. Huang, Lateral Stability Analysis of Hypersonic Vehicle under "
+                      "Pressure Fluctuation by Solving Mathieu Differential Equation (Peking University)",
+    })
+    out.attrs = attrs
+    with atomic_output(path) as tmp:
+        out.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
+    return Path(path)
+
+
+def read_netcdf(path) -> xr.Dataset:
+    """Read a file written by :func:`write_netcdf`, units spelled as in the database again."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"NetCDF file {str(path)!r} does not exist")
+    ds = xr.load_dataset(path, engine="netcdf4")
+    for name in list(ds.data_vars) + list(ds.coords):
+        units = ds[name].attrs.get("units")
+        if units is not None:
+            ds[name].attrs["units"] = _FROM_CF_UNITS.get(str(units), str(units))
+    return ds
+
+
+# --------------------------------------------------------------------------------------------
+# MATLAB
+
+_MAT_README = """hsv_jsbsim aero database tables for MATLAB / Simulink (written by hsv_jsbsim {version}).
+Vehicle {vehicle}. Each table T (e.g. CX) is an N-D array with size(T) = [numel(bp1) numel(bp2) ...],
+T(i,j,k,...) being the value at (bp1(i), bp2(j), bp3(k), ...): dimension n of the array runs along
+breakpoint vector n, which is the order of Simulink's n-D Lookup Table block (Breakpoints 1 = rows
+= the first name in breakpoints.<T>). breakpoints.<T> lists the breakpoint vectors of table T in
+order, comma separated; these vectors are variables of this file (mach, alpha_deg, beta_deg, and
+<channel>_deg for the control deflections), strictly increasing column vectors. units.<name> and
+long_names.<name> describe every variable; attrs holds the database attributes (reference area
+s_ref_m2, span b_ref_m, chord c_ref_m, CG cg_m in body axes x forward, y right, z down).
+Interpolate linearly and clip at the ends (Simulink: Interpolation 'Linear point-slope',
+Extrapolation 'Clip') to reproduce the database's multilinear tables.{held}"""
+
+
+def write_mat(ds: xr.Dataset, path) -> Path:
+    """Write the tables as a MATLAB v5 ``.mat`` file (scipy.io.savemat), Simulink n-D order.
+
+    Variables: breakpoint vectors (``mach``, ``alpha_deg``, ``beta_deg``, ``<channel>_deg``,
+    columns), one N-D array per table in the database's dim order, and structs ``breakpoints``
+    (per table, its breakpoint variables in order), ``units``, ``long_names``, ``attrs``, plus a
+    ``README`` text explaining the order. Single-valued grid dims are held fixed (README says so).
+    """
+    from scipy.io import savemat
+
+    variables = table_variables(ds)
+    ds, held = squeeze_singletons(ds, variables)
+    check_tables(ds, variables, "MATLAB export")
+    dims = table_dims(ds, variables)
+    columns = {d: _column_name(ds, d) for d in dims}
+    clash = [v for v in variables if v in columns.values()]
+    if clash:
+        raise InputError(f"MATLAB export: table name(s) {clash} clash with breakpoint vector names")
+    mdict = {columns[d]: np.asarray(ds[d].values, dtype=float) for d in dims}
+    for v in variables:
+        mdict[v] = np.asarray(ds[v].values, dtype=float)
+    mdict["breakpoints"] = {v: ",".join(columns[d] for d in ds[v].dims) for v in variables}
+    mdict["units"] = {**{columns[d]: _units(ds, d) for d in dims}, **{v: _units(ds, v) for v in variables}}
+    mdict["long_names"] = {**{columns[d]: _long_name(ds, d) for d in dims}, **{v: _long_name(ds, v) for v in variables}}
+    attrs = {}
+    for k, v in _json_attrs(ds.attrs).items():
+        if k.isidentifier() and v is not None and not isinstance(v, dict):
+            attrs[k] = np.asarray(v, dtype=float) if isinstance(v, list) and v and not isinstance(v[0], str) else v
+    mdict["attrs"] = attrs
+    held_text = ""
+    if held:
+        held_text = " Held fixed (single-valued on the grid, not a table dimension): " + ", ".join(
+            f"{d} = {v!r} {u if u != '1' else ''}".rstrip() for d, (v, u) in held.items()) + "."
+        mdict["held"] = {d: v for d, (v, _) in held.items()}
+    mdict["README"] = _MAT_README.format(version=__version__, vehicle=ds.attrs.get("vehicle", "?"), held=held_text)
+    with atomic_output(path) as tmp:
+        with open(tmp, "wb") as f:
+            savemat(f, mdict, oned_as="column", long_field_names=True, do_compression=True)
+    return Path(path)
+
+
+def read_mat(path) -> xr.Dataset:
+    """Read a file written by :func:`write_mat` back into an :class:`xarray.Dataset`."""
+    from scipy.io import loadmat
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"MATLAB file {str(path)!r} does not exist")
+    m = loadmat(path, simplify_cells=True)
+    if "breakpoints" not in m or "README" not in m:
+        raise InputError(f"{str(path)!r} is not an hsv_jsbsim MATLAB export (no 'breakpoints' / 'README')")
+    units, long_names = m.get("units", {}), m.get("long_names", {})
+    dim_of = {}
+    for bps in m["breakpoints"].values():
+        for col in str(bps).split(","):
+            dim_of[col] = col[:-4] if col.endswith("_deg") else col
+    out = xr.Dataset(attrs={k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in m.get("attrs", {}).items()})
+    for col, dim in dim_of.items():
+        out.coords[dim] = (dim, np.atleast_1d(np.asarray(m[col], dtype=float)).ravel(),
+                           {"units": units.get(col, "1"), "long_name": long_names.get(col, dim)})
+    for v, bps in m["breakpoints"].items():
+        dims = [dim_of[c] for c in str(bps).split(",")]
+        shape = tuple(out.sizes[d] for d in dims)
+        arr = np.asarray(m[v], dtype=float)
+        if arr.size != int(np.prod(shape)):
+            raise InputError(f"MATLAB table {v!r} has {arr.size} values, its breakpoints give {shape}")
+        out[v] = (dims, arr.reshape(shape), {"units": units.get(v, "1"), "long_name": long_names.get(v, v)})
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# JSBSim
+
+
+def _jsbsim_lookup(lookups, breakpoints, data, indent: int) -> str:
+    """A JSBSim table over any number of axes, built on :func:`hsv_jsbsim.io.jsbsim_xml.table`.
+
+    Up to ``len(jsbsim_xml.LOOKUP_NAMES)`` axes: one native table. More: an exact multilinear
+    split, ``<interpolate1d>`` over the first axis between the (N-1)-axis tables at each of its
+    breakpoints (interpolate1d is linear and holds its end values, as tables do).
+    """
+    from hsv_jsbsim.io import jsbsim_xml
+
+    if len(lookups) <= len(jsbsim_xml.LOOKUP_NAMES):
+        return jsbsim_xml.table(lookups, breakpoints, data, indent)
+    pad = " " * indent
+    lines = [f"{pad}<interpolate1d>", jsbsim_xml.elem("property", lookups[0], indent + 2)]
+    for k, bp in enumerate(np.asarray(breakpoints[0], dtype=float)):
+        lines.append(jsbsim_xml.elem("value", float(bp), indent + 2))
+        lines.append(_jsbsim_lookup(lookups[1:], breakpoints[1:], data[k], indent + 2))
+    lines.append(f"{pad}</interpolate1d>")
+    return "\n".join(lines)
+
+
+def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None,
+                        prefix: str = "aero/coefficient/") -> str:
+    """The JSBSim ``<aerodynamics>`` section of the database, for pasting into an aircraft.
+
+    Functions (values are coefficients, properties under ``prefix``): one table per static
+    coefficient present (CX CY CZ Cl Cm Cn, and CL CD for output), one per damping derivative
+    present, and ``<C>_total`` = static + damping terms (``CX_q q c/2V``; ``Cl_p p b/2V +
+    Cl_r r b/2V`` ...; JSBSim's ``aero/ci2vel``, ``aero/bi2vel`` and ``velocities/[pqr]-aero-rad_sec``).
+    Axes X, Y, Z (body, forward/right/down: the database's signs) and ROLL, PITCH, YAW multiply
+    the totals by ``aero/qbar-psf``, ``metrics/Sw-sqft`` and ``metrics/bw-ft`` or ``metrics/cbarw-ft``.
+    The host aircraft must put its AERORP at the database's moment reference point, the CG, and
+    use the database's S_ref, b_ref, c_ref (quoted in the section's comment). Stability
+    derivatives are not written (the coefficient tables carry them). Table inputs come from
+    ``properties`` (dim -> JSBSim property, default :data:`JSBSIM_PROPERTIES`); single-valued
+    grid dims are held fixed.
+    """
+    from hsv_jsbsim.io import jsbsim_xml
+
+    props = {**JSBSIM_PROPERTIES, **(properties or {})}
+    statics = [v for v in COEFFICIENTS if v in ds.data_vars]
+    damping = [v for v in DAMPING if v in ds.data_vars]
+    if not any(v in ds.data_vars for v in BODY_COEFFICIENTS):
+        raise InputError("JSBSim export needs the body-axis coefficients CX CY CZ Cl Cm Cn; the database has none")
+    ds, held = squeeze_singletons(ds, statics + damping)
+    check_tables(ds, statics + damping, "JSBSim export")
+    missing = [d for d in table_dims(ds, statics + damping) if d not in props]
+    if missing:
+        raise InputError(f"JSBSim export: no JSBSim property for the table input(s) {missing}; pass properties=")
+    a = ds.attrs
+    lines = [
+        "<!-- Aerodynamics exported by hsv_jsbsim "
+        f"{__version__} from the facet-flow database of {a.get('vehicle', '?')} "
+        f"(altitude {a.get('altitude_m', '?')} m).",
+        f"     Reference: S_ref = {a.get('s_ref_m2', '?')} m2, b_ref = {a.get('b_ref_m', '?')} m, "
+        f"c_ref = {a.get('c_ref_m', '?')} m; moments about the CG {a.get('cg_m', '?')} m (body axes x fwd,",
+        "     y right, z down): put the host aircraft's AERORP at that CG. Table inputs: "
+        + ", ".join(f"{d} <- {props[d]}" for d in table_dims(ds, statics + damping)) + ".",
+    ]
+    if held:
+        lines.append("     Held fixed (single grid value): "
+                     + ", ".join(f"{d} = {v!r} {u if u != '1' else ''}".rstrip() for d, (v, u) in held.items()) + ".")
+    lines.append("     Tables interpolate multilinearly and hold their edge values. -->")
+    lines.append("<aerodynamics>")
+    for v in statics + damping:
+        dims = list(ds[v].dims)
+        lines.append(f'  <function name="{prefix}{v}">')
+        lines.append(jsbsim_xml.elem("description", f"{v}: {_long_name(ds, v)} [{_units(ds, v)}]", 4))
+        lines.append(_jsbsim_lookup([props[d] for d in dims], [ds[d].values for d in dims], ds[v].values, 4))
+        lines.append("  </function>")
+    rate = {"p": ("velocities/p-aero-rad_sec", "aero/bi2vel"), "q": ("velocities/q-aero-rad_sec", "aero/ci2vel"),
+            "r": ("velocities/r-aero-rad_sec", "aero/bi2vel")}
+    axes = {"CX": ("X", "metrics/Sw-sqft"), "CY": ("Y", None), "CZ": ("Z", None),
+            "Cl": ("ROLL", "metrics/bw-ft"), "Cm": ("PITCH", "metrics/cbarw-ft"), "Cn": ("YAW", "metrics/bw-ft")}
+    for c in BODY_COEFFICIENTS:
+        if c not in statics:
+            continue
+        terms = [d for d in damping if d.split("_")[0] == c]
+        lines.append(f'  <function name="{prefix}{c}_total">')
+        lines.append(jsbsim_xml.elem("description", f"{c} plus its damping terms ({', '.join(terms) or 'none'})", 4))
+        lines.append("    <sum>")
+        lines.append(jsbsim_xml.elem("property", f"{prefix}{c}", 6))
+        for d in terms:
+            rate_prop, length_prop = rate[d.split("_")[1]]
+            lines.append("      <product>")
+            for p in (f"{prefix}{d}", rate_prop, length_prop):
+                lines.append(jsbsim_xml.elem("property", p, 8))
+            lines.append("      </product>")
+        lines.append("    </sum>")
+        lines.append("  </function>")
+    for c in BODY_COEFFICIENTS:
+        if c not in statics:
+            continue
+        axis, length = axes[c]
+        kind = "force" if axis in ("X", "Y", "Z") else "moment"
+        lines.append(f'  <axis name="{axis}">')
+        lines.append(f'    <function name="aero/{kind}/{axis}_hsv">')
+        lines.append(jsbsim_xml.elem("description", f"{axis} {kind} from {c}_total", 6))
+        lines.append("      <product>")
+        factors = ["aero/qbar-psf", "metrics/Sw-sqft"] + ([length] if kind == "moment" else [])
+        for p in factors + [f"{prefix}{c}_total"]:
+            lines.append(jsbsim_xml.elem("property", p, 8))
+        lines.append("      </product>")
+        lines.append("    </function>")
+        lines.append("  </axis>")
+    lines.append("</aerodynamics>")
+    return "\n".join(lines) + "\n"
+
+
+def write_jsbsim(ds: xr.Dataset, path, properties: dict | None = None) -> Path:
+    """Write :func:`jsbsim_aerodynamics` to ``path``."""
+    text = jsbsim_aerodynamics(ds, properties)
+    with atomic_output(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+# --------------------------------------------------------------------------------------------
+# grids and the front door
+
+
+@dataclass(frozen=True)
+class ExportGrid:
+    """A grid for the exported tables (read from TOML by :func:`load_grid`).
+
+    ``mach`` [-], ``alpha_deg``, ``beta_deg`` [deg], ``deflections_deg`` channel -> values [deg],
+    ``altitude_m`` [m] (the facet flow's coefficients barely depend on it; p_rms scales).
+    """
+
+    mach: tuple[float, ...]
+    alpha_deg: tuple[float, ...]
+    beta_deg: tuple[float, ...]
+    deflections_deg: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    altitude_m: float = 20000.0
+    description: str = ""
+    source: str = ""
+
+    def build(self, vehicle) -> xr.Dataset:
+        """The aero database of ``vehicle`` on this grid (:func:`hsv_jsbsim.aero.database.build`)."""
+        from hsv_jsbsim.aero import database as aerodb
+
+        return aerodb.build(vehicle, mach=list(self.mach), alpha_deg=list(self.alpha_deg),
+                            beta_deg=list(self.beta_deg), altitude_m=self.altitude_m,
+                            **{k: list(v) for k, v in self.deflections_deg.items()})
+
+
+_GRID_KEYS = {"description", "altitude_m", "mach", "alpha_deg", "beta_deg", "deflections_deg"}
+
+
+def _grid_axis(values, name: str, where: str) -> tuple[float, ...]:
+    if not isinstance(values, list) or not values or not all(
+            isinstance(x, int | float) and not isinstance(x, bool) for x in values):
+        raise InputError(f"{where}: {name} must be a non-empty list of numbers, got {values!r}")
+    arr = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{where}: {name} must be finite, got {values!r}")
+    if not np.all(np.diff(arr) > 0):
+        raise InputError(f"{where}: {name} must be strictly increasing, got {values!r}")
+    return tuple(float(x) for x in arr)
+
+
+def load_grid(path=None) -> ExportGrid:
+    """Read an export grid TOML file (default :data:`DEFAULT_GRID`); strict, see that file.
+
+    Keys: ``mach``, ``alpha_deg``, ``beta_deg`` (lists), optional ``altitude_m``, ``description``
+    and a table ``[deflections_deg]`` of channel lists (``elevator``, ``aileron``, ``rudder``).
+    Raises :class:`InputError` for unknown keys, a Mach number at or below 1 (the facet-flow
+    theory is supersonic only), |alpha| or |beta| >= 90 deg, unsorted or non-finite values.
+    """
+    path = Path(path) if path is not None else data_path("grids", DEFAULT_GRID.name)
+    if not path.is_file():
+        shipped = data_path("grids", f"{path}.toml")
+        if path.suffix == "" and shipped.is_file():
+            path = shipped
+        else:
+            raise InputError(f"grid file {str(path)!r} does not exist")
+    where = f"grid {str(path)!r}"
+    data = read_toml(path, where)
+    unknown = sorted(set(data) - _GRID_KEYS)
+    if unknown:
+        raise InputError(f"{where}: unknown key(s) {unknown}; allowed {sorted(_GRID_KEYS)}")
+    for key in ("mach", "alpha_deg", "beta_deg"):
+        if key not in data:
+            raise InputError(f"{where}: missing key {key!r}")
+    mach = _grid_axis(data["mach"], "mach", where)
+    if mach[0] <= 1.0:
+        raise InputError(
+            f"{where}: mach = {mach[0]!r} is outside the supersonic range (Mach > 1): "
+            "the facet-flow (oblique-shock / Prandtl-Meyer) theory is supersonic only"
+        )
+    angles = {}
+    for key in ("alpha_deg", "beta_deg"):
+        angles[key] = _grid_axis(data[key], key, where)
+        worst = max(abs(angles[key][0]), abs(angles[key][-1]))
+        if worst >= 90.0:
+            raise InputError(f"{where}: {key} value {worst!r} is outside |angle| < 90 deg")
+    deflections = data.get("deflections_deg", {})
+    if not isinstance(deflections, dict):
+        raise InputError(f"{where}: deflections_deg must be a table of channel = [values]")
+    bad = sorted(set(deflections) - set(CHANNELS))
+    if bad:
+        raise InputError(f"{where}: unknown deflection channel(s) {bad}; channels are {list(CHANNELS)}")
+    defl = {ch: _grid_axis(deflections[ch], f"deflections_deg.{ch}", where) for ch in CHANNELS if ch in deflections}
+    altitude = data.get("altitude_m", 20000.0)
+    if not isinstance(altitude, int | float) or isinstance(altitude, bool) or not math.isfinite(altitude):
+        raise InputError(f"{where}: altitude_m must be a finite number, got {altitude!r}")
+    return ExportGrid(mach, angles["alpha_deg"], angles["beta_deg"], defl, float(altitude),
+                      str(data.get("description", "")), str(path))
+
+
+def _check_format(fmt: str) -> str:
+    key = str(fmt).strip().lower()
+    if key not in FORMATS:
+        raise InputError(f"unknown export format {fmt!r}; choose one of {', '.join(FORMATS)}")
+    return key
+
+
+def export(ds: xr.Dataset, fmt: str, path, *, vehicle=None, **options) -> Path:
+    """Write the aero database ``ds`` in format ``fmt`` (one of :data:`FORMATS`) to ``path``.
+
+    ``vehicle`` is used by the DAVE-ML writer (facet-flow values at its check points);
+    ``options`` go to the format's writer.
+    """
+    fmt = _check_format(fmt)
+    check_output_path(path)
+    if fmt == "csv":
+        return write_csv(ds, path, **options)
+    if fmt == "daveml":
+        return write_daveml(ds, path, vehicle=vehicle, **options)
+    if fmt == "netcdf":
+        return write_netcdf(ds, path, **options)
+    if fmt == "mat":
+        return write_mat(ds, path, **options)
+    return write_jsbsim(ds, path, **options)
+
+
+def export_vehicle(vehicle=None, fmt: str = "netcdf", path=None, grid=None) -> tuple[Path, xr.Dataset]:
+    """Build the database of ``vehicle`` on ``grid`` and export it: what ``hsv export`` does.
+
+    ``vehicle``: a :class:`~hsv_jsbsim.vehicle.geometry.Vehicle`, a shipped name or a file (default the
+    default vehicle); ``grid``: an :class:`ExportGrid` or a TOML path (default
+    :data:`DEFAULT_GRID`). The format, the output folder and the grid are checked before the
+    (longer) build. Returns the written path and the database.
+    """
+    from hsv_jsbsim.vehicle import geometry
+
+    fmt = _check_format(fmt)
+    if path is None:
+        raise InputError("an output path is required")
+    check_output_path(path)
+    grid = grid if isinstance(grid, ExportGrid) else load_grid(grid)
+    vehicle = geometry.default_vehicle() if vehicle is None else geometry.load_vehicle(vehicle)
+    ds = grid.build(vehicle)
+    return export(ds, fmt, path, vehicle=vehicle), ds

@@ -1,0 +1,86 @@
+"""Where the shipped data live, and how their TOML files are read.
+
+The vehicles (``data/vehicles``), export grids (``data/grids``) and the paper's reference
+numbers (``data/reference``) sit in the ``data/`` folder of the source tree, beside the
+package, not inside it: the package is meant to be installed editable from a clone
+(``python -m pip install -e .``).  :data:`DATA_DIR` is the one place that location is
+computed; every module finds its files through :func:`data_path`, which raises a clear
+``FileNotFoundError`` (one line at the ``hsv`` command) when the folder is not there, for
+example after a non-editable install.
+
+:func:`read_toml` is the one TOML reader of the vehicle and grid files: a syntax error becomes
+an :class:`~hsv_jsbsim.errors.InputError` naming the file.  :func:`check_output_path` and
+:func:`atomic_output` are the one way the package writes an output file: the folder is checked
+first (an InputError naming it), and the file appears only when complete (a temporary name in
+the target folder, renamed into place).
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+import uuid
+from contextlib import contextmanager
+from pathlib import Path
+
+from hsv_jsbsim.errors import InputError
+
+__all__ = ["DATA_DIR", "data_path", "read_toml", "check_output_path", "atomic_output"]
+
+#: The ``data/`` folder of the source tree (``<clone>/data``).
+DATA_DIR = Path(__file__).resolve().parents[2] / "data"
+
+
+def data_path(*parts: str) -> Path:
+    """``DATA_DIR / parts...``; ``FileNotFoundError`` with the fix if ``DATA_DIR`` is missing.
+
+    Only the data folder itself is checked; whether the file exists is the caller's business
+    (a caller may be looking for an optional file, or listing a folder).
+    """
+    if not DATA_DIR.is_dir():
+        raise FileNotFoundError(
+            f"the data folder {str(DATA_DIR)!r} is missing: hsv_jsbsim reads its vehicles, export grids "
+            "and reference tables from the data/ folder of a clone of its repository; install it from "
+            "the clone with `python -m pip install -e .`"
+        )
+    return DATA_DIR.joinpath(*parts)
+
+
+def read_toml(path, where: str | None = None) -> dict:
+    """Parse the TOML file ``path``; InputError ``"<where>: not valid TOML: ..."`` on a syntax
+    error (``where`` defaults to the path)."""
+    path = Path(path)
+    where = str(path) if where is None else where
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{where}: not valid TOML: {exc}") from None
+
+
+def check_output_path(path) -> Path:
+    """``Path(path)``; InputError if its folder does not exist or it names a folder."""
+    path = Path(path)
+    parent = path.parent
+    if not parent.is_dir():
+        raise InputError(f"output folder {str(parent)!r} does not exist (for {str(path)!r})")
+    if path.is_dir():
+        raise InputError(f"output path {str(path)!r} is a folder, expected a file name")
+    return path
+
+
+@contextmanager
+def atomic_output(path):
+    """Yield a temporary path beside ``path`` (checked by :func:`check_output_path`); rename it
+    onto ``path`` only if the block succeeds, delete it otherwise."""
+    path = check_output_path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.part")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise

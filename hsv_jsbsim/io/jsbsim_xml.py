@@ -1,0 +1,120 @@
+"""Small, deterministic XML text builders for the JSBSim aircraft writer.
+
+JSBSim reads plain XML; these helpers write it as text (not through an XML library) so the
+output is byte-for-byte reproducible: fixed indentation, attributes in the order given, and
+floats written with :func:`fmt` (Python's shortest repr that round-trips exactly, so JSBSim's
+``strtod`` reads back the very same double).
+
+N-dimensional tables follow JSBSim 1.3.3's layout (measured on this machine, see
+``docs/jsbsim_aircraft.md``): for a table over ``(row, column, table, axis4)`` the outermost
+``<tableData breakPoint=...>`` level runs over the *last* axis (``axis4``), the next level over
+``table``, and each innermost 2-D block holds a header line of column breakpoints followed by
+one line per row breakpoint: ``row_value v(col_0) v(col_1) ...``.  JSBSim interpolates
+multilinearly and clamps at the edges.
+"""
+
+from __future__ import annotations
+
+from xml.sax.saxutils import escape, quoteattr
+
+import numpy as np
+
+#: JSBSim's ``lookup`` attribute for each table axis, in the order of the data array's axes.
+LOOKUP_NAMES = ("row", "column", "table", "axis4", "axis5")
+
+
+def fmt(value) -> str:
+    """Shortest exact decimal text of a float (``repr``), with ``-0.0`` written as ``0.0``."""
+    v = float(value)
+    if not np.isfinite(v):
+        raise ValueError(f"cannot write a non-finite number {v!r} into JSBSim XML")
+    return repr(v + 0.0)
+
+
+def fmt_array(values) -> list[str]:
+    """:func:`fmt` over an array (flattened, C order)."""
+    arr = np.asarray(values, dtype=float).ravel() + 0.0
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("cannot write non-finite numbers into JSBSim XML")
+    return [repr(v) for v in arr.tolist()]
+
+
+def attrs(**kwargs) -> str:
+    """`` key="value"`` text for attributes (order as given, None skipped)."""
+    return "".join(f" {k}={quoteattr(str(v))}" for k, v in kwargs.items() if v is not None)
+
+
+def elem(tag: str, text, indent: int = 0, **attributes) -> str:
+    """One line ``<tag attrs>text</tag>`` (numbers formatted with :func:`fmt`)."""
+    if isinstance(text, (float, int, np.floating, np.integer)) and not isinstance(text, bool):
+        text = fmt(text)
+    return f"{' ' * indent}<{tag}{attrs(**attributes)}>{escape(str(text))}</{tag}>"
+
+
+def location(name: str | None, xyz, unit: str, indent: int) -> str:
+    """A JSBSim ``<location>`` element with x, y, z children (structural frame)."""
+    pad = " " * indent
+    x, y, z = (fmt(c) for c in np.asarray(xyz, dtype=float))
+    return (
+        f"{pad}<location{attrs(name=name, unit=unit)}>"
+        f"<x>{x}</x><y>{y}</y><z>{z}</z></location>"
+    )
+
+
+def table(lookups, breakpoints, data, indent: int) -> str:
+    """A JSBSim ``<table>`` over 1 to 5 axes.
+
+    Parameters
+    ----------
+    lookups : sequence of str
+        The property of each axis, in the order of ``data``'s axes (row first).
+    breakpoints : sequence of 1-D arrays
+        Strictly increasing breakpoints of each axis (at least 2 each for axes 1 and 2).
+    data : ndarray
+        Values with shape ``tuple(len(b) for b in breakpoints)``.
+    """
+    data = np.asarray(data, dtype=float)
+    ndim = data.ndim
+    if ndim != len(lookups) or ndim != len(breakpoints) or not 1 <= ndim <= len(LOOKUP_NAMES):
+        raise ValueError("table: lookups, breakpoints and data dimensions disagree")
+    if data.shape != tuple(len(b) for b in breakpoints):
+        raise ValueError(f"table: data shape {data.shape} does not match the breakpoints")
+    pad = " " * indent
+    lines = [f"{pad}<table>"]
+    for i, prop in enumerate(lookups):
+        lookup = LOOKUP_NAMES[i] if ndim > 1 else None
+        lines.append(elem("independentVar", prop, indent + 2, lookup=lookup))
+    if ndim == 1:
+        lines.append(f"{pad}  <tableData>")
+        for b, v in zip(fmt_array(breakpoints[0]), fmt_array(data)):
+            lines.append(f"{pad}    {b} {v}")
+        lines.append(f"{pad}  </tableData>")
+    else:
+        _table_levels(lines, breakpoints, data, indent + 2, breakpoint=None)
+    lines.append(f"{pad}</table>")
+    return "\n".join(lines)
+
+
+def _table_levels(lines, breakpoints, data, indent, breakpoint):
+    pad = " " * indent
+    open_tag = f"{pad}<tableData{attrs(breakPoint=breakpoint)}>"
+    if data.ndim == 2:
+        lines.append(open_tag)
+        lines.append(f"{pad}  " + " ".join(fmt_array(breakpoints[1])))
+        rows = fmt_array(breakpoints[0])
+        values = np.asarray(fmt_array(data), dtype=object).reshape(data.shape)
+        for r, row in zip(rows, values):
+            lines.append(f"{pad}  {r} " + " ".join(row))
+        lines.append(f"{pad}</tableData>")
+        return
+    # The outermost level runs over the last axis.
+    last = breakpoints[-1]
+    if breakpoint is not None:
+        lines.append(open_tag)
+        inner_indent = indent + 2
+    else:
+        inner_indent = indent
+    for k, bp in enumerate(fmt_array(last)):
+        _table_levels(lines, breakpoints[:-1], data[..., k], inner_indent, breakpoint=bp)
+    if breakpoint is not None:
+        lines.append(f"{pad}</tableData>")

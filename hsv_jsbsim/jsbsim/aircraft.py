@@ -1,0 +1,1262 @@
+"""Write a complete JSBSim aircraft from a vehicle and its aerodynamic database.
+
+:func:`write_aircraft` turns a :class:`hsv_jsbsim.vehicle.geometry.Vehicle` and the component
+database of :func:`hsv_jsbsim.aero.database.build_components` into
+``root_dir/aircraft/<name>/<name>.xml`` (plus initialisation files), which JSBSim 1.3.3 loads
+with ``jsbsim.FGFDMExec(root_dir).load_model(name)``.  The aircraft has:
+
+* ``metrics``: S_ref, b_ref, c_ref of the vehicle; the aerodynamic reference point is the CG
+  (the database's moments are about the CG).
+* ``mass_balance`` with ``negated_crossproduct_inertia="false"``, so ``<ixz>`` is the textbook
+  product +int x z dm (= ``-MassProperties.inertia[0, 2]``), the CG in JSBSim's structural frame
+  (x aft, y right, z up: ``(-x_b, y_b, -z_b)`` of the body-axes CG).  Only this module converts
+  between the frames.
+* empty ``propulsion`` (a glider) and three STRUCTURE contact points at the body's nose and its
+  two aft corners, valid for JSBSim but never touching in flight.
+* a flight-control system (``<flight_control>``) with the three channels elevator, aileron and
+  rudder (command ``fcs/<channel>-cmd-deg`` [deg], written by users and scripts), the lateral
+  stability augmentation added to the commands, channel limits, then the mixing of every channel
+  into every control surface (``ControlSurface.channels``: surface deflection = sum of gain x
+  channel deflection) clipped to the surface's ``deflection_limits_deg`` (``fcs/<surface>-pos-deg``).
+* the lateral SAS (gains from ``vehicle.sas``, keys :data:`hsv_jsbsim.vehicle.geometry.SAS_KEYS`), each
+  loop switchable and its gains writable at run time:
+
+  - roll-attitude hold on the aileron channel:
+    ``aileron_sas_deg = roll_hold_on * sched * (kphi * (phi_cmd_deg - phi_deg) - kp * p_deg_s)``;
+  - yaw damper on the rudder channel: ``rudder_sas_deg = yaw_damper_on * sched * kr * r_deg_s``
+    (the sign convention of the vehicle file: the gain's sign makes the loop damping);
+  - and, not from the vehicle file and off by default, a pitch SAS (angle-of-attack hold) on the
+    elevator channel, :data:`PITCH_SAS_PROPS` (the default vehicle is statically unstable in
+    pitch; the example scripts need it in plain JSBSim).
+
+  and, on the rudder channel, sideslip feedback ``- on * sched * kbeta * beta_deg`` and the
+  aileron-rudder interconnect ``on * k_ari * aileron_deg`` (yaw-free roll control); the feedback
+  gains are scheduled with ``sched = min(qbar_ref / qbar, max_factor)``
+  (:data:`SAS_SCHEDULE_FACTOR_PROP`; 1 without a schedule).  The default vehicle's gains make it
+  laterally stable from 20 to 50 km (see ``docs/jsbsim_aircraft.md``).
+
+* aerodynamics in JSBSim body axes X (forward), Y (right), Z (down) and ROLL, PITCH, YAW:
+  each static coefficient C (CX CY CZ Cl Cm Cn) is the closed body's table over (Mach, alpha,
+  beta) plus, for each control surface, its own table over (Mach, alpha, beta, own deflection)
+  (exact, because facet forces are additive); the force is ``qbar S C``, the moments
+  ``qbar S b Cl``, ``qbar S c Cm``, ``qbar S b Cn``.  The damping-derivative terms are
+  ``qbar S b (Cl_p p + Cl_r r) b/2V`` etc. (Etkin & Reid, *Dynamics of Flight*, 3rd ed., ch. 5),
+  with the derivatives tabulated over (Mach, alpha, beta).  All tables are JSBSim's native
+  N-dimensional tables (multilinear, clamped at the edges).
+* ``external_reactions``: body-frame moments (roll, pitch, yaw) and forces (x, y, z) acting at
+  the CG whose magnitudes, in SI, are the properties :data:`INJECTED_ROLL_MOMENT_PROP` etc.,
+  written by the simulation each step (the p_rms fluctuation moments; the drag cancellation of
+  the paper's assumptions through :data:`DRAG_CANCEL_FORCE_PROP`).
+* multiplier switches for the paper's simplifications (Wei & Huang's assumptions (1)-(4)):
+  :data:`SWITCH_DAMPING_PROP` multiplies every damping-derivative term and
+  :data:`SWITCH_SIDE_FORCE_PROP` every side-force term (both 1 by default); ``ixz_zero=True``
+  writes the variant with Ixz = 0 (by default named ``<name>_paper``).
+
+Units: the XML states lengths in metres and mass in kilograms (JSBSim converts those exactly to
+1e-9), but the reference area in ft^2 and the inertia in slug ft^2 converted here with the exact
+factors, because JSBSim 1.3.3's own M2->FT2 factor is 3e-9 off and its KG*M2->SLUG*FT2 factor
+(0.7374957594) is 9e-5 below the exact 0.7375621493 (measured on this machine).
+
+The generated text is deterministic (no time stamps, floats as Python's shortest exact repr), so
+the repository's ``aircraft/htv2_like/`` can be kept equal to a fresh :func:`write_aircraft` run.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from hsv_jsbsim import __version__
+from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table
+
+__all__ = [
+    "AXES",
+    "CHANNELS",
+    "CHANNEL_CMD_PROPS",
+    "CHANNEL_POS_PROPS",
+    "CHANNEL_SAS_PROPS",
+    "COEFFICIENT_PROPS",
+    "DAMPING_DERIVATIVES",
+    "DEFAULT_GRID",
+    "DRAG_CANCEL_FORCE_PROP",
+    "FT_M",
+    "GLIDE_ALPHA_DEG",
+    "GLIDE_LOW_ALPHA_DEG",
+    "GLIDE_SWITCH_ALTITUDE_M",
+    "INIT_CONDITIONS",
+    "INJECTED_FORCE_PROPS",
+    "INJECTED_FORCE_X_PROP",
+    "INJECTED_FORCE_Y_PROP",
+    "INJECTED_FORCE_Z_PROP",
+    "INJECTED_MOMENT_PROPS",
+    "INJECTED_PITCH_MOMENT_PROP",
+    "INJECTED_ROLL_MOMENT_PROP",
+    "INJECTED_YAW_MOMENT_PROP",
+    "LBF_N",
+    "PITCH_SAS_OMEGA_RAD_S",
+    "PITCH_SAS_PROPS",
+    "PITCH_SAS_REFERENCE",
+    "PITCH_SAS_ZETA",
+    "SAS_DEFAULTS",
+    "SAS_PROPS",
+    "SAS_BETA_PROP",
+    "SAS_ROLL_HOLD_ON_PROP",
+    "SAS_SCHEDULE_FACTOR_PROP",
+    "SAS_YAW_DAMPER_GAIN_PROP",
+    "SAS_YAW_DAMPER_ON_PROP",
+    "SCRIPT_BETA_LIMIT_DEG",
+    "SCRIPT_INTEGRATORS",
+    "SLUG_FT2_KG_M2",
+    "SLUG_KG",
+    "SWITCH_DAMPING_PROP",
+    "SWITCH_SIDE_FORCE_PROP",
+    "StaticAero",
+    "aircraft_files",
+    "aircraft_xml",
+    "build_aircraft_files",
+    "build_default_components",
+    "check_components",
+    "load_aircraft",
+    "paper_name",
+    "pitch_sas_gains",
+    "pitch_trim_elevator",
+    "script_texts",
+    "static_coefficients",
+    "surface_position_prop",
+    "vertical_trim",
+    "write_aircraft",
+    "write_files",
+    "write_scripts",
+]
+
+# ---------------------------------------------------------------------------------------------
+# unit conversions (exact definitions: international foot and pound, standard gravity)
+# ---------------------------------------------------------------------------------------------
+
+#: One foot in metres (exact).
+FT_M = 0.3048
+#: One pound-force in newtons (0.45359237 kg x 9.80665 m/s^2, exact).
+LBF_N = 0.45359237 * 9.80665
+#: One slug in kilograms (lbf s^2 / ft).
+SLUG_KG = LBF_N / FT_M
+#: One slug ft^2 in kg m^2.
+SLUG_FT2_KG_M2 = SLUG_KG * FT_M**2
+_N_TO_LBF = 1.0 / LBF_N
+_NM_TO_LBFFT = 1.0 / (LBF_N * FT_M)
+_RAD_TO_DEG = 180.0 / math.pi
+
+# ---------------------------------------------------------------------------------------------
+# property names (the interface to simulation.py, lateral.py and the scripts)
+# ---------------------------------------------------------------------------------------------
+
+#: Injected body-frame roll moment [N m] (positive right wing down), written each step.
+INJECTED_ROLL_MOMENT_PROP = "hsv/injection/roll-moment-Nm"
+#: Injected body-frame pitch moment [N m] (positive nose up).
+INJECTED_PITCH_MOMENT_PROP = "hsv/injection/pitch-moment-Nm"
+#: Injected body-frame yaw moment [N m] (positive nose right).
+INJECTED_YAW_MOMENT_PROP = "hsv/injection/yaw-moment-Nm"
+#: Injected body-frame forces at the CG [N]: x forward, y right, z down.
+INJECTED_FORCE_X_PROP = "hsv/injection/force-x-N"
+INJECTED_FORCE_Y_PROP = "hsv/injection/force-y-N"
+INJECTED_FORCE_Z_PROP = "hsv/injection/force-z-N"
+#: The drag cancellation of the paper's assumptions: a forward body-x force [N] at the CG
+#: (set it to the aerodynamic drag, ``-forces/fbx-aero-lbs`` converted to N).
+DRAG_CANCEL_FORCE_PROP = INJECTED_FORCE_X_PROP
+#: Moment properties by body axis name.
+INJECTED_MOMENT_PROPS = {
+    "roll": INJECTED_ROLL_MOMENT_PROP,
+    "pitch": INJECTED_PITCH_MOMENT_PROP,
+    "yaw": INJECTED_YAW_MOMENT_PROP,
+}
+#: Force properties by body axis.
+INJECTED_FORCE_PROPS = {"x": INJECTED_FORCE_X_PROP, "y": INJECTED_FORCE_Y_PROP, "z": INJECTED_FORCE_Z_PROP}
+
+#: Multiplier of every damping-derivative term (1 = on, 0 = the paper's "terms divided by V dropped").
+SWITCH_DAMPING_PROP = "hsv/switch/damping"
+#: Multiplier of every side-force (body Y) term, static and damping.
+SWITCH_SIDE_FORCE_PROP = "hsv/switch/side-force"
+
+#: SAS properties (writable at run time): on/off switches (0/1), the roll command and the gains.
+SAS_PROPS = {
+    "roll_hold_enabled": "hsv/sas/roll-hold-on",
+    "roll_hold_phi_command_deg": "hsv/sas/roll-hold-phi-cmd-deg",
+    "roll_hold_kphi_deg_per_deg": "hsv/sas/roll-hold-kphi-deg_deg",
+    "roll_hold_kp_deg_per_deg_s": "hsv/sas/roll-hold-kp-deg_dps",
+    "yaw_damper_enabled": "hsv/sas/yaw-damper-on",
+    "yaw_damper_kr_deg_per_deg_s": "hsv/sas/yaw-damper-gain",
+    "sideslip_feedback_enabled": "hsv/sas/sideslip-feedback-on",
+    "sideslip_feedback_kbeta_deg_per_deg": "hsv/sas/sideslip-feedback-kbeta-deg_deg",
+    "aileron_rudder_interconnect_enabled": "hsv/sas/ari-on",
+    "aileron_rudder_interconnect_k_deg_per_deg": "hsv/sas/ari-k-deg_deg",
+    "gain_schedule_qbar_ref_Pa": "hsv/sas/schedule-qbar-ref-Pa",
+    "gain_schedule_max_factor": "hsv/sas/schedule-max-factor",
+}
+#: The gain-schedule factor the lateral loops use (read-only FCS output):
+#: ``min(qbar_ref / qbar, max_factor)``, or 1 when ``gain_schedule_qbar_ref_Pa`` is 0.
+SAS_SCHEDULE_FACTOR_PROP = "hsv/sas/schedule-factor"
+#: The sideslip the sideslip feedback uses [rad] (FCS output): atan2(v, sqrt(u^2 + w^2)) of the
+#: propagated body velocity, i.e. aero/beta-rad without wind but of the current time step.
+SAS_BETA_PROP = "hsv/sas/beta-rad"
+#: Pitch SAS (angle-of-attack hold on the elevator channel; not in the vehicle file): the default
+#: vehicle is statically unstable in pitch (Cm_alpha > 0), so plain-JSBSim scripts need it.  Off by
+#: default (simulation.py drives the elevator command itself).  Law, degrees:
+#:     elevator_sas = on * (kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref / qbar) q)
+#: with the gains of :func:`pitch_sas_gains` at ``qbar_ref``: the short-period roots keep their
+#: damping ratio while their frequency scales with sqrt(qbar), as the instability's own rate does.
+PITCH_SAS_PROPS = {
+    "enabled": "hsv/sas/pitch-hold-on",
+    "alpha_command_deg": "hsv/sas/pitch-hold-alpha-cmd-deg",
+    "kalpha_deg_per_deg": "hsv/sas/pitch-hold-kalpha-deg_deg",
+    "kq_deg_per_deg_s": "hsv/sas/pitch-hold-kq-deg_dps",
+    "qbar_ref_Pa": "hsv/sas/pitch-hold-qbar-ref-Pa",
+}
+#: Short-period roots the pitch SAS places (the same as simulation.py's Python pitch SAS).
+PITCH_SAS_OMEGA_RAD_S = 2.0 * math.pi * 3.0
+PITCH_SAS_ZETA = 0.7
+SAS_ROLL_HOLD_ON_PROP = SAS_PROPS["roll_hold_enabled"]
+SAS_YAW_DAMPER_ON_PROP = SAS_PROPS["yaw_damper_enabled"]
+#: The yaw damper's gain [deg of rudder per deg/s of yaw rate]; sweep it by writing this property.
+SAS_YAW_DAMPER_GAIN_PROP = SAS_PROPS["yaw_damper_kr_deg_per_deg_s"]
+#: SAS values used when the vehicle file gives none (roll hold on, the other loops off, no
+#: gain schedule).
+SAS_DEFAULTS = {
+    "roll_hold_enabled": 1.0,
+    "roll_hold_phi_command_deg": 0.0,
+    "roll_hold_kphi_deg_per_deg": 1.0,
+    "roll_hold_kp_deg_per_deg_s": 0.1,
+    "yaw_damper_enabled": 0.0,
+    "yaw_damper_kr_deg_per_deg_s": 0.0,
+    "sideslip_feedback_enabled": 0.0,
+    "sideslip_feedback_kbeta_deg_per_deg": 0.0,
+    "aileron_rudder_interconnect_enabled": 0.0,
+    "aileron_rudder_interconnect_k_deg_per_deg": 0.0,
+    "gain_schedule_qbar_ref_Pa": 0.0,
+    "gain_schedule_max_factor": 100.0,
+}
+
+#: Control channels, in the FCS's order.
+CHANNELS = ("elevator", "aileron", "rudder")
+#: Channel commands [deg] (inputs: pilot, script or trim) and positions after SAS and limits [deg].
+CHANNEL_CMD_PROPS = {c: f"fcs/{c}-cmd-deg" for c in CHANNELS}
+CHANNEL_SAS_PROPS = {"elevator": "fcs/elevator-sas-deg", "aileron": "fcs/aileron-sas-deg", "rudder": "fcs/rudder-sas-deg"}
+CHANNEL_POS_PROPS = {c: f"fcs/{c}-pos-deg" for c in CHANNELS}
+
+
+def surface_position_prop(surface_name: str) -> str:
+    """The property holding a control surface's deflection [deg]: ``fcs/<surface>-pos-deg``."""
+    return f"fcs/{surface_name}-pos-deg"
+
+
+#: JSBSim body axes and the static coefficient on each.
+AXES = {"X": "CX", "Y": "CY", "Z": "CZ", "ROLL": "Cl", "PITCH": "Cm", "YAW": "Cn"}
+#: Static coefficient properties (body + all surfaces; no damping terms), e.g. ``hsv/aero/CX``.
+COEFFICIENT_PROPS = {c: f"hsv/aero/{c}" for c in AXES.values()}
+#: Damping derivatives per axis: (derivative, rate property, reference length b or c).
+DAMPING_DERIVATIVES = {
+    "X": (("CX_q", "velocities/q-aero-rad_sec", "c"),),
+    "Y": (("CY_p", "velocities/p-aero-rad_sec", "b"), ("CY_r", "velocities/r-aero-rad_sec", "b")),
+    "Z": (("CZ_q", "velocities/q-aero-rad_sec", "c"),),
+    "ROLL": (("Cl_p", "velocities/p-aero-rad_sec", "b"), ("Cl_r", "velocities/r-aero-rad_sec", "b")),
+    "PITCH": (("Cm_q", "velocities/q-aero-rad_sec", "c"),),
+    "YAW": (("Cn_p", "velocities/p-aero-rad_sec", "b"), ("Cn_r", "velocities/r-aero-rad_sec", "b")),
+}
+_DAMPING_NAMES = tuple(d for terms in DAMPING_DERIVATIVES.values() for d, _, _ in terms)
+_LOOKUP_MACH, _LOOKUP_ALPHA, _LOOKUP_BETA = "velocities/mach", "aero/alpha-deg", "aero/beta-deg"
+_REF_LENGTH_PROP = {"b": "aero/bi2vel", "c": "aero/ci2vel"}  # b/(2V), c/(2V) [s]
+_MOMENT_LENGTH_PROP = {"ROLL": "metrics/bw-ft", "PITCH": "metrics/cbarw-ft", "YAW": "metrics/bw-ft"}
+
+#: The default database grid of :func:`build_default_components` (the committed aircraft), chosen
+#: to keep each aircraft file below 4 MB (3.6 MB for the default vehicle): Mach 5-25 (finer where the paper's cases lie), alpha
+#: -10..20 deg (every 2.5 deg within +-5 deg), beta -10..10 deg (every 1 deg within +-2 deg, where
+#: the lateral runs live), deflection -25..25 deg (every 3 deg near 0, where the SAS works; the
+#: grid is clipped to the range every surface allows and that range's ends are added).
+DEFAULT_GRID = {
+    "mach": (5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0, 25.0),
+    "alpha_deg": (-10.0, -5.0, -2.5, 0.0, 2.5, 5.0, 10.0, 15.0, 20.0),
+    "beta_deg": (-10.0, -6.0, -4.0, -2.0, -1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 6.0, 10.0),
+    "deflection_deg": (-25.0, -10.0, -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0, 10.0, 25.0),
+    "altitude_m": 20000.0,
+}
+
+#: Initialisation files written beside the aircraft: name -> (altitude [m], Mach, alpha [deg]).
+#: alpha is the flight condition's initial angle of attack (0: the paper's cases are at alpha 0).
+INIT_CONDITIONS = {
+    "init_20km_mach10": (20000.0, 10.0, 0.0),
+    "init_50km_mach10": (50000.0, 10.0, 0.0),
+}
+
+_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]*$")
+
+
+def paper_name(name: str) -> str:
+    """Name of the paper-assumptions variant (Ixz = 0) of aircraft ``name``."""
+    return f"{name}_paper"
+
+
+# ---------------------------------------------------------------------------------------------
+# input checks
+# ---------------------------------------------------------------------------------------------
+
+
+def _check_name(what: str, name: str) -> str:
+    if not isinstance(name, str) or not _NAME_RE.match(name):
+        raise InputError(
+            f"{what} {name!r} cannot be a JSBSim property/file name (letters, digits, '_', '-', '.')"
+        )
+    return name
+
+
+def _axis(ds, name: str) -> np.ndarray:
+    if name not in ds.coords:
+        raise InputError(f"aero database has no coordinate {name!r} (from aerodb.build_components)")
+    v = np.asarray(ds[name].values, dtype=float)
+    if v.ndim != 1 or v.size < 2 or not np.all(np.isfinite(v)) or not np.all(np.diff(v) > 0):
+        raise InputError(
+            f"aero database coordinate {name!r} must hold at least 2 finite, strictly increasing "
+            f"values for a JSBSim table, got {v.tolist()!r}"
+        )
+    return v
+
+
+def check_components(vehicle, components):
+    """Check that ``components`` (from :func:`aerodb.build_components`) fits ``vehicle``.
+
+    Returns ``(axes, body, surfaces, damping)``: the breakpoints ``{"mach", "alpha", "beta",
+    "deflection"}``, the body coefficient arrays ``{C: (mach, alpha, beta)}``, the surface arrays
+    ``{surface: {C: (mach, alpha, beta, deflection)}}`` and the damping derivatives
+    ``{name: (mach, alpha, beta)}``.  Raises InputError naming a missing or non-finite variable,
+    a surface the vehicle does not have (or lacks) or reference values that disagree.
+    """
+    if components is None or not hasattr(components, "data_vars"):
+        raise InputError(f"aero database must be an xarray.Dataset from aerodb.build_components, got {type(components).__name__}")
+    axes = {k: _axis(components, k) for k in ("mach", "alpha", "beta", "deflection")}
+    if "surface" in components.coords:
+        db_surfaces = [str(s) for s in np.atleast_1d(components["surface"].values)]
+    else:
+        db_surfaces = []
+    v_surfaces = [s.name for s in vehicle.control_surfaces]
+    if sorted(db_surfaces) != sorted(v_surfaces):
+        raise InputError(
+            f"aero database surfaces {db_surfaces} do not match vehicle {vehicle.name!r} "
+            f"control surfaces {v_surfaces}"
+        )
+    for key, attr in (("s_ref_m2", "s_ref_m2"), ("b_ref_m", "b_ref_m"), ("c_ref_m", "c_ref_m")):
+        if key in components.attrs:
+            a, b = float(components.attrs[key]), float(getattr(vehicle, attr))
+            if not math.isclose(a, b, rel_tol=1e-9):
+                raise InputError(f"aero database {key} = {a!r} differs from vehicle {vehicle.name!r}'s {b!r}")
+    if "cg_m" in components.attrs:
+        cg_db = np.asarray(components.attrs["cg_m"], dtype=float).ravel()
+        cg_v = np.asarray(vehicle.mass_properties().cg, dtype=float)
+        if cg_db.shape != (3,) or not np.allclose(cg_db, cg_v, rtol=0.0, atol=1e-9 * max(1.0, np.abs(cg_v).max())):
+            raise InputError(
+                f"aero database moments are about cg_m = {cg_db.tolist()} but vehicle "
+                f"{vehicle.name!r}'s CG is {cg_v.tolist()}"
+            )
+
+    def get(name, dims):
+        if name not in components.data_vars:
+            raise InputError(f"aero database has no variable {name!r} (from aerodb.build_components)")
+        da = components[name]
+        if set(da.dims) != set(dims):
+            raise InputError(f"aero database variable {name!r} has dims {da.dims}, expected {dims}")
+        arr = np.asarray(da.transpose(*dims).values, dtype=float)
+        if not np.all(np.isfinite(arr)):
+            raise InputError(f"aero database variable {name!r} holds non-finite values")
+        return arr
+
+    body = {c: get(f"body_{c}", ("mach", "alpha", "beta")) for c in AXES.values()}
+    surfaces = {}
+    for c in AXES.values():
+        arr = get(f"surface_{c}", ("surface", "mach", "alpha", "beta", "deflection")) if db_surfaces else None
+        for i, s in enumerate(db_surfaces):
+            surfaces.setdefault(s, {})[c] = arr[i]
+    damping = {d: get(d, ("mach", "alpha", "beta")) for d in _DAMPING_NAMES}
+    return axes, body, surfaces, damping
+
+
+def _sas_values(vehicle) -> dict[str, float]:
+    values = dict(SAS_DEFAULTS)
+    for key, val in dict(getattr(vehicle, "sas", {}) or {}).items():
+        if key not in SAS_PROPS:
+            raise InputError(f"vehicle {vehicle.name!r}: unknown SAS key {key!r} (known: {', '.join(SAS_PROPS)})")
+        v = float(val)
+        if not math.isfinite(v):
+            raise InputError(f"vehicle {vehicle.name!r}: SAS value {key} = {v!r} is not finite")
+        values[key] = v
+    return values
+
+
+# ---------------------------------------------------------------------------------------------
+# the database
+# ---------------------------------------------------------------------------------------------
+
+
+def build_default_components(vehicle, grid: dict | None = None):
+    """The component database of ``vehicle`` on :data:`DEFAULT_GRID` (or ``grid``).
+
+    The deflection grid is clipped to the range that every control surface allows (as
+    :func:`aerodb.build_components` requires).
+    """
+    from hsv_jsbsim.aero import database as aerodb
+
+    g = dict(DEFAULT_GRID if grid is None else grid)
+    defl = np.asarray(g["deflection_deg"], dtype=float)
+    if vehicle.control_surfaces:
+        lo = max(s.deflection_limits_deg[0] for s in vehicle.control_surfaces)
+        hi = min(s.deflection_limits_deg[1] for s in vehicle.control_surfaces)
+        inside = defl[(defl >= lo) & (defl <= hi)]
+        defl = np.unique(np.concatenate([inside, [lo, hi]])) if inside.size else np.array([lo, hi])
+    return aerodb.build_components(
+        vehicle,
+        mach=np.asarray(g["mach"], dtype=float),
+        alpha_deg=np.asarray(g["alpha_deg"], dtype=float),
+        beta_deg=np.asarray(g["beta_deg"], dtype=float),
+        deflection_deg=defl,
+        altitude_m=float(g.get("altitude_m", DEFAULT_GRID["altitude_m"])),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# XML sections
+# ---------------------------------------------------------------------------------------------
+
+
+def _to_structural(xyz_body_m) -> np.ndarray:
+    """Body axes (x fwd, y right, z down) [m] -> JSBSim structural frame (x aft, y right, z up) [m]."""
+    x, y, z = np.asarray(xyz_body_m, dtype=float)
+    return np.array([-x, y, -z]) + 0.0
+
+
+def _metrics(vehicle, cg_s) -> str:
+    s_ft2 = vehicle.s_ref_m2 / FT_M**2
+    return "\n".join(
+        [
+            "  <metrics>",
+            f"    <!-- S_ref = {fmt(vehicle.s_ref_m2)} m^2, written in ft^2 with the exact factor -->",
+            elem("wingarea", s_ft2, 4, unit="FT2"),
+            elem("wingspan", vehicle.b_ref_m, 4, unit="M"),
+            elem("chord", vehicle.c_ref_m, 4, unit="M"),
+            "    <!-- moments of the aero database are about the CG: AERORP = CG -->",
+            location("AERORP", cg_s, "M", 4),
+            location("EYEPOINT", cg_s, "M", 4),
+            location("VRP", cg_s, "M", 4),
+            "  </metrics>",
+        ]
+    )
+
+
+def _mass_balance(mp, cg_s, ixz_zero: bool) -> str:
+    inertia = np.asarray(mp.inertia, dtype=float)
+    to_slug_ft2 = 1.0 / SLUG_FT2_KG_M2
+    ixx, iyy, izz = inertia[0, 0], inertia[1, 1], inertia[2, 2]
+    # Products +int(ab dm) = -(tensor off-diagonal); the frame flip x,z -> -x,-z keeps ixz, flips ixy, iyz.
+    ixz = 0.0 if ixz_zero else -inertia[0, 2]
+    ixy_struct = inertia[0, 1]  # -(-int xy dm) with x -> -x
+    iyz_struct = inertia[1, 2]
+    lines = [
+        '  <mass_balance negated_crossproduct_inertia="false">',
+        "    <!-- body axes, kg m^2: "
+        f"Ixx={fmt(ixx)} Iyy={fmt(iyy)} Izz={fmt(izz)} Ixz=+int(xz dm)={fmt(-inertia[0, 2])}"
+        f"{' (set to 0: paper assumption)' if ixz_zero else ''};"
+        " written in slug ft^2 with the exact factor -->",
+        elem("ixx", ixx * to_slug_ft2, 4, unit="SLUG*FT2"),
+        elem("iyy", iyy * to_slug_ft2, 4, unit="SLUG*FT2"),
+        elem("izz", izz * to_slug_ft2, 4, unit="SLUG*FT2"),
+        elem("ixy", ixy_struct * to_slug_ft2, 4, unit="SLUG*FT2"),
+        elem("ixz", ixz * to_slug_ft2, 4, unit="SLUG*FT2"),
+        elem("iyz", iyz_struct * to_slug_ft2, 4, unit="SLUG*FT2"),
+        elem("emptywt", mp.mass, 4, unit="KG"),
+        location("CG", cg_s, "M", 4),
+        "  </mass_balance>",
+    ]
+    return "\n".join(lines)
+
+
+def _ground_reactions(vehicle, mass_kg) -> str:
+    v = np.asarray(vehicle.vertices_m, dtype=float)
+    nose = v[np.argmax(v[:, 0])]
+    aft = v[v[:, 0] <= v[:, 0].min() + 1e-9 * max(1.0, np.ptp(v[:, 0]))]
+    # The two aft corners farthest left and right (the lowest points if several).
+    left = aft[np.lexsort((-aft[:, 2], aft[:, 1]))][0]
+    right = aft[np.lexsort((-aft[:, 2], -aft[:, 1]))][0]
+    weight_n = mass_kg * 9.80665
+    spring = 20.0 * weight_n  # N/m: 5 cm static compression shared by the contacts
+    damping = 2.0 * math.sqrt(spring * mass_kg)  # critical damping of the whole mass on one contact
+    lines = ["  <ground_reactions>", "    <!-- structure contacts at the body's nose and aft corners; never touch in flight -->"]
+    for name, p in (("NOSE", nose), ("AFT_LEFT", left), ("AFT_RIGHT", right)):
+        lines += [
+            f'    <contact type="STRUCTURE" name="{name}">',
+            location(None, _to_structural(p), "M", 6),
+            elem("static_friction", 0.8, 6),
+            elem("dynamic_friction", 0.5, 6),
+            elem("spring_coeff", spring, 6, unit="N/M"),
+            elem("damping_coeff", damping, 6, unit="N/M/SEC"),
+            "    </contact>",
+        ]
+    lines.append("  </ground_reactions>")
+    return "\n".join(lines)
+
+
+def _fcs_function(name: str, expr: str, indent: int, clip=None) -> str:
+    pad = " " * indent
+    out = [f'{pad}<fcs_function name="{name}">', f"{pad}  <function>{expr}</function>"]
+    if clip is not None:
+        out.append(f"{pad}  <clipto><min>{fmt(clip[0])}</min><max>{fmt(clip[1])}</max></clipto>")
+    out.append(f"{pad}</fcs_function>")
+    return "\n".join(out)
+
+
+def _p(name: str) -> str:
+    return f"<property>{name}</property>"
+
+
+def _v(value) -> str:
+    return f"<value>{fmt(value)}</value>"
+
+
+def _channel_limits(vehicle, channel: str):
+    """Channel range [deg] that keeps every surface it drives within its limits (None: unused)."""
+    lo, hi = -math.inf, math.inf
+    for s in vehicle.control_surfaces:
+        g = float(s.channels.get(channel, 0.0))
+        if g == 0.0:
+            continue
+        a, b = s.deflection_limits_deg[0] / g, s.deflection_limits_deg[1] / g
+        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+    if not math.isfinite(lo):
+        return None
+    return lo, hi
+
+
+def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> str:
+    L = ['  <flight_control name="hsv_fcs">']
+    L.append("    <!-- switches and injection inputs (declared here so that the aerodynamics and")
+    L.append("         external reactions can read them); all SI, all writable at run time -->")
+    for prop in (SWITCH_DAMPING_PROP, SWITCH_SIDE_FORCE_PROP):
+        L.append(elem("property", prop, 4, value="1"))
+    for prop in (*INJECTED_MOMENT_PROPS.values(), *INJECTED_FORCE_PROPS.values()):
+        L.append(elem("property", prop, 4, value="0"))
+    for c in CHANNELS:
+        L.append(elem("property", CHANNEL_CMD_PROPS[c], 4, value="0"))
+    L.append("    <!-- lateral SAS (gains from the vehicle file's [sas] table) -->")
+    for key, prop in SAS_PROPS.items():
+        L.append(elem("property", prop, 4, value=fmt(sas[key])))
+    L.append("    <!-- pitch SAS (off by default; gains designed at the 20 km, Mach 10 trim) -->")
+    for key, prop in PITCH_SAS_PROPS.items():
+        L.append(elem("property", prop, 4, value=fmt(pitch[key])))
+
+    r2d = _v(_RAD_TO_DEG)
+    S = SAS_PROPS
+    L.append('    <channel name="lateral_sas">')
+    qbar_pa = "<product>" + _p("aero/qbar-psf") + _v(LBF_N / FT_M**2) + "</product>"
+    sched_expr = (
+        "<ifthen><gt>" + _p(S["gain_schedule_qbar_ref_Pa"]) + _v(0.0) + "</gt>"
+        + "<min><quotient>" + _p(S["gain_schedule_qbar_ref_Pa"]) + "<max>" + qbar_pa + _v(1e-6) + "</max></quotient>"
+        + _p(S["gain_schedule_max_factor"]) + "</min>"
+        + _v(1.0) + "</ifthen>"
+    )
+    L.append("      <!-- gain schedule of the lateral loops: min(qbar_ref / qbar, max_factor), 1 if qbar_ref = 0 -->")
+    L.append(_fcs_function(SAS_SCHEDULE_FACTOR_PROP, sched_expr, 6))
+    beta_expr = (
+        "<atan2>" + _p("velocities/v-fps") + "<pow><sum>"
+        + "<pow>" + _p("velocities/u-fps") + _v(2.0) + "</pow>"
+        + "<pow>" + _p("velocities/w-fps") + _v(2.0) + "</pow>"
+        + "</sum>" + _v(0.5) + "</pow></atan2>"
+    )
+    L.append("      <!-- sideslip of the propagated state, atan2(v, sqrt(u^2 + w^2)) [rad] (no wind: = aero/beta-rad, which")
+    L.append("           FGAuxiliary computes after the FCS and would reach the loop one time step late) -->")
+    L.append(_fcs_function(SAS_BETA_PROP, beta_expr, 6))
+    roll_expr = (
+        "<product>" + _p(S["roll_hold_enabled"]) + _p(SAS_SCHEDULE_FACTOR_PROP) + "<difference>"
+        + "<product>" + _p(S["roll_hold_kphi_deg_per_deg"]) + "<difference>"
+        + _p(S["roll_hold_phi_command_deg"]) + "<product>" + _p("attitude/phi-rad") + r2d + "</product>"
+        + "</difference></product>"
+        + "<product>" + _p(S["roll_hold_kp_deg_per_deg_s"]) + _p("velocities/p-rad_sec") + r2d + "</product>"
+        + "</difference></product>"
+    )
+    L.append("      <!-- roll-attitude hold: on * sched * (kphi (phi_cmd - phi) - kp p), degrees -->")
+    L.append(_fcs_function(CHANNEL_SAS_PROPS["aileron"], roll_expr, 6))
+    yaw_expr = (
+        "<sum>"
+        + "<product>" + _p(S["yaw_damper_enabled"]) + _p(SAS_SCHEDULE_FACTOR_PROP) + _p(S["yaw_damper_kr_deg_per_deg_s"])
+        + _p("velocities/r-rad_sec") + r2d + "</product>"
+        + "<product>" + _v(-1.0) + _p(S["sideslip_feedback_enabled"]) + _p(SAS_SCHEDULE_FACTOR_PROP)
+        + _p(S["sideslip_feedback_kbeta_deg_per_deg"]) + _p(SAS_BETA_PROP) + r2d + "</product>"
+        + "<product>" + _p(S["aileron_rudder_interconnect_enabled"]) + _p(S["aileron_rudder_interconnect_k_deg_per_deg"])
+        + "<sum>" + _p(CHANNEL_CMD_PROPS["aileron"]) + _p(CHANNEL_SAS_PROPS["aileron"]) + "</sum></product>"
+        + "</sum>"
+    )
+    L.append("      <!-- rudder SAS, degrees: yaw damper on * sched * kr r, sideslip feedback - on * sched * kbeta beta,")
+    L.append("           aileron-rudder interconnect on * k_ari * (aileron command + aileron SAS) -->")
+    L.append(_fcs_function(CHANNEL_SAS_PROPS["rudder"], yaw_expr, 6))
+    L.append("    </channel>")
+    P = PITCH_SAS_PROPS
+    pitch_expr = (
+        "<product>" + _p(P["enabled"]) + "<sum>"
+        + "<product>" + _p(P["kalpha_deg_per_deg"]) + "<difference>"
+        + "<product>" + _p("aero/alpha-rad") + r2d + "</product>" + _p(P["alpha_command_deg"]) + "</difference></product>"
+        + "<product>" + _p(P["kq_deg_per_deg_s"]) + _p("velocities/q-rad_sec") + r2d
+        + "<pow><quotient>" + _p(P["qbar_ref_Pa"])
+        + "<max><product>" + _p("aero/qbar-psf") + _v(LBF_N / FT_M**2) + "</product>" + _v(1.0) + "</max>"
+        + "</quotient>" + _v(0.5) + "</pow></product>"
+        + "</sum></product>"
+    )
+    L.append('    <channel name="pitch_sas">')
+    L.append("      <!-- alpha hold: on * (kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref / qbar) q), degrees -->")
+    L.append(_fcs_function(CHANNEL_SAS_PROPS["elevator"], pitch_expr, 6))
+    L.append("    </channel>")
+
+    L.append('    <channel name="channels">')
+    for c in CHANNELS:
+        lim = _channel_limits(vehicle, c)
+        terms = _p(CHANNEL_CMD_PROPS[c]) + (_p(CHANNEL_SAS_PROPS[c]) if c in CHANNEL_SAS_PROPS else "")
+        expr = f"<sum>{terms}{_v(0.0)}</sum>"
+        L.append(f"      <!-- {c}: command + SAS, limited to what its surfaces allow -->")
+        L.append(_fcs_function(CHANNEL_POS_PROPS[c], expr, 6, clip=lim))
+    L.append("    </channel>")
+
+    L.append('    <channel name="surfaces">')
+    for s in vehicle.control_surfaces:
+        terms = "".join(
+            f"<product>{_v(g)}{_p(CHANNEL_POS_PROPS[c])}</product>"
+            for c, g in sorted(s.channels.items(), key=lambda kv: CHANNELS.index(kv[0]))
+            if float(g) != 0.0
+        )
+        mix = " + ".join(f"{fmt(g)} {c}" for c, g in s.channels.items() if float(g) != 0.0) or "0"
+        L.append(f"      <!-- {s.name} = {mix}, within [{fmt(s.deflection_limits_deg[0])}, {fmt(s.deflection_limits_deg[1])}] deg -->")
+        L.append(
+            _fcs_function(surface_position_prop(s.name), f"<sum>{terms}{_v(0.0)}</sum>", 6, clip=s.deflection_limits_deg)
+        )
+    L.append("    </channel>")
+    L.append("  </flight_control>")
+    return "\n".join(L)
+
+
+def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
+    L = ["  <aerodynamics>"]
+    L.append("    <!-- static coefficients (body axes, JSBSim signs, moments about the CG):")
+    L.append("         body table over (Mach, alpha, beta) + each surface's table over (Mach, alpha, beta, own deflection) -->")
+    bp3 = (axes["mach"], axes["alpha"], axes["beta"])
+    look3 = (_LOOKUP_MACH, _LOOKUP_ALPHA, _LOOKUP_BETA)
+    for c in AXES.values():
+        L.append(f'    <function name="hsv/aero/{c}-body">')
+        L.append(f"      <description>{c} of the closed body</description>")
+        L.append(table(look3, bp3, body[c], 6))
+        L.append("    </function>")
+        for s in vehicle.control_surfaces:
+            L.append(f'    <function name="hsv/aero/{c}-{s.name}">')
+            L.append(f"      <description>{c} of control surface {s.name} alone at its own deflection</description>")
+            L.append(
+                table(look3 + (surface_position_prop(s.name),), bp3 + (axes["deflection"],), surfaces[s.name][c], 6)
+            )
+            L.append("    </function>")
+        terms = _p(f"hsv/aero/{c}-body") + "".join(_p(f"hsv/aero/{c}-{s.name}") for s in vehicle.control_surfaces)
+        L.append(f'    <function name="{COEFFICIENT_PROPS[c]}">')
+        L.append(f"      <description>static {c}: body + surfaces</description>")
+        L.append(f"      <sum>{terms}{_v(0.0)}</sum>")
+        L.append("    </function>")
+    L.append("    <!-- damping derivatives over (Mach, alpha, beta), per radian of p b/2V, q c/2V, r b/2V -->")
+    for d in _DAMPING_NAMES:
+        L.append(f'    <function name="hsv/aero/{d}">')
+        L.append(table(look3, bp3, damping[d], 6))
+        L.append("    </function>")
+
+    qs = _p("aero/qbar-psf") + _p("metrics/Sw-sqft")
+    for axis, c in AXES.items():
+        L.append(f'    <axis name="{axis}">')
+        length = _p(_MOMENT_LENGTH_PROP[axis]) if axis in _MOMENT_LENGTH_PROP else ""
+        unit = "lbs ft" if length else "lbs"
+        side = _p(SWITCH_SIDE_FORCE_PROP) if axis == "Y" else ""
+        L.append(f'      <function name="hsv/aero/force/{axis}-static">')
+        L.append(f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {c} [{unit}]</description>")
+        L.append(f"        <product>{qs}{length}{side}{_p(COEFFICIENT_PROPS[c])}</product>")
+        L.append("      </function>")
+        for d, rate, ref in DAMPING_DERIVATIVES[axis]:
+            L.append(f'      <function name="hsv/aero/force/{axis}-{d}">')
+            L.append(f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {d} x {'p' if 'p-aero' in rate else 'q' if 'q-aero' in rate else 'r'} {ref}/2V [{unit}]</description>")
+            L.append(
+                f"        <product>{qs}{length}{side}{_p(SWITCH_DAMPING_PROP)}{_p('hsv/aero/' + d)}"
+                f"{_p(rate)}{_p(_REF_LENGTH_PROP[ref])}</product>"
+            )
+            L.append("      </function>")
+        L.append("    </axis>")
+    L.append("  </aerodynamics>")
+    return "\n".join(L)
+
+
+def _external_reactions(cg_s) -> str:
+    L = ["  <external_reactions>", "    <!-- body-frame moments and forces at the CG; magnitudes in SI from the hsv/injection properties -->"]
+    for axis, (prop, d) in {
+        "roll": (INJECTED_ROLL_MOMENT_PROP, (1, 0, 0)),
+        "pitch": (INJECTED_PITCH_MOMENT_PROP, (0, 1, 0)),
+        "yaw": (INJECTED_YAW_MOMENT_PROP, (0, 0, 1)),
+    }.items():
+        L += [
+            f'    <moment name="hsv-{axis}-moment" frame="BODY">',
+            f"      <function><product>{_p(prop)}{_v(_NM_TO_LBFFT)}</product></function>",
+            f"      <direction><x>{d[0]}</x><y>{d[1]}</y><z>{d[2]}</z></direction>",
+            "    </moment>",
+        ]
+    for axis, prop in INJECTED_FORCE_PROPS.items():
+        d = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}[axis]
+        L += [
+            f'    <force name="hsv-force-{axis}" frame="BODY">',
+            f"      <function><product>{_p(prop)}{_v(_N_TO_LBF)}</product></function>",
+            location(None, cg_s, "M", 6),
+            f"      <direction><x>{d[0]}</x><y>{d[1]}</y><z>{d[2]}</z></direction>",
+            "    </force>",
+        ]
+    L.append("  </external_reactions>")
+    return "\n".join(L)
+
+
+def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | None = None) -> str:
+    """The text of the JSBSim aircraft file for ``vehicle`` and its component database.
+
+    ``ixz_zero`` writes Ixz = 0 (the paper's assumption (2)); ``name`` defaults to the vehicle's
+    name (``<name>_paper`` with ``ixz_zero``).  See the module docstring for the content.
+    """
+    name = _check_name("aircraft name", name or (paper_name(vehicle.name) if ixz_zero else vehicle.name))
+    for s in vehicle.control_surfaces:
+        _check_name("control surface name", s.name)
+    axes, body, surfaces, damping = check_components(vehicle, components)
+    sas = _sas_values(vehicle)
+    pitch = _default_pitch_sas(vehicle, components)
+    mp = vehicle.mass_properties()
+    cg_s = _to_structural(mp.cg)
+    grid = (
+        f"Mach {', '.join(fmt(x) for x in axes['mach'])}; alpha {', '.join(fmt(x) for x in axes['alpha'])} deg; "
+        f"beta {', '.join(fmt(x) for x in axes['beta'])} deg; deflection {', '.join(fmt(x) for x in axes['deflection'])} deg"
+    )
+    alt = components.attrs.get("altitude_m")
+    header = [
+        '<?xml version="1.0"?>',
+        f'<fdm_config name="{name}" version="2.0" release="BETA">',
+        "  <fileheader>",
+        "    <author>hsv_jsbsim (generated by hsv_jsbsim.jsbsim.aircraft.write_aircraft; do not edit)</author>",
+        f"    <description>{vehicle.name}{': Ixz = 0 variant for the paper assumptions' if ixz_zero else ''}. "
+        f"Facet-flow aero database{' at altitude ' + fmt(float(alt)) + ' m' if alt is not None else ''}; grid: {grid}</description>",
+        f"    <version>hsv_jsbsim {__version__}</version>",
+        "    <reference refID=\"WeiHuang\" author=\"Wei, Huang\" title=\"Lateral stability analysis of hypersonic"
+        " vehicle under pressure fluctuation by solving Mathieu differential equation\" date=\"\"/>",
+        "  </fileheader>",
+    ]
+    parts = header + [
+        _metrics(vehicle, cg_s),
+        _mass_balance(mp, cg_s, ixz_zero),
+        _ground_reactions(vehicle, mp.mass),
+        "  <propulsion/>",
+        _flight_control(vehicle, sas, pitch),
+        _aerodynamics(vehicle, axes, body, surfaces, damping),
+        _external_reactions(cg_s),
+        "</fdm_config>",
+        "",
+    ]
+    return "\n".join(parts)
+
+
+def _init_xml(altitude_m: float, mach: float, alpha_deg: float) -> str:
+    """A JSBSim (version 1) initialisation file: position, then Mach, then alpha/beta (DESIGN.md)."""
+    return "\n".join(
+        [
+            '<?xml version="1.0"?>',
+            '<initialize name="hsv">',
+            "  <!-- wings level, heading north at the equator, flight-path angle 0 -->",
+            elem("latitude", 0.0, 2, unit="DEG"),
+            elem("longitude", 0.0, 2, unit="DEG"),
+            elem("altitude", altitude_m, 2, unit="M"),
+            elem("mach", mach, 2),
+            elem("alpha", alpha_deg, 2, unit="DEG"),
+            elem("beta", 0.0, 2, unit="DEG"),
+            elem("gamma", 0.0, 2, unit="DEG"),
+            elem("phi", 0.0, 2, unit="DEG"),
+            elem("psi", 0.0, 2, unit="DEG"),
+            "</initialize>",
+            "",
+        ]
+    )
+
+
+def _write_if_changed(path: Path, text: str) -> None:
+    if path.is_file() and path.read_text() == text:
+        return
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def aircraft_files(vehicle, components, *, ixz_zero: bool = False, name: str | None = None) -> dict[str, str]:
+    """Every file of the aircraft, ``{path relative to the JSBSim root: text}``, nothing written.
+
+    ``aircraft/<name>/<name>.xml`` and the initialisation files of :data:`INIT_CONDITIONS`, plus
+    ``init_20km_mach10_trim.xml`` at the vertical-plane trim's angle of attack
+    (:func:`vertical_trim`) when the vehicle can trim there.
+    """
+    name = name or (paper_name(vehicle.name) if ixz_zero else vehicle.name)
+    text = aircraft_xml(vehicle, components, ixz_zero=ixz_zero, name=name)
+    folder = f"aircraft/{name}"
+    files = {f"{folder}/{name}.xml": text}
+    for init_name, (alt, mach, alpha) in INIT_CONDITIONS.items():
+        files[f"{folder}/{init_name}.xml"] = _init_xml(alt, mach, alpha)
+    try:
+        alpha_trim, _ = vertical_trim(vehicle, components, 20000.0, 10.0)
+    except InputError:
+        pass
+    else:
+        files[f"{folder}/init_20km_mach10_trim.xml"] = _init_xml(20000.0, 10.0, alpha_trim)
+    return files
+
+
+def write_files(files: dict[str, str], root_dir) -> list[Path]:
+    """Write ``{relative path: text}`` under ``root_dir`` (atomically per file, unchanged files untouched)."""
+    root = Path(root_dir)
+    if root.exists() and not root.is_dir():
+        raise InputError(f"root_dir {str(root)!r} is not a directory")
+    paths = []
+    for rel, text in files.items():
+        path = root / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _write_if_changed(path, text)
+        paths.append(path)
+    return paths
+
+
+def write_aircraft(vehicle, aerodb=None, root_dir=".", *, ixz_zero: bool = False, name: str | None = None) -> Path:
+    """Write ``root_dir/aircraft/<name>/<name>.xml`` and its initialisation files; return the XML path.
+
+    Parameters
+    ----------
+    vehicle : hsv_jsbsim.vehicle.geometry.Vehicle
+    aerodb : xarray.Dataset or None
+        The component database of :func:`hsv_jsbsim.aero.database.build_components` for ``vehicle``;
+        None builds it on :data:`DEFAULT_GRID`.
+    root_dir : path
+        JSBSim root: the aircraft goes in ``root_dir/aircraft/<name>/``.
+    ixz_zero : bool
+        Write Ixz = 0 (the paper's assumption (2)); the name then defaults to ``<vehicle>_paper``.
+    name : str, optional
+        Aircraft name (default the vehicle's).
+
+    The initialisation files (:func:`aircraft_files`) are written beside it.  Nothing is
+    written if the inputs are bad; files are replaced atomically.
+    """
+    if aerodb is None:
+        aerodb = build_default_components(vehicle)
+    files = aircraft_files(vehicle, aerodb, ixz_zero=ixz_zero, name=name)
+    return write_files(files, root_dir)[0]
+
+
+# ---------------------------------------------------------------------------------------------
+# the aircraft's static aerodynamics as JSBSim evaluates it, and a vertical-plane trim
+# ---------------------------------------------------------------------------------------------
+
+#: WGS84 constants used by JSBSim's default gravity model (J2) and the Earth's rotation.
+_GM_M3_S2 = 3.986004418e14
+_A_WGS84_M = 6378137.0
+_J2 = 1.0826266836e-3
+_OMEGA_EARTH_RAD_S = 7.292115e-5
+
+
+class StaticAero:
+    """The aircraft's static coefficients as its JSBSim tables give them (prepared once).
+
+    Multilinear interpolation of the body table over (Mach, alpha, beta) plus each surface's
+    table at its own deflection (channel mixing, then the channel and surface limits), with the
+    lookups clamped to the grid as JSBSim clamps them.
+    """
+
+    def __init__(self, vehicle, components):
+        from scipy.interpolate import RegularGridInterpolator
+
+        self.vehicle = vehicle
+        self.axes, body, surfaces, _ = check_components(vehicle, components)
+        ax = self.axes
+        grid3 = (ax["mach"], ax["alpha"], ax["beta"])
+        self._body = {c: RegularGridInterpolator(grid3, body[c]) for c in AXES.values()}
+        self._surf = {
+            s.name: {c: RegularGridInterpolator(grid3 + (ax["deflection"],), surfaces[s.name][c]) for c in AXES.values()}
+            for s in vehicle.control_surfaces
+        }
+        self._limits = {c: _channel_limits(vehicle, c) for c in CHANNELS}
+
+    def __call__(self, mach, alpha_deg, beta_deg, **channels_deg) -> dict[str, np.ndarray]:
+        """``{CX, CY, CZ, Cl, Cm, Cn}`` at broadcast (mach, alpha_deg, beta_deg) and channel deflections [deg]."""
+        ax = self.axes
+        for key in channels_deg:
+            if key not in CHANNELS:
+                raise InputError(f"unknown channel {key!r} (channels are {', '.join(CHANNELS)})")
+        arrays = np.broadcast_arrays(
+            *(np.asarray(x, dtype=float) for x in (mach, alpha_deg, beta_deg)),
+            *(np.asarray(channels_deg.get(c, 0.0), dtype=float) for c in CHANNELS),
+        )
+        m, a, b = arrays[:3]
+        shape = m.shape
+        pts3 = np.stack(
+            [np.clip(x, ax[k][0], ax[k][-1]).ravel() for x, k in ((m, "mach"), (a, "alpha"), (b, "beta"))], axis=-1
+        )
+        chans = {}
+        for c, v in zip(CHANNELS, arrays[3:]):
+            chans[c] = np.clip(v, *self._limits[c]) if self._limits[c] is not None else v
+        out = {c: self._body[c](pts3) for c in AXES.values()}
+        for s in self.vehicle.control_surfaces:
+            d = np.clip(s.surface_deflection_deg(**chans), *s.deflection_limits_deg)
+            d = np.clip(np.broadcast_to(d, shape), ax["deflection"][0], ax["deflection"][-1]).ravel()
+            pts4 = np.concatenate([pts3, d[:, None]], axis=-1)
+            for c in AXES.values():
+                out[c] = out[c] + self._surf[s.name][c](pts4)
+        return {c: v.reshape(shape) for c, v in out.items()}
+
+
+def static_coefficients(vehicle, components, mach, alpha_deg, beta_deg, **channels_deg) -> dict[str, np.ndarray]:
+    """The aircraft's static coefficients ``{CX, CY, CZ, Cl, Cm, Cn}`` as its JSBSim tables give them.
+
+    See :class:`StaticAero` (prepare one to evaluate many times).  Channel keywords:
+    ``elevator``, ``aileron``, ``rudder`` [deg]; vectorised over broadcast inputs.
+    """
+    return StaticAero(vehicle, components)(mach, alpha_deg, beta_deg, **channels_deg)
+
+
+def vertical_trim(vehicle, components, altitude_m: float, mach: float) -> tuple[float, float]:
+    """Angle of attack and elevator [deg] for level flight (flight-path angle 0) heading north at the equator.
+
+    Solves ``qbar S CL(alpha, elevator) = m (g(h) - (V^2 + (omega r)^2) / r)`` (lift balancing
+    weight minus the centrifugal term of the flight over the rotating, round Earth; g from the
+    WGS84 J2 gravity JSBSim uses) and ``Cm(alpha, elevator) = 0`` at beta 0 on the aircraft's own
+    tables (:func:`static_coefficients`), with ``CL = CX sin(alpha) - CZ cos(alpha)``.  An
+    approximate starting trim for the scripts; a run's own drift is what to report.  Raises
+    InputError if no trim exists inside the database and the elevator's limits.
+    """
+    from scipy.optimize import least_squares
+
+    from hsv_jsbsim.aero.atmosphere import atmosphere
+
+    atm = atmosphere(altitude_m)
+    v = float(mach) * float(atm.speed_of_sound_m_s)
+    qbar = 0.5 * float(atm.density_kg_m3) * v * v
+    r = _A_WGS84_M + float(altitude_m)
+    g = _GM_M3_S2 / r**2 * (1.0 + 1.5 * _J2 * (_A_WGS84_M / r) ** 2)
+    mass = vehicle.mass_properties().mass
+    cl_needed = mass * (g - (v * v + (_OMEGA_EARTH_RAD_S * r) ** 2) / r) / (qbar * vehicle.s_ref_m2)
+    aero = StaticAero(vehicle, components)
+    axes = aero.axes
+    lim = _channel_limits(vehicle, "elevator") or (0.0, 0.0)
+    lo = np.array([axes["alpha"][0], lim[0]])
+    hi = np.array([axes["alpha"][-1], lim[1]])
+
+    def residual(x):
+        c = aero(mach, x[0], 0.0, elevator=x[1])
+        al = math.radians(x[0])
+        cl = c["CX"] * math.sin(al) - c["CZ"] * math.cos(al)
+        return np.array([float(cl) - cl_needed, float(c["Cm"])])
+
+    if lim[0] == lim[1]:
+        lo[1], hi[1] = -1e-9, 1e-9
+    best = None
+    for a0 in np.linspace(lo[0], hi[0], 7)[1:-1]:
+        sol = least_squares(residual, [a0, 0.0], bounds=(lo, hi), xtol=1e-14, ftol=1e-14, gtol=1e-14)
+        if best is None or sol.cost < best.cost:
+            best = sol
+    res = residual(best.x)
+    if not (abs(res[0]) <= 1e-6 * max(1.0, abs(cl_needed)) and abs(res[1]) <= 1e-7):
+        raise InputError(
+            f"no vertical-plane trim of {vehicle.name!r} at altitude {altitude_m} m, Mach {mach} within "
+            f"alpha {lo[0]}..{hi[0]} deg and elevator {lim[0]}..{lim[1]} deg (needed CL = {cl_needed:.4g}; "
+            f"best residuals CL {res[0]:.3g}, Cm {res[1]:.3g})"
+        )
+    return float(best.x[0]), float(best.x[1])
+
+
+def pitch_sas_gains(vehicle, components, altitude_m: float, mach: float, alpha_deg: float, elevator_deg: float,
+                    omega_rad_s: float = PITCH_SAS_OMEGA_RAD_S, zeta: float = PITCH_SAS_ZETA) -> tuple[float, float]:
+    """Gains (k_alpha [deg/deg], k_q [deg per deg/s]) of the pitch SAS at one flight condition.
+
+    Short-period model (Etkin & Reid sec. 6.4; u and theta frozen) about (alpha_deg, elevator_deg)
+    at beta 0: ``alpha' = q - Z_a alpha``, ``q' = M_a alpha + M_q q + M_e elevator`` with
+    ``Z_a = qbar S CL_alpha / (m V)``, ``M_a = qbar S c Cm_alpha / Iyy``, ``M_q = qbar S c Cm_q
+    (c/2V) / Iyy``, ``M_e = qbar S c Cm_elevator / Iyy`` (derivatives by central differences of the
+    aircraft's own tables, :class:`StaticAero`), and ``elevator = k_alpha alpha + k_q q`` placing
+    the roots at ``s^2 + 2 zeta omega s + omega^2``.  Raises InputError without pitch authority.
+    """
+    from scipy.interpolate import RegularGridInterpolator
+
+    from hsv_jsbsim.aero.atmosphere import atmosphere
+
+    aero = StaticAero(vehicle, components)
+    axes = aero.axes
+    atm = atmosphere(altitude_m)
+    v = float(mach) * float(atm.speed_of_sound_m_s)
+    qbar = 0.5 * float(atm.density_kg_m3) * v * v
+    mp = vehicle.mass_properties()
+    iyy = float(mp.inertia[1, 1])
+    qsc = qbar * vehicle.s_ref_m2 * vehicle.c_ref_m
+    da, de = 0.25, 0.25  # deg
+    up = aero(mach, alpha_deg + da, 0.0, elevator=elevator_deg)
+    dn = aero(mach, alpha_deg - da, 0.0, elevator=elevator_deg)
+
+    def cl(c, a_deg):
+        a = math.radians(a_deg)
+        return float(c["CX"]) * math.sin(a) - float(c["CZ"]) * math.cos(a)
+
+    cl_alpha = (cl(up, alpha_deg + da) - cl(dn, alpha_deg - da)) / math.radians(2 * da)
+    cm_alpha = float(up["Cm"] - dn["Cm"]) / math.radians(2 * da)
+    cm_e = float(aero(mach, alpha_deg, 0.0, elevator=elevator_deg + de)["Cm"]
+                 - aero(mach, alpha_deg, 0.0, elevator=elevator_deg - de)["Cm"]) / (2 * de)  # per deg
+    pt = [[np.clip(mach, axes["mach"][0], axes["mach"][-1]), np.clip(alpha_deg, axes["alpha"][0], axes["alpha"][-1]), 0.0]]
+    cm_q = float(RegularGridInterpolator((axes["mach"], axes["alpha"], axes["beta"]),
+                                         check_components(vehicle, components)[3]["Cm_q"])(pt)[0])
+    z_a = qbar * vehicle.s_ref_m2 * cl_alpha / (mp.mass * v)
+    m_a = qsc * cm_alpha / iyy
+    m_q = qsc * cm_q * vehicle.c_ref_m / (2 * v) / iyy
+    m_e = qsc * cm_e / iyy  # rad/s^2 per deg of elevator
+    if not abs(m_e) > 0:
+        raise InputError(f"the elevator of {vehicle.name!r} has no pitch authority at Mach {mach}, alpha {alpha_deg} deg")
+    mq_total = z_a - 2.0 * zeta * omega_rad_s  # required M_q + M_e k_q' (per rad/s)
+    ma_total = -omega_rad_s**2 - mq_total * z_a  # required M_a + M_e k_a' (per rad)
+    k_q = (mq_total - m_q) / m_e / _RAD_TO_DEG  # deg of elevator per deg/s of q
+    k_a = (ma_total - m_a) / m_e / _RAD_TO_DEG  # deg of elevator per deg of alpha
+    return float(k_a), float(k_q)
+
+
+#: Reference condition of the aircraft's default pitch-SAS gains: 20 km, Mach 10.
+PITCH_SAS_REFERENCE = (20000.0, 10.0)
+
+
+def _default_pitch_sas(vehicle, components) -> dict[str, float]:
+    """Default pitch-SAS settings: off, gains designed at the 20 km, Mach 10 trim (alpha 0 if none)."""
+    from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
+
+    alt, mach = PITCH_SAS_REFERENCE
+    values = {"enabled": 0.0, "alpha_command_deg": 0.0, "kalpha_deg_per_deg": 0.0, "kq_deg_per_deg_s": 0.0,
+              "qbar_ref_Pa": float(dynamic_pressure_Pa(alt, mach))}
+    if _channel_limits(vehicle, "elevator") is None:
+        return values
+    try:
+        alpha, elevator = vertical_trim(vehicle, components, alt, mach)
+    except InputError:
+        alpha, elevator = 0.0, 0.0
+    try:
+        k_a, k_q = pitch_sas_gains(vehicle, components, alt, mach, alpha, elevator)
+    except InputError:
+        return values
+    values.update(alpha_command_deg=alpha, kalpha_deg_per_deg=k_a, kq_deg_per_deg_s=k_q)
+    return values
+
+
+# ---------------------------------------------------------------------------------------------
+# example scripts
+# ---------------------------------------------------------------------------------------------
+
+#: Integrators the scripts select (JSBSim 1.3.3 enum eIntegrateType: 3 = Adams-Bashforth 2, the
+#: value simulation.py uses too).  From the methods' characteristic polynomials: AB2 is stable on the
+#: negative real axis down to -1/dt (AB3 -0.55/dt, AB4 -0.30/dt), which the stiff roll-hold pole
+#: needs, and adds 4e-6 1/s of growth to a 1.8 Hz oscillation at 1 ms.  Explicit Euler, JSBSim's
+#: default for the rotational rates, adds dt/(2 ln 10) log10/s (DESIGN.md).
+SCRIPT_INTEGRATORS = {
+    "simulation/integrator/rate/rotational": 3,
+    "simulation/integrator/position/rotational": 3,
+}
+#: |beta| [deg] beyond which a script stops (the run has diverged).
+SCRIPT_BETA_LIMIT_DEG = 30.0
+
+
+def _event(name: str, condition: str, sets: dict, indent: int = 4, logic: str | None = None) -> str:
+    pad = " " * indent
+    lines = [condition] if isinstance(condition, str) else list(condition)
+    if len(lines) == 1:
+        out = [f'{pad}<event name="{name}">', f"{pad}  <condition{attrs(logic=logic)}>{lines[0]}</condition>"]
+    else:  # JSBSim reads one test per line
+        out = [f'{pad}<event name="{name}">', f"{pad}  <condition{attrs(logic=logic)}>"]
+        out += [f"{pad}    {c}" for c in lines]
+        out.append(f"{pad}  </condition>")
+    for prop, value in sets.items():
+        out.append(f'{pad}  <set name="{prop}" value="{fmt(value)}"/>')
+    out.append(f"{pad}</event>")
+    return "\n".join(out)
+
+
+def _script_xml(aircraft: str, title: str, description: str, init: str, end_s: float, dt_s: float,
+                start_sets: dict, events: list[str]) -> str:
+    L = [
+        '<?xml version="1.0"?>',
+        f'<runscript name="{title}">',
+        f"  <description>{description} Generated by hsv_jsbsim.jsbsim.aircraft.write_scripts; runs in plain JSBSim"
+        " (jsbsim.FGFDMExec(root).load_script(...)) and under `hsv run` with the p_rms hook.</description>",
+        f'  <use aircraft="{aircraft}" initialize="{init}"/>',
+        f'  <run start="0.0" end="{fmt(end_s)}" dt="{fmt(dt_s)}">',
+        _event("integrators and controls", "simulation/sim-time-sec ge 0.0", {**SCRIPT_INTEGRATORS, **start_sets}),
+        *events,
+        _event(
+            "diverged: |beta| over the limit",
+            [f"aero/beta-deg ge {fmt(SCRIPT_BETA_LIMIT_DEG)}", f"aero/beta-deg le {fmt(-SCRIPT_BETA_LIMIT_DEG)}"],
+            {"simulation/terminate": 1},
+            logic="OR",
+        ),
+        "  </run>",
+        "</runscript>",
+        "",
+    ]
+    return "\n".join(L)
+
+
+#: Rudder command [deg] of the scripts' yaw kick: small enough that the roll hold, which needs
+#: about 10 deg of aileron per deg of sideslip to cancel Cl_beta with the interconnect's blended
+#: roll control, stays inside the aileron's limits (a 2 deg kick drives beta to ~2.6 deg: saturation).
+YAW_KICK_DEG = 0.2
+#: Angle of attack [deg] the glide script and the 50 km script hold.
+GLIDE_ALPHA_DEG = 5.0
+#: The glide holds :data:`GLIDE_ALPHA_DEG` (it skips between 25 and 45 km) until it first passes
+#: this altitude [m], then descends at GLIDE_LOW_ALPHA_DEG.  The scripts fly the aircraft's own
+#: lateral SAS (the vehicle file's [sas]: roll hold, aileron-rudder interconnect, sideslip
+#: feedback and yaw damper with the 1/qbar schedule), which the lateral model finds stable over
+#: the whole glide (slowest root below -3 1/s, Mach 6-12, 20-50 km, alpha 0-5 deg).
+GLIDE_SWITCH_ALTITUDE_M = 30000.0
+GLIDE_LOW_ALPHA_DEG = 2.0
+
+
+def script_texts(vehicle, components, name: str | None = None) -> dict[str, str]:
+    """The example JSBSim scripts for aircraft ``name`` (default the vehicle's): file name -> text.
+
+    All three fly with the pitch SAS (the default vehicle is statically unstable in pitch), the
+    elevator command at the pitch trim of the commanded alpha, and the aircraft's lateral SAS (the
+    vehicle file's gains):
+
+    * ``<name>_20km_mach10_yaw_kick.xml``: 20 km, Mach 10, trimmed in the vertical plane
+      (:func:`vertical_trim`); a :data:`YAW_KICK_DEG` rudder kick from 1.0 to 1.2 s; 20 s at 0.5 ms.
+    * ``<name>_50km_mach10_yaw_kick.xml``: the same kick at 50 km, Mach 10, alpha
+      :data:`GLIDE_ALPHA_DEG` (no level trim exists there: lift cannot carry the weight and the
+      vehicle sinks); 20 s at 1 ms.
+    * ``<name>_glide_50km_to_20km.xml``: from 50 km, Mach 10, holding alpha
+      :data:`GLIDE_ALPHA_DEG` down to :data:`GLIDE_SWITCH_ALTITUDE_M`, then
+      :data:`GLIDE_LOW_ALPHA_DEG`: an unpowered descent that stops when the altitude passes 20 km
+      (or at 600 s), at 1 ms.
+    """
+    name = name or vehicle.name
+    alpha20, elev20 = vertical_trim(vehicle, components, 20000.0, 10.0)
+    elev_glide = pitch_trim_elevator(vehicle, components, 10.0, GLIDE_ALPHA_DEG)
+    elev_low = pitch_trim_elevator(vehicle, components, 10.0, GLIDE_LOW_ALPHA_DEG)
+    P = PITCH_SAS_PROPS
+
+    def controls(case, alpha_cmd, elevator):
+        # the lateral SAS is the aircraft's own (vehicle file); the scripts engage the pitch SAS
+        return {P["enabled"]: 1.0, P["alpha_command_deg"]: alpha_cmd, CHANNEL_CMD_PROPS["elevator"]: elevator}
+
+    kick = [
+        _event("yaw kick on", "simulation/sim-time-sec ge 1.0", {CHANNEL_CMD_PROPS["rudder"]: YAW_KICK_DEG}),
+        _event("yaw kick off", "simulation/sim-time-sec ge 1.2", {CHANNEL_CMD_PROPS["rudder"]: 0.0}),
+    ]
+    return {
+        f"{name}_20km_mach10_yaw_kick.xml": _script_xml(
+            name, f"{name}: 20 km Mach 10 yaw kick",
+            f"20 km, Mach 10, trimmed (alpha {alpha20:.4f} deg, elevator {elev20:.4f} deg), pitch SAS,"
+            f" lateral SAS on; a {fmt(YAW_KICK_DEG)} deg rudder kick from 1.0 s to 1.2 s excites the lateral modes.",
+            "init_20km_mach10_trim", 20.0, 0.0005, controls("20km_mach10_yaw_kick", alpha20, elev20), kick,
+        ),
+        f"{name}_50km_mach10_yaw_kick.xml": _script_xml(
+            name, f"{name}: 50 km Mach 10 yaw kick",
+            f"50 km, Mach 10, alpha {fmt(GLIDE_ALPHA_DEG)} deg held by the pitch SAS (elevator command"
+            f" {elev_glide:.4f} deg; lift cannot carry the weight there: the vehicle sinks), lateral SAS"
+            f" on; a {fmt(YAW_KICK_DEG)} deg rudder kick from 1.0 s to 1.2 s.",
+            "init_50km_mach10", 20.0, 0.001, controls("50km_mach10_yaw_kick", GLIDE_ALPHA_DEG, elev_glide), kick,
+        ),
+        f"{name}_glide_50km_to_20km.xml": _script_xml(
+            name, f"{name}: glide from 50 km to 20 km",
+            f"From 50 km, Mach 10: the pitch SAS holds alpha {fmt(GLIDE_ALPHA_DEG)} deg (elevator command"
+            f" {elev_glide:.4f} deg) down to {fmt(GLIDE_SWITCH_ALTITUDE_M)} m, then {fmt(GLIDE_LOW_ALPHA_DEG)} deg"
+            f" (elevator command {elev_low:.4f} deg); lateral SAS on; an unpowered descent that"
+            " stops when the altitude passes 20 km (or at 600 s).",
+            "init_50km_mach10", 600.0, 0.001, controls("glide_50km_to_20km", GLIDE_ALPHA_DEG, elev_glide),
+            [_event(f"below {fmt(GLIDE_SWITCH_ALTITUDE_M)} m: descend at alpha {fmt(GLIDE_LOW_ALPHA_DEG)} deg",
+                    f"position/h-sl-meters le {fmt(GLIDE_SWITCH_ALTITUDE_M)}",
+                    {k: v for k, v in controls("glide_below_30km", GLIDE_LOW_ALPHA_DEG, elev_low).items()}),
+             _event("reached 20 km", "position/h-sl-meters le 20000.0", {"simulation/terminate": 1})],
+        ),
+    }
+
+
+def pitch_trim_elevator(vehicle, components, mach: float, alpha_deg: float) -> float:
+    """Elevator [deg] that makes Cm = 0 at (mach, alpha_deg, beta 0) on the aircraft's tables.
+
+    Raises InputError if no elevator within the limits trims the pitching moment.
+    """
+    from scipy.optimize import brentq
+
+    lim = _channel_limits(vehicle, "elevator")
+    if lim is None:
+        raise InputError(f"vehicle {vehicle.name!r} has no elevator channel to trim the pitching moment")
+
+    aero = StaticAero(vehicle, components)
+
+    def cm(e):
+        return float(aero(mach, alpha_deg, 0.0, elevator=e)["Cm"])
+
+    e = np.linspace(lim[0], lim[1], 41)
+    c = aero(mach, alpha_deg, 0.0, elevator=e)["Cm"]
+    sign_change = np.flatnonzero(np.sign(c[:-1]) * np.sign(c[1:]) <= 0)
+    if sign_change.size == 0:
+        raise InputError(
+            f"no elevator within {lim[0]}..{lim[1]} deg trims Cm of {vehicle.name!r} at Mach {mach}, "
+            f"alpha {alpha_deg} deg (Cm from {c.min():.3g} to {c.max():.3g})"
+        )
+    # The root nearest zero deflection.
+    i = sign_change[np.argmin(np.abs(e[sign_change]))]
+    if c[i] == 0.0:
+        return float(e[i])
+    return float(brentq(cm, e[i], e[i + 1], xtol=1e-12, rtol=1e-14))
+
+
+def write_scripts(vehicle, aerodb=None, root_dir=".", name: str | None = None) -> list[Path]:
+    """Write :func:`script_texts` into ``root_dir/scripts/``; return the paths."""
+    if aerodb is None:
+        aerodb = build_default_components(vehicle)
+    texts = script_texts(vehicle, aerodb, name=name)
+    return write_files({f"scripts/{fname}": text for fname, text in texts.items()}, root_dir)
+
+
+def build_aircraft_files(vehicle, aerodb=None, *, paper: bool = True, scripts: bool = True) -> dict[str, str]:
+    """All files ``hsv build-aircraft`` writes, ``{path relative to the JSBSim root: text}``.
+
+    The aircraft (:func:`aircraft_files`), with ``paper`` its Ixz = 0 variant ``<name>_paper``,
+    and with ``scripts`` the example scripts (:func:`script_texts`), from one database
+    (``aerodb`` or :func:`build_default_components`).  Everything is computed before anything is
+    written, so a failure leaves no half-written set.
+    """
+    if aerodb is None:
+        aerodb = build_default_components(vehicle)
+    files = aircraft_files(vehicle, aerodb)
+    if paper:
+        files.update(aircraft_files(vehicle, aerodb, ixz_zero=True))
+    if scripts:
+        files.update({f"scripts/{k}": v for k, v in script_texts(vehicle, aerodb).items()})
+    return files
+
+
+def load_aircraft(root_dir, name: str, *, debug_level: int = 0):
+    """A ``jsbsim.FGFDMExec`` with aircraft ``name`` loaded from ``root_dir/aircraft/<name>/``.
+
+    Raises InputError if the folder or file is missing or JSBSim refuses the model
+    (``load_model`` returns False rather than raising).
+    """
+    import jsbsim
+
+    root = Path(root_dir)
+    xml = root / "aircraft" / name / f"{name}.xml"
+    if not root.is_dir():
+        raise InputError(f"JSBSim root {str(root)!r} is not a directory")
+    if not xml.is_file():
+        raise InputError(f"no JSBSim aircraft {name!r}: {str(xml)!r} does not exist (run `hsv build-aircraft`)")
+    if debug_level == 0:
+        jsbsim.FGJSBBase().debug_lvl = 0  # JSBSim's start-up banner (a class-wide setting)
+    fdm = jsbsim.FGFDMExec(str(root))
+    fdm.set_debug_level(debug_level)
+    try:
+        ok = fdm.load_model(name)
+    except Exception as exc:  # JSBSim raises for some malformed XML
+        raise InputError(f"JSBSim could not load aircraft {str(xml)!r}: {exc}") from None
+    if not ok:
+        raise InputError(f"JSBSim could not load aircraft {str(xml)!r} (load_model returned False)")
+    return fdm

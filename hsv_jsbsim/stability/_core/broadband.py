@@ -1,0 +1,266 @@
+"""Mathieu/Hill equation under broadband (random) parametric excitation.
+
+    beta'' + c beta' + (a + b xi(t)) beta = 0,     xi a stationary Gaussian process, E[xi] = 0.
+
+Spectrum objects are plain dicts (the "model" key picks the family; the variance of xi is 1 unless
+"variance" is given):
+
+* ``{"model": "ou", "tau_s": 0.05}`` -- Ornstein-Uhlenbeck (Lorentzian spectrum):
+  R(tau) = var exp(-|tau| / tau_s),  Phi(w) = 2 var tau_s / (1 + w^2 tau_s^2).
+* ``{"model": "band-limited-white", "f_max_hz": 50}`` -- flat spectrum for |f| < f_max:
+  R(tau) = var sin(W tau) / (W tau),  Phi(w) = pi var / W for |w| < W = 2 pi f_max, else 0.
+
+Convention: Phi is the two-sided spectral density in angular frequency,
+Phi(w) = integral R(tau) exp(-i w tau) dtau, so that var = (1 / 2 pi) integral Phi(w) dw.
+
+Two results:
+
+* :func:`asymptotic_lyapunov` -- the small-noise top Lyapunov exponent (stochastic averaging;
+  Stratonovich 1967, *Topics in the Theory of Random Noise* vol. 2; Arnold, Papanicolaou & Wihstutz
+  1986, SIAM J. Appl. Math. 46, 427)::
+
+      lambda = -c/2 + b^2 Phi(2 sqrt(a)) / (8 a)            [1/s, natural log]
+
+  returned, like the Floquet k, in log10 per second: k = lambda / ln 10.
+* :func:`lyapunov_estimate` -- Monte Carlo: the growth of the state norm of many independent
+  paths, renormalised as it goes, with the standard error across paths.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.fft
+import scipy.signal
+
+from hsv_jsbsim.errors import InputError, check_finite
+from hsv_jsbsim.stability._core.floquet import _cos_sinc, chain_product
+
+LN10 = np.log(10.0)
+MODELS = ("ou", "band-limited-white")
+_BATCH_ELEMENTS = 2_000_000  # floats of noise held at once (paths x steps)
+_CHUNK_ELEMENTS = 400_000    # points x paths x steps of step matrices formed at once
+
+
+def normalize_spectrum(spectrum):
+    """Validate a spectrum dict and fill defaults; returns a new dict (see module docstring)."""
+    if not isinstance(spectrum, dict) or "model" not in spectrum:
+        raise InputError(f"spectrum must be a dict with a 'model' key among {MODELS}, got {spectrum!r}")
+    spec = dict(spectrum)
+    model = str(spec["model"]).lower().replace("_", "-")
+    if model in ("lorentzian", "ornstein-uhlenbeck"):
+        model = "ou"
+    if model in ("blw", "band-limited", "white"):
+        model = "band-limited-white"
+    if model not in MODELS:
+        raise InputError(f"spectrum model must be one of {MODELS}, got {spectrum['model']!r}")
+    spec["model"] = model
+    var = float(spec.get("variance", 1.0))
+    if not np.isfinite(var) or var <= 0:
+        raise InputError(f"spectrum variance must be positive and finite, got {spec.get('variance')!r}")
+    spec["variance"] = var
+    key = "tau_s" if model == "ou" else "f_max_hz"
+    if key not in spec:
+        raise InputError(f"spectrum model {model!r} needs {key!r}")
+    val = float(spec[key])
+    if not np.isfinite(val) or val <= 0:
+        raise InputError(f"spectrum {key} must be positive and finite, got {spec[key]!r}")
+    spec[key] = val
+    return spec
+
+
+def spectral_density(spectrum, omega_rad_s):
+    """Two-sided spectral density Phi(w) = integral R(tau) e^{-i w tau} dtau [variance * s]."""
+    spec = normalize_spectrum(spectrum)
+    w = np.asarray(omega_rad_s, dtype=float)
+    var = spec["variance"]
+    if spec["model"] == "ou":
+        tau = spec["tau_s"]
+        return 2.0 * var * tau / (1.0 + (w * tau) ** 2)
+    W = 2.0 * np.pi * spec["f_max_hz"]
+    return np.where(np.abs(w) < W, np.pi * var / W, 0.0)
+
+
+def autocorrelation(spectrum, tau_s):
+    """Autocorrelation R(tau) = E[xi(t) xi(t + tau)] [variance]."""
+    spec = normalize_spectrum(spectrum)
+    tau = np.asarray(tau_s, dtype=float)
+    var = spec["variance"]
+    if spec["model"] == "ou":
+        return var * np.exp(-np.abs(tau) / spec["tau_s"])
+    W = 2.0 * np.pi * spec["f_max_hz"]
+    return var * np.sinc(W * tau / np.pi)
+
+
+def asymptotic_lyapunov(a, b, spectrum, damping=0.0):
+    """Small-noise top Lyapunov exponent of beta'' + c beta' + (a + b xi) beta = 0 [log10/s].
+
+    k = (-c/2 + b^2 Phi(2 sqrt(a)) / (8 a)) / ln 10, Phi the two-sided density (module docstring).
+    Valid for a > 0, b^2 Phi / a^(3/2) << 1 and c << sqrt(a).  Vectorised over a, b, damping.
+    """
+    a = check_finite("a", a)
+    b = check_finite("b", b)
+    c = check_finite("damping", damping)
+    if np.any(a <= 0):
+        raise InputError(f"asymptotic_lyapunov needs a > 0 (an oscillator), got a={float(a[a <= 0].ravel()[0])!r}")
+    lam = -0.5 * c + b * b * spectral_density(spectrum, 2.0 * np.sqrt(a)) / (8.0 * a)
+    return lam / LN10
+
+
+def default_dt(a, b, spectrum, damping=0.0):
+    """Default time step [s]: resolve the oscillation (1/40 rad of sqrt|a| + |b| sigma) and the noise
+    (tau_s / 20 for OU; 1 / (8 f_max) for band-limited white)."""
+    spec = normalize_spectrum(spectrum)
+    sigma = np.sqrt(spec["variance"])
+    rate = float(np.sqrt(np.max(np.abs(np.asarray(a, float)) + 3.0 * sigma * np.abs(np.asarray(b, float))
+                                + 0.25 * np.asarray(damping, float) ** 2, initial=0.0)))
+    dt = 0.025 / max(rate, 1e-12)
+    if spec["model"] == "ou":
+        dt = min(dt, spec["tau_s"] / 20.0)
+    else:
+        dt = min(dt, 1.0 / (8.0 * spec["f_max_hz"]))
+    return dt
+
+
+def sample_paths(spectrum, n_paths, n_steps, dt_s, rng):
+    """Paths of xi sampled every dt_s: array (n_paths, n_steps), stationary from t = 0.
+
+    OU: the exact AR(1) recursion x_{n+1} = rho x_n + sqrt(1 - rho^2) sigma z_n, rho = exp(-dt/tau).
+    Band-limited white: spectral synthesis with Gaussian Fourier coefficients on the grid
+    1 / (L dt), L >= n_steps (exactly Gaussian and stationary; covariance periodic over L dt).
+    """
+    spec = normalize_spectrum(spectrum)
+    var = spec["variance"]
+    if spec["model"] == "ou":
+        rho = np.exp(-dt_s / spec["tau_s"])
+        x0 = rng.standard_normal(n_paths) * np.sqrt(var)
+        z = rng.standard_normal((n_paths, n_steps)) * np.sqrt(var * (1.0 - rho * rho))
+        out, _ = scipy.signal.lfilter([1.0], [1.0, -rho], z, axis=-1, zi=(rho * x0)[:, None])
+        return out
+    L = scipy.fft.next_fast_len(max(n_steps, 2), real=True)
+    f = np.fft.rfftfreq(L, dt_s)
+    df = 1.0 / (L * dt_s)
+    f_max = spec["f_max_hz"]
+    if f_max >= 0.5 / dt_s:
+        raise InputError(f"band-limited white f_max_hz={f_max} must be below the Nyquist 1/(2 dt)={0.5 / dt_s}")
+    c2 = np.where(f < f_max, var * df / f_max, 0.0)  # one-sided variance per line: 2 Phi df
+    c2[0] *= 0.5
+    coef = np.sqrt(c2)
+    zr = rng.standard_normal((n_paths, f.size))
+    zi = rng.standard_normal((n_paths, f.size))
+    Z = (0.5 * L) * coef * (zr - 1j * zi)
+    Z[:, 0] = L * coef[0] * zr[:, 0]
+    return scipy.fft.irfft(Z, n=L, axis=-1)[:, :n_steps]
+
+
+@dataclass
+class LyapunovEstimate:
+    """Top Lyapunov exponent from renormalised state-norm growth over many paths.
+
+    ``k``, ``stderr``: log10 per second (mean over paths and its standard error, std/sqrt(n));
+    ``lambda_per_s``, ``stderr_per_s``: the same in natural log per second;
+    ``k_paths``: per-path estimates (log10/s), shape ``point_shape + (n_paths,)``.
+    """
+
+    k: np.ndarray
+    stderr: np.ndarray
+    lambda_per_s: np.ndarray
+    stderr_per_s: np.ndarray
+    n_paths: int
+    duration_s: float
+    dt_s: float
+    burn_in_s: float
+    spectrum: dict = field(default_factory=dict)
+    k_paths: np.ndarray = None
+
+
+def lyapunov_estimate(a, b, spectrum, duration_s, n_paths, seed=None, damping=0.0, dt_s=None,
+                      burn_in_fraction=0.1):
+    """Monte Carlo top Lyapunov exponent of beta'' + c beta' + (a + b xi(t)) beta = 0.
+
+    Each path integrates the state (beta, beta') with exact 2 x 2 step propagators for xi held
+    constant over each step (xi sampled on the grid, see :func:`sample_paths`); the damping is
+    removed exactly by beta = exp(-c t/2) y (y'' + (a - c^2/4 + b xi) y = 0, lambda = lambda_y - c/2).
+    The norm of (y, y'/sqrt|a - c^2/4|) is renormalised every chunk of steps and its log growth
+    after a burn-in (``burn_in_fraction`` of the duration, discarded) divided by the remaining time
+    is the path's exponent.  The same noise paths serve every (a, b, c) point (common random
+    numbers), so a, b, damping may be broadcastable arrays.
+    """
+    spec = normalize_spectrum(spectrum)
+    a = check_finite("a", a)
+    b = check_finite("b", b)
+    c = check_finite("damping", damping)
+    duration_s = float(check_finite("duration_s", duration_s))
+    if duration_s <= 0:
+        raise InputError(f"duration_s must be positive, got {duration_s!r}")
+    if int(n_paths) != n_paths or n_paths < 2:
+        raise InputError(f"n_paths must be an integer >= 2 (for a standard error), got {n_paths!r}")
+    n_paths = int(n_paths)
+    if not 0.0 <= burn_in_fraction < 1.0:
+        raise InputError(f"burn_in_fraction must be in [0, 1), got {burn_in_fraction!r}")
+    if dt_s is None:
+        dt_s = default_dt(a, b, spec, c)
+    dt_s = float(dt_s)
+    if not np.isfinite(dt_s) or dt_s <= 0:
+        raise InputError(f"dt_s must be positive, got {dt_s!r}")
+    n_steps = max(int(np.ceil(duration_s / dt_s)), 2)
+    dt_s = duration_s / n_steps
+    n_burn = int(burn_in_fraction * n_steps)
+    rng = np.random.default_rng(seed)
+
+    shape = np.broadcast_shapes(a.shape, b.shape, c.shape)
+    a_eff = (np.broadcast_to(a, shape) - 0.25 * np.broadcast_to(c, shape) ** 2).ravel()
+    b_f = np.broadcast_to(b, shape).ravel()
+    npts = a_eff.size
+    omega_s = np.sqrt(np.where(np.abs(a_eff) > 0, np.abs(a_eff), 1.0))  # norm scale, rad/s
+
+    # batches of paths: memory ~ npts * batch * chunk
+    batch = max(1, min(n_paths, _BATCH_ELEMENTS // max(n_steps, 1)))
+    chunk = max(8, min(1024, _CHUNK_ELEMENTS // max(npts * batch, 1)))
+    if _first_counted(n_burn, chunk) >= n_steps:
+        n_burn = 0
+    logs = np.empty((npts, n_paths))
+    for p0 in range(0, n_paths, batch):
+        pb = min(batch, n_paths - p0)
+        xi = sample_paths(spec, pb, n_steps, dt_s, rng)  # (pb, n_steps)
+        phi = rng.uniform(0.0, 2.0 * np.pi, pb)
+        v = np.empty((npts, pb, 2))
+        v[..., 0] = np.cos(phi)
+        v[..., 1] = np.sin(phi) * omega_s[:, None]
+        log_norm = np.zeros((npts, pb))
+        for k0 in range(0, n_steps, chunk):
+            k1 = min(k0 + chunk, n_steps)
+            q = a_eff[:, None, None] + b_f[:, None, None] * xi[None, :, k0:k1]  # (npts, pb, K)
+            C, S = _cos_sinc(q * dt_s * dt_s)
+            E = np.empty(C.shape + (2, 2))
+            E[..., 0, 0] = C
+            E[..., 0, 1] = S * dt_s
+            E[..., 1, 0] = -S * dt_s * q
+            E[..., 1, 1] = C
+            P = chain_product(E)  # (npts, pb, 2, 2)
+            v = np.einsum("...ij,...j->...i", P, v)
+            nrm = np.hypot(v[..., 0], v[..., 1] / omega_s[:, None])
+            v = v / nrm[..., None]
+            if k1 > n_burn:
+                if k0 >= n_burn:
+                    log_norm += np.log(nrm)
+                else:  # burn-in ends inside this chunk: restart the count at its end
+                    log_norm[:] = 0.0
+        logs[:, p0:p0 + pb] = log_norm
+    t_eff = dt_s * (n_steps - _first_counted(n_burn, chunk))
+    lam_paths = logs / t_eff - 0.5 * np.broadcast_to(c, shape).ravel()[:, None]
+    lam = lam_paths.mean(axis=-1)
+    se = lam_paths.std(axis=-1, ddof=1) / np.sqrt(n_paths)
+    out_shape = shape
+    return LyapunovEstimate(
+        k=(lam / LN10).reshape(out_shape), stderr=(se / LN10).reshape(out_shape),
+        lambda_per_s=lam.reshape(out_shape), stderr_per_s=se.reshape(out_shape),
+        n_paths=n_paths, duration_s=duration_s, dt_s=dt_s,
+        burn_in_s=dt_s * _first_counted(n_burn, chunk), spectrum=spec,
+        k_paths=(lam_paths / LN10).reshape(out_shape + (n_paths,)))
+
+
+def _first_counted(n_burn, chunk):
+    """First step index whose growth is counted: the first chunk boundary at or after n_burn."""
+    return int(np.ceil(n_burn / chunk) * chunk) if n_burn > 0 else 0

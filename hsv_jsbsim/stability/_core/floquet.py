@@ -1,0 +1,199 @@
+"""Monodromy matrices of linear periodic systems by the fourth-order Magnus integrator.
+
+Fourth-order Magnus method with two Gauss-Legendre nodes (Blanes, Casas, Oteo & Ros 2009,
+*Physics Reports* 470, eq. 253; Iserles & Norsett 1999)::
+
+    Omega_k = h/2 (A(t_k1) + A(t_k2)) + (sqrt(3)/12) h^2 [A(t_k2), A(t_k1)],
+    t_k1,2 = t_k + h (1/2 -+ sqrt(3)/6),       x(t_k + h) = exp(Omega_k) x(t_k).
+
+The step matrices of all points and all steps are formed at once (vectorised over the leading
+"point" dimensions and over a chunk of steps), and their ordered product is taken by pairwise
+(tree) multiplication, so the Python-level work is O(log steps) array operations per chunk.
+Products are renormalised per chunk with the log scale kept aside, so strongly unstable systems
+do not overflow.
+
+* :func:`mathieu_monodromy` -- 2 x 2 Hill equations beta'' + q(t) beta = 0 with
+  q(t) = a + sum_j b_j sin(w_j t + phi_j); the exponential of the traceless 2 x 2 Omega is closed
+  form: Omega^2 = -theta^2 I, exp(Omega) = cos(theta) I + sin(theta)/theta Omega (cosh/sinh when
+  theta^2 < 0).
+* :func:`linear_monodromy` -- general x' = (A0 + A1 sin(w t)) x, A0, A1 of shape (..., n, n),
+  with a batched scaled-and-squared Taylor exponential (:func:`expm_batched`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_G1 = 0.5 - np.sqrt(3.0) / 6.0
+_G2 = 0.5 + np.sqrt(3.0) / 6.0
+_C4 = np.sqrt(3.0) / 12.0
+#: elements per chunk of step matrices (memory bound: ~8 arrays of this many floats)
+_CHUNK_ELEMENTS = 1_000_000
+
+
+def expm_batched(X, degree=18, theta=0.5):
+    """exp of a stack of square matrices (..., n, n): scaling and squaring with a Taylor core.
+
+    One scaling 2^-s for the whole stack (s from the largest 1-norm, so that each scaled matrix
+    has norm <= theta = 0.5), Taylor degree 18 by Horner (truncation < 0.5^19/19! ~ 1e-23
+    relative), then s squarings (Higham 2005, SIAM J. Matrix Anal. Appl. 26, 1179, sec. 2).
+    Vectorised over the stack; much faster than ``scipy.linalg.expm`` for many tiny matrices.
+    """
+    X = np.asarray(X, dtype=float)
+    norm = float(np.max(np.sum(np.abs(X), axis=-2), initial=0.0))
+    s = max(0, int(np.ceil(np.log2(norm / theta)))) if norm > 0 else 0
+    Y = X / (2.0**s)
+    eye = np.eye(X.shape[-1])
+    E = eye + Y / degree
+    for j in range(degree - 1, 0, -1):
+        E = eye + np.matmul(Y, E) / j
+    for _ in range(s):
+        E = np.matmul(E, E)
+    return E
+
+
+def chain_product(E):
+    """Ordered product E[..., K-1, :, :] @ ... @ E[..., 0, :, :] over axis -3 (pairwise tree)."""
+    E = np.asarray(E)
+    while E.shape[-3] > 1:
+        K = E.shape[-3]
+        if K % 2:
+            eye = np.broadcast_to(np.eye(E.shape[-1]), E.shape[:-3] + (1,) + E.shape[-2:])
+            E = np.concatenate([E, eye], axis=-3)
+        E = np.matmul(E[..., 1::2, :, :], E[..., 0::2, :, :])
+    return E[..., 0, :, :]
+
+
+def _accumulate(M, log_scale, P):
+    """M <- P @ M, renormalised by its largest entry; returns (M, log_scale)."""
+    M = np.matmul(P, M)
+    s = np.max(np.abs(M), axis=(-2, -1))
+    s = np.where((s > 0) & np.isfinite(s), s, 1.0)
+    return M / s[..., None, None], log_scale + np.log(s)
+
+
+def _cos_sinc(x):
+    """C = cos(sqrt x), S = sin(sqrt x)/sqrt x, continued to cosh/sinh for x < 0 (elementwise)."""
+    r = np.sqrt(np.abs(x))
+    pos = x >= 0
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        C = np.where(pos, np.cos(r), np.cosh(r))
+        S = np.where(pos, np.sin(r), np.sinh(r)) / np.where(r > 0, r, 1.0)
+    S = np.where(r > 1e-8, S, 1.0 - x / 6.0)
+    return C, S
+
+
+def mathieu_monodromy(a, amplitudes, omegas_rad_s, phases_rad, period_s, n_steps, damping=0.0):
+    """Monodromy of beta'' + c beta' + (a + sum_j b_j sin(w_j t + phi_j)) beta = 0 over [0, period_s].
+
+    Parameters
+    ----------
+    a : array, 1/s^2; amplitudes : sequence of arrays b_j, 1/s^2 (broadcast with a);
+    omegas_rad_s, phases_rad : sequences of floats (rad/s, rad); period_s : float, s;
+    n_steps : int, Magnus-4 steps over the period; damping : array c, 1/s (broadcast).
+
+    With damping, A(t) = [[0, 1], [-q, -c]] and [A2, A1] = [[dq, 0], [-c dq, -dq]] (dq = q2 - q1),
+    so Omega = [[D, h], [-h qbar - c D, -D - c h]] (D = sqrt(3)/12 h^2 dq), whose exponential is
+    exp(-c h/2) (cos(theta) I + sin(theta)/theta (Omega + c h/2 I)) with
+    theta^2 = h^2 qbar - D^2 - c^2 h^2 / 4; det exp(Omega) = exp(-c h) exactly.
+
+    Returns ``(M, log_scale)``: M of shape ``shape + (2, 2)`` for state (beta, beta'), and the true
+    monodromy is ``M * exp(log_scale)[..., None, None]``.
+    """
+    a = np.asarray(a, dtype=float)
+    c = np.asarray(damping, dtype=float)
+    bs = [np.asarray(b, dtype=float) for b in amplitudes]
+    shape = np.broadcast_shapes(a.shape, c.shape, *[b.shape for b in bs])
+    a_e = np.broadcast_to(a, shape)[..., None]
+    ch2 = np.broadcast_to(c, shape)[..., None] * (0.5 * float(period_s) / int(n_steps))
+    bs_e = [np.broadcast_to(b, shape)[..., None] for b in bs]
+    n_steps = int(n_steps)
+    h = float(period_s) / n_steps
+    npts = max(int(np.prod(shape)), 1)
+    chunk = max(1, min(n_steps, _CHUNK_ELEMENTS // npts))
+    M = np.broadcast_to(np.eye(2), shape + (2, 2)).copy()
+    log_scale = np.zeros(shape)
+    for k0 in range(0, n_steps, chunk):
+        k = np.arange(k0, min(k0 + chunk, n_steps))
+        t1 = (k + _G1) * h
+        t2 = (k + _G2) * h
+        q1 = a_e + 0.0 * t1
+        q2 = a_e + 0.0 * t2
+        for b, w, ph in zip(bs_e, omegas_rad_s, phases_rad):
+            q1 = q1 + b * np.sin(w * t1 + ph)
+            q2 = q2 + b * np.sin(w * t2 + ph)
+        qbar = 0.5 * (q1 + q2)
+        D = _C4 * h * h * (q2 - q1)
+        # traceless part of Omega: [[D + ch/2, h], [-h qbar - c D, -D - ch/2]], square -theta^2 I
+        C, S = _cos_sinc(h * h * qbar - D * D - ch2 * ch2)
+        decay = np.exp(-ch2)
+        C = C * decay
+        S = S * decay
+        E = np.empty(C.shape + (2, 2))
+        E[..., 0, 0] = C + S * (D + ch2)
+        E[..., 0, 1] = S * h
+        E[..., 1, 0] = -S * (h * qbar + 2.0 * ch2 / h * D)
+        E[..., 1, 1] = C - S * (D + ch2)
+        M, log_scale = _accumulate(M, log_scale, chain_product(E))
+    return M, log_scale
+
+
+def mathieu_steps(a, amplitudes, omegas_rad_s, period_s):
+    """Magnus-4 steps over ``period_s`` for about 1e-8 log10/s growth-rate error (scalar int).
+
+    Global error of Magnus-4 scales as (h nu)^4 with nu = sqrt(|a| + sum|b_j|) the local
+    oscillation rate; 40 steps per radian of nu T (plus 64 per forcing period) was calibrated
+    against the Hill-determinant trace and a tight-tolerance ``solve_ivp``.
+    """
+    amp = np.abs(np.asarray(a, dtype=float))
+    for b in amplitudes:
+        amp = amp + np.abs(np.asarray(b, dtype=float))
+    nu = float(np.sqrt(np.max(amp, initial=0.0)))
+    w = float(max(omegas_rad_s, default=0.0))
+    return int(np.ceil(64.0 * max(1.0, w * period_s / (2.0 * np.pi)) + 40.0 * nu * period_s))
+
+
+def linear_monodromy(A0, A1, omega_rad_s, n_steps):
+    """Monodromy of x' = (A0 + A1 sin(w t)) x over one period 2 pi / w by Magnus-4.
+
+    ``A0``, ``A1``: arrays (..., n, n) (broadcast); returns ``(M, log_scale)`` as in
+    :func:`mathieu_monodromy`.  Uses [A(t2), A(t1)] = (s2 - s1) [A1, A0] (s_i = sin(w t_i)), so
+    Omega_k = h A0 + h (s1 + s2)/2 A1 + (sqrt(3)/12) h^2 (s2 - s1) [A1, A0].
+    """
+    A0 = np.asarray(A0, dtype=float)
+    A1 = np.asarray(A1, dtype=float)
+    A0, A1 = np.broadcast_arrays(A0, A1)
+    lead = A0.shape[:-2]
+    n = A0.shape[-1]
+    comm = A1 @ A0 - A0 @ A1
+    period = 2.0 * np.pi / float(omega_rad_s)
+    n_steps = int(n_steps)
+    h = period / n_steps
+    npts = max(int(np.prod(lead)), 1) * n * n
+    chunk = max(1, min(n_steps, _CHUNK_ELEMENTS // npts))
+    M = np.broadcast_to(np.eye(n), lead + (n, n)).copy()
+    log_scale = np.zeros(lead)
+    for k0 in range(0, n_steps, chunk):
+        k = np.arange(k0, min(k0 + chunk, n_steps))
+        s1 = np.sin(omega_rad_s * (k + _G1) * h)
+        s2 = np.sin(omega_rad_s * (k + _G2) * h)
+        alpha = (0.5 * h * (s1 + s2))[:, None, None]
+        gamma = (_C4 * h * h * (s2 - s1))[:, None, None]
+        omega = (h * A0[..., None, :, :] + alpha * A1[..., None, :, :]
+                 + gamma * comm[..., None, :, :])
+        E = expm_batched(omega)
+        M, log_scale = _accumulate(M, log_scale, chain_product(E))
+    return M, log_scale
+
+
+def linear_steps(A0, A1, omega_rad_s):
+    """Magnus-4 steps per period for x' = (A0 + A1 sin wt) x (scalar int): 40 per unit of
+    rho T, rho the largest spectral radius of A0 + s A1 over s in [-1, 1] (sampled), plus 16."""
+    A0 = np.asarray(A0, dtype=float)
+    A1 = np.asarray(A1, dtype=float)
+    rho = 0.0
+    for s in (-1.0, -0.5, 0.0, 0.5, 1.0):
+        ev = np.linalg.eigvals(A0 + s * A1)
+        rho = max(rho, float(np.max(np.abs(ev), initial=0.0)))
+    period = 2.0 * np.pi / float(omega_rad_s)
+    return int(np.ceil(16.0 + 40.0 * rho * period))
