@@ -25,7 +25,8 @@ from pathlib import Path
 
 from hsv_jsbsim.errors import InputError
 
-__all__ = ["DATA_DIR", "data_path", "read_toml", "check_output_path", "atomic_output"]
+__all__ = ["DATA_DIR", "data_path", "read_toml", "check_output_path", "atomic_output", "atomic_write_bytes",
+           "atomic_write_text"]
 
 #: The ``data/`` folder of the source tree (``<clone>/data``).
 DATA_DIR = Path(__file__).resolve().parents[2] / "data"
@@ -84,3 +85,20 @@ def atomic_output(path):
         except FileNotFoundError:
             pass
         raise
+
+
+def atomic_write_bytes(path, data: bytes, *, fsync: bool = False) -> Path:
+    """Write ``data`` to ``path`` through :func:`atomic_output`; ``fsync=True`` flushes the file
+    to the disk before the rename (for stores that must survive a power cut)."""
+    with atomic_output(path) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            if fsync:
+                fh.flush()
+                os.fsync(fh.fileno())
+    return Path(path)
+
+
+def atomic_write_text(path, text: str, *, fsync: bool = False) -> Path:
+    """:func:`atomic_write_bytes` of ``text`` encoded as UTF-8."""
+    return atomic_write_bytes(path, text.encode("utf-8"), fsync=fsync)
