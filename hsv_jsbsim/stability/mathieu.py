@@ -48,7 +48,7 @@ __all__ = [
     "growth_rate", "stability_chart", "transition_curves", "lyapunov_broadband",
     "asymptotic_lyapunov", "floquet_growth_rate", "multi_frequency_growth_rate",
     "monodromy_matrix", "spectral_density", "LyapunovEstimate", "MultiFrequencyResult",
-    "mathieu_parameters",
+    "mathieu_parameters", "onset_scale", "OnsetScale",
 ]
 
 LyapunovEstimate = _bb.LyapunovEstimate
@@ -219,6 +219,66 @@ def growth_rate(a, b, freq_hz, damping=0.0, method="floquet", n_periods=10, step
     if steps_per_period is not None and (int(steps_per_period) != steps_per_period or steps_per_period < 4):
         raise InputError(f"steps_per_period must be an integer >= 4, got {steps_per_period!r}")
     return _to_result(_k_paper(a, b, f, c, int(n_periods), steps_per_period))
+
+
+@dataclass(frozen=True)
+class OnsetScale:
+    """Result of :func:`onset_scale` (arrays of the broadcast condition shape, NaN where none).
+
+    ``scale``: the smallest p_rms scale s at which k(a, s b, f) exceeds ``k_neutral`` (bisected to
+    ``rtol``); ``bracket``: (s_lo, s_hi) with s_lo stable and s_hi unstable; ``k_at_onset``: k at
+    s_hi [log10/s]; ``scan_step``: the step of the scan that found the bracket (a tongue narrower
+    than this in s can be missed: the result is the onset of the first tongue the scan resolves).
+    """
+
+    scale: np.ndarray
+    bracket: tuple
+    k_at_onset: np.ndarray
+    scan_step: float
+
+
+def onset_scale(a, b, freq_hz, damping=0.0, *, scale_max=200.0, scan_step=0.25, k_neutral=1e-6,
+                rtol=1e-9):
+    """Smallest fluctuation scale s that makes beta'' + c beta' + (a + s b sin wt) beta = 0 unstable.
+
+    The exact Floquet k (:func:`growth_rate`, Hill determinant) is scanned over s = 0,
+    ``scan_step``, ..., ``scale_max`` (vectorised over the conditions and the scan), and the
+    first step where k > ``k_neutral`` [log10/s] is refined by bisection until the bracket is
+    below ``rtol`` times s.  ``a`` [1/s^2] and ``b`` [1/s^2] (scale 1) broadcast; where ``a < 0``
+    (unstable without any fluctuation) the onset is 0; where no scale up to ``scale_max`` is
+    unstable it is NaN.  Returns :class:`OnsetScale`.
+    """
+    a = check_finite("a", a)
+    b = check_finite("b", b)
+    c = check_finite("damping", damping)
+    f = _check_freq(freq_hz)
+    for name, v in (("scale_max", scale_max), ("scan_step", scan_step), ("rtol", rtol)):
+        if not (np.isfinite(v) and v > 0):
+            raise InputError(f"{name} must be a positive number, got {v!r}")
+    if scan_step > scale_max:
+        raise InputError(f"scan_step {scan_step!r} must not exceed scale_max {scale_max!r}")
+    a, b, c, f = np.broadcast_arrays(a, b, c, f)
+    grid = np.arange(0.0, scale_max + 0.5 * scan_step, scan_step)
+    k = np.asarray(growth_rate(a[..., None], grid * b[..., None], f[..., None], damping=c[..., None]))
+    unstable = k > k_neutral
+    found = unstable.any(axis=-1)
+    first = np.argmax(unstable, axis=-1)
+    hi = np.where(found, grid[first], np.nan)
+    lo = np.where(found & (first > 0), grid[np.maximum(first - 1, 0)], np.where(found, 0.0, np.nan))
+    at_zero = found & (first == 0)
+    todo = found & ~at_zero
+    for _ in range(200):
+        if not np.any(todo & (hi - lo > rtol * np.maximum(hi, 1e-300))):
+            break
+        mid = 0.5 * (lo + hi)
+        km = np.asarray(growth_rate(a, np.where(todo, mid, 0.0) * b, f, damping=c))
+        up = todo & (km > k_neutral)
+        hi = np.where(up, mid, hi)
+        lo = np.where(todo & ~up, mid, lo)
+    k_on = np.where(found, np.asarray(growth_rate(a, np.where(found, hi, 0.0) * b, f, damping=c)), np.nan)
+    scale = np.where(at_zero, 0.0, hi)
+    return OnsetScale(scale=_to_result(scale), bracket=(_to_result(lo), _to_result(hi)),
+                      k_at_onset=_to_result(k_on), scan_step=float(scan_step))
 
 
 def stability_chart(a, b, freq_hz, damping=0.0, method="floquet", **kwargs):
