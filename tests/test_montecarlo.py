@@ -14,6 +14,7 @@ import itertools
 import json
 import math
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -26,9 +27,11 @@ import pandas as pd
 import pytest
 
 from hsv_jsbsim.batch import runner as mc
-from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.batch.envelope import flight_envelope
 from hsv_jsbsim.batch.store import ResultStore, schema
 from hsv_jsbsim.batch.study import LHS_SPAWN_KEY, load_study
+from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import atomic_output
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -169,15 +172,44 @@ def test_bad_study_files_raise_one_clear_error(text, message):
         parse(text)
 
 
+def _tree(root: Path) -> dict:
+    """Every file under ``root`` with its size and modification time."""
+    return {str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in root.rglob("*") if p.is_file()}
+
+
+def test_loading_a_study_writes_nothing(tmp_path, monkeypatch):
+    """Parsing, with the envelope check, resolves no aircraft: for a shipped vehicle without a
+    committed aircraft (whose aircraft a run would write into the cache) the study folder,
+    the working folder, the aircraft cache and the repository's aircraft are left as they were."""
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    monkeypatch.setenv("HSV_JSBSIM_CACHE", str(cache))
+    monkeypatch.chdir(tmp_path)
+    assert not (REPO / "aircraft" / "htv2_paper_inertia").exists()
+    path = tmp_path / "study.toml"
+    path.write_text(study_text("mach = [8.0, 10.0]", study='vehicle = "htv2_paper_inertia"',
+                               nominal="freq_hz = 5.0"))
+    before, repo_before = _tree(tmp_path), _tree(REPO / "aircraft")
+    st = load_study(path)                                   # check_envelope=True
+    assert st.n_runs == 2 and st.config["study"]["vehicle"] == "htv2_paper_inertia"
+    assert _tree(tmp_path) == before
+    assert _tree(REPO / "aircraft") == repo_before
+
+
 # ============================================================================ progress bar
 def test_progress_line_reports_done_failed_rate_and_eta():
-    buf = io.StringIO()
-    bar = mc.Progress(100, already_done=10, stream=buf, interval_s=0.0)
-    bar.t0 -= 20.0            # 20 s ago
-    bar.update(done=50, failed=3, force=True)
-    line = buf.getvalue().strip().splitlines()[-1]
-    # 40 new runs in 20 s = 2 runs/s; 50 left -> 25 s
-    assert "50/100 runs, 3 failed, 2.00 runs/s, ETA 0:00:25" in line
+    buf = io.StringIO()                 # not a terminal: one plain line per update
+    bar = mc._progress(100, done=10, failed=0, stream=buf, min_interval_s=0.0)
+    bar.start_t -= 20.0                 # started 20 s ago
+    mc._advance(bar, done=50, failed=3)
+    mc._close_progress(bar)
+    lines = buf.getvalue().strip().splitlines()
+    assert len(lines) >= 2 and "10/100" in lines[0] and "0 failed" in lines[0]
+    # 40 new runs in 20 s = 2 runs/s (the 10 already stored do not count); 50 left -> 25 s
+    assert re.search(r"\b50/100 \[00:20<00:25, +2\.00runs/s, 3 failed\]", lines[-1]), lines
+    assert lines[-1] != lines[-2]       # the final state once
+    assert "\r" not in buf.getvalue()
 
 
 # ============================================================================ store
@@ -212,13 +244,16 @@ def test_store_parts_are_atomic_and_each_run_is_written_once(tmp_path):
     store.write_rows([row(specs[0]), row(specs[2])])
     with pytest.raises(RuntimeError, match="run 2 is already stored"):
         store.write_rows([row(specs[2])])
-    # a temporary left by a killed writer is never read and is removed on reopen
-    tmp = store.results_dir / ".part-0000001-x.parquet.abcd.tmp"
+    # a temporary left by a killed writer (an atomic write that never finished) is never
+    # read and is removed on reopen
+    tmp = atomic_output(store.results_dir / "part-0000001-x.parquet").__enter__()
     tmp.write_bytes(b"half a file")
+    old_tmp = store.results_dir / ".part-0000001-y.parquet.abcd.tmp"   # 0.1 stores' naming
+    old_tmp.write_bytes(b"half a file")
     store.close()
     again = ResultStore.create(tmp_path / "o", st, resume=True)
     again.close()
-    assert not tmp.exists()
+    assert not tmp.exists() and not old_tmp.exists()
     assert again.stored_ids() == {0, 2}
     df = mc.load_results(tmp_path / "o")
     assert list(df.columns) == schema().names
@@ -256,6 +291,7 @@ def flaky_run(marker_dir: str, spec: dict) -> dict:
             "max_abs_beta_deg": 1.0, "diverged": False, "sim_time_s": 0.0}
 
 
+@pytest.mark.slow
 def test_retries_then_failures_are_recorded_and_the_batch_goes_on(tmp_path):
     import functools
 
@@ -278,7 +314,8 @@ def test_retries_then_failures_are_recorded_and_the_batch_goes_on(tmp_path):
     good = df[df["run_id"] != 3]
     assert (good["error"] == "").all()
     assert np.allclose(good["k_jsbsim"], good["mach"] / 100.0)
-    assert "6/6 runs, 1 failed" in buf.getvalue().strip().splitlines()[-1]
+    last = buf.getvalue().strip().splitlines()[-1]
+    assert "6/6 [" in last and "1 failed]" in last, last
 
 
 # ============================================================================ real components
@@ -462,6 +499,7 @@ def reference(real_study, tmp_path_factory):
     return out, res
 
 
+@pytest.mark.slow
 def test_a_study_on_an_external_dask_cluster_stores_every_run_once(reference, real_study):
     out, res = reference
     assert sorted(_stored_ids(out)) == list(range(N_REAL))
@@ -469,7 +507,8 @@ def test_a_study_on_an_external_dask_cluster_stores_every_run_once(reference, re
     assert (df["error"] == "").all(), df["error"].unique()
     assert df["worker"].str.startswith("tcp://127.0.0.1:").all()
     assert df["worker"].nunique() == 2               # both external workers took runs
-    assert f"{N_REAL}/{N_REAL} runs, 0 failed" in res.stderr   # the progress bar, on stderr
+    last = res.stderr.strip().splitlines()[-1]                  # the progress bar, on stderr
+    assert f"{N_REAL}/{N_REAL} [" in last and "0 failed]" in last, res.stderr
     assert f"{N_REAL} runs done (0 failed)" in res.stdout
     st = load_study(real_study)
     pd.testing.assert_frame_equal(df[["run_id", "seed", "altitude_m", "mach"]],
@@ -507,6 +546,7 @@ def test_a_study_on_an_external_dask_cluster_stores_every_run_once(reference, re
     assert got["diverged"] == bool(ref["diverged"])
 
 
+@pytest.mark.slow
 def test_a_killed_worker_does_not_lose_runs(real_study, reference, tmp_path):
     out = tmp_path / "out"
     with DaskCluster(tmp_path) as cluster:
@@ -537,6 +577,7 @@ def test_a_killed_worker_does_not_lose_runs(real_study, reference, tmp_path):
     pd.testing.assert_frame_equal(_comparable(df), _comparable(mc.load_results(reference[0])))
 
 
+@pytest.mark.slow
 def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_study, reference,
                                                                          tmp_path):
     out = tmp_path / "out"
@@ -571,6 +612,7 @@ def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_s
                                   _comparable(mc.load_results(reference[0])))
 
 
+@pytest.mark.slow
 def test_summarize_writes_tables_and_figures(reference, tmp_path):
     res = subprocess.run(_hsv("summarize", str(reference[0]), "--out", str(tmp_path / "s")),
                          capture_output=True, text=True, timeout=300)
@@ -590,6 +632,7 @@ def test_summarize_writes_tables_and_figures(reference, tmp_path):
         assert r["ci95_low"] == pytest.approx(ci.low) and r["ci95_high"] == pytest.approx(ci.high)
 
 
+@pytest.mark.slow
 def test_bad_inputs_at_the_command_line_are_one_line_and_status_2(real_study, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(REAL_STUDY.replace("mach = [6.0, 7.0, 8.0, 9.0, 10.0]",
@@ -621,7 +664,7 @@ def test_the_example_studies_parse_and_smoke_is_12_runs_over_altitude_and_mach()
 def test_the_envelope_is_the_aircraft_tables_and_distributions_must_stay_inside():
     from hsv_jsbsim.jsbsim import simulation
 
-    env = mc.flight_envelope("htv2_like")
+    env = flight_envelope("htv2_like")
     tables = simulation.aircraft_envelope(simulation.resolve_aircraft("htv2_like").xml_path)
     assert env["mach"] == tables["mach"] and env["alpha_deg"] == tables["alpha_deg"]
     assert env["beta0_deg"] == tables["beta_deg"] and env["altitude_m"] == (0.0, 86000.0)
@@ -664,6 +707,7 @@ def test_a_cg_offset_moves_the_cg_of_the_jsbsim_aircraft_by_that_much():
     assert mass > 0
 
 
+@pytest.mark.slow
 def test_time_histories_are_kept_when_asked_one_file_per_run(tmp_path):
     text = REAL_STUDY.replace("[dispersions]\naltitude_m = [16000.0, 18000.0, 20000.0, 25000.0]\n"
                               "mach = [6.0, 7.0, 8.0, 9.0, 10.0]",

@@ -6,7 +6,9 @@ one call of :func:`run_one` on a picklable run specification (a dict made by
 Dask, by default a :class:`distributed.LocalCluster` of single-threaded worker processes (as many
 as cores, or ``workers``), or to an existing cluster (``scheduler="tcp://HOST:PORT"``, the
 same study unchanged); it writes each finished row to the Parquet store of
-:mod:`hsv_jsbsim.batch.store` as runs complete and shows a progress bar on stderr.
+:mod:`hsv_jsbsim.batch.store` as runs complete and shows a progress bar on stderr
+(:func:`hsv_jsbsim.io.progress.progress`: runs done of the total, failed runs, rate, elapsed time
+and ETA).
 
 What happens to a run:
 
@@ -36,6 +38,7 @@ resume the store holds every run exactly once, with the numbers an uninterrupted
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import socket
@@ -48,12 +51,15 @@ from urllib.parse import urlparse
 import pandas as pd
 
 from hsv_jsbsim import __version__
-from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.batch.store import ResultStore, code_fingerprint
+from hsv_jsbsim.batch import worker
+from hsv_jsbsim.batch.envelope import check_envelope, flight_envelope  # noqa: F401 - 0.1 names
+from hsv_jsbsim.batch.store import ResultStore, code_fingerprint, load_results  # noqa: F401
 from hsv_jsbsim.batch.study import INPUTS, Study, load_study
+from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.progress import progress as progress_bar
 
-__all__ = ["run_one", "run_study", "load_results", "check_envelope", "flight_envelope",
-           "check_scheduler", "Progress", "StudyOutcome"]
+__all__ = ["run_one", "run_study", "load_results", "check_scheduler", "StudyOutcome",
+           "check_envelope", "flight_envelope"]
 
 #: Seconds allowed to reach a ``--scheduler`` address before it is declared unreachable.
 SCHEDULER_TIMEOUT_S = 5.0
@@ -62,6 +68,8 @@ WORKER_WAIT_S = 60.0
 #: Times a finished run whose result cannot be fetched is waited for again before its fetch
 #: error is stored (a result lost with its worker is recomputed by the scheduler).
 MAX_REQUEUE = 5
+#: Seconds between two progress lines when stderr is not a terminal (a log file, CI).
+PROGRESS_INTERVAL_S = 10.0
 
 
 # ============================================================================ per-run work
@@ -87,10 +95,8 @@ def run_one(spec: dict) -> dict:
     ``diverged``, ``wall_time_s``, ``sim_time_s``) and, when ``save_history``, the time history
     as a DataFrame under ``"history"``.  Any exception propagates (Dask retries the run).
     """
-    from hsv_jsbsim.batch import worker as mcrun
-
     t0 = time.perf_counter()
-    row = mcrun.evaluate(spec, _worker_cache())
+    row = worker.evaluate(spec, _worker_cache())
     row["wall_time_s"] = time.perf_counter() - t0
     return row
 
@@ -120,47 +126,10 @@ def _run_on_worker(run_fn, spec: dict) -> dict:
 
 
 def _worker_info() -> dict:
-    """Run on every worker before the study: the package version, and the imports every run
-    needs done once (so a run's wall time is the run's)."""
-    import importlib
-
-    import hsv_jsbsim
-
-    from hsv_jsbsim.batch.store import code_fingerprint
-
-    for name in ("jsbsim.simulation", "prms.levels", "stability.mathieu", "stability.growth", "batch.worker"):
-        importlib.import_module(f"hsv_jsbsim.{name}")
-    return {"version": hsv_jsbsim.__version__, "code": code_fingerprint(), "pid": os.getpid()}
-
-
-# ============================================================================ envelope
-def flight_envelope(vehicle: str = "htv2_like") -> dict[str, tuple[float, float]]:
-    """The flight envelope [lo, hi] of each enveloped input for a vehicle's JSBSim runs.
-
-    Mach, alpha and the initial sideslip must lie inside the aero database that the vehicle's
-    JSBSim aircraft is built from (JSBSim clamps tables at their edges, so a run outside them
-    would silently use edge values); altitude inside the atmosphere model, 0-86 km.
-    """
-    from hsv_jsbsim.batch import worker as mcrun
-
-    return mcrun.envelope(vehicle)
-
-
-def check_envelope(study: Study) -> None:
-    """InputError if any possible sample of the study lies outside :func:`flight_envelope`."""
-    from hsv_jsbsim.batch.study import _check_interval
-
-    env = flight_envelope(study.config["study"]["vehicle"])
-    for name, (lo, hi) in env.items():
-        _check_interval(study.dispersions[name], name, lo, hi,
-                        what=f"the flight envelope of vehicle {study.config['study']['vehicle']!r}")
-    from hsv_jsbsim.stability.growth import MIN_PERIODS_FIT
-
-    dur = study.config["simulation"]["duration_s"]
-    fmin = study.dispersions["freq_hz"].support()[0]
-    if dur * fmin < MIN_PERIODS_FIT:
-        raise InputError(f"[simulation] duration_s={dur:g} s holds {dur * fmin:.3g} periods of the "
-                         f"lowest frequency {fmin:g} Hz; k needs at least {MIN_PERIODS_FIT}")
+    """Run on every worker before the study: the package version and source fingerprint.
+    Unpickling this function imports this module, and with it every module a run needs, so
+    a run's wall time is the run's."""
+    return {"version": __version__, "code": code_fingerprint(), "pid": os.getpid()}
 
 
 # ============================================================================ scheduler
@@ -188,64 +157,31 @@ def check_scheduler(address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> str
 
 
 # ============================================================================ progress bar
-class Progress:
-    """A one-line progress bar: runs done of total, failed, rate and ETA, on ``stream``.
-
-    On a terminal the line is redrawn in place (at most 10 times per second); otherwise a
-    line is printed every ``interval_s`` seconds and at the end.
-    """
-
-    def __init__(self, total: int, already_done: int = 0, stream=None, interval_s: float = 10.0,
-                 width: int = 28):
-        self.total, self.initial = total, already_done
-        self.done, self.failed = already_done, 0
-        self.stream = sys.stderr if stream is None else stream
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.interval_s = 0.1 if self.tty else interval_s
-        self.width = width
-        self.t0 = time.monotonic()
-        self._last = -math.inf
-
-    def update(self, done: int | None = None, failed: int | None = None, force=False) -> None:
-        if done is not None:
-            self.done = done
-        if failed is not None:
-            self.failed = failed
-        now = time.monotonic()
-        if force or now - self._last >= self.interval_s:
-            self._last = now
-            self._draw(now)
-
-    def line(self, now: float | None = None) -> str:
-        now = time.monotonic() if now is None else now
-        elapsed = max(now - self.t0, 1e-9)
-        new = self.done - self.initial
-        rate = new / elapsed
-        remaining = self.total - self.done
-        eta = _hms(remaining / rate) if rate > 0 else "--:--:--"
-        frac = self.done / self.total if self.total else 1.0
-        fill = int(round(frac * self.width))
-        return (f"[{'#' * fill}{'.' * (self.width - fill)}] {self.done}/{self.total} runs, "
-                f"{self.failed} failed, {rate:.2f} runs/s, ETA {eta}")
-
-    def _draw(self, now) -> None:
-        text = self.line(now)
-        if self.tty:
-            self.stream.write("\r" + text)
-        else:
-            self.stream.write(text + "\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        self._draw(time.monotonic())
-        if self.tty:
-            self.stream.write("\n")
-        self.stream.flush()
+def _progress(total: int, done: int, failed: int, stream=None, enabled: bool = True,
+              min_interval_s: float = PROGRESS_INTERVAL_S):
+    """The study's progress bar (:func:`hsv_jsbsim.io.progress.progress`) at ``done`` of ``total``
+    runs (``done`` already stored), with ``failed`` in its postfix; the rate and the ETA are
+    the average over this session's runs (``smoothing=0``)."""
+    bar = progress_bar(total, desc="hsv mc run", unit="runs", enabled=enabled,
+                       min_interval_s=0.1 if min_interval_s is None else min_interval_s,
+                       file=sys.stderr if stream is None else stream, initial=done,
+                       smoothing=0, miniters=1, postfix=f"{failed} failed")
+    return bar
 
 
-def _hms(seconds: float) -> str:
-    s = int(round(seconds))
-    return f"{s // 3600:d}:{s % 3600 // 60:02d}:{s % 60:02d}"
+def _advance(bar, done: int, failed: int) -> None:
+    """Move ``bar`` to ``done`` runs, ``failed`` of them failed."""
+    bar.set_postfix_str(f"{failed} failed", refresh=False)
+    if done > bar.n:
+        bar.update(done - bar.n)
+
+
+def _close_progress(bar) -> None:
+    """Print the final state unless it is the line last printed (tqdm's close prints no last
+    line when stderr is not a terminal) and close."""
+    if not bar.disable and bar.last_print_n != bar.n:
+        bar.refresh()
+    bar.close()
 
 
 # ============================================================================ the batch
@@ -304,6 +240,34 @@ def run_study(study, out_dir, *, workers: int | None = None, scheduler: str | No
     picklable top-level callable with the same contract, for tests of the machinery).  Every
     bad input raises InputError before any run starts.  Returns a :class:`StudyOutcome`.
     """
+    study, done = _prepare(study, out_dir, workers, scheduler, resume)
+    if len(done) >= study.n_runs:  # nothing left: no cluster needed
+        return _nothing_left(study, out_dir, resume, progress, stream)
+    run_fn = run_one if run_fn is None else run_fn
+    t_start = time.monotonic()
+    cluster = client = store = bar = collector = None
+    try:
+        cluster, client = _connect(scheduler, workers, progress, stream)
+        code = _check_workers(client, run_fn)
+        n_workers = len(client.nthreads())
+        t_submit = time.monotonic()
+        # the cluster is up and checked: now open (or start) the store, sample, submit
+        store = ResultStore.create(out_dir, study, resume=resume, code=code)
+        stored, stored_failed = store.stored_ids(), store.n_failed()
+        bar = _progress(study.n_runs, len(stored), stored_failed, stream, enabled=progress)
+        collector = _Collector(store, study.config["outputs"], bar, len(stored), stored_failed)
+        collector.collect(_submit(client, study, stored, run_fn))
+        run_phase_s = time.monotonic() - t_submit
+    finally:
+        _finish(collector, bar, client, cluster, store)
+    return StudyOutcome(out_dir, study.n_runs, len(stored), collector.n_done, collector.n_failed,
+                        time.monotonic() - t_start, n_workers, t_submit - t_start, run_phase_s)
+
+
+def _prepare(study, out_dir, workers, scheduler, resume) -> tuple[Study, set[int]]:
+    """Every check that needs no cluster, writing nothing: the study (parsed if a path), the
+    worker options, the scheduler's address and the results folder.  Returns the study and
+    the run ids already stored."""
     if not isinstance(study, Study):
         study = load_study(study)
     if workers is not None and scheduler is not None:
@@ -313,155 +277,175 @@ def run_study(study, out_dir, *, workers: int | None = None, scheduler: str | No
     if scheduler is not None:
         check_scheduler(scheduler)
     existing = ResultStore.check(out_dir, study, resume=resume)   # before starting anything
-    run_fn = run_one if run_fn is None else run_fn
     done = ResultStore.open(out_dir).stored_ids() if existing is not None else set()
-    if len(done) >= study.n_runs:  # nothing left: no cluster needed
-        store = ResultStore.create(out_dir, study, resume=resume)
-        if progress:
-            bar = Progress(study.n_runs, already_done=len(done), stream=stream)
-            bar.failed = store.n_failed()
-            bar.close()
-        store.close()
-        return StudyOutcome(out_dir, study.n_runs, len(done), 0, 0, 0.0, 0)
-    cfg = study.config["outputs"]
-    t_start = time.monotonic()
-    n_done = n_failed = 0
-    bar = None
+    return study, done
 
-    from distributed import Client, LocalCluster, as_completed
 
-    cluster = client = store = None
-    buffer: list[dict] = []
-    first_buffered = None
+def _nothing_left(study: Study, out_dir, resume: bool, progress: bool, stream) -> StudyOutcome:
+    """A resumed study whose runs are all stored: show the final progress line, run nothing."""
+    store = ResultStore.create(out_dir, study, resume=resume)
     try:
-        if scheduler is None:
-            import logging
+        n_stored = len(store.stored_ids())
+        _close_progress(_progress(study.n_runs, n_stored, store.n_failed(), stream,
+                                  enabled=progress))
+    finally:
+        store.close()
+    return StudyOutcome(out_dir, study.n_runs, n_stored, 0, 0, 0.0, 0)
 
-            n = workers or os.cpu_count() or 1
-            # every socket on 127.0.0.1, the dashboard on a free port; JSBSIM_DEBUG=0: JSBSim
-            # prints its banner at every FGFDMExec construction otherwise, into our stdout
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                                   silence_logs=logging.CRITICAL,
-                                   env={"JSBSIM_DEBUG": os.environ.get("JSBSIM_DEBUG", "0")})
-            client = Client(cluster)
-            if progress:
-                print(f"Dask dashboard: {client.dashboard_link}",
-                      file=sys.stderr if stream is None else stream)
-        else:
-            try:
-                client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s")
-            except (OSError, TimeoutError) as exc:
-                raise InputError(f"scheduler {scheduler} is unreachable: {exc}") from None
-            try:
-                client.wait_for_workers(1, timeout=WORKER_WAIT_S)
-            except TimeoutError:
-                raise InputError(f"scheduler {scheduler} has no workers (waited "
-                                 f"{WORKER_WAIT_S:g} s)") from None
+
+def _connect(scheduler: str | None, workers: int | None, progress: bool, stream):
+    """``(cluster, client)``: a new local cluster of ``workers`` single-threaded processes
+    (cluster None when connecting to ``scheduler`` instead)."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
         try:
-            infos = client.run(_worker_info) if run_fn is run_one else {}
-        except ImportError as exc:
-            raise InputError(f"a worker of the cluster cannot import hsv_jsbsim: {exc}") from None
-        bad = {w: i["version"] for w, i in infos.items() if i["version"] != __version__}
-        if bad:
-            w, v = next(iter(bad.items()))
-            raise InputError(f"worker {w} runs hsv_jsbsim {v}, this client {__version__}")
-        codes = sorted({i["code"] for i in infos.values()})
-        if len(codes) > 1:
-            raise InputError(f"the workers run different hsv_jsbsim sources (fingerprints "
-                             f"{', '.join(codes)}): restart them so one study runs one code")
-        code = codes[0] if codes else code_fingerprint()
-        n_workers = len(client.nthreads())
-        t_submit = time.monotonic()
-        startup_s = t_submit - t_start
-        # the cluster is up and checked: now open (or start) the store, sample, submit
-        store = ResultStore.create(out_dir, study, resume=resume, code=code)
-        stored = store.stored_ids()
-        stored_failed = store.n_failed()
-        specs = [s for s in study.specs() if s["run_id"] not in stored]
-        if progress:
-            bar = Progress(study.n_runs, already_done=len(stored), stream=stream)
-            bar.failed = stored_failed
-        tag = study.fingerprint()[:12]
-        futures = {}
-        for s in specs:
-            f = client.submit(_run_on_worker, run_fn, s, key=f"hsv-mc-{tag}-{s['run_id']}",
-                              retries=study.retries, pure=False)
-            futures[f.key] = (f, s)
+            client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s")
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"scheduler {scheduler} is unreachable: {exc}") from None
+        try:
+            client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+        except TimeoutError:
+            client.close()
+            raise InputError(f"scheduler {scheduler} has no workers (waited "
+                             f"{WORKER_WAIT_S:g} s)") from None
+        return None, client
+    n = workers or os.cpu_count() or 1
+    # every socket on 127.0.0.1, the dashboard on a free port; JSBSIM_DEBUG=0: JSBSim
+    # prints its banner at every FGFDMExec construction otherwise, into our stdout
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                           silence_logs=logging.CRITICAL,
+                           env={"JSBSIM_DEBUG": os.environ.get("JSBSIM_DEBUG", "0")})
+    try:
+        client = Client(cluster)
+    except BaseException:
+        cluster.close()
+        raise
+    if progress:
+        print(f"Dask dashboard: {client.dashboard_link}",
+              file=sys.stderr if stream is None else stream)
+    return cluster, client
+
+
+def _check_workers(client, run_fn) -> str:
+    """InputError unless every worker runs this package's version and one source tree;
+    returns that source fingerprint (this process's for a replaced ``run_fn``)."""
+    try:
+        infos = client.run(_worker_info) if run_fn is run_one else {}
+    except ImportError as exc:
+        raise InputError(f"a worker of the cluster cannot import hsv_jsbsim: {exc}") from None
+    bad = {w: i["version"] for w, i in infos.items() if i["version"] != __version__}
+    if bad:
+        w, v = next(iter(bad.items()))
+        raise InputError(f"worker {w} runs hsv_jsbsim {v}, this client {__version__}")
+    codes = sorted({i["code"] for i in infos.values()})
+    if len(codes) > 1:
+        raise InputError(f"the workers run different hsv_jsbsim sources (fingerprints "
+                         f"{', '.join(codes)}): restart them so one study runs one code")
+    return codes[0] if codes else code_fingerprint()
+
+
+def _submit(client, study: Study, stored: set[int], run_fn) -> dict:
+    """Submit every run not yet stored; returns ``{future key: (future, spec)}``."""
+    tag = study.fingerprint()[:12]
+    futures = {}
+    for s in study.specs():
+        if s["run_id"] in stored:
+            continue
+        f = client.submit(_run_on_worker, run_fn, s, key=f"hsv-mc-{tag}-{s['run_id']}",
+                          retries=study.retries, pure=False)
+        futures[f.key] = (f, s)
+    return futures
+
+
+class _Collector:
+    """Collects finished runs as they complete and writes them to the store in parts of
+    ``part_rows`` rows, or sooner after ``flush_interval_s`` seconds."""
+
+    def __init__(self, store: ResultStore, outputs: dict, bar, n_stored: int, n_stored_failed: int):
+        self.store, self.bar = store, bar
+        self.part_rows, self.flush_interval_s = outputs["part_rows"], outputs["flush_interval_s"]
+        self.n_stored = n_stored
+        self.n_stored_failed = int(n_stored_failed)
+        self.n_done = self.n_failed = 0
+        self.buffer: list[dict] = []
+        self.first_buffered: float | None = None
+        self.requeued: dict[str, int] = {}
+
+    def collect(self, futures: dict) -> None:
+        """Wait for every future of ``futures`` (from :func:`_submit`), storing each row."""
+        from distributed import as_completed
+
         ac = as_completed([f for f, _ in futures.values()])
-        requeued: dict[str, int] = {}
-        if bar:
-            bar.update(force=True)
         while not ac.is_empty():
             batch = ac.next_batch(block=False)
             if not batch:
                 time.sleep(0.05)
             for f in batch:
-                spec = futures[f.key][1]
-                status = f.status
-                if status == "error":
-                    out = _failed_row(f.exception())
-                elif status == "cancelled":
-                    out = _failed_row(RuntimeError("the run was cancelled by the cluster"))
-                elif status != "finished":
-                    # "lost"/"pending": it finished on a worker that died before its result
-                    # was fetched, and the scheduler is computing it again: wait for that
-                    requeued[f.key] = requeued.get(f.key, 0) + 1
+                out = self._result(f)
+                if out is None:      # to be fetched again
                     ac.add(f)
                     continue
-                else:
-                    try:
-                        out = f.result()
-                    except Exception as exc:  # noqa: BLE001 - lost after the status check
-                        requeued[f.key] = requeued.get(f.key, 0) + 1
-                        if requeued[f.key] <= MAX_REQUEUE:
-                            ac.add(f)
-                            continue
-                        out = _failed_row(exc)
-                    history = out.pop("history", None)
-                    if history is not None:
-                        store.write_history(spec["run_id"], history)
-                futures.pop(f.key)
-                row = _complete_row(spec, out)
+                spec = futures.pop(f.key)[1]
+                history = out.pop("history", None)
+                if history is not None:
+                    self.store.write_history(spec["run_id"], history)
                 f.release()
-                n_done += 1
-                n_failed += bool(row["error"])
-                buffer.append(row)
-                if first_buffered is None:
-                    first_buffered = time.monotonic()
-            if buffer and (len(buffer) >= cfg["part_rows"]
-                           or time.monotonic() - first_buffered >= cfg["flush_interval_s"]):
-                store.write_rows(buffer)
-                buffer, first_buffered = [], None
-            if bar:
-                bar.update(done=len(stored) + n_done, failed=stored_failed + n_failed)
-        store.write_rows(buffer)
-        buffer = []
-        run_phase_s = time.monotonic() - t_submit
+                self._add(_complete_row(spec, out))
+            self.flush(force=False)
+            _advance(self.bar, self.n_stored + self.n_done, self.n_stored_failed + self.n_failed)
+        self.flush(force=True)
+
+    def _result(self, f) -> dict | None:
+        """The output of a completed future, a failed row, or None when its result was lost
+        with its worker and the scheduler computes it again."""
+        if f.status == "error":
+            return _failed_row(f.exception())
+        if f.status == "cancelled":
+            return _failed_row(RuntimeError("the run was cancelled by the cluster"))
+        if f.status != "finished":
+            # "lost"/"pending": it finished on a worker that died before its result was
+            # fetched, and the scheduler is computing it again: wait for that
+            self.requeued[f.key] = self.requeued.get(f.key, 0) + 1
+            return None
+        try:
+            return f.result()
+        except Exception as exc:  # noqa: BLE001 - lost after the status check
+            self.requeued[f.key] = self.requeued.get(f.key, 0) + 1
+            if self.requeued[f.key] <= MAX_REQUEUE:
+                return None
+            return _failed_row(exc)
+
+    def _add(self, row: dict) -> None:
+        self.n_done += 1
+        self.n_failed += bool(row["error"])
+        self.buffer.append(row)
+        if self.first_buffered is None:
+            self.first_buffered = time.monotonic()
+
+    def flush(self, force: bool) -> None:
+        """Write the buffered rows as one part when full, old enough or ``force``."""
+        if not self.buffer:
+            return
+        if force or len(self.buffer) >= self.part_rows \
+                or time.monotonic() - self.first_buffered >= self.flush_interval_s:
+            self.store.write_rows(self.buffer)
+            self.buffer, self.first_buffered = [], None
+
+
+def _finish(collector, bar, client, cluster, store) -> None:
+    """Keep what finished (an interrupted study: Ctrl-C, SIGTERM), close the progress bar, the
+    client, the cluster and the store's lock."""
+    try:
+        if collector is not None and store is not None:
+            collector.flush(force=True)
     finally:
-        if buffer and store is not None:  # interrupted (Ctrl-C, SIGTERM): keep what finished
-            store.write_rows(buffer)
-        if bar:
-            bar.close()
+        if bar is not None:
+            _close_progress(bar)
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
         if store is not None:
             store.close()
-    return StudyOutcome(out_dir, study.n_runs, len(stored), n_done, n_failed,
-                        time.monotonic() - t_start, n_workers, startup_s, run_phase_s)
-
-
-def load_results(out_dir) -> pd.DataFrame:
-    """The results of a study folder as a DataFrame, one row per stored run, sorted by run_id.
-
-    Columns: ``run_id, seed``, every input (``altitude_m, mach, alpha_deg, cg_offset_m,
-    prms_scale, fluctuation, freq_hz, beta0_deg``), ``k_jsbsim, k_mathieu, k_lateral``
-    [log10/s], ``max_abs_beta_deg, diverged`` (nullable boolean, NA for failed runs),
-    ``error`` (empty when the run succeeded), ``wall_time_s, sim_time_s, worker``.
-    ``attrs`` holds the study (``study``, its ``fingerprint``, ``sampled`` inputs, ``plan``,
-    ``n_runs``) and the ``hsv_jsbsim_version`` that wrote it.
-    """
-    return ResultStore.open(out_dir).read()
-

@@ -7,10 +7,11 @@ Layout of a results folder ``DIR``::
     DIR/results/part-*.parquet   one row per finished run (a part holds one or more rows)
     DIR/histories/run-<id>.parquet   time histories, only when the study saves them
 
-Every file is written to a hidden temporary name in the same folder, flushed to disk and then
-renamed (``os.replace``, atomic on POSIX), so a reader never sees half a file and a process
-killed at any moment (``kill -9``) leaves only complete parts plus perhaps a hidden temporary
-that the next :class:`ResultStore` open deletes.  A run's history is renamed into place before
+Every file is written by :func:`hsv_jsbsim.io.files.atomic_write_bytes` with ``fsync=True``: a
+hidden temporary name in the same folder, flushed to disk and then renamed (``os.replace``,
+atomic on POSIX), so a reader never sees half a file and a process killed at any moment
+(``kill -9``) leaves only complete parts plus perhaps a hidden temporary that the next
+:class:`ResultStore` open deletes.  A run's history is renamed into place before
 the part holding its row, so a stored row always has its history.  Each run is written once:
 :func:`hsv_jsbsim.batch.runner.run_study` submits only the ids not yet stored (``--resume``), and
 :meth:`ResultStore.write_rows` refuses an id that is already stored.
@@ -18,21 +19,26 @@ the part holding its row, so a stored row always has its history.  Each run is w
 
 from __future__ import annotations
 
+import fcntl
 import functools
+import hashlib
+import importlib.util
 import json
 import os
 import time
 import uuid
+import warnings
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from hsv_jsbsim import __version__
-from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.batch.study import INPUTS, Study
+from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import atomic_write_bytes
+from hsv_jsbsim.io.jsonsafe import to_jsonable
 
 MANIFEST = "manifest.json"
 STUDY_COPY = "study.toml"
@@ -69,8 +75,6 @@ def code_fingerprint() -> str:
     """SHA-256 (first 16 hex digits) of this package's Python sources, read once per process
     (near when its modules were imported): two processes with the same fingerprint run the
     same code, whatever ``__version__`` says."""
-    import hashlib
-
     h = hashlib.sha256()
     pkg = Path(__file__).resolve().parents[1]
     for p in sorted(pkg.rglob("*.py")):
@@ -93,34 +97,24 @@ def column_notes() -> dict[str, str]:
     notes = {"run_id": "run id, 0 .. runs-1", "seed": "the run's seed (SeedSequence.spawn)"}
     notes.update({n: f"sampled input {n}" for n in INPUTS})
     notes.update({n: d for n, (_, d) in OUTPUT_COLUMNS.items()})
-    import importlib.util
-
     if importlib.util.find_spec("hsv_jsbsim.stability.lateral") is None:
         notes["k_lateral"] = ("NaN in every run: hsv_jsbsim.stability.lateral (the 4-state lateral Floquet "
                               "model) is not available in the build that wrote this store")
     return notes
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` by a hidden temporary file, fsync and rename."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
 def atomic_write_table(path: Path, table: pa.Table) -> None:
-    """Write a Parquet file atomically (temporary name in the same folder, then rename)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    with open(tmp, "wb") as fh:
-        pq.write_table(table, fh)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    """Write a Parquet file atomically and durably (serialised in memory, then
+    :func:`hsv_jsbsim.io.files.atomic_write_bytes` with ``fsync=True``)."""
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    atomic_write_bytes(path, sink.getvalue().to_pybytes(), fsync=True)
+
+
+def _is_temporary(p: Path) -> bool:
+    """A hidden temporary of :func:`hsv_jsbsim.io.files.atomic_output` (``.<name>.<pid>.<hex>.part``)
+    that a killed writer left behind, or one of this store's 0.1 format (``.<name>.<hex>.tmp``)."""
+    return p.name.startswith(".") and p.name.endswith((".part", ".tmp"))
 
 
 def _fsync_dir(path: Path) -> None:
@@ -155,8 +149,6 @@ class ResultStore:
     def _lock(self) -> None:
         """Hold an exclusive lock on ``DIR/.lock`` while writing, so that two ``hsv mc run``
         on one folder cannot both write a run (the kernel drops it when the process dies)."""
-        import fcntl
-
         fd = os.open(self.root / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -216,8 +208,6 @@ class ResultStore:
             code = f"{__version__}+{code}"
             if code != f"{old.get('hsv_jsbsim_version')}+{old.get('code_fingerprint')}":
                 # the runs stored so far came from other code: say so, and record it
-                import warnings
-
                 warnings.warn(f"resuming {str(root)!r} with other hsv_jsbsim code ({code}) than "
                               f"the one that started it ({old.get('hsv_jsbsim_version')}+"
                               f"{old.get('code_fingerprint')}): the runs will not all match an "
@@ -225,7 +215,8 @@ class ResultStore:
                 resumed = store.manifest.setdefault("resumed_with_code", [])
                 if code not in resumed:
                     resumed.append(code)
-                    atomic_write_bytes(manifest_path, json.dumps(store.manifest, indent=2).encode())
+                    atomic_write_bytes(manifest_path, json.dumps(store.manifest, indent=2).encode(),
+                                       fsync=True)
             return store
         root.mkdir(parents=True, exist_ok=True)
         store = cls(root, {})
@@ -247,9 +238,9 @@ class ResultStore:
             "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "columns": column_notes(),
         }
-        atomic_write_bytes(root / STUDY_COPY, study.source_text.encode())
+        atomic_write_bytes(root / STUDY_COPY, study.source_text.encode(), fsync=True)
         # the manifest last: its presence marks a complete, initialised store
-        atomic_write_bytes(manifest_path, json.dumps(manifest, indent=2).encode())
+        atomic_write_bytes(manifest_path, json.dumps(manifest, indent=2).encode(), fsync=True)
         _fsync_dir(root)
         store.manifest = manifest
         return store
@@ -265,8 +256,9 @@ class ResultStore:
     def _clean_temporaries(self) -> None:
         for folder in (self.results_dir, self.histories_dir, self.root):
             if folder.is_dir():
-                for p in folder.glob(".*.tmp"):
-                    p.unlink(missing_ok=True)
+                for p in folder.iterdir():
+                    if _is_temporary(p) and p.is_file():
+                        p.unlink(missing_ok=True)
 
     # ---------------------------------------------------------------- reading
     def part_files(self) -> list[Path]:
@@ -319,7 +311,7 @@ class ResultStore:
         meta[b"hsv_jsbsim_run"] = json.dumps(
             {"run_id": int(run_id), "study": self.manifest.get("study_name"),
              "hsv_jsbsim_version": __version__,
-             "attrs": _jsonable(getattr(history, "attrs", {}))}).encode()
+             "attrs": to_jsonable(getattr(history, "attrs", {}))}).encode()
         atomic_write_table(self.history_path(run_id), table.replace_schema_metadata(meta))
 
     def write_rows(self, rows: list[dict]) -> Path | None:
@@ -347,20 +339,19 @@ class ResultStore:
 
 def _own_leftover(p: Path) -> bool:
     """A file a store writes before its manifest (a start killed before it finished)."""
-    if p.name in (LOCK, STUDY_COPY) or p.name.endswith(".tmp"):
+    if p.name in (LOCK, STUDY_COPY) or _is_temporary(p):
         return True
     return p.is_dir() and p.name in (RESULTS, HISTORIES) and not any(p.iterdir())
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.generic,)):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (str, int, float, bool)) or obj is None:
-        return obj
-    return repr(obj)
+def load_results(out_dir) -> pd.DataFrame:
+    """The results of a study folder as a DataFrame, one row per stored run, sorted by run_id.
+
+    Columns: ``run_id, seed``, every input (``altitude_m, mach, alpha_deg, cg_offset_m,
+    prms_scale, fluctuation, freq_hz, beta0_deg``), ``k_jsbsim, k_mathieu, k_lateral``
+    [log10/s], ``max_abs_beta_deg, diverged`` (nullable boolean, NA for failed runs),
+    ``error`` (empty when the run succeeded), ``wall_time_s, sim_time_s, worker``.
+    ``attrs`` holds the study (``study``, its ``fingerprint``, ``sampled`` inputs, ``plan``,
+    ``n_runs``) and the ``hsv_jsbsim_version`` that wrote it.
+    """
+    return ResultStore.open(out_dir).read()

@@ -56,8 +56,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
+from scipy.stats import qmc
 
+from hsv_jsbsim.aero.atmosphere import MAX_ALTITUDE_M
+from hsv_jsbsim.batch.envelope import check_envelope as _check_envelope
+from hsv_jsbsim.batch.envelope import check_interval
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import read_toml
+from hsv_jsbsim.vehicle.geometry import available_vehicles
 
 #: Sampled inputs, in the order of the store's columns and of the grid's axes (the last varies
 #: fastest), with their type ("float" or "str") and the nominal value used when neither
@@ -143,8 +150,6 @@ class Dispersion:
         if self.kind == "range":
             lo, hi = self.values[0], self.values[-1]
             return lo + u * (hi - lo)
-        from scipy import stats
-
         p = self.params
         if self.dist == "uniform":
             return p["low"] + u * (p["high"] - p["low"])
@@ -313,8 +318,6 @@ class Study:
             for row, d in zip(idx, axes):
                 out[d.name] = np.asarray(d.values, dtype=_dtype(d))[row]
         elif self.plan == "lhs":
-            from scipy.stats import qmc
-
             axes = [d for d in self.dispersions.values() if d.kind != "fixed"]
             rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=LHS_SPAWN_KEY))
             u = qmc.LatinHypercube(d=max(len(axes), 1), rng=rng).random(n) if axes else None
@@ -337,7 +340,7 @@ class Study:
         return {k: out[k] for k in INPUTS}
 
     def specs(self) -> list[dict]:
-        """Picklable run specifications, one per run, for :func:`montecarlo.run_one`."""
+        """Picklable run specifications, one per run, for :func:`hsv_jsbsim.batch.runner.run_one`."""
         samples = self.samples()
         seeds = self.run_seeds()
         base = {
@@ -378,35 +381,34 @@ def load_study(path_or_text, *, check_envelope: bool = True) -> Study:
 
     Raises :class:`InputError` naming the first bad key or value: an unknown section or key, a
     value of the wrong type, an empty list or range, an unknown plan or distribution, a
-    distribution or value outside the flight envelope of the vehicle's aero database (when
-    ``check_envelope``, see :func:`hsv_jsbsim.batch.runner.flight_envelope`), a frequency too high
-    for the time step.
+    distribution or value outside the flight envelope of the vehicle's JSBSim aircraft (when
+    ``check_envelope``, see :func:`hsv_jsbsim.batch.envelope.flight_envelope`), a frequency too
+    high for the time step.  Side-effect free: it reads the file and writes nothing (the
+    envelope comes from data; the aircraft is resolved when the runs start).
     """
     if isinstance(path_or_text, Path) or "\n" not in str(path_or_text):
         path = Path(path_or_text)
         if not path.is_file():
             raise InputError(f"study file {str(path)!r} does not exist")
-        text, source = path.read_text(), str(path)
+        source = str(path)
+        raw = read_toml(path, where=f"study file {source}")
+        text = path.read_text()
     else:
         text, source = str(path_or_text), ""
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"study file {source or '<text>'}: not valid TOML: {exc}") from None
+        try:
+            raw = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"study file <text>: not valid TOML: {exc}") from None
     study = parse_study(raw, source_text=text, source_path=source)
     _resolve_vehicle(study, Path(source).parent if source else Path.cwd())
     if check_envelope:
-        from hsv_jsbsim.batch.runner import check_envelope as _check
-
-        _check(study)
+        _check_envelope(study)
     return study
 
 
 def _resolve_vehicle(study: Study, base: Path) -> None:
     """A vehicle given as a relative path is taken relative to the study file's folder and
     stored as an absolute path (workers may run elsewhere); a vehicle name stays a name."""
-    from hsv_jsbsim.vehicle.geometry import available_vehicles
-
     v = study.config["study"]["vehicle"]
     if v in available_vehicles():
         return
@@ -419,8 +421,10 @@ def _resolve_vehicle(study: Study, base: Path) -> None:
     study.config["study"]["vehicle"] = str(p.resolve())
 
 
-def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> Study:
-    """Validate a study already read from TOML (a dict of sections); see :func:`load_study`."""
+def _check_sections(raw: dict) -> dict:
+    """The study's sections checked against :data:`_SCHEMA` (unknown sections and keys, value
+    types, required keys) with :data:`_DEFAULTS` filled in; ``[dispersions]`` is left to
+    :func:`_parse_dispersion`.  The one place the study file's schema is enforced."""
     unknown = sorted(set(raw) - set(_SCHEMA))
     if unknown:
         raise InputError(f"unknown section [{unknown[0]}] in the study file (sections: "
@@ -432,27 +436,35 @@ def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> S
             raise InputError(f"[{section}] must be a table, got {body!r}")
         if keys is None:
             continue
+        checked = {}
         for k, v in body.items():
             if k not in keys:
                 raise InputError(f"unknown key {k!r} in [{section}] (keys: {', '.join(keys)})")
-            want = keys[k]
-            if want is float:
-                body_v = _number(f"[{section}] {k}", v)
-            elif want is int:
-                if not isinstance(v, int) or isinstance(v, bool):
-                    raise InputError(f"[{section}] {k} must be an integer, got {v!r}")
-                body_v = v
-            elif not isinstance(v, want):
-                raise InputError(f"[{section}] {k} must be a {want.__name__}, got {v!r} "
-                                 f"({type(v).__name__})")
-            else:
-                body_v = v
-            config.setdefault(section, {})[k] = body_v
+            checked[k] = _typed(f"[{section}] {k}", v, keys[k])
         for k in _REQUIRED.get(section, ()):
             if k not in body:
                 raise InputError(f"[{section}] needs {k!r}")
-        config[section] = {**_DEFAULTS.get(section, {}), **config.get(section, {})}
+        config[section] = {**_DEFAULTS.get(section, {}), **checked}
+    return config
 
+
+def _typed(where: str, v, want: type):
+    """``v`` checked to be of type ``want`` (float: any finite number, as a float; int: an
+    integer, not a bool)."""
+    if want is float:
+        return _number(where, v)
+    if want is int:
+        if not isinstance(v, int) or isinstance(v, bool):
+            raise InputError(f"{where} must be an integer, got {v!r}")
+        return v
+    if not isinstance(v, want):
+        raise InputError(f"{where} must be a {want.__name__}, got {v!r} ({type(v).__name__})")
+    return v
+
+
+def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> Study:
+    """Validate a study already read from TOML (a dict of sections); see :func:`load_study`."""
+    config = _check_sections(raw)
     st, sim, out = config["study"], config["simulation"], config["outputs"]
     if st["plan"] not in PLANS:
         raise InputError(f"[study] plan {st['plan']!r} is not one of {', '.join(PLANS)}")
@@ -506,10 +518,10 @@ def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> S
         raise InputError(f"[study] runs must be >= 1, got {st['runs']!r}")
 
     # physical checks that do not need the aero database
-    _check_interval(dispersions["prms_scale"], "prms_scale", 0.0, math.inf)
-    _check_interval(dispersions["freq_hz"], "freq_hz", 1e-9, math.inf)
-    _check_interval(dispersions["mach"], "mach", 1.0 + 1e-9, math.inf)
-    _check_interval(dispersions["altitude_m"], "altitude_m", 0.0, 86000.0)
+    check_interval(dispersions["prms_scale"], "prms_scale", 0.0, math.inf)
+    check_interval(dispersions["freq_hz"], "freq_hz", 1e-9, math.inf)
+    check_interval(dispersions["mach"], "mach", 1.0 + 1e-9, math.inf)
+    check_interval(dispersions["altitude_m"], "altitude_m", 0.0, MAX_ALTITUDE_M)
     fmax = dispersions["freq_hz"].support()[1]
     if fmax * sim["dt_s"] * 20 > 1:
         raise InputError(f"[dispersions] freq_hz up to {fmax!r} Hz needs dt_s <= "
@@ -526,16 +538,3 @@ def _dispersion_config(d: Dispersion) -> dict:
     if d.kind == "dist":
         return {"kind": "dist", "dist": d.dist, **d.params}
     return {"kind": d.kind, "values": list(d.values)}
-
-
-def _check_interval(d: Dispersion, name: str, lo: float, hi: float, what: str = "") -> None:
-    """InputError unless every possible sample of ``d`` lies in [lo, hi]."""
-    s_lo, s_hi = d.support()
-    if s_lo < lo or s_hi > hi:
-        kind = {"dist": f"{d.dist} distribution", "range": "range", "list": "list",
-                "fixed": "value"}[d.kind]
-        span = f"[{s_lo:g}, {s_hi:g}]" if d.kind != "fixed" else f"{s_lo:g}"
-        hint = " (a normal distribution is unbounded: use dist = \"truncnorm\" with low/high)" \
-            if d.dist == "normal" else ""
-        raise InputError(f"{name}: the {kind} {span} lies outside {what or 'the allowed interval'}"
-                         f" [{lo:g}, {hi:g}]{hint}")

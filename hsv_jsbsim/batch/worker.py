@@ -42,27 +42,11 @@ import warnings
 
 import numpy as np
 
-
-
-def envelope(vehicle_name: str) -> dict[str, tuple[float, float]]:
-    """[lo, hi] of altitude_m, mach, alpha_deg and beta0_deg for the vehicle's JSBSim runs.
-
-    Mach, alpha and beta from the breakpoints of the aircraft's own tables
-    (:func:`hsv_jsbsim.jsbsim.simulation.aircraft_envelope`; JSBSim clamps outside them); altitude from
-    the atmosphere model (0-86 km).  Writes the aircraft once if it does not exist yet.
-    """
-    from hsv_jsbsim.jsbsim import simulation
-
-    ref = simulation.resolve_aircraft(_vehicle(vehicle_name, 0.0, {}), "full")
-    env = simulation.aircraft_envelope(ref.xml_path) or {}
-    out = {"altitude_m": (0.0, 86000.0)}
-    if "mach" in env:
-        out["mach"] = tuple(env["mach"])
-    if "alpha_deg" in env:
-        out["alpha_deg"] = tuple(env["alpha_deg"])
-    if "beta_deg" in env:
-        out["beta0_deg"] = tuple(env["beta_deg"])
-    return out
+from hsv_jsbsim.batch.envelope import check_aircraft_covers
+from hsv_jsbsim.jsbsim import simulation
+from hsv_jsbsim.jsbsim.predictions import predicted_growth
+from hsv_jsbsim.stability import growth
+from hsv_jsbsim.vehicle.geometry import Vehicle, load_vehicle
 
 
 def _vehicle(name: str, cg_offset_m: float, cache: dict):
@@ -70,8 +54,6 @@ def _vehicle(name: str, cg_offset_m: float, cache: dict):
     key = ("vehicle", name, float(cg_offset_m))
     if key in cache:
         return cache[key]
-    from hsv_jsbsim.vehicle.geometry import Vehicle, load_vehicle
-
     base = cache.get(("vehicle", name, 0.0)) or load_vehicle(name)
     cache[("vehicle", name, 0.0)] = base
     if cg_offset_m == 0.0:
@@ -91,20 +73,21 @@ def _vehicle(name: str, cg_offset_m: float, cache: dict):
 
 
 def _aircraft(vehicle, assumptions: str, cache: dict):
+    """The vehicle's JSBSim aircraft, resolved (written once if missing) on this worker's first
+    run of it, and checked to cover the envelope the study was checked against."""
     key = ("aircraft", vehicle.name, id(vehicle), assumptions)
     if key not in cache:
-        from hsv_jsbsim.jsbsim import simulation
-
-        cache[key] = simulation.resolve_aircraft(vehicle, assumptions)
+        ref = simulation.resolve_aircraft(vehicle, assumptions)
+        check_aircraft_covers(simulation.aircraft_envelope(ref.xml_path), vehicle.name,
+                              str(ref.xml_path))
+        cache[key] = ref
     return cache[key]
 
 
 def _fdm_pool(cache: dict):
     """This worker's pool of loaded JSBSim FDMs (built here: an FDM cannot be pickled)."""
     if "fdm_pool" not in cache:
-        from hsv_jsbsim.jsbsim.simulation import FDMPool
-
-        cache["fdm_pool"] = FDMPool()
+        cache["fdm_pool"] = simulation.FDMPool()
     return cache["fdm_pool"]
 
 
@@ -118,9 +101,6 @@ def _fluctuation(spec: dict) -> dict | None:
 
 def evaluate(spec: dict, cache: dict) -> dict:
     """The result row of one run (see :func:`hsv_jsbsim.batch.runner.run_one`)."""
-    from hsv_jsbsim.jsbsim import simulation
-    from hsv_jsbsim.jsbsim.predictions import predicted_growth
-
     vehicle = _vehicle(spec["vehicle"], float(spec["cg_offset_m"]), cache)
     ref = _aircraft(vehicle, "full", cache)
     notes = []
@@ -148,8 +128,6 @@ def evaluate(spec: dict, cache: dict) -> dict:
     if math.isnan(k_jsbsim) and len(df) >= 8:
         # a run that diverged before the one-period map could be fitted: its state-norm
         # growth (growth.estimate_growth, method "norm") is still the rate it left at
-        from hsv_jsbsim.stability import growth
-
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", growth.GrowthWarning)
