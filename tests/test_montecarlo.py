@@ -729,3 +729,33 @@ def test_time_histories_are_kept_when_asked_one_file_per_run(tmp_path):
         assert h["beta_deg"].abs().max() == row["max_abs_beta_deg"]
         meta = json.loads(pq.read_schema(f).metadata[b"hsv_jsbsim_run"])
         assert meta["run_id"] == row["run_id"] and meta["attrs"]["mach"] == row["mach"]
+
+
+# ============================================================================ summaries
+def test_summary_tables_count_unstable_runs_with_the_wilson_interval_closed_form():
+    """The per-value table on a synthetic store: counts by hand, and the 95 % Wilson score
+    interval from its closed form (Wilson 1927), not from scipy."""
+    from scipy.stats import norm
+
+    from hsv_jsbsim.batch import summary
+
+    k = [0.01, 0.0, 0.05, -0.01, math.nan, 0.0]
+    df = pd.DataFrame({"altitude_m": [20000.0] * 3 + [30000.0] * 3,
+                       "k_jsbsim": k, "k_mathieu": [0.0] * 6, "k_lateral": [math.nan] * 6,
+                       "max_abs_beta_deg": [1.0] * 6,
+                       "diverged": pd.array([False, True, False, False, None, False], dtype="boolean"),
+                       "error": ["", "", "", "", "RuntimeError: x", ""]})
+    df.attrs.update(sampled=["altitude_m"], study_name="s", n_runs=6, plan="grid")
+    t = summary.dispersion_table(summary.classify(df, 0.002), "altitude_m")
+    assert t["n"].tolist() == [3, 3] and t["failed"].tolist() == [0, 1]
+    assert t["unstable"].tolist() == [3, 0]          # k > 0.002 or diverged; failed never
+    z = norm.ppf(0.975)
+    for (_, r), (s, n) in zip(t.iterrows(), [(3, 3), (0, 2)]):
+        p = s / n
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+        assert r["ci95_low"] == pytest.approx(centre - half, abs=1e-12)
+        assert r["ci95_high"] == pytest.approx(centre + half, abs=1e-12)
+    text = summary.summary_markdown(summary.classify(df, 0.002), {"altitude_m": t}, 0.002)
+    assert "| 20000 | 3 | 0 |" in text and "| 30000 | 3 | 1 |" in text
+    assert "unstable (diverged or k_jsbsim > 0.002 log10/s): 3 of 5" in text

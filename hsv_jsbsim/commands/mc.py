@@ -6,6 +6,9 @@
     tables per dispersion and figures (written to DIR/summary or DIR2);
 ``hsv mc one STUDY.toml --run-id ID``
     re-run one run of a study alone, in this process, and print its row as JSON.
+
+The batch modules (pandas, pyarrow, scipy, JSBSim) are imported inside the handlers: every
+command module is imported to build the parser, and ``hsv --help`` must stay fast.
 """
 
 from __future__ import annotations
@@ -67,7 +70,8 @@ def _run(args) -> int:
 
 
 def _summarize(args) -> int:
-    from hsv_jsbsim.plots.montecarlo import DEFAULT_K_THRESHOLD, summarize
+    from hsv_jsbsim.batch.summary import DEFAULT_K_THRESHOLD
+    from hsv_jsbsim.plots.montecarlo import summarize
 
     thr = DEFAULT_K_THRESHOLD if args.k_threshold is None else args.k_threshold
     written = summarize(args.dir, args.out, k_threshold=thr)

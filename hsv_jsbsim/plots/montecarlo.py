@@ -1,40 +1,36 @@
-"""Summary tables and figures of a Monte Carlo results folder (``hsv mc summarize``).
+"""Figures of a Monte Carlo results folder, and ``hsv mc summarize`` (tables and figures).
 
-:func:`summarize` reads a store with :func:`hsv_jsbsim.batch.runner.load_results` and writes
+:func:`summarize` reads a store with :func:`hsv_jsbsim.batch.store.load_results`, writes the
+tables of :mod:`hsv_jsbsim.batch.summary` (``table_<input>.csv`` per sampled input,
+``summary.md``: counts, unstable fractions with their 95 % Wilson intervals, k statistics) and
+draws, from the same numbers,
 
-* ``table_<input>.csv`` for every sampled input: per value (or per quantile bin when an input
-  takes more than :data:`MAX_LEVELS` values) the number of runs, failed, diverged and unstable
-  runs, the unstable fraction with its 95 % Wilson score interval (Wilson, JASA 22, 1927;
-  scipy ``binomtest(...).proportion_ci(method="wilson")``), and the mean, standard deviation,
-  minimum and maximum of ``k_jsbsim`` with the mean ``k_mathieu``, ``k_lateral`` and
-  ``max_abs_beta_deg``;
-* ``summary.md``: the counts, the overall unstable fraction with its interval and the tables;
 * ``k_map.png``: k over altitude x Mach, JSBSim beside the 1-DOF Mathieu prediction: filled
-  contours when the study is a grid over both (averaged over any other sampled input), a
-  scatter coloured by k otherwise;
+  contours when the study is a grid over both (averaged over any other sampled input,
+  :func:`hsv_jsbsim.batch.summary.k_grid`), a scatter coloured by k otherwise;
 * ``k_scatter.png``: k_jsbsim against k_mathieu (and k_lateral where available) with the 1:1 line;
 * ``histograms.png``: histograms of k_jsbsim and of max |beta|;
 * ``unstable_fraction.png``: the unstable fraction against each sampled input, with intervals.
 
-A run is *unstable* when it diverged or its k_jsbsim exceeds ``k_threshold`` (log10/s; default
-0.002, the resolution the JSBSim-run tests hold k = 0 to).  Failed runs count in ``failed``
-and in no other column.
+The statistics are computed in :mod:`hsv_jsbsim.batch.summary`; this module only draws.
 """
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from hsv_jsbsim.batch.store import load_results
+from hsv_jsbsim.batch.summary import (DEFAULT_K_THRESHOLD, check_k_threshold, classify,
+                                      is_altitude_mach_grid, k_grid, sampled_inputs,
+                                      write_markdown, write_tables)
+# the statistics' names as hsv_jsbsim.plots_mc (0.1) exposed them
+from hsv_jsbsim.batch.summary import MAX_LEVELS, N_BINS, dispersion_table, wilson_interval  # noqa: F401
 from hsv_jsbsim.errors import InputError
 
-DEFAULT_K_THRESHOLD = 0.002
-#: An input with more distinct values than this is tabulated by quantile bins.
-MAX_LEVELS = 12
-N_BINS = 8
+__all__ = ["summarize", "DEFAULT_K_THRESHOLD"]
 
 _LABELS = {"altitude_m": "altitude [km]", "mach": "Mach", "alpha_deg": "alpha [deg]",
            "cg_offset_m": "CG offset [m]", "prms_scale": "p_rms scale",
@@ -42,74 +38,17 @@ _LABELS = {"altitude_m": "altitude [km]", "mach": "Mach", "alpha_deg": "alpha [d
            "beta0_deg": "initial beta [deg]"}
 
 
-def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (scipy's implementation); NaN for n = 0."""
-    if n == 0:
-        return (math.nan, math.nan)
-    from scipy.stats import binomtest
-
-    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence,
-                                                          method="wilson")
-    return (float(ci.low), float(ci.high))
-
-
-def classify(df: pd.DataFrame, k_threshold: float = DEFAULT_K_THRESHOLD) -> pd.DataFrame:
-    """Add boolean columns ``ok`` (no error) and ``unstable`` (ok and (diverged or k > thr))."""
-    out = df.copy()
-    out["ok"] = out["error"].fillna("") == ""
-    div = out["diverged"].fillna(False).astype(bool)
-    out["unstable"] = out["ok"] & (div | (out["k_jsbsim"] > k_threshold))
-    return out
-
-
-def dispersion_table(df: pd.DataFrame, name: str) -> pd.DataFrame:
-    """One row per value (or quantile bin) of input ``name``; ``df`` from :func:`classify`."""
-    col = df[name]
-    if col.nunique() > MAX_LEVELS and col.dtype.kind == "f":
-        key = pd.qcut(col, q=N_BINS, duplicates="drop")
-    else:
-        key = col
-    rows = []
-    for level, g in df.groupby(key, observed=True, sort=True):
-        ok = g[g["ok"]]
-        n_ok, n_uns = len(ok), int(ok["unstable"].sum())
-        lo, hi = wilson_interval(n_uns, n_ok)
-        rows.append({
-            name: str(level) if isinstance(level, pd.Interval) else level,
-            "n": len(g), "failed": int((~g["ok"]).sum()),
-            "diverged": int(ok["diverged"].fillna(False).astype(bool).sum()),
-            "unstable": n_uns, "unstable_frac": n_uns / n_ok if n_ok else math.nan,
-            "ci95_low": lo, "ci95_high": hi,
-            "k_jsbsim_mean": ok["k_jsbsim"].mean(), "k_jsbsim_std": ok["k_jsbsim"].std(),
-            "k_jsbsim_min": ok["k_jsbsim"].min(), "k_jsbsim_max": ok["k_jsbsim"].max(),
-            "k_mathieu_mean": ok["k_mathieu"].mean(), "k_lateral_mean": ok["k_lateral"].mean(),
-            "max_abs_beta_deg_mean": ok["max_abs_beta_deg"].mean(),
-        })
-    return pd.DataFrame(rows)
-
-
 def summarize(results_dir, out_dir=None, k_threshold: float = DEFAULT_K_THRESHOLD) -> list[Path]:
-    """Write the tables and figures of a results folder; return the paths written."""
-    from hsv_jsbsim.batch.runner import load_results
-
-    if not math.isfinite(k_threshold):
-        raise InputError(f"--k-threshold must be finite, got {k_threshold!r}")
+    """Write the tables and figures of a results folder (into ``out_dir``, default
+    ``results_dir/summary``); return the paths written."""
+    k_threshold = check_k_threshold(k_threshold)
     df = load_results(results_dir)
     if df.empty:
         raise InputError(f"results folder {str(results_dir)!r} holds no runs yet")
     out = Path(out_dir) if out_dir is not None else Path(results_dir) / "summary"
     out.mkdir(parents=True, exist_ok=True)
     df = classify(df, k_threshold)
-    sampled = [s for s in (df.attrs.get("sampled") or []) if s in df.columns]
-    written: list[Path] = []
-
-    tables = {}
-    for name in sampled or ["fluctuation"]:
-        t = dispersion_table(df, name)
-        tables[name] = t
-        p = out / f"table_{name}.csv"
-        t.to_csv(p, index=False)
-        written.append(p)
+    tables, written = write_tables(df, out)
 
     import matplotlib
 
@@ -118,50 +57,13 @@ def summarize(results_dir, out_dir=None, k_threshold: float = DEFAULT_K_THRESHOL
     import matplotlib.pyplot as plt
 
     ok = df[df["ok"]]
-    written.append(_k_map(ok, df.attrs.get("plan"), sampled, out / "k_map.png", plt))
+    written.append(_k_map(ok, df.attrs.get("plan"), sampled_inputs(df), out / "k_map.png", plt))
     written.append(_k_scatter(ok, out / "k_scatter.png", plt))
     written.append(_histograms(ok, out / "histograms.png", plt))
     written.append(_unstable_fraction(tables, out / "unstable_fraction.png", plt))
-
-    n_ok, n_uns = len(ok), int(ok["unstable"].sum())
-    lo, hi = wilson_interval(n_uns, n_ok)
-    lines = [f"# Monte Carlo study {df.attrs.get('study_name')!r}", "",
-             f"- runs stored: {len(df)} of {df.attrs.get('n_runs')} (plan {df.attrs.get('plan')}; "
-             f"written by hsv_jsbsim {df.attrs.get('hsv_jsbsim_version')})",
-             f"- failed: {int((~df['ok']).sum())}; diverged: "
-             f"{int(ok['diverged'].fillna(False).astype(bool).sum())}",
-             f"- unstable (diverged or k_jsbsim > {k_threshold:g} log10/s): {n_uns} of {n_ok}"
-             + (f" = {n_uns / n_ok:.3f}, 95 % Wilson interval [{lo:.3f}, {hi:.3f}]" if n_ok else ""),
-             ""]
-    if ok["k_mathieu"].notna().any():
-        both = ok[ok["k_mathieu"].notna()]
-        agree = ((both["k_jsbsim"] > k_threshold) == (both["k_mathieu"] > k_threshold)).mean()
-        lines.append(f"- JSBSim and the 1-DOF Mathieu prediction agree on stable/unstable in "
-                     f"{agree:.1%} of {len(both)} runs")
-    if ok["k_lateral"].isna().all():
-        lines.append("- k_lateral: not available (NaN) for these runs")
-    lines.append("")
-    for name, t in tables.items():
-        lines += [f"## by {name}", "", _markdown(t), ""]
-    p = out / "summary.md"
-    p.write_text("\n".join(lines))
-    written.append(p)
+    written.append(write_markdown(df, tables, out, k_threshold))
     plt.close("all")
     return written
-
-
-def _markdown(t: pd.DataFrame) -> str:
-    def fmt(v):
-        if isinstance(v, float):
-            if math.isnan(v):
-                return "nan"
-            return str(int(v)) if v.is_integer() and abs(v) < 1e9 else f"{v:.4g}"
-        return str(v)
-
-    head = "| " + " | ".join(t.columns) + " |"
-    sep = "|" + "---|" * len(t.columns)
-    body = ["| " + " | ".join(fmt(v) for v in row) + " |" for row in t.itertuples(index=False)]
-    return "\n".join([head, sep, *body])
 
 
 def _norm(values):
@@ -179,16 +81,15 @@ def _norm(values):
 def _k_map(ok, plan, sampled, path, plt):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True, constrained_layout=True)
     alt_km = ok["altitude_m"] / 1000.0
-    grid = (plan == "grid" and ok["altitude_m"].nunique() >= 2 and ok["mach"].nunique() >= 2)
+    grid = is_altitude_mach_grid(ok, plan)
     both = pd.concat([ok["k_jsbsim"], ok["k_mathieu"]])
     norm = _norm(both)
     for ax, col, title in zip(axes, ("k_jsbsim", "k_mathieu"), ("JSBSim", "1-DOF Mathieu")):
         if ok[col].notna().sum() == 0:
             ax.text(0.5, 0.5, f"no {col} values", ha="center", va="center", transform=ax.transAxes)
         elif grid:
-            piv = ok.pivot_table(index="altitude_m", columns="mach", values=col, aggfunc="mean")
-            m, a = np.meshgrid(piv.columns.to_numpy(float), piv.index.to_numpy(float) / 1000.0)
-            cs = ax.contourf(m, a, piv.to_numpy(float), levels=15, cmap="RdBu_r", norm=norm)
+            m, a, k = k_grid(ok, col)
+            cs = ax.contourf(m, a, k, levels=15, cmap="RdBu_r", norm=norm)
             ax.plot(m.ravel(), a.ravel(), "k.", ms=2)
             fig.colorbar(cs, ax=ax, label="k [log10/s]")
         else:
