@@ -177,10 +177,8 @@ def _advance(bar, done: int, failed: int) -> None:
 
 
 def _close_progress(bar) -> None:
-    """Print the final state unless it is the line last printed (tqdm's close prints no last
-    line when stderr is not a terminal) and close."""
-    if not bar.disable and bar.last_print_n != bar.n:
-        bar.refresh()
+    """Close the bar (:mod:`hsv_jsbsim.io.progress` prints the final state on a terminal and in
+    the line form alike)."""
     bar.close()
 
 

@@ -16,25 +16,52 @@ from tqdm import tqdm
 __all__ = ["progress"]
 
 
+#: The line form's format: the counts, rate and times without the bar graphics.
+LINE_FORMAT = "{desc}: {percentage:3.0f}% {n_fmt}/{total_fmt} [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
+
+
+class _NoBareNewline:
+    """File wrapper that drops the bare newline tqdm writes after its final line (and, with
+    ``mute``, everything: the final state was the line last printed)."""
+
+    def __init__(self, fp, mute=False):
+        self._fp = fp
+        self._mute = mute
+
+    def write(self, s):
+        if s != "\n" and not self._mute:
+            self._fp.write(s)
+
+    def flush(self):
+        self._fp.flush()
+
+
 class _LineBar(tqdm):
-    """tqdm that writes one plain line per refresh (no carriage returns) for non-terminals."""
+    """tqdm that writes one plain line per refresh (no carriage returns) for non-terminals,
+    and a final line with the final counts when closed."""
 
     def __init__(self, *args, **kwargs):
-        kwargs.setdefault("ncols", 100)
+        if kwargs.get("total") is not None:
+            kwargs.setdefault("bar_format", LINE_FORMAT)
         kwargs["dynamic_ncols"] = False
         super().__init__(*args, **kwargs)
 
-    @property
-    def format_dict(self):
-        d = super().format_dict
-        d["ncols"] = 0  # no bar graphics: just the counts, rate and times
-        return d
-
     def display(self, msg=None, pos=None):
+        text = msg if msg is not None else self.__str__()
+        if text.strip():
+            self.fp.write(text + "\n")
+            self.fp.flush()
+        return True
+
+    def close(self):
         if self.disable:
             return
-        self.fp.write((msg if msg is not None else self.__str__()) + "\n")
-        self.fp.flush()
+        real = self.fp
+        self.fp = _NoBareNewline(real, mute=self.last_print_n == self.n)
+        try:
+            super().close()
+        finally:
+            self.fp = real
 
 
 def progress(total: int | None = None, desc: str = "", unit: str = "it", *, enabled: bool = True,
