@@ -38,6 +38,32 @@ Floquet exponent:
 
 ``"auto"`` is ``"stroboscopic"`` when ``freq_hz`` is given, else ``"norm"``.
 
+The window (when ``window_s`` is not given; ``"paper"`` always uses the whole record)
+    The record is cut at its first non-finite sample (a divergence).  Its amplitude envelope
+    E = log10 max|beta| over blocks of one forcing period (or one oscillation cycle, at least)
+    is split into straight pieces by optimal segmentation (least squares plus a penalty per
+    piece, dynamic programming).  Trailing pieces that are flat (less than
+    :data:`FLAT_DECADES` over the piece) and either :data:`FLOOR_DECADES` below the record's
+    peak (a floor: round-off, trim residual, noise) or within :data:`PLATEAU_DECADES` of it after
+    a growth (saturation: a bounded oscillation), and a leading flat floor (a quiet start
+    before a kick), are dropped, with a margin (:data:`FLOOR_MARGIN_DECADES`,
+    :data:`SATURATION_MARGIN_DECADES`) so that the floor or the saturation does not bend the
+    fit.  The fit window is the last remaining piece (the mode left once the initial
+    transients have died), extended back over earlier pieces of the same slope.
+
+The 95 % interval ``k_ci_log10_per_s``
+    A delete-one jackknife standard error, Student t quantile.  Stroboscopic: per phase, over
+    the one-period pairs (one pair per period: independent for noise that decorrelates within
+    a period); the reported standard error is the median over the phases (the phases share
+    their periods, so they are not counted as independent).  Norm: over blocks of one
+    oscillation cycle (which removes the within-cycle correlation of the residuals).
+    ``tests/test_growth.py`` checks the coverage on noisy exact Mathieu records.
+
+The verdict
+    ``"neutral"`` when the interval lies inside +-:data:`K_NEUTRAL_LOG10_PER_S`; else
+    ``"growing"`` when its lower bound is > 0, ``"decaying"`` when its upper bound is < 0, and
+    ``"undetermined"`` when it straddles 0 (or no interval can be formed).
+
 Every estimate says whether the record is too short to judge: fewer than
 :data:`MIN_PERIODS_RELIABLE` forcing periods (stroboscopic, paper) or oscillation cycles
 (norm).  Records too short for any fit at all (fewer than :data:`MIN_PERIODS_FIT` periods)
@@ -47,10 +73,11 @@ raise :class:`~hsv_jsbsim.errors.InputError`.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.interpolate import CubicSpline
+from scipy.special import stdtrit
 
 from hsv_jsbsim.errors import InputError
 
@@ -62,6 +89,9 @@ __all__ = [
     "COND_MAX",
     "MIN_PERIODS_FIT",
     "MIN_PERIODS_RELIABLE",
+    "K_NEUTRAL_LOG10_PER_S",
+    "METHODS",
+    "VERDICTS",
     "estimate_growth",
     "growth_rate",
 ]
@@ -85,6 +115,28 @@ AGREE_REL = 1e-3
 AGREE_ABS_LOG10_PER_S = 1e-4
 
 METHODS = ("auto", "stroboscopic", "norm", "paper")
+VERDICTS = ("growing", "decaying", "neutral", "undetermined")
+
+#: Tolerance band around k = 0 [log10/s] of the "neutral" verdict: a decade in 1000 s, a 0.23 %
+#: change of amplitude per second, invisible in a flight record of minutes (JSBSim's own
+#: integrator drift on an undamped mode is about 1e-6 log10/s, see the simulation module).
+K_NEUTRAL_LOG10_PER_S = 1e-3
+#: Confidence level of ``k_ci_log10_per_s``.
+CI_LEVEL = 0.95
+#: A piece of the envelope changing by less than this [decades] is flat (floor or plateau).
+FLAT_DECADES = 1.0
+#: A flat piece this far [decades] below the record's peak envelope is a floor.
+FLOOR_DECADES = 3.0
+#: A flat piece within this [decades] of the peak, after a growth, is a saturation plateau.
+PLATEAU_DECADES = 1.0
+#: The fit stops this far [decades] above a floor (1 %: a bias below 0.005 decade).
+FLOOR_MARGIN_DECADES = 2.0
+#: ... and this far below a saturation plateau (tanh: 0.3 % off linear at a tenth of its limit).
+SATURATION_MARGIN_DECADES = 1.0
+#: Envelope noise [decades] below which pieces are not split further (the segmentation's scale).
+ENVELOPE_NOISE_MIN_DECADES = 0.05
+#: Adjacent pieces whose slopes agree to this relative tolerance are fitted together.
+SLOPE_AGREE_REL = 0.1
 
 
 class GrowthWarning(UserWarning):
@@ -122,6 +174,15 @@ class GrowthEstimate:
         True when the window holds fewer than :data:`MIN_PERIODS_RELIABLE` periods/cycles.
     window_s : tuple[float, float]
         The time window used [s].
+    condition : float
+        See above.
+    k_ci_log10_per_s : tuple[float, float]
+        95 % confidence interval of k [log10/s] (see the module docstring); (nan, nan) when
+        none can be formed.
+    verdict : str
+        One of :data:`VERDICTS`, decided from the interval.
+    reason : str
+        Why this window, and why this verdict.
     """
 
     k_log10_per_s: float
@@ -133,22 +194,47 @@ class GrowthEstimate:
     too_short: bool
     window_s: tuple
     condition: float = float("nan")
+    k_ci_log10_per_s: tuple = (float("nan"), float("nan"))
+    verdict: str = "undetermined"
+    reason: str = ""
+
+    @property
+    def reliable(self) -> bool:
+        """True when the window is long enough and the verdict is determined."""
+        return (not self.too_short) and self.verdict != "undetermined"
 
     def __float__(self) -> float:
         return float(self.k_log10_per_s)
 
 
 def _prepare(time_s, beta, window_s):
+    """Validated (t, y, note): cut at the first non-finite beta (note says so), then windowed."""
     t = np.asarray(time_s, dtype=float).ravel()
     y = np.asarray(beta, dtype=float).ravel()
     if t.shape != y.shape:
         raise InputError(f"time_s and beta must have the same length, got {t.size} and {y.size}")
-    if t.size < 8:
-        raise InputError(f"a time history needs at least 8 samples, got {t.size}")
+    if t.size == 0:
+        raise InputError("the record is empty: time_s and beta hold no samples")
     if not np.all(np.isfinite(t)):
         raise InputError("time_s contains non-finite values")
     if np.any(np.diff(t) <= 0.0):
         raise InputError("time_s must be strictly increasing")
+    finite = np.isfinite(y)
+    if not finite.any():
+        raise InputError(f"beta is NaN/inf at all {y.size} samples: nothing to fit")
+    note = ""
+    if not finite.all():
+        bad = int(np.flatnonzero(~finite)[0])
+        if bad == 0:
+            raise InputError(f"beta is not finite at the first sample (t = {t[0]:g} s)")
+        note = (f"beta is not finite from t = {t[bad]:g} s (a divergence): fitted up to the first "
+                "non-finite sample")
+        t, y = t[:bad], y[:bad]
+    if t.size < 8:
+        raise InputError(f"a time history needs at least 8 samples, got {t.size}"
+                         + (f" ({note})" if note else ""))
+    if np.all(y == y[0]):
+        raise InputError(f"beta is constant ({y[0]:g}) over the record: no growth rate can be taken")
     if window_s is not None:
         t0, t1 = (float(w) for w in window_s)
         if not t1 > t0:
@@ -158,11 +244,29 @@ def _prepare(time_s, beta, window_s):
             raise InputError(f"window_s={window_s!r} holds fewer than 8 samples of the record "
                              f"[{t[0]:g}, {t[-1]:g}] s")
         t, y = t[sel], y[sel]
-    if not np.all(np.isfinite(y)):
-        bad = int(np.flatnonzero(~np.isfinite(y))[0])
-        raise InputError(f"beta is not finite at time {t[bad]:g} s: cut the record before "
-                         f"divergence (window_s) first")
-    return t, y
+    return t, y, note
+
+
+def _interval(k, se, dof):
+    """(lo, hi) at CI_LEVEL from a standard error with Student t quantile; NaN when undefined."""
+    if not (np.isfinite(k) and np.isfinite(se) and dof >= 1):
+        return (float("nan"), float("nan"))
+    q = float(stdtrit(dof, 0.5 + CI_LEVEL / 2.0))
+    return (float(k - q * se), float(k + q * se))
+
+
+def _eig2_rho(m):
+    """Largest eigenvalue modulus of 2x2 matrices (..., 2, 2), closed form."""
+    tr = m[..., 0, 0] + m[..., 1, 1]
+    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
+    disc = np.sqrt((0.25 * tr * tr - det).astype(complex))
+    return np.maximum(np.abs(0.5 * tr + disc), np.abs(0.5 * tr - disc))
+
+
+def _jackknife_se(values, axis=-1):
+    n = values.shape[axis]
+    mean = np.mean(values, axis=axis, keepdims=True)
+    return np.sqrt((n - 1) / n * np.sum((values - mean) ** 2, axis=axis))
 
 
 def _flag(too_short, what, n):
@@ -211,6 +315,21 @@ def _stroboscopic(t, y, freq_hz):
     order = np.argsort(ks)
     mid = order[N_PHASES // 2]
     k = float(np.median(ks))
+    # delete-one-pair jackknife of each phase's k (normal equations minus one pair)
+    n_pairs = z.shape[1]
+    if n_pairs >= 3:
+        aa = np.einsum("pni,pnj->pij", z, z)
+        bb = np.einsum("pni,pnj->pij", z, w)
+        a_i = aa[:, None] - z[..., :, None] * z[..., None, :]
+        b_i = bb[:, None] - z[..., :, None] * w[..., None, :]
+        with np.errstate(all="ignore"):
+            m_i = np.linalg.solve(a_i + 1e-300 * np.eye(2), b_i)
+            k_i = np.log10(_eig2_rho(m_i)) / period_s
+        se_j = _jackknife_se(k_i, axis=1)
+        se = float(np.median(se_j)) if np.all(np.isfinite(k_i)) else float("inf")
+        ci = _interval(k, se, n_pairs - 1)
+    else:
+        ci = (float("nan"), float("nan"))
     if cond > COND_MAX:
         # collinear pairs: the 2-D map's second eigenvalue is not determined by the data; keep the
         # 2-D result only where it agrees with the scalar map (one real dominant mode, resolved)
@@ -224,7 +343,7 @@ def _stroboscopic(t, y, freq_hz):
     eig = mults[mid]
     eig = eig[np.argsort(-np.abs(eig))]
     return GrowthEstimate(k, "stroboscopic", float(n_periods), spread, float(np.nanmean(r2)),
-                          tuple(complex(e) for e in eig), too_short, (float(t[0]), float(t[-1])), cond)
+                          tuple(complex(e) for e in eig), too_short, (float(t[0]), float(t[-1])), cond, ci)
 
 
 def _stroboscopic_1d(t, y, b, period_s, span_s, cond):
@@ -240,13 +359,21 @@ def _stroboscopic_1d(t, y, b, period_s, span_s, cond):
     ss_tot = np.sum((w - w.mean(axis=1, keepdims=True)) ** 2, axis=1)
     r2 = np.where(ss_tot > 0, 1.0 - np.sum(res**2, axis=1) / np.where(ss_tot > 0, ss_tot, 1.0), np.nan)
     k = float(np.median(ks))
+    ci = (float("nan"), float("nan"))
+    if z.shape[1] >= 3:
+        szw, szz = np.sum(z * w, axis=1, keepdims=True), np.sum(z * z, axis=1, keepdims=True)
+        with np.errstate(all="ignore"):
+            mu_i = (szw - z * w) / (szz - z * z)
+            k_i = np.log10(np.abs(mu_i)) / period_s
+        if np.all(np.isfinite(k_i)):
+            ci = _interval(k, float(np.median(_jackknife_se(k_i, axis=1))), z.shape[1] - 1)
     spread = float(0.5 * (ks.max() - ks.min()))
     n_periods = span_s / period_s
     too_short = n_periods < MIN_PERIODS_RELIABLE
     _flag(too_short, "forcing periods", n_periods)
     mid = int(np.argsort(ks)[N_PHASES // 2])
     return GrowthEstimate(k, "stroboscopic-1d", float(n_periods), spread, float(np.nanmean(r2)),
-                          (complex(mu[mid]),), too_short, (float(t[0]), float(t[-1])), cond)
+                          (complex(mu[mid]),), too_short, (float(t[0]), float(t[-1])), cond, ci)
 
 
 def _norm(t, y):
@@ -277,10 +404,21 @@ def _norm(t, y):
     # (independent stretches), not the number of samples, as the effective count
     n_eff = max(min(t.size, 2.0 * n_cycles), 3.0)
     se = float(np.sqrt(np.sum(res**2) / dof / np.sum(tm**2) * t.size / n_eff))
+    # delete-one-cycle jackknife of the slope (blocks of one oscillation cycle, at least 4)
+    n_blocks = int(np.clip(np.floor(n_cycles), 4, 400))
+    grp = np.minimum(((t - t[0]) / span_s * n_blocks).astype(int), n_blocks - 1)
+    sums = np.stack([np.bincount(grp, v, minlength=n_blocks)
+                     for v in (np.ones_like(t), t, logn, t * t, t * logn)])
+    rest = sums.sum(axis=1, keepdims=True) - sums
+    n_, st, sl, stt, stl = rest
+    with np.errstate(all="ignore"):
+        s_i = (stl - st * sl / n_) / (stt - st * st / n_)
+    ci = _interval(slope, float(_jackknife_se(s_i)), n_blocks - 1) if np.all(np.isfinite(s_i)) \
+        else (float("nan"), float("nan"))
     too_short = n_cycles < MIN_PERIODS_RELIABLE
     _flag(too_short, "oscillation cycles", n_cycles)
     return GrowthEstimate(slope, "norm", float(n_cycles), se, r2, (), too_short,
-                          (float(t[0]), float(t[-1])))
+                          (float(t[0]), float(t[-1])), float("nan"), ci)
 
 
 def _paper(t, y, freq_hz):
@@ -295,8 +433,172 @@ def _paper(t, y, freq_hz):
                           (float(t[0]), float(t[-1])))
 
 
+def _block_s(t, y, freq_hz):
+    """Envelope block length [s]: one forcing period and at least one oscillation cycle (from
+    rms(beta')/rms(beta) over the stretch within 2 decades of the peak), within [4 dt, span/12]."""
+    span = t[-1] - t[0]
+    ay = np.abs(y)
+    big = np.flatnonzero(ay >= 1e-2 * ay.max())
+    seg = slice(big[0], big[-1] + 1)
+    ts, ys = t[seg], y[seg]
+    cycle = 0.0
+    if ts.size >= 4:
+        dy = np.gradient(ys, ts)
+        rms_y, rms_dy = np.sqrt(np.mean(ys**2)), np.sqrt(np.mean(dy**2))
+        cycle = 2.0 * np.pi * rms_y / rms_dy if rms_dy > 0 else np.inf
+    block = max(cycle, 1.0 / freq_hz if freq_hz else 0.0, 4.0 * np.median(np.diff(t)))
+    return min(block, span / 12.0)
+
+
+def _envelope(t, y, block_s):
+    """Block times (start, end) [s] and log10 max |beta| per block."""
+    n = max(int(np.floor((t[-1] - t[0]) / block_s + 1e-9)), 1)
+    starts = np.searchsorted(t, t[0] + block_s * np.arange(n) - 1e-12)
+    starts = np.unique(starts)
+    peak = np.maximum.reduceat(np.abs(y), starts)
+    top = peak.max()
+    with np.errstate(divide="ignore"):
+        env = np.log10(np.maximum(peak, top * 1e-30))
+    t_start = t[starts]
+    t_end = np.r_[t[starts[1:] - 1], t[-1]]
+    return t_start, t_end, env
+
+
+def _segment(x, e, penalty, min_len=3, max_seg=6):
+    """Optimal split of e(x) into straight pieces (least squares + penalty per piece): list of
+    (i, j) block ranges [i, j)."""
+    n = e.size
+    if n < 2 * min_len:
+        return [(0, n)]
+    c = [np.r_[0.0, np.cumsum(v)] for v in (np.ones(n), x, e, x * x, x * e, e * e)]
+    i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+    s0, s1, s2, s11, s12, s22 = (cc[j] - cc[i] for cc in c)
+    with np.errstate(all="ignore"):
+        sxx = s11 - s1 * s1 / s0
+        sxy = s12 - s1 * s2 / s0
+        cost = (s22 - s2 * s2 / s0) - np.where(sxx > 0, sxy * sxy / sxx, 0.0)
+    cost = np.where(j - i >= min_len, np.maximum(cost, 0.0), np.inf)
+    best = cost[0].copy()                     # best[j]: one piece over [0, j)
+    back = [np.zeros(n + 1, dtype=int)]
+    totals = [best[n] + penalty]
+    for _ in range(1, max_seg):
+        cand = best[:, None] + cost           # (i, j): pieces over [0, i) then [i, j)
+        arg = np.argmin(cand, axis=0)
+        best = cand[arg, np.arange(n + 1)]
+        back.append(arg)
+        totals.append(best[n] + penalty * len(back))
+    k = int(np.argmin(totals))
+    cuts, end = [], n
+    for level in range(k, 0, -1):
+        start = int(back[level][end])
+        cuts.append((start, end))
+        end = start
+    cuts.append((0, end))
+    return cuts[::-1]
+
+
+def _auto_window(t, y, freq_hz):
+    """(t0, t1, why): the part of the record that carries the exponential (module docstring)."""
+    block_s = _block_s(t, y, freq_hz)
+    ts, te, env = _envelope(t, y, block_s)
+    x = 0.5 * (ts + te)
+    n = env.size
+    if n < 6:
+        return t[0], t[-1], "the whole record (too short to look for transients or floors)"
+    noise = 1.4826 * np.median(np.abs(np.diff(env, 2))) / np.sqrt(6.0)
+    sigma = max(noise, ENVELOPE_NOISE_MIN_DECADES)
+    segs = _segment(x, env, penalty=6.0 * sigma**2 * np.log(n))
+    peak = env.max()
+
+    def fit(seg):
+        i, j = seg
+        xs, es = x[i:j], env[i:j]
+        p = np.polyfit(xs, es, 1)
+        sxx = float(np.sum((xs - xs.mean()) ** 2))
+        res = es - np.polyval(p, xs)
+        s_res = max(float(np.sqrt(np.sum(res**2) / max(j - i - 2, 1))), ENVELOPE_NOISE_MIN_DECADES)
+        # the slope's standard error, white (independent blocks) or random walk (broadband
+        # forcing: independent steps, whose robust spread is taken from the first differences)
+        d1 = np.diff(es)
+        step = 1.4826 * float(np.median(np.abs(d1 - np.median(d1))))
+        se_rw = step / (block_s * np.sqrt(j - i))
+        return float(p[0]), float(np.mean(es)), float(p[0] * (xs[-1] - xs[0])), max(s_res / np.sqrt(sxx), se_rw)
+
+    info = [fit(s) for s in segs]
+    why, floor_end, plateau, floor_start = [], None, None, None
+    grew = [d > FLAT_DECADES for _, _, d, _ in info]
+    while len(segs) > 1:
+        slope, level, d, _ = info[-1]
+        if abs(d) < FLAT_DECADES and level < peak - FLOOR_DECADES:
+            floor_end = level if floor_end is None else min(floor_end, level)
+        elif abs(d) < FLAT_DECADES and level > peak - PLATEAU_DECADES and any(grew[:len(segs) - 1]):
+            plateau = level if plateau is None else min(plateau, level)
+        else:
+            break
+        segs, info = segs[:-1], info[:-1]
+    while len(segs) > 1:
+        slope, level, d, _ = info[0]
+        if abs(d) < FLAT_DECADES and level < peak - FLOOR_DECADES:
+            floor_start = level
+            segs, info = segs[1:], info[1:]
+        else:
+            break
+    # the last piece, extended back over pieces of the same slope (to SLOPE_AGREE_REL, or within
+    # 3 standard errors of the two slopes: a random-walk envelope under broadband forcing)
+    k = len(segs) - 1
+    first = k
+    s_last, se_last = info[k][0], info[k][3]
+    while first > 0:
+        s_prev, se_prev = info[first - 1][0], info[first - 1][3]
+        tol = SLOPE_AGREE_REL * abs(s_last) + K_NEUTRAL_LOG10_PER_S + 3.0 * np.hypot(se_prev, se_last)
+        opposite = s_prev * s_last < 0.0 and abs(info[first - 1][2]) > FLAT_DECADES  # a kick
+        if abs(s_prev - s_last) > tol or opposite:
+            break
+        first -= 1
+    i0, i1 = segs[first][0], segs[k][1]
+    t_start = float(ts[i0])
+    if s_last < 0.0 and int(np.argmax(env[:i1])) >= i0:
+        # a decay starts at its peak (the end of the excitation), to the sample
+        i0 = int(np.argmax(env[:i1]))
+        inside = (t >= ts[i0]) & (t <= te[i0])
+        t_start = float(t[inside][np.argmax(np.abs(y[inside]))])
+    if first > 0 or floor_start is not None:
+        why.append(f"skipped {t_start - t[0]:.3g} s of initial transient"
+                   + (" and quiet start" if floor_start is not None else ""))
+    if floor_end is not None:
+        keep = np.flatnonzero(env[i0:i1] >= floor_end + FLOOR_MARGIN_DECADES)
+        if keep.size:
+            i1 = i0 + int(keep[-1]) + 1
+        why.append(f"stopped {FLOOR_MARGIN_DECADES:g} decades above the floor at "
+                   f"{10.0 ** floor_end:.2g} ({peak - floor_end:.1f} decades below the peak)")
+    if plateau is not None:
+        keep = np.flatnonzero(env[i0:i1] <= plateau - SATURATION_MARGIN_DECADES)
+        if keep.size:
+            i1 = i0 + int(keep[-1]) + 1
+        why.append(f"stopped {SATURATION_MARGIN_DECADES:g} decade below the saturation plateau at "
+                   f"{10.0 ** plateau:.2g}")
+    if not why:
+        why.append("the whole record follows one exponential")
+    return t_start, float(te[i1 - 1]), "; ".join(why)
+
+
+def _verdict(ci):
+    lo, hi = ci
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "undetermined", "no confidence interval could be formed"
+    band = K_NEUTRAL_LOG10_PER_S
+    txt = f"95 % interval [{lo:.4g}, {hi:.4g}] log10/s"
+    if -band <= lo and hi <= band:
+        return "neutral", f"{txt} lies within +-{band:g} log10/s"
+    if lo > 0.0:
+        return "growing", f"{txt} lies above 0"
+    if hi < 0.0:
+        return "decaying", f"{txt} lies below 0"
+    return "undetermined", f"{txt} straddles 0 beyond the neutral band +-{band:g} log10/s"
+
+
 def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) -> GrowthEstimate:
-    """Estimate the growth rate of ``beta(t)`` with its quality flags.
+    """Estimate the growth rate of ``beta(t)`` with its window, 95 % interval and verdict.
 
     Parameters
     ----------
@@ -304,17 +606,23 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
         Sample times [s], strictly increasing (need not be uniform).
     beta : array_like
         Sideslip (or any oscillating state) at those times, any unit: k does not depend on it.
+        A record that turns NaN/inf (a divergence) is fitted up to the first non-finite sample.
     freq_hz : float, optional
         Frequency of a periodic parametric forcing [Hz]: enables the stroboscopic method.
     method : {"auto", "stroboscopic", "norm", "paper"}
         See the module docstring.
     window_s : (float, float), optional
-        Restrict the fit to this time window [s] (e.g. before the vehicle leaves the
-        linear range).
+        Fit exactly this time window [s]; default: found from the record (module docstring).
 
     Returns
     -------
     GrowthEstimate
+
+    Raises
+    ------
+    InputError
+        Empty, constant, all-NaN or too short a record (fewer than 8 samples, or fewer than
+        :data:`MIN_PERIODS_FIT` forcing periods for ``"stroboscopic"``), or a bad argument.
     """
     if method not in METHODS:
         raise InputError(f"unknown growth-rate method {method!r}; choose one of {METHODS}")
@@ -322,16 +630,41 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
         freq_hz = float(freq_hz)
         if not (np.isfinite(freq_hz) and freq_hz > 0.0):
             raise InputError(f"freq_hz must be a positive frequency, got {freq_hz!r}")
-    t, y = _prepare(time_s, beta, window_s)
+    if method == "stroboscopic" and freq_hz is None:
+        raise InputError("method='stroboscopic' needs freq_hz, the forcing frequency")
+    t, y, note = _prepare(time_s, beta, window_s)
+    notes = [note] if note else []
+    if method == "paper":
+        est = _paper(t, y, freq_hz)
+        why = "the given window" if window_s is not None else "the whole record (the paper's definition)"
+        return replace(est, reason=_sentence([f"window {est.window_s[0]:g}-{est.window_s[1]:g} s: {why}"]
+                                             + notes + ["the paper's end-point ratio has no interval"]))
+    chosen = method
     if method == "auto":
-        method = "stroboscopic" if freq_hz is not None else "norm"
-    if method == "stroboscopic":
-        if freq_hz is None:
-            raise InputError("method='stroboscopic' needs freq_hz, the forcing frequency")
-        return _stroboscopic(t, y, freq_hz)
-    if method == "norm":
-        return _norm(t, y)
-    return _paper(t, y, freq_hz)
+        chosen = "stroboscopic" if freq_hz is not None else "norm"
+    if chosen == "stroboscopic" and (t[-1] - t[0]) * freq_hz < MIN_PERIODS_FIT - 1e-9:
+        _stroboscopic(t, y, freq_hz)  # raises the InputError naming the periods
+    if window_s is None:
+        t0, t1, why = _auto_window(t, y, freq_hz)
+        sel = (t >= t0 - 1e-12) & (t <= t1 + 1e-12)
+        if np.count_nonzero(sel) >= 8:
+            t, y = t[sel], y[sel]
+    else:
+        why = "the given window"
+    notes.insert(0, f"window {t[0]:g}-{t[-1]:g} s: {why}")
+    if method == "auto" and chosen == "stroboscopic" and (t[-1] - t[0]) * freq_hz < MIN_PERIODS_FIT + 1 - 1e-9:
+        # the one-period map needs MIN_PERIODS_FIT periods, its interval one more (3 pairs)
+        notes.append(f"{(t[-1] - t[0]) * freq_hz:.3g} forcing periods (fewer than {MIN_PERIODS_FIT + 1}): "
+                     "state-norm fit instead of the one-period map")
+        chosen = "norm"
+    est = _stroboscopic(t, y, freq_hz) if chosen == "stroboscopic" else _norm(t, y)
+    verdict, vwhy = _verdict(est.k_ci_log10_per_s)
+    return replace(est, verdict=verdict, reason=_sentence(notes + [vwhy]))
+
+
+def _sentence(parts):
+    text = "; ".join(p for p in parts if p)
+    return text[:1].upper() + text[1:] + "."
 
 
 def growth_rate(time_s, beta, freq_hz=None, method="auto", window_s=None) -> float:
