@@ -4,7 +4,8 @@ The reference growth rate is the Floquet exponent computed here from the monodro
 the Mathieu equation beta'' + (a + b sin(2 pi f t)) beta = 0, integrated over one period with
 scipy's DOP853 at rtol 1e-12 (an independent algorithm: two fundamental solutions over one
 period, eigenvalues of the 2x2 matrix); the time histories fed to the estimator are separate
-DOP853 solutions at rtol 1e-11 sampled every millisecond, as a JSBSim run would be.
+DOP853 solutions at rtol 1e-10, atol 1e-14 sampled every millisecond, as a JSBSim run would be
+(tests/growth_records.py).
 """
 
 import warnings
@@ -13,34 +14,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from growth_records import floquet_k, mathieu_history
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth, growth_rate
-
-
-def mathieu_history(a, b, freq_hz, duration_s, dt_s=1e-3, damping=0.0, x0=(np.radians(1.0), 0.0)):
-    w = 2.0 * np.pi * freq_hz
-
-    def rhs(t, x):
-        return [x[1], -damping * x[1] - (a + b * np.sin(w * t)) * x[0]]
-
-    t = np.arange(0.0, duration_s + dt_s / 2, dt_s)
-    sol = solve_ivp(rhs, (0.0, t[-1]), x0, t_eval=t, rtol=1e-11, atol=1e-15, method="DOP853")
-    return sol.t, sol.y[0]
-
-
-def floquet_k(a, b, freq_hz, damping=0.0):
-    """log10 of the largest Floquet multiplier modulus per second, from the monodromy matrix."""
-    w = 2.0 * np.pi * freq_hz
-    period = 1.0 / freq_hz
-
-    def rhs(t, x):
-        c = a + b * np.sin(w * t)
-        return [x[1], -damping * x[1] - c * x[0], x[3], -damping * x[3] - c * x[2]]
-
-    sol = solve_ivp(rhs, (0.0, period), [1.0, 0.0, 0.0, 1.0], rtol=1e-12, atol=1e-15,
-                    method="DOP853")
-    monodromy = sol.y[:, -1].reshape(2, 2).T
-    return np.log10(np.max(np.abs(np.linalg.eigvals(monodromy)))) / period
 
 
 # (a [1/s^2], b [1/s^2], f [Hz]): first tongue (a near (pi f)^2), its edge, second tongue
@@ -154,7 +130,14 @@ def test_too_short_is_flagged_and_too_few_periods_refused():
     [
         ({"time_s": [0, 1, 2], "beta": [1, 2]}, "same length"),
         ({"time_s": np.r_[0.0, np.arange(10.0)], "beta": np.ones(11)}, "increasing"),
-        ({"time_s": np.arange(10.0), "beta": np.r_[np.ones(9), np.nan]}, "not finite"),
+        ({"time_s": [], "beta": []}, "empty"),
+        ({"time_s": np.arange(20.0), "beta": np.full(20, 0.3)}, "constant"),
+        ({"time_s": np.arange(20.0), "beta": np.zeros(20)}, "constant"),
+        ({"time_s": np.arange(20.0), "beta": np.full(20, np.nan)}, "NaN"),
+        ({"time_s": np.arange(5.0), "beta": np.arange(5.0)}, "at least 8 samples"),
+        ({"time_s": np.arange(20.0), "beta": np.r_[np.cos(np.arange(5.0)), np.full(15, np.nan)]},
+         "at least 8 samples.*not finite from t = 5"),
+        ({"time_s": np.arange(20.0), "beta": np.r_[np.nan, np.cos(np.arange(19.0))]}, "first sample"),
         ({"time_s": np.arange(20.0), "beta": np.ones(20), "method": "slope"}, "unknown"),
         ({"time_s": np.arange(20.0), "beta": np.ones(20), "freq_hz": 0.0}, "positive"),
         ({"time_s": np.arange(20.0), "beta": np.ones(20), "method": "stroboscopic"}, "freq_hz"),
@@ -222,3 +205,152 @@ def test_oscillation_is_well_conditioned():
     t, beta = mathieu_history(20.0, 3.0, 1.0, duration_s=20.0, damping=0.2)
     est = growth.estimate_growth(t, beta, freq_hz=1.0)
     assert est.method == "stroboscopic" and est.condition < growth.COND_MAX
+
+
+# ---------------------------------------------------------------------------------------------
+# The window, the interval and the verdict (issue 13): exact Mathieu records (solve_ivp, rtol
+# 1e-10, atol 1e-14) spoilt as flight records are -- floors, noise, initial transients,
+# saturation, divergence -- against the exact Floquet exponent.
+
+K_REL = 0.01  # stated tolerance on k against the exact Floquet exponent, spoilt records
+
+
+def _quiet(fn, *args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GrowthWarning)
+        return fn(*args, **kwargs)
+
+
+def _fast_mode(t, amplitude):
+    """An initial transient: a fast decaying extra mode (40 rad/s, 4 decades per second)."""
+    return amplitude * np.exp(-4.0 * np.log(10.0) * t) * np.cos(40.0 * t)
+
+
+@pytest.mark.parametrize("freq_hz", [1.0, None])
+def test_decay_into_a_floor(freq_hz):
+    """A damped Mathieu decay (about 13 decades in 20 s) onto a floor of 1e-8 times a random
+    constant-ish offset plus white noise: the fit stops above the floor and gets k."""
+    a, b, c = 20.0, 3.0, 3.0
+    k_exact = floquet_k(a, b, 1.0, c)
+    t, beta = mathieu_history(a, b, 1.0, 20.0, dt_s=0.01, damping=c)
+    rng = np.random.default_rng(5)
+    floor = 1e-8 * rng.uniform(1.0, 3.0) * (1.0 + 0.1 * np.sin(0.3 * t)) + 1e-10 * rng.standard_normal(t.size)
+    est = _quiet(estimate_growth, t, beta + floor, freq_hz=freq_hz)
+    assert k_exact < -0.5
+    assert est.k_log10_per_s == pytest.approx(k_exact, rel=K_REL)
+    lo, hi = est.k_ci_log10_per_s
+    assert lo <= k_exact <= hi and hi < 0
+    assert est.verdict == "decaying"
+    assert est.window_s[1] < 15.0 and "floor" in est.reason
+    # the whole record, forced, is fooled by the floor: what the automatic window prevents
+    k_whole = _quiet(growth_rate, t, beta + floor, freq_hz=freq_hz, window_s=(0.0, 20.0))
+    assert abs(k_whole - k_exact) > 0.1 * abs(k_exact)
+
+
+@pytest.mark.parametrize("freq_hz", [1.0, None])
+def test_growth_after_a_transient_into_saturation(freq_hz):
+    """Inside the first tongue, with a fast extra mode at the start and a tanh saturation at
+    1e-2 (a bounded oscillation after the growth): the window skips both."""
+    a, b = 9.87, 3.0
+    k_exact = floquet_k(a, b, 1.0)
+    t, beta = mathieu_history(a, b, 1.0, 40.0, dt_s=0.01, x0=(1e-5, 0.0))
+    spoilt = 1e-2 * np.tanh((beta + _fast_mode(t, 3e-3)) / 1e-2)
+    rng = np.random.default_rng(6)
+    spoilt = spoilt + 1e-9 * rng.standard_normal(t.size)
+    est = _quiet(estimate_growth, t, spoilt, freq_hz=freq_hz)
+    assert k_exact > 0.1
+    assert est.k_log10_per_s == pytest.approx(k_exact, rel=K_REL)
+    lo, hi = est.k_ci_log10_per_s
+    assert lo <= k_exact <= hi and lo > 0
+    assert est.verdict == "growing"
+    assert est.window_s[0] > 0.3 and "transient" in est.reason
+    inside = (t >= est.window_s[0]) & (t <= est.window_s[1])
+    assert "saturation" in est.reason and np.max(np.abs(spoilt[inside])) < 1.5e-3
+
+
+def test_divergence_to_nan_is_fitted_up_to_the_first_nan():
+    a, b = 12.0, 5.0
+    k_exact = floquet_k(a, b, 1.0)
+    t, beta = mathieu_history(a, b, 1.0, 20.0, dt_s=0.01)
+    beta = beta.copy()
+    beta[t > 14.0] = np.nan
+    est = _quiet(estimate_growth, t, beta, freq_hz=1.0)
+    assert est.k_log10_per_s == pytest.approx(k_exact, rel=1e-3)
+    assert est.window_s[1] <= 14.0 and est.verdict == "growing"
+    assert "not finite from t = 14.01 s" in est.reason and "first non-finite" in est.reason
+
+
+@pytest.mark.parametrize("a, b", [(20.0, 3.0), (8.0, 2.0)])
+def test_stable_undamped_is_neutral(a, b):
+    """k = 0 exactly (stable undamped Mathieu): the interval lies in the neutral band."""
+    from hsv_jsbsim.stability.growth import K_NEUTRAL_LOG10_PER_S
+
+    assert abs(floquet_k(a, b, 1.0)) < 1e-9
+    t, beta = mathieu_history(a, b, 1.0, 20.0, dt_s=0.01)
+    rng = np.random.default_rng(7)
+    noisy = beta + 1e-4 * np.max(np.abs(beta)) * rng.standard_normal(t.size)
+    est = estimate_growth(t, noisy, freq_hz=1.0)
+    lo, hi = est.k_ci_log10_per_s
+    assert -K_NEUTRAL_LOG10_PER_S <= lo <= 0.0 <= hi <= K_NEUTRAL_LOG10_PER_S, est
+    assert est.verdict == "neutral"
+    # without the forcing frequency the state norm keeps the quasi-periodic Floquet ripple: the
+    # interval is wider, but holds 0 and never gives a sign
+    est = estimate_growth(t, noisy)
+    assert est.k_ci_log10_per_s[0] <= 0.0 <= est.k_ci_log10_per_s[1]
+    assert est.verdict in ("neutral", "undetermined")
+
+
+def test_undamped_oscillation_is_neutral_without_forcing_frequency():
+    t = np.arange(0.0, 30.0, 0.01)
+    rng = np.random.default_rng(12)
+    est = estimate_growth(t, np.cos(7.0 * t + 0.2) + 1e-4 * rng.standard_normal(t.size))
+    assert est.method == "norm" and est.verdict == "neutral", est
+
+
+def test_weak_growth_in_heavy_noise_is_undetermined():
+    """Near a tongue edge (k about +0.01 log10/s) with noise as large as the signal over 8
+    periods: the interval straddles 0, the verdict is undetermined, not a confident sign."""
+    a, b = 9.87, 0.25
+    k_exact = floquet_k(a, b, 1.0)
+    assert 0.0 < k_exact < 0.03
+    t, beta = mathieu_history(a, b, 1.0, 8.0, dt_s=0.01)
+    rng = np.random.default_rng(8)
+    n_undetermined = 0
+    for _ in range(10):
+        est = _quiet(estimate_growth, t, beta + 0.5 * np.max(np.abs(beta)) * rng.standard_normal(t.size),
+                     freq_hz=1.0)
+        n_undetermined += est.verdict == "undetermined"
+        assert est.verdict != "decaying"
+    assert n_undetermined >= 8
+
+
+def test_interval_coverage_stroboscopic():
+    """Over 120 noisy copies of an exact damped Mathieu record the 95 % interval holds the exact
+    Floquet k in 90-99.5 % of cases (the jackknife standard error is honest)."""
+    a, b, c = 20.0, 3.0, 0.3
+    k_exact = floquet_k(a, b, 1.0, c)
+    t, beta = mathieu_history(a, b, 1.0, 12.0, dt_s=0.01, damping=c)
+    rng = np.random.default_rng(9)
+    noise = 2e-5 * np.max(np.abs(beta)) * rng.standard_normal((120, t.size))
+    ests = [_quiet(estimate_growth, t, beta + e, freq_hz=1.0, window_s=(0.0, 12.0)) for e in noise]
+    ci = np.array([e.k_ci_log10_per_s for e in ests])
+    cover = np.mean((ci[:, 0] <= k_exact) & (k_exact <= ci[:, 1]))
+    print(f"stroboscopic 95 % interval coverage {cover:.3f}, median half-width "
+          f"{np.median(np.diff(ci, axis=1)) / 2:.2e} log10/s, k exact {k_exact:.5f}")
+    assert 0.90 <= cover <= 0.995
+
+
+def test_interval_coverage_norm():
+    """Same for the state-norm fit on beta = exp(sigma t) cos(omega t) + white noise."""
+    sigma, omega = -0.3, 9.0
+    k_exact = sigma / np.log(10.0)
+    t = np.arange(0.0, 10.0, 0.01)
+    beta = np.exp(sigma * t) * np.cos(omega * t + 0.4)
+    rng = np.random.default_rng(10)
+    noise = 1e-3 * rng.standard_normal((120, t.size))
+    ests = [_quiet(estimate_growth, t, beta + e, window_s=(0.0, 10.0)) for e in noise]
+    ci = np.array([e.k_ci_log10_per_s for e in ests])
+    cover = np.mean((ci[:, 0] <= k_exact) & (k_exact <= ci[:, 1]))
+    print(f"norm 95 % interval coverage {cover:.3f}, median half-width "
+          f"{np.median(np.diff(ci, axis=1)) / 2:.2e} log10/s")
+    assert 0.90 <= cover <= 0.995

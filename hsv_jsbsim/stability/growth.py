@@ -315,19 +315,8 @@ def _stroboscopic(t, y, freq_hz):
     order = np.argsort(ks)
     mid = order[N_PHASES // 2]
     k = float(np.median(ks))
-    # delete-one-pair jackknife of each phase's k (normal equations minus one pair)
-    n_pairs = z.shape[1]
-    if n_pairs >= 3:
-        aa = np.einsum("pni,pnj->pij", z, z)
-        bb = np.einsum("pni,pnj->pij", z, w)
-        a_i = aa[:, None] - z[..., :, None] * z[..., None, :]
-        b_i = bb[:, None] - z[..., :, None] * w[..., None, :]
-        with np.errstate(all="ignore"):
-            m_i = np.linalg.solve(a_i + 1e-300 * np.eye(2), b_i)
-            k_i = np.log10(_eig2_rho(m_i)) / period_s
-        se_j = _jackknife_se(k_i, axis=1)
-        se = float(np.median(se_j)) if np.all(np.isfinite(k_i)) else float("inf")
-        ci = _interval(k, se, n_pairs - 1)
+    if z.shape[1] >= 3:
+        ci = _interval(k, _stroboscopic_se(x, period_s), z.shape[1] - 2)
     else:
         ci = (float("nan"), float("nan"))
     if cond > COND_MAX:
@@ -344,6 +333,77 @@ def _stroboscopic(t, y, freq_hz):
     eig = eig[np.argsort(-np.abs(eig))]
     return GrowthEstimate(k, "stroboscopic", float(n_periods), spread, float(np.nanmean(r2)),
                           tuple(complex(e) for e in eig), too_short, (float(t[0]), float(t[-1])), cond, ci)
+
+
+def _map_k(x, period_s):
+    """k [log10/s] of the one-period map fitted to the normalised pairs of x (..., n, 2)."""
+    z, w = x[..., :-1, :], x[..., 1:, :]
+    norm = np.linalg.norm(z, axis=-1, keepdims=True)
+    norm = np.where(norm > 0.0, norm, 1.0)
+    z, w = z / norm, w / norm
+    aa = np.einsum("...ni,...nj->...ij", z, z)
+    bb = np.einsum("...ni,...nj->...ij", z, w)
+    with np.errstate(all="ignore"):
+        mt = np.linalg.solve(aa, bb)
+        return np.log10(_eig2_rho(mt)) / period_s, np.swapaxes(mt, -1, -2)
+
+
+def _map_k_gradient(x, period_s):
+    """d k / d x (phase, n, 2) of :func:`_map_k`, by central differences; a sample x_n enters
+    only the pairs n - 1 and n, so each perturbation updates the normal equations locally."""
+    n_phase, n_samp, _ = x.shape
+    h = 1e-6 * np.sqrt(np.mean(x**2, axis=(1, 2)))[:, None, None, None]   # (P, 1, 1, 1)
+    nrm = np.linalg.norm(x, axis=-1)                                     # (P, n)
+    nrm = np.where(nrm > 0.0, nrm, 1.0)
+    z = x[:, :-1] / nrm[:, :-1, None]
+    w = x[:, 1:] / nrm[:, :-1, None]
+    aa = np.einsum("pni,pnj->pij", z, z)
+    bb = np.einsum("pni,pnj->pij", z, w)
+    # perturbed samples: (P, n, coordinate c, sign s, 2)
+    delta = np.stack([np.eye(2), -np.eye(2)], axis=1)[None, None] * h[..., None]   # (P,1,2,2,2)
+    xn = x[:, :, None, None, :] + delta
+    d_aa = np.zeros(xn.shape[:4] + (2, 2))
+    d_bb = np.zeros_like(d_aa)
+    # pair n - 1 (n >= 1): w_(n-1) = x_n / |x_(n-1)|
+    w_new = xn[:, 1:] / nrm[:, :-1, None, None, None]
+    d_bb[:, 1:] += z[:, :, None, None, :, None] * (w_new - w[:, :, None, None, :])[..., None, :]
+    # pair n (n <= N - 2): z_n = x_n / |x_n|, w_n = x_(n+1) / |x_n|
+    xs = xn[:, :-1]
+    ns = np.linalg.norm(xs, axis=-1, keepdims=True)
+    z_new, w_new = xs / ns, x[:, 1:, None, None, :] / ns
+    d_aa[:, :-1] += z_new[..., :, None] * z_new[..., None, :] - (z[..., :, None] * z[..., None, :])[:, :, None, None]
+    d_bb[:, :-1] += z_new[..., :, None] * w_new[..., None, :] - (z[..., :, None] * w[..., None, :])[:, :, None, None]
+    with np.errstate(all="ignore"):
+        mt = np.linalg.solve(aa[:, None, None, None] + d_aa, bb[:, None, None, None] + d_bb)
+        k = np.log10(_eig2_rho(mt)) / period_s                          # (P, n, 2, 2)
+    return (k[..., 0] - k[..., 1]) / (2.0 * h[..., 0])
+
+
+def _stroboscopic_se(x, period_s):
+    """Standard error [log10/s] of the phase-mean k by error propagation (delta method).
+
+    The samples x (phase, n, 2) are taken to carry errors e, independent from period to period
+    and with a covariance S_pq between phases p and q estimated from the one-period map's
+    residuals R_n = x_(n+1) - A x_n = e_(n+1) - A e_n: S_pq = cov(R_p, R_q) / (1 + rho_p rho_q)
+    (exact for isotropic errors).  The gradient of each phase's k with respect to its samples
+    is taken by central differences; Var(mean k) = mean_pq sum_n g_pn' S_pq g_qn.  The
+    residual-based S holds noise and any misfit (a floor, a nonlinearity) alike, and the
+    cross-phase term counts correlated errors (a smooth floor) as one, not 16, observations.
+    """
+    k_p, a_p = _map_k(x, period_s)                                   # (P,), (P, 2, 2)
+    if not np.all(np.isfinite(k_p)):
+        return float("inf")
+    n_phase, n_samp, _ = x.shape
+    res = x[:, 1:, :] - np.einsum("pij,pnj->pni", a_p, x[:, :-1, :])  # (P, n - 1, 2)
+    dof = max(n_samp - 1 - 2, 1)
+    cov = np.einsum("pni,qnj->pqij", res, res) / dof                   # (P, P, 2, 2)
+    rho = 10.0 ** (k_p * period_s)
+    s_pq = cov / (1.0 + rho[:, None] * rho[None, :])[..., None, None]
+    grad = _map_k_gradient(x, period_s)                                # (P, n, 2)
+    if not np.all(np.isfinite(grad)):
+        return float("inf")
+    var = np.einsum("pni,pqij,qnj->", grad, s_pq, grad) / n_phase**2
+    return float(np.sqrt(max(var, 0.0)))
 
 
 def _stroboscopic_1d(t, y, b, period_s, span_s, cond):
@@ -366,7 +426,7 @@ def _stroboscopic_1d(t, y, b, period_s, span_s, cond):
             mu_i = (szw - z * w) / (szz - z * z)
             k_i = np.log10(np.abs(mu_i)) / period_s
         if np.all(np.isfinite(k_i)):
-            ci = _interval(k, float(np.median(_jackknife_se(k_i, axis=1))), z.shape[1] - 1)
+            ci = _interval(k, float(_jackknife_se(np.mean(k_i, axis=0))), z.shape[1] - 1)
     spread = float(0.5 * (ks.max() - ks.min()))
     n_periods = span_s / period_s
     too_short = n_periods < MIN_PERIODS_RELIABLE
@@ -557,7 +617,7 @@ def _auto_window(t, y, freq_hz):
         first -= 1
     i0, i1 = segs[first][0], segs[k][1]
     t_start = float(ts[i0])
-    if s_last < 0.0 and int(np.argmax(env[:i1])) >= i0:
+    if info[k][2] < -FLAT_DECADES and int(np.argmax(env[:i1])) >= i0:
         # a decay starts at its peak (the end of the excitation), to the sample
         i0 = int(np.argmax(env[:i1]))
         inside = (t >= ts[i0]) & (t <= te[i0])
