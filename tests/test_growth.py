@@ -354,3 +354,43 @@ def test_interval_coverage_norm():
     print(f"norm 95 % interval coverage {cover:.3f}, median half-width "
           f"{np.median(np.diff(ci, axis=1)) / 2:.2e} log10/s")
     assert 0.90 <= cover <= 0.995
+
+
+def _jsbsim_like_decay(dt_s=0.01, duration_s=20.0, k=-1.43, seed=13):
+    """The shape of the default JSBSim record at 20 km, Mach 10: a Dutch-roll decay at k from
+    1 deg onto a floor that creeps from 1.4e-8 to 4.6e-8 deg, with a 1 Hz forcing ripple."""
+    t = np.arange(0.0, duration_s + dt_s / 2, dt_s)
+    rng = np.random.default_rng(seed)
+    decay = 10.0 ** (k * t) * np.cos(11.3 * t) * (1.0 + 0.02 * np.sin(2.0 * np.pi * t))
+    floor = (1.4e-8 + 1.6e-9 * t) * (1.0 + 0.05 * rng.standard_normal(t.size))
+    return t, decay + floor
+
+
+def test_jsbsim_shaped_decay_onto_a_creeping_floor():
+    """The record that fooled the old window (the whole-record fit gave -0.025): k within 1 %."""
+    t, beta = _jsbsim_like_decay()
+    for fr in (1.0, None):
+        est = _quiet(estimate_growth, t, beta, freq_hz=fr)
+        assert est.k_log10_per_s == pytest.approx(-1.43, rel=0.01), est
+        assert est.verdict == "decaying" and est.window_s[1] < 6.0
+    assert abs(_quiet(growth_rate, t, beta, freq_hz=1.0, window_s=(0.0, 20.0))) < 0.2
+
+
+@pytest.mark.slow
+def test_real_jsbsim_records():
+    """The default simulate record at 20 km, Mach 10 and the yaw-kick script: k within 3 % of
+    the 4-state lateral model's -1.42 log10/s, decaying, without a window."""
+    pytest.importorskip("jsbsim")
+    from pathlib import Path
+
+    from hsv_jsbsim.jsbsim.simulation import run_script, simulate
+    from hsv_jsbsim.vehicle.geometry import default_vehicle
+
+    root = Path(__file__).resolve().parents[1]
+    records = [simulate(default_vehicle(), 20000.0, 10.0),
+               run_script(root / "scripts" / "htv2_like_20km_mach10_yaw_kick.xml", root_dir=root)]
+    for df in records:
+        est = _quiet(estimate_growth, df["time_s"].to_numpy(), df["beta_deg"].to_numpy())
+        print(f"JSBSim record: k {est.k_log10_per_s:.4f} {est.k_ci_log10_per_s}, {est.verdict}: {est.reason}")
+        assert est.k_log10_per_s == pytest.approx(-1.42, rel=0.03)
+        assert est.verdict == "decaying"
