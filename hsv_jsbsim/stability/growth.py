@@ -52,11 +52,17 @@ The window (when ``window_s`` is not given; ``"paper"`` always uses the whole re
     transients have died), extended back over earlier pieces of the same slope.
 
 The 95 % interval ``k_ci_log10_per_s``
-    A delete-one jackknife standard error, Student t quantile.  Stroboscopic: per phase, over
-    the one-period pairs (one pair per period: independent for noise that decorrelates within
-    a period); the reported standard error is the median over the phases (the phases share
-    their periods, so they are not counted as independent).  Norm: over blocks of one
-    oscillation cycle (which removes the within-cycle correlation of the residuals).
+    A standard error and the Student t quantile.  Stroboscopic: error propagation (delta
+    method, :func:`_stroboscopic_se`) of sample errors whose covariance between phases is
+    estimated from the one-period map's residuals (white noise, a floor or a misfit alike),
+    independent from period to period; the phases are not counted as independent.  (A
+    jackknife over the pairs is 3 times too wide: a sample enters two consecutive pairs with
+    opposite signs, which telescopes in the full fit but not in the deletions.)  With 0.2 %
+    white noise sampled at 100 Hz the noisy spline derivative makes it about 2.5 times too wide
+    (conservative).  Norm: a delete-one-block jackknife over blocks of one
+    oscillation cycle (which removes the within-cycle correlation of the residuals).  With
+    fewer than 3 one-period pairs (the map exactly determined), the stroboscopic interval takes
+    the state-norm fit's half-width over the same window.
     ``tests/test_growth.py`` checks the coverage on noisy exact Mathieu records.
 
 The verdict
@@ -263,6 +269,15 @@ def _eig2_rho(m):
     return np.maximum(np.abs(0.5 * tr + disc), np.abs(0.5 * tr - disc))
 
 
+def _solve2(a, b):
+    """a^-1 b for 2x2 matrices (..., 2, 2) in closed form: a singular a gives inf/NaN, not an
+    exception (the caller turns a non-finite k into an infinite standard error)."""
+    det = a[..., 0, 0] * a[..., 1, 1] - a[..., 0, 1] * a[..., 1, 0]
+    adj = np.stack([np.stack([a[..., 1, 1], -a[..., 0, 1]], axis=-1),
+                    np.stack([-a[..., 1, 0], a[..., 0, 0]], axis=-1)], axis=-2)
+    return (adj @ b) / det[..., None, None]
+
+
 def _jackknife_se(values, axis=-1):
     n = values.shape[axis]
     mean = np.mean(values, axis=axis, keepdims=True)
@@ -344,7 +359,7 @@ def _map_k(x, period_s):
     aa = np.einsum("...ni,...nj->...ij", z, z)
     bb = np.einsum("...ni,...nj->...ij", z, w)
     with np.errstate(all="ignore"):
-        mt = np.linalg.solve(aa, bb)
+        mt = _solve2(aa, bb)
         return np.log10(_eig2_rho(mt)) / period_s, np.swapaxes(mt, -1, -2)
 
 
@@ -374,7 +389,7 @@ def _map_k_gradient(x, period_s):
     d_aa[:, :-1] += z_new[..., :, None] * z_new[..., None, :] - (z[..., :, None] * z[..., None, :])[:, :, None, None]
     d_bb[:, :-1] += z_new[..., :, None] * w_new[..., None, :] - (z[..., :, None] * w[..., None, :])[:, :, None, None]
     with np.errstate(all="ignore"):
-        mt = np.linalg.solve(aa[:, None, None, None] + d_aa, bb[:, None, None, None] + d_bb)
+        mt = _solve2(aa[:, None, None, None] + d_aa, bb[:, None, None, None] + d_bb)
         k = np.log10(_eig2_rho(mt)) / period_s                          # (P, n, 2, 2)
     return (k[..., 0] - k[..., 1]) / (2.0 * h[..., 0])
 
@@ -712,12 +727,22 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
     else:
         why = "the given window"
     notes.insert(0, f"window {t[0]:g}-{t[-1]:g} s: {why}")
-    if method == "auto" and chosen == "stroboscopic" and (t[-1] - t[0]) * freq_hz < MIN_PERIODS_FIT + 1 - 1e-9:
-        # the one-period map needs MIN_PERIODS_FIT periods, its interval one more (3 pairs)
-        notes.append(f"{(t[-1] - t[0]) * freq_hz:.3g} forcing periods (fewer than {MIN_PERIODS_FIT + 1}): "
-                     "state-norm fit instead of the one-period map")
+    if chosen == "stroboscopic" and (t[-1] - t[0]) * freq_hz < MIN_PERIODS_FIT - 1e-9:
+        if method == "stroboscopic":
+            _stroboscopic(t, y, freq_hz)  # raises the InputError naming the periods
+        notes.append(f"{(t[-1] - t[0]) * freq_hz:.3g} forcing periods in the window (fewer than "
+                     f"{MIN_PERIODS_FIT}): state-norm fit instead of the one-period map")
         chosen = "norm"
     est = _stroboscopic(t, y, freq_hz) if chosen == "stroboscopic" else _norm(t, y)
+    if chosen == "stroboscopic" and not np.all(np.isfinite(est.k_ci_log10_per_s)):
+        # fewer than 3 one-period pairs: the map is exactly determined, without residuals; the
+        # interval takes the half-width of the state-norm fit over the same window
+        lo, hi = _norm(t, y).k_ci_log10_per_s
+        if np.isfinite(lo) and np.isfinite(hi):
+            half = 0.5 * (hi - lo)
+            est = replace(est, k_ci_log10_per_s=(est.k_log10_per_s - half, est.k_log10_per_s + half))
+            notes.append("too few periods for the one-period map's own interval: its half-width "
+                         "is the state-norm fit's")
     verdict, vwhy = _verdict(est.k_ci_log10_per_s)
     return replace(est, verdict=verdict, reason=_sentence(notes + [vwhy]))
 
