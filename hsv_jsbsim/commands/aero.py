@@ -24,42 +24,12 @@ import numpy as np
 
 from hsv_jsbsim.errors import InputError
 
-# The library modules (xarray, the gas dynamics) are imported inside the handlers, so that
-# ``hsv --help`` and the other commands do not pay for them.
+from hsv_jsbsim.commands._common import add_out, add_quiet, add_vehicle, load_vehicle, parse_range, parse_single
 
+__all__ = ["ProgressBar", "format_mathieu", "format_table", "parse_range", "register"]
 
-def parse_range(text, name="value"):
-    """``"a:b:s"`` (inclusive of b), ``"a,b,c"`` or ``"a"`` -> 1-D float array; InputError
-    naming ``name`` if malformed."""
-    text = str(text).strip()
-    try:
-        if ":" in text:
-            parts = [float(p) for p in text.split(":")]
-            if len(parts) not in (2, 3):
-                raise ValueError
-            start, stop = parts[0], parts[1]
-            step = parts[2] if len(parts) == 3 else 1.0
-            if not np.isfinite([start, stop, step]).all():
-                raise InputError(f"{name} range {text!r} must be finite")
-            if step <= 0 or stop < start:
-                raise InputError(f"{name} range {text!r} needs start <= stop and a positive step")
-            n = int(np.floor((stop - start) / step + 1e-9)) + 1
-            return start + step * np.arange(n)
-        values = np.array([float(p) for p in text.split(",") if p.strip() != ""], dtype=float)
-        if values.size == 0:
-            raise InputError(f"{name} needs at least one value, got {text!r}")
-        return values
-    except InputError:
-        raise
-    except ValueError:
-        raise InputError(f"{name} must be a number, a list a,b,c or a range start:stop:step, got {text!r}") from None
-
-
-def _single(text, name):
-    values = parse_range(text, name)
-    if values.size != 1:
-        raise InputError(f"{name} must be a single value, got {text!r}")
-    return float(values[0])
+# parse_range is re-exported here for callers of the 0.1 path hsv_jsbsim.commands.aero.parse_range.
+_single = parse_single
 
 
 def _fmt(v, width, zero=1e-12):
@@ -172,12 +142,6 @@ class ProgressBar:
 # command handlers
 
 
-def _vehicle(args):
-    from hsv_jsbsim.vehicle.geometry import load_vehicle
-
-    return load_vehicle(args.vehicle)
-
-
 def _channels(args, single=False):
     """Channel deflections [deg] given on the command line: a grid each, or one value each
     with ``single``."""
@@ -188,7 +152,7 @@ def _channels(args, single=False):
 
 def _condition(args):
     """The vehicle, a single Mach number and a single alpha [deg] of ``table`` and ``mathieu``."""
-    return _vehicle(args), _single(args.mach, "--mach"), _single(args.alpha, "--alpha")
+    return load_vehicle(args), _single(args.mach, "--mach"), _single(args.alpha, "--alpha")
 
 
 def _cmd_table(args):
@@ -216,7 +180,7 @@ def _cmd_build(args):
     from hsv_jsbsim.io.files import check_output_path
 
     check_output_path(args.out)  # before the (longer) build
-    vehicle = _vehicle(args)
+    vehicle = load_vehicle(args)
     mach = parse_range(args.mach, "--mach")
     alpha = parse_range(args.alpha, "--alpha")
     beta = parse_range(args.beta, "--beta")
@@ -249,11 +213,8 @@ def register(subparsers):
                               description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="aero_command", metavar="SUBCOMMAND")
 
-    def common(q):
-        q.add_argument("--vehicle", default="htv2_like", help="shipped vehicle name or .toml/mesh path (default htv2_like)")
-
     t = sub.add_parser("table", help="the paper's Table 1 layout for a vehicle, paper values beside")
-    common(t)
+    add_vehicle(t)
     t.add_argument("--mach", default="10", help="freestream Mach number (default 10)")
     t.add_argument("--altitude", default="20000", help="geometric altitude [m] (default 20000)")
     t.add_argument("--alpha", default="0", help="angle of attack [deg] (default 0)")
@@ -264,8 +225,8 @@ def register(subparsers):
     t.set_defaults(func=_cmd_table)
 
     b = sub.add_parser("build", help="build the aero database (NetCDF)")
-    common(b)
-    b.add_argument("--out", required=True, help="output NetCDF file")
+    add_vehicle(b)
+    add_out(b, "output NetCDF file", required=True)
     b.add_argument("--mach", default="5:25:1", help="Mach grid (default 5:25:1)")
     b.add_argument("--alpha", default="-10:20:1", help="alpha grid [deg] (default -10:20:1)")
     b.add_argument("--beta", default="-10:10:1", help="beta grid [deg] (default -10:10:1)")
@@ -273,11 +234,11 @@ def register(subparsers):
     for ch in ("elevator", "aileron", "rudder"):
         b.add_argument(f"--{ch}", default=None, help=f"{ch} deflection grid [deg] (default: no {ch} dimension)")
     b.add_argument("--wall-temperature-ratio", type=float, default=1.0, help="Tw/Te in the p_rms formula (default 1)")
-    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_quiet(b)
     b.set_defaults(func=_cmd_build)
 
     m = sub.add_parser("mathieu", help="Mathieu coefficients a, b beside the paper's")
-    common(m)
+    add_vehicle(m)
     m.add_argument("--mach", default="10", help="Mach number (default 10)")
     m.add_argument("--altitude", default="20000,50000", help="altitudes [m] (default 20000,50000)")
     m.add_argument("--alpha", default="0", help="trim angle of attack [deg] (default 0)")

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hsv_jsbsim.commands._common import add_vehicle, load_vehicle
+from hsv_jsbsim.errors import InputError
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -16,7 +19,7 @@ def register(subparsers) -> None:
             "part fails."
         ),
     )
-    p.add_argument("--vehicle", default="htv2_like", help="shipped vehicle name or path to a .toml / mesh (default htv2_like)")
+    add_vehicle(p)
     p.add_argument("--root", default=".", help="JSBSim root directory to write into (default: the current directory)")
     p.add_argument("--no-paper", action="store_true", help="do not write the Ixz = 0 variant <name>_paper")
     p.add_argument("--no-scripts", action="store_true", help="do not write the example scripts")
@@ -24,12 +27,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from hsv_jsbsim.vehicle.geometry import load_vehicle
     from hsv_jsbsim.jsbsim.aircraft import build_aircraft_files, write_files
 
-    from hsv_jsbsim.errors import InputError
-
-    vehicle = load_vehicle(args.vehicle)
+    vehicle = load_vehicle(args)
     try:
         files = build_aircraft_files(vehicle, paper=not args.no_paper, scripts=not args.no_scripts)
     except InputError as exc:

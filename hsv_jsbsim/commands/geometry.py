@@ -16,7 +16,7 @@ import warnings
 
 import numpy as np
 
-from hsv_jsbsim.vehicle import geometry
+from hsv_jsbsim.commands._common import add_vehicle
 
 #: Vehicles whose report shows the paper's numbers beside ours.
 PAPER_VEHICLES = ("htv2_like", "htv2_paper_inertia")
@@ -68,7 +68,7 @@ def summary(vehicle) -> dict:
         "sas": dict(vehicle.sas),
     }
     if _shows_paper(vehicle):
-        paper = geometry.paper_mass_properties()
+        paper = _geometry().paper_mass_properties()
         out["paper"] = {
             "citation": paper["citation"],
             "Ix_kg_m2": paper["Ix_kg_m2"],
@@ -101,7 +101,7 @@ def format_report(vehicle) -> str:
         f"  reference: S_ref {vehicle.s_ref_m2:.4f} m^2, b_ref {vehicle.b_ref_m:.4f} m, c_ref {vehicle.c_ref_m:.4f} m"
     )
     if _shows_paper(vehicle):
-        paper = geometry.paper_mass_properties()
+        paper = _geometry().paper_mass_properties()
         lines.append("")
         lines.append("  against Wei & Huang (inertia about the CG, kg m^2):")
         lines.append(f"    {'':5s} {'ours':>10s} {'paper':>10s} {'diff':>9s}")
@@ -150,7 +150,14 @@ def format_report(vehicle) -> str:
     return "\n".join(x for x in lines if x is not None)
 
 
+def _geometry():
+    from hsv_jsbsim.vehicle import geometry  # inside: see hsv_jsbsim.commands._common
+
+    return geometry
+
+
 def run(args) -> int:
+    geometry = _geometry()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", geometry.UnphysicalInertiaWarning)
         vehicle = geometry.load_vehicle(args.vehicle)
@@ -171,13 +178,7 @@ def register(subparsers) -> None:
         " vehicle (body axes x forward, y right, z down; SI); for the default vehicle the paper's numbers"
         " side by side.",
     )
-    p.add_argument(
-        "--vehicle",
-        default=geometry.DEFAULT_VEHICLE,
-        metavar="NAME_OR_PATH",
-        help="shipped vehicle name (a file in data/vehicles, e.g. htv2_like, htv2_paper_inertia) or a .toml /"
-        f" mesh file (default {geometry.DEFAULT_VEHICLE})",
-    )
+    add_vehicle(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
     p.set_defaults(func=run)
 

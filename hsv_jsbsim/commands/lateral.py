@@ -17,11 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from hsv_jsbsim.commands._common import add_out, add_vehicle, load_vehicle
 
-def _vehicle(args):
-    from hsv_jsbsim.vehicle.geometry import load_vehicle
-
-    return load_vehicle(args.vehicle)
+_vehicle = load_vehicle
 
 
 def _model_kw(args):
@@ -127,7 +125,7 @@ def _yaw_damper_check(args):
 
 
 def _add_common(p, alpha=True):
-    p.add_argument("--vehicle", default="htv2_like", help="vehicle name or file (default htv2_like)")
+    add_vehicle(p)
     if alpha:
         p.add_argument("--alpha", type=float, default=0.0, help="trim angle of attack [deg] (default 0)")
 
@@ -169,14 +167,14 @@ def register(subparsers):
     _add_common(pc)
     _add_maps(pc)
     _add_sas(pc)
-    pc.add_argument("--out", default="lateral_maps", help="output directory (default ./lateral_maps)")
+    add_out(pc, "output directory", default="lateral_maps")
     pc.set_defaults(func=_chart)
     py = sub.add_parser("yaw-damper", help="yaw-damper gain that stabilises the maps' worst case per frequency")
     _add_common(py)
     _add_maps(py)
     py.add_argument("--no-roll-hold", action="store_true", help="switch the roll-attitude hold off")
     py.add_argument("--gain-max", type=float, default=10.0, help="largest gain tried [deg/(deg/s)] (default 10)")
-    py.add_argument("--out", default=None, help="also write yaw_damper_study.csv here")
+    add_out(py, "also write yaw_damper_study.csv into this folder")
     py.set_defaults(func=_yaw_damper)
     pj = sub.add_parser("yaw-damper-check", help="required yaw-damper gain at one condition, flown in JSBSim")
     _add_common(pj)

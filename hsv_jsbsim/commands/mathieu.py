@@ -10,6 +10,8 @@ chart data as NetCDF.
 
 from __future__ import annotations
 
+from hsv_jsbsim.commands._common import add_out
+
 
 def _k(args):
     from hsv_jsbsim.stability.mathieu import growth_rate
@@ -48,7 +50,7 @@ def register(subparsers):
     pc = sub.add_parser("chart", help="the paper's Figure 4 with exact k and transition curves")
     pc.add_argument("--freq", type=float, nargs="+", default=[1.0, 10.0, 100.0],
                     help="forcing frequencies [Hz] (default 1 10 100)")
-    pc.add_argument("--out", required=True, help="output directory")
+    add_out(pc, "output directory", required=True)
     pc.add_argument("--damping", type=float, default=0.0, help="damping c [1/s] (default 0)")
     pc.add_argument("--n", type=int, default=400, help="grid points per axis per panel (default 400)")
     pc.add_argument("--orders", type=int, default=6, help="highest transition-curve order (default 6)")

@@ -9,25 +9,24 @@ from __future__ import annotations
 import sys
 
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.commands.aero import parse_range
+from hsv_jsbsim.commands._common import add_out, add_vehicle, load_vehicle, parse_range, parse_single
 
 
 def _cmd_plot(args):
     from hsv_jsbsim.aero.atmosphere import check_altitude
-    from hsv_jsbsim.vehicle.geometry import load_vehicle
     from hsv_jsbsim.plots import aero as plots_aero
     from hsv_jsbsim.io.files import check_output_path
 
     check_output_path(args.out)  # before the computation
-    vehicle = load_vehicle(args.vehicle)
+    vehicle = load_vehicle(args)
     mach = parse_range(args.mach, "--mach")
     alts = parse_range(args.altitude, "--altitude")
     em = parse_range(args.envelope_mach, "--envelope-mach")
     eh = parse_range(args.envelope_altitude, "--envelope-altitude")
     for a in (alts, eh):
         check_altitude(a)
-    alpha = float(parse_range(args.alpha, "--alpha")[0])
-    beta = float(parse_range(args.beta, "--beta")[0])
+    alpha = parse_single(args.alpha, "--alpha")
+    beta = parse_single(args.beta, "--beta")
     surfaces = tuple(s.strip() for s in args.surfaces.split(",") if s.strip())
     if not surfaces:
         raise InputError("--surfaces must name at least one surface")
@@ -47,8 +46,8 @@ def register(subparsers):
                               description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="prms_command", metavar="SUBCOMMAND")
     q = sub.add_parser("plot", help="Figure 3 (p_rms vs q on ABD and ACD) and the SPL envelope")
-    q.add_argument("--out", required=True, help="output image (PNG, PDF, SVG ...)")
-    q.add_argument("--vehicle", default="htv2_like", help="shipped vehicle name or .toml/mesh path")
+    add_out(q, "output image (PNG, PDF, SVG ...)", required=True)
+    add_vehicle(q)
     q.add_argument("--mach", default="5:25:5", help="Mach numbers of the curves (default 5:25:5)")
     q.add_argument("--altitude", default="10000:60000:10000", help="altitudes [m] along each curve")
     q.add_argument("--envelope-mach", default="5:25:0.5", help="Mach grid of the SPL envelope")

@@ -1,6 +1,11 @@
-"""``hsv reproduce [--out DIR] [--quick]``: the paper end to end (see hsv_jsbsim.report.reproduce)."""
+"""``hsv reproduce [--out DIR] [--quick] [--vehicle V]``: the paper end to end (see
+:mod:`hsv_jsbsim.report.reproduce`)."""
+
+from __future__ import annotations
 
 from pathlib import Path
+
+from hsv_jsbsim.commands._common import add_out, add_vehicle
 
 
 def register(sub):
@@ -8,16 +13,17 @@ def register(sub):
         "reproduce",
         help="redo Wei & Huang end to end; write report.md/report.html with the paper's results beside ours",
     )
-    p.add_argument("--out", default="reproduce_out", type=Path, help="output folder (default: reproduce_out)")
+    add_out(p, "output folder", default="reproduce_out", type=Path)
     p.add_argument("--quick", action="store_true", help="coarser grids and fewer runs, same stages (< 60 s)")
+    add_vehicle(p)
     p.set_defaults(func=run)
 
 
 def run(args):
-    from hsv_jsbsim.report.reproduce import reproduce
+    from hsv_jsbsim.report.reproduce import reproduce  # inside: see hsv_jsbsim.commands._common
 
     if args.out.exists() and not args.out.is_dir():
         raise NotADirectoryError(f"--out {args.out} exists and is not a folder")
-    path = reproduce(args.out, quick=args.quick)
+    path = reproduce(args.out, quick=args.quick, vehicle=args.vehicle)
     print(path)
     return 0

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from hsv_jsbsim.commands._common import add_out, add_vehicle
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.prms.signals import MODELS
 
@@ -182,7 +183,7 @@ def _cmd_plot(args):
 def register(subparsers):
     p = subparsers.add_parser("simulate", help="JSBSim run from a trimmed condition with injected fluctuation",
                               description=__doc__.split("\n\n")[0])
-    p.add_argument("--vehicle", default="htv2_like", help="vehicle name or file, or a JSBSim aircraft XML (default htv2_like)")
+    add_vehicle(p, ", or a JSBSim aircraft XML")
     p.add_argument("--root", default=None, help="JSBSim root folder holding aircraft/<name>/ (default: repo or cache)")
     p.add_argument("--altitude", type=float, default=20000.0, metavar="M", help="initial altitude [m] (default 20000)")
     p.add_argument("--mach", type=float, default=10.0, help="initial Mach number (default 10)")
@@ -196,7 +197,7 @@ def register(subparsers):
     p.add_argument("--beta-limit", type=float, default=30.0, metavar="DEG", help="stop when |beta| exceeds this")
     p.add_argument("--hold-mach", action="store_true", help="full: cancel the trim drag with a constant force")
     _add_fluctuation_args(p)
-    p.add_argument("--out", default=None, help="write the time history (.csv or .parquet)")
+    add_out(p, "write the time history (.csv or .parquet)")
     p.set_defaults(func=_cmd_simulate)
 
     r = subparsers.add_parser("run", help="run a JSBSim script with the fluctuation hook active")
@@ -205,10 +206,10 @@ def register(subparsers):
     r.add_argument("--duration", type=float, default=None, metavar="S", help="stop earlier than the script's end")
     r.add_argument("--beta-limit", type=float, default=30.0, metavar="DEG", help="stop when |beta| exceeds this")
     _add_fluctuation_args(r)
-    r.add_argument("--out", default=None, help="write the time history (.csv or .parquet)")
+    add_out(r, "write the time history (.csv or .parquet)")
     r.set_defaults(func=_cmd_run)
 
     q = subparsers.add_parser("plot", help="plot a time history written by hsv simulate / hsv run")
     q.add_argument("history", help="run.parquet or run.csv")
-    q.add_argument("--out", required=True, help="image file (.png, .pdf, .svg)")
+    add_out(q, "image file (.png, .pdf, .svg)", required=True)
     q.set_defaults(func=_cmd_plot)

@@ -1,0 +1,83 @@
+"""What the ``hsv`` commands share: number ranges, ``--vehicle``, ``--out`` and ``--quiet``.
+
+Import rule of :mod:`hsv_jsbsim.commands`: a command module imports only this module, the
+standard library, numpy and :mod:`hsv_jsbsim.errors` at its top.  The library modules (the
+vehicle with trimesh, the aero database with xarray, scipy, pandas, JSBSim, matplotlib, Dask)
+are imported inside the command's handler: ``hsv --help`` registers every command, and those
+imports would make it take over a second instead of about 0.1 s (``python -X importtime -m
+hsv_jsbsim --help``; ``tests/test_cli.py`` checks it).  That is the only reason for an import
+inside a function in this package's command layer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hsv_jsbsim.errors import InputError
+
+__all__ = ["DEFAULT_VEHICLE", "parse_range", "parse_single", "add_vehicle", "add_out", "add_quiet", "load_vehicle"]
+
+#: The shipped vehicle a command uses without ``--vehicle`` (the same name as
+#: :data:`hsv_jsbsim.vehicle.geometry.DEFAULT_VEHICLE`, written here so that registering a
+#: command does not import the vehicle module; a test checks that they agree).
+DEFAULT_VEHICLE = "htv2_like"
+
+
+def parse_range(text, name="value"):
+    """``"a:b:s"`` (inclusive of b), ``"a:b"`` (step 1), ``"a,b,c"`` or ``"a"`` -> 1-D float
+    array; InputError naming ``name`` (the option, e.g. ``"--beta"``) if malformed."""
+    text = str(text).strip()
+    try:
+        if ":" in text:
+            parts = [float(p) for p in text.split(":")]
+            if len(parts) not in (2, 3):
+                raise InputError(f"{name} range {text!r} must be start:stop or start:stop:step")
+            start, stop = parts[0], parts[1]
+            step = parts[2] if len(parts) == 3 else 1.0
+            if not np.isfinite([start, stop, step]).all():
+                raise InputError(f"{name} range {text!r} must be finite")
+            if step <= 0 or stop < start:
+                raise InputError(f"{name} range {text!r} needs start <= stop and a positive step")
+            n = int(np.floor((stop - start) / step + 1e-9)) + 1
+            return start + step * np.arange(n)
+        values = np.array([float(p) for p in text.split(",") if p.strip() != ""], dtype=float)
+        if values.size == 0:
+            raise InputError(f"{name} needs at least one value, got {text!r}")
+        return values
+    except InputError:
+        raise
+    except ValueError:  # float("x"): the user's text, not a bug
+        raise InputError(f"{name} must be a number, a list a,b,c or a range start:stop:step, got {text!r}") from None
+
+
+def parse_single(text, name="value") -> float:
+    """One number given as text (see :func:`parse_range`); InputError if it is a list or range."""
+    values = parse_range(text, name)
+    if values.size != 1:
+        raise InputError(f"{name} must be a single value, got {text!r}")
+    return float(values[0])
+
+
+def add_vehicle(parser, help_extra: str = "") -> None:
+    """``--vehicle NAME_OR_PATH`` (default :data:`DEFAULT_VEHICLE`)."""
+    parser.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME_OR_PATH",
+                        help="shipped vehicle name (a file in data/vehicles, e.g. htv2_like, htv2_paper_inertia) "
+                             f"or a .toml / mesh file{help_extra} (default {DEFAULT_VEHICLE})")
+
+
+def add_out(parser, what: str, *, required: bool = False, default=None, type=str) -> None:
+    """``--out PATH``: where the command writes ``what``."""
+    extra = "" if required or default is None else f" (default {default})"
+    parser.add_argument("--out", required=required, default=default, type=type, help=f"{what}{extra}")
+
+
+def add_quiet(parser) -> None:
+    """``--quiet``: no progress on stderr."""
+    parser.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def load_vehicle(args):
+    """The vehicle named by ``args.vehicle`` (:func:`hsv_jsbsim.vehicle.geometry.load_vehicle`)."""
+    from hsv_jsbsim.vehicle.geometry import load_vehicle as _load
+
+    return _load(args.vehicle)

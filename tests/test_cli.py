@@ -1,0 +1,178 @@
+"""What the ``hsv`` command shows on failure (issue 12 item 5): a user error is one line on
+stderr and exit status 2; a bug (any other exception) is a traceback, a line asking to report
+it, and exit status 1."""
+
+import errno
+import os
+import subprocess
+import sys
+
+import pytest
+
+from hsv_jsbsim import cli
+from hsv_jsbsim.errors import InputError
+
+
+def _one_error_line(err: str) -> str:
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, f"expected one line on stderr, got:\n{err}"
+    assert lines[0].startswith("hsv: error: ")
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def test_bad_range_is_one_line_exit_2(capsys):
+    assert cli.main(["aero", "table", "--beta=-5:x:1"]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "--beta" in line and "-5:x:1" in line
+
+
+def test_missing_vehicle_file_is_one_line_exit_2(tmp_path, capsys):
+    missing = tmp_path / "no_such_vehicle.toml"
+    assert cli.main(["geometry", "--vehicle", str(missing)]) == 2
+    _one_error_line(capsys.readouterr().err)
+
+
+def test_out_is_a_file_is_one_line_exit_2(tmp_path, capsys):
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    assert cli.main(["reproduce", "--quick", "--out", str(f)]) == 2
+    assert str(f) in _one_error_line(capsys.readouterr().err)
+
+
+@pytest.fixture
+def read_only_dir(tmp_path):
+    """A folder nothing can be written into: a read-only tmpfs mount as root (permissions do
+    not stop root), else a chmod 0o555 folder."""
+    d = tmp_path / "ro"
+    d.mkdir()
+    if os.geteuid() == 0:
+        proc = subprocess.run(["mount", "-t", "tmpfs", "-o", "ro", "tmpfs", str(d)], capture_output=True, text=True)
+        if proc.returncode != 0:
+            pytest.skip(f"running as root but cannot mount a read-only tmpfs: {proc.stderr.strip()}")
+        try:
+            yield d
+        finally:
+            subprocess.run(["umount", str(d)], check=False)
+    else:
+        d.chmod(0o555)
+        try:
+            (d / "probe").write_text("x")
+        except PermissionError:
+            pass
+        else:
+            pytest.skip("chmod 0o555 does not stop writes on this file system")
+        try:
+            yield d
+        finally:
+            d.chmod(0o755)
+
+
+def test_read_only_output_folder_is_one_line_exit_2(read_only_dir, capsys):
+    out = read_only_dir / "report"
+    assert cli.main(["reproduce", "--quick", "--out", str(out)]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert str(out) in line or str(read_only_dir) in line
+
+
+@pytest.mark.parametrize("code", [errno.EROFS, errno.ENOSPC])
+def test_read_only_or_full_disk_errno_is_user_error(monkeypatch, capsys, code):
+    def boom(args):
+        raise OSError(code, os.strerror(code), "/some/out/file.nc")
+
+    _patch_command(monkeypatch, "geometry", boom)
+    assert cli.main(["geometry"]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert os.strerror(code) in line and "/some/out/file.nc" in line
+
+
+def _patch_command(monkeypatch, name, func):
+    """Make the ``hsv NAME`` command call ``func`` instead of its handler."""
+    real = cli.build_parser
+
+    def build():
+        parser = real()
+        sub = next(a for a in parser._actions if a.dest == "command")
+        sub.choices[name].set_defaults(func=func)
+        return parser
+
+    monkeypatch.setattr(cli, "build_parser", build)
+
+
+@pytest.mark.parametrize("exc", [ValueError("operands could not be broadcast together"),
+                                 ZeroDivisionError("float division by zero"),
+                                 OSError(errno.EIO, "Input/output error")])
+def test_a_bug_shows_its_traceback_exit_1(monkeypatch, capsys, exc):
+    def buggy(args):
+        raise exc
+
+    _patch_command(monkeypatch, "geometry", buggy)
+    assert cli.main(["geometry"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback (most recent call last)" in err
+    assert f"{type(exc).__name__}: " in err and "in buggy" in err
+    assert "bug" in err.splitlines()[-1] and "report" in err.splitlines()[-1]
+
+
+def test_input_error_from_a_command_is_one_line(monkeypatch, capsys):
+    def bad_input(args):
+        raise InputError("altitude_m 1e9 is above the atmosphere model's 86 km")
+
+    _patch_command(monkeypatch, "geometry", bad_input)
+    assert cli.main(["geometry"]) == 2
+    assert _one_error_line(capsys.readouterr().err) == "hsv: error: altitude_m 1e9 is above the atmosphere model's 86 km"
+
+
+def test_keyboard_interrupt_exit_130(monkeypatch, capsys):
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    _patch_command(monkeypatch, "geometry", interrupted)
+    assert cli.main(["geometry"]) == 130
+    assert capsys.readouterr().err.strip() == "hsv: interrupted"
+
+
+HEAVY = ("matplotlib", "jsbsim", "dask", "distributed", "xarray", "scipy", "pandas", "trimesh")
+
+
+@pytest.mark.parametrize("name", [
+    "reproduce", "geometry", "aero", "prms", "mathieu", "build_aircraft", "lateral",
+    pytest.param("simulate", marks=pytest.mark.xfail(
+        reason="commands/simulate.py takes its --fluctuation choices from prms.signals.MODELS, and "
+               "prms/signals.py imports scipy.signal at module top", strict=True)),
+])
+def test_registering_a_command_imports_no_heavy_library(name):
+    """``hsv --help`` registers every command: registering one must not import a heavy library
+    (each of them costs 0.1-0.6 s; the library is imported inside the command's handler)."""
+    code = ("import argparse, sys, importlib\n"
+            f"m = importlib.import_module('hsv_jsbsim.commands.{name}')\n"
+            "m.register(argparse.ArgumentParser().add_subparsers())\n"
+            f"print(','.join(sorted(h for h in {HEAVY!r} if h in sys.modules)))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "", f"registering hsv {name} imports {proc.stdout.strip()}"
+
+
+def test_default_vehicle_name_is_the_vehicle_modules():
+    """commands._common names the default vehicle without importing vehicle.geometry; the two
+    names must be the same vehicle."""
+    from hsv_jsbsim.commands import _common
+    from hsv_jsbsim.vehicle import geometry
+
+    assert _common.DEFAULT_VEHICLE == geometry.DEFAULT_VEHICLE
+
+
+@pytest.mark.parametrize("text, expected", [("-5:5:2.5", [-5.0, -2.5, 0.0, 2.5, 5.0]), ("1:3", [1.0, 2.0, 3.0]),
+                                            ("3, 1,2", [3.0, 1.0, 2.0]), ("7", [7.0])])
+def test_parse_range(text, expected):
+    from hsv_jsbsim.commands._common import parse_range
+
+    assert parse_range(text, "--x").tolist() == expected
+
+
+@pytest.mark.parametrize("text", ["1:2:3:4", "5:1", "0:1:0", "0:inf:1", "x", ",", "1:b"])
+def test_parse_range_rejects_with_input_error(text):
+    from hsv_jsbsim.commands._common import parse_range
+
+    with pytest.raises(InputError, match="--x"):
+        parse_range(text, "--x")
