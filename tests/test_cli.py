@@ -176,3 +176,29 @@ def test_parse_range_rejects_with_input_error(text):
 
     with pytest.raises(InputError, match="--x"):
         parse_range(text, "--x")
+
+
+@pytest.mark.slow
+def test_lateral_chart_writes_figure_table_and_dataset(tmp_path, capsys):
+    """``hsv lateral chart`` computes the maps once, draws them and writes their table: the
+    disagreement it prints is the share of ``disagree`` rows in the CSV."""
+    import pandas as pd
+
+    out = tmp_path / "maps"
+    assert cli.main(["lateral", "chart", "--freq", "1", "--n-alt", "3", "--n-scale", "3", "--n-mach", "3",
+                     "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    for name in ("lateral_maps_1Hz.png", "lateral_maps.csv", "lateral_maps.nc"):
+        assert (out / name).stat().st_size > 0
+    table = pd.read_csv(out / "lateral_maps.csv")
+    for tag, name in (("altitude-scale", "altitude x scale"), ("mach-altitude", "Mach x altitude")):
+        assert tag in set(table["map"])
+        share = 100 * table.loc[table["map"] == tag, "disagree"].astype(bool).mean()
+        assert f"{name}:" in printed and f"disagree on {share:.1f} % of the map" in printed
+
+
+def test_lateral_chart_out_is_a_file_fails_before_computing(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert cli.main(["lateral", "chart", "--out", str(f)]) == 2
+    assert "exists and is not a folder" in _one_error_line(capsys.readouterr().err)

@@ -15,7 +15,8 @@ import numpy as np
 
 from hsv_jsbsim.errors import InputError
 
-__all__ = ["DEFAULT_VEHICLE", "parse_range", "parse_single", "add_vehicle", "add_out", "add_quiet", "load_vehicle"]
+__all__ = ["DEFAULT_VEHICLE", "parse_range", "parse_single", "add_vehicle", "add_out", "add_quiet", "load_vehicle",
+           "check_output_dir"]
 
 #: The shipped vehicle a command uses without ``--vehicle`` (the same name as
 #: :data:`hsv_jsbsim.vehicle.geometry.DEFAULT_VEHICLE`, written here so that registering a
@@ -81,3 +82,12 @@ def load_vehicle(args):
     from hsv_jsbsim.vehicle.geometry import load_vehicle as _load
 
     return _load(args.vehicle)
+
+
+def check_output_dir(path, option: str = "--out") -> None:
+    """InputError if ``path`` exists and is not a folder (checked before a long computation)."""
+    from pathlib import Path
+
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{option} {p} exists and is not a folder")

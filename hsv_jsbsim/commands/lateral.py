@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hsv_jsbsim.commands._common import add_out, add_vehicle, load_vehicle
+from hsv_jsbsim.commands._common import add_out, add_vehicle, check_output_dir, load_vehicle
 
 _vehicle = load_vehicle
 
@@ -63,10 +63,26 @@ def _maps_kw(args):
     }
 
 
-def _chart(args):
-    from hsv_jsbsim.plots.lateral import save_stability_maps
+def _write_maps(out_dir, ds):
+    """``lateral_maps.csv`` (:func:`lateral.maps_table`) and ``lateral_maps.nc`` of the maps."""
+    from pathlib import Path
 
-    paths, ds = save_stability_maps(args.out, _vehicle(args), args.freq, **_maps_kw(args))
+    from hsv_jsbsim.stability import lateral
+
+    paths = [Path(out_dir) / "lateral_maps.csv", Path(out_dir) / "lateral_maps.nc"]
+    lateral.maps_table(ds).to_csv(paths[0], index=False, float_format="%.10g")
+    ds.assign({k: ds[k].astype("int8") for k in ("disagree_as", "disagree_ma")}).to_netcdf(paths[1], engine="netcdf4")
+    return paths
+
+
+def _chart(args):
+    from hsv_jsbsim.plots.lateral import save_maps_figures
+    from hsv_jsbsim.stability import lateral
+
+    check_output_dir(args.out)  # before the maps
+    ds = lateral.stability_maps(_vehicle(args), args.freq, **_maps_kw(args))
+    paths = save_maps_figures(args.out, ds)
+    paths += _write_maps(args.out, ds)
     for f in ds["freq"].values:
         s = ds.sel(freq=f)
         for tag, name in (("as", "altitude x scale"), ("ma", "Mach x altitude")):

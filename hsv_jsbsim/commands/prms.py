@@ -14,7 +14,9 @@ from hsv_jsbsim.commands._common import add_out, add_vehicle, load_vehicle, pars
 
 def _cmd_plot(args):
     from hsv_jsbsim.aero.atmosphere import check_altitude
-    from hsv_jsbsim.plots import aero as plots_aero
+    from hsv_jsbsim.plots.aero import figure3
+    from hsv_jsbsim.report.analyses import figure3_data
+    from hsv_jsbsim.report.paper import paper_numbers
     from hsv_jsbsim.io.files import check_output_path
 
     check_output_path(args.out)  # before the computation
@@ -30,14 +32,17 @@ def _cmd_plot(args):
     surfaces = tuple(s.strip() for s in args.surfaces.split(",") if s.strip())
     if not surfaces:
         raise InputError("--surfaces must name at least one surface")
-    fig, curves, env, at_paper = plots_aero.figure3(vehicle, mach, alts, alpha, beta, em, eh, surfaces)
+    paper = paper_numbers()
+    data = figure3_data(vehicle, paper, mach, alts, alpha, beta, em, eh, surfaces)
+    env, at_paper = data.envelope, data.at_paper_db
+    fig = figure3(data, vehicle.name)
     fig.savefig(args.out, dpi=args.dpi)
     print(f"wrote {args.out}")
     print(f"peak SPL on {'/'.join(surfaces)} over Mach {em.min():g}-{em.max():g}, "
           f"{eh.min() / 1e3:g}-{eh.max() / 1e3:g} km (alpha {alpha:g}, beta {beta:g} deg): "
           f"{env.peak_db:.1f} dB re 20 uPa at Mach {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km on {env.peak_surface}")
-    print(f"at Mach {plots_aero.PAPER_PEAK_MACH:g}, {plots_aero.PAPER_PEAK_ALTITUDE_M / 1e3:g} km: ours {at_paper:.1f} dB, "
-          f"paper about {plots_aero.PAPER_PEAK_SPL_DB:g} dB (its peak)")
+    print(f"at Mach {paper.peak_mach:g}, {paper.peak_altitude_m / 1e3:g} km: ours {at_paper:.1f} dB, "
+          f"paper about {paper.peak_spl_db:g} dB (its peak)")
     return 0
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hsv_jsbsim.commands._common import add_out, add_vehicle
+from hsv_jsbsim.commands._common import add_out, add_vehicle, check_output_dir
 
 
 def register(sub):
@@ -22,8 +22,7 @@ def register(sub):
 def run(args):
     from hsv_jsbsim.report.reproduce import reproduce  # inside: see hsv_jsbsim.commands._common
 
-    if args.out.exists() and not args.out.is_dir():
-        raise NotADirectoryError(f"--out {args.out} exists and is not a folder")
+    check_output_dir(args.out)
     path = reproduce(args.out, quick=args.quick, vehicle=args.vehicle)
     print(path)
     return 0

@@ -4,8 +4,9 @@
 :func:`hsv_jsbsim.stability.lateral.stability_maps` (altitude x p_rms scale at one Mach; Mach x altitude at
 one scale) in three columns: k of the full 4-state lateral model, k of the paper's 1-DOF
 Mathieu equation (log10/s, each panel its own colour scale centred on k = 0), and where they disagree on stable/unstable.
-:func:`save_stability_maps` computes the maps and writes one PNG per frequency, the long CSV
-table and the NetCDF Dataset.
+:func:`save_maps_figures` writes one PNG per frequency of maps computed by
+:func:`hsv_jsbsim.stability.lateral.stability_maps` (``hsv lateral chart`` also writes their
+CSV table and NetCDF Dataset).
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def maps_figure(ds, freq_hz):
         ax = axes[r, 2]
         cls = _classes(kf, kp, eps)
         ax.pcolormesh(x, y, cls, cmap=cmap_cls, norm=norm_cls, shading="auto", rasterized=True)
-        frac = float(np.mean(cls >= 2))
+        frac = float(sub[f"disagree_{tag}"].mean())  # computed with the maps (stability.lateral)
         ax.set_title(f"disagreement on stable/unstable: {100 * frac:.0f} % of the map\n{cond}, {freq_hz:g} Hz",
                      fontsize=9)
         ax.set_xlabel(xl)
@@ -83,10 +84,9 @@ def maps_figure(ds, freq_hz):
     return fig
 
 
-def save_stability_maps(out_dir, vehicle, freqs_hz, **maps_kw):
-    """Compute :func:`lateral.stability_maps` and write ``lateral_maps_<f>Hz.png`` per
-    frequency, ``lateral_maps.csv`` (:func:`lateral.maps_table`) and ``lateral_maps.nc`` into
-    ``out_dir`` (created).  Returns ``(paths, ds)``."""
+def save_maps_figures(out_dir, ds):
+    """Write ``lateral_maps_<f>Hz.png`` per frequency of the maps ``ds`` (from
+    :func:`lateral.stability_maps`) into ``out_dir`` (created); returns the paths."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -96,7 +96,6 @@ def save_stability_maps(out_dir, vehicle, freqs_hz, **maps_kw):
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {str(out)!r} exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
-    ds = lateral.stability_maps(vehicle, freqs_hz, **maps_kw)
     paths = []
     for f in ds["freq"].values:
         fig = maps_figure(ds, float(f))
@@ -104,10 +103,4 @@ def save_stability_maps(out_dir, vehicle, freqs_hz, **maps_kw):
         fig.savefig(p, dpi=130)
         plt.close(fig)
         paths.append(p)
-    p = out / "lateral_maps.csv"
-    lateral.maps_table(ds).to_csv(p, index=False, float_format="%.10g")
-    paths.append(p)
-    p = out / "lateral_maps.nc"
-    ds.assign({k: ds[k].astype("int8") for k in ("disagree_as", "disagree_ma")}).to_netcdf(p, engine="netcdf4")
-    paths.append(p)
-    return paths, ds
+    return paths

@@ -20,10 +20,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
 import pandas as pd
 
 from hsv_jsbsim import __version__
+from hsv_jsbsim.io.markdown import markdown_table  # re-exported for callers of the 0.1 report module
+
+__all__ = ["Context", "Section", "markdown_table", "run_stages", "write_report"]
 
 
 @dataclass
@@ -53,24 +55,6 @@ class Context:
 
     def figure_path(self, name: str) -> Path:
         return self.out_dir / f"{name}.png"
-
-
-def markdown_table(frame: pd.DataFrame, floatfmt: str = "{:.4g}") -> str:
-    """A pipe table of ``frame`` (floats formatted with ``floatfmt``; NaN, a value that does not
-    apply, as "n/a")."""
-    cols = list(frame.columns)
-    lines = ["| " + " | ".join(str(c) for c in cols) + " |", "| " + " | ".join("---" for _ in cols) + " |"]
-    for row in frame.itertuples(index=False):
-        cells = []
-        for v in row:
-            if isinstance(v, (float, np.floating)) and not np.isfinite(v):
-                cells.append("n/a")
-            elif isinstance(v, (float, np.floating)):
-                cells.append(floatfmt.format(v))
-            else:
-                cells.append(str(v))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
 
 
 def _progress(i: int, n: int, title: str, status: str, seconds: float) -> None:

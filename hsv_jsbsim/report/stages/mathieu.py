@@ -1,0 +1,62 @@
+"""Stage 4: Figure 4 with exact transition curves and the vehicle's operating points; the
+paper's k beside the Floquet k."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from hsv_jsbsim.io.markdown import markdown_table
+from hsv_jsbsim.plots.mathieu import stability_figure
+from hsv_jsbsim.prms import levels as fluctuation
+from hsv_jsbsim.report.analyses import paper_k_false_unstable_fraction
+from hsv_jsbsim.report.document import Context, Section
+from hsv_jsbsim.report.paper import paper_numbers
+from hsv_jsbsim.stability import mathieu
+
+TITLE = "4. Mathieu stability regions (Figure 4)"
+
+
+def stage_mathieu(ctx: Context) -> Section:
+    """Stage 4: Figure 4 with exact transition curves and the vehicle's operating points; the
+    paper's k beside the Floquet k."""
+    import matplotlib.pyplot as plt
+
+    paper = paper_numbers()
+    freqs = paper.figure4_freqs_hz
+    mc = fluctuation.mathieu_coefficients(ctx.vehicle, paper.mach, np.array(paper.altitudes_m), 0.0)
+    points = [(f"{h / 1000:g} km", float(a), float(b)) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b)]
+    n = 120 if ctx.quick else 400
+    fig, charts = stability_figure(freqs, n=n, points=points)
+    path = ctx.figure_path("figure4_mathieu")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    rows = []
+    for label, a, b in points:
+        for f in freqs:
+            rows.append((label, a, b, f, float(mathieu.growth_rate(a, b, f)),
+                         float(mathieu.growth_rate(a, b, f, method="paper"))))
+    # the paper's definition over a chart: how often does it call a truly stable point unstable?
+    m = 80 if ctx.quick else 200
+    false_unstable = paper_k_false_unstable_fraction(m, 1.0)
+    frame = pd.DataFrame(rows, columns=["point", "a_per_s2", "b_per_s2", "freq_hz", "k_floquet_log10_s",
+                                        "k_paper_log10_s"])
+    tpath = ctx.table("figure4_operating_points", frame)
+    text = f"""
+The exact Floquet growth rate k [log10/s] of beta'' = -[a + b sin(2 pi f t)] beta as colour, with
+the exact transition curves (Hill matrices) over it, at {', '.join(f'{f:g}' for f in freqs[:-1])} and {freqs[-1]:g} Hz, each with an enlarged
+panel; the default vehicle's operating points (a, b) at 20 and 50 km, Mach 10, are marked.
+
+{markdown_table(frame, "{:.4g}")}
+
+The paper's k = log10(beta(T)/beta(0))/T is ill-defined because beta crosses zero: on a {m} x {m}
+chart at 1 Hz over its window, {100 * false_unstable:.1f} % of the truly stable points
+(Floquet k = 0) come out with the paper's k > 0. At the operating points the vehicle's b is far
+below a, so the points sit between the tongues where the exact k is 0 (neutrally stable without
+damping): the fluctuation level of the paper's Eq. 1 is too small to destabilise our vehicle at
+these conditions unless b grows or the forcing frequency lands in a tongue (tongue n sits at
+sqrt(a) = n pi f).
+"""
+    numbers = {f"k_{r[0]}_{r[3]:g}": r[4] for r in rows}
+    numbers["false_unstable_fraction"] = false_unstable
+    return Section(TITLE, text, figures=[path], tables={"operating_points": tpath}, numbers=numbers)

@@ -1,0 +1,41 @@
+"""Stage 3: the paper's Figure 3 and its 140 dB peak against ours."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hsv_jsbsim.plots.aero import figure3
+from hsv_jsbsim.report.analyses import altitude_spread, figure3_data, prms_table
+from hsv_jsbsim.report.document import Context, Section
+from hsv_jsbsim.report.paper import paper_numbers
+
+TITLE = "3. Pressure fluctuation (Figure 3)"
+
+
+def stage_prms(ctx: Context) -> Section:
+    """Stage 3: the paper's Figure 3 and its peak SPL against ours."""
+    import matplotlib.pyplot as plt
+
+    paper = paper_numbers()
+    kwargs = {}
+    if ctx.quick:
+        kwargs = dict(envelope_mach=np.arange(5.0, 25.1, 2.5), envelope_altitude_m=np.arange(10e3, 60.1e3, 5e3))
+    data = figure3_data(ctx.vehicle, paper, surfaces=paper.figure3_surfaces, **kwargs)
+    env, at_paper = data.envelope, data.at_paper_db
+    fig = figure3(data, ctx.vehicle.name)
+    path = ctx.figure_path("figure3_prms")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    frame = prms_table(data.curves)
+    tpath = ctx.table("figure3_prms", frame)
+    spread = altitude_spread(frame)
+    text = f"""
+p_rms from the paper's Eq. 1 on the two lateral faces {' and '.join(paper.figure3_surfaces)} at alpha 0, beta 0, against
+freestream dynamic pressure, for several Mach numbers and altitudes. As the paper observes,
+p_rms/q does not depend on altitude at fixed Mach (largest relative spread over altitude here:
+{spread:.1e}). Peak sound pressure level over the envelope: ours {env.peak_db:.1f} dB at Mach
+{env.peak_mach:g}, {env.peak_altitude_m / 1000:g} km ({env.peak_surface}); at the paper's point (Mach {paper.peak_mach:g},
+{paper.peak_altitude_m / 1000:g} km) ours is {at_paper:.1f} dB against the paper's about {paper.peak_spl_db:g} dB.
+"""
+    return Section(TITLE, text, figures=[path], tables={"figure3": tpath},
+                   numbers={"peak_db": env.peak_db, "at_paper_db": at_paper})
