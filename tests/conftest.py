@@ -1,5 +1,6 @@
 """Shared test fixtures."""
 
+import os
 from pathlib import Path
 
 import matplotlib
@@ -8,7 +9,9 @@ import pytest
 matplotlib.use("Agg")
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-SHARED_DIR = REPO_ROOT.parent / "shared"
+#: The paper's source and the DAVE-ML DTD, outside the clone: ``../shared`` beside it, or the
+#: folder named by HSV_SHARED_DIR (a git worktree sits elsewhere); tests that need it skip.
+SHARED_DIR = Path(os.environ.get("HSV_SHARED_DIR", REPO_ROOT.parent / "shared"))
 
 
 @pytest.fixture(scope="session")

@@ -9,6 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hsv_jsbsim.report.paper import paper_numbers
+
 EXPECTED_TABLES = [
     "mass_properties.csv",
     "table1_20km.csv",
@@ -21,6 +23,39 @@ EXPECTED_TABLES = [
 EXPECTED_FIGURES = ["figure3_prms.png", "figure4_mathieu.png", "jsbsim_beta.png"]
 
 
+def test_paper_numbers_are_the_papers(shared_dir):
+    """Every number of data/reference/paper_numbers.toml against the paper's own LaTeX source."""
+    tex_path = shared_dir / "seed" / "wei_huang_mathieu_hsv.tex"
+    if not tex_path.is_file():
+        pytest.skip(f"the paper's source {tex_path} is not available (outside the clone; set HSV_SHARED_DIR)")
+    tex = " ".join(tex_path.read_text().split())
+    p = paper_numbers()
+    assert "the peak $p_{rms}$ is about 140dB, achieved at $M=5$ and 10km height" in tex
+    assert (p.peak_spl_db, p.peak_mach, p.peak_altitude_m) == (140.0, 5.0, 10000.0)
+    assert r"$L_\beta=513.2\mathrm{N\cdot m/deg}$ and $N_\beta=469.6\mathrm{N\cdot m/deg}$" in tex
+    assert r"$L_\beta=7.12\mathrm{N\cdot m/deg}$ and $N_\beta=6.51\mathrm{N\cdot m/deg}$" in tex
+    assert p.L_beta_Nm_per_deg == (513.2, 7.12) and p.N_beta_Nm_per_deg == (469.6, 6.51)
+    assert r"height 20km, $M_\infty$ 10 and $\alpha$ 0deg" in tex and r"height 50km, $M_\infty$ 10" in tex
+    assert (p.altitudes_m, p.mach, p.alpha_deg) == ((20000.0, 50000.0), 10.0, 0.0)
+    assert r"$\omega_f$ =1Hz, 10Hz and 100Hz" in tex and p.figure4_freqs_hz == (1.0, 10.0, 100.0)
+    assert "two lateral surfaces (ABD and ACD)" in tex and p.figure3_surfaces == ("ABD", "ACD")
+
+
+def test_paper_text_N_beta_matches_its_table():
+    """The text's N_beta, L_beta (data file) agree with the central differences of the paper's
+    Tables 1-2 (paper_tables.csv, read by prms.levels.paper_mathieu_reference) to the text's
+    rounding (half a unit of its last digit: 469.6 -> 0.05, 6.51 -> 0.005): the two reference
+    files are consistent."""
+    from hsv_jsbsim.prms.levels import paper_mathieu_reference
+
+    p = paper_numbers()
+    ref = {r["altitude_m"]: r for r in paper_mathieu_reference()}
+    half_unit = (0.05, 0.005)  # the text prints one decimal for Table 1, two for Table 2
+    for i, alt in enumerate(p.altitudes_m):
+        assert ref[alt]["N_beta_Nm_per_deg"] == pytest.approx(p.N_beta_Nm_per_deg[i], abs=half_unit[i])
+        assert ref[alt]["L_beta_Nm_per_deg"] == pytest.approx(p.L_beta_Nm_per_deg[i], abs=half_unit[i])
+
+
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
@@ -31,6 +66,7 @@ def report_dir(tmp_path_factory):
     return out, proc.stderr
 
 
+@pytest.mark.slow
 def test_every_stage_ran(report_dir):
     out, stderr = report_dir
     text = (out / "report.md").read_text()
@@ -39,6 +75,7 @@ def test_every_stage_ran(report_dir):
         assert f"[{n}/7]" in stderr and "done" in stderr, f"no progress line for stage {n}"
 
 
+@pytest.mark.slow
 def test_tables_and_figures_exist(report_dir):
     out, _ = report_dir
     for name in EXPECTED_TABLES + EXPECTED_FIGURES:
@@ -48,6 +85,7 @@ def test_tables_and_figures_exist(report_dir):
     assert html.count("data:image/png;base64,") >= len(EXPECTED_FIGURES)
 
 
+@pytest.mark.slow
 def test_every_number_is_finite(report_dir):
     out, _ = report_dir
     text = (out / "report.md").read_text()

@@ -11,12 +11,14 @@ inside a function in this package's command layer.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 
 from hsv_jsbsim.errors import InputError
 
 __all__ = ["DEFAULT_VEHICLE", "parse_range", "parse_single", "add_vehicle", "add_out", "add_quiet", "load_vehicle",
-           "check_output_dir"]
+           "check_output_dir", "progress_callback"]
 
 #: The shipped vehicle a command uses without ``--vehicle`` (the same name as
 #: :data:`hsv_jsbsim.vehicle.geometry.DEFAULT_VEHICLE`, written here so that registering a
@@ -91,3 +93,21 @@ def check_output_dir(path, option: str = "--out") -> None:
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise InputError(f"{option} {p} exists and is not a folder")
+
+
+@contextmanager
+def progress_callback(desc: str, unit: str = "it", enabled: bool = True, total: int | None = None):
+    """A ``callback(done, total)`` for library functions that report progress that way (e.g.
+    :func:`hsv_jsbsim.aero.database.build`), drawing :func:`hsv_jsbsim.io.progress.progress`
+    on stderr; ``enabled=False`` (``--quiet``) draws nothing."""
+    from hsv_jsbsim.io.progress import progress
+
+    with progress(total=total, desc=desc, unit=unit, enabled=enabled) as bar:
+        def update(done: int, total: int) -> None:
+            if bar.total != total:
+                bar.total = total
+            bar.update(done - bar.n)
+            if done >= total:
+                bar.refresh()  # the final count even when the last update fell inside min_interval_s
+
+        yield update

@@ -22,9 +22,9 @@ import time
 
 import numpy as np
 
-from hsv_jsbsim.errors import InputError
 
-from hsv_jsbsim.commands._common import add_out, add_quiet, add_vehicle, load_vehicle, parse_range, parse_single
+from hsv_jsbsim.commands._common import (add_out, add_quiet, add_vehicle, load_vehicle, parse_range, parse_single,
+                                         progress_callback)
 
 __all__ = ["ProgressBar", "format_mathieu", "format_table", "parse_range", "register"]
 
@@ -115,7 +115,10 @@ def format_mathieu(vehicle, mach, altitudes_m, alpha_deg) -> str:
 
 
 class ProgressBar:
-    """A one-line text progress bar on a stream (stderr by default), called as
+    """Deprecated (the commands use :func:`hsv_jsbsim.io.progress.progress` through
+    :func:`hsv_jsbsim.commands._common.progress_callback`); kept for 0.1 callers until 0.3.
+
+    A one-line text progress bar on a stream (stderr by default), called as
     ``bar(done, total)``.  On a terminal the line is redrawn in place; on a pipe or a log file
     only the final line is written (no run-together carriage-return updates)."""
 
@@ -188,9 +191,10 @@ def _cmd_build(args):
     channels = _channels(args)
     n = mach.size * alpha.size * beta.size * int(np.prod([v.size for v in channels.values()] or [1]))
     t0 = time.perf_counter()
-    bar = None if args.quiet else ProgressBar(f"hsv aero build: {n} conditions, Mach")
-    ds = aerodb.build(vehicle, mach, alpha, beta, altitude_m=altitude, wall_temperature_ratio=args.wall_temperature_ratio,
-                      progress=bar, **channels)
+    with progress_callback(f"hsv aero build: {n} conditions, Mach", unit="Mach", enabled=not args.quiet,
+                           total=mach.size) as bar:
+        ds = aerodb.build(vehicle, mach, alpha, beta, altitude_m=altitude,
+                          wall_temperature_ratio=args.wall_temperature_ratio, progress=bar, **channels)
     path = aerodb.save(ds, args.out)
     dt = time.perf_counter() - t0
     dims = ", ".join(f"{k} {v}" for k, v in ds.sizes.items())

@@ -1,5 +1,7 @@
-"""The ``hsv reproduce`` report: the document model and renderer (:mod:`.document`) and the
-stages that redo Wei & Huang's chain (:mod:`.reproduce`).
+"""The ``hsv reproduce`` report: the document model and renderer (:mod:`.document`), one
+module per stage of Wei & Huang's chain (:mod:`.stages`), run in order by :mod:`.reproduce`;
+the numbers the stages compute beyond a single library call (:mod:`.analyses`) and the paper's
+published numbers (:mod:`.paper`, from ``data/reference/paper_numbers.toml``).
 
 ``hsv_jsbsim.report`` was a module in 0.1; its names (``Context``, ``Section``,
 ``markdown_table``, ``run_stages``, ``write_report``) still resolve here, with a
