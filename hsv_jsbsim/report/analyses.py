@@ -18,7 +18,7 @@ from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.stability import lateral, mathieu
 
 __all__ = ["PrmsCurves", "SplEnvelope", "Figure3Data", "prms_vs_qbar", "spl_envelope", "figure3_data",
-           "tongue_scale", "paper_k_false_unstable_fraction", "ConclusionNumbers", "conclusion_numbers"]
+           "tongue_scale", "paper_k_false_unstable_fraction", "jsbsim_errors", "ConclusionNumbers", "conclusion_numbers"]
 
 
 # ----------------------------------------------------------------------------------------
@@ -169,7 +169,12 @@ class ConclusionNumbers:
     yaw_damper_holds: bool         #: a finite gain exists and brings every case to k <= 1e-6
 
 
-def _jsbsim_errors(frame) -> dict | None:
+def jsbsim_errors(frame) -> dict | None:
+    """From stage 5's table of JSBSim runs (columns case, assumptions, k_jsbsim, k_mathieu,
+    k_lateral; paper and full rows in the same case order): the largest |k_jsbsim - k_mathieu|
+    under the paper's assumptions (``err_paper``), |k_jsbsim - k_lateral| (``err_full``) and
+    |k_jsbsim - k_mathieu| (``err_1dof``) under full physics, and the largest change of k_jsbsim
+    between the two at the same case (``dk_max``) [log10/s]; None if ``frame`` is not a table."""
     if not isinstance(frame, pd.DataFrame):
         return None
     full = frame[frame.assumptions == "full"]
@@ -200,5 +205,5 @@ def conclusion_numbers(vehicle, paper, quick: bool, jsbsim_runs=None, freqs_hz=(
         a20=a20, b20=b20, k_nominal_max=max(k_nominal), tongue_scale_1hz=tongue_scale(a20, b20, 1.0),
         k_negative_a=float(mathieu.growth_rate(-10.0, 0.0, 1.0)), unstable_fraction=frac,
         first_tongue_a={f: (np.pi * f) ** 2 for f in freqs_hz}, a_over_b=a20 / b20,
-        jsbsim=_jsbsim_errors(jsbsim_runs), yaw_damper=yd, worst_design_k=float(in_design.max()),
+        jsbsim=jsbsim_errors(jsbsim_runs), yaw_damper=yd, worst_design_k=float(in_design.max()),
         yaw_damper_holds=holds)

@@ -9,7 +9,7 @@ from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.jsbsim.predictions import predicted_growth
 from hsv_jsbsim.jsbsim.simulation import simulate
 from hsv_jsbsim.prms import levels as fluctuation
-from hsv_jsbsim.report.analyses import tongue_scale
+from hsv_jsbsim.report.analyses import jsbsim_errors, tongue_scale
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
 
@@ -86,10 +86,8 @@ def stage_jsbsim(ctx: Context) -> Section:
     plt.close(fig)
     shown = frame[["case", "assumptions", "k_jsbsim", "k_mathieu", "k_lateral", "max_abs_beta_deg", "diverged",
                    "altitude_drift_m", "mach_drift"]]
-    paper_rows_ = frame[frame.assumptions == "paper"]
-    full_rows_ = frame[frame.assumptions == "full"]
-    err_paper = np.nanmax(np.abs(paper_rows_.k_jsbsim - paper_rows_.k_mathieu))
-    err_full = np.nanmax(np.abs(full_rows_.k_jsbsim - full_rows_.k_lateral))
+    errors = jsbsim_errors(frame)
+    err_paper, err_full = errors["err_paper"], errors["err_full"]
     text = f"""
 The generated JSBSim aircraft flown from a trimmed condition at 20 km, Mach 10, alpha 0 with
 beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case), {duration:g} s per run, Adams-Bashforth rotational integrators, the p_rms moments
