@@ -17,11 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from hsv_jsbsim.commands._common import add_out, add_vehicle, check_output_dir, load_vehicle
 
-def _vehicle(args):
-    from hsv_jsbsim.vehicle.geometry import load_vehicle
-
-    return load_vehicle(args.vehicle)
+_vehicle = load_vehicle
 
 
 def _model_kw(args):
@@ -65,10 +63,26 @@ def _maps_kw(args):
     }
 
 
-def _chart(args):
-    from hsv_jsbsim.plots.lateral import save_stability_maps
+def _write_maps(out_dir, ds):
+    """``lateral_maps.csv`` (:func:`lateral.maps_table`) and ``lateral_maps.nc`` of the maps."""
+    from pathlib import Path
 
-    paths, ds = save_stability_maps(args.out, _vehicle(args), args.freq, **_maps_kw(args))
+    from hsv_jsbsim.stability import lateral
+
+    paths = [Path(out_dir) / "lateral_maps.csv", Path(out_dir) / "lateral_maps.nc"]
+    lateral.maps_table(ds).to_csv(paths[0], index=False, float_format="%.10g")
+    ds.assign({k: ds[k].astype("int8") for k in ("disagree_as", "disagree_ma")}).to_netcdf(paths[1], engine="netcdf4")
+    return paths
+
+
+def _chart(args):
+    from hsv_jsbsim.plots.lateral import save_maps_figures
+    from hsv_jsbsim.stability import lateral
+
+    check_output_dir(args.out)  # before the maps
+    ds = lateral.stability_maps(_vehicle(args), args.freq, **_maps_kw(args))
+    paths = save_maps_figures(args.out, ds)
+    paths += _write_maps(args.out, ds)
     for f in ds["freq"].values:
         s = ds.sel(freq=f)
         for tag, name in (("as", "altitude x scale"), ("ma", "Mach x altitude")):
@@ -127,7 +141,7 @@ def _yaw_damper_check(args):
 
 
 def _add_common(p, alpha=True):
-    p.add_argument("--vehicle", default="htv2_like", help="vehicle name or file (default htv2_like)")
+    add_vehicle(p)
     if alpha:
         p.add_argument("--alpha", type=float, default=0.0, help="trim angle of attack [deg] (default 0)")
 
@@ -169,14 +183,14 @@ def register(subparsers):
     _add_common(pc)
     _add_maps(pc)
     _add_sas(pc)
-    pc.add_argument("--out", default="lateral_maps", help="output directory (default ./lateral_maps)")
+    add_out(pc, "output directory", default="lateral_maps")
     pc.set_defaults(func=_chart)
     py = sub.add_parser("yaw-damper", help="yaw-damper gain that stabilises the maps' worst case per frequency")
     _add_common(py)
     _add_maps(py)
     py.add_argument("--no-roll-hold", action="store_true", help="switch the roll-attitude hold off")
     py.add_argument("--gain-max", type=float, default=10.0, help="largest gain tried [deg/(deg/s)] (default 10)")
-    py.add_argument("--out", default=None, help="also write yaw_damper_study.csv here")
+    add_out(py, "also write yaw_damper_study.csv into this folder")
     py.set_defaults(func=_yaw_damper)
     pj = sub.add_parser("yaw-damper-check", help="required yaw-damper gain at one condition, flown in JSBSim")
     _add_common(pj)
