@@ -18,6 +18,8 @@ import math
 import signal
 import sys
 
+from hsv_jsbsim.io.jsonsafe import to_jsonable
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("mc", help="batch Monte Carlo studies over altitude x Mach (Dask)",
@@ -88,6 +90,7 @@ def _one(args) -> int:
     spec["save_history"] = False
     row = run_one(spec)
     row = {**{k: spec[k] for k in spec if k != "save_history"}, **row}
-    print(json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v)
-                      for k, v in row.items()}, indent=1, default=str))
+    row = to_jsonable(row)
+    print(json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()},
+                     indent=1))
     return 0
