@@ -18,6 +18,7 @@ from scipy.interpolate import RegularGridInterpolator
 
 from hsv_jsbsim.aero import database as aerodb
 from hsv_jsbsim.jsbsim import aircraft as jm
+from hsv_jsbsim.jsbsim.fdm import set_initial_conditions
 from hsv_jsbsim.cli import main as hsv_main
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.vehicle.geometry import Vehicle, default_vehicle
@@ -60,7 +61,8 @@ def fdm(root, vehicle):
 
 def set_state(fdm, mach, alpha_deg, beta_deg, altitude_m=20000.0, channels=None, rates=(0.0, 0.0, 0.0),
               phi_deg=0.0, sas=False):
-    """Initial conditions in DESIGN.md's order: position, then Mach, then alpha/beta."""
+    """Controls, switches and injection zeroed, then the initial conditions through the package's
+    one writer (:func:`hsv_jsbsim.jsbsim.fdm.set_initial_conditions`, JSBSim's order)."""
     for prop in (*jm.INJECTED_MOMENT_PROPS.values(), *jm.INJECTED_FORCE_PROPS.values()):
         fdm[prop] = 0.0
     for key in ("roll_hold_enabled", "yaw_damper_enabled", "sideslip_feedback_enabled",
@@ -68,15 +70,8 @@ def set_state(fdm, mach, alpha_deg, beta_deg, altitude_m=20000.0, channels=None,
         fdm[jm.SAS_PROPS[key]] = 1.0 if sas else 0.0
     for c in jm.CHANNELS:
         fdm[jm.CHANNEL_CMD_PROPS[c]] = float((channels or {}).get(c, 0.0))
-    fdm["ic/lat-geod-deg"] = 0.0
-    fdm["ic/long-gc-deg"] = 0.0
-    fdm["ic/h-sl-ft"] = altitude_m / FT
-    fdm["ic/mach"] = mach
-    fdm["ic/alpha-deg"] = alpha_deg
-    fdm["ic/beta-deg"] = beta_deg
-    fdm["ic/phi-deg"] = phi_deg
-    fdm["ic/p-rad_sec"], fdm["ic/q-rad_sec"], fdm["ic/r-rad_sec"] = rates
-    assert fdm.run_ic()
+    p, q, r = rates
+    set_initial_conditions(fdm, altitude_m, mach, alpha_deg, beta_deg, q, phi_deg=phi_deg, p_rad_s=p, r_rad_s=r)
 
 
 def jsbsim_coefficients(fdm):

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from hsv_jsbsim.jsbsim import linearization
 from hsv_jsbsim.stability import lateral
 
 from hsv_jsbsim.stability import mathieu
@@ -376,7 +377,7 @@ def test_jsbsim_a0_matches_lateral_model(vehicle, jsbsim_chain):
     lateral model's A0 from the tables' slopes agree entry by entry within 0.1 % (entries above
     1e-3; the gravity entry g/V, 0.017 1/s, within 1 %: the model neglects the curved path)."""
     lin = jsbsim_chain["_model"]
-    lin_j = lateral.jsbsim_linearization(vehicle, MACH, ALT_M)
+    lin_j = linearization.jsbsim_linearization(vehicle, MACH, ALT_M)
     big = np.abs(lin.A0) > 1e-3
     big[IB, IPHI] = False
     np.testing.assert_allclose(lin_j.A0[big], lin.A0[big], rtol=1e-3)
@@ -396,7 +397,7 @@ def test_yaw_damper_gain_confirmed_in_jsbsim(vehicle):
     lin = lateral.linear_model(plain, MACH, ALT_M, 1.0, elevator_deg=2.3)
     res = lateral.required_yaw_damper_gain(lin, 1.0, 1.0, gain_max=100.0)
     assert res.k_without > 1.0 and np.isfinite(res.gain)
-    df = lateral.yaw_damper_jsbsim_check(plain, MACH, ALT_M, 1.0, 1.0, [1.25 * res.gain], duration_s=12.0)
+    df = linearization.yaw_damper_jsbsim_check(plain, MACH, ALT_M, 1.0, 1.0, [1.25 * res.gain], duration_s=12.0)
     row = df.iloc[0]
     assert not row["diverged"]
     assert row["k_jsbsim"] < 0.0

@@ -309,3 +309,106 @@ def test_reused_fdm_flies_like_a_fresh_one():
         np.testing.assert_allclose(reused[col], fresh[col], rtol=1e-9, atol=1e-9 * np.abs(fresh[col]).max(),
                                    err_msg=col)
     assert reused.attrs["k_log10_per_s"] == pytest.approx(fresh.attrs["k_log10_per_s"], rel=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------
+# the one pitch-SAS design and the one gravity, against independent references
+# ---------------------------------------------------------------------------------------------
+
+
+def _old_pitch_sas_gains(m_alpha, m_delta, omega, zeta):
+    """The design simulation.py used before issue 12 (Z_alpha and M_q dropped), kept here as the
+    counter-example the reference must reject."""
+    return {"k_alpha_deg_per_rad": -(omega**2 + m_alpha) / m_delta, "k_q_deg_per_rad_s": -2.0 * zeta * omega / m_delta}
+
+
+def _engage_fcs_pitch_hold(fdm, trim, q0, gains):
+    """The aircraft's FCS pitch hold with the given gains about the trim (the documented law)."""
+    from hsv_jsbsim.jsbsim.aircraft import CHANNEL_CMD_PROPS, PITCH_SAS_PROPS
+    from hsv_jsbsim.units import DEG_PER_RAD, PSF_PA
+
+    fdm[PITCH_SAS_PROPS["enabled"]] = 1.0
+    fdm[PITCH_SAS_PROPS["alpha_command_deg"]] = trim["alpha_trim_deg"]
+    fdm[PITCH_SAS_PROPS["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / DEG_PER_RAD
+    fdm[PITCH_SAS_PROPS["kq_deg_per_deg_s"]] = gains["k_q_deg_per_rad_s"] / DEG_PER_RAD
+    fdm[PITCH_SAS_PROPS["qbar_ref_Pa"]] = fdm["aero/qbar-psf"] * PSF_PA
+    fdm[CHANNEL_CMD_PROPS["elevator"]] = trim["elevator_trim_deg"] - gains["k_q_deg_per_rad_s"] * q0
+
+
+def test_pitch_sas_places_the_short_period_roots():
+    """The one pitch-SAS design (stability.sas) with the derivatives JSBSim's trim measures places
+    the short-period roots at s^2 + 2 zeta w s + w^2: checked (1) on the 2x2 short-period matrix
+    by numpy.linalg.eigvals against numpy.roots of the target polynomial, and (2) on JSBSim itself,
+    whose closed-loop (alpha, q) Jacobian with the aircraft's FCS pitch hold engaged is measured by
+    central differences of aero/alphadot and qdot.  The design simulation.py had before (Z_alpha
+    and M_q dropped) misses the roots in both; with the model's own simplification (no elevator
+    lift Z_delta) the new design is within 0.5 % in JSBSim."""
+    pytest.importorskip("jsbsim")
+    from hsv_jsbsim.jsbsim.fdm import arc_pitch_rate, load, set_initial_conditions, set_integrators
+    from hsv_jsbsim.jsbsim.trim import trim_full
+    from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S as W, PITCH_SAS_ZETA as Z, pitch_sas_gains
+
+    ref = resolve_aircraft("htv2_like", "full")
+    fdm = load(ref)
+    fdm.set_dt(0.001)
+    set_integrators(fdm)
+    trim = trim_full(fdm, ALT, MACH, 0.0, True)
+    q0 = arc_pitch_rate(fdm)
+    za, mq, me = trim["z_alpha_per_s"], trim["dqdot_dq_per_s"], trim["dqdot_delevator_per_s2_deg"]
+    ma = math.degrees(trim["dqdot_dalpha_per_s2_deg"])
+    target = np.sort_complex(np.roots([1.0, 2.0 * Z * W, W * W]))
+    designs = {"new": pitch_sas_gains(za, ma, mq, me), "old": _old_pitch_sas_gains(ma, me, W, Z)}
+
+    def model_roots(g):
+        A = np.array([[-za, 1.0], [ma + me * g["k_alpha_deg_per_rad"], mq + me * g["k_q_deg_per_rad_s"]]])
+        return np.sort_complex(np.linalg.eigvals(A))
+
+    def jsbsim_roots(g):
+        _engage_fcs_pitch_hold(fdm, trim, q0, g)
+        a0 = trim["alpha_trim_deg"]
+
+        def f(da_deg, dq):
+            set_initial_conditions(fdm, ALT, MACH, a0 + da_deg, 0.0, q0 + dq)
+            return np.array([fdm["aero/alphadot-rad_sec"], fdm["accelerations/qdot-rad_sec2"]])
+
+        h_deg, h_q = 0.01, 1e-3
+        J = np.column_stack([(f(h_deg, 0.0) - f(-h_deg, 0.0)) / (2.0 * math.radians(h_deg)),
+                             (f(0.0, h_q) - f(0.0, -h_q)) / (2.0 * h_q)])
+        return np.sort_complex(np.linalg.eigvals(J))
+
+    miss = {}
+    for name, g in designs.items():
+        rm, rj = model_roots(g), jsbsim_roots(g)
+        miss[name] = (np.max(np.abs(rm - target)) / W, np.max(np.abs(rj - target)) / W)
+        print(f"{name}: gains {g}; model roots {rm}, JSBSim roots {rj}, target {target}; "
+              f"relative miss model {miss[name][0]:.3g}, JSBSim {miss[name][1]:.3g}")
+    assert miss["new"][0] < 1e-9
+    assert miss["old"][0] > 1e-2
+    assert miss["new"][1] < 5e-3 < 1e-2 < miss["old"][1]
+
+
+def test_gravity_is_jsbsims():
+    """hsv_jsbsim.earth.gravity_m_s2 (WGS84 J2) equals JSBSim's own accelerations/gravity-ft_sec2
+    on a loaded aircraft at the equator to 1e-8 (and at 30 deg latitude to 1e-6), 0 to 80 km;
+    the inverse-square g0 (R/(R+h))^2 the lateral model used before is 8e-4 off."""
+    pytest.importorskip("jsbsim")
+    from hsv_jsbsim import earth
+    from hsv_jsbsim.aero.atmosphere import EARTH_RADIUS_M, G0
+    from hsv_jsbsim.jsbsim.fdm import load
+    from hsv_jsbsim.units import FT_M
+
+    fdm = load(resolve_aircraft("htv2_like", "full"))
+    for lat, rtol in ((0.0, 1e-8), (30.0, 1e-6)):
+        for h in (0.0, 20000.0, 50000.0, 80000.0):
+            fdm["ic/lat-geod-deg"] = lat
+            fdm["ic/long-gc-deg"] = 0.0
+            fdm["ic/h-sl-ft"] = h / FT_M
+            fdm["ic/mach"] = 10.0
+            assert fdm.run_ic()
+            g_jsbsim = fdm["accelerations/gravity-ft_sec2"] * FT_M
+            g_inverse_square = G0 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + h)) ** 2
+            print(f"lat {lat} h {h}: JSBSim {g_jsbsim!r}, earth {earth.gravity_m_s2(h, lat)!r}, "
+                  f"inverse-square {g_inverse_square!r}")
+            assert float(earth.gravity_m_s2(h, lat)) == pytest.approx(g_jsbsim, rel=rtol)
+            if lat == 0.0:
+                assert abs(g_inverse_square / g_jsbsim - 1.0) > 5e-4

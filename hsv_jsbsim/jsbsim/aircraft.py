@@ -70,8 +70,21 @@ from pathlib import Path
 import numpy as np
 
 from hsv_jsbsim import __version__
+from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
+from hsv_jsbsim.aero.components import DEFAULT_GRID, build_default_components, channel_limits, check_components
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table
+from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
+from hsv_jsbsim.names import DAMPING_DERIVATIVES as NAMES_DAMPING
+from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S, PITCH_SAS_ZETA, SAS_DEFAULTS, pitch_sas_gains_deg, sas_values
+from hsv_jsbsim.stability.trim import (
+    StaticAero,
+    pitch_trim_elevator,
+    short_period_derivatives,
+    static_coefficients,
+    vertical_trim,
+)
+from hsv_jsbsim.units import DEG_PER_RAD, FT_M, LBF_N, SLUG_FT2_KG_M2, SLUG_KG, body_to_structural
 
 __all__ = [
     "AXES",
@@ -133,21 +146,9 @@ __all__ = [
     "write_scripts",
 ]
 
-# ---------------------------------------------------------------------------------------------
-# unit conversions (exact definitions: international foot and pound, standard gravity)
-# ---------------------------------------------------------------------------------------------
-
-#: One foot in metres (exact).
-FT_M = 0.3048
-#: One pound-force in newtons (0.45359237 kg x 9.80665 m/s^2, exact).
-LBF_N = 0.45359237 * 9.80665
-#: One slug in kilograms (lbf s^2 / ft).
-SLUG_KG = LBF_N / FT_M
-#: One slug ft^2 in kg m^2.
-SLUG_FT2_KG_M2 = SLUG_KG * FT_M**2
+# unit conversions: the exact factors of hsv_jsbsim.units
 _N_TO_LBF = 1.0 / LBF_N
 _NM_TO_LBFFT = 1.0 / (LBF_N * FT_M)
-_RAD_TO_DEG = 180.0 / math.pi
 
 # ---------------------------------------------------------------------------------------------
 # property names (the interface to simulation.py, lateral.py and the scripts)
@@ -214,32 +215,10 @@ PITCH_SAS_PROPS = {
     "kq_deg_per_deg_s": "hsv/sas/pitch-hold-kq-deg_dps",
     "qbar_ref_Pa": "hsv/sas/pitch-hold-qbar-ref-Pa",
 }
-#: Short-period roots the pitch SAS places (the same as simulation.py's Python pitch SAS).
-PITCH_SAS_OMEGA_RAD_S = 2.0 * math.pi * 3.0
-PITCH_SAS_ZETA = 0.7
 SAS_ROLL_HOLD_ON_PROP = SAS_PROPS["roll_hold_enabled"]
 SAS_YAW_DAMPER_ON_PROP = SAS_PROPS["yaw_damper_enabled"]
 #: The yaw damper's gain [deg of rudder per deg/s of yaw rate]; sweep it by writing this property.
 SAS_YAW_DAMPER_GAIN_PROP = SAS_PROPS["yaw_damper_kr_deg_per_deg_s"]
-#: SAS values used when the vehicle file gives none (roll hold on, the other loops off, no
-#: gain schedule).
-SAS_DEFAULTS = {
-    "roll_hold_enabled": 1.0,
-    "roll_hold_phi_command_deg": 0.0,
-    "roll_hold_kphi_deg_per_deg": 1.0,
-    "roll_hold_kp_deg_per_deg_s": 0.1,
-    "yaw_damper_enabled": 0.0,
-    "yaw_damper_kr_deg_per_deg_s": 0.0,
-    "sideslip_feedback_enabled": 0.0,
-    "sideslip_feedback_kbeta_deg_per_deg": 0.0,
-    "aileron_rudder_interconnect_enabled": 0.0,
-    "aileron_rudder_interconnect_k_deg_per_deg": 0.0,
-    "gain_schedule_qbar_ref_Pa": 0.0,
-    "gain_schedule_max_factor": 100.0,
-}
-
-#: Control channels, in the FCS's order.
-CHANNELS = ("elevator", "aileron", "rudder")
 #: Channel commands [deg] (inputs: pilot, script or trim) and positions after SAS and limits [deg].
 CHANNEL_CMD_PROPS = {c: f"fcs/{c}-cmd-deg" for c in CHANNELS}
 CHANNEL_SAS_PROPS = {"elevator": "fcs/elevator-sas-deg", "aileron": "fcs/aileron-sas-deg", "rudder": "fcs/rudder-sas-deg"}
@@ -251,36 +230,23 @@ def surface_position_prop(surface_name: str) -> str:
     return f"fcs/{surface_name}-pos-deg"
 
 
-#: JSBSim body axes and the static coefficient on each.
-AXES = {"X": "CX", "Y": "CY", "Z": "CZ", "ROLL": "Cl", "PITCH": "Cm", "YAW": "Cn"}
+#: JSBSim body axes and the static coefficient on each (:data:`hsv_jsbsim.names.BODY_COEFFICIENTS`).
+AXES = dict(zip(("X", "Y", "Z", "ROLL", "PITCH", "YAW"), BODY_COEFFICIENTS))
 #: Static coefficient properties (body + all surfaces; no damping terms), e.g. ``hsv/aero/CX``.
 COEFFICIENT_PROPS = {c: f"hsv/aero/{c}" for c in AXES.values()}
+#: JSBSim's aerodynamic body rates and reference length of each rate index of
+#: :data:`hsv_jsbsim.names.DAMPING_DERIVATIVES` (0: p b/2V, 1: q c/2V, 2: r b/2V).
+_RATE_TERMS = (("velocities/p-aero-rad_sec", "b"), ("velocities/q-aero-rad_sec", "c"), ("velocities/r-aero-rad_sec", "b"))
 #: Damping derivatives per axis: (derivative, rate property, reference length b or c).
 DAMPING_DERIVATIVES = {
-    "X": (("CX_q", "velocities/q-aero-rad_sec", "c"),),
-    "Y": (("CY_p", "velocities/p-aero-rad_sec", "b"), ("CY_r", "velocities/r-aero-rad_sec", "b")),
-    "Z": (("CZ_q", "velocities/q-aero-rad_sec", "c"),),
-    "ROLL": (("Cl_p", "velocities/p-aero-rad_sec", "b"), ("Cl_r", "velocities/r-aero-rad_sec", "b")),
-    "PITCH": (("Cm_q", "velocities/q-aero-rad_sec", "c"),),
-    "YAW": (("Cn_p", "velocities/p-aero-rad_sec", "b"), ("Cn_r", "velocities/r-aero-rad_sec", "b")),
+    axis: tuple((name, *_RATE_TERMS[i]) for name, (c, i) in sorted(NAMES_DAMPING.items(), key=lambda kv: kv[1][1])
+                if c == coef)
+    for axis, coef in AXES.items()
 }
 _DAMPING_NAMES = tuple(d for terms in DAMPING_DERIVATIVES.values() for d, _, _ in terms)
 _LOOKUP_MACH, _LOOKUP_ALPHA, _LOOKUP_BETA = "velocities/mach", "aero/alpha-deg", "aero/beta-deg"
 _REF_LENGTH_PROP = {"b": "aero/bi2vel", "c": "aero/ci2vel"}  # b/(2V), c/(2V) [s]
 _MOMENT_LENGTH_PROP = {"ROLL": "metrics/bw-ft", "PITCH": "metrics/cbarw-ft", "YAW": "metrics/bw-ft"}
-
-#: The default database grid of :func:`build_default_components` (the committed aircraft), chosen
-#: to keep each aircraft file below 4 MB (3.6 MB for the default vehicle): Mach 5-25 (finer where the paper's cases lie), alpha
-#: -10..20 deg (every 2.5 deg within +-5 deg), beta -10..10 deg (every 1 deg within +-2 deg, where
-#: the lateral runs live), deflection -25..25 deg (every 3 deg near 0, where the SAS works; the
-#: grid is clipped to the range every surface allows and that range's ends are added).
-DEFAULT_GRID = {
-    "mach": (5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0, 25.0),
-    "alpha_deg": (-10.0, -5.0, -2.5, 0.0, 2.5, 5.0, 10.0, 15.0, 20.0),
-    "beta_deg": (-10.0, -6.0, -4.0, -2.0, -1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 6.0, 10.0),
-    "deflection_deg": (-25.0, -10.0, -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0, 10.0, 25.0),
-    "altitude_m": 20000.0,
-}
 
 #: Initialisation files written beside the aircraft: name -> (altitude [m], Mach, alpha [deg]).
 #: alpha is the flight condition's initial angle of attack (0: the paper's cases are at alpha 0).
@@ -310,126 +276,13 @@ def _check_name(what: str, name: str) -> str:
     return name
 
 
-def _axis(ds, name: str) -> np.ndarray:
-    if name not in ds.coords:
-        raise InputError(f"aero database has no coordinate {name!r} (from aerodb.build_components)")
-    v = np.asarray(ds[name].values, dtype=float)
-    if v.ndim != 1 or v.size < 2 or not np.all(np.isfinite(v)) or not np.all(np.diff(v) > 0):
-        raise InputError(
-            f"aero database coordinate {name!r} must hold at least 2 finite, strictly increasing "
-            f"values for a JSBSim table, got {v.tolist()!r}"
-        )
-    return v
 
 
-def check_components(vehicle, components):
-    """Check that ``components`` (from :func:`aerodb.build_components`) fits ``vehicle``.
-
-    Returns ``(axes, body, surfaces, damping)``: the breakpoints ``{"mach", "alpha", "beta",
-    "deflection"}``, the body coefficient arrays ``{C: (mach, alpha, beta)}``, the surface arrays
-    ``{surface: {C: (mach, alpha, beta, deflection)}}`` and the damping derivatives
-    ``{name: (mach, alpha, beta)}``.  Raises InputError naming a missing or non-finite variable,
-    a surface the vehicle does not have (or lacks) or reference values that disagree.
-    """
-    if components is None or not hasattr(components, "data_vars"):
-        raise InputError(f"aero database must be an xarray.Dataset from aerodb.build_components, got {type(components).__name__}")
-    axes = {k: _axis(components, k) for k in ("mach", "alpha", "beta", "deflection")}
-    if "surface" in components.coords:
-        db_surfaces = [str(s) for s in np.atleast_1d(components["surface"].values)]
-    else:
-        db_surfaces = []
-    v_surfaces = [s.name for s in vehicle.control_surfaces]
-    if sorted(db_surfaces) != sorted(v_surfaces):
-        raise InputError(
-            f"aero database surfaces {db_surfaces} do not match vehicle {vehicle.name!r} "
-            f"control surfaces {v_surfaces}"
-        )
-    for key, attr in (("s_ref_m2", "s_ref_m2"), ("b_ref_m", "b_ref_m"), ("c_ref_m", "c_ref_m")):
-        if key in components.attrs:
-            a, b = float(components.attrs[key]), float(getattr(vehicle, attr))
-            if not math.isclose(a, b, rel_tol=1e-9):
-                raise InputError(f"aero database {key} = {a!r} differs from vehicle {vehicle.name!r}'s {b!r}")
-    if "cg_m" in components.attrs:
-        cg_db = np.asarray(components.attrs["cg_m"], dtype=float).ravel()
-        cg_v = np.asarray(vehicle.mass_properties().cg, dtype=float)
-        if cg_db.shape != (3,) or not np.allclose(cg_db, cg_v, rtol=0.0, atol=1e-9 * max(1.0, np.abs(cg_v).max())):
-            raise InputError(
-                f"aero database moments are about cg_m = {cg_db.tolist()} but vehicle "
-                f"{vehicle.name!r}'s CG is {cg_v.tolist()}"
-            )
-
-    def get(name, dims):
-        if name not in components.data_vars:
-            raise InputError(f"aero database has no variable {name!r} (from aerodb.build_components)")
-        da = components[name]
-        if set(da.dims) != set(dims):
-            raise InputError(f"aero database variable {name!r} has dims {da.dims}, expected {dims}")
-        arr = np.asarray(da.transpose(*dims).values, dtype=float)
-        if not np.all(np.isfinite(arr)):
-            raise InputError(f"aero database variable {name!r} holds non-finite values")
-        return arr
-
-    body = {c: get(f"body_{c}", ("mach", "alpha", "beta")) for c in AXES.values()}
-    surfaces = {}
-    for c in AXES.values():
-        arr = get(f"surface_{c}", ("surface", "mach", "alpha", "beta", "deflection")) if db_surfaces else None
-        for i, s in enumerate(db_surfaces):
-            surfaces.setdefault(s, {})[c] = arr[i]
-    damping = {d: get(d, ("mach", "alpha", "beta")) for d in _DAMPING_NAMES}
-    return axes, body, surfaces, damping
-
-
-def _sas_values(vehicle) -> dict[str, float]:
-    values = dict(SAS_DEFAULTS)
-    for key, val in dict(getattr(vehicle, "sas", {}) or {}).items():
-        if key not in SAS_PROPS:
-            raise InputError(f"vehicle {vehicle.name!r}: unknown SAS key {key!r} (known: {', '.join(SAS_PROPS)})")
-        v = float(val)
-        if not math.isfinite(v):
-            raise InputError(f"vehicle {vehicle.name!r}: SAS value {key} = {v!r} is not finite")
-        values[key] = v
-    return values
-
-
-# ---------------------------------------------------------------------------------------------
-# the database
-# ---------------------------------------------------------------------------------------------
-
-
-def build_default_components(vehicle, grid: dict | None = None):
-    """The component database of ``vehicle`` on :data:`DEFAULT_GRID` (or ``grid``).
-
-    The deflection grid is clipped to the range that every control surface allows (as
-    :func:`aerodb.build_components` requires).
-    """
-    from hsv_jsbsim.aero import database as aerodb
-
-    g = dict(DEFAULT_GRID if grid is None else grid)
-    defl = np.asarray(g["deflection_deg"], dtype=float)
-    if vehicle.control_surfaces:
-        lo = max(s.deflection_limits_deg[0] for s in vehicle.control_surfaces)
-        hi = min(s.deflection_limits_deg[1] for s in vehicle.control_surfaces)
-        inside = defl[(defl >= lo) & (defl <= hi)]
-        defl = np.unique(np.concatenate([inside, [lo, hi]])) if inside.size else np.array([lo, hi])
-    return aerodb.build_components(
-        vehicle,
-        mach=np.asarray(g["mach"], dtype=float),
-        alpha_deg=np.asarray(g["alpha_deg"], dtype=float),
-        beta_deg=np.asarray(g["beta_deg"], dtype=float),
-        deflection_deg=defl,
-        altitude_m=float(g.get("altitude_m", DEFAULT_GRID["altitude_m"])),
-    )
 
 
 # ---------------------------------------------------------------------------------------------
 # XML sections
 # ---------------------------------------------------------------------------------------------
-
-
-def _to_structural(xyz_body_m) -> np.ndarray:
-    """Body axes (x fwd, y right, z down) [m] -> JSBSim structural frame (x aft, y right, z up) [m]."""
-    x, y, z = np.asarray(xyz_body_m, dtype=float)
-    return np.array([-x, y, -z]) + 0.0
 
 
 def _metrics(vehicle, cg_s) -> str:
@@ -491,7 +344,7 @@ def _ground_reactions(vehicle, mass_kg) -> str:
     for name, p in (("NOSE", nose), ("AFT_LEFT", left), ("AFT_RIGHT", right)):
         lines += [
             f'    <contact type="STRUCTURE" name="{name}">',
-            location(None, _to_structural(p), "M", 6),
+            location(None, body_to_structural(p), "M", 6),
             elem("static_friction", 0.8, 6),
             elem("dynamic_friction", 0.5, 6),
             elem("spring_coeff", spring, 6, unit="N/M"),
@@ -519,20 +372,6 @@ def _v(value) -> str:
     return f"<value>{fmt(value)}</value>"
 
 
-def _channel_limits(vehicle, channel: str):
-    """Channel range [deg] that keeps every surface it drives within its limits (None: unused)."""
-    lo, hi = -math.inf, math.inf
-    for s in vehicle.control_surfaces:
-        g = float(s.channels.get(channel, 0.0))
-        if g == 0.0:
-            continue
-        a, b = s.deflection_limits_deg[0] / g, s.deflection_limits_deg[1] / g
-        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
-    if not math.isfinite(lo):
-        return None
-    return lo, hi
-
-
 def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> str:
     L = ['  <flight_control name="hsv_fcs">']
     L.append("    <!-- switches and injection inputs (declared here so that the aerodynamics and")
@@ -550,7 +389,7 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
     for key, prop in PITCH_SAS_PROPS.items():
         L.append(elem("property", prop, 4, value=fmt(pitch[key])))
 
-    r2d = _v(_RAD_TO_DEG)
+    r2d = _v(DEG_PER_RAD)
     S = SAS_PROPS
     L.append('    <channel name="lateral_sas">')
     qbar_pa = "<product>" + _p("aero/qbar-psf") + _v(LBF_N / FT_M**2) + "</product>"
@@ -613,7 +452,7 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
 
     L.append('    <channel name="channels">')
     for c in CHANNELS:
-        lim = _channel_limits(vehicle, c)
+        lim = channel_limits(vehicle, c)
         terms = _p(CHANNEL_CMD_PROPS[c]) + (_p(CHANNEL_SAS_PROPS[c]) if c in CHANNEL_SAS_PROPS else "")
         expr = f"<sum>{terms}{_v(0.0)}</sum>"
         L.append(f"      <!-- {c}: command + SAS, limited to what its surfaces allow -->")
@@ -725,10 +564,10 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
     for s in vehicle.control_surfaces:
         _check_name("control surface name", s.name)
     axes, body, surfaces, damping = check_components(vehicle, components)
-    sas = _sas_values(vehicle)
+    sas = sas_values(vehicle)
     pitch = _default_pitch_sas(vehicle, components)
     mp = vehicle.mass_properties()
-    cg_s = _to_structural(mp.cg)
+    cg_s = body_to_structural(mp.cg)
     grid = (
         f"Mach {', '.join(fmt(x) for x in axes['mach'])}; alpha {', '.join(fmt(x) for x in axes['alpha'])} deg; "
         f"beta {', '.join(fmt(x) for x in axes['beta'])} deg; deflection {', '.join(fmt(x) for x in axes['deflection'])} deg"
@@ -852,174 +691,21 @@ def write_aircraft(vehicle, aerodb=None, root_dir=".", *, ixz_zero: bool = False
 
 
 # ---------------------------------------------------------------------------------------------
-# the aircraft's static aerodynamics as JSBSim evaluates it, and a vertical-plane trim
+# the default pitch SAS (designed on the aircraft's tables, hsv_jsbsim.stability.trim / .sas)
 # ---------------------------------------------------------------------------------------------
-
-#: WGS84 constants used by JSBSim's default gravity model (J2) and the Earth's rotation.
-_GM_M3_S2 = 3.986004418e14
-_A_WGS84_M = 6378137.0
-_J2 = 1.0826266836e-3
-_OMEGA_EARTH_RAD_S = 7.292115e-5
-
-
-class StaticAero:
-    """The aircraft's static coefficients as its JSBSim tables give them (prepared once).
-
-    Multilinear interpolation of the body table over (Mach, alpha, beta) plus each surface's
-    table at its own deflection (channel mixing, then the channel and surface limits), with the
-    lookups clamped to the grid as JSBSim clamps them.
-    """
-
-    def __init__(self, vehicle, components):
-        from scipy.interpolate import RegularGridInterpolator
-
-        self.vehicle = vehicle
-        self.axes, body, surfaces, _ = check_components(vehicle, components)
-        ax = self.axes
-        grid3 = (ax["mach"], ax["alpha"], ax["beta"])
-        self._body = {c: RegularGridInterpolator(grid3, body[c]) for c in AXES.values()}
-        self._surf = {
-            s.name: {c: RegularGridInterpolator(grid3 + (ax["deflection"],), surfaces[s.name][c]) for c in AXES.values()}
-            for s in vehicle.control_surfaces
-        }
-        self._limits = {c: _channel_limits(vehicle, c) for c in CHANNELS}
-
-    def __call__(self, mach, alpha_deg, beta_deg, **channels_deg) -> dict[str, np.ndarray]:
-        """``{CX, CY, CZ, Cl, Cm, Cn}`` at broadcast (mach, alpha_deg, beta_deg) and channel deflections [deg]."""
-        ax = self.axes
-        for key in channels_deg:
-            if key not in CHANNELS:
-                raise InputError(f"unknown channel {key!r} (channels are {', '.join(CHANNELS)})")
-        arrays = np.broadcast_arrays(
-            *(np.asarray(x, dtype=float) for x in (mach, alpha_deg, beta_deg)),
-            *(np.asarray(channels_deg.get(c, 0.0), dtype=float) for c in CHANNELS),
-        )
-        m, a, b = arrays[:3]
-        shape = m.shape
-        pts3 = np.stack(
-            [np.clip(x, ax[k][0], ax[k][-1]).ravel() for x, k in ((m, "mach"), (a, "alpha"), (b, "beta"))], axis=-1
-        )
-        chans = {}
-        for c, v in zip(CHANNELS, arrays[3:]):
-            chans[c] = np.clip(v, *self._limits[c]) if self._limits[c] is not None else v
-        out = {c: self._body[c](pts3) for c in AXES.values()}
-        for s in self.vehicle.control_surfaces:
-            d = np.clip(s.surface_deflection_deg(**chans), *s.deflection_limits_deg)
-            d = np.clip(np.broadcast_to(d, shape), ax["deflection"][0], ax["deflection"][-1]).ravel()
-            pts4 = np.concatenate([pts3, d[:, None]], axis=-1)
-            for c in AXES.values():
-                out[c] = out[c] + self._surf[s.name][c](pts4)
-        return {c: v.reshape(shape) for c, v in out.items()}
-
-
-def static_coefficients(vehicle, components, mach, alpha_deg, beta_deg, **channels_deg) -> dict[str, np.ndarray]:
-    """The aircraft's static coefficients ``{CX, CY, CZ, Cl, Cm, Cn}`` as its JSBSim tables give them.
-
-    See :class:`StaticAero` (prepare one to evaluate many times).  Channel keywords:
-    ``elevator``, ``aileron``, ``rudder`` [deg]; vectorised over broadcast inputs.
-    """
-    return StaticAero(vehicle, components)(mach, alpha_deg, beta_deg, **channels_deg)
-
-
-def vertical_trim(vehicle, components, altitude_m: float, mach: float) -> tuple[float, float]:
-    """Angle of attack and elevator [deg] for level flight (flight-path angle 0) heading north at the equator.
-
-    Solves ``qbar S CL(alpha, elevator) = m (g(h) - (V^2 + (omega r)^2) / r)`` (lift balancing
-    weight minus the centrifugal term of the flight over the rotating, round Earth; g from the
-    WGS84 J2 gravity JSBSim uses) and ``Cm(alpha, elevator) = 0`` at beta 0 on the aircraft's own
-    tables (:func:`static_coefficients`), with ``CL = CX sin(alpha) - CZ cos(alpha)``.  An
-    approximate starting trim for the scripts; a run's own drift is what to report.  Raises
-    InputError if no trim exists inside the database and the elevator's limits.
-    """
-    from scipy.optimize import least_squares
-
-    from hsv_jsbsim.aero.atmosphere import atmosphere
-
-    atm = atmosphere(altitude_m)
-    v = float(mach) * float(atm.speed_of_sound_m_s)
-    qbar = 0.5 * float(atm.density_kg_m3) * v * v
-    r = _A_WGS84_M + float(altitude_m)
-    g = _GM_M3_S2 / r**2 * (1.0 + 1.5 * _J2 * (_A_WGS84_M / r) ** 2)
-    mass = vehicle.mass_properties().mass
-    cl_needed = mass * (g - (v * v + (_OMEGA_EARTH_RAD_S * r) ** 2) / r) / (qbar * vehicle.s_ref_m2)
-    aero = StaticAero(vehicle, components)
-    axes = aero.axes
-    lim = _channel_limits(vehicle, "elevator") or (0.0, 0.0)
-    lo = np.array([axes["alpha"][0], lim[0]])
-    hi = np.array([axes["alpha"][-1], lim[1]])
-
-    def residual(x):
-        c = aero(mach, x[0], 0.0, elevator=x[1])
-        al = math.radians(x[0])
-        cl = c["CX"] * math.sin(al) - c["CZ"] * math.cos(al)
-        return np.array([float(cl) - cl_needed, float(c["Cm"])])
-
-    if lim[0] == lim[1]:
-        lo[1], hi[1] = -1e-9, 1e-9
-    best = None
-    for a0 in np.linspace(lo[0], hi[0], 7)[1:-1]:
-        sol = least_squares(residual, [a0, 0.0], bounds=(lo, hi), xtol=1e-14, ftol=1e-14, gtol=1e-14)
-        if best is None or sol.cost < best.cost:
-            best = sol
-    res = residual(best.x)
-    if not (abs(res[0]) <= 1e-6 * max(1.0, abs(cl_needed)) and abs(res[1]) <= 1e-7):
-        raise InputError(
-            f"no vertical-plane trim of {vehicle.name!r} at altitude {altitude_m} m, Mach {mach} within "
-            f"alpha {lo[0]}..{hi[0]} deg and elevator {lim[0]}..{lim[1]} deg (needed CL = {cl_needed:.4g}; "
-            f"best residuals CL {res[0]:.3g}, Cm {res[1]:.3g})"
-        )
-    return float(best.x[0]), float(best.x[1])
 
 
 def pitch_sas_gains(vehicle, components, altitude_m: float, mach: float, alpha_deg: float, elevator_deg: float,
                     omega_rad_s: float = PITCH_SAS_OMEGA_RAD_S, zeta: float = PITCH_SAS_ZETA) -> tuple[float, float]:
-    """Gains (k_alpha [deg/deg], k_q [deg per deg/s]) of the pitch SAS at one flight condition.
-
-    Short-period model (Etkin & Reid sec. 6.4; u and theta frozen) about (alpha_deg, elevator_deg)
-    at beta 0: ``alpha' = q - Z_a alpha``, ``q' = M_a alpha + M_q q + M_e elevator`` with
-    ``Z_a = qbar S CL_alpha / (m V)``, ``M_a = qbar S c Cm_alpha / Iyy``, ``M_q = qbar S c Cm_q
-    (c/2V) / Iyy``, ``M_e = qbar S c Cm_elevator / Iyy`` (derivatives by central differences of the
-    aircraft's own tables, :class:`StaticAero`), and ``elevator = k_alpha alpha + k_q q`` placing
-    the roots at ``s^2 + 2 zeta omega s + omega^2``.  Raises InputError without pitch authority.
-    """
-    from scipy.interpolate import RegularGridInterpolator
-
-    from hsv_jsbsim.aero.atmosphere import atmosphere
-
-    aero = StaticAero(vehicle, components)
-    axes = aero.axes
-    atm = atmosphere(altitude_m)
-    v = float(mach) * float(atm.speed_of_sound_m_s)
-    qbar = 0.5 * float(atm.density_kg_m3) * v * v
-    mp = vehicle.mass_properties()
-    iyy = float(mp.inertia[1, 1])
-    qsc = qbar * vehicle.s_ref_m2 * vehicle.c_ref_m
-    da, de = 0.25, 0.25  # deg
-    up = aero(mach, alpha_deg + da, 0.0, elevator=elevator_deg)
-    dn = aero(mach, alpha_deg - da, 0.0, elevator=elevator_deg)
-
-    def cl(c, a_deg):
-        a = math.radians(a_deg)
-        return float(c["CX"]) * math.sin(a) - float(c["CZ"]) * math.cos(a)
-
-    cl_alpha = (cl(up, alpha_deg + da) - cl(dn, alpha_deg - da)) / math.radians(2 * da)
-    cm_alpha = float(up["Cm"] - dn["Cm"]) / math.radians(2 * da)
-    cm_e = float(aero(mach, alpha_deg, 0.0, elevator=elevator_deg + de)["Cm"]
-                 - aero(mach, alpha_deg, 0.0, elevator=elevator_deg - de)["Cm"]) / (2 * de)  # per deg
-    pt = [[np.clip(mach, axes["mach"][0], axes["mach"][-1]), np.clip(alpha_deg, axes["alpha"][0], axes["alpha"][-1]), 0.0]]
-    cm_q = float(RegularGridInterpolator((axes["mach"], axes["alpha"], axes["beta"]),
-                                         check_components(vehicle, components)[3]["Cm_q"])(pt)[0])
-    z_a = qbar * vehicle.s_ref_m2 * cl_alpha / (mp.mass * v)
-    m_a = qsc * cm_alpha / iyy
-    m_q = qsc * cm_q * vehicle.c_ref_m / (2 * v) / iyy
-    m_e = qsc * cm_e / iyy  # rad/s^2 per deg of elevator
-    if not abs(m_e) > 0:
+    """Gains (k_alpha [deg/deg], k_q [deg per deg/s]) of the pitch SAS at one flight condition:
+    the one design :func:`hsv_jsbsim.stability.sas.pitch_sas_gains` fed with the short-period
+    derivatives of the aircraft's own tables (:func:`hsv_jsbsim.stability.trim.short_period_derivatives`).
+    Raises InputError without pitch authority."""
+    d = short_period_derivatives(vehicle, components, altitude_m, mach, alpha_deg, elevator_deg)
+    if not abs(d["m_delta_per_s2_deg"]) > 0:
         raise InputError(f"the elevator of {vehicle.name!r} has no pitch authority at Mach {mach}, alpha {alpha_deg} deg")
-    mq_total = z_a - 2.0 * zeta * omega_rad_s  # required M_q + M_e k_q' (per rad/s)
-    ma_total = -omega_rad_s**2 - mq_total * z_a  # required M_a + M_e k_a' (per rad)
-    k_q = (mq_total - m_q) / m_e / _RAD_TO_DEG  # deg of elevator per deg/s of q
-    k_a = (ma_total - m_a) / m_e / _RAD_TO_DEG  # deg of elevator per deg of alpha
-    return float(k_a), float(k_q)
+    return pitch_sas_gains_deg(d["z_alpha_per_s"], d["m_alpha_per_s2"], d["m_q_per_s"], d["m_delta_per_s2_deg"],
+                               omega_rad_s, zeta)
 
 
 #: Reference condition of the aircraft's default pitch-SAS gains: 20 km, Mach 10.
@@ -1028,12 +714,10 @@ PITCH_SAS_REFERENCE = (20000.0, 10.0)
 
 def _default_pitch_sas(vehicle, components) -> dict[str, float]:
     """Default pitch-SAS settings: off, gains designed at the 20 km, Mach 10 trim (alpha 0 if none)."""
-    from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
-
     alt, mach = PITCH_SAS_REFERENCE
     values = {"enabled": 0.0, "alpha_command_deg": 0.0, "kalpha_deg_per_deg": 0.0, "kq_deg_per_deg_s": 0.0,
               "qbar_ref_Pa": float(dynamic_pressure_Pa(alt, mach))}
-    if _channel_limits(vehicle, "elevator") is None:
+    if channel_limits(vehicle, "elevator") is None:
         return values
     try:
         alpha, elevator = vertical_trim(vehicle, components, alt, mach)
@@ -1176,37 +860,6 @@ def script_texts(vehicle, components, name: str | None = None) -> dict[str, str]
              _event("reached 20 km", "position/h-sl-meters le 20000.0", {"simulation/terminate": 1})],
         ),
     }
-
-
-def pitch_trim_elevator(vehicle, components, mach: float, alpha_deg: float) -> float:
-    """Elevator [deg] that makes Cm = 0 at (mach, alpha_deg, beta 0) on the aircraft's tables.
-
-    Raises InputError if no elevator within the limits trims the pitching moment.
-    """
-    from scipy.optimize import brentq
-
-    lim = _channel_limits(vehicle, "elevator")
-    if lim is None:
-        raise InputError(f"vehicle {vehicle.name!r} has no elevator channel to trim the pitching moment")
-
-    aero = StaticAero(vehicle, components)
-
-    def cm(e):
-        return float(aero(mach, alpha_deg, 0.0, elevator=e)["Cm"])
-
-    e = np.linspace(lim[0], lim[1], 41)
-    c = aero(mach, alpha_deg, 0.0, elevator=e)["Cm"]
-    sign_change = np.flatnonzero(np.sign(c[:-1]) * np.sign(c[1:]) <= 0)
-    if sign_change.size == 0:
-        raise InputError(
-            f"no elevator within {lim[0]}..{lim[1]} deg trims Cm of {vehicle.name!r} at Mach {mach}, "
-            f"alpha {alpha_deg} deg (Cm from {c.min():.3g} to {c.max():.3g})"
-        )
-    # The root nearest zero deflection.
-    i = sign_change[np.argmin(np.abs(e[sign_change]))]
-    if c[i] == 0.0:
-        return float(e[i])
-    return float(brentq(cm, e[i], e[i + 1], xtol=1e-12, rtol=1e-14))
 
 
 def write_scripts(vehicle, aerodb=None, root_dir=".", name: str | None = None) -> list[Path]:

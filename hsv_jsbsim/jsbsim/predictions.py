@@ -13,9 +13,14 @@ import math
 
 import numpy as np
 
+from hsv_jsbsim.aero import database as aerodb
+from hsv_jsbsim.aero.components import build_default_components
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.prms.signals import FluctuationSpec
 from hsv_jsbsim.jsbsim.simulation import aircraft_envelope
+from hsv_jsbsim.prms.levels import mathieu_coefficients
+from hsv_jsbsim.prms.signals import FluctuationSpec
+from hsv_jsbsim.stability import lateral, mathieu
+from hsv_jsbsim.stability.trim import vertical_trim
 
 
 def table_mathieu_a(vehicle, xml_path, mach, altitude_m, alpha_deg=0.0):
@@ -25,9 +30,6 @@ def table_mathieu_a(vehicle, xml_path, mach, altitude_m, alpha_deg=0.0):
     at 0 and beta_1), not the derivatives at 0 of ``mathieu_coefficients`` (2 % apart for
     beta_1 = 1 deg on the default vehicle, whose Cn stiffens with beta).  None for an aircraft
     whose breakpoints cannot be read."""
-    from hsv_jsbsim.aero import database as aerodb
-    from hsv_jsbsim.prms.levels import mathieu_coefficients
-
     env = aircraft_envelope(xml_path)
     if env is None:
         return None
@@ -65,14 +67,11 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
 
     The lateral model of ``assumptions="full"`` is built at the run's trim: pass
     ``alpha_trim_deg`` and ``elevator_trim_deg`` (a run's ``attrs``); without them the
-    vertical-plane trim of the aircraft's tables (:func:`hsv_jsbsim.jsbsim.aircraft.vertical_trim`,
+    vertical-plane trim of the aircraft's tables (:func:`hsv_jsbsim.stability.trim.vertical_trim`,
     the same equations as the run's trim without the Mach-hold force) is used, and alpha_deg with
     elevator 0 where no trim exists (``lateral_note`` says which).  The k_mathieu stays at
     ``alpha_deg`` (the paper's condition).
     """
-    from hsv_jsbsim.stability import mathieu
-    from hsv_jsbsim.prms.levels import mathieu_coefficients
-
     spec = FluctuationSpec.from_dict(fluctuation) if fluctuation is not None else None
     mc = mathieu_coefficients(vehicle, float(mach), float(altitude_m), float(alpha_deg))
     a, b = float(mc.a), float(mc.b)
@@ -102,8 +101,6 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
             out["k_mathieu"] = float(mathieu.asymptotic_lyapunov(a, scale * b, {"model": "ou", "tau_s": float(tau),
                                                                                "variance": float(variance)}))
             out["mathieu_note"] = f"small-noise Lyapunov exponent, OU tau = {float(tau):.3g} s"
-    from hsv_jsbsim.stability import lateral
-
     if spec is None or spec.model in ("sine", "sine-additive"):
         trim_note = ""
         kw = {}
@@ -114,11 +111,9 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
                 kw["elevator_deg"] = float(0.0 if elevator_trim_deg is None else elevator_trim_deg)
                 trim_note = f", at the run's trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
             else:
-                from hsv_jsbsim.jsbsim import aircraft as jm
-
                 try:
-                    comp = jm.build_default_components(vehicle)
-                    al_lat, kw["elevator_deg"] = jm.vertical_trim(vehicle, comp, float(altitude_m), float(mach))
+                    comp = build_default_components(vehicle)
+                    al_lat, kw["elevator_deg"] = vertical_trim(vehicle, comp, float(altitude_m), float(mach))
                     trim_note = f", at the tables' vertical trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
                 except InputError:
                     trim_note = f", untrimmed (no vertical trim): alpha {al_lat:g} deg, elevator 0"

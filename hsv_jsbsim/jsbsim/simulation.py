@@ -6,25 +6,28 @@ fluctuation moments of :mod:`hsv_jsbsim.prms.signals` through the aircraft's ext
 :func:`run_script` does the same for a JSBSim script.  Both return a :class:`pandas.DataFrame`
 time history (:data:`COLUMNS`) whose ``attrs`` hold the run's metadata, drift and growth rate.
 
-How a run is set up (each step measured on this machine, see ``../shared/DESIGN.md``):
+How a run is set up (each step measured on this machine, see ``docs/jsbsim_facts.md``):
 
-* **Integrators**: ``simulation/integrator/rate/rotational`` and ``position/rotational`` are set
-  to Adams-Bashforth 2 (JSBSim's enum ``eIntegrateType``: 0 none, 1 rectangular Euler,
-  2 trapezoidal, 3 AB2, 4 AB3, 5 AB4; FGPropagate.h).  JSBSim's default explicit Euler adds
+* **Integrators**: Adams-Bashforth 2 for the rotational rate and attitude
+  (:func:`hsv_jsbsim.jsbsim.fdm.set_integrators`): JSBSim's default explicit Euler adds
   dt/(2 ln 10) log10/s of spurious growth; AB2's error on an undamped mode of angular frequency
   w is a growth of (w dt)^4 / (4 dt) 1/s (1e-6 1/s at 8 rad/s and dt = 1 ms) and it stays stable
   for real roots down to -1/dt (AB3 only to -0.55/dt), hence AB2.
-* **Initial conditions** in JSBSim's required order: position (latitude 0, longitude 0, the
-  altitude), then Mach, then alpha and beta, then heading (east, psi = 90 deg) and flight-path
-  angle 0, wings level.  The initial pitch rate is the rate -V/r at which the local horizontal
-  turns (r = distance to the Earth's centre), so a trimmed vehicle follows the curved
-  constant-altitude path instead of flying a tangent line out of it.
-* **Trim** (``assumptions="full"``): Newton iteration on (alpha, elevator command) that zeroes
-  JSBSim's body-axis accelerations wdot and qdot at beta = 0: lift balances weight minus the
-  centrifugal term at the initial altitude, the pitching moment is zero.  ``alpha_deg`` is the
-  starting guess; the trimmed alpha is reported (``attrs["alpha_trim_deg"]``).  Mach is not held
-  (drag decelerates the glider) unless ``hold_mach=True`` adds a constant forward force equal to
-  the trim drag.  The altitude, Mach and alpha drift over the run are reported.
+* **Initial conditions** (:func:`hsv_jsbsim.jsbsim.fdm.set_initial_conditions`) in JSBSim's
+  required order, wings level, heading east; the initial pitch rate is the rate -V/r at which
+  the local horizontal turns (r = distance to the Earth's centre), so a trimmed vehicle follows
+  the curved constant-altitude path instead of flying a tangent line out of it.
+* **Trim** (``assumptions="full"``, :func:`hsv_jsbsim.jsbsim.trim.trim_full`): Newton iteration
+  on (alpha, elevator command) that zeroes JSBSim's body-axis accelerations wdot and qdot at
+  beta = 0: lift balances weight minus the centrifugal term at the initial altitude, the
+  pitching moment is zero.  ``alpha_deg`` is the starting guess; the trimmed alpha is reported
+  (``attrs["alpha_trim_deg"]``).  Mach is not held (drag decelerates the glider) unless
+  ``hold_mach=True`` adds a constant forward force equal to the trim drag.  The altitude, Mach
+  and alpha drift over the run are reported.
+* **Pitch SAS** (``assumptions="full"``, ``pitch_hold=True``): the one design of
+  :func:`hsv_jsbsim.stability.sas.pitch_sas_gains` with the short-period derivatives JSBSim's
+  equations give at the trim (Z_alpha from wdot, M_alpha and M_delta from qdot, M_q from a
+  difference in q), through the aircraft's FCS pitch hold when it has one.
 * **The paper's assumptions** (``assumptions="paper"``, Wei & Huang's simplifications (1)-(4)):
   the Ixz = 0 variant of the aircraft (:func:`hsv_jsbsim.jsbsim.aircraft.paper_name`); damping
   derivatives and side force switched off (``SWITCH_DAMPING_PROP``, ``SWITCH_SIDE_FORCE_PROP``);
@@ -56,7 +59,7 @@ How a run is set up (each step measured on this machine, see ``../shared/DESIGN.
 
   Measured on this vehicle (20 km, Mach 10, 1 Hz): k = 0 within 1e-6 log10/s at scale 0 and
   the Mathieu k within 0.3 % inside the tongue.
-* **The step loop** uses cached property nodes with pre-bound ``get_double_value`` /
+* **The step loop** (:mod:`hsv_jsbsim.jsbsim.loop`) uses cached property nodes with pre-bound ``get_double_value`` /
   ``set_double_value`` methods and the precomputed modulation ``g[n]``
   (:func:`hsv_jsbsim.prms.signals.synthesise`) as a Python list; nothing is allocated per step but
   Python floats.  Every property the loop reads or writes is checked to exist before the run
@@ -73,29 +76,71 @@ How a run is set up (each step measured on this machine, see ``../shared/DESIGN.
   so, and the last row is the state that crossed the limit.
 
 Units: SI and the column names' units; JSBSim's English units are converted with the exact
-factors of :mod:`hsv_jsbsim.jsbsim.aircraft`.
+factors of :mod:`hsv_jsbsim.units`.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 import math
+import os
 import re
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from hsv_jsbsim.aero.atmosphere import check_altitude
+from hsv_jsbsim.aero.components import vehicle_key
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.jsonsafe import to_jsonable
+from hsv_jsbsim.jsbsim.aircraft import (
+    CHANNEL_CMD_PROPS,
+    INJECTED_FORCE_PROPS,
+    INJECTED_MOMENT_PROPS,
+    PITCH_SAS_PROPS,
+    SAS_PROPS,
+    SAS_ROLL_HOLD_ON_PROP,
+    SAS_YAW_DAMPER_ON_PROP,
+    SWITCH_DAMPING_PROP,
+    SWITCH_SIDE_FORCE_PROP,
+    paper_name,
+    write_aircraft,
+)
+from hsv_jsbsim.jsbsim.fdm import (  # noqa: F401  (re-exported: the FDM helpers' old home)
+    ADAMS_BASHFORTH_2,
+    INTEGRATOR_PROPS,
+    FDMPool,
+    arc_pitch_rate,
+    load,
+    nodes,
+    set_initial_conditions,
+    set_integrators,
+)
+from hsv_jsbsim.jsbsim.history import (  # noqa: F401  (re-exported)
+    COLUMNS,
+    GROWTH_WINDOW_FLOOR,
+    GROWTH_WINDOW_START,
+    RECORD,
+    auto_growth_window,
+    history,
+    load_history,
+    save_history,
+)
+from hsv_jsbsim.jsbsim.loop import PAPER_READ, CoefficientSchedule, run_loop
+from hsv_jsbsim.jsbsim.trim import trim_full, trim_paper
+from hsv_jsbsim.prms import levels as fl
 from hsv_jsbsim.prms.signals import FluctuationSpec, synthesise
+from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S, PITCH_SAS_ZETA, pitch_sas_gains  # noqa: F401
+from hsv_jsbsim.units import DEG_PER_RAD, FT_M, PSF_PA, SLUG_FT2_KG_M2
+from hsv_jsbsim.vehicle.geometry import Vehicle, available_vehicles, load_vehicle
 
 __all__ = [
     "ASSUMPTIONS",
     "COLUMNS",
     "AircraftRef",
+    "FDMPool",
     "aircraft_envelope",
     "auto_growth_window",
     "broadband_tau_s",
@@ -108,11 +153,6 @@ __all__ = [
 ]
 
 ASSUMPTIONS = ("full", "paper")
-#: Columns of every time history, in order.
-COLUMNS = (
-    "time_s", "beta_deg", "alpha_deg", "p_rad_s", "q_rad_s", "r_rad_s", "phi_deg", "theta_deg",
-    "psi_deg", "altitude_m", "mach", "qbar_Pa", "L_injected_Nm", "N_injected_Nm",
-)
 DEFAULT_BETA_LIMIT_DEG = 30.0
 #: A run also stops (diverged) when alpha departs from its initial value by more than this [deg]
 #: (checked at every recorded row): the vehicle has lost its trim (tumbling).
@@ -122,44 +162,7 @@ DEFAULT_ALPHA_LIMIT_DEG = 30.0
 #: body z axis (alpha' = q - p tan(beta) ...); the hold pitches the body to keep alpha constant.
 ALPHA_HOLD_OMEGA_RAD_S = 2.0 * math.pi * 40.0
 ALPHA_HOLD_ZETA = 0.8
-#: The full mode's pitch stability augmentation (elevator = trim + k_alpha (alpha - alpha_trim)
-#: + k_q (q - q_trim)), placing the short period at this frequency and damping.  The default
-#: vehicle is statically unstable in pitch (Cm_alpha = +0.04/rad at Mach 10: the CG of a
-#: uniform tetrahedron lies aft of the neutral point; e-folding time about 0.07 s at 20 km).
-PITCH_SAS_OMEGA_RAD_S = 2.0 * math.pi * 3.0
-PITCH_SAS_ZETA = 0.7
-#: JSBSim's enum value of Adams-Bashforth 2 (eIntegrateType: 3 = AB2, 4 = AB3, 5 = AB4), used for
-#: the rotational integrators (DESIGN.md: the Adams-Bashforth family removes Euler's growth).
-ADAMS_BASHFORTH_2 = 3
-INTEGRATOR_PROPS = ("simulation/integrator/rate/rotational", "simulation/integrator/position/rotational")
-
-_FT_M = 0.3048
-_LBF_N = 0.45359237 * 9.80665
-_LBFFT_NM = _LBF_N * _FT_M
-_SLUG_KG = _LBF_N / _FT_M
-_SLUGFT2_KGM2 = _SLUG_KG * _FT_M**2
-_PSF_PA = _LBF_N / _FT_M**2
-_R2D = 180.0 / math.pi
-
-#: JSBSim state properties that the loop records (column -> (property, factor to the column unit)).
-_RECORD = (
-    ("beta_deg", "aero/beta-rad", _R2D),
-    ("alpha_deg", "aero/alpha-rad", _R2D),
-    ("p_rad_s", "velocities/p-rad_sec", 1.0),
-    ("q_rad_s", "velocities/q-rad_sec", 1.0),
-    ("r_rad_s", "velocities/r-rad_sec", 1.0),
-    ("phi_deg", "attitude/phi-rad", _R2D),
-    ("theta_deg", "attitude/theta-rad", _R2D),
-    ("psi_deg", "attitude/psi-rad", _R2D),
-    ("altitude_m", "position/h-sl-ft", _FT_M),
-    ("mach", "velocities/mach", 1.0),
-    ("qbar_Pa", "aero/qbar-psf", _PSF_PA),
-)
-_PAPER_READ = (
-    "velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec",
-    "forces/fbx-aero-lbs", "forces/fby-aero-lbs", "forces/fbz-aero-lbs", "moments/m-aero-lbsft",
-    "aero/alphadot-rad_sec", "moments/l-aero-lbsft",
-)
+#: Properties the full-mode trim reads.
 _TRIM_READ = (
     "accelerations/udot-ft_sec2", "accelerations/wdot-ft_sec2", "accelerations/qdot-rad_sec2",
     "velocities/vt-fps", "position/radius-to-vehicle-ft", "inertia/mass-slugs",
@@ -167,12 +170,6 @@ _TRIM_READ = (
 )
 
 _REPO_ROOT = Path(__file__).resolve().parents[2]
-
-
-def _jm():
-    from hsv_jsbsim.jsbsim import aircraft as jsbsim_model
-
-    return jsbsim_model
 
 
 # ---------------------------------------------------------------------------------------------
@@ -194,22 +191,8 @@ class AircraftRef:
 
 
 def _cache_root() -> Path:
-    import os
-
     base = os.environ.get("HSV_JSBSIM_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "hsv_jsbsim")
     return Path(base) / "aircraft_roots"
-
-
-def _vehicle_key(vehicle) -> str:
-    mp = vehicle.mass_properties()
-    h = hashlib.sha1()
-    for arr in (vehicle.vertices_m, vehicle.faces, mp.inertia, mp.cg, [mp.mass, vehicle.s_ref_m2, vehicle.b_ref_m, vehicle.c_ref_m]):
-        h.update(np.ascontiguousarray(np.asarray(arr, dtype=float)).tobytes())
-    h.update(json.dumps(sorted((vehicle.sas or {}).items())).encode())
-    for s in vehicle.control_surfaces:
-        h.update(repr((s.name, sorted(s.channels.items()), tuple(s.deflection_limits_deg))).encode())
-        h.update(np.ascontiguousarray(s.vertices_m, dtype=float).tobytes())
-    return h.hexdigest()[:16]
 
 
 _IXZ_RE = re.compile(r"(<ixz\b[^>]*>)([^<]*)(</ixz>)")
@@ -218,8 +201,7 @@ _IXZ_RE = re.compile(r"(<ixz\b[^>]*>)([^<]*)(</ixz>)")
 def _paper_variant_from(ref: AircraftRef) -> AircraftRef:
     """The Ixz = 0 variant of an aircraft: the writer's ``<name>_paper`` beside it, or a copy
     of its XML with ``<ixz>`` set to 0 in the cache (nothing else changes)."""
-    jm = _jm()
-    pname = jm.paper_name(ref.name)
+    pname = paper_name(ref.name)
     beside = AircraftRef(ref.root_dir, pname, ref.vehicle)
     if beside.xml_path.is_file():
         return beside
@@ -252,7 +234,6 @@ def resolve_aircraft(vehicle_or_aircraft, assumptions="full", root_dir=None) -> 
     """
     if assumptions not in ASSUMPTIONS:
         raise InputError(f"unknown assumptions {assumptions!r}; choose one of {ASSUMPTIONS}")
-    from hsv_jsbsim.vehicle.geometry import Vehicle, available_vehicles, load_vehicle
 
     ref = None
     if isinstance(vehicle_or_aircraft, (str, Path)) and (
@@ -285,10 +266,10 @@ def resolve_aircraft(vehicle_or_aircraft, assumptions="full", root_dir=None) -> 
             repo = AircraftRef(_REPO_ROOT, vehicle.name, vehicle)
             same = False
             if repo.xml_path.is_file() and vehicle.name in available_vehicles():
-                same = _vehicle_key(load_vehicle(vehicle.name)) == _vehicle_key(vehicle)
-            ref = repo if same else AircraftRef(_cache_root() / _vehicle_key(vehicle), vehicle.name, vehicle)
+                same = vehicle_key(load_vehicle(vehicle.name)) == vehicle_key(vehicle)
+            ref = repo if same else AircraftRef(_cache_root() / vehicle_key(vehicle), vehicle.name, vehicle)
         if not ref.xml_path.is_file():
-            _jm().write_aircraft(vehicle, None, ref.root_dir)
+            write_aircraft(vehicle, None, ref.root_dir)
     if assumptions == "paper":
         ref = _paper_variant_from(ref)
     return ref
@@ -317,582 +298,77 @@ def aircraft_envelope(xml_path) -> dict | None:
             "beta_breakpoints_deg": tuple(betas)}
 
 
-# ---------------------------------------------------------------------------------------------
-# JSBSim helpers
-# ---------------------------------------------------------------------------------------------
+_ENVELOPE_RE = re.compile(r'<function name="hsv/aero/CX-body">(.*?)</function>', re.S)
 
 
-def _load(ref: AircraftRef):
-    return _jm().load_aircraft(ref.root_dir, ref.name)
-
-
-#: Property-tree branches whose writable values a reused FDM gets back from its as-loaded state.
-_RESTORED_BRANCHES = ("ic/", "hsv/", "fcs/", "external_reactions/", "simulation/", "aero/", "ap/",
-                      "atmosphere/wind-", "atmosphere/gust-", "atmosphere/turb-", "atmosphere/psiw")
-
-
-class FDMPool:
-    """Loaded JSBSim FDMs kept for reuse by later runs in the same process (one idle FDM per
-    aircraft), e.g. inside a Monte Carlo worker: loading an aircraft costs about 0.1 s, a run
-    a few tenths.
-
-    ``FGFDMExec`` cannot be pickled, so a pool lives in the process that uses it. Before reuse an
-    FDM gets back every writable property under :data:`_RESTORED_BRANCHES` as it was right after
-    loading (initial conditions, switches, SAS gains, injected moments, integrator settings), then
-    JSBSim's own ``reset_to_initial_conditions``; a test checks that a reused FDM flies a run like a
-    fresh one to 1e-9 relative (measured: about 1e-11; the rest of JSBSim's state, e.g. the
-    round-off of its initial-condition solution, is not bitwise the same). An FDM whose run
-    raised is dropped, not returned.
-    """
-
-    def __init__(self):
-        self._idle = {}
-
-    @staticmethod
-    def _key(ref: AircraftRef):
-        return (str(Path(ref.root_dir).resolve()), ref.name)
-
-    @staticmethod
-    def _snapshot(fdm):
-        names = []
-        for line in fdm.query_property_catalog("").splitlines():
-            line = line.strip()
-            if line.endswith("(RW)") and line.startswith(_RESTORED_BRANCHES):
-                names.append(line[: -len("(RW)")].strip())
-        return {n: fdm[n] for n in names}
-
-    def acquire(self, ref: AircraftRef):
-        """An FDM with ``ref``'s aircraft in its as-loaded state, and its snapshot."""
-        entry = self._idle.pop(self._key(ref), None)
-        if entry is None:
-            fdm = _load(ref)
-            return fdm, self._snapshot(fdm)
-        fdm, snapshot = entry
-        for name, value in snapshot.items():
-            fdm[name] = value
-        fdm.reset_to_initial_conditions(0)  # the state of the as-loaded initial conditions
-        return fdm, snapshot
-
-    def release(self, ref: AircraftRef, fdm, snapshot) -> None:
-        """Keep ``fdm`` (after a run that finished) for the next run of the same aircraft."""
-        self._idle[self._key(ref)] = (fdm, snapshot)
-
-
-def _nodes(fdm, paths):
-    """Cached property nodes; InputError naming any that does not exist."""
-    pm = fdm.get_property_manager()
-    missing = [p for p in paths if not pm.hasNode(p)]
-    if missing:
-        raise InputError(f"JSBSim aircraft {fdm.get_model_name()!r} lacks the properties {missing} "
-                         "(JSBSim would silently create them on write)")
-    return {p: pm.get_node(p) for p in paths}
-
-
-def _set_integrators(fdm):
-    for p in INTEGRATOR_PROPS:
-        fdm[p] = ADAMS_BASHFORTH_2
-
-
-def _set_ic(fdm, altitude_m, mach, alpha_deg, beta_deg, q_rad_s):
-    """Initial conditions in JSBSim's order: position, Mach, alpha/beta, heading/gamma (DESIGN.md)."""
-    fdm["ic/lat-geod-deg"] = 0.0
-    fdm["ic/long-gc-deg"] = 0.0
-    fdm["ic/h-sl-ft"] = altitude_m / _FT_M
-    fdm["ic/mach"] = mach
-    fdm["ic/alpha-deg"] = alpha_deg
-    fdm["ic/beta-deg"] = beta_deg
-    fdm["ic/psi-true-deg"] = 90.0
-    fdm["ic/gamma-deg"] = 0.0
-    fdm["ic/phi-deg"] = 0.0
-    fdm["ic/p-rad_sec"] = 0.0
-    fdm["ic/q-rad_sec"] = q_rad_s
-    fdm["ic/r-rad_sec"] = 0.0
-    if not fdm.run_ic():
-        raise InputError(f"JSBSim refused the initial condition altitude {altitude_m} m, Mach {mach}")
-
-
-def _arc_q(fdm):
-    """Pitch rate [rad/s, ECEF-relative] at which the local horizontal turns: -V/r."""
-    return -fdm["velocities/vt-fps"] / fdm["position/radius-to-vehicle-ft"]
-
-
-def _t_l2b(phi, theta, psi):
-    """NED -> body rotation matrix of the 3-2-1 Euler angles [rad] (Stevens & Lewis eq. 1.3-20)."""
-    sph, cph, sth, cth, sps, cps = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), math.sin(psi), math.cos(psi)
-    return np.array([
-        [cth * cps, cth * sps, -sth],
-        [sph * sth * cps - cph * sps, sph * sth * sps + cph * cps, sph * cth],
-        [cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth],
-    ])
-
-
-def _trim_full(fdm, altitude_m, mach, alpha_deg, hold_mach):
-    """Newton trim of (alpha, elevator) zeroing wdot and qdot at beta 0; returns a dict."""
-    jm = _jm()
-    elev_prop = jm.CHANNEL_CMD_PROPS["elevator"]
-    fx_prop = jm.INJECTED_FORCE_PROPS["x"]
-    x = np.array([float(alpha_deg), 0.0])
-    fdm[fx_prop] = 0.0
-
-    def resid(xv):
-        fdm[elev_prop] = xv[1]
-        _set_ic(fdm, altitude_m, mach, xv[0], 0.0, 0.0)
-        _set_ic(fdm, altitude_m, mach, xv[0], 0.0, _arc_q(fdm))
-        return np.array([fdm["accelerations/wdot-ft_sec2"] * _FT_M, fdm["accelerations/qdot-rad_sec2"]])
-
-    f = resid(x)
-    ok = False
-    for _ in range(12):
-        jac = np.empty((2, 2))
-        for j, h in enumerate((1e-3, 1e-3)):
-            d = np.zeros(2)
-            d[j] = h
-            jac[:, j] = (resid(x + d) - f) / h
-        if abs(np.linalg.det(jac)) < 1e-300 or not np.all(np.isfinite(jac)):
-            break
-        step = np.linalg.solve(jac, -f)
-        step = np.clip(step, -5.0, 5.0)
-        x = x + step
-        f = resid(x)
-        if abs(f[0]) < 1e-7 and abs(f[1]) < 1e-9:
-            ok = True
-            break
-    if not ok:
-        raise InputError(f"cannot trim at altitude {altitude_m} m, Mach {mach}: residual wdot "
-                         f"{f[0]:.3g} m/s^2, qdot {f[1]:.3g} rad/s^2 at alpha {x[0]:.3g} deg, elevator {x[1]:.3g} deg")
-    fx = 0.0
-    if hold_mach:
-        u0 = fdm["accelerations/udot-ft_sec2"]
-        fdm[fx_prop] = 1000.0
-        fdm.run_ic()
-        u1 = fdm["accelerations/udot-ft_sec2"]
-        fx = -u0 / (u1 - u0) * 1000.0
-        fdm[fx_prop] = fx
-        fdm.run_ic()
-    return {"alpha_trim_deg": float(x[0]), "elevator_trim_deg": float(x[1]), "trim_force_x_N": float(fx),
-            "trim_residual_wdot_m_s2": float(f[0]), "trim_residual_qdot_rad_s2": float(f[1]),
-            "dqdot_dalpha_per_s2_deg": float(jac[1, 0]), "dqdot_delevator_per_s2_deg": float(jac[1, 1])}
-
-
-def pitch_sas_gains(dqdot_dalpha, dqdot_delevator, omega_rad_s=None, zeta=None):
-    """Gains of the pitch stability augmentation that places the short-period roots at
-    ``omega_rad_s`` with damping ``zeta``, from the trim's pitch-acceleration derivatives
-    [rad/s^2 per deg of alpha and of elevator]:
-    k_alpha = -(omega^2 + M_alpha)/M_delta [deg/rad], k_q = -2 zeta omega/M_delta [deg/(rad/s)],
-    with M_alpha in rad/s^2 per rad (the lift term Z_alpha/(m V) ~ 0.2 1/s is neglected)."""
-    omega = PITCH_SAS_OMEGA_RAD_S if omega_rad_s is None else float(omega_rad_s)
-    zeta = PITCH_SAS_ZETA if zeta is None else float(zeta)
-    if not (math.isfinite(dqdot_delevator) and abs(dqdot_delevator) > 0.0):
-        raise InputError("the elevator has no pitch authority at the trim: no pitch SAS possible")
-    m_alpha = dqdot_dalpha * _R2D
-    return {"k_alpha_deg_per_rad": -(omega**2 + m_alpha) / dqdot_delevator,
-            "k_q_deg_per_rad_s": -2.0 * zeta * omega / dqdot_delevator}
-
-
-def _trim_paper(fdm, altitude_m, mach, alpha_deg):
-    """External force and pitching moment that hold the trimmed path at alpha = alpha_deg.
-
-    Returns (info, G_ned [N], w_path_ned [rad/s]) for the per-step compensation."""
-    jm = _jm()
-    fx, fy, fz = (jm.INJECTED_FORCE_PROPS[a] for a in "xyz")
-    mprop = jm.INJECTED_PITCH_MOMENT_PROP
-    fdm[jm.CHANNEL_CMD_PROPS["elevator"]] = 0.0
-    for p in (fx, fy, fz, mprop):
-        fdm[p] = 0.0
-    _set_ic(fdm, altitude_m, mach, alpha_deg, 0.0, 0.0)
-    _set_ic(fdm, altitude_m, mach, alpha_deg, 0.0, _arc_q(fdm))
-    mass_kg = fdm["inertia/mass-slugs"] * _SLUG_KG
-    f_ext = np.array([-fdm["forces/fbx-aero-lbs"], -fdm["forces/fby-aero-lbs"], -fdm["forces/fbz-aero-lbs"]]) * _LBF_N
-    m_ext = -fdm["moments/m-aero-lbsft"] * _LBFFT_NM
-    for _ in range(4):
-        fdm[fx], fdm[fy], fdm[fz], fdm[mprop] = f_ext[0], f_ext[1], f_ext[2], m_ext
-        fdm.run_ic()
-        acc = np.array([fdm["accelerations/udot-ft_sec2"], fdm["accelerations/vdot-ft_sec2"],
-                        fdm["accelerations/wdot-ft_sec2"]]) * _FT_M
-        qdot = fdm["accelerations/qdot-rad_sec2"]
-        if np.max(np.abs(acc)) < 1e-9 and abs(qdot) < 1e-11:
-            break
-        f_ext = f_ext - mass_kg * acc
-        m_ext = m_ext - fdm["inertia/iyy-slugs_ft2"] * _SLUGFT2_KGM2 * qdot
-    f_aero = np.array([fdm["forces/fbx-aero-lbs"], fdm["forces/fby-aero-lbs"], fdm["forces/fbz-aero-lbs"]]) * _LBF_N
-    tlb = _t_l2b(fdm["attitude/phi-rad"], fdm["attitude/theta-rad"], fdm["attitude/psi-rad"])
-    g_ned = tlb.T @ (f_ext + f_aero)
-    w_body = np.array([fdm["velocities/pi-rad_sec"], fdm["velocities/qi-rad_sec"], fdm["velocities/ri-rad_sec"]])
-    w_ned = tlb.T @ w_body
-    info = {"alpha_trim_deg": float(alpha_deg), "elevator_trim_deg": 0.0,
-            "trim_force_x_N": float(f_ext[0]), "trim_force_z_N": float(f_ext[2]),
-            "trim_pitch_moment_Nm": float(m_ext),
-            "trim_residual_wdot_m_s2": float(acc[2]), "trim_residual_qdot_rad_s2": float(qdot)}
-    return info, g_ned, w_ned
+def aircraft_envelope(xml_path) -> dict | None:
+    """(min, max) of the Mach, alpha [deg] and beta [deg] breakpoints of the aircraft's tables
+    (keys ``mach``, ``alpha_deg``, ``beta_deg``) and the breakpoints themselves
+    (``*_breakpoints*``), read from its body CX table; None for an aircraft not written by
+    jsbsim_model."""
+    text = Path(xml_path).read_text()
+    m = _ENVELOPE_RE.search(text)
+    if not m:
+        return None
+    block = m.group(1)
+    betas = [float(x) for x in re.findall(r'<tableData breakPoint="([^"]+)"', block)]
+    first = re.search(r"<tableData[^>]*>(.*?)</tableData>", block, re.S).group(1).strip().splitlines()
+    alphas = [float(x) for x in first[0].split()]
+    machs = [float(line.split()[0]) for line in first[1:] if line.strip()]
+    return {"mach": (min(machs), max(machs)), "alpha_deg": (min(alphas), max(alphas)),
+            "beta_deg": (min(betas), max(betas)) if betas else (-math.inf, math.inf),
+            "mach_breakpoints": tuple(machs), "alpha_breakpoints_deg": tuple(alphas),
+            "beta_breakpoints_deg": tuple(betas)}
 
 
 # ---------------------------------------------------------------------------------------------
-# fluctuation coefficients on the documented schedule
+# a run: checks, set-up, trim, injection
 # ---------------------------------------------------------------------------------------------
 
 
-class _Coefficients:
-    """N_betaf, L_betaf [N m/rad] at (Mach, altitude), bilinear on a local 3x3 grid."""
-
-    DM = 0.05   # relative Mach half-width of the local grid
-    DH = 2000.0  # altitude half-width [m]
-
-    def __init__(self, vehicle, alpha_deg):
-        self.vehicle = vehicle
-        self.alpha_deg = alpha_deg
-        self.grid = None
-
-    def _build(self, mach, alt):
-        from hsv_jsbsim.aero.atmosphere import MAX_ALTITUDE_M
-        from hsv_jsbsim.prms.levels import mathieu_coefficients
-
-        ms = mach * np.array([1 - self.DM, 1.0, 1 + self.DM])
-        hs = np.clip(alt + np.array([-self.DH, 0.0, self.DH]), 0.0, MAX_ALTITUDE_M)
-        if hs[0] == hs[1]:
-            hs[1] = hs[0] + self.DH
-            hs[2] = hs[1] + self.DH
-        if hs[2] == hs[1]:
-            hs[1] = hs[2] - self.DH
-            hs[0] = hs[1] - self.DH
-        mc = mathieu_coefficients(self.vehicle, ms[:, None], hs[None, :], self.alpha_deg)
-        self.grid = (ms, hs, np.asarray(mc.N_betaf, float), np.asarray(mc.L_betaf, float))
-
-    def at(self, mach, alt):
-        if self.grid is None or not (self.grid[0][0] <= mach <= self.grid[0][-1] and self.grid[1][0] <= alt <= self.grid[1][-1]):
-            self._build(mach, alt)
-        ms, hs, nf, lf = self.grid
-        i = min(max(int(np.searchsorted(ms, mach) - 1), 0), 1)
-        j = min(max(int(np.searchsorted(hs, alt) - 1), 0), 1)
-        u = (mach - ms[i]) / (ms[i + 1] - ms[i])
-        v = (alt - hs[j]) / (hs[j + 1] - hs[j])
-        w = ((1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v)
-
-        def bil(a):
-            return float(w[0] * a[i, j] + w[1] * a[i + 1, j] + w[2] * a[i, j + 1] + w[3] * a[i + 1, j + 1])
-
-        return bil(nf), bil(lf)
+RECORD_INTERVAL_S = 0.01
+ROWS_PER_PERIOD = 50
 
 
-# ---------------------------------------------------------------------------------------------
-# the run loop
-# ---------------------------------------------------------------------------------------------
+def default_record_every(dt_s, max_freq_hz=None) -> int:
+    """Steps between recorded rows: every :data:`RECORD_INTERVAL_S` of simulated time, or
+    :data:`ROWS_PER_PERIOD` rows per period of ``max_freq_hz``, whichever is finer (at least 1)."""
+    interval = RECORD_INTERVAL_S
+    if max_freq_hz:
+        interval = min(interval, 1.0 / (ROWS_PER_PERIOD * max_freq_hz))
+    return max(1, int(math.floor(interval / dt_s + 1e-9)))
 
 
-def _run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_limit_rad,
-              paper=None, stop_on_script_end=False, record_every=1, pitch_sas=None, alpha_limit_rad=None):
-    """Step JSBSim n_steps times (or until the script ends) and return the recorded arrays.
-
-    ``g``: list of the modulation per step (or None: no injection); ``coeff_fn(mach, alt)`` ->
-    (N_coef, L_coef) [N m per unit g (per rad of beta if parametric)], re-evaluated every
-    ``update_every`` steps; ``paper``: the compensation constants or None.
-    """
-    jm = _jm()
-    read_paths = [p for _, p, _ in _RECORD]
-    write_paths = [jm.INJECTED_ROLL_MOMENT_PROP, jm.INJECTED_YAW_MOMENT_PROP]
-    if paper is not None:
-        read_paths += list(_PAPER_READ)
-        write_paths += [jm.INJECTED_PITCH_MOMENT_PROP] + [jm.INJECTED_FORCE_PROPS[a] for a in "xyz"]
-    nodes = _nodes(fdm, read_paths + write_paths)
-    getters = [nodes[p].get_double_value for _, p, _ in _RECORD]
-    (g_beta, g_alpha, g_p, g_q, g_r, g_phi, g_theta, g_psi, g_h, g_mach, g_qbar) = getters
-    set_L = nodes[jm.INJECTED_ROLL_MOMENT_PROP].set_double_value
-    set_N = nodes[jm.INJECTED_YAW_MOMENT_PROP].set_double_value
-    run = fdm.run
-    n_max = n_max_total = int(n_steps)
-    stride = max(1, int(record_every))
-    cols = [[0.0] * (n_max // stride + 2) for _ in range(len(COLUMNS))]
-    i = 0
-    next_rec = 0
-    (c_t, c_beta, c_alpha, c_p, c_q, c_r, c_phi, c_theta, c_psi, c_h, c_mach, c_qbar, c_L, c_N) = cols
-    lim = float(beta_limit_rad)
-    alim = math.inf if alpha_limit_rad is None else float(alpha_limit_rad)
-    alpha0 = g_alpha()  # the limit applies to the departure from the initial alpha
-    inject = g is not None
-    cN = cL = 0.0
-    next_update = 0
-    diverged = False
-    script_ended = False
-    sin, cos = math.sin, math.cos
-
-    def record(i, n, b, Li, Ni):
-        """Fill row ``i`` (step ``n``) of the record; return its alpha [rad]."""
-        c_t[i] = n * dt_s
-        c_beta[i] = b
-        c_alpha[i] = alpha = g_alpha()
-        c_p[i] = g_p()
-        c_q[i] = g_q()
-        c_r[i] = g_r()
-        c_phi[i] = g_phi()
-        c_theta[i] = g_theta()
-        c_psi[i] = g_psi()
-        c_h[i] = g_h()
-        c_mach[i] = g_mach()
-        c_qbar[i] = g_qbar()
-        c_L[i] = Li
-        c_N[i] = Ni
-        return alpha
-
-    if paper is not None:
-        g_pi = nodes["velocities/pi-rad_sec"].get_double_value
-        g_qi = nodes["velocities/qi-rad_sec"].get_double_value
-        g_ri = nodes["velocities/ri-rad_sec"].get_double_value
-        g_fx = nodes["forces/fbx-aero-lbs"].get_double_value
-        g_fy = nodes["forces/fby-aero-lbs"].get_double_value
-        g_fz = nodes["forces/fbz-aero-lbs"].get_double_value
-        g_my = nodes["moments/m-aero-lbsft"].get_double_value
-        set_M = nodes[jm.INJECTED_PITCH_MOMENT_PROP].set_double_value
-        set_Fx = nodes[jm.INJECTED_FORCE_PROPS["x"]].set_double_value
-        set_Fy = nodes[jm.INJECTED_FORCE_PROPS["y"]].set_double_value
-        set_Fz = nodes[jm.INJECTED_FORCE_PROPS["z"]].set_double_value
-        g_ad = nodes["aero/alphadot-rad_sec"].get_double_value
-        g_lx = nodes["moments/l-aero-lbsft"].get_double_value
-        roll_free = paper["roll"] == "free"
-        Ixx, Iyy, Izz, Ixz = paper["inertia"]
-        alpha_hold = paper["alpha_rad"]
-        kp_alpha = Iyy * paper["alpha_hold_omega"] ** 2
-        kd_alpha = Iyy * 2.0 * paper["alpha_hold_zeta"] * paper["alpha_hold_omega"]
-        GN, GE, GD = paper["G_ned"]
-        WN, WE, WD = paper["w_ned"]
-        lbf, lbfft = _LBF_N, _LBFFT_NM
-    pitch = pitch_sas is not None
-    if pitch:
-        set_E = _nodes(fdm, [jm.CHANNEL_CMD_PROPS["elevator"]])[jm.CHANNEL_CMD_PROPS["elevator"]].set_double_value
-        e0, ka, kq, a0, q0 = (pitch_sas[k] for k in ("elevator_deg", "k_alpha_deg_per_rad", "k_q_deg_per_rad_s",
-                                                     "alpha_rad", "q_rad_s"))
-    if paper is None:
-        # fast path: segments of ``stride`` steps between recorded rows; inside a segment only
-        # beta is read, the two moments written and JSBSim stepped
-        n = 0
-        ended = False
-        while n < n_max and not diverged and not ended:
-            if inject and n >= next_update:
-                cN, cL = coeff_fn(g_mach(), g_h() * _FT_M)
-                next_update += update_every
-            b = g_beta()
-            if not (-lim < b < lim):  # also catches NaN
-                diverged = True
-            if inject:
-                gb = g[n] * b if parametric else g[n]
-                Ni = cN * gb
-                Li = cL * gb
-                set_N(Ni)
-                set_L(Li)
-            else:
-                Ni = Li = 0.0
-            if pitch:
-                set_E(e0 + ka * (g_alpha() - a0) + kq * (g_q() - q0))
-            alpha = record(i, n, b, Li, Ni)
-            i += 1
-            if diverged or not (-alim < alpha - alpha0 < alim):
-                diverged = True
-                break
-            if not run() and stop_on_script_end:
-                ended = True
-                break
-            seg_end = min(n + stride, n_max)  # coefficient updates happen at recorded rows
-            m = n + 1
-            for m in range(n + 1, seg_end):
-                b = g_beta()
-                if not (-lim < b < lim):
-                    break
-                if inject:
-                    gb = g[m] * b if parametric else g[m]
-                    set_N(cN * gb)
-                    set_L(cL * gb)
-                if pitch:
-                    set_E(e0 + ka * (g_alpha() - a0) + kq * (g_q() - q0))
-                if not run() and stop_on_script_end:
-                    ended = True
-                    break
-            else:
-                m = seg_end
-            n = m  # the next row is at step m (the diverged state is recorded there, then stop)
-        script_ended = ended
-        n_max = 0  # skip the generic loop
-    for n in range(n_max):
-        b = g_beta()
-        if not (-lim < b < lim):  # also catches NaN
-            diverged = True
-            if i < len(c_t):  # keep the state that crossed the limit as the last row
-                for col, get in zip(cols[1:12], getters):
-                    col[i] = get()
-                c_t[i] = n * dt_s
-                c_L[i] = c_N[i] = 0.0
-                i += 1
-            break
-        if inject:
-            if n == next_update:
-                cN, cL = coeff_fn(g_mach(), g_h() * _FT_M)
-                next_update += update_every
-            gn = g[n]
-            if parametric:
-                Ni = cN * gn * b
-                Li = cL * gn * b
-            else:
-                Ni = cN * gn
-                Li = cL * gn
-        else:
-            Ni = Li = 0.0
-        if paper is not None:
-            ph = g_phi(); th = g_theta(); ps = g_psi()
-            sph = sin(ph); cph = cos(ph); sth = sin(th); cth = cos(th); sps = sin(ps); cps = cos(ps)
-            r11 = cth * cps; r12 = cth * sps; r13 = -sth
-            r21 = sph * sth * cps - cph * sps; r22 = sph * sth * sps + cph * cps; r23 = sph * cth
-            r31 = cph * sth * cps + sph * sps; r32 = cph * sth * sps - sph * cps; r33 = cph * cth
-            wx = r11 * WN + r12 * WE + r13 * WD
-            wy = r21 * WN + r22 * WE + r23 * WD
-            wz = r31 * WN + r32 * WE + r33 * WD
-            pw = g_pi(); qw = g_qi(); rw = g_ri()
-            ux = pw - wx; uy = qw - wy; uz = rw - wz
-            hx = Ixx * pw - Ixz * rw; hy = Iyy * qw; hz = Izz * rw - Ixz * pw
-            cx = uy * wz - uz * wy; cy = uz * wx - ux * wz; cz = ux * wy - uy * wx
-            # JSBSim's aero outputs read now belong to the start of the previous step: extrapolate
-            # them linearly to this step's start (second-order cancellation)
-            lx = g_lx(); my = g_my(); fx = g_fx(); fy = g_fy(); fz = g_fz()
-            if n:
-                lx_e = 2.0 * lx - lx_prev; my_e = 2.0 * my - my_prev
-                fx_e = 2.0 * fx - fx_prev; fy_e = 2.0 * fy - fy_prev; fz_e = 2.0 * fz - fz_prev
-            else:
-                lx_e = lx; my_e = my; fx_e = fx; fy_e = fy; fz_e = fz
-            lx_prev = lx; my_prev = my; fx_prev = fx; fy_prev = fy; fz_prev = fz
-            if roll_free:
-                set_L(Li + (qw * hz - rw * hy) - (Ixx * cx - Ixz * cz))
-            else:  # the whole roll moment cancelled: p_rel' = 0, phi stays 0
-                Li = 0.0
-                set_L((qw * hz - rw * hy) - (Ixx * cx - Ixz * cz) - lx_e * lbfft)
-            set_M((rw * hx - pw * hz) - Iyy * cy - my_e * lbfft
-                  - kp_alpha * (g_alpha() - alpha_hold) - kd_alpha * g_ad())
-            set_N(Ni + (pw * hy - qw * hx) - (Izz * cz - Ixz * cx))
-            set_Fx(r11 * GN + r12 * GE + r13 * GD - fx_e * lbf)
-            set_Fy(r21 * GN + r22 * GE + r23 * GD - fy_e * lbf)
-            set_Fz(r31 * GN + r32 * GE + r33 * GD - fz_e * lbf)
-        elif inject:
-            set_N(Ni)
-            set_L(Li)
-        if n == next_rec:
-            alpha = record(i, n, b, Li, Ni)
-            i += 1
-            next_rec += stride
-            if not (-alim < alpha - alpha0 < alim):
-                diverged = True
-                break
-        if not run() and stop_on_script_end:
-            script_ended = True
-            break
-    if not diverged and not script_ended and i < len(c_t) and (i == 0 or c_t[i - 1] < n_max_total * dt_s - 1e-12):
-        # the state at the end of the run (no moment acts after it)
-        for col, get in zip(cols[1:12], getters):
-            col[i] = get()
-        c_t[i] = n_max_total * dt_s
-        c_L[i] = c_N[i] = 0.0
-        i += 1
-    n_rec = i
-    out = {}
-    for (name, _, fac), col in zip((("time_s", None, 1.0),) + _RECORD + (("L_injected_Nm", None, 1.0), ("N_injected_Nm", None, 1.0)), cols):
-        arr = np.array(col[:n_rec], dtype=float)
-        out[name] = arr * fac if fac != 1.0 else arr
-    # a state that turned non-finite: cut the record there
-    finite = np.ones(n_rec, dtype=bool)
-    for name in COLUMNS:
-        finite &= np.isfinite(out[name])
-    if not finite.all():
-        first = int(np.flatnonzero(~finite)[0])
-        out = {k: v[:first] for k, v in out.items()}
-        diverged = True
-    return out, diverged, script_ended
-
-
-def _history(out, diverged, attrs, spec, growth_window_s):
-    """The time history of a run with its metadata: divergence, drift and growth rate."""
-    df = _frame(out)
-    attrs["diverged"] = bool(diverged)
-    attrs["diverged_time_s"] = float(df["time_s"].iloc[-1]) if diverged and len(df) else None
-    attrs.update(_drift_attrs(df))
-    attrs.update(_growth_attrs(df, spec.periodic_freq_hz if spec is not None else None, growth_window_s))
-    df.attrs.update(_jsonable(attrs))
-    return df
-
-
-def _frame(out):
-    return pd.DataFrame({c: out[c] for c in COLUMNS})
-
-
-def _growth_attrs(df, freq_hz, window_s=None):
-    from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth
-
-    res = {"k_log10_per_s": float("nan"), "k_method": None, "k_too_short": True, "k_spread_log10_per_s": float("nan"),
-           "k_r_squared": float("nan"), "k_note": ""}
-    if len(df) < 8:
-        res["k_note"] = "record too short"
-        return res
-    if window_s is None:
-        window_s = auto_growth_window(df["time_s"].to_numpy(), df["beta_deg"].to_numpy())
-    res["k_window_s"] = [float(window_s[0]), float(window_s[1])] if window_s is not None else None
+def _record_every(record_every, dt_s, spec):
+    if record_every is None:
+        fmax = spec.max_freq_hz if spec is not None else None
+        if spec is not None and spec.model == "broadband":
+            return 1
+        return default_record_every(dt_s, fmax)
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", GrowthWarning)
-            est = estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(), freq_hz=freq_hz, window_s=window_s)
-    except InputError as exc:
-        if freq_hz is None:
-            res["k_note"] = str(exc)
-            return res
-        # too few forcing periods for the one-period map (a fast decay into round-off, or an
-        # early divergence): the state-norm fit over the same window, and the note says so
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", GrowthWarning)
-                est = estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(), freq_hz=None,
-                                      window_s=window_s)
-        except InputError as exc2:
-            res["k_note"] = f"{exc}; state-norm fit: {exc2}"
-            return res
-        res["k_note"] = f"state-norm fit: {exc}"
-    res.update(k_log10_per_s=float(est.k_log10_per_s), k_method=est.method, k_too_short=bool(est.too_short),
-               k_spread_log10_per_s=float(est.spread_log10_per_s), k_r_squared=float(est.r_squared),
-               k_n_periods=float(est.n_periods))
-    return res
+        r = int(record_every)
+    except (TypeError, ValueError):
+        raise InputError(f"record_every must be a positive integer, got {record_every!r}") from None
+    if r < 1 or r != record_every:
+        raise InputError(f"record_every must be a positive integer, got {record_every!r}")
+    return r
 
 
-#: The default growth-rate window starts where |beta| first reaches this fraction of its maximum
-#: (skips a quiet start before a scripted kick) and ends where it last exceeds
-#: :data:`GROWTH_WINDOW_FLOOR` of it (skips a decay into round-off).
-GROWTH_WINDOW_START = 1e-3
-GROWTH_WINDOW_FLOOR = 1e-6  # JSBSim's beta has a round-off floor near 1e-8 deg
+def broadband_tau_s(vehicle, mach, altitude_m, alpha_deg=0.0):
+    """Correlation time tau = F^1.433 delta*/U_e [s] of the Laganelli-Wolfe spectrum for the
+    broadband model, at the windward lateral face.
 
-
-def auto_growth_window(time_s, beta):
-    """The default (start, end) [s] of the growth-rate fit of a record, or None for the whole
-    record (see :data:`GROWTH_WINDOW_START`, :data:`GROWTH_WINDOW_FLOOR`)."""
-    b = np.abs(np.asarray(beta, dtype=float))
-    t = np.asarray(time_s, dtype=float)
-    if b.size == 0 or not np.isfinite(b).all() or b.max() == 0.0:
-        return None
-    top = b.max()
-    start = int(np.flatnonzero(b >= GROWTH_WINDOW_START * top)[0])
-    end = int(np.flatnonzero(b >= GROWTH_WINDOW_FLOOR * top)[-1])
-    if start == 0 and end == b.size - 1:
-        return None
-    if end - start < 8:
-        return None
-    return (float(t[start]), float(t[end]))
-
-
-def _drift_attrs(df):
-    if len(df) == 0:
-        return {}
-    return {
-        "altitude_drift_m": float(df["altitude_m"].iloc[-1] - df["altitude_m"].iloc[0]),
-        "mach_drift": float(df["mach"].iloc[-1] - df["mach"].iloc[0]),
-        "alpha_drift_deg": float(df["alpha_deg"].iloc[-1] - df["alpha_deg"].iloc[0]),
-        "altitude_max_dev_m": float(np.max(np.abs(df["altitude_m"] - df["altitude_m"].iloc[0]))),
-        "mach_max_dev": float(np.max(np.abs(df["mach"] - df["mach"].iloc[0]))),
-        "alpha_max_dev_deg": float(np.max(np.abs(df["alpha_deg"] - df["alpha_deg"].iloc[0]))),
-    }
+    Uses ``fluctuation.correlation_time_s`` when the aero module provides it; otherwise raises
+    InputError asking for ``tau_s`` in the fluctuation dict.
+    """
+    fn = getattr(fl, "correlation_time_s", None)
+    if fn is None:
+        raise InputError("broadband fluctuation needs 'tau_s' [s] (the Laganelli-Wolfe correlation time "
+                         "F^1.433 delta*/U_e): this build's fluctuation module has no correlation_time_s")
+    return float(np.asarray(fn(vehicle, mach, altitude_m, alpha_deg)).max())
 
 
 def _check_condition(ref, altitude_m, mach, alpha_deg, beta0_deg):
-    from hsv_jsbsim.aero.atmosphere import check_altitude
-
     for name, v in (("altitude_m", altitude_m), ("mach", mach), ("alpha_deg", alpha_deg), ("beta0_deg", beta0_deg)):
         if not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(float(v)):
             raise InputError(f"{name} must be a finite number, got {v!r}")
@@ -906,21 +382,153 @@ def _check_condition(ref, altitude_m, mach, alpha_deg, beta0_deg):
                                  f"[{lo:g}, {hi:g}]")
 
 
-def _jsonable(d):
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, (np.floating, np.integer)):
-            v = v.item()
-        elif isinstance(v, np.bool_):
-            v = bool(v)
-        elif isinstance(v, dict):
-            v = _jsonable(v)
-        elif isinstance(v, (tuple, np.ndarray)):
-            v = [x.item() if hasattr(x, "item") else x for x in np.asarray(v).ravel()] if isinstance(v, np.ndarray) else list(v)
-        elif isinstance(v, Path):
-            v = str(v)
-        out[k] = v
-    return out
+
+def _check_run(assumptions, duration_s, dt_s, beta_limit_deg, paper_roll, alpha_deg, hold_mach):
+    """Check the run inputs; return (n_steps, paper_roll resolved)."""
+    if assumptions not in ASSUMPTIONS:
+        raise InputError(f"unknown assumptions {assumptions!r}; choose one of {ASSUMPTIONS}")
+    for name, v in (("duration_s", duration_s), ("dt_s", dt_s), ("beta_limit_deg", beta_limit_deg)):
+        try:
+            fv = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"{name} must be a number, got {v!r}") from None
+        if not (math.isfinite(fv) and fv > 0):
+            raise InputError(f"{name} must be positive, got {v!r}")
+    if dt_s > 0.1:
+        raise InputError(f"dt_s={dt_s!r} s is too coarse for a JSBSim run (at most 0.1 s)")
+    if paper_roll not in ("auto", "frozen", "free"):
+        raise InputError(f"paper_roll must be 'auto', 'frozen' or 'free', got {paper_roll!r}")
+    if paper_roll == "auto":
+        paper_roll = "frozen" if float(alpha_deg) == 0.0 else "free"
+    if hold_mach and assumptions == "paper":
+        raise InputError("hold_mach applies to assumptions='full' (the paper mode holds Mach by itself)")
+    n_steps = int(round(float(duration_s) / float(dt_s)))
+    if n_steps < 1:
+        raise InputError(f"duration_s={duration_s!r} is shorter than one step of dt_s={dt_s!r}")
+    return n_steps, paper_roll
+
+
+def _prepare_fdm(ref, dt_s, fdm_pool):
+    """A loaded FDM (fresh or from the pool, with its snapshot) with the run's dt, integrators,
+    every property the run uses checked, and the FCS pitch hold off; (fdm, snapshot, has_fcs_pitch)."""
+    if fdm_pool is not None:
+        fdm, snapshot = fdm_pool.acquire(ref)
+    else:
+        fdm, snapshot = load(ref), None
+    fdm.set_dt(float(dt_s))
+    set_integrators(fdm)
+    nodes(fdm, list(_TRIM_READ) + [p for _, p, _ in RECORD] + list(PAPER_READ)
+          + [CHANNEL_CMD_PROPS["elevator"], SWITCH_DAMPING_PROP, SWITCH_SIDE_FORCE_PROP,
+             SAS_ROLL_HOLD_ON_PROP, SAS_YAW_DAMPER_ON_PROP, *INJECTED_MOMENT_PROPS.values(),
+             *INJECTED_FORCE_PROPS.values()])
+    pm = fdm.get_property_manager()
+    has_fcs_pitch = all(pm.hasNode(p) for p in PITCH_SAS_PROPS.values())
+    if has_fcs_pitch:
+        fdm[PITCH_SAS_PROPS["enabled"]] = 0.0  # on only below, with this trim's gains
+    return fdm, snapshot, has_fcs_pitch
+
+
+def _set_up_paper(fdm, altitude_m, mach, alpha_deg, beta0_deg, dt_s, paper_roll):
+    """The paper's assumptions: switches and SAS off, the held path's trim, the initial condition.
+    Returns (trim attrs, compensation constants for :func:`hsv_jsbsim.jsbsim.loop.run_loop`)."""
+    fdm[SWITCH_DAMPING_PROP] = 0.0
+    fdm[SWITCH_SIDE_FORCE_PROP] = 0.0
+    # the paper has no SAS: every lateral loop off (those the aircraft has)
+    pm = fdm.get_property_manager()
+    for key in ("roll_hold_enabled", "yaw_damper_enabled", "sideslip_feedback_enabled",
+                "aileron_rudder_interconnect_enabled"):
+        prop = SAS_PROPS.get(key)
+        if prop is not None and pm.hasNode(prop):
+            fdm[prop] = 0.0
+    trim, g_ned, w_ned = trim_paper(fdm, altitude_m, mach, alpha_deg)
+    inertia = tuple(fdm[f"inertia/{c}-slugs_ft2"] * SLUG_FT2_KG_M2 for c in ("ixx", "iyy", "izz", "ixz"))
+    omega = min(ALPHA_HOLD_OMEGA_RAD_S, 0.3 / dt_s)
+    paper = {"G_ned": tuple(g_ned), "w_ned": tuple(w_ned), "inertia": inertia,
+             "alpha_rad": math.radians(alpha_deg), "alpha_hold_omega": omega,
+             "alpha_hold_zeta": ALPHA_HOLD_ZETA, "roll": paper_roll}
+    trim["paper_roll"] = paper_roll
+    trim["alpha_hold_omega_rad_s"] = omega
+    set_initial_conditions(fdm, altitude_m, mach, alpha_deg, beta0_deg, arc_pitch_rate(fdm))
+    return trim, paper
+
+
+def _set_up_full(fdm, altitude_m, mach, alpha_deg, beta0_deg, hold_mach, pitch_hold, has_fcs_pitch):
+    """The full model: JSBSim's trim, the pitch SAS designed on its derivatives, the initial
+    condition.  Returns (trim attrs, the Python pitch SAS constants or None)."""
+    trim = trim_full(fdm, altitude_m, mach, alpha_deg, hold_mach)
+    q0 = arc_pitch_rate(fdm)
+    set_initial_conditions(fdm, altitude_m, mach, trim["alpha_trim_deg"], beta0_deg, q0)
+    pitch_sas = None
+    if pitch_hold:
+        gains = pitch_sas_gains(trim["z_alpha_per_s"], trim["dqdot_dalpha_per_s2_deg"] * DEG_PER_RAD,
+                                trim["dqdot_dq_per_s"], trim["dqdot_delevator_per_s2_deg"])
+        trim.update(pitch_sas_k_alpha_deg_per_rad=gains["k_alpha_deg_per_rad"],
+                    pitch_sas_k_q_deg_per_rad_s=gains["k_q_deg_per_rad_s"])
+        if has_fcs_pitch:
+            # the aircraft's own pitch SAS (FCS, no Python per step), with this trim's gains:
+            # elevator = cmd + kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref/qbar) q  [deg]
+            fdm[PITCH_SAS_PROPS["enabled"]] = 1.0
+            fdm[PITCH_SAS_PROPS["alpha_command_deg"]] = trim["alpha_trim_deg"]
+            fdm[PITCH_SAS_PROPS["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / DEG_PER_RAD
+            fdm[PITCH_SAS_PROPS["kq_deg_per_deg_s"]] = gains["k_q_deg_per_rad_s"] / DEG_PER_RAD
+            fdm[PITCH_SAS_PROPS["qbar_ref_Pa"]] = fdm["aero/qbar-psf"] * PSF_PA
+            fdm[CHANNEL_CMD_PROPS["elevator"]] = trim["elevator_trim_deg"] - gains["k_q_deg_per_rad_s"] * q0
+            trim["pitch_sas_impl"] = "fcs"
+        else:
+            pitch_sas = {"elevator_deg": trim["elevator_trim_deg"], "alpha_rad": math.radians(trim["alpha_trim_deg"]),
+                         "q_rad_s": q0, **gains}
+            trim["pitch_sas_impl"] = "python"
+        set_initial_conditions(fdm, altitude_m, mach, trim["alpha_trim_deg"], beta0_deg, q0)
+    trim["pitch_hold"] = bool(pitch_hold)
+    return trim, pitch_sas
+
+
+@dataclass
+class _Injection:
+    """What the step loop injects: the modulation per step ``g`` (list), ``coeff_fn(mach, alt)``
+    -> (N, L) [N m per unit g, per rad of beta if ``parametric``], re-evaluated every
+    ``update_every`` steps, and the run attrs it adds."""
+
+    g: list | None = None
+    parametric: bool = True
+    coeff_fn: object = None
+    update_every: int = 1
+    attrs: dict | None = None
+
+
+def _injection(spec, vehicle, n_steps, dt_s, seed, mach, altitude_m, alpha_deg, beta_ref_deg, constant):
+    """The fluctuation injection of ``spec`` at the start condition (``mach``, ``altitude_m``,
+    ``alpha_deg``); ``beta_ref_deg`` sets a non-parametric model's amplitude; ``constant``: the
+    coefficients stay at the start condition (else they follow the Mach and altitude every
+    ``spec.update_interval_s``)."""
+    if spec is None:
+        return _Injection(update_every=n_steps + 1, attrs={})
+    tau = spec.tau_s
+    if spec.model == "broadband" and tau is None:
+        tau = broadband_tau_s(vehicle, mach, altitude_m, alpha_deg)
+    g = synthesise(spec, n_steps, dt_s, seed=seed, tau_s=tau).tolist()
+    coeffs = CoefficientSchedule(vehicle, alpha_deg)
+    parametric = spec.parametric
+    nb0, lb0 = coeffs.at(mach, altitude_m)
+    amp = spec.scale if parametric else spec.scale * math.radians(beta_ref_deg)
+    fixed_n, fixed_l = spec.N_amplitude_Nm, spec.L_amplitude_Nm
+    ui = spec.update_interval_s
+    if constant or ui is None:
+        update_every = n_steps + 1
+    else:
+        update_every = max(1, int(round(ui / dt_s)))
+    if constant:
+        const = (fixed_n if fixed_n is not None else amp * nb0, fixed_l if fixed_l is not None else amp * lb0)
+
+        def coeff_fn(m, h, _c=const):
+            return _c
+    else:
+        def coeff_fn(m, h):
+            nb, lb = coeffs.at(m, h)
+            return (fixed_n if fixed_n is not None else amp * nb, fixed_l if fixed_l is not None else amp * lb)
+    attrs = {"fluctuation": to_jsonable({k: v for k, v in spec.__dict__.items() if k != "extra"}),
+             "N_betaf_Nm": nb0, "L_betaf_Nm": lb0, "tau_s": tau, "update_every_steps": update_every}
+    return _Injection(g=g, parametric=parametric, coeff_fn=coeff_fn, update_every=update_every, attrs=attrs)
 
 
 def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0, duration_s=20.0, dt_s=0.001,
@@ -968,7 +576,7 @@ def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0
         ``"full"`` only: the pitch stability augmentation through the elevator channel (on by
         default; the default vehicle is statically unstable in pitch, see
         :data:`PITCH_SAS_OMEGA_RAD_S`).  Gains from the trim's own pitch derivatives
-        (:func:`pitch_sas_gains`).
+        (:func:`hsv_jsbsim.stability.sas.pitch_sas_gains`).
     record_every : int, optional
         Steps between recorded rows (beta is checked against the limit every step); default
         :func:`default_record_every`: every 10 ms of simulated time or 50 rows per period of the
@@ -996,189 +604,38 @@ def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0
         ``k_too_short``, the trim (``alpha_trim_deg``, ``elevator_trim_deg`` ...), the
         fluctuation coefficients at the start (``N_betaf_Nm``, ``L_betaf_Nm``), the run inputs.
     """
-    if assumptions not in ASSUMPTIONS:
-        raise InputError(f"unknown assumptions {assumptions!r}; choose one of {ASSUMPTIONS}")
-    for name, v in (("duration_s", duration_s), ("dt_s", dt_s), ("beta_limit_deg", beta_limit_deg)):
-        try:
-            fv = float(v)
-        except (TypeError, ValueError):
-            raise InputError(f"{name} must be a number, got {v!r}") from None
-        if not (math.isfinite(fv) and fv > 0):
-            raise InputError(f"{name} must be positive, got {v!r}")
-    if dt_s > 0.1:
-        raise InputError(f"dt_s={dt_s!r} s is too coarse for a JSBSim run (at most 0.1 s)")
+    n_steps, paper_roll = _check_run(assumptions, duration_s, dt_s, beta_limit_deg, paper_roll, alpha_deg, hold_mach)
     spec = FluctuationSpec.from_dict(fluctuation) if fluctuation is not None else None
     if spec is not None:
         spec.check_dt(float(dt_s))
-    if paper_roll not in ("auto", "frozen", "free"):
-        raise InputError(f"paper_roll must be 'auto', 'frozen' or 'free', got {paper_roll!r}")
-    if paper_roll == "auto":
-        paper_roll = "frozen" if float(alpha_deg) == 0.0 else "free"
-    if hold_mach and assumptions == "paper":
-        raise InputError("hold_mach applies to assumptions='full' (the paper mode holds Mach by itself)")
-    n_steps = int(round(float(duration_s) / float(dt_s)))
-    if n_steps < 1:
-        raise InputError(f"duration_s={duration_s!r} is shorter than one step of dt_s={dt_s!r}")
     record_every = _record_every(record_every, float(dt_s), spec)
     ref = resolve_aircraft(vehicle_or_aircraft, assumptions, root_dir)
     _check_condition(ref, altitude_m, mach, alpha_deg, beta0_deg)
     if spec is not None and ref.vehicle is None:
         raise InputError(f"aircraft {ref.name!r} has no known vehicle: the fluctuation coefficients need one")
 
-    jm = _jm()
-    if fdm_pool is not None:
-        fdm, snapshot = fdm_pool.acquire(ref)
-    else:
-        fdm = _load(ref)
-    fdm.set_dt(float(dt_s))
-    _set_integrators(fdm)
-    _nodes(fdm, list(_TRIM_READ) + [p for _, p, _ in _RECORD] + list(_PAPER_READ)
-           + [jm.CHANNEL_CMD_PROPS["elevator"], jm.SWITCH_DAMPING_PROP, jm.SWITCH_SIDE_FORCE_PROP,
-              jm.SAS_ROLL_HOLD_ON_PROP, jm.SAS_YAW_DAMPER_ON_PROP, *jm.INJECTED_MOMENT_PROPS.values(),
-              *jm.INJECTED_FORCE_PROPS.values()])
-    paper = None
-    pitch_sas = None
-    fcs_pitch = getattr(jm, "PITCH_SAS_PROPS", None) or {}
-    pm = fdm.get_property_manager()
-    has_fcs_pitch = bool(fcs_pitch) and all(pm.hasNode(p) for p in fcs_pitch.values())
-    if has_fcs_pitch:
-        fdm[fcs_pitch["enabled"]] = 0.0  # on only below, with this trim's gains
+    fdm, snapshot, has_fcs_pitch = _prepare_fdm(ref, dt_s, fdm_pool)
+    h, m, a, b0 = float(altitude_m), float(mach), float(alpha_deg), float(beta0_deg)
+    paper = pitch_sas = None
     if assumptions == "paper":
-        fdm[jm.SWITCH_DAMPING_PROP] = 0.0
-        fdm[jm.SWITCH_SIDE_FORCE_PROP] = 0.0
-        # the paper has no SAS: every lateral loop off (those the aircraft has)
-        for key in ("roll_hold_enabled", "yaw_damper_enabled", "sideslip_feedback_enabled",
-                    "aileron_rudder_interconnect_enabled"):
-            prop = jm.SAS_PROPS.get(key)
-            if prop is not None and pm.hasNode(prop):
-                fdm[prop] = 0.0
-        trim, g_ned, w_ned = _trim_paper(fdm, float(altitude_m), float(mach), float(alpha_deg))
-        inertia = tuple(fdm[f"inertia/{c}-slugs_ft2"] * _SLUGFT2_KGM2 for c in ("ixx", "iyy", "izz", "ixz"))
-        omega = min(ALPHA_HOLD_OMEGA_RAD_S, 0.3 / float(dt_s))
-        paper = {"G_ned": tuple(g_ned), "w_ned": tuple(w_ned), "inertia": inertia,
-                 "alpha_rad": math.radians(float(alpha_deg)), "alpha_hold_omega": omega,
-                 "alpha_hold_zeta": ALPHA_HOLD_ZETA, "roll": paper_roll}
-        trim["paper_roll"] = paper_roll
-        trim["alpha_hold_omega_rad_s"] = omega
-        q0 = _arc_q(fdm)
-        _set_ic(fdm, float(altitude_m), float(mach), float(alpha_deg), float(beta0_deg), q0)
+        trim, paper = _set_up_paper(fdm, h, m, a, b0, float(dt_s), paper_roll)
     else:
-        trim = _trim_full(fdm, float(altitude_m), float(mach), float(alpha_deg), hold_mach)
-        q0 = _arc_q(fdm)
-        _set_ic(fdm, float(altitude_m), float(mach), trim["alpha_trim_deg"], float(beta0_deg), q0)
-        if pitch_hold:
-            gains = pitch_sas_gains(trim["dqdot_dalpha_per_s2_deg"], trim["dqdot_delevator_per_s2_deg"])
-            trim.update(pitch_sas_k_alpha_deg_per_rad=gains["k_alpha_deg_per_rad"],
-                        pitch_sas_k_q_deg_per_rad_s=gains["k_q_deg_per_rad_s"])
-            fcs_props = fcs_pitch
-            if has_fcs_pitch:
-                # the aircraft's own pitch SAS (FCS, no Python per step), with this trim's gains:
-                # elevator = cmd + kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref/qbar) q  [deg]
-                fdm[fcs_props["enabled"]] = 1.0
-                fdm[fcs_props["alpha_command_deg"]] = trim["alpha_trim_deg"]
-                fdm[fcs_props["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / _R2D
-                fdm[fcs_props["kq_deg_per_deg_s"]] = gains["k_q_deg_per_rad_s"] / _R2D
-                fdm[fcs_props["qbar_ref_Pa"]] = fdm["aero/qbar-psf"] * _PSF_PA
-                fdm[jm.CHANNEL_CMD_PROPS["elevator"]] = trim["elevator_trim_deg"] - gains["k_q_deg_per_rad_s"] * q0
-                trim["pitch_sas_impl"] = "fcs"
-            else:
-                pitch_sas = {"elevator_deg": trim["elevator_trim_deg"], "alpha_rad": math.radians(trim["alpha_trim_deg"]),
-                             "q_rad_s": q0, **gains}
-                trim["pitch_sas_impl"] = "python"
-            _set_ic(fdm, float(altitude_m), float(mach), trim["alpha_trim_deg"], float(beta0_deg), q0)
-        trim["pitch_hold"] = bool(pitch_hold)
-
+        trim, pitch_sas = _set_up_full(fdm, h, m, a, b0, hold_mach, pitch_hold, has_fcs_pitch)
     attrs = {"assumptions": assumptions, "aircraft": ref.name, "aircraft_root": str(ref.root_dir),
-             "altitude_m": float(altitude_m), "mach": float(mach), "alpha_deg": float(alpha_deg),
-             "beta0_deg": float(beta0_deg), "duration_s": float(duration_s), "dt_s": float(dt_s),
-             "seed": seed, "fluctuation": None, "integrator_rotational": ADAMS_BASHFORTH_2,
+             "altitude_m": h, "mach": m, "alpha_deg": a, "beta0_deg": b0, "duration_s": float(duration_s),
+             "dt_s": float(dt_s), "seed": seed, "fluctuation": None, "integrator_rotational": ADAMS_BASHFORTH_2,
              "integrator_rotational_name": "Adams-Bashforth 2", **trim}
-    g = None
-    coeff_fn = None
-    update_every = n_steps + 1
-    parametric = True
-    if spec is not None:
-        alpha_c = trim["alpha_trim_deg"]
-        tau = spec.tau_s
-        if spec.model == "broadband" and tau is None:
-            tau = broadband_tau_s(ref.vehicle, float(mach), float(altitude_m), alpha_c)
-        g = synthesise(spec, n_steps, float(dt_s), seed=seed, tau_s=tau).tolist()
-        coeffs = _Coefficients(ref.vehicle, alpha_c)
-        parametric = spec.parametric
-        nb0, lb0 = coeffs.at(float(mach), float(altitude_m))
-        if parametric:
-            amp = (spec.scale, spec.scale)
-        else:
-            beta_ref = math.radians(spec.beta_ref_deg if spec.beta_ref_deg is not None else float(beta0_deg))
-            amp = (spec.scale * beta_ref, spec.scale * beta_ref)
-        fixed_n = spec.N_amplitude_Nm
-        fixed_l = spec.L_amplitude_Nm
-        if assumptions == "paper" or spec.update_interval_s is None:
-            const = (fixed_n if fixed_n is not None else amp[0] * nb0, fixed_l if fixed_l is not None else amp[1] * lb0)
-
-            def coeff_fn(m, h, _c=const):
-                return _c
-        else:
-            update_every = max(1, int(round(spec.update_interval_s / float(dt_s))))
-
-            def coeff_fn(m, h):
-                nb, lb = coeffs.at(m, h)
-                return (fixed_n if fixed_n is not None else amp[0] * nb, fixed_l if fixed_l is not None else amp[1] * lb)
-        attrs["fluctuation"] = _jsonable({k: v for k, v in spec.__dict__.items() if k != "extra"})
-        attrs.update(N_betaf_Nm=nb0, L_betaf_Nm=lb0, tau_s=tau, update_every_steps=update_every)
-
-    out, diverged, _ = _run_loop(fdm, n_steps, float(dt_s), g=g, parametric=parametric, coeff_fn=coeff_fn,
-                                 update_every=update_every, record_every=record_every,
-                                 beta_limit_rad=math.radians(float(beta_limit_deg)), paper=paper,
-                                 pitch_sas=pitch_sas,
-                                 alpha_limit_rad=None if alpha_limit_deg is None else math.radians(float(alpha_limit_deg)))
+    beta_ref = (spec.beta_ref_deg if spec is not None and spec.beta_ref_deg is not None else b0)
+    inj = _injection(spec, ref.vehicle, n_steps, float(dt_s), seed, m, h, trim["alpha_trim_deg"], beta_ref,
+                     constant=assumptions == "paper" or (spec is not None and spec.update_interval_s is None))
+    attrs.update(inj.attrs)
+    out, diverged, _ = run_loop(fdm, n_steps, float(dt_s), g=inj.g, parametric=inj.parametric, coeff_fn=inj.coeff_fn,
+                                update_every=inj.update_every, record_every=record_every,
+                                beta_limit_rad=math.radians(float(beta_limit_deg)), paper=paper, pitch_sas=pitch_sas,
+                                alpha_limit_rad=None if alpha_limit_deg is None else math.radians(float(alpha_limit_deg)))
     if fdm_pool is not None:
         fdm_pool.release(ref, fdm, snapshot)
-    return _history(out, diverged, attrs, spec, growth_window_s)
-
-
-RECORD_INTERVAL_S = 0.01
-ROWS_PER_PERIOD = 50
-
-
-def default_record_every(dt_s, max_freq_hz=None) -> int:
-    """Steps between recorded rows: every :data:`RECORD_INTERVAL_S` of simulated time, or
-    :data:`ROWS_PER_PERIOD` rows per period of ``max_freq_hz``, whichever is finer (at least 1)."""
-    interval = RECORD_INTERVAL_S
-    if max_freq_hz:
-        interval = min(interval, 1.0 / (ROWS_PER_PERIOD * max_freq_hz))
-    return max(1, int(math.floor(interval / dt_s + 1e-9)))
-
-
-def _record_every(record_every, dt_s, spec):
-    if record_every is None:
-        fmax = spec.max_freq_hz if spec is not None else None
-        if spec is not None and spec.model == "broadband":
-            return 1
-        return default_record_every(dt_s, fmax)
-    try:
-        r = int(record_every)
-    except (TypeError, ValueError):
-        raise InputError(f"record_every must be a positive integer, got {record_every!r}") from None
-    if r < 1 or r != record_every:
-        raise InputError(f"record_every must be a positive integer, got {record_every!r}")
-    return r
-
-
-def broadband_tau_s(vehicle, mach, altitude_m, alpha_deg=0.0):
-    """Correlation time tau = F^1.433 delta*/U_e [s] of the Laganelli-Wolfe spectrum for the
-    broadband model, at the windward lateral face.
-
-    Uses ``fluctuation.correlation_time_s`` when the aero module provides it; otherwise raises
-    InputError asking for ``tau_s`` in the fluctuation dict.
-    """
-    from hsv_jsbsim.prms import levels as fl
-
-    fn = getattr(fl, "correlation_time_s", None)
-    if fn is None:
-        raise InputError("broadband fluctuation needs 'tau_s' [s] (the Laganelli-Wolfe correlation time "
-                         "F^1.433 delta*/U_e): this build's fluctuation module has no correlation_time_s")
-    return float(np.asarray(fn(vehicle, mach, altitude_m, alpha_deg)).max())
+    return history(out, diverged, attrs, spec, growth_window_s)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1218,7 +675,7 @@ def run_script(script_path, fluctuation=None, seed=None, *, root_dir=None, beta_
         raise InputError(f"JSBSim could not load script {str(p)!r}: {exc}") from None
     if not ok:
         raise InputError(f"JSBSim could not load script {str(p)!r} or its aircraft {name!r} (load_script returned False)")
-    _set_integrators(fdm)
+    set_integrators(fdm)
     if not fdm.run_ic():
         raise InputError(f"JSBSim refused the initial conditions of script {str(p)!r}")
     dt = fdm.get_delta_t()
@@ -1232,107 +689,22 @@ def run_script(script_path, fluctuation=None, seed=None, *, root_dir=None, beta_
         raise InputError(f"script {str(p)!r} has no <run end=...> and no duration_s was given")
     n_steps = int(round(end / dt)) + 1
     record_every = _record_every(record_every, dt, spec)
-    g = coeff_fn = None
-    update_every = n_steps + 1
-    parametric = True
     attrs = {"script": str(p), "aircraft": name, "aircraft_root": str(root), "dt_s": float(dt), "seed": seed,
              "fluctuation": None, "integrator_rotational": ADAMS_BASHFORTH_2,
              "integrator_rotational_name": "Adams-Bashforth 2"}
+    vehicle = None
     if spec is not None:
         spec.check_dt(dt)
-        from hsv_jsbsim.vehicle.geometry import available_vehicles, load_vehicle
-
         base = name[: -len("_paper")] if name.endswith("_paper") else name
         if base not in available_vehicles():
             raise InputError(f"script aircraft {name!r} has no known vehicle: the fluctuation coefficients need one")
         vehicle = load_vehicle(base)
-        alpha0 = fdm["aero/alpha-deg"]
-        tau = spec.tau_s
-        if spec.model == "broadband" and tau is None:
-            tau = broadband_tau_s(vehicle, fdm["velocities/mach"], fdm["position/h-sl-ft"] * _FT_M, alpha0)
-        g = synthesise(spec, n_steps, dt, seed=seed, tau_s=tau).tolist()
-        coeffs = _Coefficients(vehicle, alpha0)
-        parametric = spec.parametric
-        beta_ref = math.radians(spec.beta_ref_deg if spec.beta_ref_deg is not None else 1.0)
-        amp = spec.scale if parametric else spec.scale * beta_ref
-        ui = spec.update_interval_s
-        update_every = n_steps + 1 if ui is None else max(1, int(round(ui / dt)))
-
-        def coeff_fn(mach, alt):
-            nb, lb = coeffs.at(mach, alt)
-            return (spec.N_amplitude_Nm if spec.N_amplitude_Nm is not None else amp * nb,
-                    spec.L_amplitude_Nm if spec.L_amplitude_Nm is not None else amp * lb)
-        attrs["fluctuation"] = _jsonable({k: v for k, v in spec.__dict__.items() if k != "extra"})
-        attrs["tau_s"] = tau
-    out, diverged, ended = _run_loop(fdm, n_steps, dt, g=g, parametric=parametric, coeff_fn=coeff_fn,
-                                     update_every=update_every, record_every=record_every,
-                                     beta_limit_rad=math.radians(float(beta_limit_deg)), paper=None,
-                                     stop_on_script_end=True)
-    return _history(out, diverged, attrs, spec, growth_window_s)
-
-
-# ---------------------------------------------------------------------------------------------
-# saving
-# ---------------------------------------------------------------------------------------------
-
-
-def save_history(df: pd.DataFrame, path) -> Path:
-    """Write a time history to ``.csv`` or ``.parquet`` with its ``attrs``.
-
-    Parquet keeps ``attrs`` in the file's metadata; CSV gets them in a sidecar
-    ``<path>.json``.  The file is written to a temporary name and renamed (nothing
-    half-written on error).
-    """
-    p = Path(path)
-    suffix = p.suffix.lower()
-    if suffix not in (".csv", ".parquet"):
-        raise InputError(f"output {str(p)!r} must end in .csv or .parquet")
-    if not p.parent.exists():
-        raise InputError(f"output folder {str(p.parent)!r} does not exist")
-    tmp = p.with_name(p.name + ".tmp")
-    meta = json.dumps(_jsonable(dict(df.attrs)), default=str)
-    if suffix == ".csv":
-        df.to_csv(tmp, index=False, float_format="%.12g")
-        side = p.with_name(p.name + ".json")
-        side_tmp = side.with_name(side.name + ".tmp")
-        side_tmp.write_text(meta)
-        tmp.replace(p)
-        side_tmp.replace(side)
-    else:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        table = pa.Table.from_pandas(df, preserve_index=False)
-        md = dict(table.schema.metadata or {})
-        md[b"hsv_jsbsim_attrs"] = meta.encode()
-        pq.write_table(table.replace_schema_metadata(md), tmp)
-        tmp.replace(p)
-    return p
-
-
-def load_history(path) -> pd.DataFrame:
-    """Read a time history written by :func:`save_history`, ``attrs`` included."""
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"no time history {str(p)!r}")
-    suffix = p.suffix.lower()
-    if suffix == ".csv":
-        df = pd.read_csv(p)
-        side = p.with_name(p.name + ".json")
-        if side.is_file():
-            df.attrs.update(json.loads(side.read_text()))
-    elif suffix == ".parquet":
-        import pyarrow.parquet as pq
-
-        table = pq.read_table(p)
-        df = table.to_pandas()
-        md = table.schema.metadata or {}
-        df.attrs.clear()
-        if b"hsv_jsbsim_attrs" in md:
-            df.attrs.update(json.loads(md[b"hsv_jsbsim_attrs"].decode()))
-    else:
-        raise InputError(f"time history {str(p)!r} must end in .csv or .parquet")
-    missing = [c for c in ("time_s", "beta_deg") if c not in df.columns]
-    if missing:
-        raise InputError(f"time history {str(p)!r} lacks columns {missing}")
-    return df
+    inj = _injection(spec, vehicle, n_steps, dt, seed, fdm["velocities/mach"], fdm["position/h-sl-ft"] * FT_M,
+                     fdm["aero/alpha-deg"], spec.beta_ref_deg if spec is not None and spec.beta_ref_deg is not None else 1.0,
+                     constant=False)
+    attrs.update({k: inj.attrs[k] for k in ("fluctuation", "tau_s") if k in inj.attrs})
+    out, diverged, ended = run_loop(fdm, n_steps, dt, g=inj.g, parametric=inj.parametric, coeff_fn=inj.coeff_fn,
+                                    update_every=inj.update_every, record_every=record_every,
+                                    beta_limit_rad=math.radians(float(beta_limit_deg)), paper=None,
+                                    stop_on_script_end=True)
+    return history(out, diverged, attrs, spec, growth_window_s)

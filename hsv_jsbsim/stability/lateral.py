@@ -40,7 +40,8 @@ inject); CY_beta, Cl_beta, Cn_beta, the damping derivatives and the channel cont
 from :func:`hsv_jsbsim.aero.database.build` at the flight condition and the trim elevator
 ``elevator_deg`` (control derivatives by central differences over +-``deflection_step_deg`` of
 the channel, through the vehicle's mixing); Ixz and the mass from :meth:`Vehicle.mass_properties`;
-the freestream from the US Standard Atmosphere 1976; gravity g0 (R/(R+h))^2 (the centripetal
+the freestream from the US Standard Atmosphere 1976; gravity the WGS84 J2 model JSBSim uses
+(:func:`hsv_jsbsim.earth.gravity_m_s2` at the equator; the centripetal
 relief V^2/(R+h) of a level flight over a round Earth is neglected: it changes the phi-coupling
 g/V by under 1.4e-4 1/s at Mach 10).  The "paper" model takes N_beta0 and L_beta0 from
 ``mathieu_coefficients`` too (zero deflections), so it is the paper's equation to rounding.
@@ -51,9 +52,9 @@ beta'' = -(a + scale b sin wt) beta with the a, b of ``mathieu_coefficients``.
 
 Also here: :func:`stability_maps` / :func:`maps_table` (k of the full model beside the paper's
 over altitude x scale and Mach x altitude), :func:`required_yaw_damper_gain` and
-:func:`yaw_damper_study` (the yaw-damper gain that brings k to 0), :func:`jsbsim_linearization`
-(the same model with A0 measured on the JSBSim aircraft by finite differences) and
-:func:`yaw_damper_jsbsim_check` (JSBSim runs at given damper gains).  Findings on the default
+:func:`yaw_damper_study` (the yaw-damper gain that brings k to 0).  The same model with A0
+measured on the JSBSim aircraft, and JSBSim runs at given damper gains, are in
+:mod:`hsv_jsbsim.jsbsim.linearization`.  Findings on the default
 vehicle are in ``docs/lateral.md``.
 """
 
@@ -62,8 +63,21 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import pandas as pd
+import xarray as xr
+from scipy.interpolate import RegularGridInterpolator
 
+from hsv_jsbsim.aero import database as aerodb
+from hsv_jsbsim.aero.atmosphere import atmosphere, check_altitude
+from hsv_jsbsim.aero.components import build_default_components, check_components, vehicle_key
+from hsv_jsbsim.earth import gravity_m_s2
 from hsv_jsbsim.errors import InputError, check_finite
+from hsv_jsbsim.names import DAMPING_DERIVATIVES
+from hsv_jsbsim.prms import levels as fluctuation
+from hsv_jsbsim.stability import mathieu
+from hsv_jsbsim.stability.sas import sas_values
+from hsv_jsbsim.stability.trim import StaticAero
+from hsv_jsbsim.vehicle.geometry import load_vehicle
 
 __all__ = [
     "STATES",
@@ -83,23 +97,24 @@ __all__ = [
     "stability_maps",
     "maps_table",
     "yaw_damper_study",
-    "jsbsim_linearization",
-    "yaw_damper_jsbsim_check",
 ]
 
 #: State order of A0, A1: sideslip [rad], roll rate [rad/s], yaw rate [rad/s], roll angle [rad].
 STATES = ("beta", "p", "r", "phi")
 ASSUMPTIONS = ("paper", "full")
-#: Envelope of the JSBSim aircraft's tables (:data:`hsv_jsbsim.jsbsim.aircraft.DEFAULT_GRID`);
+#: Envelope of the JSBSim aircraft's tables (:data:`hsv_jsbsim.aero.components.DEFAULT_GRID`);
 #: JSBSim clamps outside it, so the linear model refuses conditions there.
 MACH_RANGE = (5.0, 25.0)
 ALPHA_RANGE_DEG = (-10.0, 20.0)
 #: Default half-step of the control-derivative central differences [deg of channel].
 DEFLECTION_STEP_DEG = 1.0
 #: Default half-step of the beta-derivative central differences [deg]: the first beta breakpoint
-#: of :data:`hsv_jsbsim.jsbsim.aircraft.DEFAULT_GRID`, so CY_beta, Cl_beta, Cn_beta are the secant
+#: of :data:`hsv_jsbsim.aero.components.DEFAULT_GRID`, so CY_beta, Cl_beta, Cn_beta are the secant
 #: slopes JSBSim's tables give for |beta| below it (the same physics as the aircraft).
 BETA_STEP_DEG = 0.25
+
+#: The lateral damping derivatives (with respect to p b/2V and r b/2V).
+_LATERAL_DAMPING = tuple(n for n, (_, rate) in DAMPING_DERIVATIVES.items() if rate != 1)
 
 _LN10 = np.log(10.0)
 _IB, _IP, _IR, _IPHI = range(4)
@@ -124,8 +139,6 @@ class DampedMathieu:
 
     def growth_rate(self, freq_hz, scale=1.0):
         """k [log10/s] of the damped Mathieu equation at ``scale`` b (:func:`mathieu.growth_rate`)."""
-        from hsv_jsbsim.stability import mathieu
-
         return mathieu.growth_rate(self.a, np.asarray(scale, dtype=float) * self.b, freq_hz, damping=self.damping)
 
 
@@ -174,9 +187,7 @@ class LateralModel:
         defaults to :func:`default_steps` (resolves the oscillatory modes; the stiff real roll-hold
         pole is integrated exactly by the exponentials).
         """
-        from hsv_jsbsim.stability import mathieu
-
-        f = _check_freq(freq_hz)
+        f = check_freq(freq_hz)
         s = check_finite("scale", scale)
         A0, A1 = self._stack(s)
         n = default_steps(A0, A1, f) if steps_per_period is None else steps_per_period
@@ -191,9 +202,7 @@ class LateralModel:
     def paper_growth_rate(self, freq_hz, scale=1.0):
         """The paper's 1-DOF prediction at the same condition: ``mathieu.growth_rate(a, scale b, f)``
         [log10/s] with the a, b of :func:`hsv_jsbsim.prms.levels.mathieu_coefficients`."""
-        from hsv_jsbsim.stability import mathieu
-
-        f = _check_freq(freq_hz)
+        f = check_freq(freq_hz)
         s = check_finite("scale", scale)
         return mathieu.growth_rate(self.coefficients.a, s * self.coefficients.b, f)
 
@@ -270,7 +279,8 @@ def _out(x):
     return x[()] if x.ndim == 0 else x
 
 
-def _check_freq(freq_hz):
+def check_freq(freq_hz):
+    """A single positive forcing frequency [Hz] as a float; InputError otherwise."""
     f = check_finite("freq_hz", freq_hz)
     if f.size != 1:
         raise InputError(f"freq_hz must be a single value, got shape {f.shape}")
@@ -309,31 +319,12 @@ def schedule_factor(sas, qbar_Pa):
     return np.minimum(qref / np.maximum(q, 1e-6), float(sas.get("gain_schedule_max_factor", 100.0)))
 
 
-def _sas_values(vehicle, overrides=None):
-    from hsv_jsbsim.jsbsim.aircraft import SAS_DEFAULTS
-
-    sas = dict(SAS_DEFAULTS)
-    for k, v in {**dict(getattr(vehicle, "sas", {}) or {}), **dict(overrides or {})}.items():
-        if k not in SAS_DEFAULTS:
-            raise InputError(f"vehicle {getattr(vehicle, 'name', '?')!r}: unknown SAS key {k!r}")
-        sas[k] = float(v)
-    return sas
-
-
-def _gravity_m_s2(altitude_m):
-    from hsv_jsbsim.aero.atmosphere import EARTH_RADIUS_M, G0
-
-    return G0 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + np.asarray(altitude_m, dtype=float))) ** 2
-
-
 def _aero_derivatives(vehicle, mach, alpha_deg, altitude_m, step_deg, elevator_deg=0.0, beta_step_deg=None):
     """CY_beta, Cl_beta, Cn_beta, damping and control derivatives [per rad] over the broadcast
     (mach, alpha) shape, from one :func:`aerodb.build` over the unique Mach and alpha values at
     the elevator deflection ``elevator_deg`` (coefficients do not depend on altitude).  The
     beta-derivatives are the database's (analytic in the facet pressure law) or, with
     ``beta_step_deg``, central differences over +-beta_step_deg."""
-    from hsv_jsbsim.aero import database as aerodb
-
     mach_u, mach_inv = np.unique(mach.ravel(), return_inverse=True)
     alpha_u, alpha_inv = np.unique(alpha_deg.ravel(), return_inverse=True)
     h = float(step_deg)
@@ -347,7 +338,7 @@ def _aero_derivatives(vehicle, mach, alpha_deg, altitude_m, step_deg, elevator_d
     def pick(arr2d):  # (mach_u, alpha_u) -> condition shape
         return np.asarray(arr2d)[mach_inv, alpha_inv].reshape(mach.shape)
 
-    for k in ("Cl_p", "Cl_r", "Cn_p", "Cn_r", "CY_p", "CY_r"):
+    for k in _LATERAL_DAMPING:
         out[k] = pick(d0[k].values)
     for c in ("CY", "Cl", "Cn"):
         if beta_step_deg is None:
@@ -370,21 +361,16 @@ _TABLE_CACHE: dict = {}
 
 def _table_aero(vehicle):
     """(StaticAero, damping interpolators) of the JSBSim aircraft's tables for ``vehicle``
-    (:func:`hsv_jsbsim.jsbsim.aircraft.build_default_components` on ``DEFAULT_GRID``), cached per
+    (:func:`hsv_jsbsim.aero.components.build_default_components` on ``DEFAULT_GRID``), cached per
     vehicle content (the same key as the simulation's aircraft cache)."""
-    from scipy.interpolate import RegularGridInterpolator
-
-    from hsv_jsbsim.jsbsim import aircraft as jm
-    from hsv_jsbsim.jsbsim.simulation import _vehicle_key
-
-    key = _vehicle_key(vehicle)
+    key = vehicle_key(vehicle)
     if key not in _TABLE_CACHE:
-        comp = jm.build_default_components(vehicle)
-        axes, _, _, damping = jm.check_components(vehicle, comp)
+        comp = build_default_components(vehicle)
+        axes, _, _, damping = check_components(vehicle, comp)
         grid3 = (axes["mach"], axes["alpha"], axes["beta"])
         damp = {k: RegularGridInterpolator(grid3, np.asarray(v, dtype=float)) for k, v in damping.items()}
         _TABLE_CACHE.clear()
-        _TABLE_CACHE[key] = (jm.StaticAero(vehicle, comp), damp, axes)
+        _TABLE_CACHE[key] = (StaticAero(vehicle, comp), damp, axes)
     return _TABLE_CACHE[key]
 
 
@@ -396,7 +382,7 @@ TABLE_STEP_DEG = 0.01
 def _table_derivatives(vehicle, mach, alpha_deg, elevator_deg):
     """The derivatives that JSBSim's multilinear tables imply at (mach, alpha_deg, beta 0, the
     elevator ``elevator_deg``, aileron and rudder 0) [per rad]: central differences over
-    +-:data:`TABLE_STEP_DEG` of :class:`hsv_jsbsim.jsbsim.aircraft.StaticAero` (the tables'
+    +-:data:`TABLE_STEP_DEG` of :class:`hsv_jsbsim.stability.trim.StaticAero` (the tables'
     segment slopes: the beta secant over [0, first breakpoint], each surface's secant over the
     deflection segment holding its trim position, linear interpolation in Mach and alpha) and
     the damping derivatives interpolated from their (Mach, alpha, beta) tables."""
@@ -418,7 +404,7 @@ def _table_derivatives(vehicle, mach, alpha_deg, elevator_deg):
             out[f"{c}_{tag}"] = (cp[c] - cm[c]) / (2.0 * hr)
     pts = np.stack([np.clip(m, axes["mach"][0], axes["mach"][-1]).ravel(),
                     np.clip(a, axes["alpha"][0], axes["alpha"][-1]).ravel(), np.zeros(m.size)], axis=-1)
-    for k in ("Cl_p", "Cl_r", "Cn_p", "Cn_r", "CY_p", "CY_r"):
+    for k in _LATERAL_DAMPING:
         out[k] = damp[k](pts).reshape(m.shape)
     return out
 
@@ -461,16 +447,11 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
     Returns :class:`LateralModel`.  Raises InputError for an unknown ``assumptions``, a condition
     outside the envelope or non-finite input.
     """
-    from hsv_jsbsim.prms import levels as fluctuation
-    from hsv_jsbsim.aero.atmosphere import atmosphere, check_altitude
-
     if assumptions not in ASSUMPTIONS:
         raise InputError(f"unknown assumptions {assumptions!r}; choose one of {ASSUMPTIONS}")
     if aero not in ("tables", "facet"):
         raise InputError(f"unknown aero {aero!r}; choose 'tables' or 'facet'")
     if isinstance(vehicle, (str, bytes)) or hasattr(vehicle, "__fspath__"):
-        from hsv_jsbsim.vehicle.geometry import load_vehicle
-
         vehicle = load_vehicle(vehicle)
     m = check_finite("mach", mach)
     al = check_finite("alpha_deg", alpha_deg)
@@ -491,7 +472,7 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
     shape = np.broadcast_shapes(m.shape, al.shape, h.shape)
     m_b, al_b, h_b = (np.broadcast_to(x, shape) for x in (m, al, h))
 
-    sas = _sas_values(vehicle, sas)
+    sas = sas_values(vehicle, sas)
     if assumptions == "paper":
         beta_step_deg = None
         if roll_hold or yaw_damper or yaw_damper_gain_deg_per_deg_s is not None:
@@ -550,7 +531,7 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
              "da": qSb * ad["Cl_da"], "dr": qSb * ad["Cl_dr"]}
         N = {"beta": N0, "p": qSb * ad["Cn_p"] * rate, "r": qSb * ad["Cn_r"] * rate,
              "da": qSb * ad["Cn_da"], "dr": qSb * ad["Cn_dr"]}
-        g = _gravity_m_s2(h_b)
+        g = gravity_m_s2(h_b)
         mV = mass * V
         # inverse of [[Ix, -Ixz], [-Ixz, Iz]]
         det = ix * iz - ixz * ixz
@@ -629,7 +610,7 @@ def required_yaw_damper_gain(model: LateralModel, freq_hz, scale=1.0, k_target=0
     """
     if model.shape not in ((), (1,)):
         raise InputError(f"required_yaw_damper_gain needs a single flight condition, got shape {model.shape}")
-    f = _check_freq(freq_hz)
+    f = check_freq(freq_hz)
     s = float(check_finite("scale", scale))
     gmax = float(check_finite("gain_max", gain_max))
     if not gmax > 0:
@@ -693,14 +674,12 @@ def stability_maps(vehicle, freqs_hz, *, altitudes_m=None, scales=None, machs=No
     the paper's ``a_ma``, ``b_ma`` [1/s^2] and ``disagree_as`` / ``disagree_ma`` (True where one
     model is unstable, k > :data:`K_NEUTRAL`, and the other is not).
     """
-    import xarray as xr
-
     d = dict(MAP_DEFAULTS)
     for key, val in (("altitudes_m", altitudes_m), ("scales", scales), ("machs", machs), ("mach", mach),
                      ("map_scale", map_scale), ("alpha_deg", alpha_deg)):
         if val is not None:
             d[key] = val
-    freqs = [_check_freq(f) for f in np.atleast_1d(check_finite("freq_hz", freqs_hz))]
+    freqs = [check_freq(f) for f in np.atleast_1d(check_finite("freq_hz", freqs_hz))]
     alts = np.atleast_1d(check_finite("altitudes_m", d["altitudes_m"])).astype(float)
     scs = np.atleast_1d(check_finite("scales", d["scales"])).astype(float)
     ms = np.atleast_1d(check_finite("machs", d["machs"])).astype(float)
@@ -751,8 +730,6 @@ def stability_maps(vehicle, freqs_hz, *, altitudes_m=None, scales=None, machs=No
 def maps_table(ds):
     """The maps of :func:`stability_maps` as one long ``pandas.DataFrame`` (for CSV): columns
     ``map, freq_hz, mach, altitude_m, scale, k_full_log10_per_s, k_paper_log10_per_s, disagree``."""
-    import pandas as pd
-
     parts = []
     for tag, name in (("as", "altitude-scale"), ("ma", "mach-altitude")):
         df = ds[[f"k_full_{tag}", f"k_paper_{tag}", f"disagree_{tag}"]].to_dataframe().reset_index()
@@ -778,8 +755,6 @@ def yaw_damper_study(vehicle, maps, gain_max=10.0, **model_kw):
     Returns a ``pandas.DataFrame``: ``freq_hz, mach, altitude_m, scale, k_without, gain_deg_per_deg_s,
     k_with, k_map_max_with_gain``.
     """
-    import pandas as pd
-
     rows = []
     al = float(maps.attrs["alpha_deg"])
     for f in maps["freq"].values:
@@ -801,135 +776,4 @@ def yaw_damper_study(vehicle, maps, gain_max=10.0, **model_kw):
             k_map = float(np.max(mod.growth_rate(float(f), maps["scale"].values[:, None])))
         rows.append({"freq_hz": float(f), "mach": m, "altitude_m": h, "scale": s, "k_without": res.k_without,
                      "gain_deg_per_deg_s": res.gain, "k_with": res.k_with, "k_map_max_with_gain": k_map})
-    return pd.DataFrame(rows)
-
-
-# ----------------------------------------------------------------------------------- JSBSim
-#: Perturbations of the JSBSim finite-difference linearisation (beta [deg], p [rad/s],
-#: r [rad/s], phi [deg]): small enough for the tables' first segment (1 deg in beta), large
-#: enough against rounding (the state derivatives are ~1e-12 at trim).
-JSBSIM_FD_STEPS = (0.01, 1e-4, 1e-4, 0.01)
-
-
-def jsbsim_linearization(vehicle, mach, altitude_m, alpha_deg=0.0, *, yaw_damper_gain_deg_per_deg_s=None,
-                         root_dir=None) -> LateralModel:
-    """The lateral model with A0 measured on the JSBSim aircraft itself.
-
-    Trims the aircraft as :func:`hsv_jsbsim.jsbsim.simulation.simulate` does (``assumptions="full"``,
-    ``hold_mach=True``; alpha and elevator from its ``attrs``), then sets JSBSim's initial
-    conditions at the trim with each lateral state perturbed by +-:data:`JSBSIM_FD_STEPS` (in
-    the order of DESIGN.md: position, Mach, alpha/beta, heading, then rates) and takes central
-    differences of ``aero/betadot-rad_sec``, ``accelerations/pdot-rad_sec2``,
-    ``accelerations/rdot-rad_sec2`` and ``velocities/phidot-rad_sec`` (JSBSim evaluates its FCS,
-    tables and equations of motion in ``run_ic``): the aircraft's own A0, SAS included.  A1 is
-    that of :func:`linear_model` (the injected moments go through the same inertia).
-
-    Use: the difference between this A0 and :func:`linear_model`'s is the aircraft's table
-    discretisation (multilinear tables on the breakpoints of
-    :data:`hsv_jsbsim.jsbsim.aircraft.DEFAULT_GRID`); the difference between this model's k and a
-    JSBSim run's k is what the Floquet chain (frames, inertia, SAS, injection, integrator) adds.
-    """
-    from hsv_jsbsim.jsbsim import aircraft as jm
-    from hsv_jsbsim.jsbsim import simulation as sim
-
-    trim = sim.simulate(vehicle, float(altitude_m), float(mach), alpha_deg=float(alpha_deg), beta0_deg=0.0,
-                        duration_s=0.001, dt_s=0.001, hold_mach=True, root_dir=root_dir).attrs
-    ref = sim.resolve_aircraft(vehicle, "full", root_dir)
-    fdm = jm.load_aircraft(ref.root_dir, ref.name)
-    fdm.set_dt(0.001)
-    fdm[jm.CHANNEL_CMD_PROPS["elevator"]] = float(trim["elevator_trim_deg"])
-    fdm[jm.INJECTED_FORCE_PROPS["x"]] = float(trim.get("trim_force_x_N", 0.0))
-    if yaw_damper_gain_deg_per_deg_s is not None:
-        fdm[jm.SAS_YAW_DAMPER_ON_PROP] = 1.0
-        fdm[jm.SAS_YAW_DAMPER_GAIN_PROP] = float(yaw_damper_gain_deg_per_deg_s)
-    ft = 0.3048
-    alpha_trim = float(trim["alpha_trim_deg"])
-
-    def derivs(beta_deg=0.0, p=0.0, r=0.0, phi_deg=0.0):
-        def ic(q):
-            fdm["ic/lat-geod-deg"] = 0.0
-            fdm["ic/long-gc-deg"] = 0.0
-            fdm["ic/h-sl-ft"] = float(altitude_m) / ft
-            fdm["ic/mach"] = float(mach)
-            fdm["ic/alpha-deg"] = alpha_trim
-            fdm["ic/beta-deg"] = beta_deg
-            fdm["ic/psi-true-deg"] = 90.0
-            fdm["ic/gamma-deg"] = 0.0
-            fdm["ic/phi-deg"] = phi_deg
-            fdm["ic/p-rad_sec"] = p
-            fdm["ic/q-rad_sec"] = q
-            fdm["ic/r-rad_sec"] = r
-            if not fdm.run_ic():
-                raise InputError(f"JSBSim refused the initial condition at Mach {mach}, altitude {altitude_m} m")
-
-        ic(0.0)
-        ic(-fdm["velocities/vt-fps"] / fdm["position/radius-to-vehicle-ft"])  # the curved level path
-        return np.array([fdm["aero/betadot-rad_sec"], fdm["accelerations/pdot-rad_sec2"],
-                         fdm["accelerations/rdot-rad_sec2"], fdm["velocities/phidot-rad_sec"]])
-
-    h = JSBSIM_FD_STEPS
-    keys = ("beta_deg", "p", "r", "phi_deg")
-    to_si = (np.radians(h[0]), h[1], h[2], np.radians(h[3]))
-    A0 = np.empty((4, 4))
-    for j, key in enumerate(keys):
-        A0[:, j] = (derivs(**{key: h[j]}) - derivs(**{key: -h[j]})) / (2.0 * to_si[j])
-    kw = {} if yaw_damper_gain_deg_per_deg_s is None else {"yaw_damper_gain_deg_per_deg_s": yaw_damper_gain_deg_per_deg_s}
-    base = linear_model(vehicle, float(mach), float(altitude_m), alpha_trim, "full",
-                        elevator_deg=float(trim["elevator_trim_deg"]), **kw)
-    deriv = dict(base.derivatives)
-    deriv.update(jsbsim_trim={k: trim[k] for k in ("alpha_trim_deg", "elevator_trim_deg", "trim_force_x_N") if k in trim})
-    return replace(base, A0=A0, derivatives=deriv)
-
-
-def yaw_damper_jsbsim_check(vehicle, mach, altitude_m, freq_hz, scale, gains_deg_per_deg_s, *, alpha_deg=0.0,
-                            duration_s=20.0, dt_s=0.001, beta0_deg=0.1, fit_start_s=2.0, root_dir=None):
-    """JSBSim runs with the yaw damper engaged at each gain, beside the lateral model's k.
-
-    For each gain kr [deg rudder per deg/s of r] a copy of ``vehicle`` with
-    ``sas = {..., yaw_damper_enabled: 1, yaw_damper_kr_deg_per_deg_s: kr}`` is flown by
-    :func:`hsv_jsbsim.jsbsim.simulation.simulate` (``assumptions="full"``, ``hold_mach=True``, sine
-    fluctuation at ``freq_hz`` and ``scale``; the aircraft's SAS properties take the gain).  k of
-    the run is log10 |beta(t1)/beta(t0)| / (t1 - t0) over whole forcing periods from
-    ``fit_start_s`` (the fast roll and yaw-damper modes have decayed; the slow mode left is
-    real, so beta keeps its sign) to the end of the run or the last sample under 6 deg.  The
-    model's k is :func:`linear_model` at the run's trim alpha and elevator with the same gain.
-    Returns a ``pandas.DataFrame``: ``gain_deg_per_deg_s, k_jsbsim, k_lateral, diverged,
-    alpha_trim_deg, elevator_trim_deg, window_start_s, window_end_s``.
-    """
-    import copy
-    import warnings
-
-    import pandas as pd
-
-    from hsv_jsbsim.stability import growth
-    from hsv_jsbsim.jsbsim import simulation as sim
-
-    f = _check_freq(freq_hz)
-    rows = []
-    for kr in np.atleast_1d(check_finite("gains_deg_per_deg_s", gains_deg_per_deg_s)).astype(float):
-        veh = copy.copy(vehicle)
-        veh.sas = dict(getattr(vehicle, "sas", {}) or {}, yaw_damper_enabled=1.0, yaw_damper_kr_deg_per_deg_s=float(kr))
-        df = sim.simulate(veh, float(altitude_m), float(mach), alpha_deg=float(alpha_deg), beta0_deg=float(beta0_deg),
-                          duration_s=float(duration_s), dt_s=float(dt_s),
-                          fluctuation={"model": "sine", "freq_hz": f, "scale": float(scale)},
-                          beta_limit_deg=6.0, hold_mach=True, root_dir=root_dir)
-        at, et = float(df.attrs["alpha_trim_deg"]), float(df.attrs["elevator_trim_deg"])
-        t = df["time_s"].to_numpy()
-        b = df["beta_deg"].to_numpy()
-        ok = np.abs(b) < 6.0
-        t_end = float(t[ok][-1]) if ok.any() else float(t[0])
-        n = int(np.floor((t_end - fit_start_s) * f + 1e-9))
-        k_j = float("nan")
-        t1 = fit_start_s + n / f
-        if n >= 1:
-            sel = (t >= fit_start_s - 1e-9) & (t <= t1 + 1e-9)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                k_j = growth.estimate_growth(t[sel], b[sel], freq_hz=f, method="paper").k_log10_per_s
-        model = linear_model(vehicle, float(mach), float(altitude_m), at, "full", elevator_deg=et,
-                             yaw_damper_gain_deg_per_deg_s=float(kr))
-        rows.append({"gain_deg_per_deg_s": float(kr), "k_jsbsim": float(k_j),
-                     "k_lateral": float(model.growth_rate(f, float(scale))), "diverged": bool(df.attrs["diverged"]),
-                     "alpha_trim_deg": at, "elevator_trim_deg": et, "window_start_s": float(fit_start_s),
-                     "window_end_s": float(t1) if n >= 1 else float("nan")})
     return pd.DataFrame(rows)
