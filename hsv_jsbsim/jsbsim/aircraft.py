@@ -600,7 +600,7 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
 
 
 def _init_xml(altitude_m: float, mach: float, alpha_deg: float) -> str:
-    """A JSBSim (version 1) initialisation file: position, then Mach, then alpha/beta (DESIGN.md)."""
+    """A JSBSim (version 1) initialisation file: position, then Mach, then alpha/beta (docs/jsbsim_facts.md)."""
     return "\n".join(
         [
             '<?xml version="1.0"?>',
@@ -739,7 +739,7 @@ def _default_pitch_sas(vehicle, components) -> dict[str, float]:
 #: value simulation.py uses too).  From the methods' characteristic polynomials: AB2 is stable on the
 #: negative real axis down to -1/dt (AB3 -0.55/dt, AB4 -0.30/dt), which the stiff roll-hold pole
 #: needs, and adds 4e-6 1/s of growth to a 1.8 Hz oscillation at 1 ms.  Explicit Euler, JSBSim's
-#: default for the rotational rates, adds dt/(2 ln 10) log10/s (DESIGN.md).
+#: default for the rotational rates, adds dt/(2 ln 10) log10/s (docs/jsbsim_facts.md).
 SCRIPT_INTEGRATORS = {
     "simulation/integrator/rate/rotational": 3,
     "simulation/integrator/position/rotational": 3,

@@ -229,12 +229,15 @@ def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_
                     record(i, n, b, 0.0, 0.0)
                     i += 1
                 break
-        if inject:
+        if not inject:
+            Ni = Li = 0.0
+        elif compensate:  # the order of the products of the paper's loop before issue 12
+            gn = g[n]
+            Ni, Li = (cN * gn * b, cL * gn * b) if parametric else (cN * gn, cL * gn)
+        else:
             gb = g[n] * b if parametric else g[n]
             Ni = cN * gb
             Li = cL * gb
-        else:
-            Ni = Li = 0.0
         if compensate:
             Li = comp(n, Li, Ni)
         elif inject:
@@ -257,17 +260,16 @@ def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_
             b = g_beta()
             if not (-lim < b < lim):
                 break
-            if inject:
-                gb = g[m] * b if parametric else g[m]
-                Ni = cN * gb
-                Li = cL * gb
-            else:
-                Ni = Li = 0.0
             if compensate:
-                comp(m, Li, Ni)
+                if inject:
+                    gm = g[m]
+                    comp(m, cL * gm * b, cN * gm * b) if parametric else comp(m, cL * gm, cN * gm)
+                else:
+                    comp(m, 0.0, 0.0)
             elif inject:
-                set_N(Ni)
-                set_L(Li)
+                gb = g[m] * b if parametric else g[m]
+                set_N(cN * gb)
+                set_L(cL * gb)
             if pitch:
                 set_E(e0 + ka * (g_alpha() - a0) + kq * (g_q() - q0))
             if not run() and stop_on_script_end:
@@ -282,17 +284,22 @@ def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_
         # the state at the end of the run (no moment acts after it)
         record(i, n_max, g_beta(), 0.0, 0.0)
         i += 1
+    out, finite = _arrays(cols, i)
+    return out, diverged or not finite, ended
+
+
+def _arrays(cols, n_rec):
+    """The recorded rows as arrays in the columns' units, cut before the first non-finite row;
+    (arrays, whether every row was finite)."""
     out = {}
     for (name, _, fac), col in zip((("time_s", None, 1.0),) + RECORD + (("L_injected_Nm", None, 1.0),
                                                                          ("N_injected_Nm", None, 1.0)), cols):
-        arr = np.array(col[:i], dtype=float)
+        arr = np.array(col[:n_rec], dtype=float)
         out[name] = arr * fac if fac != 1.0 else arr
-    # a state that turned non-finite: cut the record there
-    finite = np.ones(i, dtype=bool)
+    finite = np.ones(n_rec, dtype=bool)
     for name in COLUMNS:
         finite &= np.isfinite(out[name])
-    if not finite.all():
-        first = int(np.flatnonzero(~finite)[0])
-        out = {k: v[:first] for k, v in out.items()}
-        diverged = True
-    return out, diverged, ended
+    if finite.all():
+        return out, True
+    first = int(np.flatnonzero(~finite)[0])
+    return {k: v[:first] for k, v in out.items()}, False

@@ -453,14 +453,7 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
         raise InputError(f"unknown aero {aero!r}; choose 'tables' or 'facet'")
     if isinstance(vehicle, (str, bytes)) or hasattr(vehicle, "__fspath__"):
         vehicle = load_vehicle(vehicle)
-    m = check_finite("mach", mach)
-    al = check_finite("alpha_deg", alpha_deg)
-    h = check_altitude(altitude_m)
-    for name, arr, (lo, hi) in (("mach", m, MACH_RANGE), ("alpha_deg", al, ALPHA_RANGE_DEG)):
-        bad = (arr < lo) | (arr > hi)
-        if np.any(bad):
-            raise InputError(f"{name} = {float(arr[bad].ravel()[0])!r} is outside the aero database "
-                             f"envelope [{lo:g}, {hi:g}] of the JSBSim aircraft")
+    m_b, al_b, h_b = _flight_condition(mach, altitude_m, alpha_deg)
     elev = float(check_finite("elevator_deg", elevator_deg))
     if beta_step_deg is not None:
         beta_step_deg = float(check_finite("beta_step_deg", beta_step_deg))
@@ -469,18 +462,14 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
     step = float(check_finite("deflection_step_deg", deflection_step_deg))
     if not 0.0 < step <= 3.0:
         raise InputError(f"deflection_step_deg must be in (0, 3], got {step!r}")
-    shape = np.broadcast_shapes(m.shape, al.shape, h.shape)
-    m_b, al_b, h_b = (np.broadcast_to(x, shape) for x in (m, al, h))
-
     sas = sas_values(vehicle, sas)
     if assumptions == "paper":
-        beta_step_deg = None
         if roll_hold or yaw_damper or yaw_damper_gain_deg_per_deg_s is not None:
             raise InputError("assumptions='paper' has no SAS (the paper's model): roll_hold/yaw_damper cannot be set")
         if elev != 0.0:
             raise InputError("assumptions='paper' uses the zero-deflection analytic derivatives of "
                              "fluctuation.mathieu_coefficients: elevator_deg applies to 'full'")
-        rh, yd = False, False
+        rh = yd = False
     else:
         rh = bool(sas["roll_hold_enabled"]) if roll_hold is None else bool(roll_hold)
         if yaw_damper_gain_deg_per_deg_s is not None:
@@ -491,92 +480,129 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
             yd = bool(sas["yaw_damper_enabled"]) if yaw_damper is None else bool(yaw_damper)
 
     mc = fluctuation.mathieu_coefficients(vehicle, m_b, h_b, al_b)
-    ix, iz = float(mc.Ix), float(mc.Iz)
-    N0, L0 = np.broadcast_to(mc.N_beta0, shape), np.broadcast_to(mc.L_beta0, shape)
-    Nf, Lf = np.broadcast_to(mc.N_betaf, shape), np.broadcast_to(mc.L_betaf, shape)
-    alpha0 = np.radians(al_b)
-    A0 = np.zeros(shape + (4, 4))
-    A1 = np.zeros(shape + (4, 4))
-    B_r = np.zeros(shape + (4,))
-    deriv = {"N_beta0": N0, "L_beta0": L0, "N_betaf": Nf, "L_betaf": Lf, "Ix": ix, "Iz": iz}
-
     if assumptions == "paper":
-        A0[..., _IB, _IP] = alpha0
-        A0[..., _IB, _IR] = -1.0
-        A0[..., _IP, _IB] = L0 / ix
-        A0[..., _IR, _IB] = N0 / iz
-        A0[..., _IPHI, _IP] = 1.0
-        A1[..., _IP, _IB] = Lf / ix
-        A1[..., _IR, _IB] = Nf / iz
-        deriv["Ixz"] = 0.0
+        A0, A1, B_r, deriv = _paper_matrices(mc, al_b)
     else:
-        mp = vehicle.mass_properties()
-        mass = float(mp.mass)
-        ixz = float(-np.asarray(mp.inertia)[0, 2])  # +int x z dm (DESIGN.md)
-        atm = atmosphere(h_b)
-        V = m_b * atm.speed_of_sound_m_s
-        qbar = np.broadcast_to(mc.qbar_Pa, shape)
-        S, b = float(vehicle.s_ref_m2), float(vehicle.b_ref_m)
         if aero == "tables":
             ad = _table_derivatives(vehicle, m_b, al_b, elev)
         else:
             ad = _aero_derivatives(vehicle, m_b, al_b, h_b, step, elev, beta_step_deg)
-        N0 = qbar * S * b * ad["Cn_beta"]
-        L0 = qbar * S * b * ad["Cl_beta"]
-        deriv.update(N_beta0=N0, L_beta0=L0)
-        qS, qSb, rate = qbar * S, qbar * S * b, b / (2.0 * V)
-        Y = {"beta": qS * ad["CY_beta"], "p": qS * ad["CY_p"] * rate, "r": qS * ad["CY_r"] * rate,
-             "da": qS * ad["CY_da"], "dr": qS * ad["CY_dr"]}
-        L = {"beta": L0, "p": qSb * ad["Cl_p"] * rate, "r": qSb * ad["Cl_r"] * rate,
-             "da": qSb * ad["Cl_da"], "dr": qSb * ad["Cl_dr"]}
-        N = {"beta": N0, "p": qSb * ad["Cn_p"] * rate, "r": qSb * ad["Cn_r"] * rate,
-             "da": qSb * ad["Cn_da"], "dr": qSb * ad["Cn_dr"]}
-        g = gravity_m_s2(h_b)
-        mV = mass * V
-        # inverse of [[Ix, -Ixz], [-Ixz, Iz]]
-        det = ix * iz - ixz * ixz
-        jpp, jpr, jrr = iz / det, ixz / det, ix / det
-
-        def rows(col, y, l, n):
-            A0[..., _IB, col] += y / mV
-            A0[..., _IP, col] += jpp * l + jpr * n
-            A0[..., _IR, col] += jpr * l + jrr * n
-
-        rows(_IB, Y["beta"], L["beta"], N["beta"])
-        rows(_IP, Y["p"], L["p"], N["p"])
-        rows(_IR, Y["r"], L["r"], N["r"])
-        A0[..., _IB, _IP] += np.sin(alpha0)
-        A0[..., _IB, _IR] += -np.cos(alpha0)
-        A0[..., _IB, _IPHI] += g * np.cos(alpha0) / V
-        A0[..., _IPHI, _IP] = 1.0
-        A0[..., _IPHI, _IR] = np.tan(alpha0)
-        # control inputs: d x'/d(channel) [per rad]
-        B_a = np.stack([Y["da"] / mV, jpp * L["da"] + jpr * N["da"], jpr * L["da"] + jrr * N["da"],
-                        np.zeros(shape)], axis=-1)
-        B_r = np.stack([Y["dr"] / mV, jpp * L["dr"] + jpr * N["dr"], jpr * L["dr"] + jrr * N["dr"],
-                        np.zeros(shape)], axis=-1)
-        sched = schedule_factor(sas, qbar)
-        # the SAS as gain rows on the state: da = K_a x, dr = K_r x + k_ari da (module docstring)
-        K_a = np.zeros(shape + (4,))
-        K_r = np.zeros(shape + (4,))
-        if rh:  # da = sched (kphi (phi_cmd - phi) - kp p)  (perturbation about phi_cmd)
-            K_a[..., _IPHI] = -sched * sas["roll_hold_kphi_deg_per_deg"]
-            K_a[..., _IP] = -sched * sas["roll_hold_kp_deg_per_deg_s"]
-        if yd:  # dr = sched kr r
-            K_r[..., _IR] += sched * sas["yaw_damper_kr_deg_per_deg_s"]
-        if bool(sas["sideslip_feedback_enabled"]):  # dr = -sched kbeta beta
-            K_r[..., _IB] += -sched * sas["sideslip_feedback_kbeta_deg_per_deg"]
-        if bool(sas["aileron_rudder_interconnect_enabled"]):  # dr += k_ari da
-            K_r += sas["aileron_rudder_interconnect_k_deg_per_deg"] * K_a
-        A0 += B_a[..., :, None] * K_a[..., None, :] + B_r[..., :, None] * K_r[..., None, :]
-        A1[..., _IP, _IB] = jpp * Lf + jpr * Nf
-        A1[..., _IR, _IB] = jpr * Lf + jrr * Nf
-        deriv.update({"Ixz": ixz, "mass_kg": mass, "V_m_s": V, "qbar_Pa": qbar, "g_m_s2": g,
-                      "Y": Y, "L": L, "N": N, "B_aileron": B_a, "aero": ad, "schedule_factor": sched,
-                      "K_aileron": K_a, "K_rudder": K_r})
+        A0, A1, B_r, deriv = _full_matrices(vehicle, mc, ad, m_b, al_b, h_b, sas, rh, yd)
     return LateralModel(A0=A0, A1=A1, B_rudder=B_r, mach=m_b, altitude_m=h_b, alpha_deg=al_b,
                         assumptions=assumptions, roll_hold=rh, yaw_damper=yd, sas=sas, coefficients=mc,
                         derivatives=deriv)
+
+
+def _flight_condition(mach, altitude_m, alpha_deg):
+    """The checked, broadcast (mach, alpha_deg, altitude_m) arrays inside the tables' envelope."""
+    m = check_finite("mach", mach)
+    al = check_finite("alpha_deg", alpha_deg)
+    h = check_altitude(altitude_m)
+    for name, arr, (lo, hi) in (("mach", m, MACH_RANGE), ("alpha_deg", al, ALPHA_RANGE_DEG)):
+        bad = (arr < lo) | (arr > hi)
+        if np.any(bad):
+            raise InputError(f"{name} = {float(arr[bad].ravel()[0])!r} is outside the aero database "
+                             f"envelope [{lo:g}, {hi:g}] of the JSBSim aircraft")
+    shape = np.broadcast_shapes(m.shape, al.shape, h.shape)
+    return tuple(np.broadcast_to(x, shape) for x in (m, al, h))
+
+
+def _paper_matrices(mc, alpha_deg):
+    """A0, A1, B_rudder and the derivatives of the paper's model (simplifications (1)-(4), no
+    SAS): beta' = -r + alpha_0 p, p' = L_beta beta / Ix, r' = N_beta beta / Iz, phi' = p."""
+    shape = alpha_deg.shape
+    ix, iz = float(mc.Ix), float(mc.Iz)
+    N0, L0 = np.broadcast_to(mc.N_beta0, shape), np.broadcast_to(mc.L_beta0, shape)
+    Nf, Lf = np.broadcast_to(mc.N_betaf, shape), np.broadcast_to(mc.L_betaf, shape)
+    A0 = np.zeros(shape + (4, 4))
+    A1 = np.zeros(shape + (4, 4))
+    A0[..., _IB, _IP] = np.radians(alpha_deg)
+    A0[..., _IB, _IR] = -1.0
+    A0[..., _IP, _IB] = L0 / ix
+    A0[..., _IR, _IB] = N0 / iz
+    A0[..., _IPHI, _IP] = 1.0
+    A1[..., _IP, _IB] = Lf / ix
+    A1[..., _IR, _IB] = Nf / iz
+    deriv = {"N_beta0": N0, "L_beta0": L0, "N_betaf": Nf, "L_betaf": Lf, "Ix": ix, "Iz": iz, "Ixz": 0.0}
+    return A0, A1, np.zeros(shape + (4,)), deriv
+
+
+def _dimensional_derivatives(vehicle, ad, qbar, V):
+    """The side force Y [N] and the roll and yaw moments L, N [N m] per unit beta, p, r [rad,
+    rad/s] and per rad of aileron (da) and rudder (dr) channel, from the coefficient derivatives
+    ``ad`` at dynamic pressure ``qbar`` [Pa] and speed ``V`` [m/s]."""
+    S, b = float(vehicle.s_ref_m2), float(vehicle.b_ref_m)
+    qS, qSb, rate = qbar * S, qbar * S * b, b / (2.0 * V)
+    Y = {"beta": qS * ad["CY_beta"], "p": qS * ad["CY_p"] * rate, "r": qS * ad["CY_r"] * rate,
+         "da": qS * ad["CY_da"], "dr": qS * ad["CY_dr"]}
+    L = {"beta": qbar * S * b * ad["Cl_beta"], "p": qSb * ad["Cl_p"] * rate, "r": qSb * ad["Cl_r"] * rate,
+         "da": qSb * ad["Cl_da"], "dr": qSb * ad["Cl_dr"]}
+    N = {"beta": qbar * S * b * ad["Cn_beta"], "p": qSb * ad["Cn_p"] * rate, "r": qSb * ad["Cn_r"] * rate,
+         "da": qSb * ad["Cn_da"], "dr": qSb * ad["Cn_dr"]}
+    return Y, L, N
+
+
+def _sas_rows(sas, sched, shape, roll_hold, yaw_damper):
+    """The lateral SAS as gain rows on the state [deg/deg = rad/rad]: aileron = K_a x, rudder =
+    K_r x (the interconnect included), with the gain-schedule factor ``sched``."""
+    K_a = np.zeros(shape + (4,))
+    K_r = np.zeros(shape + (4,))
+    if roll_hold:  # da = sched (kphi (phi_cmd - phi) - kp p)  (perturbation about phi_cmd)
+        K_a[..., _IPHI] = -sched * sas["roll_hold_kphi_deg_per_deg"]
+        K_a[..., _IP] = -sched * sas["roll_hold_kp_deg_per_deg_s"]
+    if yaw_damper:  # dr = sched kr r
+        K_r[..., _IR] += sched * sas["yaw_damper_kr_deg_per_deg_s"]
+    if bool(sas["sideslip_feedback_enabled"]):  # dr = -sched kbeta beta
+        K_r[..., _IB] += -sched * sas["sideslip_feedback_kbeta_deg_per_deg"]
+    if bool(sas["aileron_rudder_interconnect_enabled"]):  # dr += k_ari da
+        K_r += sas["aileron_rudder_interconnect_k_deg_per_deg"] * K_a
+    return K_a, K_r
+
+
+def _full_matrices(vehicle, mc, ad, mach, alpha_deg, altitude_m, sas, roll_hold, yaw_damper):
+    """A0, A1, B_rudder and the derivatives of the full model (module docstring) from the
+    coefficient derivatives ``ad`` [per rad]."""
+    shape = alpha_deg.shape
+    ix, iz = float(mc.Ix), float(mc.Iz)
+    Nf, Lf = np.broadcast_to(mc.N_betaf, shape), np.broadcast_to(mc.L_betaf, shape)
+    alpha0 = np.radians(alpha_deg)
+    mp = vehicle.mass_properties()
+    mass = float(mp.mass)
+    ixz = float(-np.asarray(mp.inertia)[0, 2])  # +int x z dm (docs/conventions.md)
+    V = mach * atmosphere(altitude_m).speed_of_sound_m_s
+    qbar = np.broadcast_to(mc.qbar_Pa, shape)
+    Y, L, N = _dimensional_derivatives(vehicle, ad, qbar, V)
+    g = gravity_m_s2(altitude_m)
+    mV = mass * V
+    # inverse of [[Ix, -Ixz], [-Ixz, Iz]]
+    det = ix * iz - ixz * ixz
+    jpp, jpr, jrr = iz / det, ixz / det, ix / det
+    A0 = np.zeros(shape + (4, 4))
+    A1 = np.zeros(shape + (4, 4))
+    for col, key in ((_IB, "beta"), (_IP, "p"), (_IR, "r")):
+        A0[..., _IB, col] += Y[key] / mV
+        A0[..., _IP, col] += jpp * L[key] + jpr * N[key]
+        A0[..., _IR, col] += jpr * L[key] + jrr * N[key]
+    A0[..., _IB, _IP] += np.sin(alpha0)
+    A0[..., _IB, _IR] += -np.cos(alpha0)
+    A0[..., _IB, _IPHI] += g * np.cos(alpha0) / V
+    A0[..., _IPHI, _IP] = 1.0
+    A0[..., _IPHI, _IR] = np.tan(alpha0)
+    # control inputs: d x'/d(channel) [per rad]
+    B_a = np.stack([Y["da"] / mV, jpp * L["da"] + jpr * N["da"], jpr * L["da"] + jrr * N["da"],
+                    np.zeros(shape)], axis=-1)
+    B_r = np.stack([Y["dr"] / mV, jpp * L["dr"] + jpr * N["dr"], jpr * L["dr"] + jrr * N["dr"],
+                    np.zeros(shape)], axis=-1)
+    sched = schedule_factor(sas, qbar)
+    K_a, K_r = _sas_rows(sas, sched, shape, roll_hold, yaw_damper)
+    A0 += B_a[..., :, None] * K_a[..., None, :] + B_r[..., :, None] * K_r[..., None, :]
+    A1[..., _IP, _IB] = jpp * Lf + jpr * Nf
+    A1[..., _IR, _IB] = jpr * Lf + jrr * Nf
+    deriv = {"N_beta0": N["beta"], "L_beta0": L["beta"], "N_betaf": Nf, "L_betaf": Lf, "Ix": ix, "Iz": iz,
+             "Ixz": ixz, "mass_kg": mass, "V_m_s": V, "qbar_Pa": qbar, "g_m_s2": g,
+             "Y": Y, "L": L, "N": N, "B_aileron": B_a, "aero": ad, "schedule_factor": sched,
+             "K_aileron": K_a, "K_rudder": K_r}
+    return A0, A1, B_r, deriv
 
 
 # ----------------------------------------------------------------------------------- yaw damper
