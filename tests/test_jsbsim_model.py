@@ -359,6 +359,7 @@ def test_bad_input(tmp_path, vehicle, components):
         jm.aircraft_xml(vehicle, moved)
 
 
+@pytest.mark.slow
 def test_cli_writes_loadable_aircraft(tmp_path, monkeypatch, vehicle):
     # The CLI's own default grid is what the committed-aircraft test covers; here a small one
     # (wide enough in deflection for the scripts' pitch trims).
@@ -389,6 +390,7 @@ def _same_text_and_numbers(a: str, b: str) -> bool:
     return x.shape == y.shape and bool(np.allclose(x, y, rtol=1e-12, atol=1e-10))
 
 
+@pytest.mark.slow
 def test_committed_aircraft_and_scripts_are_current(repo_root, vehicle):
     """aircraft/ and scripts/ in the repository are what the writer produces now (`hsv build-aircraft`)."""
     files = jm.build_aircraft_files(vehicle)
@@ -402,6 +404,7 @@ def test_committed_aircraft_and_scripts_are_current(repo_root, vehicle):
     assert jm.build_aircraft_files(vehicle) == files
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("script", ["20km_mach10_yaw_kick", "50km_mach10_yaw_kick", "glide_50km_to_20km"])
 def test_committed_scripts_run_in_plain_jsbsim(repo_root, vehicle, script):
     """Each example script runs in JSBSim alone (no Python hook) and its SAS keeps the vehicle upright."""

@@ -350,6 +350,7 @@ def _case(chain, mode, freq_hz, which):
     return keys[which], chain[mode][keys[which]]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("freq_hz", [1.0, 10.0])
 @pytest.mark.parametrize("which", [0, 1, 2], ids=["scale0", "stable", "tongue"])
 def test_jsbsim_paper_equals_mathieu(jsbsim_chain, freq_hz, which):
@@ -361,6 +362,7 @@ def test_jsbsim_paper_equals_mathieu(jsbsim_chain, freq_hz, which):
         assert r["k_ref"] > 0.5  # the tongue's centre: clearly unstable
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("freq_hz", [1.0, 10.0])
 @pytest.mark.parametrize("which", [0, 1, 2], ids=["scale0", "stable", "tongue"])
 def test_jsbsim_full_equals_lateral_model(jsbsim_chain, freq_hz, which):
@@ -372,6 +374,7 @@ def test_jsbsim_full_equals_lateral_model(jsbsim_chain, freq_hz, which):
         assert r["k_ref"] < -0.5  # the SAS makes the unforced vehicle stable with margin
 
 
+@pytest.mark.slow
 def test_jsbsim_a0_matches_lateral_model(vehicle, jsbsim_chain):
     """The aircraft's own A0 (JSBSim finite differences at the trim, every SAS loop on) and the
     lateral model's A0 from the tables' slopes agree entry by entry within 0.1 % (entries above

@@ -13,12 +13,23 @@ import sys
 import numpy as np
 import pytest
 
-from hsv_jsbsim.stability import mathieu
+from hsv_jsbsim import earth
+from hsv_jsbsim.aero.atmosphere import EARTH_RADIUS_M, G0
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.jsbsim.aircraft import CHANNEL_CMD_PROPS, PITCH_SAS_PROPS, SAS_PROPS
+from hsv_jsbsim.jsbsim.predictions import table_mathieu_a
+from hsv_jsbsim.jsbsim.fdm import arc_pitch_rate, load, set_initial_conditions, set_integrators
+from hsv_jsbsim.jsbsim.trim import trim_full
+from hsv_jsbsim.stability import mathieu
+from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S as W
+from hsv_jsbsim.stability.sas import PITCH_SAS_ZETA as Z
+from hsv_jsbsim.stability.sas import pitch_sas_gains
+from hsv_jsbsim.units import DEG_PER_RAD, FT_M, PSF_PA
 from hsv_jsbsim.prms.levels import mathieu_coefficients
 from hsv_jsbsim.vehicle.geometry import default_vehicle
 from hsv_jsbsim.jsbsim.simulation import (
     COLUMNS,
+    aircraft_envelope,
     load_history,
     resolve_aircraft,
     run_script,
@@ -85,22 +96,24 @@ def test_history_columns_and_stable_baseline(vehicle):
 
 
 def _table_a(vehicle, coeffs):
-    """The a that the JSBSim aircraft flies for |beta| below its first beta breakpoint beta_1:
-    JSBSim interpolates Cn linearly, so its Cn_beta there is the secant Cn(beta_1)/beta_1 of the
-    aero database (computed here by aerodb, not by JSBSim), not the derivative at 0 that
-    fluctuation.mathieu_coefficients takes (they differ by 2 % for beta_1 = 1 deg: Cn(beta) of
-    this vehicle stiffens with beta)."""
-    from hsv_jsbsim.aero import database as aerodb
-    from hsv_jsbsim.jsbsim.predictions import table_mathieu_a
-    from hsv_jsbsim.jsbsim.simulation import aircraft_envelope
-
+    """The a that the JSBSim aircraft flies for |beta| below its first beta breakpoint beta_1,
+    measured on JSBSim itself: its yaw moment at beta = +-beta_1/2 (every SAS loop off, no rates)
+    gives the Cn_beta its tables interpolate (the secant over [0, beta_1], not the derivative at
+    0 that mathieu_coefficients takes: they differ by 2 % for beta_1 = 1 deg, Cn(beta) of this
+    vehicle stiffens with beta); a scales with it.  predictions.table_mathieu_a must agree."""
     ref = resolve_aircraft(vehicle, "paper")
     beta1 = min(b for b in aircraft_envelope(ref.xml_path)["beta_breakpoints_deg"] if b > 0)
-    ds = aerodb.build(vehicle, mach=[MACH], alpha_deg=[0.0], beta_deg=[0.0, beta1])
-    cn = np.asarray(ds["Cn"].values, dtype=float).ravel()
-    secant = (cn[1] - cn[0]) / math.radians(beta1)
-    a_table = float(coeffs.a) * secant / float(coeffs.Cn_beta)
-    assert table_mathieu_a(vehicle, ref.xml_path, MACH, ALT, 0.0) == pytest.approx(a_table, rel=1e-9)
+    fdm = load(ref)
+    for prop in SAS_PROPS.values():
+        if prop.endswith("-on"):
+            fdm[prop] = 0.0
+    cn = []
+    for beta in (0.5 * beta1, -0.5 * beta1):
+        set_initial_conditions(fdm, ALT, MACH, 0.0, beta, 0.0)
+        cn.append(fdm["moments/n-aero-lbsft"] / (fdm["aero/qbar-psf"] * fdm["metrics/Sw-sqft"] * fdm["metrics/bw-ft"]))
+    cn_beta_jsbsim = (cn[0] - cn[1]) / math.radians(beta1)
+    a_table = float(coeffs.a) * cn_beta_jsbsim / float(coeffs.Cn_beta)
+    assert table_mathieu_a(vehicle, ref.xml_path, MACH, ALT, 0.0) == pytest.approx(a_table, rel=1e-6)
     return a_table, beta1
 
 
@@ -244,6 +257,7 @@ def test_aircraft_without_the_hsv_properties_is_refused(tmp_path):
         simulate(tmp_path / "aircraft" / "nothing" / "nothing.xml", ALT, MACH)
 
 
+@pytest.mark.slow
 def test_cli_simulate_and_plot(tmp_path):
     out = tmp_path / "run.csv"
     cmd = [sys.executable, "-m", "hsv_jsbsim", "simulate", "--duration", "2", "--beta0", "0.5",
@@ -324,9 +338,6 @@ def _old_pitch_sas_gains(m_alpha, m_delta, omega, zeta):
 
 def _engage_fcs_pitch_hold(fdm, trim, q0, gains):
     """The aircraft's FCS pitch hold with the given gains about the trim (the documented law)."""
-    from hsv_jsbsim.jsbsim.aircraft import CHANNEL_CMD_PROPS, PITCH_SAS_PROPS
-    from hsv_jsbsim.units import DEG_PER_RAD, PSF_PA
-
     fdm[PITCH_SAS_PROPS["enabled"]] = 1.0
     fdm[PITCH_SAS_PROPS["alpha_command_deg"]] = trim["alpha_trim_deg"]
     fdm[PITCH_SAS_PROPS["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / DEG_PER_RAD
@@ -344,10 +355,6 @@ def test_pitch_sas_places_the_short_period_roots():
     and M_q dropped) misses the roots in both; with the model's own simplification (no elevator
     lift Z_delta) the new design is within 0.5 % in JSBSim."""
     pytest.importorskip("jsbsim")
-    from hsv_jsbsim.jsbsim.fdm import arc_pitch_rate, load, set_initial_conditions, set_integrators
-    from hsv_jsbsim.jsbsim.trim import trim_full
-    from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S as W, PITCH_SAS_ZETA as Z, pitch_sas_gains
-
     ref = resolve_aircraft("htv2_like", "full")
     fdm = load(ref)
     fdm.set_dt(0.001)
@@ -392,11 +399,6 @@ def test_gravity_is_jsbsims():
     on a loaded aircraft at the equator to 1e-8 (and at 30 deg latitude to 1e-6), 0 to 80 km;
     the inverse-square g0 (R/(R+h))^2 the lateral model used before is 8e-4 off."""
     pytest.importorskip("jsbsim")
-    from hsv_jsbsim import earth
-    from hsv_jsbsim.aero.atmosphere import EARTH_RADIUS_M, G0
-    from hsv_jsbsim.jsbsim.fdm import load
-    from hsv_jsbsim.units import FT_M
-
     fdm = load(resolve_aircraft("htv2_like", "full"))
     for lat, rtol in ((0.0, 1e-8), (30.0, 1e-6)):
         for h in (0.0, 20000.0, 50000.0, 80000.0):
