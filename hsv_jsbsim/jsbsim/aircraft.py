@@ -84,7 +84,7 @@ from hsv_jsbsim.stability.trim import (
     static_coefficients,
     vertical_trim,
 )
-from hsv_jsbsim.units import DEG_PER_RAD, FT_M, LBF_N, SLUG_FT2_KG_M2, SLUG_KG, body_to_structural
+from hsv_jsbsim.units import DEG_PER_RAD, FT_M, G0_M_S2, LBF_N, SLUG_FT2_KG_M2, SLUG_KG, body_to_structural
 
 __all__ = [
     "AXES",
@@ -337,7 +337,7 @@ def _ground_reactions(vehicle, mass_kg) -> str:
     # The two aft corners farthest left and right (the lowest points if several).
     left = aft[np.lexsort((-aft[:, 2], aft[:, 1]))][0]
     right = aft[np.lexsort((-aft[:, 2], -aft[:, 1]))][0]
-    weight_n = mass_kg * 9.80665
+    weight_n = mass_kg * G0_M_S2
     spring = 20.0 * weight_n  # N/m: 5 cm static compression shared by the contacts
     damping = 2.0 * math.sqrt(spring * mass_kg)  # critical damping of the whole mass on one contact
     lines = ["  <ground_reactions>", "    <!-- structure contacts at the body's nose and aft corners; never touch in flight -->"]
