@@ -13,12 +13,23 @@ import sys
 import numpy as np
 import pytest
 
-from hsv_jsbsim.stability import mathieu
+from hsv_jsbsim import earth
+from hsv_jsbsim.aero.atmosphere import EARTH_RADIUS_M, G0
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.jsbsim.aircraft import CHANNEL_CMD_PROPS, PITCH_SAS_PROPS, SAS_PROPS
+from hsv_jsbsim.jsbsim.predictions import table_mathieu_a
+from hsv_jsbsim.jsbsim.fdm import arc_pitch_rate, load, set_initial_conditions, set_integrators
+from hsv_jsbsim.jsbsim.trim import trim_full
+from hsv_jsbsim.stability import mathieu
+from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S as W
+from hsv_jsbsim.stability.sas import PITCH_SAS_ZETA as Z
+from hsv_jsbsim.stability.sas import pitch_sas_gains
+from hsv_jsbsim.units import DEG_PER_RAD, FT_M, PSF_PA
 from hsv_jsbsim.prms.levels import mathieu_coefficients
 from hsv_jsbsim.vehicle.geometry import default_vehicle
 from hsv_jsbsim.jsbsim.simulation import (
     COLUMNS,
+    aircraft_envelope,
     load_history,
     resolve_aircraft,
     run_script,
@@ -85,22 +96,24 @@ def test_history_columns_and_stable_baseline(vehicle):
 
 
 def _table_a(vehicle, coeffs):
-    """The a that the JSBSim aircraft flies for |beta| below its first beta breakpoint beta_1:
-    JSBSim interpolates Cn linearly, so its Cn_beta there is the secant Cn(beta_1)/beta_1 of the
-    aero database (computed here by aerodb, not by JSBSim), not the derivative at 0 that
-    fluctuation.mathieu_coefficients takes (they differ by 2 % for beta_1 = 1 deg: Cn(beta) of
-    this vehicle stiffens with beta)."""
-    from hsv_jsbsim.aero import database as aerodb
-    from hsv_jsbsim.jsbsim.predictions import table_mathieu_a
-    from hsv_jsbsim.jsbsim.simulation import aircraft_envelope
-
+    """The a that the JSBSim aircraft flies for |beta| below its first beta breakpoint beta_1,
+    measured on JSBSim itself: its yaw moment at beta = +-beta_1/2 (every SAS loop off, no rates)
+    gives the Cn_beta its tables interpolate (the secant over [0, beta_1], not the derivative at
+    0 that mathieu_coefficients takes: they differ by 2 % for beta_1 = 1 deg, Cn(beta) of this
+    vehicle stiffens with beta); a scales with it.  predictions.table_mathieu_a must agree."""
     ref = resolve_aircraft(vehicle, "paper")
     beta1 = min(b for b in aircraft_envelope(ref.xml_path)["beta_breakpoints_deg"] if b > 0)
-    ds = aerodb.build(vehicle, mach=[MACH], alpha_deg=[0.0], beta_deg=[0.0, beta1])
-    cn = np.asarray(ds["Cn"].values, dtype=float).ravel()
-    secant = (cn[1] - cn[0]) / math.radians(beta1)
-    a_table = float(coeffs.a) * secant / float(coeffs.Cn_beta)
-    assert table_mathieu_a(vehicle, ref.xml_path, MACH, ALT, 0.0) == pytest.approx(a_table, rel=1e-9)
+    fdm = load(ref)
+    for prop in SAS_PROPS.values():
+        if prop.endswith("-on"):
+            fdm[prop] = 0.0
+    cn = []
+    for beta in (0.5 * beta1, -0.5 * beta1):
+        set_initial_conditions(fdm, ALT, MACH, 0.0, beta, 0.0)
+        cn.append(fdm["moments/n-aero-lbsft"] / (fdm["aero/qbar-psf"] * fdm["metrics/Sw-sqft"] * fdm["metrics/bw-ft"]))
+    cn_beta_jsbsim = (cn[0] - cn[1]) / math.radians(beta1)
+    a_table = float(coeffs.a) * cn_beta_jsbsim / float(coeffs.Cn_beta)
+    assert table_mathieu_a(vehicle, ref.xml_path, MACH, ALT, 0.0) == pytest.approx(a_table, rel=1e-6)
     return a_table, beta1
 
 
@@ -244,6 +257,7 @@ def test_aircraft_without_the_hsv_properties_is_refused(tmp_path):
         simulate(tmp_path / "aircraft" / "nothing" / "nothing.xml", ALT, MACH)
 
 
+@pytest.mark.slow
 def test_cli_simulate_and_plot(tmp_path):
     out = tmp_path / "run.csv"
     cmd = [sys.executable, "-m", "hsv_jsbsim", "simulate", "--duration", "2", "--beta0", "0.5",
@@ -309,3 +323,94 @@ def test_reused_fdm_flies_like_a_fresh_one():
         np.testing.assert_allclose(reused[col], fresh[col], rtol=1e-9, atol=1e-9 * np.abs(fresh[col]).max(),
                                    err_msg=col)
     assert reused.attrs["k_log10_per_s"] == pytest.approx(fresh.attrs["k_log10_per_s"], rel=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------
+# the one pitch-SAS design and the one gravity, against independent references
+# ---------------------------------------------------------------------------------------------
+
+
+def _old_pitch_sas_gains(m_alpha, m_delta, omega, zeta):
+    """The design simulation.py used before issue 12 (Z_alpha and M_q dropped), kept here as the
+    counter-example the reference must reject."""
+    return {"k_alpha_deg_per_rad": -(omega**2 + m_alpha) / m_delta, "k_q_deg_per_rad_s": -2.0 * zeta * omega / m_delta}
+
+
+def _engage_fcs_pitch_hold(fdm, trim, q0, gains):
+    """The aircraft's FCS pitch hold with the given gains about the trim (the documented law)."""
+    fdm[PITCH_SAS_PROPS["enabled"]] = 1.0
+    fdm[PITCH_SAS_PROPS["alpha_command_deg"]] = trim["alpha_trim_deg"]
+    fdm[PITCH_SAS_PROPS["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / DEG_PER_RAD
+    fdm[PITCH_SAS_PROPS["kq_deg_per_deg_s"]] = gains["k_q_deg_per_rad_s"] / DEG_PER_RAD
+    fdm[PITCH_SAS_PROPS["qbar_ref_Pa"]] = fdm["aero/qbar-psf"] * PSF_PA
+    fdm[CHANNEL_CMD_PROPS["elevator"]] = trim["elevator_trim_deg"] - gains["k_q_deg_per_rad_s"] * q0
+
+
+def test_pitch_sas_places_the_short_period_roots():
+    """The one pitch-SAS design (stability.sas) with the derivatives JSBSim's trim measures places
+    the short-period roots at s^2 + 2 zeta w s + w^2: checked (1) on the 2x2 short-period matrix
+    by numpy.linalg.eigvals against numpy.roots of the target polynomial, and (2) on JSBSim itself,
+    whose closed-loop (alpha, q) Jacobian with the aircraft's FCS pitch hold engaged is measured by
+    central differences of aero/alphadot and qdot.  The design simulation.py had before (Z_alpha
+    and M_q dropped) misses the roots in both; with the model's own simplification (no elevator
+    lift Z_delta) the new design is within 0.5 % in JSBSim."""
+    pytest.importorskip("jsbsim")
+    ref = resolve_aircraft("htv2_like", "full")
+    fdm = load(ref)
+    fdm.set_dt(0.001)
+    set_integrators(fdm)
+    trim = trim_full(fdm, ALT, MACH, 0.0, True)
+    q0 = arc_pitch_rate(fdm)
+    za, mq, me = trim["z_alpha_per_s"], trim["dqdot_dq_per_s"], trim["dqdot_delevator_per_s2_deg"]
+    ma = math.degrees(trim["dqdot_dalpha_per_s2_deg"])
+    target = np.sort_complex(np.roots([1.0, 2.0 * Z * W, W * W]))
+    designs = {"new": pitch_sas_gains(za, ma, mq, me), "old": _old_pitch_sas_gains(ma, me, W, Z)}
+
+    def model_roots(g):
+        A = np.array([[-za, 1.0], [ma + me * g["k_alpha_deg_per_rad"], mq + me * g["k_q_deg_per_rad_s"]]])
+        return np.sort_complex(np.linalg.eigvals(A))
+
+    def jsbsim_roots(g):
+        _engage_fcs_pitch_hold(fdm, trim, q0, g)
+        a0 = trim["alpha_trim_deg"]
+
+        def f(da_deg, dq):
+            set_initial_conditions(fdm, ALT, MACH, a0 + da_deg, 0.0, q0 + dq)
+            return np.array([fdm["aero/alphadot-rad_sec"], fdm["accelerations/qdot-rad_sec2"]])
+
+        h_deg, h_q = 0.01, 1e-3
+        J = np.column_stack([(f(h_deg, 0.0) - f(-h_deg, 0.0)) / (2.0 * math.radians(h_deg)),
+                             (f(0.0, h_q) - f(0.0, -h_q)) / (2.0 * h_q)])
+        return np.sort_complex(np.linalg.eigvals(J))
+
+    miss = {}
+    for name, g in designs.items():
+        rm, rj = model_roots(g), jsbsim_roots(g)
+        miss[name] = (np.max(np.abs(rm - target)) / W, np.max(np.abs(rj - target)) / W)
+        print(f"{name}: gains {g}; model roots {rm}, JSBSim roots {rj}, target {target}; "
+              f"relative miss model {miss[name][0]:.3g}, JSBSim {miss[name][1]:.3g}")
+    assert miss["new"][0] < 1e-9
+    assert miss["old"][0] > 1e-2
+    assert miss["new"][1] < 5e-3 < 1e-2 < miss["old"][1]
+
+
+def test_gravity_is_jsbsims():
+    """hsv_jsbsim.earth.gravity_m_s2 (WGS84 J2) equals JSBSim's own accelerations/gravity-ft_sec2
+    on a loaded aircraft at the equator to 1e-8 (and at 30 deg latitude to 1e-6), 0 to 80 km;
+    the inverse-square g0 (R/(R+h))^2 the lateral model used before is 8e-4 off."""
+    pytest.importorskip("jsbsim")
+    fdm = load(resolve_aircraft("htv2_like", "full"))
+    for lat, rtol in ((0.0, 1e-8), (30.0, 1e-6)):
+        for h in (0.0, 20000.0, 50000.0, 80000.0):
+            fdm["ic/lat-geod-deg"] = lat
+            fdm["ic/long-gc-deg"] = 0.0
+            fdm["ic/h-sl-ft"] = h / FT_M
+            fdm["ic/mach"] = 10.0
+            assert fdm.run_ic()
+            g_jsbsim = fdm["accelerations/gravity-ft_sec2"] * FT_M
+            g_inverse_square = G0 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + h)) ** 2
+            print(f"lat {lat} h {h}: JSBSim {g_jsbsim!r}, earth {earth.gravity_m_s2(h, lat)!r}, "
+                  f"inverse-square {g_inverse_square!r}")
+            assert float(earth.gravity_m_s2(h, lat)) == pytest.approx(g_jsbsim, rel=rtol)
+            if lat == 0.0:
+                assert abs(g_inverse_square / g_jsbsim - 1.0) > 5e-4
