@@ -25,7 +25,10 @@ import math
 import statistics
 import time
 
+from hsv_jsbsim.jsbsim import fdm as fdm_mod
+from hsv_jsbsim.jsbsim import loop as loop_mod
 from hsv_jsbsim.jsbsim import simulation as sim
+from hsv_jsbsim.jsbsim import trim as trim_mod
 from hsv_jsbsim.prms.signals import synthesise
 
 
@@ -42,14 +45,14 @@ def main(argv=None):
     dt = 0.001
     n = args.steps
     ref = sim.resolve_aircraft(args.vehicle, "full", args.root)
-    fdm = sim._load(ref)
+    fdm = fdm_mod.load(ref)
     fdm.set_dt(dt)
-    sim._set_integrators(fdm)
-    trim = sim._trim_full(fdm, args.altitude, args.mach, 0.0, False)
+    fdm_mod.set_integrators(fdm)
+    trim = trim_mod.trim_full(fdm, args.altitude, args.mach, 0.0, False)
 
     def reset():
-        sim._set_ic(fdm, args.altitude, args.mach, trim["alpha_trim_deg"], 0.5, 0.0)
-        sim._set_ic(fdm, args.altitude, args.mach, trim["alpha_trim_deg"], 0.5, sim._arc_q(fdm))
+        fdm_mod.set_initial_conditions(fdm, args.altitude, args.mach, trim["alpha_trim_deg"], 0.5, 0.0)
+        fdm_mod.set_initial_conditions(fdm, args.altitude, args.mach, trim["alpha_trim_deg"], 0.5, fdm_mod.arc_pitch_rate(fdm))
 
     signals = {
         "sine": synthesise({"model": "sine", "freq_hz": 1.0}, n, dt).tolist(),
@@ -74,7 +77,7 @@ def main(argv=None):
     def injected(name):
         reset()
         t0 = time.process_time()
-        sim._run_loop(fdm, n, dt, g=signals[name], parametric=True, coeff_fn=coeff_fn, update_every=1000,
+        loop_mod.run_loop(fdm, n, dt, g=signals[name], parametric=True, coeff_fn=coeff_fn, update_every=1000,
                       beta_limit_rad=1e9, record_every=stride)
         return time.process_time() - t0
 

@@ -118,10 +118,11 @@ def _yaw_damper(args):
 
 
 def _yaw_damper_check(args):
+    from hsv_jsbsim.jsbsim import linearization
     from hsv_jsbsim.stability import lateral
 
     veh = _vehicle(args)
-    lin_j = lateral.jsbsim_linearization(veh, args.mach, args.altitude_km * 1000.0, args.alpha)
+    lin_j = linearization.jsbsim_linearization(veh, args.mach, args.altitude_km * 1000.0, args.alpha)
     tr = lin_j.derivatives["jsbsim_trim"]
     model = lateral.linear_model(veh, args.mach, args.altitude_km * 1000.0, tr["alpha_trim_deg"],
                                  elevator_deg=tr["elevator_trim_deg"])
@@ -133,7 +134,7 @@ def _yaw_damper_check(args):
     if not np.isfinite(res.gain):
         return 0
     gains = [f * res.gain for f in args.factors]
-    df = lateral.yaw_damper_jsbsim_check(veh, args.mach, args.altitude_km * 1000.0, args.freq, args.scale, gains,
+    df = linearization.yaw_damper_jsbsim_check(veh, args.mach, args.altitude_km * 1000.0, args.freq, args.scale, gains,
                                          alpha_deg=args.alpha, duration_s=args.duration, dt_s=args.dt)
     print("  JSBSim runs (k over whole periods from 2 s; log10/s):")
     print(df[["gain_deg_per_deg_s", "k_jsbsim", "k_lateral", "diverged"]].to_string(index=False, float_format=lambda x: f"{x:.5g}"))
