@@ -9,6 +9,10 @@ attributes, private helpers and ``monkeypatch.setattr`` act on the one real modu
 of old paths and their new homes, and the release in which the aliases go, are in
 ``CHANGELOG.md``.
 
+``hsv_jsbsim.export`` is not in :data:`MOVED`: it was split into :mod:`hsv_jsbsim.io.export`
+(formats) and :mod:`hsv_jsbsim.aero.export` (vehicle export), and ``hsv_jsbsim/export.py`` is a
+small alias module re-exporting both with the DeprecationWarning.
+
 Two old paths have no alias: ``hsv_jsbsim.atmosphere`` and ``hsv_jsbsim.reproduce`` are now the
 public *functions* :func:`hsv_jsbsim.atmosphere` and :func:`hsv_jsbsim.reproduce`, and a module
 of the same name would shadow them once imported.
@@ -43,7 +47,6 @@ MOVED = {
     "hsv_jsbsim.montecarlo": "hsv_jsbsim.batch.runner",
     "hsv_jsbsim.mcrun": "hsv_jsbsim.batch.worker",
     "hsv_jsbsim.mcstore": "hsv_jsbsim.batch.store",
-    "hsv_jsbsim.export": "hsv_jsbsim.io.export",
     "hsv_jsbsim.daveml": "hsv_jsbsim.io.daveml",
     "hsv_jsbsim.datafiles": "hsv_jsbsim.io.files",
     "hsv_jsbsim.plots_aero": "hsv_jsbsim.plots.aero",

@@ -13,7 +13,7 @@ from hsv_jsbsim.aero import database as aerodb
 
 from hsv_jsbsim.io import files as datafiles
 
-from hsv_jsbsim.io import export
+from hsv_jsbsim.aero import export
 
 from hsv_jsbsim.vehicle import geometry
 from hsv_jsbsim.errors import InputError

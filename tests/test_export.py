@@ -26,6 +26,7 @@ from hsv_jsbsim import cli
 
 from hsv_jsbsim.aero import database as aerodb
 
+from hsv_jsbsim.aero import export as vexport
 from hsv_jsbsim.io import export
 
 from hsv_jsbsim.vehicle import geometry
@@ -49,7 +50,7 @@ def vehicle():
 @pytest.fixture(scope="module")
 def db(vehicle):
     """The shipped small export grid: (mach, alpha, beta, rudder), 3 x 3 x 3 x 3."""
-    return export.load_grid(export.SMALL_GRID).build(vehicle)
+    return vexport.load_grid(vexport.SMALL_GRID).build(vehicle)
 
 
 @pytest.fixture(scope="module")
@@ -187,7 +188,7 @@ def test_mat_loads_with_scipy_in_simulink_order(db6, tmp_path):
 
 @pytest.fixture(scope="module")
 def dml(db, vehicle, tmp_path_factory):
-    return export.write_daveml(db, tmp_path_factory.mktemp("dml") / "aero.dml", vehicle=vehicle)
+    return vexport.write_daveml(db, tmp_path_factory.mktemp("dml") / "aero.dml", vehicle=vehicle)
 
 
 def _validate_with_dtd(path: Path) -> tuple[bool, str]:
@@ -353,7 +354,7 @@ def test_daveml_check_values_converge_to_the_facet_flow(vehicle, tmp_path):
     for h in (0.5, 0.1):
         ds = aerodb.build(vehicle, mach=[10 - h, 10 + h], alpha_deg=[1 - h, 1 + h], beta_deg=[-1 - h, -1 + h],
                           rudder=[2 - h, 2 + h])
-        path = export.write_daveml(ds, tmp_path / f"cell_{h}.dml", vehicle=vehicle)
+        path = vexport.write_daveml(ds, tmp_path / f"cell_{h}.dml", vehicle=vehicle)
         shots = export.read_daveml_checkcases(path)
         errors.append(np.array([[s.outputs[c][0] - _quoted(s, c) for c in ("CX", "CY", "Cl", "Cn")] for s in shots]))
     coarse, fine = np.abs(errors[0]), np.abs(errors[1])
@@ -521,8 +522,8 @@ def test_jsbsim_channel_properties_match_the_aircraft_writer():
 
 
 def test_shipped_grids_are_inside_the_default_vehicle_limits(vehicle):
-    for path in sorted(export.GRIDS_DIR.glob("*.toml")):
-        grid = export.load_grid(path)
+    for path in sorted(vexport.GRIDS_DIR.glob("*.toml")):
+        grid = vexport.load_grid(path)
         assert grid.mach[0] > 1.0
         if not grid.deflections_deg:
             continue
@@ -539,7 +540,7 @@ def test_cli_export_writes_a_valid_round_trip(tmp_path, capsys, vehicle):
     assert cli.main(["export", "--format", "daveml", "--grid", "export_small", "--out", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
     back = export.read_daveml(out)
-    direct = export.load_grid(export.SMALL_GRID).build(vehicle)
+    direct = vexport.load_grid(vexport.SMALL_GRID).build(vehicle)
     np.testing.assert_array_equal(back["Cn"].values, direct["Cn"].values)
     assert all(r["ok"] for r in export.verify_checkcases(out))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["small.dml"]
@@ -572,15 +573,15 @@ def test_missing_output_folder_is_refused_before_the_build(tmp_path, capsys):
 
 def test_library_bad_input(db, tmp_path):
     with pytest.raises(InputError, match="unknown export format 'hdf'"):
-        export.export(db, "hdf", tmp_path / "x.h5")
+        vexport.export(db, "hdf", tmp_path / "x.h5")
     with pytest.raises(InputError, match="output folder"):
-        export.export(db, "csv", tmp_path / "missing" / "x.csv")
+        vexport.export(db, "csv", tmp_path / "missing" / "x.csv")
     with pytest.raises(InputError, match="supersonic"):
         (tmp_path / "g.toml").write_text("mach = [1.0, 3.0]\nalpha_deg = [0.0]\nbeta_deg = [0.0]\n")
-        export.load_grid(tmp_path / "g.toml")
+        vexport.load_grid(tmp_path / "g.toml")
     with pytest.raises(InputError, match="unknown key"):
         (tmp_path / "g2.toml").write_text("mach = [2.0]\nalpha_deg = [0.0]\nbeta_deg = [0.0]\nbetas = [1.0]\n")
-        export.load_grid(tmp_path / "g2.toml")
+        vexport.load_grid(tmp_path / "g2.toml")
     bad = db.copy(deep=True)
     bad["CX"].values[0, 1, 2, 0] = np.nan
     with pytest.raises(InputError, match="non-finite value at mach=8.0, alpha=0.0, beta=4.0"):

@@ -20,7 +20,7 @@ alpha, beta and any control-channel deflections and stores:
   rates of :func:`hsv_jsbsim.aero.facetflow.evaluate` (tested against them);
 * per facet (dim ``facet``, coordinate ``facet_name``: body facets, then ``<surface>+`` and
   ``<surface>-`` for the two faces of each control surface): ``cp`` and ``prms_over_qbar``
-  (Laganelli / Wei & Huang Eq. 1, :func:`hsv_jsbsim.prms.levels.prms`).
+  (Laganelli / Wei & Huang Eq. 1, :func:`hsv_jsbsim.aero.laganelli.prms`).
 
 The coefficients and p_rms/qbar are independent of altitude (perfect gas, inviscid flow:
 everything is a ratio to the freestream); ``altitude_m`` is validated and recorded.
@@ -31,14 +31,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import xarray as xr
 
 from hsv_jsbsim import __version__
 from hsv_jsbsim.aero import facetflow as ff
-from hsv_jsbsim.aero.atmosphere import check_altitude
-from hsv_jsbsim.io.files import DATA_DIR, atomic_output, data_path
+from hsv_jsbsim.aero.atmosphere import check_altitude, dynamic_pressure_Pa
+from hsv_jsbsim.io import netcdf
 from hsv_jsbsim.errors import InputError, check_finite
-from hsv_jsbsim.prms.levels import prms
+from hsv_jsbsim.io.reference import PAPER_TABLES_PATH, paper_tables  # noqa: F401  (public here too)
+from hsv_jsbsim.aero.laganelli import prms
 
 __all__ = [
     "COEFFICIENTS",
@@ -90,8 +92,6 @@ METHOD = (
     "maximum turn); base Cp = -1/M^2 (aft-facing facets); inviscid, calorically perfect gas; "
     "p_rms: Laganelli 0.006 q_e/F (Wei & Huang Eq. 1)"
 )
-
-PAPER_TABLES_PATH = DATA_DIR / "reference" / "paper_tables.csv"
 
 _LONG_NAMES = {
     "CX": "axial force coefficient, body x (forward)",
@@ -296,21 +296,13 @@ def save(ds: xr.Dataset, path) -> Path:
     """Write ``ds`` to NetCDF-4 (``path``); :func:`load` gives back an identical Dataset.
 
     InputError if the folder does not exist; the file appears only when complete
-    (:func:`hsv_jsbsim.io.files.atomic_output`)."""
-    with atomic_output(path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
-    return Path(path)
+    (:func:`hsv_jsbsim.io.netcdf.write_netcdf`)."""
+    return netcdf.write_netcdf(ds, path)
 
 
 def load(path) -> xr.Dataset:
     """Read a database written by :func:`save` (into memory; the file is closed)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"aero database {str(path)!r} does not exist")
-    ds = xr.load_dataset(path, engine="netcdf4")
-    if "facet_name" in ds.coords:
-        ds = ds.assign_coords(facet_name=("facet", ds["facet_name"].values.astype(str), ds["facet_name"].attrs))
-    return ds
+    return netcdf.read_netcdf(path, what="aero database")
 
 
 def ensure_in_envelope(ds: xr.Dataset, **values):
@@ -331,15 +323,6 @@ def ensure_in_envelope(ds: xr.Dataset, **values):
             raise InputError(f"{key} = {float(v[bad].ravel()[0])!r} is outside the database range [{lo}, {hi}]")
 
 
-def paper_tables():
-    """Wei & Huang's Tables 1 and 2 (``data/reference/paper_tables.csv``) as a DataFrame with
-    columns ``table, altitude_m, mach, alpha_deg, beta_deg, Cx, Cy, Cz, Cl, Cm, Cn, L_Nm, N_Nm``,
-    in the paper's own signs (see :mod:`hsv_jsbsim.prms.levels` for how they relate to ours)."""
-    import pandas as pd
-
-    return pd.read_csv(data_path("reference", PAPER_TABLES_PATH.name), comment="#")
-
-
 #: Columns of :func:`table` (and of ``hsv aero table --csv``), the layout of the paper's Table 1.
 TABLE_COLUMNS = ("beta_deg", "Cx", "Cy", "Cz", "Cl", "Cm", "Cn", "L_Nm", "N_Nm")
 #: Vehicles for which the paper's Tables 1 and 2 stand beside ours (same body, same rudders).
@@ -349,10 +332,6 @@ PAPER_VEHICLES = ("htv2_like", "htv2_paper_inertia")
 def table(vehicle, mach, altitude_m, alpha_deg, beta_deg, channels_deg=None):
     """Table-1 layout for ``vehicle``: one row per beta [deg] with Cx ... Cn and the dimensional
     rolling and yawing moments L = Cl q S b, N = Cn q S b [N m] (JSBSim signs)."""
-    import pandas as pd
-
-    from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
-
     beta_deg = np.atleast_1d(np.asarray(beta_deg, dtype=float))
     res = ff.evaluate(vehicle, mach, np.radians(alpha_deg), np.radians(beta_deg), channels_deg=channels_deg)
     qbar = float(dynamic_pressure_Pa(altitude_m, mach))

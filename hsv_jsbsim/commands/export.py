@@ -4,7 +4,8 @@ from __future__ import annotations
 
 
 def register(subparsers) -> None:
-    from hsv_jsbsim.io.export import DEFAULT_GRID, FORMATS
+    from hsv_jsbsim.aero.export import DEFAULT_GRID
+    from hsv_jsbsim.io.export import FORMATS
 
     p = subparsers.add_parser(
         "export",
@@ -28,7 +29,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from hsv_jsbsim.io.export import export_vehicle
+    from hsv_jsbsim.aero.export import export_vehicle
 
     path, ds = export_vehicle(args.vehicle, args.format, args.out, args.grid)
     grid = " x ".join(f"{d} {ds.sizes[d]}" for d in ds["CX"].dims)

@@ -17,10 +17,11 @@ Check cases: the expected outputs written into ``checkData`` are what a conformi
 consumer computes from these tables at the check inputs: multilinear interpolation between the
 breakpoints (the DAVE-ML default ``interpolate="linear"``), evaluated here with
 :class:`scipy.interpolate.RegularGridInterpolator`. The check inputs are off the grid, inside
-the table (consumers clamp at the edges). When the vehicle is given, the same points are also
-computed directly by the facet-flow code (:func:`hsv_jsbsim.aero.database.build`) and those values are
-quoted in each shot's description with their difference from the table: that difference is the
-tables' interpolation error, not a fault of the consumer.
+the table (consumers clamp at the edges). When the caller passes ``reference_values`` (the
+facet-flow code's own values at the same points, computed by
+:func:`hsv_jsbsim.aero.export.write_daveml`), they are quoted in each shot's description with
+their difference from the table: that difference is the tables' interpolation error, not a
+fault of the consumer.
 
 Only the standard library (:mod:`xml.etree.ElementTree`) is used to write and read; validation
 against the DTD is a test (with lxml and the XML catalog of the DTD folder).
@@ -29,15 +30,18 @@ against the DTD is a test (with lxml and the XML catalog of the DTD folder).
 from __future__ import annotations
 
 import datetime as _dt
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from scipy.interpolate import RegularGridInterpolator
 
 from hsv_jsbsim import __version__
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
 
 DAVEML_NS = "http://daveml.org/2010/DAVEML"
 MATHML_NS = "http://www.w3.org/1998/Math/MathML"
@@ -126,8 +130,6 @@ def multilinear(values: np.ndarray, breakpoints: list[np.ndarray], points: np.nd
     ``values`` has shape ``tuple(len(b) for b in breakpoints)``; ``points`` is (n, ndim) in the
     breakpoints' units. Returns (n,). Clamping ("extrapolate=neither") holds the edge value.
     """
-    from scipy.interpolate import RegularGridInterpolator
-
     pts = np.atleast_2d(np.asarray(points, dtype=float))
     lo = np.array([b[0] for b in breakpoints])
     hi = np.array([b[-1] for b in breakpoints])
@@ -198,28 +200,15 @@ def check_tables(ds: xr.Dataset, variables, what: str = "DAVE-ML") -> None:
 # writer
 
 
-def daveml_document(
-    ds: xr.Dataset,
-    variables: list[str],
-    *,
-    vehicle=None,
-    check_points: list[dict[str, float]] | None = None,
-    n_check_points: int = 3,
-    author: str = "hsv_jsbsim",
-    organisation: str = "hsv_jsbsim developers",
-    creation_date: str | None = None,
-) -> str:
-    """The DAVE-ML 2.0 text of the gridded tables ``variables`` of the aero database ``ds``.
+def check_inputs(ds: xr.Dataset, variables, check_points: list[dict[str, float]] | None = None,
+                 n_check_points: int = 3) -> tuple[list[dict[str, float]], dict[str, tuple[float, str]]]:
+    """The check inputs of the DAVE-ML file of the tables ``variables`` and the held inputs.
 
-    Parameters
-    ----------
-    ds : the aero database (schema of :mod:`hsv_jsbsim.aero.database`); every variable in
-        ``variables`` is a table over grid dims (mach, alpha, beta, deflections...).
-    vehicle : optional :class:`hsv_jsbsim.vehicle.geometry.Vehicle`; when given, the facet-flow values at
-        the check points are computed by :func:`hsv_jsbsim.aero.database.build` and quoted in the shots'
-        descriptions beside the table values.
-    check_points : check inputs as dicts dim -> value (dataset units); default
-        :func:`default_check_points` (off-grid, inside the table).
+    Returns ``(points, held)``: ``points`` one dict table input -> value (dataset units) per
+    check case, ``check_points`` validated (InputError for a missing input or a value outside the
+    table) or :func:`default_check_points`; ``held`` the single-valued dims
+    (:func:`squeeze_singletons`). A caller that quotes reference values in the check cases
+    (``reference_values`` of :func:`daveml_document`) evaluates them at ``{**held, **point}``.
     """
     ds, held = squeeze_singletons(ds[list(variables)].assign_attrs(ds.attrs), variables)
     check_tables(ds, variables)
@@ -237,30 +226,67 @@ def daveml_document(
                     f"check point {k}: {d}={point[d]!r} is outside the table "
                     f"[{coords[d][0]!r}, {coords[d][-1]!r}] (consumers clamp at the edges)"
                 )
-    creation_date = creation_date or _dt.date.today().isoformat()
+    return list(check_points), held
 
-    # expected outputs: multilinear interpolation of each table at the check points
-    expected = {}
-    for v in variables:
-        dims = list(ds[v].dims)
-        pts = np.array([[p[d] for d in dims] for p in check_points])
-        expected[v] = multilinear(ds[v].values, [coords[d] for d in dims], pts)
-    tolerance = {
-        v: float(max(CHECK_RELATIVE_TOLERANCE * np.max(np.abs(ds[v].values)), 1e-15)) for v in variables
-    }
-    facetflow_values = _facetflow_at(vehicle, ds, variables, check_points, held) if vehicle is not None else None
+
+def daveml_document(
+    ds: xr.Dataset,
+    variables: list[str],
+    *,
+    reference_values: dict[str, np.ndarray] | None = None,
+    check_points: list[dict[str, float]] | None = None,
+    n_check_points: int = 3,
+    author: str = "hsv_jsbsim",
+    organisation: str = "hsv_jsbsim developers",
+    creation_date: str | None = None,
+) -> str:
+    """The DAVE-ML 2.0 text of the gridded tables ``variables`` of the aero database ``ds``.
+
+    Parameters
+    ----------
+    ds : the aero database (schema of :mod:`hsv_jsbsim.aero.database`); every variable in
+        ``variables`` is a table over grid dims (mach, alpha, beta, deflections...).
+    reference_values : optional name -> values at the check points (one per point, in order):
+        the facet-flow code's own coefficients there (:func:`hsv_jsbsim.aero.export.write_daveml`
+        computes them), quoted in the shots' descriptions beside the table values.
+    check_points : check inputs as dicts dim -> value (dataset units); default
+        :func:`default_check_points` (off-grid, inside the table); see :func:`check_inputs`.
+    """
+    check_points, held = check_inputs(ds, variables, check_points, n_check_points)
+    ds, _ = squeeze_singletons(ds[list(variables)].assign_attrs(ds.attrs), variables)
+    inputs = table_dims(ds, variables)
+    coords = {d: np.asarray(ds[d].values, dtype=float) for d in inputs}
+    creation_date = creation_date or _dt.date.today().isoformat()
+    expected = {v: multilinear(ds[v].values, [coords[d] for d in ds[v].dims],
+                               np.array([[p[d] for d in ds[v].dims] for p in check_points]))
+                for v in variables}
 
     root = ET.Element("DAVEfunc", {"xmlns": DAVEML_NS})
-    _file_header(root, ds, variables, held, author, organisation, creation_date, vehicle is not None)
+    _file_header(root, ds, variables, held, author, organisation, creation_date, reference_values is not None)
+    names = _variable_defs(root, ds, inputs, variables)
+    _breakpoint_defs(root, ds, inputs, coords, names)
+    _gridded_tables(root, ds, variables)
+    _functions(root, ds, variables, coords, names)
+    _check_data(root, ds, inputs, variables, names, check_points, expected, reference_values)
 
-    # variableDef: inputs then outputs
+    ET.indent(root, space="  ")
+    body = ET.tostring(root, encoding="unicode")
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<!DOCTYPE DAVEfunc PUBLIC "{DTD_PUBLIC_ID}"\n  "{DTD_SYSTEM_ID}">\n'
+        f"{body}\n"
+    )
+
+
+def _variable_defs(root, ds, inputs, variables) -> dict[str, str]:
+    """``variableDef`` of every input then every output; returns varID -> DAVE-ML name."""
     names = {}
     for d in inputs:
         names[d] = AIAA_NAMES.get(d, d)
         units = daveml_units(ds[d].attrs.get("units", "1"))
         var = ET.SubElement(root, "variableDef", {"name": names[d], "varID": d, "units": units})
         desc = ds[d].attrs.get("long_name", d)
-        if d in ("elevator", "aileron", "rudder"):
+        if d in CHANNELS:
             desc += "; sign as in the vehicle's channel mixing (surface deflection = gain x channel)"
         ET.SubElement(var, "description").text = _clean_text(desc)
         ET.SubElement(var, "isInput")
@@ -269,20 +295,25 @@ def daveml_document(
     for v in variables:
         names[v] = AIAA_NAMES.get(v, v)
         attrs = {"name": names[v], "varID": v, "units": daveml_units(_var_units(ds, v))}
-        if v in ("CX", "CY", "CZ", "Cl", "Cm", "Cn"):
+        if v in BODY_COEFFICIENTS:
             attrs["axisSystem"] = "body"
         var = ET.SubElement(root, "variableDef", attrs)
         ET.SubElement(var, "description").text = _clean_text(ds[v].attrs.get("long_name", v))
         ET.SubElement(var, "isOutput")
         if v in STANDARD_AIAA:
             ET.SubElement(var, "isStdAIAA")
+    return names
 
+
+def _breakpoint_defs(root, ds, inputs, coords, names) -> None:
     for d in inputs:
         bp = ET.SubElement(root, "breakpointDef", {"name": f"{d} breakpoints", "bpID": f"{d}_bp",
                                                    "units": daveml_units(ds[d].attrs.get("units", "1"))})
         ET.SubElement(bp, "description").text = f"Breakpoints of {names[d]} ({d})"
         ET.SubElement(bp, "bpVals").text = _fmt(coords[d])
 
+
+def _gridded_tables(root, ds, variables) -> None:
     for v in variables:
         gt = ET.SubElement(root, "griddedTableDef", {"name": f"{v} table", "gtID": f"{v}_table",
                                                      "units": daveml_units(_var_units(ds, v))})
@@ -295,6 +326,8 @@ def daveml_document(
             ET.SubElement(refs, "bpRef", {"bpID": f"{d}_bp"})
         ET.SubElement(gt, "dataTable").text = _fmt(np.ascontiguousarray(ds[v].values))
 
+
+def _functions(root, ds, variables, coords, names) -> None:
     for v in variables:
         fn = ET.SubElement(root, "function", {"name": f"{v}_function"})
         ET.SubElement(fn, "description").text = f"{names[v]} by multilinear interpolation of {v}_table"
@@ -306,6 +339,13 @@ def daveml_document(
         defn = ET.SubElement(fn, "functionDefn", {"name": f"{v}_defn"})
         ET.SubElement(defn, "griddedTableRef", {"gtID": f"{v}_table"})
 
+
+def _check_data(root, ds, inputs, variables, names, check_points, expected, reference_values) -> None:
+    """``checkData``: one static shot per check point, expected outputs = the tables' multilinear
+    interpolation, tolerance relative to each table's largest |value|."""
+    tolerance = {
+        v: float(max(CHECK_RELATIVE_TOLERANCE * np.max(np.abs(ds[v].values)), 1e-15)) for v in variables
+    }
     check = ET.SubElement(root, "checkData")
     for k, point in enumerate(check_points):
         shot = ET.SubElement(check, "staticShot", {"name": f"off-grid point {k + 1}"})
@@ -314,9 +354,9 @@ def daveml_document(
             "(what a conforming DAVE-ML consumer computes); each tol is "
             f"{CHECK_RELATIVE_TOLERANCE:g} times the largest |value| of the output's table."
         )
-        if facetflow_values is not None:
+        if reference_values is not None:
             parts = []
-            for v, vals in facetflow_values.items():
+            for v, vals in reference_values.items():
                 parts.append(f"{v}={float(vals[k])!r} (table - facet flow = {expected[v][k] - vals[k]:.3e})")
             text += (
                 " The facet-flow code (hsv_jsbsim.aero.database.build) computed directly at these inputs gives "
@@ -337,14 +377,6 @@ def daveml_document(
             ET.SubElement(sig, "signalUnits").text = daveml_units(_var_units(ds, v))
             ET.SubElement(sig, "signalValue").text = repr(float(expected[v][k]))
             ET.SubElement(sig, "tol").text = repr(tolerance[v])
-
-    ET.indent(root, space="  ")
-    body = ET.tostring(root, encoding="unicode")
-    return (
-        '<?xml version="1.0" encoding="UTF-8"?>\n'
-        f'<!DOCTYPE DAVEfunc PUBLIC "{DTD_PUBLIC_ID}"\n  "{DTD_SYSTEM_ID}">\n'
-        f"{body}\n"
-    )
 
 
 def _file_header(root, ds, variables, held, author, organisation, creation_date, with_facetflow):
@@ -391,23 +423,6 @@ def _file_header(root, ds, variables, held, author, organisation, creation_date,
     )
 
 
-def _facetflow_at(vehicle, ds, variables, check_points, held) -> dict[str, np.ndarray]:
-    """The facet-flow code's own coefficients at the check points (one small build per point)."""
-    from hsv_jsbsim.aero import database as aerodb
-
-    coefficient_names = [v for v in ("CX", "CY", "CZ", "Cl", "Cm", "Cn", "CL", "CD") if v in variables]
-    out = {v: np.empty(len(check_points)) for v in coefficient_names}
-    altitude_m = float(ds.attrs.get("altitude_m", 20000.0))
-    for k, point in enumerate(check_points):
-        full = {**{d: v for d, (v, _) in held.items()}, **point}
-        deflections = {d: [full[d]] for d in full if d not in ("mach", "alpha", "beta")}
-        built = aerodb.build(vehicle, mach=[full["mach"]], alpha_deg=[full["alpha"]], beta_deg=[full["beta"]],
-                             altitude_m=altitude_m, **deflections)
-        for v in coefficient_names:
-            out[v][k] = float(np.asarray(built[v].values).ravel()[0])
-    return out
-
-
 # --------------------------------------------------------------------------------------------
 # reader
 
@@ -428,7 +443,6 @@ def _child(elem, name):
 
 
 def _numbers(text: str | None, what: str) -> np.ndarray:
-    import re
 
     # DAVE-ML allows comma or white-space separation; XML comments were already dropped by the parser
     tokens = [t for t in re.split(r"[\s,]+", text or "") if t]

@@ -19,8 +19,11 @@ jsbsim    the ``<aerodynamics>`` section alone, native N-D tables               
 Table formats (DAVE-ML, MATLAB, JSBSim) need at least two breakpoints per dimension, so a grid
 dimension with a single value is held fixed (dropped from the tables; the file says so).
 
-Every file is written to a temporary name in the destination folder and renamed into place
-(:func:`os.replace`) only when complete, so a failure leaves no partial file.
+Every file goes through :func:`hsv_jsbsim.io.files.atomic_output` (a temporary name in the
+destination folder, renamed into place when complete), so a failure leaves no partial file.
+
+The vehicle-level front door (build the database of a vehicle on an export grid, quote its
+facet-flow values in the DAVE-ML check cases) is :mod:`hsv_jsbsim.aero.export`.
 
 Units: as in the database (degrees for angles and deflections, per radian for derivatives
 unless named ``_per_deg``); each format states them (CSV header lines, DAVE-ML ``units``,
@@ -30,16 +33,19 @@ NetCDF/MATLAB attributes).
 from __future__ import annotations
 
 import json
-import math
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import xarray as xr
+from scipy.io import loadmat, savemat
 
 from hsv_jsbsim import __version__
+from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io import jsbsim_xml, netcdf
 from hsv_jsbsim.io.daveml import (  # noqa: F401  (re-exported: the public DAVE-ML reader lives here too)
     StaticShot,
+    check_inputs,
     check_tables,
     daveml_document,
     evaluate_tables,
@@ -49,17 +55,14 @@ from hsv_jsbsim.io.daveml import (  # noqa: F401  (re-exported: the public DAVE-
     table_dims,
     verify_checkcases,
 )
-from hsv_jsbsim.io.files import DATA_DIR, atomic_output, check_output_path, data_path, read_toml
-from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import atomic_output, atomic_write_text, check_output_path
+from hsv_jsbsim.io.jsonsafe import to_jsonable
+from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS, COEFFICIENTS, DAMPING_NAMES
 
 __all__ = [
     "FORMATS",
-    "GRIDS_DIR",
-    "DEFAULT_GRID",
-    "SMALL_GRID",
     "JSBSIM_PROPERTIES",
-    "ExportGrid",
-    "load_grid",
+    "check_format",
     "table_variables",
     "write_csv",
     "read_csv",
@@ -75,22 +78,11 @@ __all__ = [
     "jsbsim_aerodynamics",
     "write_jsbsim",
     "export",
-    "export_vehicle",
 ]
 
 #: Output formats and their usual file suffix.
 FORMATS = {"csv": ".csv", "daveml": ".dml", "netcdf": ".nc", "mat": ".mat", "jsbsim": ".xml"}
 
-#: Shipped export grids.
-GRIDS_DIR = DATA_DIR / "grids"
-DEFAULT_GRID = GRIDS_DIR / "export_default.toml"
-SMALL_GRID = GRIDS_DIR / "export_small.toml"
-
-COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn", "CL", "CD")
-BODY_COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
-DAMPING = ("Cl_p", "Cl_r", "Cn_p", "Cn_r", "CY_p", "CY_r", "Cm_q", "CZ_q", "CX_q")
-BASE_DIMS = ("mach", "alpha", "beta")
-CHANNELS = ("elevator", "aileron", "rudder")
 
 #: JSBSim properties feeding each table input by default: JSBSim's flight-condition properties and
 #: the channel positions ``fcs/<channel>-pos-deg`` of the aircraft that :mod:`hsv_jsbsim.jsbsim.aircraft`
@@ -167,7 +159,7 @@ def _value_column_name(ds: xr.Dataset, name: str) -> str:
     return f"{name}_per_rad" if _units(ds, name) == "1/rad" and not name.endswith("_per_rad") else name
 
 
-def _with_units(ds: xr.Dataset, variables) -> xr.Dataset:
+def with_units(ds: xr.Dataset, variables) -> xr.Dataset:
     """``ds[variables]`` (plus their coordinates) with ``units`` and ``long_name`` on everything."""
     out = ds[list(variables)].copy()
     for name in list(out.data_vars) + list(out.coords):
@@ -175,27 +167,6 @@ def _with_units(ds: xr.Dataset, variables) -> xr.Dataset:
         out[name].attrs.setdefault("long_name", _long_name(ds, name))
     out.attrs = dict(ds.attrs)
     return out
-
-
-def _json_attrs(attrs: dict) -> dict:
-    """Attributes as JSON-able Python values (numpy scalars and arrays to lists)."""
-    out = {}
-    for k, v in attrs.items():
-        if isinstance(v, np.ndarray):
-            v = v.tolist()
-        elif isinstance(v, np.generic):
-            v = v.item()
-        elif isinstance(v, tuple):
-            v = list(v)
-        out[str(k)] = v
-    return out
-
-
-# --------------------------------------------------------------------------------------------
-# atomic output
-
-
-# check_output_path and atomic_output: hsv_jsbsim.io.files (one implementation for the package)
 
 
 # --------------------------------------------------------------------------------------------
@@ -230,7 +201,7 @@ def write_csv(ds: xr.Dataset, path) -> Path:
         "# hsv_jsbsim aero database: tidy long format, one row per grid point, full double precision.",
         f"# vehicle {ds.attrs.get('vehicle', '?')}; angles and deflections in deg; derivatives per rad "
         "unless named _per_deg; damping derivatives depend on (mach, alpha, beta) only and repeat.",
-        _CSV_META + json.dumps({"attrs": _json_attrs(ds.attrs), "hsv_jsbsim_export": __version__}),
+        _CSV_META + json.dumps({"attrs": to_jsonable(ds.attrs), "hsv_jsbsim_export": __version__}),
     ]
     for d in dims:
         lines.append(_CSV_META + json.dumps({"column": columns[d], "dim": d, "units": _units(ds, d),
@@ -247,8 +218,6 @@ def write_csv(ds: xr.Dataset, path) -> Path:
 
 def read_csv(path) -> xr.Dataset:
     """Read a CSV written by :func:`write_csv` back into the database's tables (exact)."""
-    import pandas as pd
-
     path = Path(path)
     if not path.is_file():
         raise InputError(f"CSV file {str(path)!r} does not exist")
@@ -294,29 +263,22 @@ def read_csv(path) -> xr.Dataset:
 # DAVE-ML
 
 
-def write_daveml(ds: xr.Dataset, path, *, vehicle=None, check_points=None, n_check_points: int = 3,
+def write_daveml(ds: xr.Dataset, path, *, reference_values=None, check_points=None, n_check_points: int = 3,
                  variables=None, **header) -> Path:
     """Write the tables as a DAVE-ML 2.0 file (see :mod:`hsv_jsbsim.io.daveml` for the content).
 
-    ``vehicle`` (optional): the :class:`~hsv_jsbsim.vehicle.geometry.Vehicle` the database was built
-    for; the facet-flow values at the check points are then computed and quoted in the check
-    cases' descriptions. ``header``: ``author``, ``organisation``, ``creation_date``.
+    ``reference_values`` (optional): name -> values at the check points, quoted in the check
+    cases' descriptions (:func:`hsv_jsbsim.aero.export.write_daveml` passes the facet-flow
+    code's own values). ``header``: ``author``, ``organisation``, ``creation_date``.
     """
     variables = list(variables) if variables is not None else table_variables(ds)
-    text = daveml_document(_with_units(ds, variables), variables, vehicle=vehicle, check_points=check_points,
-                           n_check_points=n_check_points, **header)
-    with atomic_output(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    return Path(path)
+    text = daveml_document(with_units(ds, variables), variables, reference_values=reference_values,
+                           check_points=check_points, n_check_points=n_check_points, **header)
+    return atomic_write_text(path, text)
 
 
 # --------------------------------------------------------------------------------------------
 # NetCDF
-
-#: Dataset units -> CF/UDUNITS spelling, and back.
-_CF_UNITS = {"deg": "degree", "1/deg": "degree-1", "1/rad": "radian-1", "rad": "radian"}
-_FROM_CF_UNITS = {v: k for k, v in _CF_UNITS.items()}
-
 
 def _netcdf_attr(value):
     if isinstance(value, bool | np.bool_):
@@ -324,7 +286,7 @@ def _netcdf_attr(value):
     if value is None:
         return "None"
     if isinstance(value, dict):
-        return json.dumps(_json_attrs(value))
+        return json.dumps(to_jsonable(value))
     if isinstance(value, list | tuple) and value and isinstance(value[0], str):
         return json.dumps(list(value))
     return value
@@ -342,8 +304,7 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
         if out[name].dtype.kind in "OUS":
             out[name].attrs.setdefault("long_name", _long_name(ds, name))
             continue
-        units = _units(ds, name)
-        out[name].attrs["units"] = _CF_UNITS.get(units, units)
+        out[name].attrs["units"] = _units(ds, name)
         out[name].attrs.setdefault("long_name", _long_name(ds, name))
     attrs = {k: _netcdf_attr(v) for k, v in ds.attrs.items()}
     attrs.update({
@@ -355,22 +316,12 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
                       "Pressure Fluctuation by Solving Mathieu Differential Equation (Peking University)",
     })
     out.attrs = attrs
-    with atomic_output(path) as tmp:
-        out.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
-    return Path(path)
+    return netcdf.write_netcdf(out, path, cf_units=True)
 
 
 def read_netcdf(path) -> xr.Dataset:
     """Read a file written by :func:`write_netcdf`, units spelled as in the database again."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"NetCDF file {str(path)!r} does not exist")
-    ds = xr.load_dataset(path, engine="netcdf4")
-    for name in list(ds.data_vars) + list(ds.coords):
-        units = ds[name].attrs.get("units")
-        if units is not None:
-            ds[name].attrs["units"] = _FROM_CF_UNITS.get(str(units), str(units))
-    return ds
+    return netcdf.read_netcdf(path, cf_units=True)
 
 
 # --------------------------------------------------------------------------------------------
@@ -397,8 +348,6 @@ def write_mat(ds: xr.Dataset, path) -> Path:
     (per table, its breakpoint variables in order), ``units``, ``long_names``, ``attrs``, plus a
     ``README`` text explaining the order. Single-valued grid dims are held fixed (README says so).
     """
-    from scipy.io import savemat
-
     variables = table_variables(ds)
     ds, held = squeeze_singletons(ds, variables)
     check_tables(ds, variables, "MATLAB export")
@@ -414,7 +363,7 @@ def write_mat(ds: xr.Dataset, path) -> Path:
     mdict["units"] = {**{columns[d]: _units(ds, d) for d in dims}, **{v: _units(ds, v) for v in variables}}
     mdict["long_names"] = {**{columns[d]: _long_name(ds, d) for d in dims}, **{v: _long_name(ds, v) for v in variables}}
     attrs = {}
-    for k, v in _json_attrs(ds.attrs).items():
+    for k, v in to_jsonable(ds.attrs).items():
         if k.isidentifier() and v is not None and not isinstance(v, dict):
             attrs[k] = np.asarray(v, dtype=float) if isinstance(v, list) and v and not isinstance(v[0], str) else v
     mdict["attrs"] = attrs
@@ -432,8 +381,6 @@ def write_mat(ds: xr.Dataset, path) -> Path:
 
 def read_mat(path) -> xr.Dataset:
     """Read a file written by :func:`write_mat` back into an :class:`xarray.Dataset`."""
-    from scipy.io import loadmat
-
     path = Path(path)
     if not path.is_file():
         raise InputError(f"MATLAB file {str(path)!r} does not exist")
@@ -463,26 +410,6 @@ def read_mat(path) -> xr.Dataset:
 # JSBSim
 
 
-def _jsbsim_lookup(lookups, breakpoints, data, indent: int) -> str:
-    """A JSBSim table over any number of axes, built on :func:`hsv_jsbsim.io.jsbsim_xml.table`.
-
-    Up to ``len(jsbsim_xml.LOOKUP_NAMES)`` axes: one native table. More: an exact multilinear
-    split, ``<interpolate1d>`` over the first axis between the (N-1)-axis tables at each of its
-    breakpoints (interpolate1d is linear and holds its end values, as tables do).
-    """
-    from hsv_jsbsim.io import jsbsim_xml
-
-    if len(lookups) <= len(jsbsim_xml.LOOKUP_NAMES):
-        return jsbsim_xml.table(lookups, breakpoints, data, indent)
-    pad = " " * indent
-    lines = [f"{pad}<interpolate1d>", jsbsim_xml.elem("property", lookups[0], indent + 2)]
-    for k, bp in enumerate(np.asarray(breakpoints[0], dtype=float)):
-        lines.append(jsbsim_xml.elem("value", float(bp), indent + 2))
-        lines.append(_jsbsim_lookup(lookups[1:], breakpoints[1:], data[k], indent + 2))
-    lines.append(f"{pad}</interpolate1d>")
-    return "\n".join(lines)
-
-
 def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None,
                         prefix: str = "aero/coefficient/") -> str:
     """The JSBSim ``<aerodynamics>`` section of the database, for pasting into an aircraft.
@@ -499,11 +426,9 @@ def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None,
     ``properties`` (dim -> JSBSim property, default :data:`JSBSIM_PROPERTIES`); single-valued
     grid dims are held fixed.
     """
-    from hsv_jsbsim.io import jsbsim_xml
-
     props = {**JSBSIM_PROPERTIES, **(properties or {})}
     statics = [v for v in COEFFICIENTS if v in ds.data_vars]
-    damping = [v for v in DAMPING if v in ds.data_vars]
+    damping = [v for v in DAMPING_NAMES if v in ds.data_vars]
     if not any(v in ds.data_vars for v in BODY_COEFFICIENTS):
         raise InputError("JSBSim export needs the body-axis coefficients CX CY CZ Cl Cm Cn; the database has none")
     ds, held = squeeze_singletons(ds, statics + damping)
@@ -528,10 +453,8 @@ def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None,
     lines.append("<aerodynamics>")
     for v in statics + damping:
         dims = list(ds[v].dims)
-        lines.append(f'  <function name="{prefix}{v}">')
-        lines.append(jsbsim_xml.elem("description", f"{v}: {_long_name(ds, v)} [{_units(ds, v)}]", 4))
-        lines.append(_jsbsim_lookup([props[d] for d in dims], [ds[d].values for d in dims], ds[v].values, 4))
-        lines.append("  </function>")
+        lines.append(jsbsim_xml.table_function(f"{prefix}{v}", [props[d] for d in dims], [ds[d].values for d in dims],
+                                               ds[v].values, 2, description=f"{v}: {_long_name(ds, v)} [{_units(ds, v)}]"))
     rate = {"p": ("velocities/p-aero-rad_sec", "aero/bi2vel"), "q": ("velocities/q-aero-rad_sec", "aero/ci2vel"),
             "r": ("velocities/r-aero-rad_sec", "aero/bi2vel")}
     axes = {"CX": ("X", "metrics/Sw-sqft"), "CY": ("Y", None), "CZ": ("Z", None),
@@ -573,146 +496,29 @@ def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None,
 
 def write_jsbsim(ds: xr.Dataset, path, properties: dict | None = None) -> Path:
     """Write :func:`jsbsim_aerodynamics` to ``path``."""
-    text = jsbsim_aerodynamics(ds, properties)
-    with atomic_output(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    return Path(path)
+    return atomic_write_text(path, jsbsim_aerodynamics(ds, properties))
 
 
 # --------------------------------------------------------------------------------------------
-# grids and the front door
+# the front door
 
 
-@dataclass(frozen=True)
-class ExportGrid:
-    """A grid for the exported tables (read from TOML by :func:`load_grid`).
-
-    ``mach`` [-], ``alpha_deg``, ``beta_deg`` [deg], ``deflections_deg`` channel -> values [deg],
-    ``altitude_m`` [m] (the facet flow's coefficients barely depend on it; p_rms scales).
-    """
-
-    mach: tuple[float, ...]
-    alpha_deg: tuple[float, ...]
-    beta_deg: tuple[float, ...]
-    deflections_deg: dict[str, tuple[float, ...]] = field(default_factory=dict)
-    altitude_m: float = 20000.0
-    description: str = ""
-    source: str = ""
-
-    def build(self, vehicle) -> xr.Dataset:
-        """The aero database of ``vehicle`` on this grid (:func:`hsv_jsbsim.aero.database.build`)."""
-        from hsv_jsbsim.aero import database as aerodb
-
-        return aerodb.build(vehicle, mach=list(self.mach), alpha_deg=list(self.alpha_deg),
-                            beta_deg=list(self.beta_deg), altitude_m=self.altitude_m,
-                            **{k: list(v) for k, v in self.deflections_deg.items()})
-
-
-_GRID_KEYS = {"description", "altitude_m", "mach", "alpha_deg", "beta_deg", "deflections_deg"}
-
-
-def _grid_axis(values, name: str, where: str) -> tuple[float, ...]:
-    if not isinstance(values, list) or not values or not all(
-            isinstance(x, int | float) and not isinstance(x, bool) for x in values):
-        raise InputError(f"{where}: {name} must be a non-empty list of numbers, got {values!r}")
-    arr = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"{where}: {name} must be finite, got {values!r}")
-    if not np.all(np.diff(arr) > 0):
-        raise InputError(f"{where}: {name} must be strictly increasing, got {values!r}")
-    return tuple(float(x) for x in arr)
-
-
-def load_grid(path=None) -> ExportGrid:
-    """Read an export grid TOML file (default :data:`DEFAULT_GRID`); strict, see that file.
-
-    Keys: ``mach``, ``alpha_deg``, ``beta_deg`` (lists), optional ``altitude_m``, ``description``
-    and a table ``[deflections_deg]`` of channel lists (``elevator``, ``aileron``, ``rudder``).
-    Raises :class:`InputError` for unknown keys, a Mach number at or below 1 (the facet-flow
-    theory is supersonic only), |alpha| or |beta| >= 90 deg, unsorted or non-finite values.
-    """
-    path = Path(path) if path is not None else data_path("grids", DEFAULT_GRID.name)
-    if not path.is_file():
-        shipped = data_path("grids", f"{path}.toml")
-        if path.suffix == "" and shipped.is_file():
-            path = shipped
-        else:
-            raise InputError(f"grid file {str(path)!r} does not exist")
-    where = f"grid {str(path)!r}"
-    data = read_toml(path, where)
-    unknown = sorted(set(data) - _GRID_KEYS)
-    if unknown:
-        raise InputError(f"{where}: unknown key(s) {unknown}; allowed {sorted(_GRID_KEYS)}")
-    for key in ("mach", "alpha_deg", "beta_deg"):
-        if key not in data:
-            raise InputError(f"{where}: missing key {key!r}")
-    mach = _grid_axis(data["mach"], "mach", where)
-    if mach[0] <= 1.0:
-        raise InputError(
-            f"{where}: mach = {mach[0]!r} is outside the supersonic range (Mach > 1): "
-            "the facet-flow (oblique-shock / Prandtl-Meyer) theory is supersonic only"
-        )
-    angles = {}
-    for key in ("alpha_deg", "beta_deg"):
-        angles[key] = _grid_axis(data[key], key, where)
-        worst = max(abs(angles[key][0]), abs(angles[key][-1]))
-        if worst >= 90.0:
-            raise InputError(f"{where}: {key} value {worst!r} is outside |angle| < 90 deg")
-    deflections = data.get("deflections_deg", {})
-    if not isinstance(deflections, dict):
-        raise InputError(f"{where}: deflections_deg must be a table of channel = [values]")
-    bad = sorted(set(deflections) - set(CHANNELS))
-    if bad:
-        raise InputError(f"{where}: unknown deflection channel(s) {bad}; channels are {list(CHANNELS)}")
-    defl = {ch: _grid_axis(deflections[ch], f"deflections_deg.{ch}", where) for ch in CHANNELS if ch in deflections}
-    altitude = data.get("altitude_m", 20000.0)
-    if not isinstance(altitude, int | float) or isinstance(altitude, bool) or not math.isfinite(altitude):
-        raise InputError(f"{where}: altitude_m must be a finite number, got {altitude!r}")
-    return ExportGrid(mach, angles["alpha_deg"], angles["beta_deg"], defl, float(altitude),
-                      str(data.get("description", "")), str(path))
-
-
-def _check_format(fmt: str) -> str:
+def check_format(fmt: str) -> str:
+    """The format key of ``fmt`` (case and spaces ignored); InputError naming the choices."""
     key = str(fmt).strip().lower()
     if key not in FORMATS:
         raise InputError(f"unknown export format {fmt!r}; choose one of {', '.join(FORMATS)}")
     return key
 
 
-def export(ds: xr.Dataset, fmt: str, path, *, vehicle=None, **options) -> Path:
+def export(ds: xr.Dataset, fmt: str, path, **options) -> Path:
     """Write the aero database ``ds`` in format ``fmt`` (one of :data:`FORMATS`) to ``path``.
 
-    ``vehicle`` is used by the DAVE-ML writer (facet-flow values at its check points);
-    ``options`` go to the format's writer.
+    ``options`` go to the format's writer (``reference_values=`` for DAVE-ML; to quote the
+    facet-flow values of a vehicle use :func:`hsv_jsbsim.aero.export.export`).
     """
-    fmt = _check_format(fmt)
+    fmt = check_format(fmt)
     check_output_path(path)
-    if fmt == "csv":
-        return write_csv(ds, path, **options)
-    if fmt == "daveml":
-        return write_daveml(ds, path, vehicle=vehicle, **options)
-    if fmt == "netcdf":
-        return write_netcdf(ds, path, **options)
-    if fmt == "mat":
-        return write_mat(ds, path, **options)
-    return write_jsbsim(ds, path, **options)
-
-
-def export_vehicle(vehicle=None, fmt: str = "netcdf", path=None, grid=None) -> tuple[Path, xr.Dataset]:
-    """Build the database of ``vehicle`` on ``grid`` and export it: what ``hsv export`` does.
-
-    ``vehicle``: a :class:`~hsv_jsbsim.vehicle.geometry.Vehicle`, a shipped name or a file (default the
-    default vehicle); ``grid``: an :class:`ExportGrid` or a TOML path (default
-    :data:`DEFAULT_GRID`). The format, the output folder and the grid are checked before the
-    (longer) build. Returns the written path and the database.
-    """
-    from hsv_jsbsim.vehicle import geometry
-
-    fmt = _check_format(fmt)
-    if path is None:
-        raise InputError("an output path is required")
-    check_output_path(path)
-    grid = grid if isinstance(grid, ExportGrid) else load_grid(grid)
-    vehicle = geometry.default_vehicle() if vehicle is None else geometry.load_vehicle(vehicle)
-    ds = grid.build(vehicle)
-    return export(ds, fmt, path, vehicle=vehicle), ds
+    writer = {"csv": write_csv, "daveml": write_daveml, "netcdf": write_netcdf, "mat": write_mat,
+              "jsbsim": write_jsbsim}[fmt]
+    return writer(ds, path, **options)

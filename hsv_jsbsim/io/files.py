@@ -8,8 +8,8 @@ computed; every module finds its files through :func:`data_path`, which raises a
 ``FileNotFoundError`` (one line at the ``hsv`` command) when the folder is not there, for
 example after a non-editable install.
 
-:func:`read_toml` is the one TOML reader of the vehicle and grid files: a syntax error becomes
-an :class:`~hsv_jsbsim.errors.InputError` naming the file.  :func:`check_output_path` and
+:func:`read_toml` (defined in :mod:`hsv_jsbsim.io.toml`, with the schema checks) is the one TOML
+reader of the vehicle and grid files: a syntax error becomes an InputError naming the file.  :func:`check_output_path` and
 :func:`atomic_output` are the one way the package writes an output file: the folder is checked
 first (an InputError naming it), and the file appears only when complete (a temporary name in
 the target folder, renamed into place).
@@ -18,12 +18,12 @@ the target folder, renamed into place).
 from __future__ import annotations
 
 import os
-import tomllib
 import uuid
 from contextlib import contextmanager
 from pathlib import Path
 
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.toml import read_toml  # noqa: F401  (the one TOML reader lives in io.toml)
 
 __all__ = ["DATA_DIR", "data_path", "read_toml", "check_output_path", "atomic_output", "atomic_write_bytes",
            "atomic_write_text"]
@@ -45,18 +45,6 @@ def data_path(*parts: str) -> Path:
             "the clone with `python -m pip install -e .`"
         )
     return DATA_DIR.joinpath(*parts)
-
-
-def read_toml(path, where: str | None = None) -> dict:
-    """Parse the TOML file ``path``; InputError ``"<where>: not valid TOML: ..."`` on a syntax
-    error (``where`` defaults to the path)."""
-    path = Path(path)
-    where = str(path) if where is None else where
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{where}: not valid TOML: {exc}") from None
 
 
 def check_output_path(path) -> Path:

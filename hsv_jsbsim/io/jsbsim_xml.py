@@ -1,4 +1,4 @@
-"""Small, deterministic XML text builders for the JSBSim aircraft writer.
+"""Small, deterministic XML text builders for JSBSim files (the aircraft writer and the export).
 
 JSBSim reads plain XML; these helpers write it as text (not through an XML library) so the
 output is byte-for-byte reproducible: fixed indentation, attributes in the order given, and
@@ -118,3 +118,39 @@ def _table_levels(lines, breakpoints, data, indent, breakpoint):
         _table_levels(lines, breakpoints[:-1], data[..., k], inner_indent, breakpoint=bp)
     if breakpoint is not None:
         lines.append(f"{pad}</tableData>")
+
+
+def nd_table(lookups, breakpoints, data, indent: int) -> str:
+    """A JSBSim table over any number of axes, built on :func:`table`.
+
+    Up to ``len(LOOKUP_NAMES)`` axes: one native ``<table>``. More: an exact multilinear split,
+    ``<interpolate1d>`` over the first axis between the (N-1)-axis tables at each of its
+    breakpoints (interpolate1d is linear and holds its end values, as tables do).
+    """
+    if len(lookups) <= len(LOOKUP_NAMES):
+        return table(lookups, breakpoints, data, indent)
+    pad = " " * indent
+    lines = [f"{pad}<interpolate1d>", elem("property", lookups[0], indent + 2)]
+    for k, bp in enumerate(np.asarray(breakpoints[0], dtype=float)):
+        lines.append(elem("value", float(bp), indent + 2))
+        lines.append(nd_table(lookups[1:], breakpoints[1:], data[k], indent + 2))
+    lines.append(f"{pad}</interpolate1d>")
+    return "\n".join(lines)
+
+
+def table_function(name: str, lookups, breakpoints, data, indent: int, description: str | None = None) -> str:
+    """A JSBSim ``<function name=...>`` whose value is the N-D table ``data`` (:func:`nd_table`).
+
+    The ``<function>`` tags sit at ``indent``; the optional ``<description>`` line and the table
+    at ``indent + 2``. ``lookups``: the property of each axis, in the order of ``data``'s axes;
+    ``breakpoints``: each axis's strictly increasing breakpoints. This is the one writer of a
+    tabulated aerodynamic function, used by the export's ``<aerodynamics>`` section (and meant
+    for the aircraft writer's).
+    """
+    pad = " " * indent
+    lines = [f"{pad}<function{attrs(name=name)}>"]
+    if description is not None:
+        lines.append(elem("description", description, indent + 2))
+    lines.append(nd_table(lookups, breakpoints, data, indent + 2))
+    lines.append(f"{pad}</function>")
+    return "\n".join(lines)

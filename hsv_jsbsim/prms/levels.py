@@ -41,7 +41,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hsv_jsbsim.aero import facetflow
+from hsv_jsbsim.aero.atmosphere import atmosphere, check_altitude
+from hsv_jsbsim.aero.boundary_layer import displacement_thickness_m
+from hsv_jsbsim.aero.laganelli import P_REF_PA, _nonneg, laganelli_factor, prms, spl_db  # noqa: F401  (public here too)
 from hsv_jsbsim.errors import InputError, check_finite
+from hsv_jsbsim.io.reference import paper_tables
+from hsv_jsbsim.prms.signals import laganelli_tau_s
 
 __all__ = [
     "P_REF_PA",
@@ -55,65 +61,8 @@ __all__ = [
     "paper_mathieu_reference",
 ]
 
-#: Reference pressure for the sound pressure level [Pa] (20 micropascal).
-P_REF_PA = 20e-6
-
 #: Beta step of the central differences for the Mathieu derivatives [rad].
 BETA_STEP_RAD = 1e-5
-
-
-def _nonneg(name, value, allow_inf=False):
-    arr = np.asarray(value, dtype=float)
-    if np.isnan(arr).any() or (not allow_inf and np.isinf(arr).any()):
-        raise InputError(f"{name} must be finite, got {float(arr[~np.isfinite(arr)].ravel()[0])!r}")
-    if (arr < 0).any():
-        raise InputError(f"{name} must be >= 0, got {float(arr[arr < 0].ravel()[0])!r}")
-    return arr
-
-
-def laganelli_factor(mach, wall_temperature_ratio=1.0):
-    """Laganelli's compressibility / heat-transfer factor
-    ``F = 0.5 + (Tw/Te)(0.5 + 0.09 M^2) + 0.04 M^2`` (Laganelli et al. 1983); 1 + 0.13 M^2 at
-    Tw/Te = 1.  ``mach`` may be inf (vacuum), which gives F = inf."""
-    m = _nonneg("mach", mach, allow_inf=True)
-    tw = _nonneg("wall_temperature_ratio", wall_temperature_ratio)
-    msq = m * m
-    return 0.5 + tw * (0.5 + 0.09 * msq) + 0.04 * msq
-
-
-def prms(rho, velocity, mach, wall_temperature_ratio=1.0):
-    """Rms surface pressure fluctuation [Pa] under a turbulent boundary layer,
-    ``p_rms = 0.006 (rho_e V_e^2 / 2) / F`` (Laganelli et al. 1983; Wei & Huang Eq. 1 at
-    Tw/Te = 1: ``0.003 rho_e V_e^2 / (1 + 0.13 M_e^2)``).
-
-    Parameters
-    ----------
-    rho : array_like
-        Local (boundary-layer edge) density rho_e [kg/m^3], >= 0.
-    velocity : array_like
-        Local edge speed V_e [m/s], >= 0.
-    mach : array_like
-        Local edge Mach number M_e, >= 0 (inf allowed: a facet in vacuum, p_rms = 0).
-    wall_temperature_ratio : array_like
-        Tw / Te, >= 0; 1 gives the paper's formula.
-
-    All arguments broadcast.  The formula is linear in rho_e V_e^2, so ratios (rho_e/rho_inf,
-    V_e/V_inf) give p_rms / (rho_inf V_inf^2).
-    """
-    r = _nonneg("rho", rho)
-    v = _nonneg("velocity", velocity)
-    f = laganelli_factor(mach, wall_temperature_ratio)
-    with np.errstate(invalid="ignore"):
-        out = 0.003 * r * v * v / f
-    return np.where(np.isinf(f), 0.0, out)
-
-
-def spl_db(prms_pa):
-    """Sound pressure level [dB re 20 uPa] of an rms pressure [Pa]: ``20 log10(p_rms / 20e-6)``
-    (-inf for p_rms = 0)."""
-    p = _nonneg("prms_pa", prms_pa)
-    with np.errstate(divide="ignore"):
-        return 20.0 * np.log10(p / P_REF_PA)
 
 
 # ----------------------------------------------------------------------------------------
@@ -149,8 +98,6 @@ def facet_prms(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, wall_temp
     """p_rms [Pa] on every facet of ``vehicle`` at the given flight conditions (broadcast
     together): facet flow from :func:`hsv_jsbsim.aero.facetflow.evaluate`, then :func:`prms` with the
     local rho_e, V_e, M_e; freestream from the US Standard Atmosphere 1976."""
-    from hsv_jsbsim.aero import facetflow
-    from hsv_jsbsim.aero.atmosphere import atmosphere
 
     atm = atmosphere(altitude_m)
     alpha = np.radians(check_finite("alpha_deg", alpha_deg))
@@ -218,8 +165,6 @@ def mathieu_coefficients(vehicle, mach, altitude_m, alpha_deg=0.0, *, wall_tempe
     from the p_rms moments (module docstring); central differences with step ``beta_step_rad``.
     I_x, I_z are the vehicle's inertia about the CG (``inertia[0, 0]``, ``inertia[2, 2]``).
     """
-    from hsv_jsbsim.aero import facetflow
-    from hsv_jsbsim.aero.atmosphere import check_altitude
 
     check_altitude(altitude_m)
     mach_arr, alpha_rad, _ = facetflow.check_conditions(mach, np.radians(check_finite("alpha_deg", alpha_deg)), 0.0)
@@ -266,8 +211,6 @@ def paper_mathieu_reference():
     Ix_kg_m2, a_per_s2, natural_frequency_hz`` with a = N_beta [per rad] / I_z (alpha_0 = 0).
     N_beta and L_beta are the central differences of the tables' N and L over beta = -1..1 deg,
     sign-flipped to JSBSim's convention (module docstring); they equal the text's values."""
-    from hsv_jsbsim.aero.database import paper_tables
-
     tab = paper_tables()
     ix, iz = 24.8675, 395.1200  # the paper's inertia matrix, kg m^2
     out = []
@@ -308,10 +251,6 @@ def correlation_time_s(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, s
     InputError for a surface name that is not on the body, or a surface with a facet that has no
     attached boundary layer at that condition (a base facet, M_e = 0, or one expanded to vacuum).
     """
-    from hsv_jsbsim.aero import facetflow
-    from hsv_jsbsim.aero.atmosphere import atmosphere
-    from hsv_jsbsim.aero.boundary_layer import displacement_thickness_m
-    from hsv_jsbsim.prms.signals import laganelli_tau_s
 
     atm = atmosphere(altitude_m)
     alpha = np.radians(check_finite("alpha_deg", alpha_deg))

@@ -50,13 +50,14 @@ import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import trimesh
 
-from hsv_jsbsim.io.files import DATA_DIR, data_path, read_toml
+from hsv_jsbsim.io.files import DATA_DIR, data_path
+from hsv_jsbsim.io.toml import Table, read_toml_extends
 from hsv_jsbsim.errors import InputError, check_finite
+from hsv_jsbsim.io.reference import PAPER_REFERENCE_PATH, paper_mass_properties  # noqa: F401  (public here too)
 
 __all__ = [
     "CHANNELS",
@@ -78,8 +79,6 @@ __all__ = [
 
 #: Folder of the shipped vehicle files (``<name>.toml``).
 VEHICLES_DIR = DATA_DIR / "vehicles"
-#: The paper's published mass properties (Wei & Huang), for side-by-side reports.
-PAPER_REFERENCE_PATH = DATA_DIR / "reference" / "paper_mass_properties.toml"
 DEFAULT_VEHICLE = "htv2_like"
 
 #: Control channels a surface may be mixed into (degrees of channel deflection).
@@ -496,85 +495,6 @@ def check_inertia(inertia, allow_unphysical=False, what="inertia") -> np.ndarray
 # --------------------------------------------------------------------------------------
 
 
-def _type_name(t):
-    return {float: "number", int: "integer", str: "string", bool: "boolean", list: "array", dict: "table"}.get(t, str(t))
-
-
-class _Table:
-    """A TOML table read strictly: each key is fetched once with its type; leftovers are unknown."""
-
-    def __init__(self, data, where, source):
-        if not isinstance(data, dict):
-            raise InputError(f"{source}: {where or 'top level'} must be a table")
-        self.data = data
-        self.where = where
-        self.source = source
-        self.used = set()
-
-    def key(self, k):
-        return f"{self.where}.{k}" if self.where else k
-
-    def has(self, k):
-        return k in self.data
-
-    def get(self, k, kind, default=..., positive=False):
-        self.used.add(k)
-        if k not in self.data:
-            if default is ...:
-                raise InputError(f"{self.source}: missing key {self.key(k)!r}")
-            return default
-        val = self.data[k]
-        if kind is float:
-            ok = isinstance(val, (int, float)) and not isinstance(val, bool)
-        else:
-            ok = isinstance(val, kind) and not (kind is int and isinstance(val, bool))
-        if not ok:
-            raise InputError(f"{self.source}: key {self.key(k)!r} must be a {_type_name(kind)}, got {type(val).__name__} {val!r}")
-        if kind is float:
-            val = float(val)
-            if not math.isfinite(val):
-                raise InputError(f"{self.source}: key {self.key(k)!r} must be finite, got {val!r}")
-            if positive and not val > 0:
-                raise InputError(f"{self.source}: key {self.key(k)!r} must be > 0, got {val!r}")
-        return val
-
-    def vector(self, k, n=3, default=...):
-        val = self.get(k, list, default)
-        if val is default and default is not ...:
-            return default
-        if len(val) != n or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in val):
-            raise InputError(f"{self.source}: key {self.key(k)!r} must be an array of {n} numbers, got {val!r}")
-        return check_finite(f"{self.source}: {self.key(k)}", val)
-
-    def sub(self, k, default=...):
-        val = self.get(k, dict, default)
-        if val is default and default is not ...:
-            return None
-        return _Table(val, self.key(k), self.source)
-
-    def finish(self):
-        unknown = sorted(set(self.data) - self.used)
-        if unknown:
-            raise InputError(f"{self.source}: unknown key {self.key(unknown[0])!r}")
-
-
-def _read_toml(path: Path, _seen=()) -> dict:
-    data = read_toml(path)
-    if "extends" in data:
-        parent = data.pop("extends")
-        if not isinstance(parent, str):
-            raise InputError(f"{path}: key 'extends' must be a string (a path), got {parent!r}")
-        ppath = (path.parent / parent).resolve()
-        if ppath in _seen or ppath == path.resolve():
-            raise InputError(f"{path}: 'extends' makes a cycle through {ppath}")
-        if not ppath.is_file():
-            raise InputError(f"{path}: key 'extends' names {parent!r}, which is not a file ({ppath})")
-        base = _read_toml(ppath, _seen + (path.resolve(),))
-        base.update(data)
-        data = base
-    return data
-
-
 # --------------------------------------------------------------------------------------
 # the vehicle
 # --------------------------------------------------------------------------------------
@@ -746,7 +666,7 @@ class Vehicle:
         path = Path(path)
         if not path.is_file():
             raise InputError(f"vehicle file {str(path)!r} does not exist")
-        top = _Table(_read_toml(path), "", str(path))
+        top = Table(read_toml_extends(path), "", str(path))
         name = top.get("name", str)
         description = top.get("description", str, "")
         density = top.get("density_kg_m3", float, positive=True)
@@ -794,7 +714,7 @@ class Vehicle:
         surfaces = []
         cs_list = top.get("control_surface", list, [])
         for i, item in enumerate(cs_list):
-            surfaces.append(_control_surface_from_table(_Table(item, f"control_surface[{i}]", str(path))))
+            surfaces.append(_control_surface_from_table(Table(item, f"control_surface[{i}]", str(path))))
 
         mp = top.sub("mass_properties", None)
         overrides = {"mass_kg": None, "cg_m": None, "inertia_kg_m2": None}
@@ -904,13 +824,3 @@ def load_vehicle(name_or_path) -> Vehicle:
     raise InputError(
         f"no vehicle {text!r}: not a file, and not a shipped vehicle name ({', '.join(available_vehicles())})"
     )
-
-
-def paper_mass_properties() -> dict[str, Any]:
-    """The mass properties printed in Wei & Huang's note (``data/reference/paper_mass_properties.toml``).
-
-    Returns the parsed table: ``inertia_as_printed_kg_m2`` (3x3, as printed, not symmetric),
-    ``Ix_kg_m2``, ``Iy_kg_m2``, ``Iz_kg_m2``, ``Ixz_abs_kg_m2``, ``density_kg_m3`` and the
-    citation.
-    """
-    return read_toml(data_path("reference", PAPER_REFERENCE_PATH.name))
