@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hsv_jsbsim.errors import InputError, check_finite
+from hsv_jsbsim.units import G0_M_S2
 
 #: Ratio of specific heats of air [-].
 GAMMA_AIR = 1.4
@@ -30,8 +31,8 @@ R_UNIVERSAL = 8314.32
 MOLAR_MASS_AIR = 28.9644
 #: Specific gas constant of air [J/(kg K)].
 R_AIR = R_UNIVERSAL / MOLAR_MASS_AIR
-#: Standard gravity [m/s^2].
-G0 = 9.80665
+#: Standard gravity [m/s^2] (:data:`hsv_jsbsim.units.G0_M_S2`).
+G0 = G0_M_S2
 #: Effective Earth radius for geopotential altitude [m] (1976 standard).
 EARTH_RADIUS_M = 6356766.0
 #: Highest geometric altitude covered [m].

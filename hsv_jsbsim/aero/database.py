@@ -38,6 +38,14 @@ from hsv_jsbsim import __version__
 from hsv_jsbsim.aero import facetflow as ff
 from hsv_jsbsim.aero.atmosphere import check_altitude, dynamic_pressure_Pa
 from hsv_jsbsim.io import netcdf
+from hsv_jsbsim.names import (  # noqa: F401  (public here too)
+    BODY_COEFFICIENTS,
+    COEFFICIENTS,
+    DAMPING_DERIVATIVES,
+    RATE_NAMES,
+    STABILITY_DERIVATIVES,
+)
+from hsv_jsbsim.units import RAD_PER_DEG
 from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.io.reference import PAPER_TABLES_PATH, paper_tables  # noqa: F401  (public here too)
 from hsv_jsbsim.aero.laganelli import prms
@@ -62,29 +70,7 @@ __all__ = [
 ]
 
 
-COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn", "CL", "CD")
-#: name -> (coefficient, angle)
-STABILITY_DERIVATIVES = {
-    "CY_beta": ("CY", "beta"),
-    "Cl_beta": ("Cl", "beta"),
-    "Cn_beta": ("Cn", "beta"),
-    "CL_alpha": ("CL", "alpha"),
-    "CD_alpha": ("CD", "alpha"),
-    "Cm_alpha": ("Cm", "alpha"),
-}
-#: name -> (coefficient, rate index 0 p, 1 q, 2 r)
-DAMPING_DERIVATIVES = {
-    "Cl_p": ("Cl", 0),
-    "Cl_r": ("Cl", 2),
-    "Cn_p": ("Cn", 0),
-    "Cn_r": ("Cn", 2),
-    "CY_p": ("CY", 0),
-    "CY_r": ("CY", 2),
-    "Cm_q": ("Cm", 1),
-    "CZ_q": ("CZ", 1),
-    "CX_q": ("CX", 1),
-}
-_RATE_NAMES = ("p b/2V", "q c/2V", "r b/2V")
+_RATE_NAMES = RATE_NAMES
 
 METHOD = (
     "facet-flow local inclination: weak oblique shock (windward, attached); modified Newtonian "
@@ -247,7 +233,7 @@ def build(vehicle, mach, alpha_deg, beta_deg, altitude_m=20000.0, *, gamma=1.4, 
     for name, (coef, angle) in STABILITY_DERIVATIVES.items():
         how = f"d{coef}/d{angle} from each facet's pressure law (central difference in sin theta, chain rule)"
         data_vars[name] = (dims, out[name], {"units": "1/rad", "long_name": how})
-        data_vars[f"{name}_per_deg"] = (dims, out[name] * (np.pi / 180.0), {"units": "1/deg", "long_name": how})
+        data_vars[f"{name}_per_deg"] = (dims, out[name] * RAD_PER_DEG, {"units": "1/deg", "long_name": how})
     for name, (coef, idx) in DAMPING_DERIVATIVES.items():
         data_vars[name] = (
             ("mach", "alpha", "beta"), out[name],
@@ -361,7 +347,7 @@ def paper_rows(vehicle_name, mach, altitude_m, alpha_deg, beta_deg):
 
 
 #: Coefficients stored per part by :func:`build_components`.
-COMPONENT_COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
+COMPONENT_COEFFICIENTS = BODY_COEFFICIENTS
 
 
 def _part_coefficients(res, mask, panels):

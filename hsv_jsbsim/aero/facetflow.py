@@ -71,6 +71,7 @@ import numpy as np
 
 from hsv_jsbsim.aero import gasdynamics as gd
 from hsv_jsbsim.errors import InputError, check_finite
+from hsv_jsbsim.names import CHANNELS, DAMPING_DERIVATIVES  # noqa: F401  (CHANNELS: public here too)
 
 __all__ = [
     "BASE_CONE_DEG",
@@ -103,8 +104,6 @@ REGIME_NEWTONIAN = 1  #: windward beyond detachment, modified Newtonian matched 
 REGIME_EXPANSION = 2  #: leeward, Prandtl-Meyer expansion (p_ratio 0 beyond the maximum turn)
 REGIME_BASE = 3  #: aft-facing base facet, Cp = -1/M^2
 
-#: Control channels a deflection keyword may name.
-CHANNELS = ("elevator", "aileron", "rudder")
 
 _GAMMA = 1.4
 
@@ -725,10 +724,7 @@ def evaluate(
 
 
 #: Damping derivatives returned by :func:`damping_derivatives`: name -> (coefficient, rate).
-DAMPING = {
-    "Cl_p": ("Cl", 0), "Cl_r": ("Cl", 2), "Cn_p": ("Cn", 0), "Cn_r": ("Cn", 2), "CY_p": ("CY", 0),
-    "CY_r": ("CY", 2), "Cm_q": ("Cm", 1), "CZ_q": ("CZ", 1), "CX_q": ("CX", 1),
-}
+DAMPING = DAMPING_DERIVATIVES
 
 
 def damping_derivatives(vehicle, mach, alpha_rad, beta_rad, gamma=_GAMMA, check=True) -> dict:

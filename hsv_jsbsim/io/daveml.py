@@ -70,7 +70,7 @@ AIAA_NAMES = {
 }
 #: The deflections are named like the standard's but their signs follow the vehicle's channel
 #: mixing (see the vehicle file), so they are not flagged as standard.
-STANDARD_AIAA = frozenset(AIAA_NAMES) - {"elevator", "aileron", "rudder"}
+STANDARD_AIAA = frozenset(AIAA_NAMES) - set(CHANNELS)
 
 #: Units spelled the DAVE-ML way (``nd`` non-dimensional, ``_`` for "per") and back.
 _UNITS_TO_DAVEML = {"1": "nd", "": "nd", "deg": "deg", "rad": "rad", "1/rad": "1_rad", "1/deg": "1_deg"}

@@ -48,6 +48,7 @@ from hsv_jsbsim.aero.laganelli import P_REF_PA, _nonneg, laganelli_factor, prms,
 from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.io.reference import paper_tables
 from hsv_jsbsim.prms.signals import laganelli_tau_s
+from hsv_jsbsim.units import DEG_PER_RAD
 
 __all__ = [
     "P_REF_PA",
@@ -218,7 +219,7 @@ def paper_mathieu_reference():
         g = grp.set_index("beta_deg")
         n_beta = -(g.loc[1.0, "N_Nm"] - g.loc[-1.0, "N_Nm"]) / 2.0
         l_beta = -(g.loc[1.0, "L_Nm"] - g.loc[-1.0, "L_Nm"]) / 2.0
-        a = n_beta * 180.0 / np.pi / iz
+        a = n_beta * DEG_PER_RAD / iz
         out.append(dict(altitude_m=float(alt), N_beta_Nm_per_deg=float(n_beta), L_beta_Nm_per_deg=float(l_beta),
                         Iz_kg_m2=iz, Ix_kg_m2=ix, a_per_s2=float(a),
                         natural_frequency_hz=float(np.sqrt(a) / (2 * np.pi))))

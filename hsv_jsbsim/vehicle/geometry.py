@@ -56,6 +56,7 @@ import trimesh
 
 from hsv_jsbsim.io.files import DATA_DIR, data_path
 from hsv_jsbsim.io.toml import Table, read_toml_extends
+from hsv_jsbsim.names import CHANNELS  # noqa: F401  (control channels a surface may be mixed into; public here too)
 from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.io.reference import PAPER_REFERENCE_PATH, paper_mass_properties  # noqa: F401  (public here too)
 
@@ -81,8 +82,6 @@ __all__ = [
 VEHICLES_DIR = DATA_DIR / "vehicles"
 DEFAULT_VEHICLE = "htv2_like"
 
-#: Control channels a surface may be mixed into (degrees of channel deflection).
-CHANNELS = ("elevator", "aileron", "rudder")
 
 #: Stability-augmentation gains a vehicle file may give in its ``[sas]`` table (all optional).
 #: Units are in the names; sign conventions are documented in ``data/vehicles/htv2_like.toml``.
