@@ -40,6 +40,7 @@ from hsv_jsbsim.aero.atmosphere import check_altitude, dynamic_pressure_Pa
 from hsv_jsbsim.io import netcdf
 from hsv_jsbsim.names import (  # noqa: F401  (public here too)
     BODY_COEFFICIENTS,
+    CHANNELS,
     COEFFICIENTS,
     DAMPING_DERIVATIVES,
     RATE_NAMES,
@@ -152,81 +153,102 @@ def build(vehicle, mach, alpha_deg, beta_deg, altitude_m=20000.0, *, gamma=1.4, 
     gamma = float(check_finite("gamma", gamma))
     if not gamma > 1.0:
         raise InputError(f"gamma must be > 1, got {gamma!r}")
+    panels = ff.prepare(vehicle)
+    channels = _channel_axes(panels, deflections_deg)
+    out, n_detached = _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temperature_ratio,
+                                     progress)
+    dims = ("mach", "alpha", "beta") + tuple(channels)
+    attrs = {
+        "wall_temperature_ratio": float(wall_temperature_ratio),
+        "base_cone_deg": ff.BASE_CONE_DEG,
+        "sin_theta_step": ff.SIN_STEP,
+        "mach_step_relative": ff.MACH_STEP,
+    }
+    return _dataset("build", "database", panels, gamma, n_detached, alt, _data_variables(dims, out),
+                    _coordinates(panels, mach, alpha_deg, beta_deg, channels), attrs)
+
+
+def _channel_axes(panels, deflections_deg) -> dict[str, np.ndarray]:
+    """The channel deflection grids [deg] by name, checked: known channels, strictly increasing,
+    every combination within every surface's range."""
     channels = {}
     for name, values in deflections_deg.items():
-        if name not in ff.CHANNELS:
+        if name not in CHANNELS:
             raise InputError(
-                f"unknown keyword {name!r}: deflection keywords are the channels {', '.join(ff.CHANNELS)}"
+                f"unknown keyword {name!r}: deflection keywords are the channels {', '.join(CHANNELS)}"
             )
         channels[name] = _axis(f"{name} deflection (deg)", values)
-    panels = ff.prepare(vehicle)
-    # every combination of channel deflections must be within every surface's range
     if channels:
         grids = np.meshgrid(*channels.values(), indexing="ij")
         ff.surface_deflections_deg(panels, dict(zip(channels, grids)), check=True)
+    return channels
 
+
+def _expand(values, axis, ndim):
+    """A 1-D grid as an array of ``ndim`` dims varying along ``axis``."""
+    shape = [1] * ndim
+    shape[axis] = values.size
+    return values.reshape(shape)
+
+
+def _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temperature_ratio, progress):
+    """The facet flow over the grid, in chunks of Mach numbers: name -> array (coefficients,
+    stability and damping derivatives, ``cp`` and ``prms_over_qbar`` per facet) and the count of
+    detached (condition, facet) pairs."""
     nm, na, nb = mach.size, alpha_deg.size, beta_deg.size
-    ndefl = tuple(v.size for v in channels.values())
-    nd = len(ndefl)
-    grid_shape = (nm, na, nb) + ndefl
+    grid_shape = (nm, na, nb) + tuple(v.size for v in channels.values())
     nfac = panels.n_facets
-    per_mach = int(np.prod(grid_shape[1:]))
-    chunk = max(1, _CHUNK_CONDITIONS // per_mach)
-
-    out = {k: np.empty(grid_shape) for k in COEFFICIENTS}
-    for k in STABILITY_DERIVATIVES:
-        out[k] = np.empty(grid_shape)
-    for k in DAMPING_DERIVATIVES:
-        out[k] = np.empty((nm, na, nb))
-    cp_out = np.empty(grid_shape + (nfac,))
-    prms_out = np.empty(grid_shape + (nfac,))
+    chunk = max(1, _CHUNK_CONDITIONS // int(np.prod(grid_shape[1:])))
+    out = {k: np.empty(grid_shape) for k in (*COEFFICIENTS, *STABILITY_DERIVATIVES)}
+    out.update({k: np.empty((nm, na, nb)) for k in DAMPING_DERIVATIVES})
+    out["cp"] = np.empty(grid_shape + (nfac,))
+    out["prms_over_qbar"] = np.empty(grid_shape + (nfac,))
     n_detached = 0
-
-    def expand(values, axis, ndim):
-        shape = [1] * ndim
-        shape[axis] = values.size
-        return values.reshape(shape)
-
     alpha_rad = np.radians(alpha_deg)
     beta_rad = np.radians(beta_deg)
-    ndim = 3 + nd
-    a_full = expand(alpha_rad, 1, ndim)
-    b_full = expand(beta_rad, 2, ndim)
-    ch_full = {name: expand(v, 3 + i, ndim) for i, (name, v) in enumerate(channels.items())}
-    a3 = expand(alpha_rad, 1, 3)
-    b3 = expand(beta_rad, 2, 3)
+    ndim = len(grid_shape)
+    a_full = _expand(alpha_rad, 1, ndim)
+    b_full = _expand(beta_rad, 2, ndim)
+    ch_full = {name: _expand(v, 3 + i, ndim) for i, (name, v) in enumerate(channels.items())}
+    a3 = _expand(alpha_rad, 1, 3)
+    b3 = _expand(beta_rad, 2, 3)
     for i0 in range(0, nm, chunk):
         sl = slice(i0, min(nm, i0 + chunk))
-        m_full = expand(mach[sl], 0, ndim)
-        base = ff.evaluate(panels, m_full, a_full, b_full, channels_deg=ch_full, gamma=gamma,
+        base = ff.evaluate(panels, _expand(mach[sl], 0, ndim), a_full, b_full, channels_deg=ch_full, gamma=gamma,
                            per_facet=True, derivatives=True, check=False)
         n_detached += base.n_detached
         for k in COEFFICIENTS:
             out[k][sl] = np.broadcast_to(getattr(base, k), out[k][sl].shape)
-        cp_out[sl] = base.cp
-        prms_out[sl] = 2.0 * prms(base.rho_ratio, base.velocity_ratio, base.mach_e, wall_temperature_ratio)
+        out["cp"][sl] = base.cp
+        out["prms_over_qbar"][sl] = 2.0 * prms(base.rho_ratio, base.velocity_ratio, base.mach_e,
+                                               wall_temperature_ratio)
         # stability derivatives (central differences of the facet pressure law, chain rule)
         for name, (coef, angle) in STABILITY_DERIVATIVES.items():
             d = (base.d_dalpha if angle == "alpha" else base.d_dbeta)[coef]
             out[name][sl] = np.broadcast_to(d, out[name][sl].shape)
         # damping derivatives at zero deflection (linearised, exact to first order in the rates)
-        damp = ff.damping_derivatives(panels, expand(mach[sl], 0, 3), a3, b3, gamma=gamma, check=False)
+        damp = ff.damping_derivatives(panels, _expand(mach[sl], 0, 3), a3, b3, gamma=gamma, check=False)
         for name in DAMPING_DERIVATIVES:
             out[name][sl] = np.broadcast_to(damp[name], out[name][sl].shape)
         if progress is not None:
             progress(sl.stop, nm)
+    return out, n_detached
 
-    # assemble
-    dims = ("mach", "alpha", "beta") + tuple(channels)
+
+def _coordinates(panels, mach, alpha_deg, beta_deg, channels) -> dict:
     coords = {
         "mach": ("mach", mach, {"units": "1", "long_name": "freestream Mach number"}),
         "alpha": ("alpha", alpha_deg, {"units": "deg", "long_name": "angle of attack"}),
         "beta": ("beta", beta_deg, {"units": "deg", "long_name": "angle of sideslip (positive: wind from the right)"}),
-        "facet": ("facet", np.arange(nfac), {"units": "1", "long_name": "facet index"}),
+        "facet": ("facet", np.arange(panels.n_facets), {"units": "1", "long_name": "facet index"}),
         "facet_name": ("facet", panels.facet_names.astype(str), {"long_name": "named surface of the facet; control-surface faces are <surface>+ / <surface>-"}),
     }
     for name, values in channels.items():
         coords[name] = (name, values, {"units": "deg", "long_name": f"{name} channel deflection"})
+    return coords
+
+
+def _data_variables(dims, out) -> dict:
     data_vars = {}
     for k in COEFFICIENTS:
         data_vars[k] = (dims, out[k], {"units": "1", "long_name": _LONG_NAMES[k]})
@@ -240,17 +262,11 @@ def build(vehicle, mach, alpha_deg, beta_deg, altitude_m=20000.0, *, gamma=1.4, 
             {"units": "1/rad", "long_name": f"d{coef}/d({_RATE_NAMES[idx]}) at zero deflection, linearised facet flow"},
         )
     fdims = dims + ("facet",)
-    data_vars["cp"] = (fdims, cp_out, {"units": "1", "long_name": "pressure coefficient (p_e - p_inf)/q_inf"})
+    data_vars["cp"] = (fdims, out["cp"], {"units": "1", "long_name": "pressure coefficient (p_e - p_inf)/q_inf"})
     data_vars["prms_over_qbar"] = (
-        fdims, prms_out, {"units": "1", "long_name": "rms pressure fluctuation / freestream dynamic pressure"},
+        fdims, out["prms_over_qbar"], {"units": "1", "long_name": "rms pressure fluctuation / freestream dynamic pressure"},
     )
-    attrs = {
-        "wall_temperature_ratio": float(wall_temperature_ratio),
-        "base_cone_deg": ff.BASE_CONE_DEG,
-        "sin_theta_step": ff.SIN_STEP,
-        "mach_step_relative": ff.MACH_STEP,
-    }
-    return _dataset("build", "database", panels, gamma, n_detached, alt, data_vars, coords, attrs)
+    return data_vars
 
 
 def _dataset(function, what, panels, gamma, n_detached, altitude_m, data_vars, coords, extra_attrs):

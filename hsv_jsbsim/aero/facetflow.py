@@ -554,173 +554,244 @@ def evaluate(
     if derivatives and rates is not None:
         raise ValueError("derivatives=True is not available together with rates")
     c0 = _setup(panels, mach, alpha_rad, beta_rad, channels_deg, rates, check)
-    shape, nc, m, u = c0["shape"], c0["nc"], c0["m"], c0["u"]
-    ca, sa, cb, sb = c0["ca"], c0["sa"], c0["cb"], c0["sb"]
-    q_over_p = 0.5 * gamma * m * m  # (N,)
-    nk = len(panels.surfaces)
-    nfb = panels.normals.shape[0]
+    shape = c0["shape"]
+    plates = _plates(panels, c0["deltas_deg"])
+    if rates is None:
+        sol = _solve_uniform(panels, c0, plates, gamma, derivatives)
+    else:
+        sol = _solve_rotating(panels, c0, plates, gamma)
+    c = _coefficients(panels, sol.force, sol.moment)
+    _add_wind_axes(c, c0)
+    coeffs = {k: v.reshape(shape) for k, v in c.items()}
+    d_dalpha = d_dbeta = None
+    if derivatives:
+        d_dalpha, d_dbeta = _angle_derivatives(panels, c0, plates, sol, c)
+    extra = _per_facet_state(panels, c0, plates, sol) if per_facet else {}
+    return FacetAero(**coeffs, n_detached=sol.n_detached, facet_names=panels.facet_names,
+                     d_dalpha=d_dalpha, d_dbeta=d_dbeta, **extra)
 
-    # control-surface plates: geometry at the distinct deflections only, broadcast on use.
-    # The two faces of a plate share the centroid and have normals n and -n.
+
+@dataclass(frozen=True)
+class _Plates:
+    """Control-surface plates at the distinct deflections (broadcast on use): the unit normal of
+    the windward-numbered face (the other face has -n), the centroid arm from the CG [m], the
+    plate area [m^2]."""
+
+    normals: list
+    arms_m: list
+    areas_m2: np.ndarray
+
+
+def _plates(panels, deltas_deg) -> _Plates:
     s_n, s_arm = [], []
-    for cs, d in zip(panels.surfaces, c0["deltas_deg"]):
+    for cs, d in zip(panels.surfaces, deltas_deg):
         normals, centroids, _ = cs.faces(np.radians(d))
         s_n.append(np.asarray(normals, dtype=float)[..., 0, :])
         s_arm.append(np.asarray(centroids, dtype=float)[..., 0, :] - panels.cg_m)
-    s_area = np.array([float(cs.area_m2) for cs in panels.surfaces])
+    return _Plates(s_n, s_arm, np.array([float(cs.area_m2) for cs in panels.surfaces]))
 
-    def full(x, tail=(3,)):  # small-shape (..., *tail) -> (N, *tail)
-        return np.broadcast_to(x, shape + tail).reshape((nc,) + tail)
 
-    if rates is None:
-        # one element per body normal group and per plate face
-        nb = panels.group_normals.shape[0]
-        cols = [u @ panels.group_normals.T]  # (N, G)
-        for n1 in s_n:
-            s1 = np.einsum("ni,ni->n", full(n1), u)
-            cols.append(np.stack([s1, -s1], axis=1))
-        sin_t = np.clip(np.concatenate(cols, axis=1), -1.0, 1.0)
-        base = np.concatenate([panels.group_base, np.zeros(2 * nk, dtype=bool)])[None, :]
-        m_loc = m[:, None]
-        if derivatives:
-            s_hi = np.minimum(sin_t + SIN_STEP, 1.0)
-            s_lo = np.maximum(sin_t - SIN_STEP, -1.0)
-            fl3 = local_flow(m_loc, np.arcsin(np.stack([sin_t, s_hi, s_lo])), base, gamma)
-            cp3 = (fl3.p_ratio - 1.0) / q_over_p[:, None]
-            cp = cp3[0]
-            dcp_ds = (cp3[1] - cp3[2]) / (s_hi - s_lo)
-            flow = LocalFlow(*(x[0] for x in (fl3.regime, fl3.p_ratio, fl3.rho_ratio, fl3.T_ratio,
-                                              fl3.mach, fl3.velocity_ratio)))
-        else:
-            flow = local_flow(m_loc, np.arcsin(sin_t), base, gamma)
-            cp = (flow.p_ratio - 1.0) / q_over_p[:, None]  # on the freestream q, (N, nb + 2K)
-        s_rxn = [np.cross(a, n1) for a, n1 in zip(s_arm, s_n)]
+def _full(c0, x, tail=(3,)):
+    """A small-shape (..., *tail) array broadcast to the conditions, (N, *tail)."""
+    return np.broadcast_to(x, c0["shape"] + tail).reshape((c0["nc"],) + tail)
 
-        def loads(cpx):
-            """sum Cp A n and sum Cp A (r x n) over body and plates, (N, 3) each."""
-            f = cpx[:, :nb] @ panels.group_an
-            mo = cpx[:, :nb] @ panels.group_arn
-            for k in range(nk):
-                dcp = ((cpx[:, nb + 2 * k] - cpx[:, nb + 2 * k + 1]) * s_area[k]).reshape(shape + (1,))
-                f = f + (dcp * s_n[k]).reshape(nc, 3)
-                mo = mo + (dcp * s_rxn[k]).reshape(nc, 3)
-            return f, mo
 
-        f, mo = loads(cp)
-        counts = np.bincount(panels.group_index, minlength=nb)
-        weights = np.concatenate([counts, np.ones(2 * nk, dtype=np.int64)])
-        n_detached = int((flow.detached * weights[None, :]).sum())
+@dataclass(frozen=True)
+class _Solution:
+    """The local flow on every solved element and its integrated loads sum Cp A n and
+    sum Cp A (r x n), (N, 3) each.  Uniform flow: one element per body normal group and plate
+    face (``loads`` integrates any per-element Cp; ``dcp_ds`` with derivatives).  Rotating:
+    one element per quadrature point (``owner`` facet, weight ``weights``, local speed ratio
+    ``w_norm``)."""
+
+    flow: LocalFlow
+    cp: np.ndarray
+    sin_t: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
+    n_detached: int
+    loads: object = None
+    dcp_ds: np.ndarray | None = None
+    owner: np.ndarray | None = None
+    weights: np.ndarray | None = None
+    w_norm: np.ndarray | None = None
+
+
+def _plate_sines(c0, plates, direction):
+    """sin(inclination) columns (N, 2K) of both faces of every plate for a wind ``direction``."""
+    cols = []
+    for n1 in plates.normals:
+        s1 = np.einsum("ni,ni->n", _full(c0, n1), direction)
+        cols.append(np.stack([s1, -s1], axis=1))
+    return cols
+
+
+def _solve_uniform(panels, c0, plates, gamma, derivatives) -> _Solution:
+    """No rotation: every facet of a normal group sees the same inclination."""
+    shape, nc, m, u = c0["shape"], c0["nc"], c0["m"], c0["u"]
+    q_over_p = 0.5 * gamma * m * m  # (N,)
+    nk = len(panels.surfaces)
+    nb = panels.group_normals.shape[0]
+    sin_t = np.clip(np.concatenate([u @ panels.group_normals.T] + _plate_sines(c0, plates, u), axis=1), -1.0, 1.0)
+    base = np.concatenate([panels.group_base, np.zeros(2 * nk, dtype=bool)])[None, :]
+    m_loc = m[:, None]
+    dcp_ds = None
+    if derivatives:
+        s_hi = np.minimum(sin_t + SIN_STEP, 1.0)
+        s_lo = np.maximum(sin_t - SIN_STEP, -1.0)
+        fl3 = local_flow(m_loc, np.arcsin(np.stack([sin_t, s_hi, s_lo])), base, gamma)
+        cp3 = (fl3.p_ratio - 1.0) / q_over_p[:, None]
+        cp = cp3[0]
+        dcp_ds = (cp3[1] - cp3[2]) / (s_hi - s_lo)
+        flow = LocalFlow(*(x[0] for x in (fl3.regime, fl3.p_ratio, fl3.rho_ratio, fl3.T_ratio,
+                                          fl3.mach, fl3.velocity_ratio)))
     else:
-        rp, rq, rr = c0["rates"]
-        omega_hat = np.stack(
-            [2.0 * rp / panels.b_ref_m, 2.0 * rq / panels.c_ref_m, 2.0 * rr / panels.b_ref_m], axis=-1
-        )  # (N, 3): omega / V [1/m]
-        nq = panels.quad_weights_m2.size
-        e_arm = [np.broadcast_to(panels.quad_arms_m, (nc, nq, 3))]
-        e_n = [np.broadcast_to(panels.normals[panels.quad_facet], (nc, nq, 3))]
-        e_w = [panels.quad_weights_m2]
-        e_base = [panels.base[panels.quad_facet]]
-        e_owner = [panels.quad_facet]
-        for k, (cs, d, (bmat, wq, _)) in enumerate(zip(panels.surfaces, c0["deltas_deg"], panels.surface_rules)):
-            verts = np.asarray(cs.deflected_vertices(np.radians(d)), dtype=float)  # (..., k, 3)
-            pts = np.einsum("qv,...vi->...qi", bmat, verts) - panels.cg_m
-            pts = full(pts, pts.shape[-2:])
-            n1 = full(s_n[k])[:, None, :]
-            for sign, side in ((1.0, 0), (-1.0, 1)):
-                e_arm.append(pts)
-                e_n.append(np.broadcast_to(sign * n1, pts.shape))
-                e_w.append(wq)
-                e_base.append(np.zeros(wq.size, dtype=bool))
-                e_owner.append(np.full(wq.size, nfb + 2 * k + side))
-        arm = np.concatenate(e_arm, axis=1)  # (N, E, 3)
-        nrm = np.concatenate(e_n, axis=1)
-        wts = np.concatenate(e_w)
-        owner = np.concatenate(e_owner)
-        base = np.concatenate(e_base)[None, :]
-        w = u[:, None, :] + np.cross(omega_hat[:, None, :], arm)
-        w_norm = np.linalg.norm(w, axis=-1)
-        sin_t = np.clip(np.einsum("nki,nki->nk", nrm, w) / w_norm, -1.0, 1.0)
-        flow = local_flow(m[:, None] * w_norm, np.arcsin(sin_t), base, gamma)
-        cp = (flow.p_ratio - 1.0) / q_over_p[:, None]
-        wcp = cp * wts[None, :]
-        f = np.einsum("nk,nki->ni", wcp, nrm)
-        mo = np.einsum("nk,nki->ni", wcp, np.cross(arm, nrm))
-        n_owner = nfb + 2 * nk
-        det_counts = np.zeros((nc, n_owner))
-        np.add.at(det_counts.T, owner, flow.detached.T.astype(float))
-        n_detached = int((det_counts > 0).sum())
+        flow = local_flow(m_loc, np.arcsin(sin_t), base, gamma)
+        cp = (flow.p_ratio - 1.0) / q_over_p[:, None]  # on the freestream q, (N, nb + 2K)
+    s_rxn = [np.cross(a, n1) for a, n1 in zip(plates.arms_m, plates.normals)]
 
-    def coefficients(fx, mx):
-        cf = -fx / panels.s_ref_m2
-        cm = -mx / panels.s_ref_m2
-        return dict(CX=cf[:, 0], CY=cf[:, 1], CZ=cf[:, 2], Cl=cm[:, 0] / panels.b_ref_m,
-                    Cm=cm[:, 1] / panels.c_ref_m, Cn=cm[:, 2] / panels.b_ref_m)
+    def loads(cpx):
+        """sum Cp A n and sum Cp A (r x n) over body and plates, (N, 3) each."""
+        f = cpx[:, :nb] @ panels.group_an
+        mo = cpx[:, :nb] @ panels.group_arn
+        for k in range(nk):
+            dcp = ((cpx[:, nb + 2 * k] - cpx[:, nb + 2 * k + 1]) * plates.areas_m2[k]).reshape(shape + (1,))
+            f = f + (dcp * plates.normals[k]).reshape(nc, 3)
+            mo = mo + (dcp * s_rxn[k]).reshape(nc, 3)
+        return f, mo
 
-    c = coefficients(f, mo)
+    f, mo = loads(cp)
+    counts = np.bincount(panels.group_index, minlength=nb)
+    weights = np.concatenate([counts, np.ones(2 * nk, dtype=np.int64)])
+    n_detached = int((flow.detached * weights[None, :]).sum())
+    return _Solution(flow, cp, sin_t, f, mo, n_detached, loads=loads, dcp_ds=dcp_ds)
+
+
+def _solve_rotating(panels, c0, plates, gamma) -> _Solution:
+    """Body rotation: the inclination varies over each facet; quadrature points per facet."""
+    nc, m, u = c0["nc"], c0["m"], c0["u"]
+    q_over_p = 0.5 * gamma * m * m  # (N,)
+    nk = len(panels.surfaces)
+    nfb = panels.normals.shape[0]
+    rp, rq, rr = c0["rates"]
+    omega_hat = np.stack(
+        [2.0 * rp / panels.b_ref_m, 2.0 * rq / panels.c_ref_m, 2.0 * rr / panels.b_ref_m], axis=-1
+    )  # (N, 3): omega / V [1/m]
+    nq = panels.quad_weights_m2.size
+    e_arm = [np.broadcast_to(panels.quad_arms_m, (nc, nq, 3))]
+    e_n = [np.broadcast_to(panels.normals[panels.quad_facet], (nc, nq, 3))]
+    e_w = [panels.quad_weights_m2]
+    e_base = [panels.base[panels.quad_facet]]
+    e_owner = [panels.quad_facet]
+    for k, (cs, d, (bmat, wq, _)) in enumerate(zip(panels.surfaces, c0["deltas_deg"], panels.surface_rules)):
+        verts = np.asarray(cs.deflected_vertices(np.radians(d)), dtype=float)  # (..., k, 3)
+        pts = np.einsum("qv,...vi->...qi", bmat, verts) - panels.cg_m
+        pts = _full(c0, pts, pts.shape[-2:])
+        n1 = _full(c0, plates.normals[k])[:, None, :]
+        for sign, side in ((1.0, 0), (-1.0, 1)):
+            e_arm.append(pts)
+            e_n.append(np.broadcast_to(sign * n1, pts.shape))
+            e_w.append(wq)
+            e_base.append(np.zeros(wq.size, dtype=bool))
+            e_owner.append(np.full(wq.size, nfb + 2 * k + side))
+    arm = np.concatenate(e_arm, axis=1)  # (N, E, 3)
+    nrm = np.concatenate(e_n, axis=1)
+    wts = np.concatenate(e_w)
+    owner = np.concatenate(e_owner)
+    base = np.concatenate(e_base)[None, :]
+    w = u[:, None, :] + np.cross(omega_hat[:, None, :], arm)
+    w_norm = np.linalg.norm(w, axis=-1)
+    sin_t = np.clip(np.einsum("nki,nki->nk", nrm, w) / w_norm, -1.0, 1.0)
+    flow = local_flow(m[:, None] * w_norm, np.arcsin(sin_t), base, gamma)
+    cp = (flow.p_ratio - 1.0) / q_over_p[:, None]
+    wcp = cp * wts[None, :]
+    f = np.einsum("nk,nki->ni", wcp, nrm)
+    mo = np.einsum("nk,nki->ni", wcp, np.cross(arm, nrm))
+    det_counts = np.zeros((nc, nfb + 2 * nk))
+    np.add.at(det_counts.T, owner, flow.detached.T.astype(float))
+    n_detached = int((det_counts > 0).sum())
+    return _Solution(flow, cp, sin_t, f, mo, n_detached, owner=owner, weights=wts, w_norm=w_norm)
+
+
+def _coefficients(panels, fx, mx) -> dict:
+    """Body-axis coefficients of the loads sum Cp A n, sum Cp A (r x n) (pressure pushes along -n)."""
+    cf = -fx / panels.s_ref_m2
+    cm = -mx / panels.s_ref_m2
+    return dict(CX=cf[:, 0], CY=cf[:, 1], CZ=cf[:, 2], Cl=cm[:, 0] / panels.b_ref_m,
+                Cm=cm[:, 1] / panels.c_ref_m, Cn=cm[:, 2] / panels.b_ref_m)
+
+
+def _add_wind_axes(c, c0) -> None:
+    """CL (up, perpendicular to the velocity in the body x-z plane) and CD (against it)."""
+    ca, sa, cb, sb = c0["ca"], c0["sa"], c0["cb"], c0["sb"]
     cx, cy, cz = c["CX"], c["CY"], c["CZ"]
     c["CL"] = cx * sa - cz * ca
     c["CD"] = -(cx * ca * cb + cy * sb + cz * sa * cb)
-    coeffs = {k: v.reshape(shape) for k, v in c.items()}
 
-    d_dalpha = d_dbeta = None
-    if derivatives:
-        du_da = np.stack([-sa * cb, np.zeros_like(sa), ca * cb], axis=-1)
-        du_db = np.stack([-ca * sb, cb, -sa * sb], axis=-1)
-        out = []
-        for du in (du_da, du_db):
-            cols = [du @ panels.group_normals.T]
-            for n1 in s_n:
-                s1 = np.einsum("ni,ni->n", full(n1), du)
-                cols.append(np.stack([s1, -s1], axis=1))
-            out.append(coefficients(*loads(dcp_ds * np.concatenate(cols, axis=1))))
-        da, db = out
-        # wind-axis coefficients: product rule with the axis rotation
-        da["CL"] = da["CX"] * sa + cx * ca - da["CZ"] * ca + cz * sa
-        da["CD"] = -(da["CX"] * ca * cb - cx * sa * cb + da["CY"] * sb + da["CZ"] * sa * cb + cz * ca * cb)
-        db["CL"] = db["CX"] * sa - db["CZ"] * ca
-        db["CD"] = -(db["CX"] * ca * cb - cx * ca * sb + db["CY"] * sb + cy * cb + db["CZ"] * sa * cb
-                     - cz * sa * sb)
-        d_dalpha = {k: v.reshape(shape) for k, v in da.items()}
-        d_dbeta = {k: v.reshape(shape) for k, v in db.items()}
 
-    extra = {}
-    if per_facet:
-        nf = nfb + 2 * nk
-        if rates is None:
-            idx = np.concatenate([panels.group_index, nb + np.arange(2 * nk)])  # groups -> facets
+def _angle_derivatives(panels, c0, plates, sol, c):
+    """d/dalpha and d/dbeta of all eight coefficients [1/rad] (see :func:`evaluate`)."""
+    shape = c0["shape"]
+    ca, sa, cb, sb = c0["ca"], c0["sa"], c0["cb"], c0["sb"]
+    cx, cy, cz = c["CX"], c["CY"], c["CZ"]
+    du_da = np.stack([-sa * cb, np.zeros_like(sa), ca * cb], axis=-1)
+    du_db = np.stack([-ca * sb, cb, -sa * sb], axis=-1)
+    out = []
+    for du in (du_da, du_db):
+        ds_dangle = np.concatenate([du @ panels.group_normals.T] + _plate_sines(c0, plates, du), axis=1)
+        out.append(_coefficients(panels, *sol.loads(sol.dcp_ds * ds_dangle)))
+    da, db = out
+    # wind-axis coefficients: product rule with the axis rotation
+    da["CL"] = da["CX"] * sa + cx * ca - da["CZ"] * ca + cz * sa
+    da["CD"] = -(da["CX"] * ca * cb - cx * sa * cb + da["CY"] * sb + da["CZ"] * sa * cb + cz * ca * cb)
+    db["CL"] = db["CX"] * sa - db["CZ"] * ca
+    db["CD"] = -(db["CX"] * ca * cb - cx * ca * sb + db["CY"] * sb + cy * cb + db["CZ"] * sa * cb
+                 - cz * sa * sb)
+    return ({k: v.reshape(shape) for k, v in da.items()}, {k: v.reshape(shape) for k, v in db.items()})
 
-            def pick(x):
-                return x[:, idx]
-        else:
-            wsum = np.zeros(nf)
-            np.add.at(wsum, owner, wts)
-            first = np.unique(owner, return_index=True)[1]
 
-            def pick(x):
-                if x.dtype.kind in "iub":
-                    return x[:, first]
-                acc = np.zeros((nf, nc))
-                np.add.at(acc, owner, (x * wts[None, :]).T)
-                return acc.T / wsum[None, :]
-        vel = flow.velocity_ratio if rates is None else flow.velocity_ratio * w_norm
-        areas = np.concatenate([panels.areas_m2, np.repeat(s_area, 2)])
-        normals = np.concatenate([np.broadcast_to(panels.normals, (nc, nfb, 3))]
-                                 + [np.stack([full(n1), -full(n1)], axis=1) for n1 in s_n], axis=1)
-        arms = np.concatenate([np.broadcast_to(panels.arms_m, (nc, nfb, 3))]
-                              + [np.stack([full(a), full(a)], axis=1) for a in s_arm], axis=1)
-        extra = dict(
-            cp=pick(cp).reshape(shape + (nf,)),
-            rho_ratio=pick(flow.rho_ratio).reshape(shape + (nf,)),
-            velocity_ratio=pick(vel).reshape(shape + (nf,)),
-            mach_e=pick(flow.mach).reshape(shape + (nf,)),
-            theta_rad=pick(np.arcsin(sin_t)).reshape(shape + (nf,)),
-            regime=pick(flow.regime).reshape(shape + (nf,)),
-            areas_m2=np.broadcast_to(areas, shape + (nf,)),
-            normals=normals.reshape(shape + (nf, 3)),
-            arms_m=arms.reshape(shape + (nf, 3)),
-        )
-    return FacetAero(**coeffs, n_detached=n_detached, facet_names=panels.facet_names,
-                     d_dalpha=d_dalpha, d_dbeta=d_dbeta, **extra)
+def _per_facet_state(panels, c0, plates, sol) -> dict:
+    """The per-facet fields of :class:`FacetAero` (body facets, then both faces of each plate)."""
+    shape, nc = c0["shape"], c0["nc"]
+    nk = len(panels.surfaces)
+    nfb = panels.normals.shape[0]
+    nf = nfb + 2 * nk
+    if sol.owner is None:
+        nb = panels.group_normals.shape[0]
+        idx = np.concatenate([panels.group_index, nb + np.arange(2 * nk)])  # groups -> facets
+
+        def pick(x):
+            return x[:, idx]
+        vel = sol.flow.velocity_ratio
+    else:
+        owner, wts = sol.owner, sol.weights
+        wsum = np.zeros(nf)
+        np.add.at(wsum, owner, wts)
+        first = np.unique(owner, return_index=True)[1]
+
+        def pick(x):
+            if x.dtype.kind in "iub":
+                return x[:, first]
+            acc = np.zeros((nf, nc))
+            np.add.at(acc, owner, (x * wts[None, :]).T)
+            return acc.T / wsum[None, :]
+        vel = sol.flow.velocity_ratio * sol.w_norm
+    areas = np.concatenate([panels.areas_m2, np.repeat(plates.areas_m2, 2)])
+    normals = np.concatenate([np.broadcast_to(panels.normals, (nc, nfb, 3))]
+                             + [np.stack([_full(c0, n1), -_full(c0, n1)], axis=1) for n1 in plates.normals], axis=1)
+    arms = np.concatenate([np.broadcast_to(panels.arms_m, (nc, nfb, 3))]
+                          + [np.stack([_full(c0, a), _full(c0, a)], axis=1) for a in plates.arms_m], axis=1)
+    return dict(
+        cp=pick(sol.cp).reshape(shape + (nf,)),
+        rho_ratio=pick(sol.flow.rho_ratio).reshape(shape + (nf,)),
+        velocity_ratio=pick(vel).reshape(shape + (nf,)),
+        mach_e=pick(sol.flow.mach).reshape(shape + (nf,)),
+        theta_rad=pick(np.arcsin(sol.sin_t)).reshape(shape + (nf,)),
+        regime=pick(sol.flow.regime).reshape(shape + (nf,)),
+        areas_m2=np.broadcast_to(areas, shape + (nf,)),
+        normals=normals.reshape(shape + (nf, 3)),
+        arms_m=arms.reshape(shape + (nf, 3)),
+    )
 
 
 #: Damping derivatives returned by :func:`damping_derivatives`: name -> (coefficient, rate).
