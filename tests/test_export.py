@@ -347,6 +347,23 @@ def test_daveml_quotes_the_facet_flow_values_at_the_check_points(dml, vehicle):
             assert _quoted(shot, c) == pytest.approx(float(direct[c].values.ravel()[0]), rel=1e-12, abs=1e-15)
 
 
+def test_io_daveml_quotes_the_reference_values_it_is_given_and_nothing_without(db, tmp_path):
+    """The io layer computes no facet flow: it quotes the caller's reference values verbatim."""
+    variables = ["CX", "Cn"]
+    points, held = export.check_inputs(db, variables, n_check_points=2)
+    assert held == {} and len(points) == 2 and set(points[0]) == {"mach", "alpha", "beta", "rudder"}
+    given = {"CX": np.array([0.125, -0.5]), "Cn": np.array([1e-3, 2.5e-4])}
+    quoted = export.read_daveml_checkcases(export.write_daveml(
+        db, tmp_path / "ref.dml", variables=variables, check_points=points, reference_values=given))
+    for k, shot in enumerate(quoted):
+        assert {c: _quoted(shot, c) for c in variables} == {c: float(given[c][k]) for c in variables}
+        assert shot.inputs == pytest.approx(points[k], rel=0, abs=0)
+    plain = export.read_daveml_checkcases(export.write_daveml(db, tmp_path / "plain.dml", variables=variables,
+                                                              check_points=points))
+    assert all("facet-flow code" not in s.description for s in plain)
+    assert [s.outputs for s in plain] == [s.outputs for s in quoted]
+
+
 def test_daveml_check_values_converge_to_the_facet_flow(vehicle, tmp_path):
     """Tables of a smooth function interpolate it to second order: shrinking the cell 5 times
     around the check points shrinks |table - facet flow| about 25 times."""
