@@ -82,11 +82,40 @@ def test_values_equal_the_facet_flow_and_derivatives_its_central_differences(ds,
         np.testing.assert_allclose(float(ds[name].sel(sel3)), fd, rtol=1e-5, atol=1e-8)
 
 
-def test_prms_over_qbar_matches_fluctuation_at_any_altitude(ds, vehicle):
+def _laganelli_behind_oblique_shock(mach, theta_rad, gamma=1.4):
+    """p_rms / q_inf on a flat windward facet by an independent route: pygasflow's oblique-shock
+    solver for the edge state, then Laganelli's correlation written out (Tw/Te = 1):
+    p_rms / q_inf = 0.006 (rho_e / rho_inf) (V_e / V_inf)^2 / (1 + 0.13 M_e^2)."""
+    import warnings
+
+    from pygasflow.solvers import oblique_shockwave_solver
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = oblique_shockwave_solver("mu", mach, "theta", np.degrees(theta_rad), gamma=gamma)
+    md, dr, tr = (float(np.asarray(out[k])) for k in (2, 7, 8))
+    velocity_ratio = md * np.sqrt(tr) / mach
+    return 0.006 * dr * velocity_ratio**2 / (1.0 + 0.13 * md * md)
+
+
+def test_prms_over_qbar_on_the_windward_face_matches_pygasflow_and_laganelli(ds, vehicle):
+    """The lower surface ABC at alpha = 8 deg: the stored p_rms/qbar (database) and the
+    p_rms of :func:`hsv_jsbsim.prms.levels.facet_prms` at two altitudes against the shock
+    solved by pygasflow and the correlation written out here."""
+    pytest.importorskip("pygasflow")
+    n = ff.prepare(vehicle).normals[0]  # ABC, outward
+    a, b = np.radians(8.0), 0.0
+    u_hat = np.array([np.cos(a) * np.cos(b), np.sin(b), np.sin(a) * np.cos(b)])  # flight direction, body axes
+    theta = np.arcsin(n @ u_hat)
+    assert theta > 0  # windward
+    assert str(ds["facet_name"].values[0]) == "ABC"
+    for mach in (6.0, 10.0, 22.0):
+        expected = _laganelli_behind_oblique_shock(mach, theta)
+        stored = float(ds["prms_over_qbar"].sel(mach=mach, alpha=8.0, beta=0.0, rudder=0.0).values[0])
+        assert stored == pytest.approx(expected, rel=1e-12), mach
     for alt in (10000.0, 45000.0):
-        fp = fluctuation.facet_prms(vehicle, 22.0, alt, -4.0, 5.0, channels_deg={"rudder": -10.0})
-        stored = ds["prms_over_qbar"].sel(mach=22.0, alpha=-4.0, beta=5.0, rudder=-10.0).values
-        np.testing.assert_allclose(fp.prms_Pa / fp.qbar_Pa, stored, rtol=1e-12)
+        fp = fluctuation.facet_prms(vehicle, 10.0, alt, 8.0, 0.0)
+        assert float(fp.prms_Pa[0] / fp.qbar_Pa) == pytest.approx(_laganelli_behind_oblique_shock(10.0, theta), rel=1e-12)
 
 
 def test_netcdf_round_trip_is_exact(ds, tmp_path):
