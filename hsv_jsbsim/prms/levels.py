@@ -3,13 +3,14 @@ coefficients a and b.
 
 The rms wall-pressure fluctuation under a turbulent boundary layer is Laganelli's correlation
 (Laganelli, Martellucci & Shaw, "Prediction of surface pressure fluctuations in hypersonic
-turbulent boundary layers", AIAA J. 21(4), 1983, 495-502)::
+turbulent boundary layers", AIAA J. 21(4), 1983, 495-502), defined in
+:mod:`hsv_jsbsim.aero.laganelli` (the aero database stores it per facet) and re-exported here::
 
     p_rms / q_e = 0.006 / F,   F = 0.5 + (Tw/Te) (0.5 + 0.09 M_e^2) + 0.04 M_e^2,
 
 with q_e = rho_e V_e^2 / 2 the local dynamic pressure.  For Tw/Te = 1, F = 1 + 0.13 M_e^2 and
-this is Wei & Huang's Eq. 1, ``p_rms = 0.003 rho_e V_e^2 / (1 + 0.13 M_e^2)``.  (The note and
-DESIGN.md call that the adiabatic-wall case; strictly an adiabatic wall has
+this is Wei & Huang's Eq. 1, ``p_rms = 0.003 rho_e V_e^2 / (1 + 0.13 M_e^2)``.  (The note calls
+that the adiabatic-wall case; strictly an adiabatic wall has
 Tw/Te = 1 + r (gamma-1)/2 M_e^2, so Tw/Te = 1 is the paper's form rather than a true adiabatic
 wall.  ``wall_temperature_ratio`` selects any other wall.)
 
@@ -44,7 +45,7 @@ import numpy as np
 from hsv_jsbsim.aero import facetflow
 from hsv_jsbsim.aero.atmosphere import atmosphere, check_altitude
 from hsv_jsbsim.aero.boundary_layer import displacement_thickness_m
-from hsv_jsbsim.aero.laganelli import P_REF_PA, _nonneg, laganelli_factor, prms, spl_db  # noqa: F401  (public here too)
+from hsv_jsbsim.aero.laganelli import P_REF_PA, laganelli_factor, prms, spl_db  # noqa: F401  (public here too)
 from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.io.reference import paper_tables
 from hsv_jsbsim.prms.signals import laganelli_tau_s
