@@ -280,18 +280,6 @@ def write_daveml(ds: xr.Dataset, path, *, reference_values=None, check_points=No
 # --------------------------------------------------------------------------------------------
 # NetCDF
 
-def _netcdf_attr(value):
-    if isinstance(value, bool | np.bool_):
-        return int(value)
-    if value is None:
-        return "None"
-    if isinstance(value, dict):
-        return json.dumps(to_jsonable(value))
-    if isinstance(value, list | tuple) and value and isinstance(value[0], str):
-        return json.dumps(list(value))
-    return value
-
-
 def write_netcdf(ds: xr.Dataset, path) -> Path:
     """Write the whole database (tables and per-facet variables) as CF-style NetCDF-4.
 
@@ -306,7 +294,7 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
             continue
         out[name].attrs["units"] = _units(ds, name)
         out[name].attrs.setdefault("long_name", _long_name(ds, name))
-    attrs = {k: _netcdf_attr(v) for k, v in ds.attrs.items()}
+    attrs = netcdf.netcdf_attrs(ds.attrs)
     attrs.update({
         "Conventions": "CF-1.10",
         "title": f"hsv_jsbsim aero database of {ds.attrs.get('vehicle', '?')}",

@@ -9,18 +9,39 @@ package's way in memory (``deg``, ``1/rad``).
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
 
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import atomic_output
+from hsv_jsbsim.io.jsonsafe import to_jsonable
 
-__all__ = ["CF_UNITS", "write_netcdf", "read_netcdf"]
+__all__ = ["CF_UNITS", "netcdf_attrs", "write_netcdf", "read_netcdf"]
 
 #: Dataset units -> CF/UDUNITS spelling.
 CF_UNITS = {"deg": "degree", "1/deg": "degree-1", "1/rad": "radian-1", "rad": "radian"}
 _FROM_CF_UNITS = {v: k for k, v in CF_UNITS.items()}
+
+
+def netcdf_attrs(attrs: dict) -> dict:
+    """Attributes as values NetCDF can store and any reader understands: booleans as 0/1,
+    ``None`` as ``"None"``, dictionaries and lists of strings as JSON text
+    (:func:`hsv_jsbsim.io.jsonsafe.to_jsonable`); numbers, strings and numeric lists as they are."""
+    out = {}
+    for k, value in attrs.items():
+        if isinstance(value, bool | np.bool_):
+            value = int(value)
+        elif value is None:
+            value = "None"
+        elif isinstance(value, dict):
+            value = json.dumps(to_jsonable(value))
+        elif isinstance(value, list | tuple) and value and isinstance(value[0], str):
+            value = json.dumps(list(value))
+        out[k] = value
+    return out
 
 
 def _respell_units(ds: xr.Dataset, table: dict[str, str]) -> None:
