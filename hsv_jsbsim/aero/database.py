@@ -20,7 +20,7 @@ alpha, beta and any control-channel deflections and stores:
   rates of :func:`hsv_jsbsim.aero.facetflow.evaluate` (tested against them);
 * per facet (dim ``facet``, coordinate ``facet_name``: body facets, then ``<surface>+`` and
   ``<surface>-`` for the two faces of each control surface): ``cp`` and ``prms_over_qbar``
-  (Laganelli / Wei & Huang Eq. 1, :func:`hsv_jsbsim.prms.levels.prms`).
+  (Laganelli / Wei & Huang Eq. 1, :func:`hsv_jsbsim.aero.laganelli.prms`).
 
 The coefficients and p_rms/qbar are independent of altitude (perfect gas, inviscid flow:
 everything is a ratio to the freestream); ``altitude_m`` is validated and recorded.
@@ -31,14 +31,25 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import xarray as xr
 
 from hsv_jsbsim import __version__
 from hsv_jsbsim.aero import facetflow as ff
-from hsv_jsbsim.aero.atmosphere import check_altitude
-from hsv_jsbsim.io.files import DATA_DIR, atomic_output, data_path
+from hsv_jsbsim.aero.atmosphere import check_altitude, dynamic_pressure_Pa
+from hsv_jsbsim.io import netcdf
+from hsv_jsbsim.names import (  # noqa: F401  (public here too)
+    BODY_COEFFICIENTS,
+    CHANNELS,
+    COEFFICIENTS,
+    DAMPING_DERIVATIVES,
+    RATE_NAMES,
+    STABILITY_DERIVATIVES,
+)
+from hsv_jsbsim.units import RAD_PER_DEG
 from hsv_jsbsim.errors import InputError, check_finite
-from hsv_jsbsim.prms.levels import prms
+from hsv_jsbsim.io.reference import PAPER_TABLES_PATH, paper_tables  # noqa: F401  (public here too)
+from hsv_jsbsim.aero.laganelli import prms
 
 __all__ = [
     "COEFFICIENTS",
@@ -60,29 +71,7 @@ __all__ = [
 ]
 
 
-COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn", "CL", "CD")
-#: name -> (coefficient, angle)
-STABILITY_DERIVATIVES = {
-    "CY_beta": ("CY", "beta"),
-    "Cl_beta": ("Cl", "beta"),
-    "Cn_beta": ("Cn", "beta"),
-    "CL_alpha": ("CL", "alpha"),
-    "CD_alpha": ("CD", "alpha"),
-    "Cm_alpha": ("Cm", "alpha"),
-}
-#: name -> (coefficient, rate index 0 p, 1 q, 2 r)
-DAMPING_DERIVATIVES = {
-    "Cl_p": ("Cl", 0),
-    "Cl_r": ("Cl", 2),
-    "Cn_p": ("Cn", 0),
-    "Cn_r": ("Cn", 2),
-    "CY_p": ("CY", 0),
-    "CY_r": ("CY", 2),
-    "Cm_q": ("Cm", 1),
-    "CZ_q": ("CZ", 1),
-    "CX_q": ("CX", 1),
-}
-_RATE_NAMES = ("p b/2V", "q c/2V", "r b/2V")
+_RATE_NAMES = RATE_NAMES
 
 METHOD = (
     "facet-flow local inclination: weak oblique shock (windward, attached); modified Newtonian "
@@ -90,8 +79,6 @@ METHOD = (
     "maximum turn); base Cp = -1/M^2 (aft-facing facets); inviscid, calorically perfect gas; "
     "p_rms: Laganelli 0.006 q_e/F (Wei & Huang Eq. 1)"
 )
-
-PAPER_TABLES_PATH = DATA_DIR / "reference" / "paper_tables.csv"
 
 _LONG_NAMES = {
     "CX": "axial force coefficient, body x (forward)",
@@ -166,105 +153,120 @@ def build(vehicle, mach, alpha_deg, beta_deg, altitude_m=20000.0, *, gamma=1.4, 
     gamma = float(check_finite("gamma", gamma))
     if not gamma > 1.0:
         raise InputError(f"gamma must be > 1, got {gamma!r}")
-    channels = {}
-    for name, values in deflections_deg.items():
-        if name not in ff.CHANNELS:
-            raise InputError(
-                f"unknown keyword {name!r}: deflection keywords are the channels {', '.join(ff.CHANNELS)}"
-            )
-        channels[name] = _axis(f"{name} deflection (deg)", values)
     panels = ff.prepare(vehicle)
-    # every combination of channel deflections must be within every surface's range
-    if channels:
-        grids = np.meshgrid(*channels.values(), indexing="ij")
-        ff.surface_deflections_deg(panels, dict(zip(channels, grids)), check=True)
-
-    nm, na, nb = mach.size, alpha_deg.size, beta_deg.size
-    ndefl = tuple(v.size for v in channels.values())
-    nd = len(ndefl)
-    grid_shape = (nm, na, nb) + ndefl
-    nfac = panels.n_facets
-    per_mach = int(np.prod(grid_shape[1:]))
-    chunk = max(1, _CHUNK_CONDITIONS // per_mach)
-
-    out = {k: np.empty(grid_shape) for k in COEFFICIENTS}
-    for k in STABILITY_DERIVATIVES:
-        out[k] = np.empty(grid_shape)
-    for k in DAMPING_DERIVATIVES:
-        out[k] = np.empty((nm, na, nb))
-    cp_out = np.empty(grid_shape + (nfac,))
-    prms_out = np.empty(grid_shape + (nfac,))
-    n_detached = 0
-
-    def expand(values, axis, ndim):
-        shape = [1] * ndim
-        shape[axis] = values.size
-        return values.reshape(shape)
-
-    alpha_rad = np.radians(alpha_deg)
-    beta_rad = np.radians(beta_deg)
-    ndim = 3 + nd
-    a_full = expand(alpha_rad, 1, ndim)
-    b_full = expand(beta_rad, 2, ndim)
-    ch_full = {name: expand(v, 3 + i, ndim) for i, (name, v) in enumerate(channels.items())}
-    a3 = expand(alpha_rad, 1, 3)
-    b3 = expand(beta_rad, 2, 3)
-    for i0 in range(0, nm, chunk):
-        sl = slice(i0, min(nm, i0 + chunk))
-        m_full = expand(mach[sl], 0, ndim)
-        base = ff.evaluate(panels, m_full, a_full, b_full, channels_deg=ch_full, gamma=gamma,
-                           per_facet=True, derivatives=True, check=False)
-        n_detached += base.n_detached
-        for k in COEFFICIENTS:
-            out[k][sl] = np.broadcast_to(getattr(base, k), out[k][sl].shape)
-        cp_out[sl] = base.cp
-        prms_out[sl] = 2.0 * prms(base.rho_ratio, base.velocity_ratio, base.mach_e, wall_temperature_ratio)
-        # stability derivatives (central differences of the facet pressure law, chain rule)
-        for name, (coef, angle) in STABILITY_DERIVATIVES.items():
-            d = (base.d_dalpha if angle == "alpha" else base.d_dbeta)[coef]
-            out[name][sl] = np.broadcast_to(d, out[name][sl].shape)
-        # damping derivatives at zero deflection (linearised, exact to first order in the rates)
-        damp = ff.damping_derivatives(panels, expand(mach[sl], 0, 3), a3, b3, gamma=gamma, check=False)
-        for name in DAMPING_DERIVATIVES:
-            out[name][sl] = np.broadcast_to(damp[name], out[name][sl].shape)
-        if progress is not None:
-            progress(sl.stop, nm)
-
-    # assemble
+    channels = _channel_axes(panels, deflections_deg)
+    out, n_detached = _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temperature_ratio,
+                                     progress)
     dims = ("mach", "alpha", "beta") + tuple(channels)
-    coords = {
-        "mach": ("mach", mach, {"units": "1", "long_name": "freestream Mach number"}),
-        "alpha": ("alpha", alpha_deg, {"units": "deg", "long_name": "angle of attack"}),
-        "beta": ("beta", beta_deg, {"units": "deg", "long_name": "angle of sideslip (positive: wind from the right)"}),
-        "facet": ("facet", np.arange(nfac), {"units": "1", "long_name": "facet index"}),
-        "facet_name": ("facet", panels.facet_names.astype(str), {"long_name": "named surface of the facet; control-surface faces are <surface>+ / <surface>-"}),
-    }
-    for name, values in channels.items():
-        coords[name] = (name, values, {"units": "deg", "long_name": f"{name} channel deflection"})
-    data_vars = {}
-    for k in COEFFICIENTS:
-        data_vars[k] = (dims, out[k], {"units": "1", "long_name": _LONG_NAMES[k]})
-    for name, (coef, angle) in STABILITY_DERIVATIVES.items():
-        how = f"d{coef}/d{angle} from each facet's pressure law (central difference in sin theta, chain rule)"
-        data_vars[name] = (dims, out[name], {"units": "1/rad", "long_name": how})
-        data_vars[f"{name}_per_deg"] = (dims, out[name] * (np.pi / 180.0), {"units": "1/deg", "long_name": how})
-    for name, (coef, idx) in DAMPING_DERIVATIVES.items():
-        data_vars[name] = (
-            ("mach", "alpha", "beta"), out[name],
-            {"units": "1/rad", "long_name": f"d{coef}/d({_RATE_NAMES[idx]}) at zero deflection, linearised facet flow"},
-        )
-    fdims = dims + ("facet",)
-    data_vars["cp"] = (fdims, cp_out, {"units": "1", "long_name": "pressure coefficient (p_e - p_inf)/q_inf"})
-    data_vars["prms_over_qbar"] = (
-        fdims, prms_out, {"units": "1", "long_name": "rms pressure fluctuation / freestream dynamic pressure"},
-    )
     attrs = {
         "wall_temperature_ratio": float(wall_temperature_ratio),
         "base_cone_deg": ff.BASE_CONE_DEG,
         "sin_theta_step": ff.SIN_STEP,
         "mach_step_relative": ff.MACH_STEP,
     }
-    return _dataset("build", "database", panels, gamma, n_detached, alt, data_vars, coords, attrs)
+    return _dataset("build", "database", panels, gamma, n_detached, alt, _data_variables(dims, out),
+                    _coordinates(panels, mach, alpha_deg, beta_deg, channels), attrs)
+
+
+def _channel_axes(panels, deflections_deg) -> dict[str, np.ndarray]:
+    """The channel deflection grids [deg] by name, checked: known channels, strictly increasing,
+    every combination within every surface's range."""
+    channels = {}
+    for name, values in deflections_deg.items():
+        if name not in CHANNELS:
+            raise InputError(
+                f"unknown keyword {name!r}: deflection keywords are the channels {', '.join(CHANNELS)}"
+            )
+        channels[name] = _axis(f"{name} deflection (deg)", values)
+    if channels:
+        grids = np.meshgrid(*channels.values(), indexing="ij")
+        ff.surface_deflections_deg(panels, dict(zip(channels, grids)), check=True)
+    return channels
+
+
+def _expand(values, axis, ndim):
+    """A 1-D grid as an array of ``ndim`` dims varying along ``axis``."""
+    shape = [1] * ndim
+    shape[axis] = values.size
+    return values.reshape(shape)
+
+
+def _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temperature_ratio, progress):
+    """The facet flow over the grid, in chunks of Mach numbers: name -> array (coefficients,
+    stability and damping derivatives, ``cp`` and ``prms_over_qbar`` per facet) and the count of
+    detached (condition, facet) pairs."""
+    nm, na, nb = mach.size, alpha_deg.size, beta_deg.size
+    grid_shape = (nm, na, nb) + tuple(v.size for v in channels.values())
+    nfac = panels.n_facets
+    chunk = max(1, _CHUNK_CONDITIONS // int(np.prod(grid_shape[1:])))
+    out = {k: np.empty(grid_shape) for k in (*COEFFICIENTS, *STABILITY_DERIVATIVES)}
+    out.update({k: np.empty((nm, na, nb)) for k in DAMPING_DERIVATIVES})
+    out["cp"] = np.empty(grid_shape + (nfac,))
+    out["prms_over_qbar"] = np.empty(grid_shape + (nfac,))
+    n_detached = 0
+    alpha_rad = np.radians(alpha_deg)
+    beta_rad = np.radians(beta_deg)
+    ndim = len(grid_shape)
+    a_full = _expand(alpha_rad, 1, ndim)
+    b_full = _expand(beta_rad, 2, ndim)
+    ch_full = {name: _expand(v, 3 + i, ndim) for i, (name, v) in enumerate(channels.items())}
+    a3 = _expand(alpha_rad, 1, 3)
+    b3 = _expand(beta_rad, 2, 3)
+    for i0 in range(0, nm, chunk):
+        sl = slice(i0, min(nm, i0 + chunk))
+        base = ff.evaluate(panels, _expand(mach[sl], 0, ndim), a_full, b_full, channels_deg=ch_full, gamma=gamma,
+                           per_facet=True, derivatives=True, check=False)
+        n_detached += base.n_detached
+        for k in COEFFICIENTS:
+            out[k][sl] = np.broadcast_to(getattr(base, k), out[k][sl].shape)
+        out["cp"][sl] = base.cp
+        out["prms_over_qbar"][sl] = 2.0 * prms(base.rho_ratio, base.velocity_ratio, base.mach_e,
+                                               wall_temperature_ratio)
+        # stability derivatives (central differences of the facet pressure law, chain rule)
+        for name, (coef, angle) in STABILITY_DERIVATIVES.items():
+            d = (base.d_dalpha if angle == "alpha" else base.d_dbeta)[coef]
+            out[name][sl] = np.broadcast_to(d, out[name][sl].shape)
+        # damping derivatives at zero deflection (linearised, exact to first order in the rates)
+        damp = ff.damping_derivatives(panels, _expand(mach[sl], 0, 3), a3, b3, gamma=gamma, check=False)
+        for name in DAMPING_DERIVATIVES:
+            out[name][sl] = np.broadcast_to(damp[name], out[name][sl].shape)
+        if progress is not None:
+            progress(sl.stop, nm)
+    return out, n_detached
+
+
+def _coordinates(panels, mach, alpha_deg, beta_deg, channels) -> dict:
+    coords = {
+        "mach": ("mach", mach, {"units": "1", "long_name": "freestream Mach number"}),
+        "alpha": ("alpha", alpha_deg, {"units": "deg", "long_name": "angle of attack"}),
+        "beta": ("beta", beta_deg, {"units": "deg", "long_name": "angle of sideslip (positive: wind from the right)"}),
+        "facet": ("facet", np.arange(panels.n_facets), {"units": "1", "long_name": "facet index"}),
+        "facet_name": ("facet", panels.facet_names.astype(str), {"long_name": "named surface of the facet; control-surface faces are <surface>+ / <surface>-"}),
+    }
+    for name, values in channels.items():
+        coords[name] = (name, values, {"units": "deg", "long_name": f"{name} channel deflection"})
+    return coords
+
+
+def _data_variables(dims, out) -> dict:
+    data_vars = {}
+    for k in COEFFICIENTS:
+        data_vars[k] = (dims, out[k], {"units": "1", "long_name": _LONG_NAMES[k]})
+    for name, (coef, angle) in STABILITY_DERIVATIVES.items():
+        how = f"d{coef}/d{angle} from each facet's pressure law (central difference in sin theta, chain rule)"
+        data_vars[name] = (dims, out[name], {"units": "1/rad", "long_name": how})
+        data_vars[f"{name}_per_deg"] = (dims, out[name] * RAD_PER_DEG, {"units": "1/deg", "long_name": how})
+    for name, (coef, idx) in DAMPING_DERIVATIVES.items():
+        data_vars[name] = (
+            ("mach", "alpha", "beta"), out[name],
+            {"units": "1/rad", "long_name": f"d{coef}/d({_RATE_NAMES[idx]}) at zero deflection, linearised facet flow"},
+        )
+    fdims = dims + ("facet",)
+    data_vars["cp"] = (fdims, out["cp"], {"units": "1", "long_name": "pressure coefficient (p_e - p_inf)/q_inf"})
+    data_vars["prms_over_qbar"] = (
+        fdims, out["prms_over_qbar"], {"units": "1", "long_name": "rms pressure fluctuation / freestream dynamic pressure"},
+    )
+    return data_vars
 
 
 def _dataset(function, what, panels, gamma, n_detached, altitude_m, data_vars, coords, extra_attrs):
@@ -296,21 +298,13 @@ def save(ds: xr.Dataset, path) -> Path:
     """Write ``ds`` to NetCDF-4 (``path``); :func:`load` gives back an identical Dataset.
 
     InputError if the folder does not exist; the file appears only when complete
-    (:func:`hsv_jsbsim.io.files.atomic_output`)."""
-    with atomic_output(path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
-    return Path(path)
+    (:func:`hsv_jsbsim.io.netcdf.write_netcdf`)."""
+    return netcdf.write_netcdf(ds, path)
 
 
 def load(path) -> xr.Dataset:
     """Read a database written by :func:`save` (into memory; the file is closed)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"aero database {str(path)!r} does not exist")
-    ds = xr.load_dataset(path, engine="netcdf4")
-    if "facet_name" in ds.coords:
-        ds = ds.assign_coords(facet_name=("facet", ds["facet_name"].values.astype(str), ds["facet_name"].attrs))
-    return ds
+    return netcdf.read_netcdf(path, what="aero database")
 
 
 def ensure_in_envelope(ds: xr.Dataset, **values):
@@ -331,15 +325,6 @@ def ensure_in_envelope(ds: xr.Dataset, **values):
             raise InputError(f"{key} = {float(v[bad].ravel()[0])!r} is outside the database range [{lo}, {hi}]")
 
 
-def paper_tables():
-    """Wei & Huang's Tables 1 and 2 (``data/reference/paper_tables.csv``) as a DataFrame with
-    columns ``table, altitude_m, mach, alpha_deg, beta_deg, Cx, Cy, Cz, Cl, Cm, Cn, L_Nm, N_Nm``,
-    in the paper's own signs (see :mod:`hsv_jsbsim.prms.levels` for how they relate to ours)."""
-    import pandas as pd
-
-    return pd.read_csv(data_path("reference", PAPER_TABLES_PATH.name), comment="#")
-
-
 #: Columns of :func:`table` (and of ``hsv aero table --csv``), the layout of the paper's Table 1.
 TABLE_COLUMNS = ("beta_deg", "Cx", "Cy", "Cz", "Cl", "Cm", "Cn", "L_Nm", "N_Nm")
 #: Vehicles for which the paper's Tables 1 and 2 stand beside ours (same body, same rudders).
@@ -349,10 +334,6 @@ PAPER_VEHICLES = ("htv2_like", "htv2_paper_inertia")
 def table(vehicle, mach, altitude_m, alpha_deg, beta_deg, channels_deg=None):
     """Table-1 layout for ``vehicle``: one row per beta [deg] with Cx ... Cn and the dimensional
     rolling and yawing moments L = Cl q S b, N = Cn q S b [N m] (JSBSim signs)."""
-    import pandas as pd
-
-    from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
-
     beta_deg = np.atleast_1d(np.asarray(beta_deg, dtype=float))
     res = ff.evaluate(vehicle, mach, np.radians(alpha_deg), np.radians(beta_deg), channels_deg=channels_deg)
     qbar = float(dynamic_pressure_Pa(altitude_m, mach))
@@ -382,7 +363,7 @@ def paper_rows(vehicle_name, mach, altitude_m, alpha_deg, beta_deg):
 
 
 #: Coefficients stored per part by :func:`build_components`.
-COMPONENT_COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
+COMPONENT_COEFFICIENTS = BODY_COEFFICIENTS
 
 
 def _part_coefficients(res, mask, panels):
