@@ -55,7 +55,6 @@ def test_an_old_path_is_the_new_module(old):
     assert public and all(hasattr(alias, n) for n in public)
 
 
-@pytest.mark.xfail(strict=True, reason="the layer violations are being removed in this series of commits")
 def test_import_layers_hold():
     """The [tool.importlinter] layers contract of pyproject.toml (a new cycle or an upward import fails)."""
     exe = shutil.which("lint-imports")

@@ -73,7 +73,7 @@ from hsv_jsbsim import __version__
 from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
 from hsv_jsbsim.aero.components import DEFAULT_GRID, build_default_components, channel_limits, check_components
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table
+from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table_function
 from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
 from hsv_jsbsim.names import DAMPING_DERIVATIVES as NAMES_DAMPING
 from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S, PITCH_SAS_ZETA, SAS_DEFAULTS, pitch_sas_gains_deg, sas_values
@@ -483,17 +483,11 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
     bp3 = (axes["mach"], axes["alpha"], axes["beta"])
     look3 = (_LOOKUP_MACH, _LOOKUP_ALPHA, _LOOKUP_BETA)
     for c in AXES.values():
-        L.append(f'    <function name="hsv/aero/{c}-body">')
-        L.append(f"      <description>{c} of the closed body</description>")
-        L.append(table(look3, bp3, body[c], 6))
-        L.append("    </function>")
+        L.append(table_function(f"hsv/aero/{c}-body", look3, bp3, body[c], 4, description=f"{c} of the closed body"))
         for s in vehicle.control_surfaces:
-            L.append(f'    <function name="hsv/aero/{c}-{s.name}">')
-            L.append(f"      <description>{c} of control surface {s.name} alone at its own deflection</description>")
-            L.append(
-                table(look3 + (surface_position_prop(s.name),), bp3 + (axes["deflection"],), surfaces[s.name][c], 6)
-            )
-            L.append("    </function>")
+            L.append(table_function(f"hsv/aero/{c}-{s.name}", look3 + (surface_position_prop(s.name),),
+                                    bp3 + (axes["deflection"],), surfaces[s.name][c], 4,
+                                    description=f"{c} of control surface {s.name} alone at its own deflection"))
         terms = _p(f"hsv/aero/{c}-body") + "".join(_p(f"hsv/aero/{c}-{s.name}") for s in vehicle.control_surfaces)
         L.append(f'    <function name="{COEFFICIENT_PROPS[c]}">')
         L.append(f"      <description>static {c}: body + surfaces</description>")
@@ -501,9 +495,7 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
         L.append("    </function>")
     L.append("    <!-- damping derivatives over (Mach, alpha, beta), per radian of p b/2V, q c/2V, r b/2V -->")
     for d in _DAMPING_NAMES:
-        L.append(f'    <function name="hsv/aero/{d}">')
-        L.append(table(look3, bp3, damping[d], 6))
-        L.append("    </function>")
+        L.append(table_function(f"hsv/aero/{d}", look3, bp3, damping[d], 4))
 
     qs = _p("aero/qbar-psf") + _p("metrics/Sw-sqft")
     for axis, c in AXES.items():

@@ -21,8 +21,7 @@ from hsv_jsbsim.io.jsonsafe import to_jsonable
 from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth
 from hsv_jsbsim.units import DEG_PER_RAD, FT_M, PSF_PA
 
-__all__ = ["COLUMNS", "RECORD", "GROWTH_WINDOW_START", "GROWTH_WINDOW_FLOOR", "history", "auto_growth_window",
-           "save_history", "load_history"]
+__all__ = ["COLUMNS", "RECORD", "history", "save_history", "load_history"]
 
 #: Columns of every time history, in order.
 COLUMNS = (
@@ -62,61 +61,37 @@ def _frame(out):
 
 
 def _growth_attrs(df, freq_hz, window_s=None):
-    res = {"k_log10_per_s": float("nan"), "k_method": None, "k_too_short": True, "k_spread_log10_per_s": float("nan"),
-           "k_r_squared": float("nan"), "k_note": ""}
-    if len(df) < 8:
-        res["k_note"] = "record too short"
-        return res
-    if window_s is None:
-        window_s = auto_growth_window(df["time_s"].to_numpy(), df["beta_deg"].to_numpy())
-    res["k_window_s"] = [float(window_s[0]), float(window_s[1])] if window_s is not None else None
+    """The run's growth rate by :func:`hsv_jsbsim.stability.growth.estimate_growth`, which
+    chooses its own window unless ``window_s`` is given: k, its 95 % interval, verdict and
+    reason.  With a periodic forcing whose record holds too few periods for the one-period map,
+    the state-norm fit is used and ``k_note`` says so."""
+    res = {"k_log10_per_s": float("nan"), "k_ci_log10_per_s": [float("nan"), float("nan")],
+           "k_verdict": "undetermined", "k_reason": "", "k_method": None, "k_too_short": True,
+           "k_spread_log10_per_s": float("nan"), "k_r_squared": float("nan"), "k_window_s": None, "k_note": ""}
+    t, beta = df["time_s"].to_numpy(), df["beta_deg"].to_numpy()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", GrowthWarning)
-            est = estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(), freq_hz=freq_hz, window_s=window_s)
+            est = estimate_growth(t, beta, freq_hz=freq_hz, window_s=window_s)
     except InputError as exc:
         if freq_hz is None:
-            res["k_note"] = str(exc)
+            res["k_note"] = res["k_reason"] = str(exc)
             return res
         # too few forcing periods for the one-period map (a fast decay into round-off, or an
-        # early divergence): the state-norm fit over the same window, and the note says so
+        # early divergence): the state-norm fit, and the note says so
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", GrowthWarning)
-                est = estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(), freq_hz=None,
-                                      window_s=window_s)
+                est = estimate_growth(t, beta, freq_hz=None, window_s=window_s)
         except InputError as exc2:
-            res["k_note"] = f"{exc}; state-norm fit: {exc2}"
+            res["k_note"] = res["k_reason"] = f"{exc}; state-norm fit: {exc2}"
             return res
         res["k_note"] = f"state-norm fit: {exc}"
-    res.update(k_log10_per_s=float(est.k_log10_per_s), k_method=est.method, k_too_short=bool(est.too_short),
+    res.update(k_log10_per_s=float(est.k_log10_per_s), k_ci_log10_per_s=[float(x) for x in est.k_ci_log10_per_s],
+               k_verdict=est.verdict, k_reason=est.reason, k_method=est.method, k_too_short=bool(est.too_short),
                k_spread_log10_per_s=float(est.spread_log10_per_s), k_r_squared=float(est.r_squared),
-               k_n_periods=float(est.n_periods))
+               k_n_periods=float(est.n_periods), k_window_s=[float(est.window_s[0]), float(est.window_s[1])])
     return res
-
-
-#: The default growth-rate window starts where |beta| first reaches this fraction of its maximum
-#: (skips a quiet start before a scripted kick) and ends where it last exceeds
-#: :data:`GROWTH_WINDOW_FLOOR` of it (skips a decay into round-off).
-GROWTH_WINDOW_START = 1e-3
-GROWTH_WINDOW_FLOOR = 1e-6  # JSBSim's beta has a round-off floor near 1e-8 deg
-
-
-def auto_growth_window(time_s, beta):
-    """The default (start, end) [s] of the growth-rate fit of a record, or None for the whole
-    record (see :data:`GROWTH_WINDOW_START`, :data:`GROWTH_WINDOW_FLOOR`)."""
-    b = np.abs(np.asarray(beta, dtype=float))
-    t = np.asarray(time_s, dtype=float)
-    if b.size == 0 or not np.isfinite(b).all() or b.max() == 0.0:
-        return None
-    top = b.max()
-    start = int(np.flatnonzero(b >= GROWTH_WINDOW_START * top)[0])
-    end = int(np.flatnonzero(b >= GROWTH_WINDOW_FLOOR * top)[-1])
-    if start == 0 and end == b.size - 1:
-        return None
-    if end - start < 8:
-        return None
-    return (float(t[start]), float(t[end]))
 
 
 def _drift_attrs(df):

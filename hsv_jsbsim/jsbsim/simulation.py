@@ -120,10 +120,7 @@ from hsv_jsbsim.jsbsim.fdm import (  # noqa: F401  (re-exported: the FDM helpers
 )
 from hsv_jsbsim.jsbsim.history import (  # noqa: F401  (re-exported)
     COLUMNS,
-    GROWTH_WINDOW_FLOOR,
-    GROWTH_WINDOW_START,
     RECORD,
-    auto_growth_window,
     history,
     load_history,
     save_history,
@@ -142,7 +139,6 @@ __all__ = [
     "AircraftRef",
     "FDMPool",
     "aircraft_envelope",
-    "auto_growth_window",
     "broadband_tau_s",
     "default_record_every",
     "load_history",
@@ -570,8 +566,9 @@ def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0
     hold_mach : bool
         ``"full"`` only: a constant forward force equal to the trim drag.
     growth_window_s : (float, float), optional
-        Time window of the growth-rate fit (default :func:`auto_growth_window`: the whole
-        record unless beta starts at zero or decays into round-off).
+        Time window of the growth-rate fit; default: the window
+        :func:`hsv_jsbsim.stability.growth.estimate_growth` finds itself (skipping the initial
+        transient, stopping above a round-off floor or a saturation plateau).
     pitch_hold : bool
         ``"full"`` only: the pitch stability augmentation through the elevator channel (on by
         default; the default vehicle is statically unstable in pitch, see
