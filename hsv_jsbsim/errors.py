@@ -5,6 +5,8 @@ offending value, key or facet.  The ``hsv`` command turns it into one line on st
 exit status 2.
 """
 
+import numpy as np
+
 
 class InputError(ValueError):
     """Bad input from a user: a value, file or key that cannot be used as given."""
@@ -12,8 +14,6 @@ class InputError(ValueError):
 
 def check_finite(name, value):
     """Raise InputError if any element of ``value`` is not finite; return it as a float array."""
-    import numpy as np
-
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)):
         bad = float(arr[~np.isfinite(arr)].ravel()[0])

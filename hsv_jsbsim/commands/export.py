@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
+from hsv_jsbsim.io.formats import DEFAULT_GRID_NAME, FORMATS, SMALL_GRID_NAME
+
 
 def register(subparsers) -> None:
-    from hsv_jsbsim.aero.export import DEFAULT_GRID
-    from hsv_jsbsim.io.export import FORMATS
-
     p = subparsers.add_parser(
         "export",
         help="write the aero database as CSV, DAVE-ML, NetCDF, MATLAB .mat or a JSBSim <aerodynamics> section",
@@ -22,8 +21,8 @@ def register(subparsers) -> None:
     p.add_argument("--vehicle", default=None, metavar="V",
                    help="shipped vehicle name or a .toml / mesh file (default: htv2_like)")
     p.add_argument("--grid", default=None, metavar="GRID.toml",
-                   help=f"export grid TOML, or the name of a shipped one (default: {DEFAULT_GRID.name}; "
-                        "also 'export_small')")
+                   help=f"export grid TOML, or the name of a shipped one (default: {DEFAULT_GRID_NAME}; "
+                        f"also {SMALL_GRID_NAME!r})")
     p.add_argument("--out", required=True, metavar="PATH", help="output file (its folder must exist)")
     p.set_defaults(func=run)
 

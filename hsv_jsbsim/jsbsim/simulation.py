@@ -278,7 +278,7 @@ def aircraft_envelope(xml_path) -> dict | None:
     """(min, max) of the Mach, alpha [deg] and beta [deg] breakpoints of the aircraft's tables
     (keys ``mach``, ``alpha_deg``, ``beta_deg``) and the breakpoints themselves
     (``*_breakpoints*``), read from its body CX table; None for an aircraft not written by
-    jsbsim_model."""
+    :mod:`hsv_jsbsim.jsbsim.aircraft`."""
     text = Path(xml_path).read_text()
     m = _ENVELOPE_RE.search(text)
     if not m:
@@ -294,27 +294,6 @@ def aircraft_envelope(xml_path) -> dict | None:
             "beta_breakpoints_deg": tuple(betas)}
 
 
-_ENVELOPE_RE = re.compile(r'<function name="hsv/aero/CX-body">(.*?)</function>', re.S)
-
-
-def aircraft_envelope(xml_path) -> dict | None:
-    """(min, max) of the Mach, alpha [deg] and beta [deg] breakpoints of the aircraft's tables
-    (keys ``mach``, ``alpha_deg``, ``beta_deg``) and the breakpoints themselves
-    (``*_breakpoints*``), read from its body CX table; None for an aircraft not written by
-    jsbsim_model."""
-    text = Path(xml_path).read_text()
-    m = _ENVELOPE_RE.search(text)
-    if not m:
-        return None
-    block = m.group(1)
-    betas = [float(x) for x in re.findall(r'<tableData breakPoint="([^"]+)"', block)]
-    first = re.search(r"<tableData[^>]*>(.*?)</tableData>", block, re.S).group(1).strip().splitlines()
-    alphas = [float(x) for x in first[0].split()]
-    machs = [float(line.split()[0]) for line in first[1:] if line.strip()]
-    return {"mach": (min(machs), max(machs)), "alpha_deg": (min(alphas), max(alphas)),
-            "beta_deg": (min(betas), max(betas)) if betas else (-math.inf, math.inf),
-            "mach_breakpoints": tuple(machs), "alpha_breakpoints_deg": tuple(alphas),
-            "beta_breakpoints_deg": tuple(betas)}
 
 
 # ---------------------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ Functions*, ch. IV)::
     y''(z) + (A - 2 q cos 2z) y(z) = 0,          period pi in z.
 
 The paper's equation beta'' + (a + b sin(w t)) beta = 0 maps onto it with w t = 2 z - pi/2,
-A = 4 a / w**2, q = 2 b / w**2 (DESIGN.md); one z-period pi is one forcing period T = 2 pi / w.
+A = 4 a / w**2, q = 2 b / w**2 (docs/conventions.md); one z-period pi is one forcing period T = 2 pi / w.
 Everything here is dimensionless (A, q); :mod:`hsv_jsbsim.stability.mathieu` converts from a, b in 1/s^2.
 
 Two kernels:
