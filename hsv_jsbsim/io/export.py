@@ -283,9 +283,11 @@ def write_daveml(ds: xr.Dataset, path, *, reference_values=None, check_points=No
 def write_netcdf(ds: xr.Dataset, path) -> Path:
     """Write the whole database (tables and per-facet variables) as CF-style NetCDF-4.
 
-    Every variable and coordinate gets ``units`` (UDUNITS spelling: ``1``, ``degree``,
-    ``radian-1``) and ``long_name``; global attributes add ``Conventions``, ``title``, ``source``,
-    ``history`` and ``references``. :func:`read_netcdf` restores the database's unit spelling.
+    CF-1.10 (:mod:`hsv_jsbsim.io.netcdf`: no ``_FillValue`` on coordinates, ``Cl``/``CL``
+    written as ``Cl_roll``/``CL_lift``). Every numeric variable and coordinate gets ``units``
+    (UDUNITS spelling: ``1``, ``degree``, ``radian-1``) and ``long_name``; global attributes add
+    ``Conventions``, ``title``, ``source``, ``history`` and ``references``. :func:`read_netcdf`
+    restores the database's names and unit spelling.
     """
     out = ds.copy()
     for name in list(out.data_vars) + list(out.coords):
@@ -304,7 +306,7 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
                       "Pressure Fluctuation by Solving Mathieu Differential Equation (Peking University)",
     })
     out.attrs = attrs
-    return netcdf.write_netcdf(out, path, cf_units=True)
+    return netcdf.write_netcdf(out, path)
 
 
 def read_netcdf(path) -> xr.Dataset:
