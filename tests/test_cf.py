@@ -20,6 +20,9 @@ from hsv_jsbsim.vehicle import geometry
 
 SUITE = "cf:1.10"
 
+# compliance-checker 6.1 warns, on import, about its own deprecated ioos_sos suite (not ours)
+pytestmark = pytest.mark.filterwarnings("ignore:The ioos_sos checker is deprecated:DeprecationWarning")
+
 
 @pytest.fixture(scope="module")
 def db():

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 import os
 import re
 import subprocess
@@ -106,13 +107,16 @@ def test_csv_round_trip_is_exact(db, tmp_path):
 
 def test_csv_is_tidy_long_with_units_in_the_header(db, tmp_path):
     path = export.write_csv(db, tmp_path / "aero.csv")
+    text = path.read_text()
+    assert not any(line.startswith("#") for line in text.splitlines())  # header row and data only
     with open(path, newline="") as f:
-        rows = [r for r in csv.reader(line for line in f if not line.startswith("#"))]
+        rows = list(csv.reader(f))
     header, body = rows[0], rows[1:]
     assert header[:4] == ["mach", "alpha_deg", "beta_deg", "rudder_deg"]
     assert header[4:12] == ["CX", "CY", "CZ", "Cl", "Cm", "Cn", "CL", "CD"]
     assert "CY_beta_per_rad" in header and "Cm_q_per_rad" in header and "CY_beta_per_deg" in header
     assert len(body) == db["CX"].size  # one row per grid point
+    assert all(len(r) == len(header) for r in body)
     # read with the standard library: row k is grid point k in C order (the last dim fastest)
     shape = db["CX"].shape
     for k in (0, 1, 5, len(body) - 1):
@@ -123,6 +127,102 @@ def test_csv_is_tidy_long_with_units_in_the_header(db, tmp_path):
         assert float(row["Cn"]) == db["Cn"].values[i]
         assert float(row["Cl_p_per_rad"]) == db["Cl_p"].values[i[:3]]  # damping: over (mach, alpha, beta)
         assert float(row["Cn_beta_per_deg"]) == db["Cn_beta_per_deg"].values[i]
+
+
+def test_pandas_reads_the_csv_with_no_options_and_its_values_equal_the_netcdf(db, tmp_path):
+    """Issue 15's Done-when: pandas.read_csv(path), nothing else; the NetCDF export read by netCDF4."""
+    import netCDF4
+    import pandas as pd
+
+    csv_path = export.write_csv(db, tmp_path / "aero.csv")
+    nc_path = export.write_netcdf(db, tmp_path / "aero.nc")
+    frame = pd.read_csv(csv_path)
+    assert len(frame) == db["CX"].size
+    nc_name = {"Cl": "Cl_roll", "CL": "CL_lift"}  # the CF file's names for the case clash
+    shape = db["CX"].shape
+    exact = int(pd.__version__.split(".")[0]) >= 3  # pandas 2's default float parser may miss by 1 ulp
+    with netCDF4.Dataset(nc_path) as nc:
+        for d, col in zip(db["CX"].dims, frame.columns[:4]):
+            grid = np.asarray(nc.variables[d][:])
+            expected = grid[np.unravel_index(np.arange(len(frame)), shape)[db["CX"].dims.index(d)]]
+            np.testing.assert_array_equal(frame[col].to_numpy(), expected, err_msg=col)
+        for v in tables(db):
+            col = f"{v}_per_rad" if db[v].attrs["units"] == "1/rad" else v
+            values = np.asarray(nc.variables[nc_name.get(v, v)][:])
+            values = np.broadcast_to(values.reshape(values.shape + (1,) * (len(shape) - values.ndim)), shape).ravel()
+            if exact:
+                np.testing.assert_array_equal(frame[col].to_numpy(), values, err_msg=v)
+            else:
+                np.testing.assert_array_max_ulp(frame[col].to_numpy(), values, maxulp=1)
+
+
+def test_csvw_sidecar_describes_every_column_in_order(db, tmp_path):
+    path = export.write_csv(db, tmp_path / "aero.csv")
+    meta_path = tmp_path / "aero.csv-metadata.json"
+    assert export.csv_metadata_path(path) == meta_path
+    meta = json.loads(meta_path.read_text())
+    assert meta["@context"] == "http://www.w3.org/ns/csvw"
+    assert meta["url"] == "aero.csv"
+    header = next(csv.reader(open(path, newline="")))
+    columns = meta["tableSchema"]["columns"]
+    assert [c["name"] for c in columns] == header
+    assert meta["tableSchema"]["primaryKey"] == header[:4]
+    by_name = {c["name"]: c for c in columns}
+    assert by_name["alpha_deg"]["schema:unitText"] == "deg"
+    assert by_name["Cl_p_per_rad"]["schema:unitText"] == "1/rad"
+    assert by_name["Cn_beta_per_deg"]["schema:unitText"] == "1/deg"
+    assert by_name["Cm"]["dc:description"] == db["Cm"].attrs["long_name"]
+    for c in columns:
+        assert c["titles"] == c["name"] and c["datatype"] == "double" and c["dc:description"], c["name"]
+    notes = {n["schema:name"]: n.get("schema:value") for n in meta["notes"]}
+    assert notes["s_ref_m2"] == db.attrs["s_ref_m2"]
+    assert notes["cg_m"] == {"@list": list(db.attrs["cg_m"])}
+
+
+def test_an_independent_csvw_processor_validates_and_reads_the_export(db, tmp_path):
+    """The csvw library (cldf/csvw, a CSVW implementation) validates the pair and types the cells."""
+    csvw = pytest.importorskip("csvw", reason="the csvw library is not installed (pip install csvw)")
+    path = export.write_csv(db, tmp_path / "aero.csv")
+    assert csvw.CSVW(str(export.csv_metadata_path(path)), validate=True).is_valid
+    table = csvw.Table.from_file(export.csv_metadata_path(path))
+    rows = list(table.iterdicts(strict=True))
+    assert len(rows) == db["CX"].size
+    np.testing.assert_array_equal([r["Cn"] for r in rows], db["Cn"].values.ravel())
+    # and it does check: a sidecar naming a column the CSV lacks is refused
+    meta = json.loads(export.csv_metadata_path(path).read_text())
+    meta["tableSchema"]["columns"][5].update(name="CYY", titles="CYY")
+    export.csv_metadata_path(path).write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="CYY"):
+        list(csvw.Table.from_file(export.csv_metadata_path(path)).iterdicts(strict=True))
+
+
+def test_csv_without_its_sidecar_reads_as_a_grid_over_the_leading_columns(db, tmp_path):
+    path = export.write_csv(db, tmp_path / "aero.csv")
+    export.csv_metadata_path(path).unlink()
+    back = export.read_csv(path)
+    assert "without its CSVW metadata" in back.attrs["note"]
+    assert back["Cn"].dims == db["Cn"].dims
+    np.testing.assert_array_equal(back["Cn"].values, db["Cn"].values)
+    np.testing.assert_array_equal(back["alpha"].values, db["alpha"].values)
+    assert back["alpha"].attrs["units"] == "deg" and back["Cl_p_per_rad"].attrs["units"] == "1/rad"
+    # damping derivatives: over every grid dim, repeated along the rudder
+    np.testing.assert_array_equal(back["Cl_p_per_rad"].isel(rudder=2).values, db["Cl_p"].values)
+    (tmp_path / "flat.csv").write_text("x,y\n1.0,2.0\n")
+    with pytest.raises(InputError, match="no CSVW metadata.*flat table"):
+        export.read_csv(tmp_path / "flat.csv")
+
+
+def test_csv_header_that_disagrees_with_its_sidecar_is_refused(db, tmp_path):
+    path = export.write_csv(db, tmp_path / "aero.csv")
+    meta = json.loads(export.csv_metadata_path(path).read_text())
+    meta["tableSchema"]["columns"][4], meta["tableSchema"]["columns"][5] = (meta["tableSchema"]["columns"][5],
+                                                                            meta["tableSchema"]["columns"][4])
+    export.csv_metadata_path(path).write_text(json.dumps(meta))
+    with pytest.raises(InputError, match="does not match the columns of its CSVW metadata"):
+        export.read_csv(path)
+    export.csv_metadata_path(path).write_text("{not json")
+    with pytest.raises(InputError, match="not valid JSON"):
+        export.read_csv(path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -616,13 +716,16 @@ def test_a_failure_while_writing_leaves_no_partial_file(db, tmp_path, monkeypatc
         Path(path).write_bytes(b"CDF\x01 partial")
         raise OSError("disk full")
 
+    kept = ["keep.csv", "keep.csv-metadata.json"]  # the CSV and its CSVW sidecar
+    meta_before = (tmp_path / kept[1]).read_bytes()
     monkeypatch.setattr(xr.Dataset, "to_netcdf", half_written)
     with pytest.raises(OSError, match="disk full"):
         export.write_netcdf(db, target)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == kept
     # an existing file is replaced only by a complete one
     monkeypatch.setattr("pandas.DataFrame.to_csv", lambda *a, **k: (_ for _ in ()).throw(OSError("disk full")))
     with pytest.raises(OSError):
         export.write_csv(db, target_before)
     assert target_before.read_bytes() == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.csv"]
+    assert (tmp_path / kept[1]).read_bytes() == meta_before  # neither file replaced
+    assert sorted(p.name for p in tmp_path.iterdir()) == kept

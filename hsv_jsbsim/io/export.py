@@ -9,9 +9,9 @@ also carries the per-facet variables.
 ========  ===========================================================================  =====
 format    content                                                                      reader
 ========  ===========================================================================  =====
-csv       tidy long table, one row per grid point, full double precision (exact)        :func:`read_csv`
+csv       plain tidy long table + CSVW ``.csv-metadata.json`` sidecar (exact)          :func:`read_csv`
 daveml    ANSI/AIAA S-119 DAVE-ML 2.0 ``DAVEfunc`` with check cases (:mod:`.daveml`)     :func:`read_daveml`
-netcdf    CF-style ``units`` / ``long_name`` attributes, via xarray                     :func:`read_netcdf`
+netcdf    CF-1.10 NetCDF-4 (:mod:`.netcdf`), everything, per-facet variables too      :func:`read_netcdf`
 mat       MATLAB v5 file (scipy.io.savemat), arrays in Simulink n-D Lookup Table order  :func:`read_mat`
 jsbsim    the ``<aerodynamics>`` section alone, native N-D tables                       JSBSim
 ========  ===========================================================================  =====
@@ -26,7 +26,7 @@ The vehicle-level front door (build the database of a vehicle on an export grid,
 facet-flow values in the DAVE-ML check cases) is :mod:`hsv_jsbsim.aero.export`.
 
 Units: as in the database (degrees for angles and deflections, per radian for derivatives
-unless named ``_per_deg``); each format states them (CSV header lines, DAVE-ML ``units``,
+unless named ``_per_deg``); each format states them (CSV column names and CSVW sidecar, DAVE-ML ``units``,
 NetCDF/MATLAB attributes).
 """
 
@@ -42,7 +42,7 @@ from scipy.io import loadmat, savemat
 
 from hsv_jsbsim import __version__
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.io import jsbsim_xml, netcdf
+from hsv_jsbsim.io import csvw, jsbsim_xml, netcdf
 from hsv_jsbsim.io.daveml import (  # noqa: F401  (re-exported: the public DAVE-ML reader lives here too)
     StaticShot,
     check_inputs,
@@ -66,6 +66,7 @@ __all__ = [
     "table_variables",
     "write_csv",
     "read_csv",
+    "csv_metadata_path",
     "write_daveml",
     "read_daveml",
     "read_daveml_checkcases",
@@ -170,9 +171,7 @@ def with_units(ds: xr.Dataset, variables) -> xr.Dataset:
 
 
 # --------------------------------------------------------------------------------------------
-# CSV
-
-_CSV_META = "# meta "
+# CSV (plain table) + CSVW metadata sidecar
 
 
 def _repr_float(x) -> str:
@@ -180,16 +179,27 @@ def _repr_float(x) -> str:
     return repr(float(x))
 
 
-def write_csv(ds: xr.Dataset, path) -> Path:
-    """Write the tables as a tidy long CSV: one row per grid point, exact doubles.
+def csv_metadata_path(path) -> Path:
+    """The CSVW sidecar of a CSV export: ``aero.csv`` -> ``aero.csv-metadata.json``."""
+    return csvw.metadata_path(path)
 
-    Columns: the grid dims (``mach, alpha_deg, beta_deg, <deflection>_deg...``, C order, the last
-    dim varying fastest) then every table variable, per-radian derivatives with the suffix
-    ``_per_rad`` (``CY_beta_per_rad``, ``Cl_p_per_rad``; ``_per_deg`` ones keep their names), so
-    the header row carries the units. Variables over fewer dims (the damping
-    derivatives, over mach, alpha, beta) repeat across the other dims. Lines starting ``#`` come
-    first: a description, then ``# meta {json}`` lines giving the dataset attributes and, per
-    column, its units, dims and long name. Floats are Python ``repr`` (shortest exact text).
+
+def write_csv(ds: xr.Dataset, path) -> Path:
+    """Write the tables as a plain tidy long CSV (one row per grid point, exact doubles) and its
+    CSVW metadata sidecar ``<path>-metadata.json`` (:mod:`hsv_jsbsim.io.csvw`).
+
+    The CSV is one header row and the data, nothing else, so any reader takes it with no options
+    (``pandas.read_csv(path)``, Excel, MATLAB ``readtable``). Columns: the grid dims (``mach,
+    alpha_deg, beta_deg, <deflection>_deg...``, C order, the last dim varying fastest) then every
+    table variable, per-radian derivatives with the suffix ``_per_rad`` (``CY_beta_per_rad``,
+    ``Cl_p_per_rad``; ``_per_deg`` ones keep their names), so the header row carries the units.
+    Variables over fewer dims (the damping derivatives, over mach, alpha, beta) repeat across the
+    other dims. Floats are Python ``repr`` (shortest exact text).
+
+    The sidecar (W3C CSVW metadata) gives per column its units (``schema:unitText``), long name
+    (``dc:description``), dataset name and dims; the grid columns as the ``primaryKey``; the
+    dataset attributes in ``notes``. Both files are written atomically, the CSV last.
+    Returns the CSV's path.
     """
     variables = table_variables(ds)
     dims = table_dims(ds, variables)
@@ -197,66 +207,104 @@ def write_csv(ds: xr.Dataset, path) -> Path:
     var_columns = {v: _value_column_name(ds, v) for v in variables}
     frame = ds[variables].reset_coords(drop=True).to_dataframe(dim_order=dims).rename(columns=var_columns)
     frame.index = frame.index.set_names([columns[d] for d in dims])
-    lines = [
-        "# hsv_jsbsim aero database: tidy long format, one row per grid point, full double precision.",
-        f"# vehicle {ds.attrs.get('vehicle', '?')}; angles and deflections in deg; derivatives per rad "
-        "unless named _per_deg; damping derivatives depend on (mach, alpha, beta) only and repeat.",
-        _CSV_META + json.dumps({"attrs": to_jsonable(ds.attrs), "hsv_jsbsim_export": __version__}),
-    ]
-    for d in dims:
-        lines.append(_CSV_META + json.dumps({"column": columns[d], "dim": d, "units": _units(ds, d),
-                                             "long_name": _long_name(ds, d)}))
-    for v in variables:
-        lines.append(_CSV_META + json.dumps({"column": var_columns[v], "name": v, "dims": list(ds[v].dims),
-                                             "units": _units(ds, v), "long_name": _long_name(ds, v)}))
-    with atomic_output(path) as tmp:
+    schema = [csvw.column(columns[d], units=_units(ds, d), long_name=_long_name(ds, d), variable=d) for d in dims]
+    schema += [csvw.column(var_columns[v], units=_units(ds, v), long_name=_long_name(ds, v), variable=v,
+                           dims=ds[v].dims) for v in variables]
+    meta = csvw.table_metadata(
+        Path(path).name, schema, [columns[d] for d in dims],
+        title=f"hsv_jsbsim aero database of {ds.attrs.get('vehicle', '?')}",
+        description="Tidy long format, one row per grid point (the primary key columns, the last varying "
+                    "fastest), full double precision. Angles and deflections in deg; derivatives per rad "
+                    "unless named _per_deg; damping derivatives depend on (mach, alpha, beta) only and repeat.",
+        creator=f"hsv_jsbsim {__version__}", attrs=ds.attrs)
+    with atomic_output(path) as tmp, atomic_output(csv_metadata_path(path)) as tmp_meta:
+        Path(tmp_meta).write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
         with open(tmp, "w", newline="", encoding="utf-8") as f:
-            f.write("\n".join(lines) + "\n")
             frame.to_csv(f, float_format=_repr_float, lineterminator="\n")
     return Path(path)
 
 
+def _plain_grid(frame: pd.DataFrame, path: Path) -> tuple[list[str], dict[str, str]]:
+    """Without a sidecar: the leading grid columns (``mach``, ``<dim>_deg``) and their dim names."""
+    known = {"mach": "mach", "alpha_deg": "alpha", "beta_deg": "beta", **{f"{c}_deg": c for c in CHANNELS}}
+    dim_cols = []
+    for col in frame.columns:
+        if col not in known:
+            break
+        dim_cols.append(col)
+    if not dim_cols:
+        raise InputError(f"CSV {str(path)!r} has no CSVW metadata ({csvw.metadata_path(path).name}) and its first "
+                         f"column {frame.columns[0]!r} is not a grid column (mach, alpha_deg, beta_deg, "
+                         "<channel>_deg): read it as a flat table with pandas.read_csv")
+    return dim_cols, {c: known[c] for c in dim_cols}
+
+
 def read_csv(path) -> xr.Dataset:
-    """Read a CSV written by :func:`write_csv` back into the database's tables (exact)."""
+    """Read a CSV written by :func:`write_csv` back into the database's tables.
+
+    With its CSVW sidecar the dataset is restored exactly (names, dims, units, long names,
+    attributes). Without it the grid is inferred from the leading columns (``mach``,
+    ``alpha_deg``, ``beta_deg``, ``<channel>_deg``), every other column is a table over all of
+    them, named as in the header, and the dataset's ``note`` attribute says so; InputError if
+    no grid can be inferred or the rows are not a complete grid.
+    """
     path = Path(path)
     if not path.is_file():
         raise InputError(f"CSV file {str(path)!r} does not exist")
-    meta, n_comment = [], 0
-    with open(path, encoding="utf-8") as f:
-        for line in f:
-            if not line.startswith("#"):
-                break
-            n_comment += 1
-            if line.startswith(_CSV_META):
-                meta.append(json.loads(line[len(_CSV_META):]))
-    attrs = next((m["attrs"] for m in meta if "attrs" in m), {})
-    dim_cols = [m for m in meta if "dim" in m]
-    var_cols = [m for m in meta if "dims" in m]
-    if not dim_cols:
-        raise InputError(f"{str(path)!r} is not an hsv_jsbsim CSV export (no '# meta' column lines)")
     # pandas >= 3 parses doubles exactly by default (and deprecates the option); older needs asking
     exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
-    frame = pd.read_csv(path, skiprows=n_comment, **exact)
-    missing = [m["column"] for m in dim_cols + var_cols if m["column"] not in frame.columns]
-    if missing:
-        raise InputError(f"CSV {str(path)!r} lacks the columns {missing}")
-    frame = frame.rename(columns={m["column"]: m["dim"] for m in dim_cols}).set_index([m["dim"] for m in dim_cols])
+    frame = pd.read_csv(path, **exact)
+    meta_path = csvw.metadata_path(path)
+    if meta_path.is_file():
+        meta = csvw.read_metadata(meta_path, csv_columns=frame.columns)
+        cols = meta["tableSchema"]["columns"]
+        key = list(meta["tableSchema"].get("primaryKey", []))
+        dim_cols = [c for c in cols if c["name"] in key]
+        var_cols = [c for c in cols if c["name"] not in key]
+        attrs = csvw.attrs_from_notes(meta.get("notes"))
+        if not dim_cols:
+            raise InputError(f"CSVW metadata {str(meta_path)!r} has no primaryKey naming the grid columns")
+    else:
+        names, dim_of = _plain_grid(frame, path)
+        dim_cols = [{"name": c, csvw.NS + "variable": dim_of[c], "schema:unitText": _units_of_column(c),
+                     "dc:description": _LONG_NAMES.get(dim_of[c], dim_of[c])} for c in names]
+        var_cols = [{"name": c, csvw.NS + "variable": c, csvw.NS + "dims": [dim_of[n] for n in names],
+                     "schema:unitText": _units_of_column(c), "dc:description": _LONG_NAMES.get(c, c)}
+                    for c in frame.columns if c not in dim_of]
+        attrs = {"note": f"read from {path.name} without its CSVW metadata: every column is a table over "
+                         f"{', '.join(dim_of.values())}; units inferred from the column names"}
+    var_of = {c["name"]: c.get(csvw.NS + "variable", c["name"]) for c in dim_cols + var_cols}
+    dims = [var_of[c["name"]] for c in dim_cols]
+    frame = frame.rename(columns={c["name"]: var_of[c["name"]] for c in dim_cols}).set_index(dims)
     full = frame.to_xarray()
     out = xr.Dataset(attrs=attrs)
-    for m in var_cols:
-        da = full[m["column"]]
+    for c in var_cols:
+        da = full[c["name"]]
         if int(np.prod(da.shape)) != len(frame):
             raise InputError(f"CSV {str(path)!r} is not a complete grid ({len(frame)} rows for shape {da.shape})")
-        for d in [d for d in da.dims if d not in m["dims"]]:
+        keep = list(c.get(csvw.NS + "dims", dims))
+        for d in [d for d in da.dims if d not in keep]:
             first = da.isel({d: 0})
             if not bool((da == first).all()):
-                raise InputError(f"CSV column {m['column']!r} varies along {d!r}, which its metadata says it does not depend on")
+                raise InputError(f"CSV column {c['name']!r} varies along {d!r}, which its metadata says it does not depend on")
             da = first.drop_vars(d)
-        out[m.get("name", m["column"])] = da.transpose(*m["dims"]).assign_attrs(units=m["units"],
-                                                                               long_name=m["long_name"])
-    for m in dim_cols:
-        out[m["dim"]].attrs.update(units=m["units"], long_name=m["long_name"])
+        out[var_of[c["name"]]] = da.transpose(*keep).assign_attrs(units=c.get("schema:unitText", "1"),
+                                                                   long_name=c.get("dc:description", c["name"]))
+    for c in dim_cols:
+        out[var_of[c["name"]]].attrs.update(units=c.get("schema:unitText", "1"),
+                                           long_name=c.get("dc:description", c["name"]))
     return out
+
+
+def _units_of_column(name: str) -> str:
+    """Units told by a column name alone (no sidecar): ``_deg`` degrees, ``_per_rad`` / ``_per_deg``."""
+    if name.endswith("_per_rad"):
+        return "1/rad"
+    if name.endswith("_per_deg"):
+        return "1/deg"
+    if name.endswith("_deg"):
+        return "deg"
+    return "1"
 
 
 # --------------------------------------------------------------------------------------------
