@@ -105,7 +105,7 @@ def file_names(names) -> dict[str, str]:
     return out
 
 
-def _cf_dataset(ds: xr.Dataset) -> tuple[xr.Dataset, dict]:
+def _cf_dataset(ds: xr.Dataset, cf_units: bool = True) -> tuple[xr.Dataset, dict]:
     """``ds`` as written (CF units, standard names, Conventions, case renames) and the record of
     what changed: ``{"renamed": {file: original}, "attrs": {file var: {attr: original | None}},
     "global": {attr: None}}`` (None: the attribute was absent)."""
@@ -115,7 +115,7 @@ def _cf_dataset(ds: xr.Dataset) -> tuple[xr.Dataset, dict]:
         attrs = dict(out[name].attrs)
         changed = {}
         units = attrs.get("units")
-        if units is not None and str(units) in CF_UNITS:
+        if cf_units and units is not None and str(units) in CF_UNITS:
             changed["units"] = units
             attrs["units"] = CF_UNITS[str(units)]
         if name in STANDARD_NAMES and "standard_name" not in attrs:
@@ -146,13 +146,14 @@ def _encoding(ds: xr.Dataset) -> dict:
     return enc
 
 
-def write_netcdf(ds: xr.Dataset, path) -> Path:
+def write_netcdf(ds: xr.Dataset, path, *, cf_units: bool = True) -> Path:
     """Write ``ds`` as CF-1.10 NetCDF-4 to ``path`` (InputError if its folder does not exist).
 
     ``ds`` is not changed; :func:`read_netcdf` gives it back (see the module docstring for what
-    the file spells differently).
+    the file spells differently). ``cf_units=False`` keeps the ``units`` as spelled in ``ds``
+    (``deg`` is then not UDUNITS: the file is no longer CF-clean).
     """
-    out, record = _cf_dataset(ds)
+    out, record = _cf_dataset(ds, cf_units)
     out.attrs[_RECORD] = json.dumps(record)
     with atomic_output(path) as tmp:
         out.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=_encoding(out))
