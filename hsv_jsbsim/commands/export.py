@@ -11,8 +11,8 @@ def register(subparsers) -> None:
         help="write the aero database as CSV, DAVE-ML, NetCDF, MATLAB .mat or a JSBSim <aerodynamics> section",
         description=(
             "Build the facet-flow aero database of a vehicle on a grid and write its tables for another "
-            "simulator: csv (tidy long table, exact doubles), daveml (ANSI/AIAA S-119 DAVE-ML 2.0 with "
-            "check cases), netcdf (CF attributes, everything), mat (MATLAB/Simulink n-D lookup order), "
+            "simulator: csv (plain tidy long table with exact doubles, plus a CSVW sidecar <out>-metadata.json), daveml (ANSI/AIAA S-119 DAVE-ML 2.0 with "
+            "check cases), netcdf (CF-1.10, everything), mat (MATLAB/Simulink n-D lookup order), "
             "jsbsim (the <aerodynamics> section alone). The file appears only when complete."
         ),
     )
@@ -29,8 +29,11 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from hsv_jsbsim.aero.export import export_vehicle
+    from hsv_jsbsim.io.export import csv_metadata_path
 
     path, ds = export_vehicle(args.vehicle, args.format, args.out, args.grid)
     grid = " x ".join(f"{d} {ds.sizes[d]}" for d in ds["CX"].dims)
     print(f"wrote {path} ({args.format.strip().lower()}; {ds.attrs.get('vehicle', '?')} database over {grid})")
+    if args.format.strip().lower() == "csv":
+        print(f"wrote {csv_metadata_path(path)} (CSVW metadata: units, long names, the database's attributes)")
     return 0
