@@ -12,7 +12,13 @@ with q_e = rho_e V_e^2 / 2 the local dynamic pressure.  For Tw/Te = 1, F = 1 + 0
 this is Wei & Huang's Eq. 1, ``p_rms = 0.003 rho_e V_e^2 / (1 + 0.13 M_e^2)``.  (The note calls
 that the adiabatic-wall case; strictly an adiabatic wall has
 Tw/Te = 1 + r (gamma-1)/2 M_e^2, so Tw/Te = 1 is the paper's form rather than a true adiabatic
-wall.  ``wall_temperature_ratio`` selects any other wall.)
+wall.)  Every function here that computes p_rms takes the wall one of three ways (at most one;
+none is the paper's wall; :func:`hsv_jsbsim.aero.laganelli.wall_temperature_ratio_of`):
+``wall="paper"`` (Tw/Te = 1, the default), ``wall="adiabatic"`` (the turbulent recovery
+temperature at each facet's edge Mach number), ``wall_temperature_K=T_w`` (a given wall
+temperature [K] over each facet's edge temperature T_e), or ``wall_temperature_ratio`` (Tw/Te
+itself).  :func:`spl_by_wall_model` gives the lateral-face SPL under each, beside the paper's
+"about 140 dB at Mach 5, 10 km".
 
 Mathieu coefficients (Wei & Huang, Eqs. 2-5 and the text after Eq. 5, their Mathieu equation
 beta'' = -[a + b sin(w_f t)] beta):
@@ -45,7 +51,14 @@ import numpy as np
 from hsv_jsbsim.aero import facetflow
 from hsv_jsbsim.aero.atmosphere import atmosphere, check_altitude
 from hsv_jsbsim.aero.boundary_layer import displacement_thickness_m
-from hsv_jsbsim.aero.laganelli import P_REF_PA, laganelli_factor, prms, spl_db  # noqa: F401  (public here too)
+from hsv_jsbsim.aero.laganelli import (  # noqa: F401  (public here too)
+    P_REF_PA,
+    WALL_MODELS,
+    laganelli_factor,
+    prms,
+    spl_db,
+    wall_temperature_ratio_of,
+)
 from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.io.reference import paper_tables
 from hsv_jsbsim.prms.signals import laganelli_tau_s
@@ -61,6 +74,8 @@ __all__ = [
     "MathieuCoefficients",
     "mathieu_coefficients",
     "paper_mathieu_reference",
+    "correlation_time_s",
+    "spl_by_wall_model",
 ]
 
 #: Beta step of the central differences for the Mathieu derivatives [rad].
@@ -95,11 +110,29 @@ class FacetPrms:
         return (self.prms_Pa[..., mask] * a).sum(axis=-1) / a.sum(axis=-1)
 
 
-def facet_prms(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, wall_temperature_ratio=1.0,
-               channels_deg=None, gamma=1.4, check=True) -> FacetPrms:
+def edge_temperature_K(mach, temperature_K, velocity_ratio, mach_e, gamma=1.4):
+    """Edge temperature T_e [K] of a facet: T_inf ((V_e/V_inf) M_inf / M_e)^2 (V_e = M_e a_e,
+    a ~ sqrt(T)); the total temperature T_inf (1 + (gamma-1)/2 M_inf^2) where M_e = 0 (dead
+    air), 0 where M_e = inf (expanded to vacuum).  Broadcast."""
+    m = np.asarray(mach, dtype=float)
+    me = np.asarray(mach_e, dtype=float)
+    t_inf = np.asarray(temperature_K, dtype=float)
+    vr = np.asarray(velocity_ratio, dtype=float)
+    ok = np.isfinite(me) & (me > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        te = t_inf * (vr * m / np.where(ok, me, 1.0)) ** 2
+    te = np.where(ok, te, np.where(me == 0, t_inf * (1.0 + 0.5 * (gamma - 1.0) * m * m), 0.0))
+    return te
+
+
+def facet_prms(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, wall_temperature_ratio=None,
+               channels_deg=None, gamma=1.4, check=True, *, wall=None, wall_temperature_K=None) -> FacetPrms:
     """p_rms [Pa] on every facet of ``vehicle`` at the given flight conditions (broadcast
     together): facet flow from :func:`hsv_jsbsim.aero.facetflow.evaluate`, then :func:`prms` with the
-    local rho_e, V_e, M_e; freestream from the US Standard Atmosphere 1976."""
+    local rho_e, V_e, M_e; freestream from the US Standard Atmosphere 1976.  The wall: at most one
+    of ``wall_temperature_ratio`` (Tw/Te), ``wall`` ("paper": Tw/Te = 1, the default;
+    "adiabatic": the recovery temperature at each facet's M_e) and ``wall_temperature_K`` (T_w [K]
+    over each facet's :func:`edge_temperature_K`); module docstring."""
 
     atm = atmosphere(altitude_m)
     alpha = np.radians(check_finite("alpha_deg", alpha_deg))
@@ -110,7 +143,12 @@ def facet_prms(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, wall_temp
     m = np.broadcast_to(np.asarray(mach, dtype=float), shape)
     p_inf = np.broadcast_to(atm.pressure_Pa, np.broadcast_shapes(np.shape(atm.pressure_Pa), shape))
     qbar = 0.5 * gamma * p_inf * m * m
-    ratio = 2.0 * prms(res.rho_ratio, res.velocity_ratio, res.mach_e, wall_temperature_ratio)
+    te = None
+    if wall_temperature_K is not None:
+        t_inf = np.broadcast_to(atm.temperature_K, np.broadcast_shapes(np.shape(atm.temperature_K), shape))
+        te = edge_temperature_K(m[..., None], t_inf[..., None], res.velocity_ratio, res.mach_e, gamma)
+    tw = wall_temperature_ratio_of(res.mach_e, wall_temperature_ratio, wall, wall_temperature_K, te, gamma)
+    ratio = 2.0 * prms(res.rho_ratio, res.velocity_ratio, res.mach_e, tw)
     return FacetPrms(
         prms_Pa=ratio * qbar[..., None],
         prms_over_qbar=ratio,
@@ -157,8 +195,9 @@ class MathieuCoefficients:
             return np.where(a > 0, np.sqrt(np.where(a > 0, a, 0.0)) / (2 * np.pi), np.nan)
 
 
-def mathieu_coefficients(vehicle, mach, altitude_m, alpha_deg=0.0, *, wall_temperature_ratio=1.0,
-                         gamma=1.4, beta_step_rad=BETA_STEP_RAD) -> MathieuCoefficients:
+def mathieu_coefficients(vehicle, mach, altitude_m, alpha_deg=0.0, *, wall_temperature_ratio=None,
+                         gamma=1.4, beta_step_rad=BETA_STEP_RAD, wall=None,
+                         wall_temperature_K=None) -> MathieuCoefficients:
     """Wei & Huang's Mathieu coefficients a and b [1/s^2] of ``vehicle`` (a ``Vehicle``) at
     ``mach``, ``altitude_m`` [m] and trim angle of attack ``alpha_deg`` (broadcast together),
     about beta = 0 with zero control deflections.
@@ -166,6 +205,8 @@ def mathieu_coefficients(vehicle, mach, altitude_m, alpha_deg=0.0, *, wall_tempe
     N_beta0, L_beta0 = (Cn_beta, Cl_beta) q S_ref b_ref from the facet flow; N_betaf, L_betaf
     from the p_rms moments (module docstring); central differences with step ``beta_step_rad``.
     I_x, I_z are the vehicle's inertia about the CG (``inertia[0, 0]``, ``inertia[2, 2]``).
+    The wall of the p_rms (``wall_temperature_ratio``, ``wall``, ``wall_temperature_K``) as in
+    :func:`facet_prms`; default the paper's Tw/Te = 1.
     """
 
     check_altitude(altitude_m)
@@ -174,7 +215,8 @@ def mathieu_coefficients(vehicle, mach, altitude_m, alpha_deg=0.0, *, wall_tempe
     h = float(beta_step_rad)
     beta = np.array([h, -h]).reshape((2,) + (1,) * np.ndim(np.broadcast(mach_arr, alpha_rad, altitude_m)))
     fp = facet_prms(panels, mach_arr, altitude_m, np.degrees(alpha_rad), np.degrees(beta),
-                    wall_temperature_ratio=wall_temperature_ratio, gamma=gamma, check=False)
+                    wall_temperature_ratio=wall_temperature_ratio, gamma=gamma, check=False, wall=wall,
+                    wall_temperature_K=wall_temperature_K)
     res = facetflow.evaluate(panels, mach_arr, alpha_rad, beta, gamma=gamma, check=False)
     qbar = fp.qbar_Pa[0]
     qsb = qbar * panels.s_ref_m2 * panels.b_ref_m
@@ -232,7 +274,7 @@ def paper_mathieu_reference():
 
 
 def correlation_time_s(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, surfaces=("ABD", "ACD"),
-                       wall_temperature_ratio=1.0, gamma=1.4):
+                       wall_temperature_ratio=None, gamma=1.4, *, wall=None, wall_temperature_K=None):
     """Correlation time tau [s] of the broadband p_rms model on each named body surface, the
     tau = F^1.433 delta*/U_e of :func:`hsv_jsbsim.prms.signals.laganelli_tau_s` (the Laganelli-Wolfe
     Lorentzian G(f) = 4 p_rms^2 tau / (1 + (2 pi f tau)^2), whose autocorrelation is
@@ -246,8 +288,9 @@ def correlation_time_s(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, s
       freestream from the US Standard Atmosphere 1976;
     * delta* from :func:`hsv_jsbsim.aero.boundary_layer.displacement_thickness_m` at the running length
       x = x_nose - x_centroid [m] (nose to facet centroid along the body x axis);
-    * F = :func:`laganelli_factor` (M_e, T_w/T_e) with the same ``wall_temperature_ratio`` as
-      :func:`prms`.
+    * F = :func:`laganelli_factor` (M_e, T_w/T_e) with the same wall as :func:`facet_prms`
+      (``wall_temperature_ratio``, ``wall`` or ``wall_temperature_K``; default Tw/Te = 1), which
+      also sets the wall of delta*.
 
     Returns an array of the broadcast condition shape plus one trailing axis over ``surfaces``.
     InputError for a surface name that is not on the body, or a surface with a facet that has no
@@ -285,10 +328,34 @@ def correlation_time_s(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, s
                              "(a base facet, M_e = 0, or one expanded to vacuum); no correlation time")
         vr = on_surface(res.velocity_ratio)
         ue = vr * m * a_inf
-        te = t_inf * (vr * m / me) ** 2
+        te = edge_temperature_K(m, t_inf, vr, me, gamma)
         rho_e = on_surface(res.rho_ratio) * rho_inf
-        dstar = displacement_thickness_m(x_run[mask], rho_e, ue, te, me, wall_temperature_ratio, gamma)
-        tau = laganelli_tau_s(laganelli_factor(me, wall_temperature_ratio), dstar, ue)
+        tw = wall_temperature_ratio_of(me, wall_temperature_ratio, wall, wall_temperature_K, te, gamma)
+        dstar = displacement_thickness_m(x_run[mask], rho_e, ue, te, me, tw, gamma)
+        tau = laganelli_tau_s(laganelli_factor(me, tw), dstar, ue)
         area = np.asarray(fs.areas_m2)[mask]
         out.append(np.sum(tau * area, axis=-1) / area.sum())
     return np.stack(out, axis=-1)
+
+
+# ----------------------------------------------------------------------------------------
+# The lateral-face SPL under each wall model
+
+
+def spl_by_wall_model(vehicle, mach=5.0, altitude_m=10000.0, alpha_deg=0.0, beta_deg=0.0,
+                      surfaces=("ABD", "ACD"), wall_temperatures_K=()) -> dict:
+    """SPL [dB re 20 uPa] of the lateral faces of ``vehicle`` at one flight condition under each
+    wall model of Laganelli's F: ``{"paper": ..., "adiabatic": ..., "T_w = 1000 K": ...}``
+    (one entry per temperature in ``wall_temperatures_K`` [K]), each the larger over
+    ``surfaces`` of the SPL of the surface's area-weighted mean p_rms (the number
+    ``hsv prms plot`` prints beside the paper's "about 140 dB at Mach 5, 10 km").
+
+    Eq. 1 as printed (``"paper"``, Tw/Te = 1) gives about 154 dB there on the default vehicle; the
+    recovery-temperature wall (``"adiabatic"``) about 143 dB."""
+    walls = [("paper", {"wall": "paper"}), ("adiabatic", {"wall": "adiabatic"})]
+    walls += [(f"T_w = {float(t):g} K", {"wall_temperature_K": float(t)}) for t in wall_temperatures_K]
+    out = {}
+    for label, kw in walls:
+        fp = facet_prms(vehicle, float(mach), float(altitude_m), float(alpha_deg), float(beta_deg), **kw)
+        out[label] = float(max(spl_db(fp.surface_mean_Pa(s)) for s in surfaces))
+    return out
