@@ -136,10 +136,7 @@ HEAVY = ("matplotlib", "jsbsim", "dask", "distributed", "xarray", "scipy", "pand
 
 
 @pytest.mark.parametrize("name", [
-    "reproduce", "geometry", "aero", "prms", "mathieu", "build_aircraft", "lateral",
-    pytest.param("simulate", marks=pytest.mark.xfail(
-        reason="commands/simulate.py takes its --fluctuation choices from prms.signals.MODELS, and "
-               "prms/signals.py imports scipy.signal at module top", strict=True)),
+    "reproduce", "geometry", "aero", "prms", "mathieu", "build_aircraft", "lateral", "simulate",
 ])
 def test_registering_a_command_imports_no_heavy_library(name):
     """``hsv --help`` registers every command: registering one must not import a heavy library

@@ -112,6 +112,7 @@ def test_spec_properties_and_dt_check():
         ({"model": "broadband", "sampling": "mean"}, "sampling"),
         ({"model": "sine", "freq_hz": 1.0, "scale": float("nan")}, "finite"),
         ({"model": "sine", "freq_hz": 1.0, "N_amplitude_Nm": 3.0}, "sine-additive"),
+        ({"model": "sine", "freq_hz": 1.0, "amplitude": "energy"}, "amplitude"),
         ("sine", "dict"),
     ],
 )

@@ -32,6 +32,13 @@ Each dispersion is one of
 * a distribution: ``{dist = "uniform", low = .., high = ..}``, ``{dist = "normal", mean = ..,
   std = ..}``, ``{dist = "truncnorm", mean = .., std = .., low = .., high = ..}``.
 
+The optional ``[fluctuation]`` section holds settings of the injected fluctuation common to every
+run: ``amplitude = "peak"`` (the default: the sine's peak is the p_rms model's, as in the paper)
+or ``"rms"`` (peak = sqrt(2) x that: the sine's rms equals the broadband model's), the convention
+of :class:`hsv_jsbsim.prms.signals.FluctuationSpec`; each run's specification carries it as
+``fluctuation_amplitude``.  A study that leaves it at its default has the fingerprint it had before
+the section existed.
+
 Sampling plans: ``"grid"`` (the full factorial of the fixed values, lists and ranges; no
 distributions), ``"lhs"`` (Latin hypercube over every non-fixed input: a range counts as a
 uniform distribution over it, a list as equally likely values) and ``"random"`` (independent
@@ -64,6 +71,7 @@ from hsv_jsbsim.batch.envelope import check_envelope as _check_envelope
 from hsv_jsbsim.batch.envelope import check_interval
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import read_toml
+from hsv_jsbsim.prms.signals import AMPLITUDES
 from hsv_jsbsim.vehicle.geometry import available_vehicles
 
 #: Sampled inputs, in the order of the store's columns and of the grid's axes (the last varies
@@ -96,10 +104,12 @@ _SCHEMA = {
     "nominal": {k: (float if t == "float" else str) for k, (t, _) in INPUTS.items()},
     "dispersions": None,  # checked by _parse_dispersion
     "outputs": {"save_histories": bool, "part_rows": int, "flush_interval_s": float},
+    "fluctuation": {"amplitude": str},
 }
 _DEFAULTS = {
     "study": {"description": "", "vehicle": "htv2_like", "plan": "grid", "retries": 2},
     "simulation": {"duration_s": 20.0, "dt_s": 0.001, "assumptions": "full"},
+    "fluctuation": {"amplitude": "peak"},
     "outputs": {"save_histories": False, "part_rows": 64, "flush_interval_s": 5.0},
 }
 _REQUIRED = {"study": ("name", "seed")}
@@ -296,6 +306,8 @@ class Study:
         cfg = copy.deepcopy(self.config)
         for section, key in _NOT_IDENTITY:
             cfg[section].pop(key, None)
+        if cfg.get("fluctuation") == _DEFAULTS["fluctuation"]:
+            del cfg["fluctuation"]  # the default: the same runs as a study without the section
         return json.dumps(cfg, sort_keys=True, separators=(",", ":"))
 
     def fingerprint(self) -> str:
@@ -349,6 +361,7 @@ class Study:
             "dt_s": self.config["simulation"]["dt_s"],
             "assumptions": self.config["simulation"]["assumptions"],
             "save_history": self.save_histories,
+            "fluctuation_amplitude": self.config["fluctuation"]["amplitude"],
         }
         specs = []
         for i in range(self.n_runs):
@@ -485,6 +498,9 @@ def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> S
         raise InputError(f"[outputs] part_rows must be >= 1, got {out['part_rows']!r}")
     if out["flush_interval_s"] <= 0:
         raise InputError(f"[outputs] flush_interval_s must be > 0, got {out['flush_interval_s']!r}")
+    if config["fluctuation"]["amplitude"] not in AMPLITUDES:
+        raise InputError(f"[fluctuation] amplitude {config['fluctuation']['amplitude']!r} is not one of "
+                         f"{', '.join(AMPLITUDES)} (peak = p_rms, or rms: peak = sqrt(2) p_rms)")
 
     disp_raw = raw.get("dispersions", {})
     for k in disp_raw:

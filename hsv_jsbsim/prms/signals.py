@@ -20,11 +20,24 @@ derivatives ``N_betaf, L_betaf`` [N m/rad] of :func:`hsv_jsbsim.prms.levels.math
 Models and their ``g``:
 
 ``"sine"`` / ``"sine-additive"``
-    g = sin(2 pi f t + phase): unit amplitude (the paper's convention: the sine amplitude is
-    the p_rms-model fluctuating derivative).
+    g = c sin(2 pi f t + phase), with c the amplitude convention's peak factor
+    (:data:`AMPLITUDES`, the spec's ``amplitude``):
+
+    - ``amplitude="peak"`` (the default): c = 1, the sine's peak is the p_rms model's
+      fluctuating derivative (peak = p_rms), the paper's reading of its Eq. 9; its rms is then
+      p_rms/sqrt(2), half the energy of the broadband model at the same ``scale``.  The default
+      keeps the paper-reproduction numbers;
+    - ``amplitude="rms"``: c = sqrt(2), peak = sqrt(2) p_rms, so the sine's rms is p_rms: equal
+      rms (equal energy) with the broadband model, whose rms is p_rms under either convention.
+
+    The convention also sizes a given ``N_amplitude_Nm``/``L_amplitude_Nm`` (sine-additive):
+    under "rms" those are the moment's rms.  The reduced models read the same factor:
+    :attr:`FluctuationSpec.peak_scale` = scale * c is the multiplier of the Mathieu b at the
+    sine's peak.
 ``"multi-sine"``
-    g = sum_i A_i sin(2 pi f_i t + phase_i); amplitudes A_i relative to the p_rms model,
-    phases given or drawn uniformly from ``seed`` (``random_phase=True``).
+    g = c sum_i A_i sin(2 pi f_i t + phase_i); amplitudes A_i relative to the p_rms model (each
+    component's peak under "peak", each component's rms under "rms"), phases given or drawn
+    uniformly from ``seed`` (``random_phase=True``).
 ``"broadband"``
     g = p'(t)/p_rms, a stationary Gaussian (Ornstein-Uhlenbeck) process of unit variance with
     the Laganelli-Wolfe Lorentzian one-sided spectrum of the wall pressure::
@@ -56,11 +69,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
 
 from hsv_jsbsim.errors import InputError
 
 __all__ = [
+    "AMPLITUDES",
     "MODELS",
     "MIN_STEPS_PER_PERIOD",
     "FluctuationSpec",
@@ -73,11 +86,15 @@ MODELS = ("sine", "sine-additive", "broadband", "multi-sine")
 #: dt must give at least this many steps per period of the highest forcing frequency.
 MIN_STEPS_PER_PERIOD = 20
 SAMPLINGS = ("average", "point")
+#: Amplitude conventions of the sine models: "peak" (peak = p_rms, the paper's, default) or "rms"
+#: (peak = sqrt(2) p_rms: the rms of the broadband model); module docstring.
+AMPLITUDES = ("peak", "rms")
+_SINE_MODELS = ("sine", "sine-additive", "multi-sine")
 
 _KEYS = {
     "model", "freq_hz", "phase_rad", "scale", "freqs_hz", "amplitudes", "phases_rad",
     "random_phase", "tau_s", "sampling", "update_interval_s", "beta_ref_deg",
-    "N_amplitude_Nm", "L_amplitude_Nm",
+    "N_amplitude_Nm", "L_amplitude_Nm", "amplitude",
 }
 
 
@@ -118,6 +135,8 @@ def _ou(n_steps, dt_s, tau_s, rng, sampling):
     drive = np.empty(n_steps)
     drive[0] = x0
     drive[1:] = sig_x * n1[:-1]
+    from scipy.signal import lfilter  # scipy.signal is heavy: imported where needed
+
     x = lfilter([1.0], [1.0, -mu], drive)
     if sampling == "point":
         return np.ascontiguousarray(x)
@@ -151,7 +170,10 @@ class FluctuationSpec:
     ``tau_s`` and ``sampling`` (broadband; tau_s default from the flight condition);
     ``update_interval_s`` (how often the coefficients N_betaf, L_betaf are re-evaluated at
     the current Mach and altitude; default 1 s; 0 or None = only at the start);
-    ``beta_ref_deg``, ``N_amplitude_Nm``, ``L_amplitude_Nm`` (sine-additive).
+    ``beta_ref_deg``, ``N_amplitude_Nm``, ``L_amplitude_Nm`` (sine-additive);
+    ``amplitude`` (one of :data:`AMPLITUDES`: ``"peak"``, the default, peak = p_rms as in the
+    paper, or ``"rms"``, peak = sqrt(2) p_rms, equal rms with the broadband model; it applies to
+    the sine models and is accepted, without effect, for broadband, whose rms is p_rms).
     """
 
     model: str
@@ -168,6 +190,21 @@ class FluctuationSpec:
     beta_ref_deg: float | None = None
     N_amplitude_Nm: float | None = None
     L_amplitude_Nm: float | None = None
+    amplitude: str = "peak"
+
+    @property
+    def peak_factor(self) -> float:
+        """Peak of the unit-``scale`` modulation's sine (per unit relative amplitude): 1 under
+        ``amplitude="peak"``, sqrt(2) under ``"rms"``; 1 for broadband (module docstring)."""
+        if self.model in _SINE_MODELS and self.amplitude == "rms":
+            return math.sqrt(2.0)
+        return 1.0
+
+    @property
+    def peak_scale(self) -> float:
+        """scale * :attr:`peak_factor`: the factor on the Mathieu b at the sine's peak, i.e. the
+        b the reduced models must use (beta'' + (a + peak_scale b sin(w t)) beta = 0)."""
+        return self.scale * self.peak_factor
 
     @property
     def parametric(self) -> bool:
@@ -206,7 +243,11 @@ class FluctuationSpec:
         if model not in MODELS:
             raise InputError(f"unknown fluctuation model {model!r}; choose one of {MODELS}")
         scale = _finite("scale", d.get("scale", 1.0))
-        kw = {"model": model, "scale": scale}
+        amplitude = d.get("amplitude", "peak")
+        if amplitude not in AMPLITUDES:
+            raise InputError(f"fluctuation amplitude must be one of {AMPLITUDES} (peak = p_rms, or "
+                             f"peak = sqrt(2) p_rms: equal rms with broadband), got {amplitude!r}")
+        kw = {"model": model, "scale": scale, "amplitude": amplitude}
         if model in ("sine", "sine-additive"):
             if d.get("freq_hz") is None:
                 raise InputError(f"fluctuation model {model!r} needs freq_hz")
@@ -280,7 +321,8 @@ def _positive(name, v):
 def synthesise(spec, n_steps, dt_s, seed=None, tau_s=None) -> np.ndarray:
     """Precompute the modulation g[n], n = 0..n_steps-1, at t_n = n dt_s.
 
-    ``spec`` is a :class:`FluctuationSpec` or its dict; ``seed`` seeds the broadband process
+    ``spec`` is a :class:`FluctuationSpec` or its dict (its ``amplitude`` convention sets the
+    sines' peak, module docstring); ``seed`` seeds the broadband process
     and random multi-sine phases (numpy ``default_rng``); ``tau_s`` [s] is the broadband
     correlation time when the spec does not give one.
     """
@@ -292,7 +334,7 @@ def synthesise(spec, n_steps, dt_s, seed=None, tau_s=None) -> np.ndarray:
     t = np.arange(n_steps) * dt_s
     rng = np.random.default_rng(seed)
     if spec.model in ("sine", "sine-additive"):
-        g = np.sin(2.0 * np.pi * spec.freq_hz * t + spec.phase_rad)
+        g = spec.peak_factor * np.sin(2.0 * np.pi * spec.freq_hz * t + spec.phase_rad)
     elif spec.model == "multi-sine":
         f = np.asarray(spec.freqs_hz)
         amp = np.asarray(spec.amplitudes)
@@ -302,7 +344,7 @@ def synthesise(spec, n_steps, dt_s, seed=None, tau_s=None) -> np.ndarray:
             ph = rng.uniform(0.0, 2.0 * np.pi, f.size)
         else:
             ph = np.zeros(f.size)
-        g = np.sin(2.0 * np.pi * t[:, None] * f[None, :] + ph[None, :]) @ amp
+        g = np.sin(2.0 * np.pi * t[:, None] * f[None, :] + ph[None, :]) @ (spec.peak_factor * amp)
     else:
         tau = spec.tau_s if spec.tau_s is not None else tau_s
         if tau is None:
