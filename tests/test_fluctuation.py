@@ -146,3 +146,21 @@ def test_cli_prms_plot_refuses_a_missing_output_folder_first(tmp_path):
     assert code == 2 and out.getvalue() == ""
     assert err.getvalue().strip().splitlines() == [
         f"hsv: error: output folder {str(tmp_path / 'nope')!r} does not exist (for {str(tmp_path / 'nope' / 'fig3.png')!r})"]
+
+
+def test_cli_prms_spl_prints_each_wall_model():
+    from hsv_jsbsim.prms.levels import spl_by_wall_model
+
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        code = cli.main(["prms", "spl", "--wall-temperature", "800"])
+    assert code == 0, err.getvalue()
+    text = out.getvalue()
+    spl = spl_by_wall_model(default_vehicle(), 5.0, 10000.0, wall_temperatures_K=(800.0,))
+    for label, key in (("paper (Tw/Te = 1", "paper"), ("adiabatic (recovery", "adiabatic"), ("T_w = 800 K", "T_w = 800 K")):
+        line = next(ln for ln in text.splitlines() if label in ln)
+        assert f"{spl[key]:6.1f} dB" in line
+    assert "140.0 dB" in text
+    with redirect_stdout(io.StringIO()), redirect_stderr(err := io.StringIO()):
+        assert cli.main(["prms", "spl", "--wall-temperature", "-5"]) == 2
+    assert "--wall-temperature" in err.getvalue()

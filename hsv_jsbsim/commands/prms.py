@@ -2,6 +2,11 @@
 pressure on the lateral planes ABD and ACD, several Mach numbers and altitudes) and the peak
 sound pressure level over the flight envelope beside the paper's "about 140 dB at Mach 5, 10 km".
 The peak is also printed.
+
+``hsv prms spl [--mach 5 --altitude 10000] [--wall-temperature K ...]`` prints the SPL of the lateral
+faces at one flight condition under each wall model of Laganelli's F (``paper``: Tw/Te = 1, Eq. 1
+as printed; ``adiabatic``: the turbulent recovery temperature; each given wall temperature),
+beside the paper's "about 140 dB" (:func:`hsv_jsbsim.prms.levels.spl_by_wall_model`).
 """
 
 from __future__ import annotations
@@ -46,6 +51,35 @@ def _cmd_plot(args):
     return 0
 
 
+def _cmd_spl(args):
+    from hsv_jsbsim.aero.atmosphere import check_altitude
+    from hsv_jsbsim.prms.levels import spl_by_wall_model
+    from hsv_jsbsim.report.paper import paper_numbers
+
+    mach = parse_single(args.mach, "--mach")
+    altitude = parse_single(args.altitude, "--altitude")
+    check_altitude(altitude)
+    alpha = parse_single(args.alpha, "--alpha")
+    beta = parse_single(args.beta, "--beta")
+    surfaces = tuple(s.strip() for s in args.surfaces.split(",") if s.strip())
+    if not surfaces:
+        raise InputError("--surfaces must name at least one surface")
+    for t in args.wall_temperature:
+        if not t > 0:
+            raise InputError(f"--wall-temperature must be > 0 K, got {t!r}")
+    spl = spl_by_wall_model(load_vehicle(args), mach, altitude, alpha, beta, surfaces, args.wall_temperature)
+    paper = paper_numbers()
+    print(f"SPL on {'/'.join(surfaces)} at Mach {mach:g}, {altitude / 1e3:g} km (alpha {alpha:g}, beta {beta:g} deg), "
+          f"dB re 20 uPa, by the wall of Laganelli's F:")
+    labels = {"paper": "paper (Tw/Te = 1, Eq. 1 as printed)",
+              "adiabatic": "adiabatic (recovery temperature, r = 0.89)"}
+    for k, v in spl.items():
+        print(f"  {labels.get(k, k):<45s} {v:6.1f} dB")
+    print(f"  {'the paper (its peak, Mach %g, %g km)' % (paper.peak_mach, paper.peak_altitude_m / 1e3):<45s} "
+          f"{paper.peak_spl_db:6.1f} dB")
+    return 0
+
+
 def register(subparsers):
     p = subparsers.add_parser("prms", help="pressure fluctuation p_rms: the paper's Figure 3",
                               description=__doc__.split("\n\n")[0])
@@ -62,6 +96,17 @@ def register(subparsers):
     q.add_argument("--surfaces", default="ABD,ACD", help="named surfaces (default ABD,ACD)")
     q.add_argument("--dpi", type=int, default=120)
     q.set_defaults(func=_cmd_plot)
+
+    w = sub.add_parser("spl", help="lateral-face SPL at one condition under each wall model of Laganelli's F")
+    add_vehicle(w)
+    w.add_argument("--mach", default="5", help="freestream Mach number (default 5, the paper's peak)")
+    w.add_argument("--altitude", default="10000", help="altitude [m] (default 10000)")
+    w.add_argument("--alpha", default="0", help="angle of attack [deg] (default 0)")
+    w.add_argument("--beta", default="0", help="sideslip [deg] (default 0)")
+    w.add_argument("--surfaces", default="ABD,ACD", help="named surfaces (default ABD,ACD)")
+    w.add_argument("--wall-temperature", type=float, nargs="*", default=[], metavar="K",
+                   help="also these wall temperatures [K] (Tw/Te from each facet's edge temperature)")
+    w.set_defaults(func=_cmd_spl)
 
     def _help(args):
         p.print_help(sys.stderr)
