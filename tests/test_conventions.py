@@ -104,6 +104,21 @@ def test_predictions_follow_the_amplitude_convention():
     assert rms["k_lateral"] == pytest.approx(same["k_lateral"], rel=1e-9, abs=1e-12)
 
 
+@pytest.mark.slow
+def test_jsbsim_injection_follows_the_amplitude_convention():
+    """The moment JSBSim flies under amplitude="rms" at scale s is the one of the peak
+    convention at scale sqrt(2) s (the injection multiplies synthesise's g by scale)."""
+    from hsv_jsbsim.jsbsim.simulation import simulate
+
+    v = default_vehicle()
+    kw = dict(duration_s=0.5, assumptions="paper")
+    a = simulate(v, 20000.0, 10.0, fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 2.0, "amplitude": "rms"}, **kw)
+    b = simulate(v, 20000.0, 10.0, fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 2.0 * math.sqrt(2.0)}, **kw)
+    assert np.max(np.abs(a["N_injected_Nm"])) > 1.0
+    np.testing.assert_allclose(a["N_injected_Nm"], b["N_injected_Nm"], rtol=1e-12, atol=1e-12)
+    assert a.attrs["fluctuation"]["amplitude"] == "rms"
+
+
 def _study(fluct=""):
     text = f"""
 [study]
