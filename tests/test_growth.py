@@ -266,6 +266,19 @@ def test_growth_after_a_transient_into_saturation(freq_hz):
     assert est.window_s[0] > 0.3 and "transient" in est.reason
     inside = (t >= est.window_s[0]) & (t <= est.window_s[1])
     assert "saturation" in est.reason and np.max(np.abs(spoilt[inside])) < 1.5e-3
+    # the bounded oscillation is reported with its amplitude: the block peaks of tanh-limited
+    # beta sit just under the limit 1e-2 (never above it)
+    assert est.saturated and 0.7e-2 < est.plateau_amplitude <= 1e-2
+
+
+def test_no_plateau_in_a_decay_or_a_pure_growth():
+    """A decay onto a floor and an unbounded growth are not saturated (NaN amplitude)."""
+    t, beta = mathieu_history(20.0, 3.0, 1.0, 20.0, dt_s=0.01, damping=3.0)
+    est = _quiet(estimate_growth, t, beta + 1e-9, freq_hz=1.0)
+    assert not est.saturated and np.isnan(est.plateau_amplitude)
+    t, beta = mathieu_history(9.87, 3.0, 1.0, 20.0, dt_s=0.01, x0=(1e-5, 0.0))
+    est = _quiet(estimate_growth, t, beta, freq_hz=1.0)
+    assert not est.saturated and np.isnan(est.plateau_amplitude)
 
 
 def test_divergence_to_nan_is_fitted_up_to_the_first_nan():

@@ -189,6 +189,14 @@ class GrowthEstimate:
         One of :data:`VERDICTS`, decided from the interval.
     reason : str
         Why this window, and why this verdict.
+    saturated : bool
+        True when the automatic window found a trailing saturation plateau: the envelope grew,
+        then stayed flat within :data:`PLATEAU_DECADES` of its peak to the end of the record
+        (a bounded oscillation, e.g. a parametric resonance detuned by a nonlinearity).  k is
+        fitted below it and does not change.  False with a given ``window_s``.
+    plateau_amplitude : float
+        The plateau's level: 10 ** (the lowest mean log10 of the block peaks |beta| of its flat
+        pieces), in the record's own unit (deg for a beta record); NaN when not saturated.
     """
 
     k_log10_per_s: float
@@ -203,6 +211,8 @@ class GrowthEstimate:
     k_ci_log10_per_s: tuple = (float("nan"), float("nan"))
     verdict: str = "undetermined"
     reason: str = ""
+    saturated: bool = False
+    plateau_amplitude: float = float("nan")
 
     @property
     def reliable(self) -> bool:
@@ -573,13 +583,14 @@ def _segment(x, e, penalty, min_len=3, max_seg=6):
 
 
 def _auto_window(t, y, freq_hz):
-    """(t0, t1, why): the part of the record that carries the exponential (module docstring)."""
+    """(t0, t1, why, plateau): the part of the record that carries the exponential (module
+    docstring) and the trailing saturation plateau's level [log10 of the record's unit] or None."""
     block_s = _block_s(t, y, freq_hz)
     ts, te, env = _envelope(t, y, block_s)
     x = 0.5 * (ts + te)
     n = env.size
     if n < 6:
-        return t[0], t[-1], "the whole record (too short to look for transients or floors)"
+        return t[0], t[-1], "the whole record (too short to look for transients or floors)", None
     noise = 1.4826 * np.median(np.abs(np.diff(env, 2))) / np.sqrt(6.0)
     sigma = max(noise, ENVELOPE_NOISE_MIN_DECADES)
     segs = _segment(x, env, penalty=6.0 * sigma**2 * np.log(n))
@@ -654,7 +665,7 @@ def _auto_window(t, y, freq_hz):
                    f"{10.0 ** plateau:.2g}")
     if not why:
         why.append("the whole record follows one exponential")
-    return t_start, float(te[i1 - 1]), "; ".join(why)
+    return t_start, float(te[i1 - 1]), "; ".join(why), plateau
 
 
 def _verdict(ci):
@@ -720,12 +731,12 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
     if chosen == "stroboscopic" and (t[-1] - t[0]) * freq_hz < MIN_PERIODS_FIT - 1e-9:
         _stroboscopic(t, y, freq_hz)  # raises the InputError naming the periods
     if window_s is None:
-        t0, t1, why = _auto_window(t, y, freq_hz)
+        t0, t1, why, plateau = _auto_window(t, y, freq_hz)
         sel = (t >= t0 - 1e-12) & (t <= t1 + 1e-12)
         if np.count_nonzero(sel) >= 8:
             t, y = t[sel], y[sel]
     else:
-        why = "the given window"
+        why, plateau = "the given window", None
     notes.insert(0, f"window {t[0]:g}-{t[-1]:g} s: {why}")
     if chosen == "stroboscopic" and (t[-1] - t[0]) * freq_hz < MIN_PERIODS_FIT - 1e-9:
         if method == "stroboscopic":
@@ -744,7 +755,8 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
             notes.append("too few periods for the one-period map's own interval: its half-width "
                          "is the state-norm fit's")
     verdict, vwhy = _verdict(est.k_ci_log10_per_s)
-    return replace(est, verdict=verdict, reason=_sentence(notes + [vwhy]))
+    sat = {} if plateau is None else {"saturated": True, "plateau_amplitude": float(10.0 ** plateau)}
+    return replace(est, verdict=verdict, reason=_sentence(notes + [vwhy]), **sat)
 
 
 def _sentence(parts):
