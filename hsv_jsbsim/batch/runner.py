@@ -204,6 +204,9 @@ class StudyOutcome:
 def _failed_row(exc: BaseException) -> dict:
     text = f"{type(exc).__name__}: {exc}".strip()
     return {"k_jsbsim": math.nan, "k_mathieu": math.nan, "k_lateral": math.nan,
+            "k_jsbsim_ci_lo": math.nan, "k_jsbsim_ci_hi": math.nan, "k_jsbsim_verdict": "",
+            "k_lateral_unforced": math.nan, "mechanism": "", "mechanism_linear": "", "mechanism_paper": "",
+            "saturated_share": math.nan, "saturation_amplitude_deg": math.nan, "resonance_bounded": None,
             "max_abs_beta_deg": math.nan, "alpha_trim_deg": math.nan, "diverged": None,
             "error": text, "note": "", "wall_time_s": math.nan, "sim_time_s": math.nan,
             "worker": ""}
@@ -214,10 +217,15 @@ def _complete_row(spec: dict, out: dict) -> dict:
     row = {"run_id": int(spec["run_id"]), "seed": int(spec["seed"])}
     for k in INPUTS:
         row[k] = spec[k]
-    for k in ("k_jsbsim", "k_mathieu", "k_lateral", "max_abs_beta_deg", "alpha_trim_deg",
+    for k in ("k_jsbsim", "k_mathieu", "k_lateral", "k_jsbsim_ci_lo", "k_jsbsim_ci_hi", "k_lateral_unforced",
+              "saturated_share", "saturation_amplitude_deg", "max_abs_beta_deg", "alpha_trim_deg",
               "wall_time_s", "sim_time_s"):
         v = out.get(k, math.nan)
         row[k] = math.nan if v is None else float(v)
+    for k in ("k_jsbsim_verdict", "mechanism", "mechanism_linear", "mechanism_paper"):
+        row[k] = str(out.get(k) or "")
+    rb = out.get("resonance_bounded")
+    row["resonance_bounded"] = None if rb is None else bool(rb)
     d = out.get("diverged")
     row["diverged"] = None if d is None else bool(d)
     row["error"] = str(out.get("error") or "")

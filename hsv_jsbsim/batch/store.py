@@ -54,6 +54,30 @@ OUTPUT_COLUMNS: dict[str, tuple[pa.DataType, str]] = {
                                 "[log10/s] (mathieu.growth_rate of fluctuation.mathieu_coefficients)"),
     "k_lateral": (pa.float64(), "4-state lateral Floquet model growth rate [log10/s] "
                                 "(lateral.linear_model(...).growth_rate); NaN where not available"),
+    "k_jsbsim_ci_lo": (pa.float64(), "lower end of the 95 % interval of k_jsbsim [log10/s] "
+                                     "(growth.estimate_growth; NaN when none can be formed)"),
+    "k_jsbsim_ci_hi": (pa.float64(), "upper end of the 95 % interval of k_jsbsim [log10/s]"),
+    "k_jsbsim_verdict": (pa.string(), "growing, decaying, neutral or undetermined: decided from "
+                                      "the interval of k_jsbsim (growth.estimate_growth)"),
+    "k_lateral_unforced": (pa.float64(), "largest real part of the unforced eigenvalues of the "
+                                         "4-state lateral model at the run's trim / ln 10 [log10/s]"),
+    "mechanism": (pa.string(), "the run's mechanism (stability.mechanism.run_mechanism): "
+                               "mechanism_linear overridden by the run's own departure "
+                               "(diverged) and control saturation (saturated_share)"),
+    "mechanism_linear": (pa.string(), "stability.mechanism.linear_mechanism of the 4-state "
+                                      "lateral model at the run's trim: unforced eigenvalues and "
+                                      "forced Floquet k (k_lateral; k_mathieu for broadband and "
+                                      "multi-sine)"),
+    "mechanism_paper": (pa.string(), "stability.mechanism.paper_mechanism of the 1-DOF form "
+                                     "(a, k_mathieu): static_divergence where a < 0 (the "
+                                     "-alpha0 L_beta / Ix term at the trim alpha)"),
+    "saturated_share": (pa.float64(), "share of the recorded samples with any control surface "
+                                      "at a deflection stop [0..1] (NaN: surfaces not known)"),
+    "saturation_amplitude_deg": (pa.float64(), "|beta| level of the trailing saturation plateau "
+                                               "that growth.estimate_growth found [deg] (NaN: none)"),
+    "resonance_bounded": (pa.bool_(), "for a parametric_resonance run: True when beta grew then "
+                                      "stayed on a plateau (bounded oscillation), False when it "
+                                      "diverged or grew to the end; null otherwise"),
     "max_abs_beta_deg": (pa.float64(), "largest |beta| over the run [deg]"),
     "alpha_trim_deg": (pa.float64(), "angle of attack the predictions were made at [deg] (the "
                                      "JSBSim run's trimmed alpha under assumptions='full')"),

@@ -18,6 +18,12 @@ It calls the physics modules and implements none of them; both predictions come 
   change the homogeneous equation's growth); the small-noise asymptotic Lyapunov exponent
   :func:`hsv_jsbsim.stability.mathieu.asymptotic_lyapunov` with the run's Ornstein-Uhlenbeck spectrum
   (unit variance, the JSBSim run's tau) for ``"broadband"``;
+* ``mechanism`` (:func:`hsv_jsbsim.jsbsim.predictions.run_mechanism_attrs`): the linear
+  mechanism of the 4-state lateral model at the run's trim (``mechanism_linear``: unforced
+  eigenvalues, ``k_lateral_unforced``, and the forced k) overridden by what the run did (its
+  departure, ``diverged``, and its control saturation, ``saturated_share``), with
+  ``mechanism_paper`` (the 1-DOF form's: ``a < 0`` is a static divergence), the estimator's
+  interval and verdict of k_jsbsim, and ``resonance_bounded`` / ``saturation_amplitude_deg``;
 * ``k_lateral``: the 4-state lateral Floquet model of :mod:`hsv_jsbsim.stability.lateral` at the run's
   trim (alpha and elevator), ``growth_rate(freq_hz, scale)`` with scale 0 when there is no
   parametric term; NaN with a note for ``"broadband"`` and ``"multi-sine"``.
@@ -44,7 +50,7 @@ import numpy as np
 
 from hsv_jsbsim.batch.envelope import check_aircraft_covers
 from hsv_jsbsim.jsbsim import simulation
-from hsv_jsbsim.jsbsim.predictions import predicted_growth
+from hsv_jsbsim.jsbsim.predictions import predicted_growth, run_mechanism_attrs
 from hsv_jsbsim.stability import growth
 from hsv_jsbsim.vehicle.geometry import Vehicle, load_vehicle
 
@@ -125,6 +131,8 @@ def evaluate(spec: dict, cache: dict) -> dict:
         k_l = math.nan if pred["k_lateral"] is None else float(pred["k_lateral"])
         lat_note = "" if pred["k_lateral"] is not None else f"k_lateral NaN: {pred['lateral_note']}"
     k_jsbsim = float(attrs.get("k_log10_per_s", math.nan))
+    ci = list(attrs.get("k_ci_log10_per_s") or [math.nan, math.nan])
+    verdict = str(attrs.get("k_verdict") or "undetermined")
     if math.isnan(k_jsbsim) and len(df) >= 8:
         # a run that diverged before the one-period map could be fitted: its state-norm
         # growth (growth.estimate_growth, method "norm") is still the rate it left at
@@ -134,6 +142,7 @@ def evaluate(spec: dict, cache: dict) -> dict:
                 est = growth.estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(),
                                              method="norm")
             k_jsbsim = float(est.k_log10_per_s)
+            ci, verdict = [float(x) for x in est.k_ci_log10_per_s], est.verdict
             notes.append(f"k_jsbsim by the state-norm fit over {df['time_s'].iloc[-1]:.3g} s "
                          f"({attrs.get('k_note') or 'no one-period-map fit'})")
         except Exception as exc:  # noqa: BLE001 - recorded, the row keeps NaN
@@ -147,10 +156,22 @@ def evaluate(spec: dict, cache: dict) -> dict:
         notes.append(lat_note)
     notes += sorted({f"{w.category.__name__}: {w.message}" for w in caught})
     beta = df["beta_deg"].to_numpy(dtype=float)
+    mech = run_mechanism_attrs(attrs, pred)
+    df.attrs.update(mech)
     row = {
         "k_jsbsim": k_jsbsim,
         "k_mathieu": k_m,
         "k_lateral": k_l,
+        "k_jsbsim_ci_lo": float(ci[0]),
+        "k_jsbsim_ci_hi": float(ci[1]),
+        "k_jsbsim_verdict": verdict,
+        "k_lateral_unforced": float(pred["k_lateral_unforced"]),
+        "mechanism": mech["mechanism"],
+        "mechanism_linear": mech["mechanism_linear"],
+        "mechanism_paper": mech["mechanism_paper"],
+        "saturated_share": float(attrs.get("saturated_share", math.nan)),
+        "saturation_amplitude_deg": float(attrs.get("saturation_amplitude_deg", math.nan)),
+        "resonance_bounded": mech["resonance_bounded"],
         "max_abs_beta_deg": float(np.nanmax(np.abs(beta))) if beta.size else math.nan,
         "diverged": bool(attrs.get("diverged", False)),
         "alpha_trim_deg": alpha_c,

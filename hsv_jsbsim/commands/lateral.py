@@ -2,13 +2,16 @@
 
     hsv lateral k --mach 10 --altitude-km 20 --freq 1 --scale 1 [--assumptions full|paper]
     hsv lateral chart --freq 1 10 100 [--out DIR] [--mach 10] [--map-scale 1] ...
+    hsv lateral mechanism [--out DIR] [--freq HZ --scale S] [--no-trim] [--mach-min 5 ...]
     hsv lateral yaw-damper --freq 1 10 100 [--out DIR]
     hsv lateral yaw-damper-check --mach 10 --altitude-km 20 --freq 1 --scale 1
 
 ``k`` prints the Floquet growth rate [log10/s] of the lateral model beside the paper's 1-DOF
 prediction and the nearest damped Mathieu equation; ``chart`` writes the stability maps (k of
 the full model next to the paper's, and where they disagree; PNG per frequency, CSV, NetCDF);
-``yaw-damper`` prints the yaw-damper gain that stabilises the worst case of the maps at each
+``mechanism`` writes the map of the lateral model's mechanism over Mach x altitude at the tables'
+vertical trim (unforced unless ``--freq`` is given: where the vehicle is unstable without any
+fluctuation; CSV + PNG); ``yaw-damper`` prints the yaw-damper gain that stabilises the worst case of the maps at each
 frequency; ``yaw-damper-check`` finds the gain at one condition (JSBSim's trim) and flies
 multiples of it in JSBSim.
 """
@@ -92,6 +95,35 @@ def _chart(args):
                   f"{float(s[f'k_paper_{tag}'].max()):.4g}] log10/s; disagree on {100 * dis:.1f} % of the map")
     for p in paths:
         print(p)
+    return 0
+
+
+def _mechanism(args):
+    from pathlib import Path
+
+    from hsv_jsbsim.plots.mechanism import save_mechanism_figure
+    from hsv_jsbsim.stability import lateral
+
+    check_output_dir(args.out)
+    ds = lateral.mechanism_map(_vehicle(args), np.linspace(args.mach_min, args.mach_max, args.n_mach),
+                               np.linspace(args.alt_min_km, args.alt_max_km, args.n_alt) * 1000.0,
+                               alpha_deg=args.alpha, trim=not args.no_trim, freq_hz=args.freq, scale=args.scale,
+                               show_progress=True, **_model_kw(args))
+    csv = Path(args.out) / "mechanism_map.csv"
+    lateral.mechanism_table(ds).to_csv(csv, index=False, float_format="%.10g")
+    png = save_mechanism_figure(ds, Path(args.out) / "mechanism_map.png")
+    mech = ds["mechanism"].values.ravel()
+    for name in sorted(set(mech)):
+        print(f"{name}: {int((mech == name).sum())} of {mech.size} points")
+    if not args.no_trim:
+        n = int((~ds["trimmed"].values).sum())
+        if n:
+            where = ", ".join(f"Mach {float(m):g} {float(h) / 1000:g} km" for m, h in
+                              zip(*(ds[c].broadcast_like(ds["trimmed"]).values[~ds["trimmed"].values]
+                                    for c in ("mach", "altitude"))))
+            print(f"no vertical trim at {n} points (model at alpha {args.alpha:g} deg, elevator 0): {where}")
+    print(csv)
+    print(png)
     return 0
 
 
@@ -186,6 +218,20 @@ def register(subparsers):
     _add_sas(pc)
     add_out(pc, "output directory", default="lateral_maps")
     pc.set_defaults(func=_chart)
+    pm = sub.add_parser("mechanism", help="map of the lateral model's mechanism over Mach x altitude (CSV + PNG)")
+    _add_common(pm)
+    pm.add_argument("--freq", type=float, default=None, help="forcing frequency [Hz] (default: unforced)")
+    pm.add_argument("--scale", type=float, default=1.0, help="p_rms scale with --freq (default 1)")
+    pm.add_argument("--no-trim", action="store_true", help="at --alpha and elevator 0 instead of the vertical trim")
+    pm.add_argument("--mach-min", type=float, default=5.0)
+    pm.add_argument("--mach-max", type=float, default=25.0)
+    pm.add_argument("--n-mach", type=int, default=9)
+    pm.add_argument("--alt-min-km", type=float, default=20.0)
+    pm.add_argument("--alt-max-km", type=float, default=60.0)
+    pm.add_argument("--n-alt", type=int, default=9)
+    _add_sas(pm)
+    add_out(pm, "output directory", default="mechanism_map")
+    pm.set_defaults(func=_mechanism)
     py = sub.add_parser("yaw-damper", help="yaw-damper gain that stabilises the maps' worst case per frequency")
     _add_common(py)
     _add_maps(py)

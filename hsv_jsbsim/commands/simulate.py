@@ -4,8 +4,10 @@
 --scale 1 [--assumptions full|paper] --out run.parquet`` flies the vehicle's JSBSim aircraft
 (:func:`hsv_jsbsim.jsbsim.simulation.simulate`); ``hsv run scripts/FILE.xml [--fluctuation ...] --out
 run.csv`` runs a JSBSim script with the injection hook (:func:`~hsv_jsbsim.jsbsim.simulation.run_script`);
-both print the run's growth rate k beside the 1-DOF Mathieu prediction and the 4-state lateral
-model's (:func:`~hsv_jsbsim.jsbsim.predictions.predicted_growth`).  ``hsv plot run.parquet --out run.png``
+both print the run's growth rate k with its 95 % interval, verdict and reason beside the 4-state
+lateral model's unforced and forced k and the 1-DOF Mathieu k
+(:func:`~hsv_jsbsim.jsbsim.predictions.predicted_growth`), and the mechanism of each and of the run
+(:func:`~hsv_jsbsim.jsbsim.predictions.run_mechanism_attrs`, also written into the saved history's attrs).  ``hsv plot run.parquet --out run.png``
 draws beta, p, r, phi and the injected moments (:func:`hsv_jsbsim.plots.simulation.plot_history`).
 """
 
@@ -65,6 +67,18 @@ def _fmt_k(k):
     return "n/a" if k is None or not math.isfinite(k) else f"{k:+.5f} log10/s"
 
 
+def _k_jsbsim_line(a):
+    """``k JSBSim: k [95 %: lo, hi], verdict (reason)`` from a run's attrs."""
+    k = a.get("k_log10_per_s")
+    ci = a.get("k_ci_log10_per_s") or [math.nan, math.nan]
+    lo, hi = (math.nan if x is None else float(x) for x in ci)
+    interval = (f" [95 %: {lo:+.4f}, {hi:+.4f}]" if math.isfinite(lo) and math.isfinite(hi)
+                else " [95 %: none]")
+    reason = a.get("k_reason") or a.get("k_note") or ""
+    method = f"{a.get('k_method')}: " if a.get("k_method") else ""
+    return f"k JSBSim:            {_fmt_k(k)}{interval}, {a.get('k_verdict', 'undetermined')} ({method}{reason})"
+
+
 def _report(df, pred):
     a = df.attrs
     lines = []
@@ -75,42 +89,54 @@ def _report(df, pred):
                      f"alpha {a['alpha_drift_deg']:+.5f} deg")
     if a.get("alpha_trim_deg") is not None:
         lines.append(f"trim: alpha {a['alpha_trim_deg']:.5f} deg, elevator {a.get('elevator_trim_deg', 0.0):.4f} deg")
-    short = ""
-    if a.get("k_too_short"):
-        n = a.get("k_n_periods")
-        short = (f", over {n:.3g} forcing periods only (fewer than 10): indicative" if n is not None
-                 else ", record too short to judge")
-    note = f" ({a.get('k_method')}{short})"
-    if a.get("k_note"):
-        note += f" [{a['k_note']}]"
-    if a.get("k_window_s"):
-        note += f" over t = {a['k_window_s'][0]:.3f}..{a['k_window_s'][1]:.3f} s"
-    lines.append(f"k JSBSim:            {_fmt_k(a.get('k_log10_per_s'))}{note}")
+    lines.append(_k_jsbsim_line(a))
     if pred is not None:
+        lines.append(f"k lateral, unforced: {_fmt_k(pred.get('k_lateral_unforced'))} (largest Re of the 4-state "
+                     "model's eigenvalues / ln 10)")
+        if pred["k_lateral"] is not None:
+            lines.append(f"k lateral, forced:   {_fmt_k(pred['k_lateral'])} ({pred['lateral_note']})")
+        else:
+            lines.append(f"k lateral, forced:   {pred['lateral_note']}")
         lines.append(f"k 1-DOF Mathieu:     {_fmt_k(pred['k_mathieu'])} (a = {pred['a_per_s2']:.6g} 1/s^2, "
                      f"b = {pred['b_per_s2']:.6g} 1/s^2; {pred['mathieu_note']})")
         if pred.get("k_mathieu_table") is not None:
             lines.append(f"k 1-DOF, table a:    {_fmt_k(pred['k_mathieu_table'])} (a = {pred['a_table_per_s2']:.6g} 1/s^2:"
                          " the aircraft's tables at |beta| below their first breakpoint)")
-        if pred["k_lateral"] is not None:
-            lines.append(f"k lateral model:     {_fmt_k(pred['k_lateral'])} ({pred['lateral_note']})")
-        else:
-            lines.append(f"k lateral model:     {pred['lateral_note']}")
+        lines.append(f"mechanism, lateral:  {pred['mechanism_linear']} ({pred['mechanism_linear_note']})")
+        lines.append(f"mechanism, 1-DOF:    {pred['mechanism_paper']}"
+                     + (" (a < 0: negative restoring stiffness, no fluctuation needed)"
+                        if pred["mechanism_paper"] == "static_divergence" else ""))
+    if a.get("mechanism"):
+        extra = []
+        if a.get("diverged"):
+            extra.append("stopped at the beta/alpha limit")
+        share = a.get("saturated_share")
+        if share is not None and math.isfinite(share):
+            extra.append(f"surfaces at a stop over {100 * share:.1f} % of the rows")
+        if a.get("resonance_bounded") is True:
+            extra.append(f"bounded: |beta| stopped growing near {a['saturation_amplitude_deg']:.3g} deg")
+        elif a.get("resonance_bounded") is False:
+            extra.append("not bounded")
+        lines.append(f"mechanism of the run: {a['mechanism']}" + (f" ({'; '.join(extra)})" if extra else ""))
     return "\n".join(lines)
 
 
 def _predict(vehicle, altitude_m, mach, alpha_deg, fluctuation, assumptions, tau_s, variance, aircraft_xml=None,
-             attrs=None):
-    """The reduced models' k for a run; the lateral model at the run's own trim (``attrs``)."""
+             attrs=None, df=None):
+    """The reduced models' k for a run; the lateral model at the run's own trim (``attrs``).
+    With the run's history ``df``, its mechanism (``run_mechanism_attrs``) goes into its attrs."""
     if vehicle is None:
         return None
-    from hsv_jsbsim.jsbsim.predictions import predicted_growth
+    from hsv_jsbsim.jsbsim.predictions import predicted_growth, run_mechanism_attrs
 
     attrs = attrs or {}
-    return predicted_growth(vehicle, altitude_m, mach, alpha_deg, fluctuation, assumptions,
+    pred = predicted_growth(vehicle, altitude_m, mach, alpha_deg, fluctuation, assumptions,
                             tau_s=tau_s, variance=variance, aircraft_xml=aircraft_xml,
                             alpha_trim_deg=attrs.get("alpha_trim_deg"),
                             elevator_trim_deg=attrs.get("elevator_trim_deg"))
+    if df is not None:
+        df.attrs.update(run_mechanism_attrs(df.attrs, pred))
+    return pred
 
 
 def _variance(df):
@@ -134,7 +160,7 @@ def _cmd_simulate(args):
                   hold_mach=args.hold_mach, growth_window_s=args.window)
     ref = resolve_aircraft(args.vehicle, args.assumptions, args.root)
     pred = _predict(ref.vehicle, args.altitude, args.mach, args.alpha, fl, args.assumptions, df.attrs.get("tau_s"),
-                    _variance(df), aircraft_xml=ref.xml_path, attrs=df.attrs)
+                    _variance(df), aircraft_xml=ref.xml_path, attrs=df.attrs, df=df)
     if args.out is not None:
         save_history(df, args.out)
     print(_report(df, pred))
@@ -158,7 +184,7 @@ def _cmd_run(args):
     if base in available_vehicles() and len(df):
         row = df.iloc[0]
         pred = _predict(load_vehicle(base), float(row["altitude_m"]), float(row["mach"]), float(row["alpha_deg"]),
-                        fl, "full", df.attrs.get("tau_s"), _variance(df))
+                        fl, "full", df.attrs.get("tau_s"), _variance(df), df=df)
     if args.out is not None:
         save_history(df, args.out)
     print(_report(df, pred))

@@ -19,15 +19,29 @@ from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import atomic_output
 from hsv_jsbsim.io.jsonsafe import to_jsonable
 from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth
+from hsv_jsbsim.stability.mechanism import bounded_growth
 from hsv_jsbsim.units import DEG_PER_RAD, FT_M, PSF_PA
 
-__all__ = ["COLUMNS", "RECORD", "history", "save_history", "load_history"]
+__all__ = ["COLUMNS", "COLUMN_NOTES", "RECORD", "SURFACE_CHANNELS", "history", "save_history", "load_history"]
 
 #: Columns of every time history, in order.
 COLUMNS = (
     "time_s", "beta_deg", "alpha_deg", "p_rad_s", "q_rad_s", "r_rad_s", "phi_deg", "theta_deg",
     "psi_deg", "altitude_m", "mach", "qbar_Pa", "L_injected_Nm", "N_injected_Nm",
+    "elevator_pos_deg", "aileron_pos_deg", "rudder_pos_deg", "surfaces_at_stop",
 )
+#: Meaning of the columns after the recorded state (:data:`RECORD`).
+COLUMN_NOTES = {
+    "L_injected_Nm": "roll moment injected over the step that starts at this row [N m]",
+    "N_injected_Nm": "yaw moment injected over the step that starts at this row [N m]",
+    "elevator_pos_deg": "elevator channel after SAS and channel limits, fcs/elevator-pos-deg [deg] (NaN: none)",
+    "aileron_pos_deg": "aileron channel after SAS and channel limits, fcs/aileron-pos-deg [deg] (NaN: none)",
+    "rudder_pos_deg": "rudder channel after SAS and channel limits, fcs/rudder-pos-deg [deg] (NaN: none)",
+    "surfaces_at_stop": "number of control surfaces (fcs/<surface>-pos-deg) at a deflection limit "
+                        "(within loop.STOP_TOL_DEG); NaN when the surfaces are not known",
+}
+#: The channels whose positions are recorded, in the order of their columns.
+SURFACE_CHANNELS = ("elevator", "aileron", "rudder")
 #: JSBSim state properties the loop records (column -> (property, factor to the column unit)),
 #: in the order of :data:`COLUMNS` between time and the injected moments.
 RECORD = (
@@ -46,12 +60,29 @@ RECORD = (
 
 
 def history(out, diverged, attrs, spec, growth_window_s):
-    """The time history of a run with its metadata: divergence, drift and growth rate."""
+    """The time history of a run with its metadata: divergence, drift, growth rate, saturation.
+
+    ``attrs`` gains ``diverged`` (the run stopped at its beta or alpha limit or turned
+    non-finite: a departure), ``diverged_time_s``, the drifts, the growth rate (``k_*``, with
+    ``k_saturated`` and ``k_plateau_deg``: the trailing plateau of |beta| [deg] that
+    :func:`~hsv_jsbsim.stability.growth.estimate_growth` found, NaN if none), ``beta_bounded``
+    and ``saturation_amplitude_deg`` [deg] (:func:`hsv_jsbsim.stability.mechanism.bounded_growth`:
+    beta grew and then stopped growing, at that level; False/NaN for a diverged run) and
+    ``saturated_share``: the share of recorded rows with any control surface at a stop (NaN
+    when the surfaces are not known).
+    """
     df = _frame(out)
     attrs["diverged"] = bool(diverged)
     attrs["diverged_time_s"] = float(df["time_s"].iloc[-1]) if diverged and len(df) else None
     attrs.update(_drift_attrs(df))
     attrs.update(_growth_attrs(df, spec.periodic_freq_hz if spec is not None else None, growth_window_s))
+    stop = df["surfaces_at_stop"].to_numpy(dtype=float)
+    attrs["saturated_share"] = float(np.mean(stop > 0)) if stop.size and np.all(np.isfinite(stop)) else float("nan")
+    bounded, amp = (bounded_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(),
+                                   attrs.get("k_plateau_deg", float("nan")))
+                    if not diverged and len(df) else (False, float("nan")))
+    attrs["beta_bounded"] = bool(bounded)
+    attrs["saturation_amplitude_deg"] = float(amp)
     df.attrs.update(to_jsonable(attrs))
     return df
 
@@ -67,7 +98,8 @@ def _growth_attrs(df, freq_hz, window_s=None):
     the state-norm fit is used and ``k_note`` says so."""
     res = {"k_log10_per_s": float("nan"), "k_ci_log10_per_s": [float("nan"), float("nan")],
            "k_verdict": "undetermined", "k_reason": "", "k_method": None, "k_too_short": True,
-           "k_spread_log10_per_s": float("nan"), "k_r_squared": float("nan"), "k_window_s": None, "k_note": ""}
+           "k_spread_log10_per_s": float("nan"), "k_r_squared": float("nan"), "k_window_s": None, "k_note": "",
+           "k_saturated": False, "k_plateau_deg": float("nan")}
     t, beta = df["time_s"].to_numpy(), df["beta_deg"].to_numpy()
     try:
         with warnings.catch_warnings():
@@ -90,7 +122,8 @@ def _growth_attrs(df, freq_hz, window_s=None):
     res.update(k_log10_per_s=float(est.k_log10_per_s), k_ci_log10_per_s=[float(x) for x in est.k_ci_log10_per_s],
                k_verdict=est.verdict, k_reason=est.reason, k_method=est.method, k_too_short=bool(est.too_short),
                k_spread_log10_per_s=float(est.spread_log10_per_s), k_r_squared=float(est.r_squared),
-               k_n_periods=float(est.n_periods), k_window_s=[float(est.window_s[0]), float(est.window_s[1])])
+               k_n_periods=float(est.n_periods), k_window_s=[float(est.window_s[0]), float(est.window_s[1])],
+               k_saturated=bool(est.saturated), k_plateau_deg=float(est.plateau_amplitude))
     return res
 
 

@@ -21,17 +21,22 @@ import numpy as np
 from hsv_jsbsim.aero.atmosphere import MAX_ALTITUDE_M
 from hsv_jsbsim.jsbsim.aircraft import (
     CHANNEL_CMD_PROPS,
+    CHANNEL_POS_PROPS,
     INJECTED_FORCE_PROPS,
     INJECTED_PITCH_MOMENT_PROP,
     INJECTED_ROLL_MOMENT_PROP,
     INJECTED_YAW_MOMENT_PROP,
 )
 from hsv_jsbsim.jsbsim.fdm import nodes
-from hsv_jsbsim.jsbsim.history import COLUMNS, RECORD
+from hsv_jsbsim.jsbsim.history import COLUMNS, RECORD, SURFACE_CHANNELS
 from hsv_jsbsim.prms.levels import mathieu_coefficients
 from hsv_jsbsim.units import FT_M, LBF_N, LBFFT_NM
 
-__all__ = ["PAPER_READ", "CoefficientSchedule", "paper_compensation", "run_loop"]
+__all__ = ["PAPER_READ", "STOP_TOL_DEG", "CoefficientSchedule", "paper_compensation", "run_loop"]
+
+#: A surface within this of a deflection limit [deg] is at its stop (JSBSim's <clipto> returns
+#: the limit itself; 1e-6 deg is far below any commanded motion and far above round-off).
+STOP_TOL_DEG = 1e-6
 
 #: Properties the paper's compensation reads every step.
 PAPER_READ = (
@@ -150,7 +155,8 @@ def paper_compensation(fdm, paper, node, g_phi, g_theta, g_psi, g_alpha, set_L, 
 
 
 def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_limit_rad,
-             paper=None, stop_on_script_end=False, record_every=1, pitch_sas=None, alpha_limit_rad=None):
+             paper=None, stop_on_script_end=False, record_every=1, pitch_sas=None, alpha_limit_rad=None,
+             surfaces=None):
     """Step JSBSim ``n_steps`` times (or until the script ends); return (arrays, diverged, script_ended).
 
     ``g``: list of the modulation per step (or None: no injection); ``coeff_fn(mach, alt)`` ->
@@ -162,6 +168,11 @@ def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_
     initial value by ``alpha_limit_rad`` (every row) or a recorded state is non-finite; the
     state that crossed the limit is the last row (with the injected moments of that step, or
     zero with the paper's compensation, which is not applied there).
+
+    At every recorded row (only there) the channel positions ``fcs/<channel>-pos-deg`` (NaN for
+    an aircraft without them) and, with ``surfaces`` (a list of (position property, lower,
+    upper limit [deg]) of the control surfaces), the number of surfaces within
+    :data:`STOP_TOL_DEG` of a limit (NaN without ``surfaces``) are read.
     """
     read_paths = [p for _, p, _ in RECORD]
     write_paths = [INJECTED_ROLL_MOMENT_PROP, INJECTED_YAW_MOMENT_PROP]
@@ -177,7 +188,21 @@ def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_
     n_max = int(n_steps)
     stride = max(1, int(record_every))
     cols = [[0.0] * (n_max // stride + 2) for _ in range(len(COLUMNS))]
-    (c_t, c_beta, c_alpha, c_p, c_q, c_r, c_phi, c_theta, c_psi, c_h, c_mach, c_qbar, c_L, c_N) = cols
+    (c_t, c_beta, c_alpha, c_p, c_q, c_r, c_phi, c_theta, c_psi, c_h, c_mach, c_qbar, c_L, c_N,
+     c_de, c_da, c_dr, c_stop) = cols
+    pm = fdm.get_property_manager()
+    nan = math.nan
+
+    def _getter(path):
+        return pm.get_node(path).get_double_value if pm.hasNode(path) else (lambda: nan)
+
+    g_de, g_da, g_dr = (_getter(CHANNEL_POS_PROPS[c]) for c in SURFACE_CHANNELS)
+    stops = None
+    if surfaces is not None:
+        stops = [(_getter(prop), float(lo) + STOP_TOL_DEG, float(hi) - STOP_TOL_DEG) for prop, lo, hi in surfaces
+                 if pm.hasNode(prop)]
+        if len(stops) != len(surfaces):
+            stops = None  # a surface the aircraft lacks: saturation unknown
     lim = float(beta_limit_rad)
     alim = math.inf if alpha_limit_rad is None else float(alpha_limit_rad)
     alpha0 = g_alpha()  # the limit applies to the departure from the initial alpha
@@ -212,6 +237,18 @@ def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_
         c_qbar[i] = g_qbar()
         c_L[i] = Li
         c_N[i] = Ni
+        c_de[i] = g_de()
+        c_da[i] = g_da()
+        c_dr[i] = g_dr()
+        if stops is None:
+            c_stop[i] = nan
+        else:
+            k = 0
+            for get, lo, hi in stops:
+                d = get()
+                if d <= lo or d >= hi:
+                    k += 1
+            c_stop[i] = float(k)
         return alpha
 
     i = 0
@@ -292,12 +329,12 @@ def _arrays(cols, n_rec):
     """The recorded rows as arrays in the columns' units, cut before the first non-finite row;
     (arrays, whether every row was finite)."""
     out = {}
-    for (name, _, fac), col in zip((("time_s", None, 1.0),) + RECORD + (("L_injected_Nm", None, 1.0),
-                                                                         ("N_injected_Nm", None, 1.0)), cols):
+    extra = tuple((c, None, 1.0) for c in COLUMNS[len(RECORD) + 1:])
+    for (name, _, fac), col in zip((("time_s", None, 1.0),) + RECORD + extra, cols):
         arr = np.array(col[:n_rec], dtype=float)
         out[name] = arr * fac if fac != 1.0 else arr
     finite = np.ones(n_rec, dtype=bool)
-    for name in COLUMNS:
+    for name in COLUMNS[:len(RECORD) + 3]:  # the state and the moments (surfaces may be NaN)
         finite &= np.isfinite(out[name])
     if finite.all():
         return out, True

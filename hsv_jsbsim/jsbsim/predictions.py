@@ -20,6 +20,7 @@ from hsv_jsbsim.jsbsim.simulation import aircraft_envelope
 from hsv_jsbsim.prms.levels import mathieu_coefficients
 from hsv_jsbsim.prms.signals import FluctuationSpec
 from hsv_jsbsim.stability import lateral, mathieu
+from hsv_jsbsim.stability.mechanism import linear_mechanism, paper_mechanism, run_mechanism
 from hsv_jsbsim.stability.trim import vertical_trim
 
 
@@ -62,6 +63,11 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
     ``variance`` of g) for ``"broadband"``.  ``k_lateral``: the 4-state lateral model of
     :mod:`hsv_jsbsim.stability.lateral` for single-frequency and unforced runs (None for broadband and
     multi-sine, and ``lateral_note`` says so).
+    ``k_lateral_unforced``: the largest real part of the lateral model's unforced eigenvalues
+    / ln 10 [log10/s]; ``mechanism_linear``: :func:`hsv_jsbsim.stability.mechanism.linear_mechanism`
+    of those eigenvalues and the forced k (the lateral model's; the 1-DOF k for broadband and
+    multi-sine, where the lateral model has none), with ``mechanism_linear_note``;
+    ``mechanism_paper``: :func:`~hsv_jsbsim.stability.mechanism.paper_mechanism` of the 1-DOF a, k.
     ``k_mathieu_table`` (sine only, with ``aircraft_xml``): the same 1-DOF k with the a that the
     aircraft's tables give at small beta (:func:`table_mathieu_a`).
 
@@ -101,30 +107,66 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
             out["k_mathieu"] = float(mathieu.asymptotic_lyapunov(a, scale * b, {"model": "ou", "tau_s": float(tau),
                                                                                "variance": float(variance)}))
             out["mathieu_note"] = f"small-noise Lyapunov exponent, OU tau = {float(tau):.3g} s"
+    trim_note = ""
+    kw = {}
+    al_lat = float(alpha_deg)
+    if assumptions == "full":
+        if alpha_trim_deg is not None or elevator_trim_deg is not None:
+            al_lat = float(alpha_deg if alpha_trim_deg is None else alpha_trim_deg)
+            kw["elevator_deg"] = float(0.0 if elevator_trim_deg is None else elevator_trim_deg)
+            trim_note = f", at the run's trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
+        else:
+            try:
+                comp = build_default_components(vehicle)
+                al_lat, kw["elevator_deg"] = vertical_trim(vehicle, comp, float(altitude_m), float(mach))
+                trim_note = f", at the tables' vertical trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
+            except InputError:
+                trim_note = f", untrimmed (no vertical trim): alpha {al_lat:g} deg, elevator 0"
+    model = lateral.linear_model(vehicle, float(mach), float(altitude_m), alpha_deg=al_lat,
+                                 assumptions=assumptions, **kw)
+    lam = np.asarray(model.eigenvalues())
+    out["k_lateral_unforced"] = float(np.max(lam.real) / math.log(10.0))
+    out["lateral_alpha_deg"] = al_lat
+    out["lateral_elevator_deg"] = float(kw.get("elevator_deg", 0.0))
     if spec is None or spec.model in ("sine", "sine-additive"):
-        trim_note = ""
-        kw = {}
-        al_lat = float(alpha_deg)
-        if assumptions == "full":
-            if alpha_trim_deg is not None or elevator_trim_deg is not None:
-                al_lat = float(alpha_deg if alpha_trim_deg is None else alpha_trim_deg)
-                kw["elevator_deg"] = float(0.0 if elevator_trim_deg is None else elevator_trim_deg)
-                trim_note = f", at the run's trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
-            else:
-                try:
-                    comp = build_default_components(vehicle)
-                    al_lat, kw["elevator_deg"] = vertical_trim(vehicle, comp, float(altitude_m), float(mach))
-                    trim_note = f", at the tables' vertical trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
-                except InputError:
-                    trim_note = f", untrimmed (no vertical trim): alpha {al_lat:g} deg, elevator 0"
-        model = lateral.linear_model(vehicle, float(mach), float(altitude_m), alpha_deg=al_lat,
-                                     assumptions=assumptions, **kw)
         f = spec.freq_hz if spec is not None else 1.0
         s = scale if spec is not None and spec.parametric else 0.0
         out["k_lateral"] = float(model.growth_rate(f, s))
         out["lateral_note"] = f"4-state lateral model ({assumptions}{trim_note})"
-        out["lateral_alpha_deg"] = al_lat
-        out["lateral_elevator_deg"] = float(kw.get("elevator_deg", 0.0))
+        k_forced, forced_note = out["k_lateral"], "forced k of the lateral model"
     else:
         out["lateral_note"] = f"lateral model: single-frequency only, not {spec.model!r}"
+        k_forced = out["k_mathieu"] if out["k_mathieu"] is not None else 0.0
+        forced_note = ("forced k of the 1-DOF equation (the lateral model is single-frequency only)"
+                       if out["k_mathieu"] is not None else "no forced k (unforced roots only)")
+    out["mechanism_linear"] = str(linear_mechanism(lam, k_forced))
+    out["mechanism_linear_note"] = (f"unforced roots of the 4-state lateral model ({assumptions}{trim_note}) "
+                                    f"and the {forced_note}")
+    out["mechanism_paper"] = (str(paper_mechanism(a, out["k_mathieu"])) if out["k_mathieu"] is not None
+                              else ("static_divergence" if a < 0 else "undetermined"))
     return out
+
+
+def run_mechanism_attrs(attrs, pred) -> dict:
+    """What a run did, classified: the attrs to add to a run's history (``df.attrs``).
+
+    ``attrs``: the run's attrs (:func:`hsv_jsbsim.jsbsim.history.history`: ``diverged``,
+    ``saturated_share``, ``k_verdict``, ``saturation_amplitude_deg``); ``pred``: its
+    :func:`predicted_growth`.  Returns ``mechanism``
+    (:func:`hsv_jsbsim.stability.mechanism.run_mechanism` of ``pred["mechanism_linear"]`` with
+    the run's departure and saturation), ``mechanism_linear``, ``mechanism_paper`` and
+    ``resonance_bounded``: for a parametric resonance, True when beta grew and then stopped
+    growing without reaching a limit (``attrs["beta_bounded"]``, amplitude
+    ``saturation_amplitude_deg``) -- a bounded oscillation, e.g. a tongue detuned by the
+    tables' Cn(beta) nonlinearity -- False when it diverged or grew to the end; None otherwise.
+    """
+    share = attrs.get("saturated_share")
+    share = 0.0 if share is None or not math.isfinite(float(share)) else float(share)
+    departed = bool(attrs.get("diverged", False))
+    mech = run_mechanism(pred["mechanism_linear"], departed=departed, saturated_share=share)
+    bounded = None
+    if mech == "parametric_resonance":
+        bounded = bool(not departed and attrs.get("beta_bounded", False))
+    return {"mechanism": mech, "mechanism_linear": pred["mechanism_linear"],
+            "mechanism_paper": pred["mechanism_paper"], "resonance_bounded": bounded,
+            "k_lateral_unforced": pred["k_lateral_unforced"]}

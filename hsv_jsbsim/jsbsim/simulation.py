@@ -97,6 +97,7 @@ from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.jsonsafe import to_jsonable
 from hsv_jsbsim.jsbsim.aircraft import (
     CHANNEL_CMD_PROPS,
+    surface_position_prop,
     INJECTED_FORCE_PROPS,
     INJECTED_MOMENT_PROPS,
     PITCH_SAS_PROPS,
@@ -527,6 +528,15 @@ def _injection(spec, vehicle, n_steps, dt_s, seed, mach, altitude_m, alpha_deg, 
     return _Injection(g=g, parametric=parametric, coeff_fn=coeff_fn, update_every=update_every, attrs=attrs)
 
 
+def _surfaces(vehicle):
+    """(position property, lower, upper limit [deg]) of each control surface of ``vehicle``
+    (None for an unknown vehicle): what the loop checks for saturation."""
+    if vehicle is None:
+        return None
+    return [(surface_position_prop(s.name), float(s.deflection_limits_deg[0]), float(s.deflection_limits_deg[1]))
+            for s in vehicle.control_surfaces]
+
+
 def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0, duration_s=20.0, dt_s=0.001,
              fluctuation=None, seed=None, assumptions="full", *, root_dir=None, beta_limit_deg=DEFAULT_BETA_LIMIT_DEG,
              hold_mach=False, growth_window_s=None, paper_roll="auto", record_every=None, pitch_hold=True,
@@ -629,7 +639,8 @@ def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0
     out, diverged, _ = run_loop(fdm, n_steps, float(dt_s), g=inj.g, parametric=inj.parametric, coeff_fn=inj.coeff_fn,
                                 update_every=inj.update_every, record_every=record_every,
                                 beta_limit_rad=math.radians(float(beta_limit_deg)), paper=paper, pitch_sas=pitch_sas,
-                                alpha_limit_rad=None if alpha_limit_deg is None else math.radians(float(alpha_limit_deg)))
+                                alpha_limit_rad=None if alpha_limit_deg is None else math.radians(float(alpha_limit_deg)),
+                                surfaces=_surfaces(ref.vehicle))
     if fdm_pool is not None:
         fdm_pool.release(ref, fdm, snapshot)
     return history(out, diverged, attrs, spec, growth_window_s)
@@ -690,11 +701,12 @@ def run_script(script_path, fluctuation=None, seed=None, *, root_dir=None, beta_
              "fluctuation": None, "integrator_rotational": ADAMS_BASHFORTH_2,
              "integrator_rotational_name": "Adams-Bashforth 2"}
     vehicle = None
+    base = name[: -len("_paper")] if name.endswith("_paper") else name
     if spec is not None:
         spec.check_dt(dt)
-        base = name[: -len("_paper")] if name.endswith("_paper") else name
         if base not in available_vehicles():
             raise InputError(f"script aircraft {name!r} has no known vehicle: the fluctuation coefficients need one")
+    if base in available_vehicles():
         vehicle = load_vehicle(base)
     inj = _injection(spec, vehicle, n_steps, dt, seed, fdm["velocities/mach"], fdm["position/h-sl-ft"] * FT_M,
                      fdm["aero/alpha-deg"], spec.beta_ref_deg if spec is not None and spec.beta_ref_deg is not None else 1.0,
@@ -703,5 +715,5 @@ def run_script(script_path, fluctuation=None, seed=None, *, root_dir=None, beta_
     out, diverged, ended = run_loop(fdm, n_steps, dt, g=inj.g, parametric=inj.parametric, coeff_fn=inj.coeff_fn,
                                     update_every=inj.update_every, record_every=record_every,
                                     beta_limit_rad=math.radians(float(beta_limit_deg)), paper=None,
-                                    stop_on_script_end=True)
+                                    stop_on_script_end=True, surfaces=_surfaces(vehicle))
     return history(out, diverged, attrs, spec, growth_window_s)

@@ -75,8 +75,10 @@ from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.names import DAMPING_DERIVATIVES
 from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.stability import mathieu
+from hsv_jsbsim.io.progress import progress
+from hsv_jsbsim.stability.mechanism import MECHANISMS, linear_mechanism
 from hsv_jsbsim.stability.sas import sas_values
-from hsv_jsbsim.stability.trim import StaticAero
+from hsv_jsbsim.stability.trim import StaticAero, vertical_trim
 from hsv_jsbsim.vehicle.geometry import load_vehicle
 
 __all__ = [
@@ -85,6 +87,9 @@ __all__ = [
     "MACH_RANGE",
     "ALPHA_RANGE_DEG",
     "MAP_DEFAULTS",
+    "MECHANISM_MAP_DEFAULTS",
+    "mechanism_map",
+    "mechanism_table",
     "K_NEUTRAL",
     "LateralModel",
     "DampedMathieu",
@@ -391,7 +396,7 @@ def _table_derivatives(vehicle, mach, alpha_deg, elevator_deg):
     hr = np.radians(h)
     m = np.asarray(mach, dtype=float)
     a = np.asarray(alpha_deg, dtype=float)
-    e = float(elevator_deg)
+    e = np.asarray(elevator_deg, dtype=float)
     out = {}
     cp = sa(m, a, h, elevator=e)
     cm = sa(m, a, -h, elevator=e)
@@ -427,8 +432,9 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
     roll_hold, yaw_damper : bool, optional -- override the vehicle's SAS switches ("full" only;
         "paper" has no SAS).  ``yaw_damper_gain_deg_per_deg_s`` overrides kr (and engages the
         damper unless ``yaw_damper=False``).
-    elevator_deg : float -- elevator channel deflection [deg] at which the aerodynamic
-        derivatives of the "full" model are taken (the trim elevator of a JSBSim run,
+    elevator_deg : float or array broadcastable to the condition shape (``aero="tables"``) --
+        elevator channel deflection [deg] at which the aerodynamic derivatives of the "full"
+        model are taken (the trim elevator of a JSBSim run,
         ``df.attrs["elevator_trim_deg"]``: it moves the pitch fins, which also act laterally).
     deflection_step_deg : half-step [deg] of the control-derivative central differences.
     beta_step_deg : float or None -- "full" only: take CY_beta, Cl_beta, Cn_beta as central
@@ -454,7 +460,10 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
     if isinstance(vehicle, (str, bytes)) or hasattr(vehicle, "__fspath__"):
         vehicle = load_vehicle(vehicle)
     m_b, al_b, h_b = _flight_condition(mach, altitude_m, alpha_deg)
-    elev = float(check_finite("elevator_deg", elevator_deg))
+    elev = check_finite("elevator_deg", elevator_deg)
+    if elev.ndim and aero == "facet":
+        raise InputError("an array elevator_deg needs aero='tables' (the facet database takes one deflection)")
+    elev = float(elev) if elev.ndim == 0 else np.broadcast_to(elev, np.shape(m_b)).astype(float)
     if beta_step_deg is not None:
         beta_step_deg = float(check_finite("beta_step_deg", beta_step_deg))
         if not 0.0 < beta_step_deg <= 5.0:
@@ -466,7 +475,7 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
     if assumptions == "paper":
         if roll_hold or yaw_damper or yaw_damper_gain_deg_per_deg_s is not None:
             raise InputError("assumptions='paper' has no SAS (the paper's model): roll_hold/yaw_damper cannot be set")
-        if elev != 0.0:
+        if np.any(elev != 0.0):
             raise InputError("assumptions='paper' uses the zero-deflection analytic derivatives of "
                              "fluctuation.mathieu_coefficients: elevator_deg applies to 'full'")
         rh = yd = False
@@ -803,3 +812,89 @@ def yaw_damper_study(vehicle, maps, gain_max=10.0, **model_kw):
         rows.append({"freq_hz": float(f), "mach": m, "altitude_m": h, "scale": s, "k_without": res.k_without,
                      "gain_deg_per_deg_s": res.gain, "k_with": res.k_with, "k_map_max_with_gain": k_map})
     return pd.DataFrame(rows)
+
+
+# ----------------------------------------------------------------------------- mechanism map
+#: Default axes of :func:`mechanism_map`.
+MECHANISM_MAP_DEFAULTS = {
+    "machs": tuple(np.linspace(5.0, 25.0, 9)),
+    "altitudes_m": tuple(np.linspace(20000.0, 60000.0, 9)),
+}
+
+
+def mechanism_map(vehicle, machs=None, altitudes_m=None, *, alpha_deg=0.0, trim=True, freq_hz=None, scale=1.0,
+                  show_progress=False, **model_kw):
+    """The mechanism of the 4-state lateral model ("full") over Mach x altitude.
+
+    At each (Mach, altitude) the model is built at the vertical-plane trim of the aircraft's
+    tables (:func:`hsv_jsbsim.stability.trim.vertical_trim`: alpha and elevator) when ``trim``
+    and a trim exists, else at ``alpha_deg`` [deg] with the elevator at 0 (``trimmed`` says
+    which).  Without ``freq_hz`` the mechanism is that of the unforced model (``stable``,
+    ``static_divergence`` or ``dynamic_instability``: where the vehicle is unstable with no
+    fluctuation at all); with ``freq_hz`` [Hz] and ``scale`` (the p_rms multiplier) the forced
+    Floquet k is added and ``parametric_resonance`` can appear
+    (:func:`hsv_jsbsim.stability.mechanism.linear_mechanism`).  ``model_kw`` goes to
+    :func:`linear_model` (e.g. ``roll_hold=False``).  Defaults :data:`MECHANISM_MAP_DEFAULTS`.
+
+    Returns an ``xarray.Dataset`` over (mach, altitude): ``mechanism`` (str), ``mechanism_code``
+    (index into ``attrs["mechanisms"]``, :data:`hsv_jsbsim.stability.mechanism.MECHANISMS`),
+    ``k_unforced`` [log10/s] (largest Re of the eigenvalues / ln 10), ``k_forced`` [log10/s]
+    (NaN without ``freq_hz``), ``alpha_deg``, ``elevator_deg`` and ``trimmed`` (bool).
+    The trims are solved one point at a time (about 3 s each on the default vehicle).
+    """
+    if isinstance(vehicle, (str, bytes)) or hasattr(vehicle, "__fspath__"):
+        vehicle = load_vehicle(vehicle)
+    ms = np.atleast_1d(check_finite("machs", MECHANISM_MAP_DEFAULTS["machs"] if machs is None else machs)).astype(float)
+    hs = np.atleast_1d(check_finite("altitudes_m", MECHANISM_MAP_DEFAULTS["altitudes_m"]
+                                    if altitudes_m is None else altitudes_m)).astype(float)
+    for name, arr in (("machs", ms), ("altitudes_m", hs)):
+        if arr.ndim != 1 or arr.size == 0:
+            raise InputError(f"{name} must be a non-empty 1-D list, got shape {arr.shape}")
+    al0 = float(check_finite("alpha_deg", alpha_deg))
+    f = None if freq_hz is None else check_freq(freq_hz)
+    sc = float(check_finite("scale", scale))
+    M, H = np.meshgrid(ms, hs, indexing="ij")
+    alpha = np.full(M.shape, al0)
+    elev = np.zeros(M.shape)
+    trimmed = np.zeros(M.shape, dtype=bool)
+    if trim:
+        comp = build_default_components(vehicle)
+        bar = progress(M.size, "trims", "pt", enabled=show_progress)
+        for idx in np.ndindex(M.shape):
+            try:
+                alpha[idx], elev[idx] = vertical_trim(vehicle, comp, float(H[idx]), float(M[idx]))
+                trimmed[idx] = True
+            except InputError:
+                pass
+            bar.update(1)
+        bar.close()
+    model = linear_model(vehicle, M, H, alpha, "full", elevator_deg=elev, **model_kw)
+    lam = np.asarray(model.eigenvalues())
+    k_unforced = lam.real.max(axis=-1) / np.log(10.0)
+    k_forced = np.asarray(model.growth_rate(f, sc), dtype=float) if f is not None else np.full(M.shape, np.nan)
+    mech = np.asarray(linear_mechanism(lam, np.nan_to_num(k_forced, nan=0.0)), dtype=object)
+    code = np.vectorize(MECHANISMS.index, otypes=[int])(mech)
+    unit = {"units": "log10/s"}
+    return xr.Dataset(
+        {
+            "mechanism": (("mach", "altitude"), mech.astype(str), {"long_name": "mechanism of the lateral model"}),
+            "mechanism_code": (("mach", "altitude"), code, {"long_name": "index into attrs['mechanisms']"}),
+            "k_unforced": (("mach", "altitude"), k_unforced, {**unit, "long_name": "largest Re(eigenvalue)/ln 10, unforced"}),
+            "k_forced": (("mach", "altitude"), k_forced, {**unit, "long_name": "Floquet k with the fluctuation"}),
+            "alpha_deg": (("mach", "altitude"), alpha, {"units": "deg", "long_name": "angle of attack of the model"}),
+            "elevator_deg": (("mach", "altitude"), elev, {"units": "deg", "long_name": "elevator of the model"}),
+            "trimmed": (("mach", "altitude"), trimmed, {"long_name": "at the tables' vertical trim (else alpha_deg, elevator 0)"}),
+        },
+        coords={"mach": ("mach", ms, {"units": "1"}), "altitude": ("altitude", hs, {"units": "m"})},
+        attrs={"vehicle": getattr(vehicle, "name", str(vehicle)), "mechanisms": list(MECHANISMS),
+               "freq_hz": float("nan") if f is None else float(f), "scale": sc, "alpha_untrimmed_deg": al0,
+               "trim": int(bool(trim)), "roll_hold": int(model.roll_hold), "yaw_damper": int(model.yaw_damper)},
+    )
+
+
+def mechanism_table(ds):
+    """:func:`mechanism_map` as a long ``pandas.DataFrame`` (for CSV): ``mach, altitude_m,
+    trimmed, alpha_deg, elevator_deg, mechanism, k_unforced_log10_per_s, k_forced_log10_per_s``."""
+    df = ds[["trimmed", "alpha_deg", "elevator_deg", "mechanism", "k_unforced", "k_forced"]].to_dataframe().reset_index()
+    return df.rename(columns={"altitude": "altitude_m", "k_unforced": "k_unforced_log10_per_s",
+                              "k_forced": "k_forced_log10_per_s"})

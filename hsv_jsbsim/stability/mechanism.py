@@ -32,6 +32,14 @@ Thresholds (each with its reason):
 * :data:`REAL_ROOT_RTOL`: a root whose imaginary part is below 1e-9 of its modulus is real
   (LAPACK returns real roots of real matrices with exactly zero or round-off imaginary parts).
 * :data:`SATURATION_SHARE`: surfaces at a stop for more than 10 % of the run.
+* :data:`BOUNDED_GROWTH_DECADES`, :data:`BOUNDED_SETTLE_DECADES`: a run's |beta| that grew by
+  more than one decade above its start and then grew by less than 0.3 decade (a factor 2) from
+  the first half of the record to the second is a bounded oscillation
+  (:func:`bounded_growth`).  One decade is far above the initial transient of a stable run
+  (which decays from its start) and 0.3 decade over half a record is far below what any
+  resolved exponential growth adds (k = 0.1 log10/s adds 1 decade over 20 s): a growth that
+  stopped, whether on a flat plateau or a beating envelope (a tongue detuned by the
+  tables' Cn(beta) nonlinearity beats between ~0.2 and ~1 deg).
 """
 
 from __future__ import annotations
@@ -50,6 +58,9 @@ __all__ = [
     "linear_mechanism",
     "paper_mechanism",
     "run_mechanism",
+    "bounded_growth",
+    "BOUNDED_GROWTH_DECADES",
+    "BOUNDED_SETTLE_DECADES",
 ]
 
 #: Every mechanism name, in the order of :func:`linear_mechanism`'s precedence (a condition
@@ -69,6 +80,11 @@ K_NEUTRAL_LOG10_PER_S = 1e-6
 REAL_ROOT_RTOL = 1e-9
 #: Share of a run's samples with a surface at a stop above which the run is control-saturated.
 SATURATION_SHARE = 0.10
+
+#: Decades of growth of |beta| above its start for a grown-then-bounded record.
+BOUNDED_GROWTH_DECADES = 1.0
+#: At most this many decades of growth of the peak |beta| from the first half to the second.
+BOUNDED_SETTLE_DECADES = 0.3
 
 _LN10 = math.log(10.0)
 
@@ -144,3 +160,36 @@ def run_mechanism(predicted, *, departed, saturated_share=0.0):
     if departed and predicted == "stable":
         return "departure"
     return predicted
+
+
+def bounded_growth(time_s, beta, plateau_amplitude=float("nan")):
+    """(bounded, amplitude): did ``beta`` grow and then stop growing, and at what level.
+
+    ``plateau_amplitude``: the trailing saturation plateau the growth estimator found
+    (:attr:`hsv_jsbsim.stability.growth.GrowthEstimate.plateau_amplitude`, the record's unit);
+    when finite, the record is bounded at that level.  Otherwise the envelope test: the peak
+    |beta| grew more than :data:`BOUNDED_GROWTH_DECADES` above the start (the peak over the
+    first 2 % of the record) and the second half's peak is at most
+    :data:`BOUNDED_SETTLE_DECADES` above the first half's; the amplitude is the second half's
+    peak |beta| (the record's unit).  (False, NaN) otherwise or for fewer than 8 samples.
+    """
+    t = np.asarray(time_s, dtype=float)
+    y = np.abs(np.asarray(beta, dtype=float))
+    if t.shape != y.shape or t.ndim != 1:
+        raise InputError(f"time_s and beta must be 1-D of one length, got {t.shape} and {y.shape}")
+    amp = float(plateau_amplitude)
+    if math.isfinite(amp):
+        return True, amp
+    ok = np.isfinite(t) & np.isfinite(y)
+    t, y = t[ok], y[ok]
+    if t.size < 8 or not t[-1] > t[0]:
+        return False, float("nan")
+    span = t[-1] - t[0]
+    start = float(np.max(y[t <= t[0] + 0.02 * span]))
+    mid = t[0] + 0.5 * span
+    first, second = float(np.max(y[t <= mid])), float(np.max(y[t > mid]))
+    if not (start > 0 and second > 0):
+        return False, float("nan")
+    grew = math.log10(max(first, second) / start) > BOUNDED_GROWTH_DECADES
+    settled = math.log10(second / first) <= BOUNDED_SETTLE_DECADES
+    return (True, second) if grew and settled else (False, float("nan"))
