@@ -405,3 +405,50 @@ def test_yaw_damper_gain_confirmed_in_jsbsim(vehicle):
     assert not row["diverged"]
     assert row["k_jsbsim"] < 0.0
     assert abs(row["k_jsbsim"] - row["k_lateral"]) <= 0.003, row.to_dict()
+
+
+# ----------------------------------------------------------------------------- mechanism map
+def test_mechanism_map_categories_are_linear_mechanism_pointwise(vehicle, tmp_path):
+    """Each cell of the (vectorised) map is linear_mechanism of the model built at that point
+    alone; Mach 20 at 20 km (alpha 0) has a real root in the right half-plane (a static
+    divergence the fluctuation has nothing to do with), Mach 10 is stable."""
+    from hsv_jsbsim.plots.mechanism import save_mechanism_figure
+    from hsv_jsbsim.stability.mechanism import MECHANISMS, linear_mechanism
+
+    ms, hs = [10.0, 20.0], [20000.0, 40000.0]
+    ds = lateral.mechanism_map(vehicle, ms, hs, trim=False, freq_hz=1.0, scale=5.0)
+    for i, m in enumerate(ms):
+        for j, h in enumerate(hs):
+            mod = lateral.linear_model(vehicle, m, h, 0.0, "full")
+            lam = mod.eigenvalues()
+            want = linear_mechanism(lam, float(mod.growth_rate(1.0, 5.0)))
+            assert ds["mechanism"].values[i, j] == want
+            assert MECHANISMS[int(ds["mechanism_code"].values[i, j])] == want
+            assert float(ds["k_unforced"].values[i, j]) == pytest.approx(np.max(lam.real) / np.log(10.0), rel=1e-9)
+    assert ds["mechanism"].values[0, 0] == "stable"
+    lam = lateral.linear_model(vehicle, 20.0, 20000.0, 0.0, "full").eigenvalues()
+    top = lam[np.argmax(lam.real)]
+    assert top.real > 0 and top.imag == 0.0
+    assert ds["mechanism"].values[1, 0] == "static_divergence"
+    assert not ds["trimmed"].values.any()
+    png = save_mechanism_figure(ds, tmp_path / "m.png")
+    assert png.stat().st_size > 5000
+    table = lateral.mechanism_table(ds)
+    assert len(table) == 4 and set(table["mechanism"]) <= set(MECHANISMS)
+
+
+@pytest.mark.slow
+def test_mechanism_map_uses_the_vertical_trim_where_it_exists(vehicle):
+    """At 20 km Mach 10 the model sits at vertical_trim's alpha and elevator; at 60 km Mach 5
+    no trim exists and the map says so (alpha_deg, elevator 0)."""
+    from hsv_jsbsim.aero.components import build_default_components
+    from hsv_jsbsim.stability.trim import vertical_trim
+
+    ds = lateral.mechanism_map(vehicle, [5.0, 10.0], [20000.0, 60000.0], alpha_deg=1.5)
+    al, el = vertical_trim(vehicle, build_default_components(vehicle), 20000.0, 10.0)
+    assert bool(ds["trimmed"].values[1, 0])
+    assert float(ds["alpha_deg"].values[1, 0]) == al and float(ds["elevator_deg"].values[1, 0]) == el
+    assert not bool(ds["trimmed"].values[0, 1])
+    assert float(ds["alpha_deg"].values[0, 1]) == 1.5 and float(ds["elevator_deg"].values[0, 1]) == 0.0
+    one = lateral.linear_model(vehicle, 10.0, 20000.0, al, "full", elevator_deg=el)
+    assert float(ds["k_unforced"].values[1, 0]) == pytest.approx(np.max(one.eigenvalues().real) / np.log(10.0), rel=1e-9)

@@ -78,3 +78,55 @@ def test_run_mechanism_limits_and_saturation():
 def test_bad_input(call, match):
     with pytest.raises(InputError, match=match):
         call()
+
+
+# ----------------------------------------------------------------------------- bounded growth
+def _grow(t, k_log10_per_s, beta0=0.01, f_osc=1.5):
+    return beta0 * 10.0 ** (k_log10_per_s * t) * np.sin(2 * math.pi * f_osc * t + 0.3)
+
+
+def test_bounded_growth_of_a_saturating_and_a_beating_record():
+    t = np.arange(0.0, 60.0, 0.01)
+    # a growth limited by tanh at 1 deg: bounded just under the limit
+    sat = np.tanh(_grow(t, 0.4))
+    ok, amp = mech.bounded_growth(t, sat)
+    assert ok and 0.9 < amp <= 1.0
+    # a growth that stops and beats between about 0.2 and 1.1 deg (the envelope a detuned
+    # tongue gives): bounded, at the second half's peak
+    env = np.minimum(0.01 * 10.0 ** (0.4 * t), 0.65 + 0.45 * np.cos(2 * math.pi * t / 20.0))
+    beat = env * np.sin(2 * math.pi * 1.5 * t)
+    ok, amp = mech.bounded_growth(t, beat)
+    assert ok and amp == pytest.approx(np.max(np.abs(beat[t > 30.0])))
+    # the estimator's plateau, when it found one, is the amplitude
+    assert mech.bounded_growth(t, beat, plateau_amplitude=0.8) == (True, 0.8)
+
+
+@pytest.mark.parametrize("k", [0.05, -0.5])
+def test_unbounded_or_decaying_records_are_not_bounded(k):
+    """An exponential that keeps growing (0.05 log10/s adds 1.5 decades over 30 s) and a
+    decay from the start are not bounded."""
+    t = np.arange(0.0, 60.0, 0.01)
+    ok, amp = mech.bounded_growth(t, _grow(t, k))
+    assert not ok and math.isnan(amp)
+
+
+# --------------------------------------------------- the paper's 1-DOF form at the trim alpha
+@pytest.mark.slow
+@pytest.mark.parametrize("altitude_m", [25000.0, 30000.0, 35000.0])
+def test_25_to_35_km_the_one_dof_form_diverges_statically(altitude_m):
+    """At the tables' vertical trim (Mach 8), the -alpha0 L_beta/Ix term makes the 1-DOF a < 0:
+    its k is the real root sqrt(-a) (closed form of beta'' = -a beta, b = 0 here) and the
+    mechanism is a static divergence; the 4-state model with the roll hold is stable."""
+    from hsv_jsbsim.aero.components import build_default_components
+    from hsv_jsbsim.jsbsim.predictions import predicted_growth
+    from hsv_jsbsim.stability.trim import vertical_trim
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
+
+    v = load_vehicle("htv2_like")
+    alpha, _ = vertical_trim(v, build_default_components(v), altitude_m, 8.0)
+    pred = predicted_growth(v, altitude_m, 8.0, alpha_deg=alpha)   # unforced: b = 0
+    a = pred["a_per_s2"]
+    assert a < 0
+    assert pred["k_mathieu"] == pytest.approx(math.sqrt(-a) / math.log(10.0), rel=1e-6)
+    assert pred["mechanism_paper"] == "static_divergence"
+    assert pred["mechanism_linear"] == "stable" and pred["k_lateral_unforced"] < 0

@@ -6,6 +6,7 @@ fluctuation.mathieu_coefficients): a different model solved by a different code,
 Runs are short (<= 12 s simulated at dt 1 ms).
 """
 
+import json
 import math
 import subprocess
 import sys
@@ -264,8 +265,16 @@ def test_cli_simulate_and_plot(tmp_path):
            "--fluctuation", "sine", "--freq", "1", "--scale", "1", "--assumptions", "paper", "--out", str(out)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
-    assert "k JSBSim" in res.stdout and "k 1-DOF Mathieu" in res.stdout and "k lateral model" in res.stdout
+    assert "k JSBSim" in res.stdout and "k 1-DOF Mathieu" in res.stdout and "k lateral, forced" in res.stdout
+    assert "k lateral, unforced" in res.stdout and "[95 %: " in res.stdout
+    assert "mechanism, lateral:" in res.stdout and "mechanism of the run:" in res.stdout
     assert out.is_file() and (tmp_path / "run.csv.json").is_file()
+    side = json.loads((tmp_path / "run.csv.json").read_text())
+    from hsv_jsbsim.stability.mechanism import MECHANISMS
+
+    assert side["mechanism"] in MECHANISMS and side["k_verdict"] in ("growing", "decaying", "neutral", "undetermined")
+    lo, hi = side["k_ci_log10_per_s"]
+    assert f"[95 %: {lo:+.4f}, {hi:+.4f}]" in res.stdout
     png = tmp_path / "run.png"
     res = subprocess.run([sys.executable, "-m", "hsv_jsbsim", "plot", str(out), "--out", str(png)],
                          capture_output=True, text=True, timeout=600)
@@ -414,3 +423,51 @@ def test_gravity_is_jsbsims():
             assert float(earth.gravity_m_s2(h, lat)) == pytest.approx(g_jsbsim, rel=rtol)
             if lat == 0.0:
                 assert abs(g_inverse_square / g_jsbsim - 1.0) > 5e-4
+
+
+
+def test_the_record_holds_the_surface_positions_and_their_stops():
+    """A trimmed full run at 20 km, Mach 10: the elevator channel starts at JSBSim's own trim
+    elevator, no surface reaches its stop, saturated_share is 0; a run that stops at its beta
+    limit is a departure (diverged) and not bounded."""
+    df = simulate("htv2_like", ALT, MACH, duration_s=1.0)
+    assert tuple(df.columns) == COLUMNS
+    assert df["elevator_pos_deg"].iloc[0] == pytest.approx(df.attrs["elevator_trim_deg"], abs=1e-6)
+    assert (df["surfaces_at_stop"] == 0).all() and df.attrs["saturated_share"] == 0.0
+    assert df.attrs["beta_bounded"] is False and math.isnan(df.attrs["saturation_amplitude_deg"])
+    d = simulate("htv2_like", ALT, MACH, duration_s=1.0, beta0_deg=1.0, beta_limit_deg=0.5)
+    assert d.attrs["diverged"] and d.attrs["beta_bounded"] is False
+
+
+def test_saturated_share_counts_rows_with_any_surface_at_a_stop():
+    from hsv_jsbsim.jsbsim.history import history
+
+    n = 40
+    out = {c: np.zeros(n) for c in COLUMNS}
+    out["time_s"] = np.arange(n) * 0.01
+    out["beta_deg"] = np.exp(-out["time_s"]) * np.cos(20 * out["time_s"])
+    out["surfaces_at_stop"] = np.r_[np.zeros(30), np.ones(6), 2 * np.ones(4)]
+    df = history(out, False, {}, None, None)
+    assert df.attrs["saturated_share"] == pytest.approx(10 / 40)
+    out["surfaces_at_stop"] = np.full(n, np.nan)
+    assert math.isnan(history(out, False, {}, None, None).attrs["saturated_share"])
+
+
+@pytest.mark.slow
+def test_paper_mode_tongue_saturates_into_a_bounded_oscillation():
+    """Paper mode, 20 km, Mach 10, sine 1 Hz, scale 35, beta0 0.01 deg: the linear models put
+    the condition inside the first tongue (k about 0.19 log10/s, unforced roots on the
+    imaginary axis), JSBSim's beta grows a hundredfold and then stops near 1 deg (the tables'
+    Cn(beta) nonlinearity detunes the tongue): a bounded parametric resonance."""
+    from hsv_jsbsim.jsbsim.predictions import predicted_growth, run_mechanism_attrs
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
+
+    fl = {"model": "sine", "freq_hz": 1.0, "scale": 35.0}
+    df = simulate("htv2_like", ALT, MACH, assumptions="paper", fluctuation=fl, beta0_deg=0.01, duration_s=60.0)
+    pred = predicted_growth(load_vehicle("htv2_like"), ALT, MACH, fluctuation=fl, assumptions="paper")
+    assert pred["k_lateral"] > 0.1 and pred["mechanism_linear"] == "parametric_resonance"
+    got = run_mechanism_attrs(df.attrs, pred)
+    assert not df.attrs["diverged"]
+    assert got["mechanism"] == "parametric_resonance" and got["resonance_bounded"] is True
+    amp = df.attrs["saturation_amplitude_deg"]
+    assert 0.5 < amp < 2.0 and amp == pytest.approx(df["beta_deg"][df["time_s"] > 30.0].abs().max())
