@@ -759,3 +759,35 @@ def test_summary_tables_count_unstable_runs_with_the_wilson_interval_closed_form
     text = summary.summary_markdown(summary.classify(df, 0.002), {"altitude_m": t}, 0.002)
     assert "| 20000 | 3 | 0 |" in text and "| 30000 | 3 | 1 |" in text
     assert "unstable (diverged or k_jsbsim > 0.002 log10/s): 3 of 5" in text
+
+
+@pytest.mark.slow
+def test_a_real_row_carries_the_mechanism_and_the_interval_of_k():
+    """One smoke run (30 km, Mach 8, shortened): its row has every store column, the interval
+    brackets k_jsbsim, the verdict is one of the estimator's, and the mechanisms are those of
+    the stability.mechanism functions applied to the row's own numbers (the 1-DOF a < 0 at the
+    trim alpha: a static divergence; the 4-state model with the roll hold: stable)."""
+    import math
+
+    from hsv_jsbsim.batch import worker
+    from hsv_jsbsim.prms.levels import mathieu_coefficients
+    from hsv_jsbsim.stability.growth import VERDICTS
+    from hsv_jsbsim.stability.mechanism import MECHANISMS, paper_mechanism, run_mechanism
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
+
+    smoke = load_study(REPO / "data" / "studies" / "smoke.toml")
+    spec = next(s for s in smoke.specs() if s["altitude_m"] == 30000.0 and s["mach"] == 8.0)
+    spec = dict(spec, duration_s=4.0)
+    out = worker.evaluate(spec, {})
+    row = mc._complete_row(spec, dict(out, error="", wall_time_s=0.0, worker="here"))
+    assert set(row) == set(schema().names)
+    lo, hi = row["k_jsbsim_ci_lo"], row["k_jsbsim_ci_hi"]
+    assert lo <= row["k_jsbsim"] <= hi and row["k_jsbsim_verdict"] in VERDICTS
+    a = float(mathieu_coefficients(load_vehicle("htv2_like"), 8.0, 30000.0, row["alpha_trim_deg"]).a)
+    assert a < 0 and row["mechanism_paper"] == paper_mechanism(a, row["k_mathieu"]) == "static_divergence"
+    assert row["mechanism_linear"] == "stable" and row["k_lateral_unforced"] < 0
+    assert row["mechanism"] in MECHANISMS
+    assert row["mechanism"] == run_mechanism(row["mechanism_linear"], departed=row["diverged"],
+                                             saturated_share=row["saturated_share"])
+    assert 0.0 <= row["saturated_share"] <= 1.0 and row["resonance_bounded"] is None
+    assert math.isnan(row["saturation_amplitude_deg"]) or row["saturation_amplitude_deg"] > 0

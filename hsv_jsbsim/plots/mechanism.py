@@ -72,8 +72,8 @@ def mechanism_figure(ds):
     forcing = (f"with the fluctuation at {f:g} Hz, scale {float(ds.attrs.get('scale', 1.0)):g}"
                if np.isfinite(f) else "unforced (no fluctuation)")
     trim = "at the tables' vertical trim" if ds.attrs.get("trim", 1) else f"at alpha {ds.attrs.get('alpha_untrimmed_deg', 0.0):g} deg"
-    ax.set_title(f"{ds.attrs.get('vehicle', '')}: mechanism of the 4-state lateral model, {forcing}, {trim}\n"
-                 "numbers: unforced k [log10/s] (largest Re of the eigenvalues / ln 10)", fontsize=10)
+    ax.set_title(f"{ds.attrs.get('vehicle', '')}: mechanism of the 4-state lateral model\n{forcing}, {trim}\n"
+                 "numbers: unforced k [log10/s] (largest Re of the eigenvalues / ln 10)", fontsize=10, loc="left")
     return fig
 
 
