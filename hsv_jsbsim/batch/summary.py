@@ -141,6 +141,10 @@ def summary_markdown(df: pd.DataFrame, tables: dict[str, pd.DataFrame],
                      f"{agree:.1%} of {len(both)} runs")
     if ok["k_lateral"].isna().all():
         lines.append("- k_lateral: not available (NaN) for these runs")
+    for col, what in (("mechanism", "mechanism of the runs"), ("mechanism_paper", "mechanism of the 1-DOF form")):
+        if col in ok and (ok[col].astype(str) != "").any():
+            counts = ok[col].astype(str).replace("", "n/a").value_counts()
+            lines.append(f"- {what} ({col}): " + ", ".join(f"{n} {int(c)}" for n, c in counts.items()))
     lines.append("")
     for name, t in tables.items():
         lines += [f"## by {name}", "", markdown_table(_integers_as_int(t)), ""]
