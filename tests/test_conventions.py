@@ -81,8 +81,6 @@ def test_spec_peak_scale():
     assert FluctuationSpec.from_dict({k: v for k, v in s.__dict__.items() if v not in ((), None)}) == s
 
 
-@pytest.mark.xfail(strict=True, reason="jsbsim/predictions.py still reads spec.scale: it must read "
-                                       "spec.peak_scale (one line, see the report)")
 def test_predictions_follow_the_amplitude_convention():
     """Under amplitude="rms" the Mathieu b of the predictions is sqrt(2) scale b: the predicted k
     equals the Floquet k of beta'' + (a + sqrt(2) scale b sin(2 pi f t)) beta = 0 computed here

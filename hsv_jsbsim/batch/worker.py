@@ -101,8 +101,10 @@ def _fluctuation(spec: dict) -> dict | None:
     model = spec["fluctuation"]
     if model == "none":
         return None
-    return {"model": model, "freq_hz": float(spec["freq_hz"]), "scale": float(spec["prms_scale"])} \
-        if model != "broadband" else {"model": model, "scale": float(spec["prms_scale"])}
+    out = {"model": model, "scale": float(spec["prms_scale"]), "amplitude": spec.get("fluctuation_amplitude", "peak")}
+    if model != "broadband":
+        out["freq_hz"] = float(spec["freq_hz"])
+    return out
 
 
 def evaluate(spec: dict, cache: dict) -> dict:

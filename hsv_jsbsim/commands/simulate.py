@@ -17,7 +17,7 @@ import math
 
 from hsv_jsbsim.commands._common import add_out, add_vehicle
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.prms.signals import MODELS
+from hsv_jsbsim.prms.signals import AMPLITUDES, MODELS
 
 
 def _add_fluctuation_args(p):
@@ -28,6 +28,9 @@ def _add_fluctuation_args(p):
     g.add_argument("--phase", type=float, default=0.0, metavar="RAD", help="phase [rad] (sine models)")
     g.add_argument("--scale", type=float, default=1.0,
                    help="factor on the fluctuating derivatives (Mathieu b -> scale*b; default 1)")
+    g.add_argument("--amplitude", choices=AMPLITUDES, default="peak",
+                   help="sine amplitude convention: peak = p_rms (the paper's reading, default) or rms "
+                        "(peak = sqrt(2) p_rms: equal rms with the broadband model)")
     g.add_argument("--freqs", type=float, nargs="+", default=None, metavar="HZ", help="multi-sine frequencies [Hz]")
     g.add_argument("--amplitudes", type=float, nargs="+", default=None, help="multi-sine relative amplitudes")
     g.add_argument("--tau", type=float, default=None, metavar="S",
@@ -44,7 +47,8 @@ def _add_fluctuation_args(p):
 def _fluctuation(args):
     if args.fluctuation == "none":
         return None
-    d = {"model": args.fluctuation, "scale": args.scale, "update_interval_s": args.update_interval}
+    d = {"model": args.fluctuation, "scale": args.scale, "update_interval_s": args.update_interval,
+         "amplitude": args.amplitude}
     if args.fluctuation in ("sine", "sine-additive"):
         if args.freq is None:
             raise InputError(f"--fluctuation {args.fluctuation} needs --freq HZ")

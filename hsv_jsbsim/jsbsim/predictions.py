@@ -82,7 +82,7 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
     mc = mathieu_coefficients(vehicle, float(mach), float(altitude_m), float(alpha_deg))
     a, b = float(mc.a), float(mc.b)
     out = {"a_per_s2": a, "b_per_s2": b, "k_mathieu": None, "mathieu_note": "", "k_lateral": None, "lateral_note": ""}
-    scale = spec.scale if spec is not None else 0.0
+    scale = spec.peak_scale if spec is not None else 0.0  # b at the sine's peak (amplitude convention)
     if spec is None or spec.model == "sine-additive":
         out["k_mathieu"] = float(mathieu.growth_rate(a, 0.0, 1.0))
         out["mathieu_note"] = "b = 0" if spec is None else "forced term: k of the unforced equation"
