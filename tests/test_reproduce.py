@@ -4,12 +4,17 @@ every number in the report is finite."""
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from hsv_jsbsim.report.paper import paper_numbers
+from hsv_jsbsim.stability.mechanism import MECHANISMS
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_report_html import check_page  # noqa: E402
 
 EXPECTED_TABLES = [
     "mass_properties.csv",
@@ -20,7 +25,7 @@ EXPECTED_TABLES = [
     "jsbsim_runs.csv",
     "montecarlo_runs.csv",
 ]
-EXPECTED_FIGURES = ["figure3_prms.png", "figure4_mathieu.png", "jsbsim_beta.png"]
+EXPECTED_FIGURES = ["figure3_prms.png", "figure4_mathieu.png", "jsbsim_beta.png", "montecarlo_summary/k_map.png"]
 
 
 def test_paper_numbers_are_the_papers(shared_dir):
@@ -99,7 +104,45 @@ def test_every_number_is_finite(report_dir):
             assert frame.loc[broadband, "k_lateral"].isna().all()
             assert np.isfinite(frame.loc[~broadband, "k_lateral"]).all()
             frame = frame.drop(columns="k_lateral")
+        if name == "figure4_operating_points.csv":
+            # onset_scale is NaN where no scale up to the threshold file's onset_scale_max is
+            # unstable; at 20 km, 1 Hz it exists (the paper's Mathieu chart has tongues there)
+            at = frame[(frame["point"] == "20 km") & (frame["freq_hz"] == 1.0)]
+            assert np.isfinite(at["onset_scale"]).all() and (at["onset_scale"] > 1.0).all()
+            assert (frame["inside_tongue"] == (frame["k_floquet_log10_s"] > 1e-6)).all()
+            frame = frame.drop(columns=["onset_scale", "tongue_number"])
+        if name == "jsbsim_runs.csv":
+            assert set(frame["k_verdict"]) <= {"growing", "decaying", "neutral", "undetermined"}
+            assert (frame["k_ci_low"] <= frame["k_jsbsim"]).all() and (frame["k_jsbsim"] <= frame["k_ci_high"]).all()
+        if name == "montecarlo_runs.csv":
+            assert set(frame["mechanism"]) <= set(MECHANISMS)
         if "error" in frame:  # a text column, empty (read as NaN) for runs that did not fail
             frame = frame.drop(columns="error")
         numeric = frame.select_dtypes(include=[np.number])
         assert np.isfinite(numeric.to_numpy()).all(), f"non-finite value in {name}"
+
+
+@pytest.mark.slow
+def test_html_renders(report_dir):
+    """Every Markdown table of report.md is an HTML <table>, no literal asterisks, every figure embedded."""
+    out, _ = report_dir
+    md = (out / "report.md").read_text()
+    n_tables = len(re.findall(r"^\| (?:--- \| )*--- \|$", md, re.M))
+    page = check_page((out / "report.html").read_text(), n_tables)
+    assert len(page.imgs) == md.count("![")
+
+
+@pytest.mark.slow
+def test_conclusions_are_computed(report_dir):
+    """Conclusion 1 quotes the onset scale and the largest-k scale; conclusion 4 has the ratio
+    and no verdict; every verdict word is bold, i.e. came from verdicts.verdict in the stage."""
+    out, _ = report_dir
+    text = (out / "report.md").read_text()
+    concl = text[text.index("## 7."):]
+    first = concl[concl.index("1. *"):concl.index("2. *")]
+    assert "**onset**" in first and "**largest k**" in first
+    fourth = concl[concl.index("4. *"):concl.index("5. *")]
+    assert "a/b = " in fourth and "**" not in fourth
+    for word in ("holds", "does not hold", "undetermined"):
+        assert len(re.findall(rf"\b{word}\b", concl)) == len(re.findall(rf"\*\*{word}\*\*", concl)) + \
+            len(re.findall(rf"'{word}'", concl)), word  # bold (ours) or quoted (the estimator's)

@@ -25,7 +25,12 @@ def figure3(data, vehicle_name: str):
     surfaces = curves.surfaces
     alpha_deg, beta_deg = data.alpha_deg, data.beta_deg
 
-    fig, axes = plt.subplots(1, len(surfaces) + 1, figsize=(5.0 * (len(surfaces) + 1), 4.4))
+    # the p_rms panels side by side, the envelope below at full width: at a page's text width the
+    # legends stay readable (a single row of three panels shrinks them)
+    n = len(surfaces)
+    fig = plt.figure(figsize=(10.0, 9.5), constrained_layout=True)
+    grid = fig.add_gridspec(2, n, height_ratios=(1.0, 0.9))
+    axes = [fig.add_subplot(grid[0, i]) for i in range(n)] + [fig.add_subplot(grid[1, :])]
     markers = "osd^v<>ph*"
     for ax, s, p in zip(axes, surfaces, curves.prms_Pa):
         for i, mval in enumerate(curves.mach):
@@ -39,21 +44,21 @@ def figure3(data, vehicle_name: str):
         ax.set_yscale("log")
         ax.set_xlabel(r"freestream $\bar q$ [kPa]")
         ax.set_ylabel(r"$p_{rms}$ [Pa]")
-        ax.set_title(f"({'abcdefgh'[list(surfaces).index(s)]}) plane {s}, alpha {alpha_deg:g}, beta {beta_deg:g} deg")
+        ax.set_title(f"({'abcdefgh'[list(surfaces).index(s)]}) plane {s}, alpha {alpha_deg:g}, beta {beta_deg:g} deg",
+                     fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7, ncol=2)
+        ax.legend(fontsize=8.5, ncol=2)
     ax = axes[-1]
     cs = ax.contourf(env.mach, env.altitude_m / 1e3, env.spl_db.T, levels=20, cmap="viridis")
     fig.colorbar(cs, ax=ax, label="peak SPL on " + "/".join(surfaces) + " [dB re 20 uPa]")
-    ax.plot(env.peak_mach, env.peak_altitude_m / 1e3, "r*", ms=12,
+    ax.plot(env.peak_mach, env.peak_altitude_m / 1e3, "r*", ms=14, clip_on=False, zorder=5,
             label=f"ours: {env.peak_db:.1f} dB (M {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km, {env.peak_surface})")
-    ax.plot(data.paper_peak_mach, data.paper_peak_altitude_m / 1e3, "wo", mec="k", ms=8,
+    ax.plot(data.paper_peak_mach, data.paper_peak_altitude_m / 1e3, "wo", mec="k", ms=9, clip_on=False, zorder=5,
             label=f"paper: about {data.paper_peak_db:g} dB (M {data.paper_peak_mach:g}, "
                   f"{data.paper_peak_altitude_m / 1e3:g} km); ours there {at_paper:.1f} dB")
     ax.set_xlabel("Mach number")
     ax.set_ylabel("altitude [km]")
     ax.set_title(f"({'abcdefgh'[len(surfaces)]}) SPL over the envelope")
-    ax.legend(fontsize=7, loc="upper right")
-    fig.suptitle(f"{vehicle_name}: p_rms = 0.003 rho_e V_e^2 / (1 + 0.13 M_e^2) (Wei & Huang Eq. 1)", fontsize=10)
-    fig.tight_layout()
+    ax.legend(fontsize=9, loc="upper right", framealpha=0.9)
+    fig.suptitle(f"{vehicle_name}: p_rms = 0.003 rho_e V_e^2 / (1 + 0.13 M_e^2) (Wei & Huang Eq. 1)", fontsize=11)
     return fig

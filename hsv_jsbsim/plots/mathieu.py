@@ -54,13 +54,15 @@ def _panel(ax, chart, curves, points, title):
         ax.plot(cur.values, curves["b"].values, style, color="k", lw=0.8)
     for label, pa, pb in points or ():
         if a_lo <= pa <= a_hi and b_lo <= pb <= b_hi:
-            ax.plot([pa], [pb], "o", ms=5, mfc="gold", mec="k")
-            ax.annotate(str(label), (pa, pb), textcoords="offset points", xytext=(4, 4), fontsize=7)
+            # clip_on=False: a point on the panel's edge (b ~ 0) is drawn whole, not halved
+            ax.plot([pa], [pb], "o", ms=6, mfc="gold", mec="k", clip_on=False, zorder=5)
+            ax.annotate(str(label), (pa, pb), textcoords="offset points", xytext=(4, 4), fontsize=9,
+                        annotation_clip=False)
     ax.set_xlim(a_lo, a_hi)
     ax.set_ylim(b_lo, b_hi)
     ax.set_xlabel("a [1/s$^2$]")
     ax.set_ylabel("b [1/s$^2$]")
-    ax.set_title(title, fontsize=9)
+    ax.set_title(title, fontsize=10)
     return mesh
 
 

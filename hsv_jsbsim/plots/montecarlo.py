@@ -5,9 +5,10 @@ tables of :mod:`hsv_jsbsim.batch.summary` (``table_<input>.csv`` per sampled inp
 ``summary.md``: counts, unstable fractions with their 95 % Wilson intervals, k statistics) and
 draws, from the same numbers,
 
-* ``k_map.png``: k over altitude x Mach, JSBSim beside the 1-DOF Mathieu prediction: filled
-  contours when the study is a grid over both (averaged over any other sampled input,
-  :func:`hsv_jsbsim.batch.summary.k_grid`), a scatter coloured by k otherwise;
+* ``k_map.png``: k over altitude x Mach, JSBSim beside the 1-DOF Mathieu prediction, drawn as
+  the sampled points coloured by k (marker by ``mechanism`` when the results have that column;
+  on a grid with other sampled inputs, one point per node with the mean,
+  :func:`hsv_jsbsim.batch.summary.k_grid`);
 * ``k_scatter.png``: k_jsbsim against k_mathieu (and k_lateral where available) with the 1:1 line;
 * ``histograms.png``: histograms of k_jsbsim and of max |beta|;
 * ``unstable_fraction.png``: the unstable fraction against each sampled input, with intervals.
@@ -78,30 +79,49 @@ def _norm(values):
     return TwoSlopeNorm(vcenter=0.0, vmin=-span, vmax=span)
 
 
+#: Marker of each mechanism on the k maps (``mechanism`` column, when the results have it).
+_MECHANISM_MARKERS = {"stable": "o", "static_divergence": "s", "dynamic_instability": "D",
+                      "parametric_resonance": "^", "control_saturation": "v", "departure": "X"}
+
+
 def _k_map(ok, plan, sampled, path, plt):
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True, constrained_layout=True)
+    """k over Mach x altitude drawn as the sampled points (coloured by k; marker by mechanism when
+    the results carry one), not as contours interpolated between a few points."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), sharey=True, constrained_layout=True)
     alt_km = ok["altitude_m"] / 1000.0
-    grid = is_altitude_mach_grid(ok, plan)
+    others = [s for s in sampled if s not in ("altitude_m", "mach")]
+    averaged = bool(others) and is_altitude_mach_grid(ok, plan)
     both = pd.concat([ok["k_jsbsim"], ok["k_mathieu"]])
     norm = _norm(both)
+    has_mech = "mechanism" in ok.columns and not averaged
     for ax, col, title in zip(axes, ("k_jsbsim", "k_mathieu"), ("JSBSim", "1-DOF Mathieu")):
+        sc = None
         if ok[col].notna().sum() == 0:
             ax.text(0.5, 0.5, f"no {col} values", ha="center", va="center", transform=ax.transAxes)
-        elif grid:
+        elif averaged:  # one point per grid node: the mean over the other sampled inputs
             m, a, k = k_grid(ok, col)
-            cs = ax.contourf(m, a, k, levels=15, cmap="RdBu_r", norm=norm)
-            ax.plot(m.ravel(), a.ravel(), "k.", ms=2)
-            fig.colorbar(cs, ax=ax, label="k [log10/s]")
+            sc = ax.scatter(m.ravel(), a.ravel(), c=k.ravel(), cmap="RdBu_r", norm=norm, s=90,
+                            edgecolors="k", linewidths=0.6, clip_on=False, zorder=3)
+        elif has_mech:
+            mech = ok["mechanism"].fillna("unknown").astype(str)
+            for name in sorted(mech.unique()):
+                sel = (mech == name).to_numpy()
+                sc = ax.scatter(ok.loc[sel, "mach"], alt_km[sel], c=ok.loc[sel, col], cmap="RdBu_r", norm=norm,
+                                s=90, marker=_MECHANISM_MARKERS.get(name, "P"), edgecolors="k", linewidths=0.6,
+                                clip_on=False, zorder=3, label=name.replace("_", " "))
+            ax.legend(fontsize=8, loc="best", title="mechanism", title_fontsize=8, framealpha=0.9)
         else:
-            sc = ax.scatter(ok["mach"], alt_km, c=ok[col], cmap="RdBu_r", norm=norm, s=18,
-                            edgecolors="k", linewidths=0.3)
+            sc = ax.scatter(ok["mach"], alt_km, c=ok[col], cmap="RdBu_r", norm=norm, s=90,
+                            edgecolors="k", linewidths=0.6, clip_on=False, zorder=3)
+        if sc is not None:
             fig.colorbar(sc, ax=ax, label="k [log10/s]")
+        ax.margins(0.08)
+        ax.grid(alpha=0.3)
         ax.set_xlabel("Mach")
-        ax.set_title(f"k from {title}")
+        ax.set_title(f"k from {title} (each point a run)" if not averaged else f"k from {title} (grid means)")
     axes[0].set_ylabel("altitude [km]")
-    others = [s for s in sampled if s not in ("altitude_m", "mach")]
     if others:
-        fig.suptitle(f"{'mean over' if grid else 'sampled over'} {', '.join(others)}", fontsize=9)
+        fig.suptitle(f"{'mean over' if averaged else 'sampled over'} {', '.join(others)}", fontsize=9)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

@@ -16,6 +16,7 @@ import pandas as pd
 
 from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.stability import lateral, mathieu
+from hsv_jsbsim.stability.mechanism import linear_mechanism
 
 __all__ = ["PrmsCurves", "SplEnvelope", "Figure3Data", "prms_vs_qbar", "spl_envelope", "figure3_data",
            "tongue_scale", "paper_k_false_unstable_fraction", "jsbsim_errors", "ConclusionNumbers", "conclusion_numbers"]
@@ -158,15 +159,18 @@ class ConclusionNumbers:
     a20: float                     #: a at the first paper altitude (20 km)
     b20: float
     k_nominal_max: float           #: largest exact k at the operating points, 1/10/100 Hz
-    tongue_scale_1hz: float | None  #: :func:`tongue_scale` at 1 Hz, 20 km
+    onset: dict                    #: freq [Hz] -> :class:`mathieu.OnsetScale` at 20 km (onset of instability)
+    tongue_scales: dict            #: freq [Hz] -> :func:`tongue_scale` at 20 km (scale of the largest k), or None
     k_negative_a: float            #: exact k at a = -10, b = 0 (1 Hz)
     unstable_fraction: dict        #: freq [Hz] -> unstable fraction over a, b in 0.5-120
     first_tongue_a: dict           #: freq [Hz] -> a = (pi f)^2 of the first tongue
-    a_over_b: float
+    a_over_b: float                #: a/b at 20 km
+    a_over_b_by_altitude: dict     #: altitude [m] -> a/b at every paper altitude
     jsbsim: dict | None            #: err_paper, err_full, err_1dof, dk_max from stage 5's runs
     yaw_damper: pd.DataFrame       #: :func:`lateral.yaw_damper_study` on the maps
     worst_design_k: float          #: largest k of the full model on the maps over Mach 6-12
-    yaw_damper_holds: bool         #: a finite gain exists and brings every case to k <= 1e-6
+    yaw_damper_holds: bool         #: a finite gain exists and brings every case into the neutral band
+    worst_mechanism: str           #: :func:`linear_mechanism` of the yaw-damper study's worst case (1st freq)
 
 
 def jsbsim_errors(frame) -> dict | None:
@@ -186,24 +190,35 @@ def jsbsim_errors(frame) -> dict | None:
                 dk_max=float(np.nanmax(dk)))
 
 
-def conclusion_numbers(vehicle, paper, quick: bool, jsbsim_runs=None, freqs_hz=(1.0, 10.0, 100.0)) -> ConclusionNumbers:
+def conclusion_numbers(vehicle, paper, quick: bool, jsbsim_runs=None, freqs_hz=(1.0, 10.0, 100.0),
+                       k_neutral: float = 1e-6, onset_scale_max: float = 200.0) -> ConclusionNumbers:
     """The analyses behind the paper's conclusions for ``vehicle`` at the paper's Mach and
     altitudes (``paper``: :func:`hsv_jsbsim.report.paper.paper_numbers`); ``jsbsim_runs`` is
-    stage 5's table of runs (or None); ``quick`` uses 4 instead of 6 points per map axis."""
+    stage 5's table of runs (or None); ``quick`` uses 4 instead of 6 points per map axis;
+    ``k_neutral`` [log10/s] is the neutral band (unstable fractions, the yaw damper's target, the
+    onset of instability, searched up to the p_rms scale ``onset_scale_max``)."""
     mc = fluctuation.mathieu_coefficients(vehicle, paper.mach, np.array(paper.altitudes_m), 0.0)
     a20, b20 = float(mc.a[0]), float(mc.b[0])
     k_nominal = [float(mathieu.growth_rate(a, b, f)) for a, b in zip(mc.a, mc.b) for f in freqs_hz]
     aa, bb = np.meshgrid(np.linspace(0.5, 120, 200), np.linspace(0.5, 120, 200))
-    frac = {f: float(np.mean(mathieu.growth_rate(aa, bb, f) > 1e-6)) for f in freqs_hz}
+    frac = {f: float(np.mean(mathieu.growth_rate(aa, bb, f) > k_neutral)) for f in freqs_hz}
     n = 4 if quick else 6
     maps = lateral.stability_maps(vehicle, list(freqs_hz), altitudes_m=np.linspace(20e3, 60e3, n),
                                   scales=np.linspace(0.0, 20.0, n), machs=np.linspace(6.0, 25.0, n))
     yd = lateral.yaw_damper_study(vehicle, maps)
     in_design = maps["k_full_ma"].where(maps["mach"] <= 12.0, drop=True)
-    holds = bool(np.all(np.isfinite(yd["gain_deg_per_deg_s"])) and np.all(yd["k_with"] <= 1e-6))
+    holds = bool(np.all(np.isfinite(yd["gain_deg_per_deg_s"])) and np.all(yd["k_with"] <= k_neutral))
+    worst = yd.iloc[0]
+    wmodel = lateral.linear_model(vehicle, float(worst["mach"]), float(worst["altitude_m"]),
+                                  float(maps.attrs["alpha_deg"]), "full")
+    worst_mech = str(linear_mechanism(wmodel.eigenvalues(), wmodel.growth_rate(float(worst["freq_hz"]),
+                                                                                float(worst["scale"])), k_neutral))
+    onset = {f: mathieu.onset_scale(a20, b20, f, k_neutral=k_neutral, scale_max=onset_scale_max) for f in freqs_hz}
     return ConclusionNumbers(
-        a20=a20, b20=b20, k_nominal_max=max(k_nominal), tongue_scale_1hz=tongue_scale(a20, b20, 1.0),
+        a20=a20, b20=b20, k_nominal_max=max(k_nominal), onset=onset,
+        tongue_scales={f: tongue_scale(a20, b20, f, scale_max=onset_scale_max) for f in freqs_hz},
+        a_over_b_by_altitude={float(h): float(a / b) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b)},
         k_negative_a=float(mathieu.growth_rate(-10.0, 0.0, 1.0)), unstable_fraction=frac,
         first_tongue_a={f: (np.pi * f) ** 2 for f in freqs_hz}, a_over_b=a20 / b20,
         jsbsim=jsbsim_errors(jsbsim_runs), yaw_damper=yd, worst_design_k=float(in_design.max()),
-        yaw_damper_holds=holds)
+        yaw_damper_holds=holds, worst_mechanism=worst_mech)

@@ -4,7 +4,7 @@ The report is a list of stages, one per claim or figure of Wei & Huang's note. E
 function ``stage(ctx) -> Section`` that computes with the library modules (no physics here),
 writes its PNGs and CSVs into the output folder and returns Markdown. The stages run in order
 with a progress line each on stderr; :func:`write_report` then writes ``report.md`` and a
-self-contained ``report.html`` (figures embedded).
+self-contained ``report.html`` (rendered by markdown-it-py with tables, figures embedded).
 
 A stage that fails stops the report with its error: nothing is shown that was not computed.
 """
@@ -12,8 +12,6 @@ A stage that fails stops the report with its error: nothing is shown that was no
 from __future__ import annotations
 
 import base64
-import html
-import re
 import sys
 import time
 from dataclasses import dataclass, field
@@ -21,11 +19,12 @@ from pathlib import Path
 from typing import Callable
 
 import pandas as pd
+from markdown_it import MarkdownIt
 
 from hsv_jsbsim import __version__
 from hsv_jsbsim.io.markdown import markdown_table  # re-exported for callers of the 0.1 report module
 
-__all__ = ["Context", "Section", "markdown_table", "run_stages", "write_report"]
+__all__ = ["Context", "Section", "markdown_table", "markdown_to_html", "run_stages", "write_report"]
 
 
 @dataclass
@@ -74,69 +73,35 @@ def run_stages(ctx: Context, stages: list[tuple[str, Callable[[Context], Section
     return sections
 
 
-def _embed(markdown: str, out_dir: Path) -> str:
-    """HTML for ``markdown`` (the small subset the stages write), figures inlined as base64."""
-    out, in_code, in_table, para = [], False, False, []
-
-    def flush_para():
-        if para:
-            out.append("<p>" + _inline(" ".join(para)) + "</p>")
-            para.clear()
-
-    for line in markdown.splitlines():
-        if line.startswith("```"):
-            flush_para()
-            out.append("</pre>" if in_code else "<pre>")
-            in_code = not in_code
-            continue
-        if in_code:
-            out.append(html.escape(line))
-            continue
-        img = re.fullmatch(r"!\[(.*)\]\((.+)\)", line.strip())
-        if img:
-            flush_para()
-            data = base64.b64encode((out_dir / img.group(2)).read_bytes()).decode()
-            out.append(f'<p><img alt="{html.escape(img.group(1))}" src="data:image/png;base64,{data}" '
-                       'style="max-width:100%"></p>')
-            continue
-        if line.startswith("|"):
-            flush_para()
-            cells = [c.strip() for c in line.strip().strip("|").split("|")]
-            if all(set(c) <= {"-", ":"} for c in cells):
-                continue
-            if not in_table:
-                out.append("<table border='1' cellspacing='0' cellpadding='3'>")
-                in_table = True
-                out.append("<tr>" + "".join(f"<th>{_inline(c)}</th>" for c in cells) + "</tr>")
-            else:
-                out.append("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in cells) + "</tr>")
-            continue
-        if in_table:
-            out.append("</table>")
-            in_table = False
-        heading = re.match(r"(#+) (.*)", line)
-        if heading:
-            flush_para()
-            level = len(heading.group(1))
-            out.append(f"<h{level}>{_inline(heading.group(2))}</h{level}>")
-        elif line.startswith("- "):
-            flush_para()
-            out.append(f"<ul><li>{_inline(line[2:])}</li></ul>")
-        elif not line.strip():
-            flush_para()
-        else:
-            para.append(line)
-    flush_para()
-    if in_table:
-        out.append("</table>")
-    return "\n".join(out)
+def markdown_to_html(markdown: str, out_dir: Path) -> str:
+    """HTML body of ``markdown`` rendered by markdown-it-py (CommonMark with GFM tables), each
+    image's file (relative to ``out_dir``) inlined as a base64 data URI."""
+    md = MarkdownIt("commonmark", {"html": False}).enable("table")
+    tokens = md.parse(markdown)
+    for tok in tokens:
+        for child in tok.children or ():
+            if child.type == "image":
+                src = child.attrGet("src")
+                data = base64.b64encode((Path(out_dir) / str(src)).read_bytes()).decode()
+                child.attrSet("src", f"data:image/png;base64,{data}")
+    return md.renderer.render(tokens, md.options, {})
 
 
-def _inline(text: str) -> str:
-    text = html.escape(text)
-    text = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", text)
-    text = re.sub(r"`(.+?)`", r"<code>\1</code>", text)
-    return text
+_STYLE = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;line-height:1.5;max-width:64em;
+margin:2em auto;padding:0 1.5em;color:#222}
+h1{font-size:1.7em;border-bottom:2px solid #ccc;padding-bottom:.3em}
+h2{font-size:1.35em;margin-top:2em;border-bottom:1px solid #ddd;padding-bottom:.2em}
+table{border-collapse:collapse;margin:1em 0;font-size:85%;display:block;overflow-x:auto;max-width:100%}
+th,td{border:1px solid #bbb;padding:.25em .55em;text-align:right}
+th{white-space:nowrap}
+th{background:#f0f0f0}
+tr:nth-child(even) td{background:#fafafa}
+td:first-child,th:first-child{text-align:left}
+img{max-width:100%;height:auto;display:block;margin:1em auto}
+code{background:#f3f3f3;padding:0 .25em;border-radius:3px;font-size:90%}
+ol li,ul li{margin:.6em 0}
+"""
 
 
 def _relative(path: Path, root: Path) -> str:
@@ -164,7 +129,6 @@ def write_report(ctx: Context, sections: list[Section]) -> Path:
     md_path = ctx.out_dir / "report.md"
     md_path.write_text(text)
     page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>hsv_jsbsim report</title>"
-            "<style>body{font-family:sans-serif;max-width:60em;margin:auto} td,th{font-size:90%}</style>"
-            "</head><body>" + _embed(text, ctx.out_dir) + "</body></html>")
+            f"<style>{_STYLE}</style></head><body>\n" + markdown_to_html(text, ctx.out_dir) + "</body></html>\n")
     (ctx.out_dir / "report.html").write_text(page)
     return md_path

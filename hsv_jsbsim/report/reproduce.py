@@ -16,14 +16,14 @@ from hsv_jsbsim.report.paper import paper_numbers
 from hsv_jsbsim.report.stages import conclusions, geometry, jsbsim, mathieu, montecarlo, prms, tables
 from hsv_jsbsim.report.stages.conclusions import stage_conclusions
 from hsv_jsbsim.report.stages.geometry import stage_geometry
-from hsv_jsbsim.report.stages.jsbsim import GROWING_BETA0_DEG, GROWTH_WINDOW_S, _jsbsim_cases, stage_jsbsim
+from hsv_jsbsim.report.stages.jsbsim import GROWING_BETA0_DEG, _jsbsim_cases, stage_jsbsim
 from hsv_jsbsim.report.stages.mathieu import stage_mathieu
 from hsv_jsbsim.report.stages.montecarlo import STUDIES_DIR, stage_montecarlo
 from hsv_jsbsim.report.stages.prms import stage_prms
 from hsv_jsbsim.report.stages.tables import stage_tables
 from hsv_jsbsim.vehicle.geometry import default_vehicle, load_vehicle
 
-__all__ = ["STAGES", "reproduce", "Context", "Section", "STUDIES_DIR", "GROWTH_WINDOW_S", "GROWING_BETA0_DEG",
+__all__ = ["STAGES", "reproduce", "Context", "Section", "STUDIES_DIR", "GROWING_BETA0_DEG",
            "PAPER_ALTITUDES_M", "PAPER_MACH", "tongue_scale", "_jsbsim_cases", "stage_geometry", "stage_tables",
            "stage_prms", "stage_mathieu", "stage_jsbsim", "stage_montecarlo", "stage_conclusions"]
 

@@ -34,8 +34,8 @@ The product of inertia Ixz = +integral(x z dm) = {mp.Ixz:+.4f} kg m^2.
 
 {markdown_table(frame)}
 
-The body was reconstructed (the paper's geometry figure is not in its text) so that Ix, Iz and
-|Ixz| match the paper's; `data/vehicles/{ctx.vehicle.name}.toml` says how. Iy cannot match:
+The body was reconstructed (the paper's geometry figure is not in its text) so that Ix, Iz and the
+magnitude of Ixz match the paper's; `data/vehicles/{ctx.vehicle.name}.toml` says how. Iy cannot match:
 for any rigid body Ix + Iz - Iy = 2 integral(y^2 dm) >= 0, but the paper's
 Ix + Iz = {ix + iz:.1f} < Iy = {iy:.1f} kg m^2, so no mass distribution has the printed tensor
 (its printed Ixz and Izx also differ in sign). Our Iy = {mp.Iyy:.1f} kg m^2 is what the body gives.

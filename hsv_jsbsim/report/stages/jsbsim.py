@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pandas as pd
 
+from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.jsbsim.predictions import predicted_growth
 from hsv_jsbsim.jsbsim.simulation import simulate
@@ -12,15 +15,12 @@ from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.report.analyses import jsbsim_errors, tongue_scale
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
+from hsv_jsbsim.report.verdicts import threshold, verdict
+from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth
 
 TITLE = "5. JSBSim runs with injected fluctuation"
 
 
-#: Fit window [s] of k in the full-physics runs and the growing case: the SAS damps beta at about
-#: 1.4 log10/s, so it reaches round-off (1e-8 deg) within 6 s, and a growing beta must stay in
-#: the linear range of the tables (|beta| well under 1 deg); the window starts after the fast
-#: SAS modes decay.
-GROWTH_WINDOW_S = (1.0, 4.0)
 #: Initial sideslip [deg] of the growing (tongue) case: at k ~ 1.2 log10/s it stays below
 #: 0.1 deg over the fit window.
 GROWING_BETA0_DEG = 1e-6
@@ -33,16 +33,82 @@ def _jsbsim_cases(a: float, b: float):
         cases.append((f"sine {f:g} Hz, scale 1", {"model": "sine", "freq_hz": f, "scale": 1.0}, dt, 1.0))
     s = tongue_scale(a, b, 1.0)
     if s is not None:  # a growing case starts small, so that beta stays in the linear range
-        cases.append((f"sine 1 Hz, scale {s:g} (inside a tongue)", {"model": "sine", "freq_hz": 1.0, "scale": s},
+        cases.append((f"sine 1 Hz, scale {s:g} (largest 1-DOF k)", {"model": "sine", "freq_hz": 1.0, "scale": s},
                       0.001, GROWING_BETA0_DEG))
     cases.append(("broadband, scale 1", {"model": "broadband", "scale": 1.0}, 0.001, 1.0))
     return cases
 
 
-def stage_jsbsim(ctx: Context) -> Section:
-    """Stage 5: JSBSim runs at 20 km, Mach 10 under the paper's assumptions and full physics."""
+def _within(difference: float, tol: float) -> str:
+    """"within" or "beyond" as ``difference`` <= ``tol`` (both log10/s)."""
+    return "within" if difference <= tol else "beyond"
+
+
+def _coincide_note(frame, tol: float) -> str:
+    """A sentence per assumptions naming the runs whose k lie within ``tol`` of each other (their
+    curves coincide in the figure; markers and line styles tell them apart)."""
+    parts = []
+    for asm, sub in frame.groupby("assumptions", sort=False):
+        k = sub["k_jsbsim"].to_numpy(dtype=float)
+        med = np.nanmedian(k) if np.isfinite(k).any() else np.nan
+        close = sub[np.abs(k - med) <= tol]
+        if len(close) > 1:
+            parts.append(f"under {asm!r} {len(close)} of {len(sub)} runs have k within {tol:g} log10/s of their "
+                         f"median {med:.4g} log10/s ({', '.join(close['case'])})")
+    if not parts:
+        return ""
+    return ("\nIn the figure the curves of runs with nearly equal k lie on top of each other; line styles and "
+            "staggered markers tell them apart: " + "; ".join(parts) + ".\n")
+
+
+def jsbsim_growth(df, fluctuation_spec) -> dict:
+    """k of a JSBSim history by :func:`hsv_jsbsim.stability.growth.estimate_growth` (it picks its
+    own window): k_jsbsim, k_ci_low, k_ci_high [log10/s], k_verdict, k_window_s and k_reason.
+    A sine forcing is fitted by the one-period map at its frequency, anything else by the
+    state-norm fit; a record the estimator rejects is ``undetermined`` with its message."""
+    freq = fluctuation_spec.get("freq_hz") if fluctuation_spec and fluctuation_spec.get("model") == "sine" else None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GrowthWarning)
+            est = estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(), freq_hz=freq)
+    except InputError as exc:
+        return dict(k_jsbsim=np.nan, k_ci_low=np.nan, k_ci_high=np.nan, k_verdict=verdict(None),
+                    k_window_s="", k_reason=str(exc))
+    lo, hi = est.k_ci_log10_per_s
+    return dict(k_jsbsim=float(est.k_log10_per_s), k_ci_low=float(lo), k_ci_high=float(hi), k_verdict=est.verdict,
+                k_window_s=f"{est.window_s[0]:.3g}-{est.window_s[1]:.3g}", k_reason=est.reason)
+
+
+def _beta_figure(histories, frame, path):
+    """|beta| of every run, one panel per assumptions; runs whose curves coincide are told apart by
+    line style and staggered markers, and the panel title gives the spread of their k."""
     import matplotlib.pyplot as plt
 
+    styles = ["-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (1, 1))]
+    markers = "os^vDx"
+    fig, axes = plt.subplots(2, 1, figsize=(10, 8.5), sharex=True, constrained_layout=True)
+    for ax, assumptions in zip(axes, ("paper", "full")):
+        runs = [(label, df) for (label, asm), df in histories.items() if asm == assumptions]
+        for i, (label, df) in enumerate(runs):
+            every = max(len(df) // 12, 1)
+            ax.semilogy(df["time_s"], np.abs(df["beta_deg"]), ls=styles[i % len(styles)], lw=1.2,
+                        marker=markers[i % len(markers)], ms=5, mfc="none",
+                        markevery=(int(i * every / max(len(runs), 1)), every), label=label)
+        k = frame.loc[frame.assumptions == assumptions, "k_jsbsim"].to_numpy(dtype=float)
+        k = k[np.isfinite(k)]
+        spread = f"; k from {k.min():.4g} to {k.max():.4g} log10/s" if k.size else ""
+        ax.set_ylabel("|beta| [deg]", fontsize=11)
+        ax.set_title(f"JSBSim, 20 km, Mach 10, assumptions = {assumptions!r}{spread}", fontsize=11)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=10)
+        ax.legend(fontsize=9, ncol=2, loc="best", framealpha=0.9)
+    axes[-1].set_xlabel("time [s]", fontsize=11)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def stage_jsbsim(ctx: Context) -> Section:
+    """Stage 5: JSBSim runs at 20 km, Mach 10 under the paper's assumptions and full physics."""
     paper = paper_numbers()
     alt, mach = paper.altitudes_m[0], paper.mach
     mc = fluctuation.mathieu_coefficients(ctx.vehicle, mach, alt, 0.0)
@@ -51,16 +117,14 @@ def stage_jsbsim(ctx: Context) -> Section:
     rows, histories = [], {}
     for label, fl, dt, beta0 in _jsbsim_cases(a, b):
         for assumptions in ("paper", "full"):
-            window = GROWTH_WINDOW_S if assumptions == "full" or beta0 == GROWING_BETA0_DEG else None
             df = simulate(ctx.vehicle, alt, mach, alpha_deg=0.0, beta0_deg=beta0, duration_s=duration, dt_s=dt,
-                          fluctuation=fl, seed=1, assumptions=assumptions, growth_window_s=window)
+                          fluctuation=fl, seed=1, assumptions=assumptions)
             pred = predicted_growth(ctx.vehicle, alt, mach, 0.0, fluctuation=fl, assumptions=assumptions,
                                     tau_s=df.attrs.get("tau_s"), alpha_trim_deg=df.attrs.get("alpha_trim_deg"),
                                     elevator_trim_deg=df.attrs.get("elevator_trim_deg"))
             at = df.attrs
             rows.append(dict(
-                case=label, assumptions=assumptions,
-                k_jsbsim=float(at.get("k_log10_per_s", np.nan)),
+                case=label, assumptions=assumptions, **jsbsim_growth(df, fl),
                 k_mathieu=np.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"]),
                 k_lateral=np.nan if pred["k_lateral"] is None else float(pred["k_lateral"]),
                 max_abs_beta_deg=float(np.nanmax(np.abs(df["beta_deg"].to_numpy()))),
@@ -71,39 +135,34 @@ def stage_jsbsim(ctx: Context) -> Section:
             histories[(label, assumptions)] = df
     frame = pd.DataFrame(rows)
     tpath = ctx.table("jsbsim_runs", frame)
-    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True, constrained_layout=True)
-    for ax, assumptions in zip(axes, ("paper", "full")):
-        for (label, asm), df in histories.items():
-            if asm == assumptions:
-                ax.semilogy(df["time_s"], np.abs(df["beta_deg"]), lw=0.8, label=label)
-        ax.set_ylabel("|beta| [deg]")
-        ax.set_title(f"JSBSim, 20 km, Mach 10, assumptions = {assumptions!r}")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=2)
-    axes[-1].set_xlabel("time [s]")
     fpath = ctx.figure_path("jsbsim_beta")
-    fig.savefig(fpath, dpi=100)
-    plt.close(fig)
-    shown = frame[["case", "assumptions", "k_jsbsim", "k_mathieu", "k_lateral", "max_abs_beta_deg", "diverged",
-                   "altitude_drift_m", "mach_drift"]]
+    _beta_figure(histories, frame, fpath)
+    shown = frame[["case", "assumptions", "k_jsbsim", "k_ci_low", "k_ci_high", "k_verdict", "k_mathieu",
+                   "k_lateral", "max_abs_beta_deg", "diverged"]]
     errors = jsbsim_errors(frame)
+    tol = threshold("k_agreement")
     err_paper, err_full = errors["err_paper"], errors["err_full"]
     text = f"""
 The generated JSBSim aircraft flown from a trimmed condition at 20 km, Mach 10, alpha 0 with
 beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case), {duration:g} s per run, Adams-Bashforth rotational integrators, the p_rms moments
-injected by the per-step Python callback. k [log10/s] from the JSBSim time history
-(`hsv_jsbsim.stability.growth.growth_rate`; under full physics and for the growing case fitted over {GROWTH_WINDOW_S[0]:g}-{GROWTH_WINDOW_S[1]:g} s: before the
-well-damped sideslip reaches round-off, and while a growing one is still small), beside the 1-DOF Mathieu prediction (a = {a:.4g}, b = {b:.4g}
-1/s^2 from the aero database) and the 4-state lateral model (beta, p, r, phi).
+injected by the per-step Python callback. k [log10/s] from the JSBSim time history by
+`hsv_jsbsim.stability.growth.estimate_growth`, which chooses its own fit window (it skips the
+initial transient and stops where beta reaches a floor or saturates; `jsbsim_runs.csv` has each
+window and the reason), with its 95 % interval (k_ci_low, k_ci_high) and the verdict that
+interval gives, beside the 1-DOF Mathieu prediction (a = {a:.4g}, b = {b:.4g} 1/s^2 from the aero
+database) and the 4-state lateral model (beta, p, r, phi). `jsbsim_runs.csv` also has the
+altitude and Mach drift of each run.
 
 {markdown_table(shown, "{:.4g}")}
 
 Under the paper's assumptions (constant alpha, Ixz = 0, no damping derivatives, no side force,
-no gravity term, drag cancelled) JSBSim follows the 1-DOF Mathieu equation (largest |k_jsbsim -
-k_mathieu| here {err_paper:.2g} log10/s). Under full physics the side force, the damping
-derivatives, Ixz and the roll hold change the lateral dynamics, and the 4-state lateral model is
-the one that predicts JSBSim (largest |k_jsbsim - k_lateral| {err_full:.2g} log10/s).
+no gravity term, drag cancelled) the largest |k_jsbsim - k_mathieu| is {err_paper:.2g} log10/s,
+{_within(err_paper, tol)} the agreement threshold of {tol:g} log10/s. Under full physics (side force,
+damping derivatives, Ixz, the roll hold) the largest |k_jsbsim - k_mathieu| is {errors['err_1dof']:.3g}
+log10/s ({_within(errors['err_1dof'], tol)} it) and the largest |k_jsbsim - k_lateral| against the
+4-state lateral model {err_full:.2g} log10/s ({_within(err_full, tol)} it).
 """
+    text += _coincide_note(frame, tol)
     numbers = {"max_err_paper": float(err_paper), "max_err_full": float(err_full)}
     ctx.results["jsbsim"] = frame
     return Section(TITLE, text, figures=[fpath], tables={"jsbsim_runs": tpath},

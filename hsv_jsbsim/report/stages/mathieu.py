@@ -12,6 +12,7 @@ from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.report.analyses import paper_k_false_unstable_fraction
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
+from hsv_jsbsim.report.verdicts import threshold
 from hsv_jsbsim.stability import mathieu
 
 TITLE = "4. Mathieu stability regions (Figure 4)"
@@ -29,18 +30,27 @@ def stage_mathieu(ctx: Context) -> Section:
     n = 120 if ctx.quick else 400
     fig, charts = stability_figure(freqs, n=n, points=points)
     path = ctx.figure_path("figure4_mathieu")
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
+    kn = threshold("k_neutral")
     rows = []
     for label, a, b in points:
         for f in freqs:
-            rows.append((label, a, b, f, float(mathieu.growth_rate(a, b, f)),
-                         float(mathieu.growth_rate(a, b, f, method="paper"))))
+            k = float(mathieu.growth_rate(a, b, f))
+            onset = mathieu.onset_scale(a, b, f, k_neutral=kn, scale_max=threshold("onset_scale_max")).scale
+            rows.append((label, a, b, f, k, float(mathieu.growth_rate(a, b, f, method="paper")), bool(k > kn),
+                         float(np.sqrt(a) / (np.pi * f)) if a > 0 else float("nan"), float(onset)))
     # the paper's definition over a chart: how often does it call a truly stable point unstable?
     m = 80 if ctx.quick else 200
     false_unstable = paper_k_false_unstable_fraction(m, 1.0)
     frame = pd.DataFrame(rows, columns=["point", "a_per_s2", "b_per_s2", "freq_hz", "k_floquet_log10_s",
-                                        "k_paper_log10_s"])
+                                        "k_paper_log10_s", "inside_tongue", "tongue_number", "onset_scale"])
+    inside = frame[frame["inside_tongue"]]
+    inside_words = ("none of them" if inside.empty else
+                    ", ".join(f"{r.point} at {r.freq_hz:g} Hz (k = {r.k_floquet_log10_s:.3g})" for r in inside.itertuples()))
+    onsets = frame["onset_scale"].to_numpy(dtype=float)
+    onset_words = (f"the smallest is {np.nanmin(onsets):.4g}" if np.isfinite(onsets).any() else
+                   f"none is found up to {threshold('onset_scale_max'):g}")
     tpath = ctx.table("figure4_operating_points", frame)
     text = f"""
 The exact Floquet growth rate k [log10/s] of beta'' = -[a + b sin(2 pi f t)] beta as colour, with
@@ -49,13 +59,15 @@ panel; the default vehicle's operating points (a, b) at 20 and 50 km, Mach 10, a
 
 {markdown_table(frame, "{:.4g}")}
 
+The columns: k_floquet_log10_s, the exact Floquet k; inside_tongue, whether it exceeds the neutral
+band of {kn:g} log10/s; tongue_number, sqrt(a)/(pi f) (tongue n is centred where it equals n, so a
+value between two integers lies between tongues n and n + 1 at b = 0); onset_scale, the smallest
+p_rms scale that makes the point unstable (bisection on the exact Floquet k). Inside a tongue at the
+paper's fluctuation level: {inside_words}. Of the onset scales, {onset_words}.
+
 The paper's k = log10(beta(T)/beta(0))/T is ill-defined because beta crosses zero: on a {m} x {m}
 chart at 1 Hz over its window, {100 * false_unstable:.1f} % of the truly stable points
-(Floquet k = 0) come out with the paper's k > 0. At the operating points the vehicle's b is far
-below a, so the points sit between the tongues where the exact k is 0 (neutrally stable without
-damping): the fluctuation level of the paper's Eq. 1 is too small to destabilise our vehicle at
-these conditions unless b grows or the forcing frequency lands in a tongue (tongue n sits at
-sqrt(a) = n pi f).
+(Floquet k = 0) come out with the paper's k > 0.
 """
     numbers = {f"k_{r[0]}_{r[3]:g}": r[4] for r in rows}
     numbers["false_unstable_fraction"] = false_unstable

@@ -6,6 +6,7 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from hsv_jsbsim.batch.runner import load_results, run_study
 from hsv_jsbsim.batch.study import load_study
@@ -13,11 +14,48 @@ from hsv_jsbsim.io.files import DATA_DIR
 from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.plots.montecarlo import summarize
 from hsv_jsbsim.report.document import Context, Section
+from hsv_jsbsim.report.verdicts import threshold
+from hsv_jsbsim.stability import lateral
+from hsv_jsbsim.stability.mechanism import linear_mechanism, run_mechanism
 
 TITLE = "6. Monte Carlo over altitude and Mach"
 
 #: The study files of the Monte Carlo stage.
 STUDIES_DIR: Path = DATA_DIR / "studies"
+
+
+#: What each mechanism name means (a glossary for the flags; the flag itself is computed).
+MECHANISM_MEANING = {
+    "stable": "no unforced root in the right half-plane and no Floquet growth",
+    "static_divergence": "a real unforced root in the right half-plane: unstable without any fluctuation",
+    "dynamic_instability": "an unforced complex pair in the right half-plane: unstable without any fluctuation",
+    "parametric_resonance": "unforced stable, Floquet-unstable with the fluctuation: inside a tongue",
+    "control_saturation": "control surfaces at a stop for a significant share of the run",
+    "departure": "the run hit its sideslip or angle-of-attack limit where the linear model predicts stable",
+}
+
+
+def computed_mechanisms(vehicle, df: pd.DataFrame, k_neutral: float) -> pd.DataFrame:
+    """The mechanism of each run computed here from its stored inputs, for results without a
+    ``mechanism`` column: :func:`linear_mechanism` of the 4-state lateral model at the run's
+    Mach, altitude and trim alpha (elevator 0: the trim elevator is not stored), with the forced
+    Floquet k for a sine fluctuation (0 otherwise), then :func:`run_mechanism` with
+    ``departed`` = the run's diverged flag (surface saturation is not stored: share 0).
+    Columns run_id, mechanism_linear, k_unforced_log10_per_s, mechanism."""
+    rows = []
+    for r in df.itertuples():
+        alpha = float(getattr(r, "alpha_trim_deg", np.nan))
+        if not np.isfinite(alpha):
+            alpha = float(getattr(r, "alpha_deg", 0.0))
+        model = lateral.linear_model(vehicle, float(r.mach), float(r.altitude_m), alpha, "full")
+        lam = model.eigenvalues()
+        sine = str(getattr(r, "fluctuation", "")) == "sine"
+        k_forced = float(model.growth_rate(float(r.freq_hz), float(r.prms_scale))) if sine else 0.0
+        lin = str(linear_mechanism(lam, k_forced, k_neutral))
+        rows.append(dict(run_id=r.run_id, mechanism_linear=lin,
+                         k_unforced_log10_per_s=float(np.max(lam.real) / np.log(10.0)),
+                         mechanism=run_mechanism(lin, departed=bool(r.diverged))))
+    return pd.DataFrame(rows)
 
 
 def stage_montecarlo(ctx: Context) -> Section:
@@ -29,10 +67,17 @@ def stage_montecarlo(ctx: Context) -> Section:
         shutil.rmtree(out)
     run_study(study, out, workers=1 if ctx.quick else None, progress=True)
     df = load_results(out)
+    kn = threshold("k_neutral")
+    if "mechanism" in df.columns:
+        source = "the `mechanism` column of the Monte Carlo results"
+    else:
+        source = ("computed here from each run's stored inputs (4-state lateral model at its Mach, altitude and "
+                  "trim alpha; elevator 0 and no surface-saturation flag, since the results store neither)")
+        df = df.merge(computed_mechanisms(ctx.vehicle, df, kn), on="run_id", how="left")
     paths = summarize(out, ctx.out_dir / "montecarlo_summary")
     figures = [p for p in paths if p.suffix == ".png"]
     cols = [c for c in ("run_id", "altitude_m", "mach", "k_jsbsim", "k_mathieu", "k_lateral", "max_abs_beta_deg",
-                        "diverged", "error") if c in df.columns]
+                        "diverged", "mechanism", "error") if c in df.columns]
     table = df[cols].sort_values("run_id")
     tpath = ctx.table("montecarlo_runs", table)
     n_fail = int(table["error"].fillna("").astype(bool).sum()) if "error" in table else 0
@@ -43,19 +88,27 @@ their error). `hsv mc summarize` made the figures.
 
 {markdown_table(table.drop(columns=[c for c in ("error",) if c in table]), "{:.4g}")}
 """
+    tol = threshold("k_agreement")
     dk = np.abs(table["k_jsbsim"].to_numpy(dtype=float) - table["k_lateral"].to_numpy(dtype=float))
-    off = table[~(dk <= 0.05)]
-    if len(off):
+    mech = table["mechanism"].fillna("unknown").astype(str)
+    flagged = table[(mech != "stable").to_numpy() | table["diverged"].astype(bool).to_numpy()
+                    | (table["k_jsbsim"].to_numpy(dtype=float) > kn) | ~(dk <= tol)]
+    counts = ", ".join(f"{n} {name}" for name, n in mech.value_counts().sort_index().items())
+    text += f"\nMechanism of each run ({source}): {counts}.\n"
+    if len(flagged):
         trim = df.set_index("run_id")["alpha_trim_deg"] if "alpha_trim_deg" in df else None
-        lines = [f"run {int(r.run_id)} ({r.altitude_m / 1000:g} km, Mach {r.mach:g}"
-                 + (f", trim alpha {trim[r.run_id]:.3g} deg" if trim is not None else "")
-                 + f"): k_jsbsim {r.k_jsbsim:.3g}, k_lateral {r.k_lateral:.3g}"
-                 + (", diverged" if bool(r.diverged) else "") for r in off.itertuples()]
-        text += ("\nWhere JSBSim and the linear lateral model differ by more than 0.05 log10/s: "
-                 + "; ".join(lines) + ". A diverged run has left the small-perturbation range of the linear "
-                 "model: at high altitude and low Mach the glider trims at a large alpha and elevator, so "
-                 "the aileron mixed onto the same fins saturates and the roll hold cannot hold the roll; "
-                 "the linear model has no deflection limits.\n")
+        lines = []
+        for r in flagged.itertuples():
+            d = abs(float(r.k_jsbsim) - float(r.k_lateral))
+            lines.append(f"- run {int(r.run_id)} ({r.altitude_m / 1000:g} km, Mach {r.mach:g}"
+                         + (f", trim alpha {trim[r.run_id]:.3g} deg" if trim is not None else "")
+                         + f"): k_jsbsim {r.k_jsbsim:.3g}, k_lateral {r.k_lateral:.3g} log10/s (difference "
+                         + (f"{d:.3g}, {'within' if d <= tol else 'beyond'} the agreement threshold {tol:g})"
+                            if np.isfinite(d) else "not computed)")
+                         + f"; diverged: {bool(r.diverged)}; mechanism `{r.mechanism}`: "
+                         + MECHANISM_MEANING.get(str(r.mechanism), "no computed flag"))
+        text += ("\nEvery run that is not `stable`, diverged, grew, or where JSBSim and the linear lateral model "
+                 "differ beyond the threshold, with its computed flags:\n\n" + "\n".join(lines) + "\n")
     k = table["k_jsbsim"].to_numpy(dtype=float)
     numbers = {"n_runs": float(len(table)), "n_failed": float(n_fail)}
     if np.isfinite(k).any():

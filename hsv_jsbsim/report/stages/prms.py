@@ -38,4 +38,4 @@ p_rms/q does not depend on altitude at fixed Mach (largest relative spread over 
 {paper.peak_altitude_m / 1000:g} km) ours is {at_paper:.1f} dB against the paper's about {paper.peak_spl_db:g} dB.
 """
     return Section(TITLE, text, figures=[path], tables={"figure3": tpath},
-                   numbers={"peak_db": env.peak_db, "at_paper_db": at_paper})
+                   numbers={"peak_db": env.peak_db, "at_paper_db": at_paper, "altitude_spread": float(spread)})
