@@ -116,6 +116,7 @@ def test_every_number_is_finite(report_dir):
             assert (frame["k_ci_low"] <= frame["k_jsbsim"]).all() and (frame["k_jsbsim"] <= frame["k_ci_high"]).all()
         if name == "montecarlo_runs.csv":
             assert set(frame["mechanism"]) <= set(MECHANISMS)
+            assert set(frame["mechanism_1dof"].dropna()) <= set(MECHANISMS)
         if "error" in frame:  # a text column, empty (read as NaN) for runs that did not fail
             frame = frame.drop(columns="error")
         numeric = frame.select_dtypes(include=[np.number])

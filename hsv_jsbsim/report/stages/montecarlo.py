@@ -16,7 +16,8 @@ from hsv_jsbsim.plots.montecarlo import summarize
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.verdicts import threshold
 from hsv_jsbsim.stability import lateral
-from hsv_jsbsim.stability.mechanism import linear_mechanism, run_mechanism
+from hsv_jsbsim.prms import levels as fluctuation
+from hsv_jsbsim.stability.mechanism import linear_mechanism, paper_mechanism, run_mechanism
 
 TITLE = "6. Monte Carlo over altitude and Mach"
 
@@ -58,6 +59,25 @@ def computed_mechanisms(vehicle, df: pd.DataFrame, k_neutral: float) -> pd.DataF
     return pd.DataFrame(rows)
 
 
+def mechanism_1dof(vehicle, df: pd.DataFrame, k_neutral: float) -> list:
+    """The mechanism of each run's 1-DOF prediction: :func:`paper_mechanism` of the paper's a at
+    the run's Mach, altitude and trim alpha (where the Monte Carlo worker evaluates ``k_mathieu``
+    for full-physics runs; the nominal alpha where no trim is stored) and its ``k_mathieu``
+    (a < 0: static divergence, whatever the fluctuation); "" where k_mathieu is NaN."""
+    out = []
+    for r in df.itertuples():
+        k = float(r.k_mathieu)
+        if not np.isfinite(k):
+            out.append("")
+            continue
+        alpha = float(getattr(r, "alpha_trim_deg", np.nan))
+        if not np.isfinite(alpha):
+            alpha = float(getattr(r, "alpha_deg", 0.0))
+        a = float(fluctuation.mathieu_coefficients(vehicle, float(r.mach), float(r.altitude_m), alpha).a)
+        out.append(str(paper_mechanism(a, k, k_neutral)))
+    return out
+
+
 def stage_montecarlo(ctx: Context) -> Section:
     """Stage 6: a small Monte Carlo over altitude and Mach (k map)."""
     study_path = STUDIES_DIR / ("reproduce_quick.toml" if ctx.quick else "reproduce.toml")
@@ -74,10 +94,11 @@ def stage_montecarlo(ctx: Context) -> Section:
         source = ("computed here from each run's stored inputs (4-state lateral model at its Mach, altitude and "
                   "trim alpha; elevator 0 and no surface-saturation flag, since the results store neither)")
         df = df.merge(computed_mechanisms(ctx.vehicle, df, kn), on="run_id", how="left")
+    df["mechanism_1dof"] = mechanism_1dof(ctx.vehicle, df, kn)
     paths = summarize(out, ctx.out_dir / "montecarlo_summary")
     figures = [p for p in paths if p.suffix == ".png"]
     cols = [c for c in ("run_id", "altitude_m", "mach", "k_jsbsim", "k_mathieu", "k_lateral", "max_abs_beta_deg",
-                        "diverged", "mechanism", "error") if c in df.columns]
+                        "diverged", "mechanism", "mechanism_1dof", "error") if c in df.columns]
     table = df[cols].sort_values("run_id")
     tpath = ctx.table("montecarlo_runs", table)
     n_fail = int(table["error"].fillna("").astype(bool).sum()) if "error" in table else 0
@@ -92,9 +113,13 @@ their error). `hsv mc summarize` made the figures.
     dk = np.abs(table["k_jsbsim"].to_numpy(dtype=float) - table["k_lateral"].to_numpy(dtype=float))
     mech = table["mechanism"].fillna("unknown").astype(str)
     flagged = table[(mech != "stable").to_numpy() | table["diverged"].astype(bool).to_numpy()
+                    | (table["mechanism_1dof"].astype(str) != "stable").to_numpy()
                     | (table["k_jsbsim"].to_numpy(dtype=float) > kn) | ~(dk <= tol)]
     counts = ", ".join(f"{n} {name}" for name, n in mech.value_counts().sort_index().items())
-    text += f"\nMechanism of each run ({source}): {counts}.\n"
+    counts_1dof = ", ".join(f"{n} {name}" for name, n in table["mechanism_1dof"].value_counts().sort_index().items()
+                            if name)
+    text += (f"\nMechanism of each run ({source}): {counts}. Mechanism of the 1-DOF prediction "
+             f"(`mechanism_1dof`: the paper's a at the run's condition and k_mathieu): {counts_1dof}.\n")
     if len(flagged):
         trim = df.set_index("run_id")["alpha_trim_deg"] if "alpha_trim_deg" in df else None
         lines = []
@@ -106,9 +131,11 @@ their error). `hsv mc summarize` made the figures.
                          + (f"{d:.3g}, {'within' if d <= tol else 'beyond'} the agreement threshold {tol:g})"
                             if np.isfinite(d) else "not computed)")
                          + f"; diverged: {bool(r.diverged)}; mechanism `{r.mechanism}`: "
-                         + MECHANISM_MEANING.get(str(r.mechanism), "no computed flag"))
-        text += ("\nEvery run that is not `stable`, diverged, grew, or where JSBSim and the linear lateral model "
-                 "differ beyond the threshold, with its computed flags:\n\n" + "\n".join(lines) + "\n")
+                         + MECHANISM_MEANING.get(str(r.mechanism), "no computed flag")
+                         + (f"; 1-DOF prediction k_mathieu {r.k_mathieu:.3g}: `{r.mechanism_1dof}`"
+                            if r.mechanism_1dof else ""))
+        text += ("\nEvery run that is not `stable` (in the 6-DOF run or in its 1-DOF prediction), diverged, grew, "
+                 "or where JSBSim and the linear lateral model differ beyond the threshold, with its computed flags:\n\n" + "\n".join(lines) + "\n")
     k = table["k_jsbsim"].to_numpy(dtype=float)
     numbers = {"n_runs": float(len(table)), "n_failed": float(n_fail)}
     if np.isfinite(k).any():
