@@ -94,8 +94,9 @@ def conclusions_text(c: ConclusionNumbers, prms_numbers: dict, mathieu_numbers: 
         f"{_v(v['1_paper_level'])} at that level for our reconstruction (b/a = {c.b20 / c.a20:.3f} at 20 km). "
         f"With a larger fluctuation it {_v(v['1_any_scale'])} in the 1-DOF equation: the **onset** of instability "
         f"(the smallest p_rms scale with k > {kn:g} log10/s, bisection on the exact Floquet k at 20 km) is at "
-        f"{onset}. Separately, the scale of the **largest k** within [onset, 2 x onset] on a 0.25 grid (used for "
-        f"the growing case of stage 5, well inside the tongue) is {tongue}.{confirm}")
+        f"{onset}. Separately, the scale of the **largest k** within [s0, 2 s0], s0 the first scale of a 0.25 grid "
+        f"with k >= 0.02 log10/s (`tongue_scale`, used for the growing case of stage 5, well inside the tongue), is "
+        f"{tongue}.{confirm}")
     # 2. unstable even with b = 0 when a < 0
     lines.append(f"2. *The vehicle can be unstable with b = 0 (a < 0).* {_v(v['2'])}: k(a = -10, b = 0) = "
                  f"{c.k_negative_a:.4f} log10/s (closed form sqrt(10)/ln 10 = {math.sqrt(10) / math.log(10):.4f}) "

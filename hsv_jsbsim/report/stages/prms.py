@@ -8,6 +8,7 @@ from hsv_jsbsim.plots.aero import figure3
 from hsv_jsbsim.report.analyses import altitude_spread, figure3_data, prms_table
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
+from hsv_jsbsim.report.verdicts import threshold
 
 TITLE = "3. Pressure fluctuation (Figure 3)"
 
@@ -29,11 +30,12 @@ def stage_prms(ctx: Context) -> Section:
     frame = prms_table(data.curves)
     tpath = ctx.table("figure3_prms", frame)
     spread = altitude_spread(frame)
+    tol = threshold("altitude_spread_max")
     text = f"""
 p_rms from the paper's Eq. 1 on the two lateral faces {' and '.join(paper.figure3_surfaces)} at alpha 0, beta 0, against
-freestream dynamic pressure, for several Mach numbers and altitudes. As the paper observes,
-p_rms/q does not depend on altitude at fixed Mach (largest relative spread over altitude here:
-{spread:.1e}). Peak sound pressure level over the envelope: ours {env.peak_db:.1f} dB at Mach
+freestream dynamic pressure, for several Mach numbers and altitudes. The largest relative spread
+of p_rms/q over altitude at fixed Mach and surface is {spread:.1e}, {'within' if spread <= tol else 'beyond'}
+the threshold {tol:g} for "independent of altitude" (the paper's observation; conclusion 5). Peak sound pressure level over the envelope: ours {env.peak_db:.1f} dB at Mach
 {env.peak_mach:g}, {env.peak_altitude_m / 1000:g} km ({env.peak_surface}); at the paper's point (Mach {paper.peak_mach:g},
 {paper.peak_altitude_m / 1000:g} km) ours is {at_paper:.1f} dB against the paper's about {paper.peak_spl_db:g} dB.
 """
