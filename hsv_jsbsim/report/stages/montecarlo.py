@@ -13,10 +13,10 @@ from hsv_jsbsim.batch.study import load_study
 from hsv_jsbsim.io.files import DATA_DIR
 from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.plots.montecarlo import summarize
+from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.verdicts import threshold
 from hsv_jsbsim.stability import lateral
-from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.stability.mechanism import linear_mechanism, paper_mechanism, run_mechanism
 
 TITLE = "6. Monte Carlo over altitude and Mach"
