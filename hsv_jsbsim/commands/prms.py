@@ -38,7 +38,7 @@ def _cmd_plot(args):
     if not surfaces:
         raise InputError("--surfaces must name at least one surface")
     paper = paper_numbers()
-    data = figure3_data(vehicle, paper, mach, alts, alpha, beta, em, eh, surfaces)
+    data = figure3_data(vehicle, paper, mach, alts, alpha, beta, em, eh, surfaces, wall=args.wall)
     env, at_paper = data.envelope, data.at_paper_db
     fig = figure3(data, vehicle.name)
     fig.savefig(args.out, dpi=args.dpi)
@@ -94,6 +94,9 @@ def register(subparsers):
     q.add_argument("--alpha", default="0", help="angle of attack [deg] (default 0)")
     q.add_argument("--beta", default="0", help="sideslip [deg] (default 0)")
     q.add_argument("--surfaces", default="ABD,ACD", help="named surfaces (default ABD,ACD)")
+    q.add_argument("--wall", choices=("paper", "adiabatic"), default="paper",
+                   help="wall temperature in Laganelli's F: paper (Tw/Te = 1, Eq. 1 as printed; default) or "
+                        "adiabatic (the turbulent recovery temperature)")
     q.add_argument("--dpi", type=int, default=120)
     q.set_defaults(func=_cmd_plot)
 

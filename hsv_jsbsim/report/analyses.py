@@ -66,21 +66,23 @@ class Figure3Data:
 
 
 def prms_vs_qbar(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, surfaces=("ABD", "ACD"),
-                 wall_temperature_ratio=1.0) -> PrmsCurves:
+                 wall_temperature_ratio=None, *, wall=None, wall_temperature_K=None) -> PrmsCurves:
     """p_rms [Pa] (area-weighted over each named surface, :func:`fluctuation.facet_prms`) and
     freestream q [Pa] on the grid ``mach x altitude_m``."""
     m = np.atleast_1d(np.asarray(mach, dtype=float))
     h = np.atleast_1d(np.asarray(altitude_m, dtype=float))
     fp = fluctuation.facet_prms(vehicle, m[:, None], h[None, :], alpha_deg, beta_deg,
-                                wall_temperature_ratio=wall_temperature_ratio)
+                                wall_temperature_ratio=wall_temperature_ratio, wall=wall,
+                                wall_temperature_K=wall_temperature_K)
     prms = np.stack([fp.surface_mean_Pa(s) for s in surfaces])
     return PrmsCurves(tuple(surfaces), m, h, np.broadcast_to(fp.qbar_Pa, (m.size, h.size)), prms)
 
 
 def spl_envelope(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, surfaces=("ABD", "ACD"),
-                 wall_temperature_ratio=1.0) -> SplEnvelope:
+                 wall_temperature_ratio=None, *, wall=None, wall_temperature_K=None) -> SplEnvelope:
     """Largest SPL [dB] over the named surfaces on the grid ``mach x altitude_m`` and its peak."""
-    c = prms_vs_qbar(vehicle, mach, altitude_m, alpha_deg, beta_deg, surfaces, wall_temperature_ratio)
+    c = prms_vs_qbar(vehicle, mach, altitude_m, alpha_deg, beta_deg, surfaces, wall_temperature_ratio, wall=wall,
+                     wall_temperature_K=wall_temperature_K)
     spl = fluctuation.spl_db(c.prms_Pa)  # (surface, mach, altitude)
     k, i, j = np.unravel_index(int(np.argmax(spl)), spl.shape)
     return SplEnvelope(c.surfaces, c.mach, c.altitude_m, spl.max(axis=0), float(spl[k, i, j]),
@@ -89,15 +91,18 @@ def spl_envelope(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, surface
 
 def figure3_data(vehicle, paper, mach=(5, 10, 15, 20, 25), altitude_m=(10e3, 20e3, 30e3, 40e3, 50e3, 60e3),
                  alpha_deg=0.0, beta_deg=0.0, envelope_mach=None, envelope_altitude_m=None,
-                 surfaces=("ABD", "ACD")) -> Figure3Data:
+                 surfaces=("ABD", "ACD"), *, wall=None, wall_temperature_K=None) -> Figure3Data:
     """The data of Wei & Huang's Figure 3 for ``vehicle`` plus the SPL envelope (default grid
     Mach 5-25 step 0.5, 10-60 km step 1 km) and our SPL at the paper's peak point
-    (``paper``: :func:`hsv_jsbsim.report.paper.paper_numbers`)."""
-    curves = prms_vs_qbar(vehicle, mach, altitude_m, alpha_deg, beta_deg, surfaces)
+    (``paper``: :func:`hsv_jsbsim.report.paper.paper_numbers`); ``wall`` / ``wall_temperature_K``:
+    the wall model of Laganelli's F (:func:`hsv_jsbsim.aero.laganelli.prms`; default Tw/Te = 1)."""
+    walls = dict(wall=wall, wall_temperature_K=wall_temperature_K)
+    curves = prms_vs_qbar(vehicle, mach, altitude_m, alpha_deg, beta_deg, surfaces, **walls)
     em = np.arange(5.0, 25.0 + 1e-9, 0.5) if envelope_mach is None else np.asarray(envelope_mach, float)
     eh = np.arange(10e3, 60e3 + 1e-6, 1e3) if envelope_altitude_m is None else np.asarray(envelope_altitude_m, float)
-    env = spl_envelope(vehicle, em, eh, alpha_deg, beta_deg, surfaces)
-    at_paper = spl_envelope(vehicle, [paper.peak_mach], [paper.peak_altitude_m], alpha_deg, beta_deg, surfaces).peak_db
+    env = spl_envelope(vehicle, em, eh, alpha_deg, beta_deg, surfaces, **walls)
+    at_paper = spl_envelope(vehicle, [paper.peak_mach], [paper.peak_altitude_m], alpha_deg, beta_deg, surfaces,
+                            **walls).peak_db
     return Figure3Data(curves, env, at_paper, paper.peak_spl_db, paper.peak_mach, paper.peak_altitude_m,
                        float(alpha_deg), float(beta_deg))
 

@@ -29,6 +29,18 @@ def _finite(x) -> bool:
     return x is not None and math.isfinite(float(x))
 
 
+def _wall_sentence(p3: dict, paper_peak_db: float) -> str:
+    """The SPL under the other wall models of stage 3, nearest to the paper's first (no verdict:
+    the paper does not say which wall it meant)."""
+    walls = {k: x for k, x in (p3.get("spl_by_wall_model_db") or {}).items() if k != "paper"}
+    if not walls:
+        return ""
+    near = sorted(walls.items(), key=lambda kv: abs(kv[1] - paper_peak_db))
+    listed = ", ".join(f"{k} {x:.1f} dB" for k, x in near)
+    return (f" With other readings of Laganelli's wall-temperature factor the level is {listed} "
+            f"(stage 3); the paper does not say which wall it assumed.")
+
+
 def conclusion_verdicts(c: ConclusionNumbers, prms_numbers: dict, mathieu_numbers: dict,
                         paper_peak_db: float) -> dict:
     """Whether each checkable conclusion holds (True/False), or None where its numbers were not
@@ -125,7 +137,8 @@ def conclusions_text(c: ConclusionNumbers, prms_numbers: dict, mathieu_numbers: 
         lines.append(f"5. *Peak p_rms about {paper_peak_db:g} dB at Mach 5, 10 km; p_rms/q independent of altitude.* "
                      f"Eq. 1 gives {p3['at_paper_db']:.1f} dB there on the lateral faces of our body, "
                      f"{p3['at_paper_db'] - paper_peak_db:+.1f} dB from the paper's against a tolerance of "
-                     f"+-{threshold('spl_tolerance_db'):g} dB: {_v(v['5a'])}. For p_rms/q, {spread}.")
+                     f"+-{threshold('spl_tolerance_db'):g} dB: {_v(v['5a'])}. For p_rms/q, {spread}."
+                     + _wall_sentence(p3, paper_peak_db))
     # 6. the paper's k definition
     p4 = mathieu_numbers or {}
     if "false_unstable_fraction" in p4:

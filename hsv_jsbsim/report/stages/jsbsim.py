@@ -36,7 +36,27 @@ def _jsbsim_cases(a: float, b: float):
         cases.append((f"sine 1 Hz, scale {s:g} (largest 1-DOF k)", {"model": "sine", "freq_hz": 1.0, "scale": s},
                       0.001, GROWING_BETA0_DEG))
     cases.append(("broadband, scale 1", {"model": "broadband", "scale": 1.0}, 0.001, 1.0))
+    # the sine at equal rms with the broadband process (peak = sqrt(2) p_rms, prms.signals)
+    cases.append(("sine 1 Hz, scale 1, equal rms", {"model": "sine", "freq_hz": 1.0, "scale": 1.0, "amplitude": "rms"},
+                  0.001, 1.0))
     return cases
+
+
+def _equal_rms_note(frame) -> str:
+    """The sine against the broadband model at equal rms (the sine's default amplitude is peak =
+    p_rms, so its rms is p_rms/sqrt(2); amplitude "rms" makes it p_rms, the broadband's)."""
+    parts = []
+    for asm, sub in frame.groupby("assumptions", sort=False):
+        k = dict(zip(sub["case"], sub["k_jsbsim"]))
+        bb, peak, rms = k.get("broadband, scale 1"), k.get("sine 1 Hz, scale 1"), k.get("sine 1 Hz, scale 1, equal rms")
+        if bb is not None and rms is not None:
+            parts.append(f"under {asm!r}: sine (peak = p_rms) {peak:.4g}, sine at equal rms {rms:.4g}, "
+                         f"broadband {bb:.4g} log10/s")
+    if not parts:
+        return ""
+    return ("\nFluctuation convention: the sine model's amplitude is by default its peak, p_rms (the paper's "
+            "reading), so its rms is p_rms/sqrt(2) while the broadband process's rms is p_rms. The runs at equal "
+            "rms (sine peak = sqrt(2) p_rms): " + "; ".join(parts) + ".\n")
 
 
 def _within(difference: float, tol: float) -> str:
@@ -61,22 +81,17 @@ def _coincide_note(frame, tol: float) -> str:
             "staggered markers tell them apart: " + "; ".join(parts) + ".\n")
 
 
-def jsbsim_growth(df, fluctuation_spec) -> dict:
-    """k of a JSBSim history by :func:`hsv_jsbsim.stability.growth.estimate_growth` (it picks its
-    own window): k_jsbsim, k_ci_low, k_ci_high [log10/s], k_verdict, k_window_s and k_reason.
-    A sine forcing is fitted by the one-period map at its frequency, anything else by the
-    state-norm fit; a record the estimator rejects is ``undetermined`` with its message."""
-    freq = fluctuation_spec.get("freq_hz") if fluctuation_spec and fluctuation_spec.get("model") == "sine" else None
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", GrowthWarning)
-            est = estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(), freq_hz=freq)
-    except InputError as exc:
-        return dict(k_jsbsim=np.nan, k_ci_low=np.nan, k_ci_high=np.nan, k_verdict=verdict(None),
-                    k_window_s="", k_reason=str(exc))
-    lo, hi = est.k_ci_log10_per_s
-    return dict(k_jsbsim=float(est.k_log10_per_s), k_ci_low=float(lo), k_ci_high=float(hi), k_verdict=est.verdict,
-                k_window_s=f"{est.window_s[0]:.3g}-{est.window_s[1]:.3g}", k_reason=est.reason)
+def jsbsim_growth(df) -> dict:
+    """k of a JSBSim run as the run itself estimated it (``simulate`` calls
+    :func:`hsv_jsbsim.stability.growth.estimate_growth`, which picks its own window): k_jsbsim,
+    k_ci_low, k_ci_high [log10/s], k_verdict, k_window_s and k_reason from the history's attrs."""
+    at = df.attrs
+    lo, hi = at.get("k_ci_log10_per_s") or (np.nan, np.nan)
+    window = at.get("k_window_s")
+    return dict(k_jsbsim=float(at.get("k_log10_per_s", np.nan)), k_ci_low=float(lo), k_ci_high=float(hi),
+                k_verdict=at.get("k_verdict") or verdict(None),
+                k_window_s=f"{window[0]:.3g}-{window[1]:.3g}" if window else "",
+                k_reason=at.get("k_reason", ""))
 
 
 def _beta_figure(histories, frame, path):
@@ -124,7 +139,7 @@ def stage_jsbsim(ctx: Context) -> Section:
                                     elevator_trim_deg=df.attrs.get("elevator_trim_deg"))
             at = df.attrs
             rows.append(dict(
-                case=label, assumptions=assumptions, **jsbsim_growth(df, fl),
+                case=label, assumptions=assumptions, **jsbsim_growth(df),
                 k_mathieu=np.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"]),
                 k_lateral=np.nan if pred["k_lateral"] is None else float(pred["k_lateral"]),
                 max_abs_beta_deg=float(np.nanmax(np.abs(df["beta_deg"].to_numpy()))),
@@ -163,6 +178,7 @@ log10/s ({_within(errors['err_1dof'], tol)} it) and the largest |k_jsbsim - k_la
 4-state lateral model {err_full:.2g} log10/s ({_within(err_full, tol)} it).
 """
     text += _coincide_note(frame, tol)
+    text += _equal_rms_note(frame)
     numbers = {"max_err_paper": float(err_paper), "max_err_full": float(err_full)}
     ctx.results["jsbsim"] = frame
     return Section(TITLE, text, figures=[fpath], tables={"jsbsim_runs": tpath},
