@@ -87,12 +87,18 @@ def load_vehicle(args):
 
 
 def check_output_dir(path, option: str = "--out") -> None:
-    """InputError if ``path`` exists and is not a folder (checked before a long computation)."""
+    """Make sure the output folder ``path`` can be written, before a long computation: InputError
+    if it exists and is not a folder or is not writable; created (with its parents) if missing
+    (a failure there is the user's file-system error, one line at the CLI)."""
+    import os
     from pathlib import Path
 
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise InputError(f"{option} {p} exists and is not a folder")
+    p.mkdir(parents=True, exist_ok=True)
+    if not os.access(p, os.W_OK):
+        raise InputError(f"{option} {p} is not writable")
 
 
 @contextmanager

@@ -108,7 +108,7 @@ def _mechanism(args):
     ds = lateral.mechanism_map(_vehicle(args), np.linspace(args.mach_min, args.mach_max, args.n_mach),
                                np.linspace(args.alt_min_km, args.alt_max_km, args.n_alt) * 1000.0,
                                alpha_deg=args.alpha, trim=not args.no_trim, freq_hz=args.freq, scale=args.scale,
-                               show_progress=True, **_model_kw(args))
+                               **_model_kw(args))
     csv = Path(args.out) / "mechanism_map.csv"
     lateral.mechanism_table(ds).to_csv(csv, index=False, float_format="%.10g")
     png = save_mechanism_figure(ds, Path(args.out) / "mechanism_map.png")

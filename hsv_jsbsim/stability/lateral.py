@@ -75,10 +75,9 @@ from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.names import DAMPING_DERIVATIVES
 from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.stability import mathieu
-from hsv_jsbsim.io.progress import progress
 from hsv_jsbsim.stability.mechanism import MECHANISMS, linear_mechanism
 from hsv_jsbsim.stability.sas import sas_values
-from hsv_jsbsim.stability.trim import StaticAero, vertical_trim
+from hsv_jsbsim.stability.trim import StaticAero, vertical_trim_grid
 from hsv_jsbsim.vehicle.geometry import load_vehicle
 
 __all__ = [
@@ -823,11 +822,11 @@ MECHANISM_MAP_DEFAULTS = {
 
 
 def mechanism_map(vehicle, machs=None, altitudes_m=None, *, alpha_deg=0.0, trim=True, freq_hz=None, scale=1.0,
-                  show_progress=False, **model_kw):
+                  **model_kw):
     """The mechanism of the 4-state lateral model ("full") over Mach x altitude.
 
     At each (Mach, altitude) the model is built at the vertical-plane trim of the aircraft's
-    tables (:func:`hsv_jsbsim.stability.trim.vertical_trim`: alpha and elevator) when ``trim``
+    tables (:func:`hsv_jsbsim.stability.trim.vertical_trim_grid`, all points at once: alpha and elevator) when ``trim``
     and a trim exists, else at ``alpha_deg`` [deg] with the elevator at 0 (``trimmed`` says
     which).  Without ``freq_hz`` the mechanism is that of the unforced model (``stable``,
     ``static_divergence`` or ``dynamic_instability``: where the vehicle is unstable with no
@@ -859,15 +858,10 @@ def mechanism_map(vehicle, machs=None, altitudes_m=None, *, alpha_deg=0.0, trim=
     trimmed = np.zeros(M.shape, dtype=bool)
     if trim:
         comp = build_default_components(vehicle)
-        bar = progress(M.size, "trims", "pt", enabled=show_progress)
-        for idx in np.ndindex(M.shape):
-            try:
-                alpha[idx], elev[idx] = vertical_trim(vehicle, comp, float(H[idx]), float(M[idx]))
-                trimmed[idx] = True
-            except InputError:
-                pass
-            bar.update(1)
-        bar.close()
+        a_t, e_t, _, _ = vertical_trim_grid(vehicle, comp, H, M)
+        trimmed = np.isfinite(a_t)
+        alpha = np.where(trimmed, a_t, alpha)
+        elev = np.where(trimmed, e_t, elev)
     model = linear_model(vehicle, M, H, alpha, "full", elevator_deg=elev, **model_kw)
     lam = np.asarray(model.eigenvalues())
     k_unforced = lam.real.max(axis=-1) / np.log(10.0)

@@ -82,59 +82,158 @@ def static_coefficients(vehicle, components, mach, alpha_deg, beta_deg, **channe
     return StaticAero(vehicle, components)(mach, alpha_deg, beta_deg, **channels_deg)
 
 
-def static_coefficients(vehicle, components, mach, alpha_deg, beta_deg, **channels_deg) -> dict[str, np.ndarray]:
-    """The aircraft's static coefficients ``{CX, CY, CZ, Cl, Cm, Cn}`` as its JSBSim tables give them.
+#: Starting points of the trim search: this many angles of attack evenly inside the table's alpha
+#: range, each with the elevator at these fractions of its travel from its lower to its upper stop.
+TRIM_STARTS = 9
+TRIM_ELEVATOR_STARTS = (0.25, 0.5, 0.75)
+#: A trim is accepted when |CL - CL_needed| <= this times max(1, |CL_needed|) and |Cm| <= TRIM_CM_TOL.
+TRIM_CL_RTOL = 1e-6
+TRIM_CM_TOL = 1e-7
+#: Newton iterations of the trim (each with a backtracking line search); the tables are
+#: multilinear, so a converging start needs a handful.
+TRIM_ITERATIONS = 60
+_FD_STEP_DEG = 1e-4
 
-    See :class:`StaticAero` (prepare one to evaluate many times).  Channel keywords:
-    ``elevator``, ``aileron``, ``rudder`` [deg]; vectorised over broadcast inputs.
-    """
-    return StaticAero(vehicle, components)(mach, alpha_deg, beta_deg, **channels_deg)
+
+def _lift_needed(vehicle, altitude_m, mach):
+    """CL [-] for level flight over the rotating round Earth at ``altitude_m`` [m], ``mach`` (arrays):
+    qbar S CL = m (g(h) - (V^2 + (omega r)^2) / r)."""
+    atm = atmosphere(altitude_m)
+    v = mach * np.asarray(atm.speed_of_sound_m_s, dtype=float)
+    qbar = 0.5 * np.asarray(atm.density_kg_m3, dtype=float) * v * v
+    r = WGS84_A_M + altitude_m
+    g = gravity_m_s2(altitude_m)
+    mass = vehicle.mass_properties().mass
+    return mass * (g - (v * v + (OMEGA_EARTH_RAD_S * r) ** 2) / r) / (qbar * vehicle.s_ref_m2)
 
 
-def vertical_trim(vehicle, components, altitude_m: float, mach: float) -> tuple[float, float]:
-    """Angle of attack and elevator [deg] for level flight (flight-path angle 0) heading north at the equator.
+def vertical_trim_grid(vehicle, components, altitude_m, mach, aero=None):
+    """Angle of attack and elevator [deg] for level flight (flight-path angle 0, heading north at the
+    equator) at every broadcast (``altitude_m`` [m], ``mach``) at once; NaN where no trim exists.
 
     Solves ``qbar S CL(alpha, elevator) = m (g(h) - (V^2 + (omega r)^2) / r)`` (lift balancing
     weight minus the centrifugal term of the flight over the rotating, round Earth; g from the
-    WGS84 J2 gravity JSBSim uses, :func:`hsv_jsbsim.earth.gravity_m_s2`) and ``Cm(alpha, elevator) = 0`` at beta 0 on the aircraft's own
-    tables (:func:`static_coefficients`), with ``CL = CX sin(alpha) - CZ cos(alpha)``.  An
-    approximate starting trim for the scripts; a run's own drift is what to report.  Raises
-    InputError if no trim exists inside the database and the elevator's limits.
+    WGS84 J2 gravity JSBSim uses, :func:`hsv_jsbsim.earth.gravity_m_s2`) and ``Cm(alpha,
+    elevator) = 0`` at beta 0 on the aircraft's own tables (:class:`StaticAero`), with
+    ``CL = CX sin(alpha) - CZ cos(alpha)``, inside the tables' alpha range and the elevator's
+    limits.  Newton's method with a forward-difference Jacobian and a backtracking line search,
+    vectorised over the points and :data:`TRIM_STARTS` starting alphas; of the starts that meet
+    the tolerances (:data:`TRIM_CL_RTOL`, :data:`TRIM_CM_TOL`) the one with the smallest residual
+    is kept.  Points where no start converges are retried one by one with scipy's bounded
+    trust-region least squares from Newton's best point.  Returns ``(alpha_deg, elevator_deg, cl_residual,
+    cm_residual)`` arrays of the broadcast shape (residuals of the best start, trimmed or not).
     """
-    atm = atmosphere(altitude_m)
-    v = float(mach) * float(atm.speed_of_sound_m_s)
-    qbar = 0.5 * float(atm.density_kg_m3) * v * v
-    r = WGS84_A_M + float(altitude_m)
-    g = float(gravity_m_s2(altitude_m))
-    mass = vehicle.mass_properties().mass
-    cl_needed = mass * (g - (v * v + (OMEGA_EARTH_RAD_S * r) ** 2) / r) / (qbar * vehicle.s_ref_m2)
-    aero = StaticAero(vehicle, components)
+    altitude_m, mach = np.broadcast_arrays(np.asarray(altitude_m, dtype=float), np.asarray(mach, dtype=float))
+    shape = altitude_m.shape
+    aero = StaticAero(vehicle, components) if aero is None else aero
     axes = aero.axes
     lim = channel_limits(vehicle, "elevator") or (0.0, 0.0)
-    lo = np.array([axes["alpha"][0], lim[0]])
-    hi = np.array([axes["alpha"][-1], lim[1]])
+    lo = np.array([axes["alpha"][0], lim[0]], dtype=float)
+    hi = np.array([axes["alpha"][-1], lim[1]], dtype=float)
+    cl_needed = np.broadcast_to(_lift_needed(vehicle, altitude_m, mach), shape).ravel()
+    fixed_elevator = lim[0] == lim[1]
+    a_st = np.linspace(lo[0], hi[0], TRIM_STARTS + 2)[1:-1]
+    e_st = np.array([0.0]) if fixed_elevator else lo[1] + np.asarray(TRIM_ELEVATOR_STARTS) * (hi[1] - lo[1])
+    starts = np.stack(np.meshgrid(a_st, e_st, indexing="ij"), axis=-1).reshape(-1, 2)
+    n = cl_needed.size
+    m = np.repeat(mach.ravel(), len(starts))
+    need = np.repeat(cl_needed, len(starts))
+    x = np.tile(starts, (n, 1))
 
-    def residual(x):
-        c = aero(mach, x[0], 0.0, elevator=x[1])
-        al = math.radians(x[0])
-        cl = c["CX"] * math.sin(al) - c["CZ"] * math.cos(al)
-        return np.array([float(cl) - cl_needed, float(c["Cm"])])
+    def residual(xv, idx):
+        c = aero(m[idx], xv[:, 0], 0.0, elevator=xv[:, 1])
+        al = np.radians(xv[:, 0])
+        cl = c["CX"] * np.sin(al) - c["CZ"] * np.cos(al)
+        return np.stack([cl - need[idx], c["Cm"]], axis=-1)
 
-    if lim[0] == lim[1]:
-        lo[1], hi[1] = -1e-9, 1e-9
-    best = None
-    for a0 in np.linspace(lo[0], hi[0], 7)[1:-1]:
-        sol = least_squares(residual, [a0, 0.0], bounds=(lo, hi), xtol=1e-14, ftol=1e-14, gtol=1e-14)
-        if best is None or sol.cost < best.cost:
-            best = sol
-    res = residual(best.x)
-    if not (abs(res[0]) <= 1e-6 * max(1.0, abs(cl_needed)) and abs(res[1]) <= 1e-7):
+    def converged(rv, idx):
+        return (np.abs(rv[:, 0]) <= TRIM_CL_RTOL * np.maximum(1.0, np.abs(need[idx]))) & (np.abs(rv[:, 1]) <= TRIM_CM_TOL)
+
+    r = residual(x, np.arange(len(x)))
+    active = np.flatnonzero(~converged(r, np.arange(len(x))))
+    for _ in range(TRIM_ITERATIONS):  # only the starts still moving are evaluated
+        if active.size == 0:
+            break
+        xa, ra = x[active], r[active]
+        cost = np.einsum("ij,ij->i", ra, ra)
+        ja = (residual(xa + [_FD_STEP_DEG, 0.0], active) - ra) / _FD_STEP_DEG
+        if fixed_elevator:
+            step = np.stack([-ra[:, 0] / np.where(ja[:, 0] != 0, ja[:, 0], np.inf), np.zeros(len(xa))], axis=-1)
+        else:
+            je = (residual(xa + [0.0, _FD_STEP_DEG], active) - ra) / _FD_STEP_DEG
+            det = ja[:, 0] * je[:, 1] - je[:, 0] * ja[:, 1]
+            ok = np.abs(det) > 1e-300
+            det = np.where(ok, det, 1.0)
+            step = np.stack([(-ra[:, 0] * je[:, 1] + je[:, 0] * ra[:, 1]) / det,
+                             (-ja[:, 0] * ra[:, 1] + ja[:, 1] * ra[:, 0]) / det], axis=-1)
+            step[~ok] = 0.0
+        t = np.ones(len(xa))
+        trial, r_trial = xa, ra
+        todo = np.arange(len(xa))
+        for _ in range(12):  # backtracking: halve the step where the residual grows
+            tr = np.clip(xa[todo] + t[todo, None] * step[todo], lo, hi)
+            rt = residual(tr, active[todo])
+            trial = trial.copy()
+            r_trial = r_trial.copy()
+            trial[todo], r_trial[todo] = tr, rt
+            worse = np.einsum("ij,ij->i", rt, rt) > cost[todo]
+            if not worse.any():
+                break
+            t[todo[worse]] *= 0.5
+            todo = todo[worse]
+        better = np.einsum("ij,ij->i", r_trial, r_trial) <= cost
+        x[active[better]], r[active[better]] = trial[better], r_trial[better]
+        moved = better & (np.abs(trial - xa).max(axis=-1) > 1e-13)
+        active = active[moved & ~converged(r_trial, active)]
+    cost = np.einsum("ij,ij->i", r, r).reshape(n, len(starts))
+    ok = ((np.abs(r[:, 0]) <= TRIM_CL_RTOL * np.maximum(1.0, np.abs(need)))
+          & (np.abs(r[:, 1]) <= TRIM_CM_TOL)).reshape(n, len(starts))
+    best = np.argmin(np.where(ok, cost, np.inf + cost), axis=1)
+    pick = np.arange(n) * len(starts) + best
+    trimmed = ok[np.arange(n), best]
+    alpha, elevator = x[pick, 0].copy(), x[pick, 1].copy()
+    res_cl, res_cm = r[pick, 0].copy(), r[pick, 1].copy()
+    # where Newton found no trim from any start, scipy's bounded trust-region solver tries once
+    # from Newton's best point (a trim against a bound, where the projected Newton step stalls)
+    for i in np.flatnonzero(~trimmed):
+        mi = np.full(1, mach.ravel()[i])
+        ni = np.full(1, cl_needed[i])
+
+        def res1(xv, mi=mi, ni=ni):
+            c = aero(mi, xv[0], 0.0, elevator=xv[1])
+            al = math.radians(xv[0])
+            return np.array([float(c["CX"][0] * math.sin(al) - c["CZ"][0] * math.cos(al)) - ni[0], float(c["Cm"][0])])
+
+        blo, bhi = lo.copy(), hi.copy()
+        if fixed_elevator:
+            blo[1], bhi[1] = -1e-9, 1e-9
+        x0 = np.clip([alpha[i], elevator[i]], blo, bhi)
+        sol = least_squares(res1, x0, bounds=(blo, bhi), xtol=1e-14, ftol=1e-14, gtol=1e-14)
+        rr = res1(sol.x)
+        res_cl[i], res_cm[i] = rr
+        if abs(rr[0]) <= TRIM_CL_RTOL * max(1.0, abs(ni[0])) and abs(rr[1]) <= TRIM_CM_TOL:
+            alpha[i], elevator[i], trimmed[i] = sol.x[0], sol.x[1], True
+    alpha = np.where(trimmed, alpha, np.nan).reshape(shape)
+    elevator = np.where(trimmed, elevator, np.nan).reshape(shape)
+    return alpha, elevator, res_cl.reshape(shape), res_cm.reshape(shape)
+
+
+def vertical_trim(vehicle, components, altitude_m: float, mach: float) -> tuple[float, float]:
+    """Angle of attack and elevator [deg] for level flight at one (``altitude_m`` [m], ``mach``):
+    :func:`vertical_trim_grid` at a single point.  An approximate starting trim for the scripts; a
+    run's own drift is what to report.  Raises InputError if no trim exists inside the database
+    and the elevator's limits."""
+    alpha, elevator, res_cl, res_cm = vertical_trim_grid(vehicle, components, float(altitude_m), float(mach))
+    if not np.isfinite(alpha):
+        lim = channel_limits(vehicle, "elevator") or (0.0, 0.0)
+        axes = check_components(vehicle, components)[0]
+        cl_needed = float(_lift_needed(vehicle, np.asarray(float(altitude_m)), np.asarray(float(mach))))
         raise InputError(
             f"no vertical-plane trim of {vehicle.name!r} at altitude {altitude_m} m, Mach {mach} within "
-            f"alpha {lo[0]}..{hi[0]} deg and elevator {lim[0]}..{lim[1]} deg (needed CL = {cl_needed:.4g}; "
-            f"best residuals CL {res[0]:.3g}, Cm {res[1]:.3g})"
+            f"alpha {axes['alpha'][0]}..{axes['alpha'][-1]} deg and elevator {lim[0]}..{lim[1]} deg (needed "
+            f"CL = {cl_needed:.4g}; best residuals CL {float(res_cl):.3g}, Cm {float(res_cm):.3g})"
         )
-    return float(best.x[0]), float(best.x[1])
+    return float(alpha), float(elevator)
 
 
 def short_period_derivatives(vehicle, components, altitude_m: float, mach: float, alpha_deg: float,
