@@ -41,6 +41,7 @@ USER_OS_ERRNOS = frozenset({errno.ENOENT, errno.EACCES, errno.EPERM, errno.EISDI
 COMMAND_MODULES = (
     "reproduce",
     "geometry",
+    "vehicle",
     "aero",
     "prms",
     "mathieu",

@@ -397,8 +397,10 @@ class _Problem:
         v = self.vehicle
         moving = set(self.params0)
         # a root off the body: the (x, y) box of every moving root inside the planform
-        for name in sorted(moving):
+        for name in sorted(moving, key=lambda n: (n in self.mirror, n)):  # a fin's own bounds first
             xs, ys = self._range(name, "x_m"), self._range(name, "y_m")
+            label = f"bounds[{name!r}]" if name not in self.mirror else \
+                f"bounds[{self.mirror[name]!r}] (mirrored onto {name!r})"
             surface = self.root_on.get(name)
             if surface is not None:
                 fingeo.surface_plane_z_m(v, surface, 0.0, 0.0)  # InputError if edge-on
@@ -407,7 +409,7 @@ class _Problem:
             if not inside.all():
                 i = np.flatnonzero(~inside.ravel())[0]
                 what = f"body surface {surface!r}" if surface else "the body's planform"
-                raise InputError(f"bounds[{name!r}] x_m {list(xs)}, y_m {list(ys)}: the root can leave {what} "
+                raise InputError(f"{label} x_m {list(xs)}, y_m {list(ys)}: the root can leave {what} "
                                  f"(corner x = {corners_x.ravel()[i]:g}, y = {corners_y.ravel()[i]:g} m is off it): "
                                  "a root off the body")
         # overlapping fins: two roots whose y ranges and root-chord x ranges both intersect
@@ -422,16 +424,19 @@ class _Problem:
                 p = fingeo.fin_parameters(self.templates[name])
                 y0 = (p.y_m, p.y_m) if p is not None else (verts[:, 1].min(), verts[:, 1].max())
                 boxes[name] = (verts[:, 0].min(), verts[:, 0].max(), y0[0], y0[1])
-        for i, a in enumerate(names):
-            for b in names[i + 1:]:
+        order = sorted(names, key=lambda n: (n in self.mirror, n not in moving))  # own bounds first
+        for i, a in enumerate(order):
+            for b in order[i + 1:]:
                 if a not in moving and b not in moving:
                     continue
                 ba, bb = boxes[a], boxes[b]
                 if ba[0] < bb[1] and bb[0] < ba[1] and ba[2] <= bb[3] and bb[2] <= ba[3]:
-                    raise InputError(f"bounds let fins {a!r} and {b!r} overlap: their roots' y ranges "
+                    culprit = a if a in moving else b
+                    leader = self.mirror.get(culprit, culprit)
+                    label = f"bounds[{leader!r}]" + (f" (mirrored onto {culprit!r})" if culprit != leader else "")
+                    raise InputError(f"{label} let fins {a!r} and {b!r} overlap: their roots' y ranges "
                                      f"[{ba[2]:g}, {ba[3]:g}] and [{bb[2]:g}, {bb[3]:g}] m intersect where their root "
-                                     f"chords overlap in x; narrow the y_m (or x_m) bounds of "
-                                     f"{a if a in self.free_fins() else b!r}")
+                                     "chords overlap in x; narrow the y_m (or x_m) bounds")
 
     def free_fins(self):
         return {f.fin for f in self.free}

@@ -206,7 +206,7 @@ def _num(x: float) -> str:
     x = float(x)
     if not math.isfinite(x):
         raise InputError(f"cannot write the non-finite number {x!r} to a vehicle file")
-    text = repr(x)
+    text = format(x, ".10g")
     return text if any(c in text for c in ".en") else text + ".0"
 
 
