@@ -180,11 +180,12 @@ def test_paper_targets_file_holds_the_papers_numbers():
         assert (by[("N_beta", h)], by[("L_beta", h)]) == (n, l)
 
 
-def _small_targets(tmp_path, value_n=500.0):
+def _small_targets(tmp_path, value_n=500.0, extra=""):
     path = tmp_path / "targets.toml"
     base = data_path("vehicles", "htv2_like.toml").as_posix()
     path.write_text(f'''base_vehicle = "{base}"
 name = "fitted_test"
+{extra}
 [[target]]
 quantity = "N_beta"
 mach = 10.0
@@ -247,3 +248,22 @@ def test_paper_tables_fit_meets_the_paper_within_the_overhang_limit():
     p = res.parameters[YAW]
     assert p.cant_deg < -20.0  # leaning inboard, like the independent check's fins
     assert 0.3 < p.span_m < 0.45 and 1.4 < p.root_chord_m < 1.8
+
+
+@pytest.mark.slow
+def test_cli_writes_the_tradeoff_table_and_figure(tmp_path, capsys):
+    # N_beta 500 N m/deg needs a span of about 0.72 m, i.e. an overhang of about 0.455 m; under a
+    # 0.40 m limit the fit cannot meet it (the tip trailing edge stops at the limit)
+    path = _small_targets(tmp_path, extra="tradeoff_overhangs_m = [0.40, 0.60]")
+    out = tmp_path / "fitted.toml"
+    assert cli.main(["vehicle", "fit", str(path), "--out", str(out)]) == 0
+    capsys.readouterr()
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "fitted_tradeoff.csv")
+    assert table["max_overhang_m"].tolist() == [0.40, 0.60]
+    assert table["overhang_m"].iloc[0] == pytest.approx(0.40, abs=2e-3)
+    assert bool(table["met"].iloc[1]) and abs(table["rms_error_pct"].iloc[1]) < 1e-3
+    assert not bool(table["met"].iloc[0]) and table["rms_error_pct"].iloc[0] > 1.0
+    assert (tmp_path / "fitted_tradeoff.png").stat().st_size > 1000
+    assert "Trade-off" in (tmp_path / "fitted_fit.md").read_text()

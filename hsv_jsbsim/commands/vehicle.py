@@ -60,7 +60,7 @@ def _cmd_fit(args):
     stem = out.with_suffix("")
     report = [f"# Fin fit: {spec.name}", "", f"Targets: `{spec.source}`; base vehicle: `{spec.base_vehicle_path}`.", "",
               "```", summary, "```", "", "## Residuals", "",
-              markdown_table(fit.residuals.drop(columns=["unit"]))]
+              markdown_table(fit.residuals.drop(columns=["unit"]), floatfmt="{:.5g}")]
     if spec.tradeoff_overhangs_m:
         table = spec.tradeoff()
         csv_path = Path(f"{stem}_tradeoff.csv")
@@ -72,7 +72,7 @@ def _cmd_fit(args):
         fig = tradeoff_figure(table, title=f"{spec.name}: match error against overhang ({Path(args.targets).name})")
         fig.savefig(png_path, dpi=120)
         plt.close(fig)
-        report += ["", "## Trade-off: match error against overhang", "", markdown_table(table), "",
+        report += ["", "## Trade-off: match error against overhang", "", markdown_table(table, floatfmt="{:.4g}"), "",
                    f"![trade-off]({png_path.name})"]
         print()
         print("trade-off (match error against overhang):")
