@@ -558,8 +558,9 @@ def fit_fins(vehicle, targets, bounds, *, mirror=None, root_on=None, max_overhan
 
 
 def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, **kwargs) -> pd.DataFrame:
-    """A Pareto sweep: :func:`fit_fins` under each overhang limit in ``overhangs_m`` [m] (each
-    fit warm-started from the previous, one start), the match error against the overhang.
+    """A Pareto sweep: :func:`fit_fins` under each overhang limit in ``overhangs_m`` [m] (from the
+    loosest down; at each limit the better of a start from the previous limit's fit and one from
+    the base vehicle's fins), the match error against the overhang.
 
     Columns: max_overhang_m, overhang_m (reached), rms_error_pct (over the equality targets'
     conditions), max_abs_error_pct, one ``error_pct: <label>`` column per equality-target
@@ -571,9 +572,15 @@ def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, **kwargs) -> pd.Dat
     kwargs = dict(kwargs)
     kwargs.pop("max_overhang_m", None)
     rows, x0 = [], kwargs.pop("x0", None)
-    for lim in limits[::-1]:  # from the loosest limit down, warm-started
-        fit = fit_fins(vehicle, targets, bounds, max_overhang_m=float(lim), x0=x0, n_starts=1 if x0 else
-                       kwargs.pop("n_starts", 3), warn=False, **kwargs)
+    n_first = kwargs.pop("n_starts", 3)
+    for lim in limits[::-1]:  # from the loosest limit down
+        # two starts per limit: warm (the previous limit's fit) and the base vehicle's fins; the
+        # better is kept (a warm start alone follows one branch of local minima down the sweep)
+        fits = [fit_fins(vehicle, targets, bounds, max_overhang_m=float(lim), x0=x0, n_starts=1 if x0 else n_first,
+                         warn=False, **kwargs)]
+        if x0 is not None:
+            fits.append(fit_fins(vehicle, targets, bounds, max_overhang_m=float(lim), n_starts=1, warn=False, **kwargs))
+        fit = min(fits, key=lambda f: f.cost)
         x0 = {tuple(k.split(".", 1)): getattr(fit.parameters[k.split(".", 1)[0]], k.split(".", 1)[1]) for k in fit.free}
         eq = fit.residuals[fit.residuals["kind"] == "value"]
         row = dict(max_overhang_m=float(lim), overhang_m=fit.overhang_m,
