@@ -578,7 +578,7 @@ def read_daveml(path) -> xr.Dataset:
 
 
 def read_daveml_checkcases(path) -> list[StaticShot]:
-    """The static check cases of a DAVE-ML file, signals resolved to ``varID``s.
+    """The static check cases of a DAVE-ML file, signals resolved to ``varID`` values.
 
     A signal given by ``signalName`` is matched to the variableDef with that ``name`` (or, failing
     that, that ``varID``), as consumers do; ``signalUnits`` must equal the variable's units.

@@ -12,7 +12,7 @@ format    content                                                               
 csv       tidy long table, one row per grid point, full double precision (exact)        :func:`read_csv`
 daveml    ANSI/AIAA S-119 DAVE-ML 2.0 ``DAVEfunc`` with check cases (:mod:`.daveml`)     :func:`read_daveml`
 netcdf    CF-style ``units`` / ``long_name`` attributes, via xarray                     :func:`read_netcdf`
-mat       MATLAB v5 file (scipy.io.savemat), arrays in Simulink n-D Lookup Table order  :func:`read_mat`
+mat       MATLAB v5 (scipy.io.savemat), arrays in Simulink n-D Lookup Table order       :func:`read_mat`
 jsbsim    the ``<aerodynamics>`` section alone, native N-D tables                       JSBSim
 ========  ===========================================================================  =====
 

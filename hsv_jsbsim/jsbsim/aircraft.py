@@ -204,8 +204,10 @@ SAS_SCHEDULE_FACTOR_PROP = "hsv/sas/schedule-factor"
 SAS_BETA_PROP = "hsv/sas/beta-rad"
 #: Pitch SAS (angle-of-attack hold on the elevator channel; not in the vehicle file): the default
 #: vehicle is statically unstable in pitch (Cm_alpha > 0), so plain-JSBSim scripts need it.  Off by
-#: default (simulation.py drives the elevator command itself).  Law, degrees:
+#: default (simulation.py drives the elevator command itself).  Law, degrees::
+#:
 #:     elevator_sas = on * (kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref / qbar) q)
+#:
 #: with the gains of :func:`pitch_sas_gains` at ``qbar_ref``: the short-period roots keep their
 #: damping ratio while their frequency scales with sqrt(qbar), as the instability's own rate does.
 PITCH_SAS_PROPS = {

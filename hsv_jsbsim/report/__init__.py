@@ -1,5 +1,5 @@
 """The ``hsv reproduce`` report: the document model and renderer (:mod:`.document`), one
-module per stage of Wei & Huang's chain (:mod:`.stages`), run in order by :mod:`.reproduce`;
+module per stage of Wei & Huang's chain (:mod:`.stages`), run in order by :mod:`~hsv_jsbsim.report.reproduce`;
 the numbers the stages compute beyond a single library call (:mod:`.analyses`) and the paper's
 published numbers (:mod:`.paper`, from ``data/reference/paper_numbers.toml``).
 

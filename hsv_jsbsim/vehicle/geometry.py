@@ -332,8 +332,8 @@ class ControlSurface:
     def faces(self, delta_rad):
         """Both sides of the plate deflected by ``delta_rad`` [rad] (any shape S).
 
-        Returns ``normals`` (*S, 2, 3) (outward unit normals n and -n of the two sides),
-        ``centroids_m`` (*S, 2, 3) (the plate's area centroid, the same for both sides) and
+        Returns ``normals`` ``(*S, 2, 3)`` (outward unit normals n and -n of the two sides),
+        ``centroids_m`` ``(*S, 2, 3)`` (the plate's area centroid, the same for both sides) and
         ``area_m2`` (float, each side).  Deflection is a right-hand rotation about
         ``hinge_axis`` through ``hinge_point_m``.
         """
