@@ -100,23 +100,23 @@ def write_public_api(path: Path) -> None:
         "",
         "The names importable from the top level (``import hsv_jsbsim as h; h.simulate(...)``),",
         "in the order of ``hsv_jsbsim._API``.  They are imported lazily, on first use; each is",
-        "documented in the module that defines it (the second column links there).",
+        "documented in the module that defines it (each name links there).",
         "",
         ".. list-table::",
         "   :header-rows: 1",
-        "   :widths: 20 40 40",
+        "   :widths: 25 75",
         "",
-        "   * - ``hsv_jsbsim.`` name",
-        "     - defined as",
-        "     - summary",
+        "   * - name",
+        "     - summary, and the module that defines it",
     ]
     for name, (module, attr) in hsv_jsbsim._API.items():
         obj = getattr(importlib.import_module(module), attr)
         summary = _summary(obj).replace("|", "\\|")
         lines += [
-            f"   * - ``{name}``",
-            f"     - :{_role(obj)}:`{module}.{attr}`",
+            f"   * - :{_role(obj)}:`{name} <{module}.{attr}>`",
             f"     - {summary}",
+            "",
+            f"       :mod:`{module}`" + ("" if attr == name else f" as ``{attr}``"),
         ]
     text = "\n".join(lines) + "\n"
     if not path.exists() or path.read_text(encoding="utf-8") != text:

@@ -78,8 +78,11 @@ def blocks(text: str):
 def console_commands(body: str):
     """(argv, expected output) of every ``$ hsv ...`` line of a console block."""
     command, expected = None, []
-    for line in body.splitlines():
+    lines = iter(body.splitlines())
+    for line in lines:
         if line.startswith("$ "):
+            while line.endswith("\\"):  # a command continued on the next line
+                line = line[:-1] + next(lines, "")
             if command is not None:
                 yield command, "\n".join(expected)
             command, expected = line[2:], []
