@@ -66,7 +66,7 @@ napoleon_custom_sections = [("Attributes", "params_style")]
 add_module_names = False
 
 # ------------------------------------------------------------------------------------ MyST
-myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
+myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3
 
 # ------------------------------------------------------------------------------------ HTML

@@ -133,7 +133,10 @@ class TutorialItem(pytest.Item):
                                                   f"run on a tutorial page, not {command!r}")
                         stdout, stderr = io.StringIO(), io.StringIO()
                         with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-                            status = main(argv[1:])
+                            try:
+                                status = main(argv[1:])
+                            except SystemExit as exc:  # argparse: a usage error or --help
+                                status = exc.code if isinstance(exc.code, int) else 1
                         if status != 0:
                             raise TutorialFailure(f"{self.path.name}:{lineno}: `{command}` exited "
                                                   f"{status}\n{stderr.getvalue()}")
