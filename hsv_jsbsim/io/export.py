@@ -11,7 +11,7 @@ format    content                                                               
 ========  ===========================================================================  =====
 csv       plain tidy long table + CSVW ``.csv-metadata.json`` sidecar (exact)          :func:`read_csv`
 daveml    ANSI/AIAA S-119 DAVE-ML 2.0 ``DAVEfunc`` with check cases (:mod:`.daveml`)     :func:`read_daveml`
-netcdf    CF-1.10 NetCDF-4 (:mod:`.netcdf`), everything, per-facet variables too      :func:`read_netcdf`
+netcdf    CF-1.10 NetCDF-4 (:mod:`.netcdf`), everything, per-facet variables too       :func:`read_netcdf`
 mat       MATLAB v5 (scipy.io.savemat), arrays in Simulink n-D Lookup Table order       :func:`read_mat`
 jsbsim    the ``<aerodynamics>`` section alone, native N-D tables                       JSBSim
 ========  ===========================================================================  =====
