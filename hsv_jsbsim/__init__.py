@@ -52,6 +52,7 @@ _API = {
     "load_results": ("hsv_jsbsim.batch.runner", "load_results"),
     "read_daveml": ("hsv_jsbsim.io.daveml", "read_daveml"),
     "reproduce": ("hsv_jsbsim.report.reproduce", "reproduce"),
+    "fit_fins": ("hsv_jsbsim.stability.fins", "fit_fins"),
 }
 
 __all__ = ["__version__", *_API]

@@ -8,8 +8,8 @@
       <set name="simulation/integrator/rate/rotational" value="3.0"/>
       <set name="simulation/integrator/position/rotational" value="3.0"/>
       <set name="hsv/sas/pitch-hold-on" value="1.0"/>
-      <set name="hsv/sas/pitch-hold-alpha-cmd-deg" value="1.042694803868855"/>
-      <set name="fcs/elevator-cmd-deg" value="2.471090669631464"/>
+      <set name="hsv/sas/pitch-hold-alpha-cmd-deg" value="1.0426948038813466"/>
+      <set name="fcs/elevator-cmd-deg" value="2.4710906671707367"/>
     </event>
     <event name="yaw kick on">
       <condition>simulation/sim-time-sec ge 1.0</condition>
