@@ -143,6 +143,15 @@ SATURATION_MARGIN_DECADES = 1.0
 ENVELOPE_NOISE_MIN_DECADES = 0.05
 #: Adjacent pieces whose slopes agree to this relative tolerance are fitted together.
 SLOPE_AGREE_REL = 0.1
+#: A bounded stretch after a growth is a saturation only when the growth, continued over it,
+#: would have risen this far [decades] beyond PLATEAU_DECADES above the maximum.
+SATURATION_EXTRA_DECADES = 1.0
+#: ... and only after the envelope rose from more than this [decades] below its maximum.
+SATURATION_RISE_DECADES = 1.5
+#: A decay's last cycle is a (short) floor when it sits this many robust standard deviations ...
+SHORT_FLOOR_SIGMAS = 4.0
+#: ... and at least this far [decades] above the extrapolated decay line.
+SHORT_FLOOR_MIN_DECADES = 0.2
 
 
 class GrowthWarning(UserWarning):
@@ -300,7 +309,7 @@ def _flag(too_short, what, n):
                       "too short to judge", GrowthWarning, stacklevel=3)
 
 
-def _stroboscopic(t, y, freq_hz):
+def _stroboscopic(t, y, freq_hz, error_model="white"):
     period_s = 1.0 / freq_hz
     span_s = t[-1] - t[0]
     n_samples = int(np.floor(span_s / period_s + 1e-9))  # samples per phase
@@ -341,7 +350,7 @@ def _stroboscopic(t, y, freq_hz):
     mid = order[N_PHASES // 2]
     k = float(np.median(ks))
     if z.shape[1] >= 3:
-        ci = _interval(k, _stroboscopic_se(x, period_s), z.shape[1] - 2)
+        ci = _interval(k, _stroboscopic_se(x, period_s, error_model), z.shape[1] - 2)
     else:
         ci = (float("nan"), float("nan"))
     if cond > COND_MAX:
@@ -404,31 +413,106 @@ def _map_k_gradient(x, period_s):
     return (k[..., 0] - k[..., 1]) / (2.0 * h[..., 0])
 
 
-def _stroboscopic_se(x, period_s):
+#: Exponents gamma of the error models var(e_n) ~ |x_n|^(2 gamma) tried by
+#: :func:`_stroboscopic_se`: 0 white noise (absolute errors), 1 errors relative to the amplitude
+#: (a misfit of the one-period map: modes the 2-D map leaves out, a nonlinearity).
+ERROR_GAMMAS = np.linspace(0.0, 3.0, 13)
+
+
+def _error_profile(x, res, rho):
+    """(s, lr): relative error scale s (phase, n) = (|x_n| / rms |x|) ** gamma of the samples,
+    gamma from :data:`ERROR_GAMMAS` by maximum likelihood of the one-period map's residuals, and
+    the likelihood-ratio statistic per phase of that gamma against white errors (gamma = 0).
+
+    A residual R_n = e_(n+1) - A e_n has variance ~ s_(n+1)^2 + rho^2 s_n^2 times the phase's
+    error variance; the Gaussian profile likelihood over that variance picks gamma.  White noise
+    gives gamma ~ 0; a misfit that scales with the amplitude (the JSBSim records: a 2-D map of a
+    4-state system, decaying over 7 decades) gives gamma ~ 1, where a white-noise model would
+    apply the residuals of the first, largest periods to the last, smallest ones and inflate the
+    interval by orders of magnitude.
+    """
+    amp = np.linalg.norm(x, axis=-1)                                   # (P, n)
+    amp = amp / max(float(np.sqrt(np.mean(amp**2))), 1e-300)
+    amp = np.maximum(amp, 1e-300)
+    r2 = np.sum(res**2, axis=-1)                                       # (P, n - 1)
+    nll = []
+    for gamma in ERROR_GAMMAS:
+        s = amp**gamma
+        d = s[:, 1:] ** 2 + (rho[:, None] * s[:, :-1]) ** 2
+        sigma2 = np.mean(r2 / d, axis=1, keepdims=True)
+        if not np.all(sigma2 > 0.0):
+            return np.ones_like(amp), 0.0
+        # -2 log L per phase, up to a constant (2 coordinates, variance at its maximum)
+        nll.append(2.0 * float(np.sum(np.log(sigma2 * d))) / amp.shape[0])
+    best = int(np.argmin(nll))
+    return amp ** ERROR_GAMMAS[best], nll[0] - nll[best]
+
+
+#: Likelihood-ratio statistic (per phase) above which white sample errors are rejected in
+#: favour of errors scaling with the amplitude (chi-square, 1 dof, 99 %).
+WHITE_REJECT_LR = 6.63
+
+
+def _stroboscopic_se(x, period_s, error_model="white"):
     """Standard error [log10/s] of the phase-mean k by error propagation (delta method).
 
-    The samples x (phase, n, 2) are taken to carry errors e, independent from period to period
-    and with a covariance S_pq between phases p and q estimated from the one-period map's
-    residuals R_n = x_(n+1) - A x_n = e_(n+1) - A e_n: S_pq = cov(R_p, R_q) / (1 + rho_p rho_q)
-    (exact for isotropic errors).  The gradient of each phase's k with respect to its samples
-    is taken by central differences; Var(mean k) = mean_pq sum_n g_pn' S_pq g_qn.  The
-    residual-based S holds noise and any misfit (a floor, a nonlinearity) alike, and the
-    cross-phase term counts correlated errors (a smooth floor) as one, not 16, observations.
+    The samples x (phase, n, 2) are taken to carry errors e_pn = s_pn u_pn, independent from
+    period to period, with a scale s_pn (:func:`_error_profile`: white, or proportional to the
+    amplitude, or between) and a covariance S_pq of u between phases p and q estimated from the
+    one-period map's residuals R_n = x_(n+1) - A x_n = e_(n+1) - A e_n:
+    S_pq = mean_n R_pn R_qn' / (s_p,n+1 s_q,n+1 + rho_p rho_q s_pn s_qn) (exact for isotropic
+    errors).  The gradient of each phase's k with respect to its samples is taken by central
+    differences; Var(mean k) = mean_pq sum_n s_pn s_qn g_pn' S_pq g_qn.  The residual-based S
+    holds noise and any misfit (a floor, a nonlinearity) alike, and the cross-phase term counts
+    correlated errors (a smooth floor) as one, not 16, observations.
     """
     k_p, a_p = _map_k(x, period_s)                                   # (P,), (P, 2, 2)
     if not np.all(np.isfinite(k_p)):
         return float("inf")
     n_phase, n_samp, _ = x.shape
     res = x[:, 1:, :] - np.einsum("pij,pnj->pni", a_p, x[:, :-1, :])  # (P, n - 1, 2)
-    dof = max(n_samp - 1 - 2, 1)
-    cov = np.einsum("pni,qnj->pqij", res, res) / dof                   # (P, P, 2, 2)
     rho = 10.0 ** (k_p * period_s)
-    s_pq = cov / (1.0 + rho[:, None] * rho[None, :])[..., None, None]
-    grad = _map_k_gradient(x, period_s)                                # (P, n, 2)
+    s = np.ones(x.shape[:2])
+    if error_model == "amplitude":
+        s, lr = _error_profile(x, res, rho)
+        if not lr > WHITE_REJECT_LR:
+            return float("nan")   # the data do not reject white errors: no amplitude model
+    dof = max(n_samp - 1 - 2, 1)
+    d = (s[:, None, 1:] * s[None, :, 1:]
+         + (rho[:, None] * rho[None, :])[..., None] * s[:, None, :-1] * s[None, :, :-1])  # (P, P, n - 1)
+    s_pq = np.einsum("pni,qnj,pqn->pqij", res, res, 1.0 / d) / dof     # (P, P, 2, 2)
+    grad = _map_k_gradient(x, period_s) * s[..., None]                 # (P, n, 2)
     if not np.all(np.isfinite(grad)):
         return float("inf")
     var = np.einsum("pni,pqij,qnj->", grad, s_pq, grad) / n_phase**2
-    return float(np.sqrt(max(var, 0.0)))
+    return float(np.sqrt(max(var, 0.0) * _serial_inflation(res, s, rho)))
+
+
+#: Largest lag-1 correlation of the residuals credited by :func:`_serial_inflation`.
+SERIAL_CORR_MAX = 0.9
+
+
+def _serial_inflation(res, s, rho):
+    """Variance factor (1 + r) / (1 - r) for residuals correlated from period to period.
+
+    r is the lag-1 autocorrelation of the scaled residuals R_n / sqrt(s_(n+1)^2 + rho^2 s_n^2),
+    pooled over the phases and both coordinates, clipped to [0, :data:`SERIAL_CORR_MAX`].
+    Independent sample errors give r = -rho / (1 + rho^2) <= 0 (consecutive residuals share
+    one sample, with opposite signs): no change.  A smooth misfit (a nonlinearity such as a
+    saturation setting in, a transient left in the window) gives residuals that drift together
+    and r > 0: the errors are not independent and their effective number is smaller (AR(1)
+    effective sample size; e.g. Box, Jenkins & Reinsel, *Time Series Analysis*, sec. 2.1).
+    """
+    u = res / np.sqrt(s[:, 1:] ** 2 + (rho[:, None] * s[:, :-1]) ** 2)[..., None]   # (P, n - 1, 2)
+    if u.shape[1] < 3:
+        return 1.0
+    u = u - u.mean(axis=1, keepdims=True)
+    den = float(np.sum(u * u))
+    if not den > 0.0:
+        return 1.0
+    r = float(np.sum(u[:, 1:] * u[:, :-1])) / den
+    r = min(max(r, 0.0), SERIAL_CORR_MAX)
+    return (1.0 + r) / (1.0 - r)
 
 
 def _stroboscopic_1d(t, y, b, period_s, span_s, cond):
@@ -518,20 +602,25 @@ def _paper(t, y, freq_hz):
                           (float(t[0]), float(t[-1])))
 
 
-def _block_s(t, y, freq_hz):
-    """Envelope block length [s]: one forcing period and at least one oscillation cycle (from
-    rms(beta')/rms(beta) over the stretch within 2 decades of the peak), within [4 dt, span/12]."""
-    span = t[-1] - t[0]
+def _cycle_s(t, y):
+    """Oscillation cycle [s] of beta, 2 pi rms(beta)/rms(beta') over the stretch within 2 decades
+    of the peak (inf when beta' vanishes, 0 when the stretch is too short)."""
     ay = np.abs(y)
     big = np.flatnonzero(ay >= 1e-2 * ay.max())
     seg = slice(big[0], big[-1] + 1)
     ts, ys = t[seg], y[seg]
-    cycle = 0.0
-    if ts.size >= 4:
-        dy = np.gradient(ys, ts)
-        rms_y, rms_dy = np.sqrt(np.mean(ys**2)), np.sqrt(np.mean(dy**2))
-        cycle = 2.0 * np.pi * rms_y / rms_dy if rms_dy > 0 else np.inf
-    block = max(cycle, 1.0 / freq_hz if freq_hz else 0.0, 4.0 * np.median(np.diff(t)))
+    if ts.size < 4:
+        return 0.0
+    dy = np.gradient(ys, ts)
+    rms_y, rms_dy = np.sqrt(np.mean(ys**2)), np.sqrt(np.mean(dy**2))
+    return 2.0 * np.pi * rms_y / rms_dy if rms_dy > 0 else np.inf
+
+
+def _block_s(t, y, freq_hz):
+    """Envelope block length [s]: one forcing period and at least one oscillation cycle
+    (:func:`_cycle_s`), within [4 dt, span/12]."""
+    span = t[-1] - t[0]
+    block = max(_cycle_s(t, y), 1.0 / freq_hz if freq_hz else 0.0, 4.0 * np.median(np.diff(t)))
     return min(block, span / 12.0)
 
 
@@ -582,6 +671,74 @@ def _segment(x, e, penalty, min_len=3, max_seg=6):
     return cuts[::-1]
 
 
+def _bounded_saturation(x, env):
+    """(i_sat, peak) when the envelope saturates into a bounded oscillation, else None.
+
+    The rule: the envelope rises from more than :data:`SATURATION_RISE_DECADES` below its
+    maximum to within :data:`PLATEAU_DECADES` of it (first at block i_sat), and
+    from there to the end stays bounded: no trend of more than :data:`FLAT_DECADES` over the
+    stretch, its median within :data:`PLATEAU_DECADES` of the maximum, and long enough that the
+    growth, continued, would have risen :data:`SATURATION_EXTRA_DECADES` above the maximum.  A
+    beating oscillation (a parametric growth detuned by a nonlinearity: the envelope swings by a
+    decade or more between beats) qualifies; an unbounded growth, or a growth followed by a
+    decay, does not.
+    """
+    n = env.size
+    top = float(env.max())
+    low = np.flatnonzero(env < top - SATURATION_RISE_DECADES)
+    if low.size == 0:
+        return None
+    near = np.flatnonzero(env[low[0]:] >= top - PLATEAU_DECADES)
+    if near.size == 0:      # a decay: the envelope never comes back up
+        return None
+    i_sat = int(low[0] + near[0])
+    i_min = int(low[0] + np.argmin(env[low[0]:i_sat]))
+    if n - i_sat < 3 or i_sat - i_min < 2:
+        return None
+    rest_x, rest_e = x[i_sat:], env[i_sat:]
+    trend = float(np.polyfit(rest_x, rest_e, 1)[0]) * (rest_x[-1] - rest_x[0])
+    rise_rate = (env[i_sat] - env[i_min]) / (x[i_sat] - x[i_min])
+    if (abs(trend) > FLAT_DECADES or np.median(rest_e) < top - PLATEAU_DECADES
+            or rise_rate * (rest_x[-1] - rest_x[0]) < PLATEAU_DECADES + SATURATION_EXTRA_DECADES):
+        return None
+    return i_sat, top
+
+
+def _short_floor(t, y, t0, t1, half_cycle_s, peak):
+    """(floor, t_cut) for a decay whose last cycle sits on a floor too short for a piece of the
+    segmentation, else None: floor = log10 max |beta| over the last cycle, t_cut [s] where the
+    decay line is :data:`FLOOR_MARGIN_DECADES` above it.
+
+    The envelope at half-cycle resolution (blocks of half a cycle hold one peak of |beta| each)
+    is fitted by a straight line over the blocks a decade or more above the last cycle's level;
+    the last cycle is a floor when it sits :data:`SHORT_FLOOR_SIGMAS` robust standard deviations
+    (and at least :data:`SHORT_FLOOR_MIN_DECADES`) above that line's extrapolation, at least
+    :data:`FLOOR_DECADES` below the record's peak: the envelope stopped decreasing.
+    """
+    sel = (t >= t0 - 1e-12) & (t <= t1 + 1e-12)
+    if np.count_nonzero(sel) < 16 or not np.isfinite(half_cycle_s) or half_cycle_s <= 0.0:
+        return None
+    ts, te, fe = _envelope(t[sel], y[sel], max(half_cycle_s, 2.0 * np.median(np.diff(t))))
+    if fe.size < 8:
+        return None
+    xm = 0.5 * (ts + te)
+    level = float(np.max(fe[-2:]))
+    if level > peak - FLOOR_DECADES:
+        return None
+    fit = np.flatnonzero(fe[:-2] >= level + 1.0)
+    if fit.size < 4:
+        return None
+    p = np.polyfit(xm[fit], fe[fit], 1)
+    if p[0] >= 0.0:
+        return None
+    res = fe[fit] - np.polyval(p, xm[fit])
+    sigma = 1.4826 * float(np.median(np.abs(res - np.median(res))))
+    excess = level - float(np.polyval(p, xm[-2]))
+    if excess < max(SHORT_FLOOR_SIGMAS * sigma, SHORT_FLOOR_MIN_DECADES):
+        return None
+    return level, float((level + FLOOR_MARGIN_DECADES - p[1]) / p[0])
+
+
 def _auto_window(t, y, freq_hz):
     """(t0, t1, why, plateau): the part of the record that carries the exponential (module
     docstring) and the trailing saturation plateau's level [log10 of the record's unit] or None."""
@@ -591,10 +748,48 @@ def _auto_window(t, y, freq_hz):
     n = env.size
     if n < 6:
         return t[0], t[-1], "the whole record (too short to look for transients or floors)", None
+    peak = env.max()
+    why, bounded = [], None
+    sat = _bounded_saturation(x, env)
+    if sat is not None and not _flat_plateau_at_end(x, env, block_s):
+        # the part after i_sat is a bounded (beating) oscillation, not the exponential: look for
+        # the window in the growth before it
+        i_sat, bounded = sat
+        why_sat = (f"stopped before the record saturates into a bounded oscillation at t = "
+                   f"{ts[i_sat]:.3g} s (within {PLATEAU_DECADES:g} decade of its peak "
+                   f"{10.0 ** bounded:.2g} to the end)")
+        ts, te, env, x = ts[:i_sat], te[:i_sat], env[:i_sat], x[:i_sat]
+        n = i_sat
+        if n < 6:
+            return t[0], float(te[-1]), why_sat, bounded
+    t0, t1, why_w, plateau = _window_pieces(t, y, ts, te, env, x, block_s, peak)
+    if bounded is not None:
+        return t0, t1, "; ".join([w for w in (why_w,) if w != ONE_EXPONENTIAL] + [why_sat]), bounded
+    return t0, t1, why_w, plateau
+
+
+ONE_EXPONENTIAL = "the whole record follows one exponential"
+
+
+def _flat_plateau_at_end(x, env, block_s):
+    """True when the envelope's trailing pieces hold a flat plateau the piece logic handles."""
+    n = env.size
     noise = 1.4826 * np.median(np.abs(np.diff(env, 2))) / np.sqrt(6.0)
     sigma = max(noise, ENVELOPE_NOISE_MIN_DECADES)
     segs = _segment(x, env, penalty=6.0 * sigma**2 * np.log(n))
-    peak = env.max()
+    if len(segs) < 2:
+        return False
+    i, j = segs[-1]
+    d = float(np.polyfit(x[i:j], env[i:j], 1)[0]) * (x[j - 1] - x[i])
+    return abs(d) < FLAT_DECADES and np.mean(env[i:j]) > env.max() - PLATEAU_DECADES
+
+
+def _window_pieces(t, y, ts, te, env, x, block_s, peak):
+    """(t0, t1, why, plateau) from the straight pieces of the envelope (module docstring)."""
+    n = env.size
+    noise = 1.4826 * np.median(np.abs(np.diff(env, 2))) / np.sqrt(6.0)
+    sigma = max(noise, ENVELOPE_NOISE_MIN_DECADES)
+    segs = _segment(x, env, penalty=6.0 * sigma**2 * np.log(n))
 
     def fit(seg):
         i, j = seg
@@ -663,9 +858,17 @@ def _auto_window(t, y, freq_hz):
             i1 = i0 + int(keep[-1]) + 1
         why.append(f"stopped {SATURATION_MARGIN_DECADES:g} decade below the saturation plateau at "
                    f"{10.0 ** plateau:.2g}")
+    t_end = float(te[i1 - 1])
+    if floor_end is None and info[k][2] < -FLAT_DECADES:
+        short = _short_floor(t, y, t_start, t_end, 0.5 * _cycle_s(t, y), peak)
+        if short is not None and short[1] > t_start:
+            t_end = min(t_end, short[1])
+            why.append(f"stopped {FLOOR_MARGIN_DECADES:g} decades above the floor at "
+                       f"{10.0 ** short[0]:.2g} ({peak - short[0]:.1f} decades below the peak) "
+                       "that the envelope reaches in its last cycle")
     if not why:
-        why.append("the whole record follows one exponential")
-    return t_start, float(te[i1 - 1]), "; ".join(why), plateau
+        why.append(ONE_EXPONENTIAL)
+    return t_start, t_end, "; ".join(why), plateau
 
 
 def _verdict(ci):
@@ -745,18 +948,68 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
                      f"{MIN_PERIODS_FIT}): state-norm fit instead of the one-period map")
         chosen = "norm"
     est = _stroboscopic(t, y, freq_hz) if chosen == "stroboscopic" else _norm(t, y)
-    if chosen == "stroboscopic" and not np.all(np.isfinite(est.k_ci_log10_per_s)):
-        # fewer than 3 one-period pairs: the map is exactly determined, without residuals; the
-        # interval takes the half-width of the state-norm fit over the same window
-        lo, hi = _norm(t, y).k_ci_log10_per_s
-        if np.isfinite(lo) and np.isfinite(hi):
-            half = 0.5 * (hi - lo)
-            est = replace(est, k_ci_log10_per_s=(est.k_log10_per_s - half, est.k_log10_per_s + half))
-            notes.append("too few periods for the one-period map's own interval: its half-width "
-                         "is the state-norm fit's")
+    if chosen == "stroboscopic":
+        est, note = _robust_interval(t, y, freq_hz, est)
+        if note:
+            notes.append(note)
     verdict, vwhy = _verdict(est.k_ci_log10_per_s)
     sat = {} if plateau is None else {"saturated": True, "plateau_amplitude": float(10.0 ** plateau)}
     return replace(est, verdict=verdict, reason=_sentence(notes + [vwhy]), **sat)
+
+
+def _half_width(ci):
+    lo, hi = ci
+    return 0.5 * (hi - lo) if np.isfinite(lo) and np.isfinite(hi) else np.inf
+
+
+def _robust_interval(t, y, freq_hz, est):
+    """(est, note): the stroboscopic estimate with an interval that never exceeds what the
+    state-norm fit over the same window supports.
+
+    The one-period map's interval (white sample errors, :func:`_stroboscopic_se`) is kept when
+    it is no wider than the state-norm fit's, or when the residuals do not reject white errors
+    (likelihood ratio, :data:`WHITE_REJECT_LR`).  Otherwise the white model is the wrong one: on a
+    record that decays (or grows) over many decades with a misfit proportional to the amplitude
+    (the JSBSim records) it applies the residuals of the largest periods to the smallest
+    samples, where k is most sensitive, and the interval blows up by orders of magnitude.  The
+    errors are then taken to scale with the amplitude (exponent by maximum likelihood,
+    :func:`_error_profile`); if that interval is still wider than the state-norm fit's (or none
+    can be formed: fewer than 3 one-period pairs), the state-norm fit's half-width is used.
+    """
+    norm_half = _half_width(_quiet_norm(t, y).k_ci_log10_per_s)
+    half = _half_width(est.k_ci_log10_per_s)
+    if half <= norm_half:
+        return est, ""
+    k = est.k_log10_per_s
+    if np.isfinite(half):
+        amp = _quiet_stroboscopic(t, y, freq_hz, "amplitude")
+        amp_half = _half_width(amp.k_ci_log10_per_s)
+        if amp.method != est.method or not np.isfinite(amp_half):
+            return est, ""        # white errors not rejected by the residuals: keep their interval
+        if amp_half <= norm_half:
+            return replace(est, k_ci_log10_per_s=amp.k_ci_log10_per_s), (
+                f"the one-period map's interval for white sample errors (half-width {half:.3g} "
+                "log10/s) is wider than the state-norm fit's: sample errors scaling with the "
+                "amplitude instead")
+    if not np.isfinite(norm_half):
+        return est, ""
+    why = ("too few periods for the one-period map's own interval" if not np.isfinite(half) else
+           f"the one-period map's interval (half-width {half:.3g} log10/s) is wider than the "
+           "state-norm fit's, for white or amplitude-scaled sample errors")
+    return (replace(est, k_ci_log10_per_s=(k - norm_half, k + norm_half)),
+            f"{why}: its half-width is the state-norm fit's")
+
+
+def _quiet_norm(t, y):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GrowthWarning)
+        return _norm(t, y)
+
+
+def _quiet_stroboscopic(t, y, freq_hz, error_model):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GrowthWarning)
+        return _stroboscopic(t, y, freq_hz, error_model)
 
 
 def _sentence(parts):
