@@ -35,3 +35,17 @@ def floquet_k(a, b, freq_hz, damping=0.0):
     sol = solve_ivp(rhs, (0.0, period), [1.0, 0.0, 0.0, 1.0], rtol=1e-12, atol=1e-15, method="DOP853")
     monodromy = sol.y[:, -1].reshape(2, 2).T
     return float(np.log(np.max(np.abs(np.linalg.eigvals(monodromy)))) / (period * np.log(10.0)))
+
+
+def nonlinear_mathieu_history(a, b, freq_hz, duration_s, cubic, dt_s=1e-2, x0=(1e-2, 0.0)):
+    """(t [s], beta) of beta'' + (a + b sin(2 pi f t)) (beta + cubic beta^3) = 0: a parametric
+    growth detuned by the cubic term (the restoring force hardens with the amplitude), which
+    turns into a bounded beating oscillation."""
+    w = 2.0 * np.pi * freq_hz
+
+    def rhs(t, x):
+        return [x[1], -(a + b * np.sin(w * t)) * (x[0] + cubic * x[0] ** 3)]
+
+    t = np.arange(0.0, duration_s + dt_s / 2, dt_s)
+    sol = solve_ivp(rhs, (0.0, t[-1]), x0, t_eval=t, rtol=RTOL, atol=ATOL, method="DOP853")
+    return sol.t, sol.y[0]

@@ -146,8 +146,13 @@ SLOPE_AGREE_REL = 0.1
 #: A bounded stretch after a growth is a saturation only when the growth, continued over it,
 #: would have risen this far [decades] beyond PLATEAU_DECADES above the maximum.
 SATURATION_EXTRA_DECADES = 1.0
+#: The fit stops this far [decades] below the bound of a bounded (beating) saturation.  A beat
+#: is a parametric growth detuned by a nonlinearity (beta'' + (a + b sin w t)(beta - c beta^3)
+#: = 0): the frequency shift grows as A^2 and the loss of growth rate near the tongue's centre as
+#: the shift squared, about (A / A_bound)^4 / 2: 0.4 % at half a decade below the bound.
+BEAT_MARGIN_DECADES = 0.5
 #: ... and only after the envelope rose from more than this [decades] below its maximum.
-SATURATION_RISE_DECADES = 1.5
+SATURATION_RISE_DECADES = 1.0
 #: A decay's last cycle is a (short) floor when it sits this many robust standard deviations ...
 SHORT_FLOOR_SIGMAS = 4.0
 #: ... and at least this far [decades] above the extrapolated decay line.
@@ -693,7 +698,7 @@ def _bounded_saturation(x, env):
         return None
     i_sat = int(low[0] + near[0])
     i_min = int(low[0] + np.argmin(env[low[0]:i_sat]))
-    if n - i_sat < 3 or i_sat - i_min < 2:
+    if n - i_sat < 3 or i_sat - i_min < 1:
         return None
     rest_x, rest_e = x[i_sat:], env[i_sat:]
     trend = float(np.polyfit(rest_x, rest_e, 1)[0]) * (rest_x[-1] - rest_x[0])
@@ -733,7 +738,7 @@ def _short_floor(t, y, t0, t1, half_cycle_s, peak):
         return None
     res = fe[fit] - np.polyval(p, xm[fit])
     sigma = 1.4826 * float(np.median(np.abs(res - np.median(res))))
-    excess = level - float(np.polyval(p, xm[-2]))
+    excess = float(np.max(fe[-2:] - np.polyval(p, xm[-2:])))
     if excess < max(SHORT_FLOOR_SIGMAS * sigma, SHORT_FLOOR_MIN_DECADES):
         return None
     return level, float((level + FLOOR_MARGIN_DECADES - p[1]) / p[0])
@@ -755,11 +760,13 @@ def _auto_window(t, y, freq_hz):
         # the part after i_sat is a bounded (beating) oscillation, not the exponential: look for
         # the window in the growth before it
         i_sat, bounded = sat
-        why_sat = (f"stopped before the record saturates into a bounded oscillation at t = "
-                   f"{ts[i_sat]:.3g} s (within {PLATEAU_DECADES:g} decade of its peak "
-                   f"{10.0 ** bounded:.2g} to the end)")
-        ts, te, env, x = ts[:i_sat], te[:i_sat], env[:i_sat], x[:i_sat]
-        n = i_sat
+        # the fit stops BEAT_MARGIN_DECADES below the bound (the detuning's effect on k there)
+        i_cut = i_sat + int(np.flatnonzero(env[i_sat:] >= bounded - BEAT_MARGIN_DECADES)[0])
+        why_sat = (f"stopped {BEAT_MARGIN_DECADES:g} decade below the bound {10.0 ** bounded:.2g} of "
+                   f"the bounded oscillation the record saturates into from t = {ts[i_sat]:.3g} s "
+                   f"(within {PLATEAU_DECADES:g} decade of that bound to the end)")
+        ts, te, env, x = ts[:i_cut], te[:i_cut], env[:i_cut], x[:i_cut]
+        n = i_cut
         if n < 6:
             return t[0], float(te[-1]), why_sat, bounded
     t0, t1, why_w, plateau = _window_pieces(t, y, ts, te, env, x, block_s, peak)
