@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from growth_records import floquet_k, mathieu_history
+from growth_records import floquet_k, mathieu_history, nonlinear_mathieu_history
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth, growth_rate
 
@@ -407,3 +407,55 @@ def test_real_jsbsim_records():
         print(f"JSBSim record: k {est.k_log10_per_s:.4f} {est.k_ci_log10_per_s}, {est.verdict}: {est.reason}")
         assert est.k_log10_per_s == pytest.approx(-1.42, rel=0.03)
         assert est.verdict == "decaying"
+
+
+@pytest.mark.parametrize("freq_hz, dt_s", [(1.0, 0.01), (10.0, 0.002)])
+def test_decay_reaching_a_floor_in_its_last_cycle(freq_hz, dt_s):
+    """The shape of the full-physics JSBSim records at 20 km, Mach 10 (sine, scale 1): a clean
+    decay from 1 deg at -1.42 log10/s over 7.7 decades onto a round-off floor of ~1.4e-8 reached
+    only 0.4 s before the end (too short for a piece of the envelope).  The one-period map's
+    white-error interval was +-25 (1 Hz) and +-1e5 log10/s (10 Hz), "undetermined", and at 10 Hz
+    the floor's pairs pulled k to -1.55; the exact Floquet k, "decaying", a tight interval."""
+    a, b, c = 230.0, 20.0, 2.0 * 1.42 * np.log(10.0)
+    k_exact = floquet_k(a, b, freq_hz, c)
+    t, beta = mathieu_history(a, b, freq_hz, 5.95, dt_s=dt_s, damping=c, x0=(1.0, 0.0))
+    rng = np.random.default_rng(3)
+    floor = -1.4e-8 * (1.0 + 0.3 * np.sin(0.7 * t)) + 2e-10 * rng.standard_normal(t.size)
+    assert 5.4 < t[np.flatnonzero(np.abs(beta) > 1.4e-8)[-1]] < 5.6   # the floor's last 0.4 s
+    est = _quiet(estimate_growth, t, beta + floor, freq_hz=freq_hz)
+    print(f"{freq_hz:g} Hz: k {est.k_log10_per_s:.5f} (exact {k_exact:.5f}) {est.k_ci_log10_per_s}: {est.reason}")
+    assert est.k_log10_per_s == pytest.approx(k_exact, rel=K_REL)
+    lo, hi = est.k_ci_log10_per_s
+    assert lo <= k_exact <= hi < 0.0 and hi - lo < 0.1 * abs(k_exact)
+    assert est.verdict == "decaying"
+    assert "floor" in est.reason and est.window_s[1] < 5.0
+
+
+def test_growth_into_a_bounded_beat():
+    """The shape of the paper-mode JSBSim record at scale 35: a parametric growth from 0.01 at the
+    Floquet k that a hardening cubic term detunes into a beat between about 0.02 and 0.84 (the
+    envelope swings by more than a decade, never settling).  The old window fitted a decaying
+    stretch between two beats ("decaying"); the growth is the exponential, the beat a saturation."""
+    a, b = 66.24, 77.92
+    k_exact = floquet_k(a, b, 1.0)
+    t, beta = nonlinear_mathieu_history(a, b, 1.0, 60.0, cubic=0.1)
+    late = t > 10.0
+    block_peaks = np.abs(beta[late]).reshape(-1, 100).max(axis=1)
+    assert np.log10(block_peaks.max() / block_peaks.min()) > 1.0          # a beat, not a plateau
+    est = _quiet(estimate_growth, t, beta, freq_hz=1.0)
+    print(f"beat: k {est.k_log10_per_s:.5f} (exact {k_exact:.5f}) {est.k_ci_log10_per_s}: {est.reason}")
+    assert est.k_log10_per_s == pytest.approx(k_exact, rel=0.02)
+    lo, hi = est.k_ci_log10_per_s
+    assert 0.0 < lo <= k_exact <= hi
+    assert est.verdict == "growing" and est.window_s[1] < 8.0
+    assert est.saturated and "bounded oscillation" in est.reason
+    assert est.plateau_amplitude == pytest.approx(np.max(np.abs(beta)), rel=0.2)
+
+
+def test_bounded_beat_is_not_confused_with_a_decay_or_a_growth():
+    """Neither a growth followed by a decay of many decades, nor a pure growth, is a saturation."""
+    t, beta = mathieu_history(9.87, 3.0, 1.0, 30.0, dt_s=0.01, x0=(1e-5, 0.0))
+    pulse = beta * np.where(t < 15.0, 1.0, 10.0 ** (-0.6 * (t - 15.0)))
+    for record in (beta, pulse):
+        est = _quiet(estimate_growth, t, record, freq_hz=1.0)
+        assert not est.saturated, est

@@ -418,39 +418,52 @@ def _map_k_gradient(x, period_s):
     return (k[..., 0] - k[..., 1]) / (2.0 * h[..., 0])
 
 
-#: Exponents gamma of the error models var(e_n) ~ |x_n|^(2 gamma) tried by
-#: :func:`_stroboscopic_se`: 0 white noise (absolute errors), 1 errors relative to the amplitude
-#: (a misfit of the one-period map: modes the 2-D map leaves out, a nonlinearity).
-ERROR_GAMMAS = np.linspace(0.0, 3.0, 13)
+#: Exponents gamma and weights lam of the error models var(e_n) ~ 1 + lam (|x_n| / rms|x|)^(2 gamma)
+#: tried by :func:`_error_profile`: lam = 0 white noise (absolute errors: noise, a floor), lam =
+#: inf errors scaling with the amplitude (a misfit of the one-period map: modes the 2-D map
+#: leaves out, a nonlinearity), and mixtures of the two.
+ERROR_GAMMAS = (0.5, 1.0, 1.5, 2.0)
+ERROR_WEIGHTS = tuple(10.0 ** np.arange(-4.0, 17.0, 1.0)) + (np.inf,)
 
 
 def _error_profile(x, res, rho):
-    """(s, lr): relative error scale s (phase, n) = (|x_n| / rms |x|) ** gamma of the samples,
-    gamma from :data:`ERROR_GAMMAS` by maximum likelihood of the one-period map's residuals, and
-    the likelihood-ratio statistic per phase of that gamma against white errors (gamma = 0).
+    """(s, lr): relative error scale s (phase, n) of the samples, sqrt(1 + lam a_n^(2 gamma))
+    with a_n = |x_n| / rms |x| (or a_n^gamma for lam = inf), (gamma, lam) from
+    :data:`ERROR_GAMMAS` x :data:`ERROR_WEIGHTS` by maximum likelihood of the one-period map's
+    residuals, and the likelihood-ratio statistic per phase of that model against white errors.
 
     A residual R_n = e_(n+1) - A e_n has variance ~ s_(n+1)^2 + rho^2 s_n^2 times the phase's
-    error variance; the Gaussian profile likelihood over that variance picks gamma.  White noise
-    gives gamma ~ 0; a misfit that scales with the amplitude (the JSBSim records: a 2-D map of a
-    4-state system, decaying over 7 decades) gives gamma ~ 1, where a white-noise model would
-    apply the residuals of the first, largest periods to the last, smallest ones and inflate the
-    interval by orders of magnitude.
+    error variance; the Gaussian profile likelihood over that variance picks the model.  White
+    noise gives lam ~ 0; a misfit that scales with the amplitude (the JSBSim records: a 2-D map
+    of a 4-state system, decaying over 7 decades) gives a large lam, plus the white part of a
+    floor near the end; a white-noise model alone would apply the residuals of the first,
+    largest periods to the last, smallest ones and inflate the interval by orders of magnitude.
     """
     amp = np.linalg.norm(x, axis=-1)                                   # (P, n)
     amp = amp / max(float(np.sqrt(np.mean(amp**2))), 1e-300)
-    amp = np.maximum(amp, 1e-300)
+    amp = np.maximum(amp, 1e-150)
     r2 = np.sum(res**2, axis=-1)                                       # (P, n - 1)
-    nll = []
-    for gamma in ERROR_GAMMAS:
-        s = amp**gamma
+
+    def nll(s):
         d = s[:, 1:] ** 2 + (rho[:, None] * s[:, :-1]) ** 2
         sigma2 = np.mean(r2 / d, axis=1, keepdims=True)
         if not np.all(sigma2 > 0.0):
-            return np.ones_like(amp), 0.0
+            return np.inf
         # -2 log L per phase, up to a constant (2 coordinates, variance at its maximum)
-        nll.append(2.0 * float(np.sum(np.log(sigma2 * d))) / amp.shape[0])
-    best = int(np.argmin(nll))
-    return amp ** ERROR_GAMMAS[best], nll[0] - nll[best]
+        return 2.0 * float(np.sum(np.log(sigma2 * d))) / amp.shape[0]
+
+    white = nll(np.ones_like(amp))
+    if not np.isfinite(white):
+        return np.ones_like(amp), 0.0
+    best, best_s = white, np.ones_like(amp)
+    for gamma in ERROR_GAMMAS:
+        for lam in ERROR_WEIGHTS:
+            s = amp**gamma if np.isinf(lam) else np.sqrt(1.0 + lam * amp ** (2.0 * gamma))
+            s = s / np.sqrt(np.mean(s**2))
+            v = nll(s)
+            if v < best - 1e-12:
+                best, best_s = v, s
+    return best_s, white - best
 
 
 #: Likelihood-ratio statistic (per phase) above which white sample errors are rejected in
@@ -997,7 +1010,7 @@ def _robust_interval(t, y, freq_hz, est):
             return replace(est, k_ci_log10_per_s=amp.k_ci_log10_per_s), (
                 f"the one-period map's interval for white sample errors (half-width {half:.3g} "
                 "log10/s) is wider than the state-norm fit's: sample errors scaling with the "
-                "amplitude instead")
+                "amplitude (with a white part: a floor, noise) instead")
     if not np.isfinite(norm_half):
         return est, ""
     why = ("too few periods for the one-period map's own interval" if not np.isfinite(half) else
