@@ -435,7 +435,8 @@ def test_growth_into_a_bounded_beat():
     """The shape of the paper-mode JSBSim record at scale 35: a parametric growth from 0.01 at the
     Floquet k that a hardening cubic term detunes into a beat between about 0.02 and 0.84 (the
     envelope swings by more than a decade, never settling).  The old window fitted a decaying
-    stretch between two beats ("decaying"); the growth is the exponential, the beat a saturation."""
+    stretch at the end, between two beats ("undetermined"; "decaying" on the JSBSim record); the
+    growth is the exponential, the beat a saturation."""
     a, b = 66.24, 77.92
     k_exact = floquet_k(a, b, 1.0)
     t, beta = nonlinear_mathieu_history(a, b, 1.0, 60.0, cubic=0.1)

@@ -49,7 +49,14 @@ The window (when ``window_s`` is not given; ``"paper"`` always uses the whole re
     before a kick), are dropped, with a margin (:data:`FLOOR_MARGIN_DECADES`,
     :data:`SATURATION_MARGIN_DECADES`) so that the floor or the saturation does not bend the
     fit.  The fit window is the last remaining piece (the mode left once the initial
-    transients have died), extended back over earlier pieces of the same slope.
+    transients have died), extended back over earlier pieces of the same slope.  A floor too
+    short for a piece (reached in the decay's last cycle) is found on the envelope at half-cycle
+    resolution, where it stops decreasing (:func:`_short_floor`).  A growth that saturates into
+    a bounded but not flat oscillation (a beat: the envelope rises from more than
+    :data:`SATURATION_RISE_DECADES` below its maximum, then stays within
+    :data:`PLATEAU_DECADES` of it with no trend, :func:`_bounded_saturation`) is fitted on the
+    growth, :data:`BEAT_MARGIN_DECADES` below the beat's bound (``saturated``, with the bound as
+    ``plateau_amplitude``).
 
 The 95 % interval ``k_ci_log10_per_s``
     A standard error and the Student t quantile.  Stroboscopic: error propagation (delta
@@ -62,7 +69,13 @@ The 95 % interval ``k_ci_log10_per_s``
     (conservative).  Norm: a delete-one-block jackknife over blocks of one
     oscillation cycle (which removes the within-cycle correlation of the residuals).  With
     fewer than 3 one-period pairs (the map exactly determined), the stroboscopic interval takes
-    the state-norm fit's half-width over the same window.
+    the state-norm fit's half-width over the same window.  The white-error interval is kept
+    when it is no wider than the state-norm fit's, or when the residuals do not reject white
+    errors; otherwise (a record over many decades whose misfit scales with the amplitude, the
+    JSBSim records: white errors give +-1e4 log10/s) the errors are modelled as white plus
+    amplitude-scaled (maximum likelihood), and the interval never exceeds the state-norm fit's
+    (:func:`_robust_interval`; the reason says which).  Residuals correlated from period to
+    period widen it by the AR(1) factor (:func:`_serial_inflation`).
     ``tests/test_growth.py`` checks the coverage on noisy exact Mathieu records.
 
 The verdict
@@ -204,13 +217,14 @@ class GrowthEstimate:
     reason : str
         Why this window, and why this verdict.
     saturated : bool
-        True when the automatic window found a trailing saturation plateau: the envelope grew,
-        then stayed flat within :data:`PLATEAU_DECADES` of its peak to the end of the record
-        (a bounded oscillation, e.g. a parametric resonance detuned by a nonlinearity).  k is
+        True when the automatic window found a trailing saturation: the envelope grew, then
+        stayed within :data:`PLATEAU_DECADES` of its peak to the end of the record, flat or
+        beating (a bounded oscillation, e.g. a parametric resonance detuned by a nonlinearity).  k is
         fitted below it and does not change.  False with a given ``window_s``.
     plateau_amplitude : float
         The plateau's level: 10 ** (the lowest mean log10 of the block peaks |beta| of its flat
-        pieces), in the record's own unit (deg for a beta record); NaN when not saturated.
+        pieces), or for a bounded beating oscillation its bound (the largest block peak), in the
+        record's own unit (deg for a beta record); NaN when not saturated.
     """
 
     k_log10_per_s: float
