@@ -18,10 +18,10 @@ from hsv_jsbsim import earth
 from hsv_jsbsim.aero.atmosphere import EARTH_RADIUS_M, G0
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.jsbsim.aircraft import CHANNEL_CMD_PROPS, PITCH_SAS_PROPS, SAS_PROPS
-from hsv_jsbsim.jsbsim.predictions import table_mathieu_a
+from hsv_jsbsim.jsbsim.predictions import predicted_growth, table_mathieu_a
 from hsv_jsbsim.jsbsim.fdm import arc_pitch_rate, load, set_initial_conditions, set_integrators
 from hsv_jsbsim.jsbsim.trim import trim_full
-from hsv_jsbsim.stability import mathieu
+from hsv_jsbsim.stability import growth, mathieu
 from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S as W
 from hsv_jsbsim.stability.sas import PITCH_SAS_ZETA as Z
 from hsv_jsbsim.stability.sas import pitch_sas_gains
@@ -292,8 +292,6 @@ def test_predicted_growth_uses_the_runs_trim(vehicle):
     also within 5 %."""
     import warnings
 
-    from hsv_jsbsim.stability import growth
-    from hsv_jsbsim.jsbsim.predictions import predicted_growth
 
     fl = {"model": "sine", "freq_hz": 1.0, "scale": 1.0}
     df = simulate(vehicle, ALT, MACH, beta0_deg=0.01, duration_s=3.55, dt_s=0.001, fluctuation=fl, hold_mach=True)
@@ -471,3 +469,19 @@ def test_paper_mode_tongue_saturates_into_a_bounded_oscillation():
     assert got["mechanism"] == "parametric_resonance" and got["resonance_bounded"] is True
     amp = df.attrs["saturation_amplitude_deg"]
     assert 0.5 < amp < 2.0 and amp == pytest.approx(df["beta_deg"][df["time_s"] > 30.0].abs().max())
+
+
+@pytest.mark.slow
+def test_estimate_growth_on_the_default_record_gives_the_runs_own_k(vehicle):
+    """Issue 13: the post-processor owns its window, so a user who feeds the default 20 s, 20 km,
+    Mach 10 record to estimate_growth gets the k the run reports (it decays at about -1.43 log10/s
+    onto a round-off floor near 2e-8 deg after about 4 s; a whole-record fit gave -0.025), with a
+    decaying verdict whose interval holds the 4-state lateral model's k within 5 %."""
+    df = simulate(vehicle, 20000.0, 10.0)
+    assert df.attrs["fluctuation"] is None  # the default run: no forcing, so no forcing frequency
+    est = growth.estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy())
+    assert est.k_log10_per_s == df.attrs["k_log10_per_s"]
+    assert est.verdict == df.attrs["k_verdict"] == "decaying"
+    k_lat = float(predicted_growth(vehicle, 20000.0, 10.0, alpha_trim_deg=df.attrs["alpha_trim_deg"],
+                                   elevator_trim_deg=df.attrs["elevator_trim_deg"])["k_lateral"])
+    assert est.k_log10_per_s == pytest.approx(k_lat, rel=0.05)
