@@ -1,12 +1,21 @@
 """Where the shipped data live, and how their TOML files are read.
 
-The vehicles (``data/vehicles``), export grids (``data/grids``) and the paper's reference
-numbers (``data/reference``) sit in the ``data/`` folder of the source tree, beside the
-package, not inside it: the package is meant to be installed editable from a clone
-(``python -m pip install -e .``).  :data:`DATA_DIR` is the one place that location is
-computed; every module finds its files through :func:`data_path`, which raises a clear
-``FileNotFoundError`` (one line at the ``hsv`` command) when the folder is not there, for
-example after a non-editable install.
+The vehicles (``data/vehicles``), export grids (``data/grids``), studies (``data/studies``) and
+the paper's reference numbers (``data/reference``) sit in the ``data/`` folder at the top of the
+repository, beside the package; the committed JSBSim aircraft and scripts sit beside it in
+``aircraft/`` and ``scripts/``.  Two layouts are found at run time:
+
+* an editable install from a clone (``python -m pip install -e .``): the clone's own folders,
+  ``<clone>/data``, ``<clone>/aircraft``, ``<clone>/scripts``;
+* an installed wheel: the wheel ships the three folders inside the package, as
+  ``hsv_jsbsim/_data`` (the ``data/`` contents), ``hsv_jsbsim/_data/aircraft`` and
+  ``hsv_jsbsim/_data/scripts`` (``force-include`` in ``pyproject.toml``), found with
+  :func:`importlib.resources.files`.
+
+:data:`DATA_DIR` and :data:`RESOURCE_ROOT` (the folder holding ``aircraft/`` and ``scripts/``,
+JSBSim's root directory for them) are the one place these locations are computed; every module
+finds its files through :func:`data_path`, which raises a clear ``FileNotFoundError`` (one line at
+the ``hsv`` command) when the folder is not there.
 
 :func:`read_toml` (defined in :mod:`hsv_jsbsim.io.toml`, with the schema checks) is the one TOML
 reader of the vehicle and grid files: a syntax error becomes an InputError naming the file.  :func:`check_output_path` and
@@ -17,6 +26,7 @@ the target folder, renamed into place).
 
 from __future__ import annotations
 
+import importlib.resources
 import os
 import uuid
 from contextlib import contextmanager
@@ -25,11 +35,35 @@ from pathlib import Path
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.toml import read_toml  # noqa: F401  (the one TOML reader lives in io.toml)
 
-__all__ = ["DATA_DIR", "data_path", "read_toml", "check_output_path", "atomic_output", "atomic_write_bytes",
+__all__ = ["DATA_DIR", "RESOURCE_ROOT", "data_path", "read_toml", "check_output_path", "atomic_output", "atomic_write_bytes",
            "atomic_write_text"]
 
-#: The ``data/`` folder of the source tree (``<clone>/data``).
-DATA_DIR = Path(__file__).resolve().parents[2] / "data"
+#: The package folder (``.../hsv_jsbsim``) and the folder that holds it: the clone's top in an
+#: editable install, ``site-packages`` in an installed wheel.
+_PACKAGE_DIR = Path(__file__).resolve().parents[1]
+_CLONE_DIR = _PACKAGE_DIR.parent
+
+
+def _in_a_clone() -> bool:
+    """True when the package runs from a source tree (editable install, or ``PYTHONPATH``): the
+    folder holding the package has the repository's ``pyproject.toml`` and ``data/``."""
+    return (_CLONE_DIR / "pyproject.toml").is_file() and (_CLONE_DIR / "data").is_dir()
+
+
+def _installed_data_dir() -> Path:
+    """``hsv_jsbsim/_data`` of an installed wheel, through :mod:`importlib.resources`.
+
+    Wheels install as real files, so the resource is a real folder (JSBSim needs a directory
+    path, not a traversable)."""
+    return Path(os.fspath(importlib.resources.files("hsv_jsbsim") / "_data"))
+
+
+#: The ``data/`` folder: ``<clone>/data`` from a clone, ``hsv_jsbsim/_data`` from a wheel.
+DATA_DIR: Path = _CLONE_DIR / "data" if _in_a_clone() else _installed_data_dir()
+#: The folder holding the committed JSBSim ``aircraft/`` and ``scripts/``: the clone's top from a
+#: clone, ``hsv_jsbsim/_data`` from a wheel (which ships them as ``_data/aircraft`` and
+#: ``_data/scripts``).
+RESOURCE_ROOT: Path = _CLONE_DIR if _in_a_clone() else DATA_DIR
 
 
 def data_path(*parts: str) -> Path:
@@ -41,8 +75,9 @@ def data_path(*parts: str) -> Path:
     if not DATA_DIR.is_dir():
         raise FileNotFoundError(
             f"the data folder {str(DATA_DIR)!r} is missing: hsv_jsbsim reads its vehicles, export grids "
-            "and reference tables from the data/ folder of a clone of its repository; install it from "
-            "the clone with `python -m pip install -e .`"
+            "and reference tables from the data/ folder of a clone of its repository (or the copy a wheel "
+            "ships as hsv_jsbsim/_data); reinstall the wheel, or install from the clone with "
+            "`python -m pip install -e .`"
         )
     return DATA_DIR.joinpath(*parts)
 

@@ -94,6 +94,7 @@ import pandas as pd
 from hsv_jsbsim.aero.atmosphere import check_altitude
 from hsv_jsbsim.aero.components import vehicle_key
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import RESOURCE_ROOT
 from hsv_jsbsim.io.jsonsafe import to_jsonable
 from hsv_jsbsim.jsbsim.aircraft import (
     CHANNEL_CMD_PROPS,
@@ -166,7 +167,9 @@ _TRIM_READ = (
     "inertia/ixx-slugs_ft2", "inertia/iyy-slugs_ft2", "inertia/izz-slugs_ft2", "inertia/ixz-slugs_ft2",
 )
 
-_REPO_ROOT = Path(__file__).resolve().parents[2]
+#: Where the committed aircraft (``aircraft/``) and scripts (``scripts/``) are found: the clone's
+#: top from a clone, ``hsv_jsbsim/_data`` from an installed wheel (see :mod:`hsv_jsbsim.io.files`).
+_REPO_ROOT = RESOURCE_ROOT
 
 
 # ---------------------------------------------------------------------------------------------
