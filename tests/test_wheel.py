@@ -3,9 +3,11 @@
 ``python -m build`` makes an sdist and, from it, a wheel; the wheel goes into a fresh virtual
 environment in ``tmp_path`` (outside the clone), where ``hsv reproduce --quick`` and
 ``hsv export --format daveml`` must find the vehicles, studies, grids, references, aircraft and
-scripts the wheel ships in ``hsv_jsbsim/_data``.  To stay fast and offline the venv sees the
-system site-packages (the dependencies) and the wheel is installed with ``--no-deps``; the test
-checks that the venv's interpreter imports ``hsv_jsbsim`` from the wheel, not from the clone.
+scripts the wheel ships in ``hsv_jsbsim/_data``.  To stay fast and offline the wheel is installed
+with ``--no-deps`` and the venv finds the dependencies in the site-packages of the environment
+running the tests, appended to its path by a ``.pth`` file (plain path lines: the ``.pth`` files
+there, among them the clone's editable install, are not processed); the test checks that the
+venv's interpreter imports ``hsv_jsbsim`` from the wheel, not from the clone.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import importlib.util
 import os
 import subprocess
 import sys
+import sysconfig
 import venv
 import zipfile
 from pathlib import Path
@@ -68,10 +71,14 @@ def test_the_wheel_ships_the_data_aircraft_and_scripts(wheel):
 
 def test_the_wheel_runs_in_a_fresh_venv_outside_the_clone(wheel, tmp_path):
     env_dir = tmp_path / "venv"
-    venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
+    venv.EnvBuilder(with_pip=True).create(env_dir)
     bindir = env_dir / ("Scripts" if os.name == "nt" else "bin")
     python, hsv = bindir / "python", bindir / "hsv"
     _run([python, "-m", "pip", "install", "--no-deps", "--no-index", wheel], cwd=tmp_path)
+    site = Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                     cwd=tmp_path).stdout.strip())
+    deps = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    (site / "zz_test_dependencies.pth").write_text("".join(f"{d}\n" for d in sorted(deps)))
 
     where = _run([python, "-c", "import hsv_jsbsim, hsv_jsbsim.io.files as f; "
                   "print(hsv_jsbsim.__file__); print(f.DATA_DIR); print(f.RESOURCE_ROOT)"], cwd=tmp_path)
