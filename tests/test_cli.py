@@ -199,3 +199,133 @@ def test_lateral_chart_out_is_a_file_fails_before_computing(tmp_path, capsys):
     f.write_text("x")
     assert cli.main(["lateral", "chart", "--out", str(f)]) == 2
     assert "exists and is not a folder" in _one_error_line(capsys.readouterr().err)
+
+
+# --- conventions (issue 15 item 5) -------------------------------------------------------------
+
+import argparse  # noqa: E402
+import re  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+#: reST / Markdown markup that must not leak into a help text or description.
+MARKUP = re.compile(r"``|:(?:func|mod|class|data|meth|attr|ref):`|\*\*|\]\(")
+
+
+def _parsers(parser, path=("hsv",)):
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _parsers(sub, path + (name,))
+
+
+def _visible_actions(parser):
+    for a in parser._actions:
+        if isinstance(a, (argparse._HelpAction, argparse._SubParsersAction)) or a.help is argparse.SUPPRESS:
+            continue
+        yield a
+
+
+def test_every_option_of_every_command_has_help():
+    missing = [(" ".join(path), a.option_strings or a.dest) for path, p in _parsers(cli.build_parser())
+               for a in _visible_actions(p) if not (a.help or "").strip()]
+    assert missing == []
+
+
+def test_the_walk_sees_every_command():
+    names = {path for path, _ in _parsers(cli.build_parser())}
+    assert {("hsv", "lateral", "yaw-damper-check"), ("hsv", "mc", "one"), ("hsv", "run")} <= names
+
+
+def test_no_markup_in_help_or_descriptions():
+    leaks = []
+    for path, p in _parsers(cli.build_parser()):
+        texts = [p.description or ""] + [a.help or "" for a in _visible_actions(p)]
+        for sub in (a for a in p._actions if isinstance(a, argparse._SubParsersAction)):
+            texts += [c.help or "" for c in sub._choices_actions]
+        leaks += [(" ".join(path), t) for t in texts if MARKUP.search(t)]
+    assert leaks == []
+
+
+def test_plain_strips_rest_roles():
+    from hsv_jsbsim.commands._common import plain
+
+    assert plain("see :func:`~a.b.c` and ``x = 1``") == "see a.b.c and x = 1"
+
+
+@pytest.mark.parametrize("old, new, km, dest", [
+    ("--altitude-km", "--altitude", 30.0, "altitude"),
+])
+def test_lateral_k_km_alias_is_deprecated_but_works(old, new, km, dest, capsys):
+    parser = cli.build_parser()
+    args = parser.parse_args(["lateral", "k", "--freq", "1", old, str(km)])
+    assert getattr(args, dest) == km * 1000.0
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "deprecated" in err and new in err
+    assert parser.parse_args(["lateral", "k", "--freq", "1", new, "30000"]).altitude == 30000.0
+    assert parser.parse_args(["lateral", "k", "--freq", "1"]).altitude == 20000.0
+
+
+@pytest.mark.parametrize("cmd", ["chart", "mechanism", "yaw-damper"])
+def test_lateral_altitude_range_in_metres(cmd, capsys):
+    parser = cli.build_parser()
+    a = parser.parse_args(["lateral", cmd])
+    assert (a.alt_min, a.alt_max) == (20000.0, 60000.0)
+    a = parser.parse_args(["lateral", cmd, "--alt-min-km", "25", "--alt-max", "45000"])
+    assert (a.alt_min, a.alt_max) == (25000.0, 45000.0)
+    assert "--alt-min-km is deprecated" in capsys.readouterr().err
+    help_text = parser._subparsers._group_actions[0].choices["lateral"]._subparsers._group_actions[0] \
+        .choices[cmd].format_help()
+    assert "-km" not in help_text
+
+
+def test_lateral_k_metres_equals_deprecated_km(capsys):
+    assert cli.main(["lateral", "k", "--freq", "1", "--altitude", "30000"]) == 0
+    metres = capsys.readouterr().out.splitlines()[-1]
+    assert cli.main(["lateral", "k", "--freq", "1", "--altitude-km", "30"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == metres
+
+
+def _hsv(*argv, cwd=REPO):
+    env = {**os.environ, "PYTHONPATH": str(REPO), "MPLBACKEND": "Agg"}
+    env.pop("JSBSIM_DEBUG", None)
+    return subprocess.run([sys.executable, "-m", "hsv_jsbsim", *argv], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=300)
+
+
+@pytest.mark.slow
+def test_run_prints_no_jsbsim_banner_unless_verbose():
+    script = "scripts/htv2_like_20km_mach10_yaw_kick.xml"
+    quiet = _hsv("run", script, "--duration", "0.5")
+    assert quiet.returncode == 0, quiet.stderr
+    assert "run:" in quiet.stdout
+    assert not [ln for ln in quiet.stdout.splitlines() if "JSBSim" in ln and "k JSBSim" not in ln]
+    loud = _hsv("run", script, "--duration", "0.5", "--verbose")
+    assert loud.returncode == 0, loud.stderr
+    assert "JSBSim startup beginning" in loud.stdout + loud.stderr
+
+
+def test_lateral_chart_shows_progress_and_quiet_silences_it(tmp_path, capsys):
+    small = ["--freq", "1", "10", "--n-alt", "2", "--n-scale", "2", "--n-mach", "2"]
+    assert cli.main(["lateral", "chart", *small, "--out", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err
+    assert "lateral maps" in err and "2/2" in err
+    assert cli.main(["lateral", "chart", *small, "--quiet", "--out", str(tmp_path / "b")]) == 0
+    assert "lateral maps" not in capsys.readouterr().err
+
+
+def test_lateral_maps_one_frequency_at_a_time_equal_the_library_call():
+    """The command computes the maps one frequency at a time (for its progress): the same Dataset
+    as :func:`hsv_jsbsim.stability.lateral.stability_maps` over all frequencies at once."""
+    import xarray as xr
+
+    from hsv_jsbsim.commands import lateral as cmd
+    from hsv_jsbsim.stability import lateral
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
+
+    args = cli.build_parser().parse_args(["lateral", "chart", "--freq", "1", "10", "--n-alt", "2", "--n-scale", "2",
+                                          "--n-mach", "2", "--quiet"])
+    veh = load_vehicle("htv2_like")
+    kw = cmd._maps_kw(args)
+    xr.testing.assert_identical(cmd._stability_maps(veh, args, kw), lateral.stability_maps(veh, [1.0, 10.0], **kw))

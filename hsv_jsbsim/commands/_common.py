@@ -11,14 +11,17 @@ inside a function in this package's command layer.
 
 from __future__ import annotations
 
+import argparse
+import re
+import sys
 from contextlib import contextmanager
 
 import numpy as np
 
 from hsv_jsbsim.errors import InputError
 
-__all__ = ["DEFAULT_VEHICLE", "parse_range", "parse_single", "add_vehicle", "add_out", "add_quiet", "load_vehicle",
-           "check_output_dir", "progress_callback"]
+__all__ = ["DEFAULT_VEHICLE", "parse_range", "parse_single", "add_vehicle", "add_out", "add_quiet", "add_verbose",
+           "add_deprecated_km", "plain", "jsbsim_console", "load_vehicle", "check_output_dir", "progress_callback"]
 
 #: The shipped vehicle a command uses without ``--vehicle`` (the same name as
 #: :data:`hsv_jsbsim.vehicle.geometry.DEFAULT_VEHICLE`, written here so that registering a
@@ -77,6 +80,53 @@ def add_out(parser, what: str, *, required: bool = False, default=None, type=str
 def add_quiet(parser) -> None:
     """``--quiet``: no progress on stderr."""
     parser.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def add_verbose(parser) -> None:
+    """``--verbose``: let JSBSim print its own console output (start-up banner, load messages)."""
+    parser.add_argument("--verbose", action="store_true",
+                        help="show JSBSim's own console output (start-up banner, model loading); silenced by default")
+
+
+def jsbsim_console(verbose: bool) -> None:
+    """Silence JSBSim's console output (its start-up banner goes to the C++ stdout, i.e. into our
+    results) unless ``verbose``: the class-wide ``FGJSBBase.debug_lvl`` decides whether
+    ``FGFDMExec`` prints the banner; ``JSBSIM_DEBUG`` is set for worker processes we start."""
+    import os
+
+    import jsbsim
+
+    os.environ["JSBSIM_DEBUG"] = "1" if verbose else "0"
+    jsbsim.FGJSBBase().debug_lvl = 1 if verbose else 0
+
+
+class _DeprecatedKm(argparse.Action):
+    """A deprecated ``--NAME-km KM`` alias: stores KM * 1000 into the metres option's ``dest``
+    and prints one deprecation line on stderr."""
+
+    def __init__(self, option_strings, dest, new_option=None, **kwargs):
+        self.new_option = new_option
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"hsv: warning: {option_string} is deprecated and will be removed; use {self.new_option} "
+              f"{values * 1000.0:g} (metres)", file=sys.stderr)
+        setattr(namespace, self.dest, values * 1000.0)
+
+
+def add_deprecated_km(parser, old_option: str, new_option: str, dest: str) -> None:
+    """Hidden ``old_option`` (kilometres) kept working as an alias of ``new_option`` (metres)."""
+    parser.add_argument(old_option, dest=dest, type=float, action=_DeprecatedKm, new_option=new_option,
+                        default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+
+_ROLE = re.compile(r":(?:func|mod|class|data|meth|attr|ref|doc):`~?([^`]+)`")
+
+
+def plain(text: str) -> str:
+    """``text`` (a docstring paragraph) without reST markup, for argparse help and descriptions:
+    ``:func:`x``` -> ``x``, double backquotes dropped."""
+    return _ROLE.sub(r"\1", text).replace("``", "")
 
 
 def load_vehicle(args):

@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 
-from hsv_jsbsim.commands._common import (add_out, add_quiet, add_vehicle, load_vehicle, parse_range, parse_single,
+from hsv_jsbsim.commands._common import (plain, add_out, add_quiet, add_vehicle, load_vehicle, parse_range, parse_single,
                                          progress_callback)
 
 __all__ = ["ProgressBar", "format_mathieu", "format_table", "parse_range", "register"]
@@ -214,12 +214,14 @@ def _cmd_mathieu(args):
 
 def register(subparsers):
     p = subparsers.add_parser("aero", help="facet-flow aerodynamics: tables, database, Mathieu coefficients",
-                              description=__doc__.split("\n\n")[0])
+                              description=plain(__doc__.split("\n\n")[0]))
     sub = p.add_subparsers(dest="aero_command", metavar="SUBCOMMAND")
 
-    t = sub.add_parser("table", help="the paper's Table 1 layout for a vehicle, paper values beside")
+    t = sub.add_parser("table", help="the paper's Table 1 layout for a vehicle, paper values beside",
+                       description="Facet-flow coefficients and moments over sideslip in the layout of Wei & Huang's "
+                                   "Table 1, with the paper's values beside ours for the default vehicle.")
     add_vehicle(t)
-    t.add_argument("--mach", default="10", help="freestream Mach number (default 10)")
+    t.add_argument("--mach", default="10", help="freestream Mach number [-] (default 10)")
     t.add_argument("--altitude", default="20000", help="geometric altitude [m] (default 20000)")
     t.add_argument("--alpha", default="0", help="angle of attack [deg] (default 0)")
     t.add_argument("--beta", default="-5:5:1", help="sideslip angles [deg], range or list (default -5:5:1)")
@@ -228,22 +230,26 @@ def register(subparsers):
     t.add_argument("--csv", action="store_true", help="CSV (ours only): beta_deg,Cx,Cy,Cz,Cl,Cm,Cn,L_Nm,N_Nm")
     t.set_defaults(func=_cmd_table)
 
-    b = sub.add_parser("build", help="build the aero database (NetCDF)")
+    b = sub.add_parser("build", help="build the aero database (NetCDF)",
+                       description="Build the facet-flow aero database of a vehicle over Mach x alpha x beta (and the "
+                                   "control deflections) and write it as NetCDF, with progress on stderr.")
     add_vehicle(b)
     add_out(b, "output NetCDF file", required=True)
-    b.add_argument("--mach", default="5:25:1", help="Mach grid (default 5:25:1)")
+    b.add_argument("--mach", default="5:25:1", help="Mach grid [-] (default 5:25:1)")
     b.add_argument("--alpha", default="-10:20:1", help="alpha grid [deg] (default -10:20:1)")
     b.add_argument("--beta", default="-10:10:1", help="beta grid [deg] (default -10:10:1)")
     b.add_argument("--altitude", default="20000", help="altitude [m] recorded in the file (default 20000)")
     for ch in ("elevator", "aileron", "rudder"):
         b.add_argument(f"--{ch}", default=None, help=f"{ch} deflection grid [deg] (default: no {ch} dimension)")
-    b.add_argument("--wall-temperature-ratio", type=float, default=1.0, help="Tw/Te in the p_rms formula (default 1)")
+    b.add_argument("--wall-temperature-ratio", type=float, default=1.0, help="wall-to-edge temperature ratio Tw/Te in the p_rms formula [-] (default 1)")
     add_quiet(b)
     b.set_defaults(func=_cmd_build)
 
-    m = sub.add_parser("mathieu", help="Mathieu coefficients a, b beside the paper's")
+    m = sub.add_parser("mathieu", help="Mathieu coefficients a, b beside the paper's",
+                       description="The Mathieu coefficients a, b [1/s^2] and sqrt(a)/(2 pi) [Hz] of the lateral "
+                                   "equation with their breakdown, beside the paper's.")
     add_vehicle(m)
-    m.add_argument("--mach", default="10", help="Mach number (default 10)")
+    m.add_argument("--mach", default="10", help="Mach number [-] (default 10)")
     m.add_argument("--altitude", default="20000,50000", help="altitudes [m] (default 20000,50000)")
     m.add_argument("--alpha", default="0", help="trim angle of attack [deg] (default 0)")
     m.set_defaults(func=_cmd_mathieu)

@@ -1,10 +1,14 @@
 """The 4-state linear periodic lateral model (beta, p, r, phi).
 
-    hsv lateral k --mach 10 --altitude-km 20 --freq 1 --scale 1 [--assumptions full|paper]
+    hsv lateral k --mach 10 --altitude 20000 --freq 1 --scale 1 [--assumptions full|paper]
     hsv lateral chart --freq 1 10 100 [--out DIR] [--mach 10] [--map-scale 1] ...
     hsv lateral mechanism [--out DIR] [--freq HZ --scale S] [--no-trim] [--mach-min 5 ...]
     hsv lateral yaw-damper --freq 1 10 100 [--out DIR]
-    hsv lateral yaw-damper-check --mach 10 --altitude-km 20 --freq 1 --scale 1
+    hsv lateral yaw-damper-check --mach 10 --altitude 20000 --freq 1 --scale 1
+
+Altitudes are in metres (``--altitude``, ``--alt-min``, ``--alt-max``); the kilometre options
+of earlier releases (``--altitude-km``, ``--alt-min-km``, ``--alt-max-km``) still work, with a
+deprecation note on stderr.
 
 ``k`` prints the Floquet growth rate [log10/s] of the lateral model beside the paper's 1-DOF
 prediction and the nearest damped Mathieu equation; ``chart`` writes the stability maps (k of
@@ -20,7 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hsv_jsbsim.commands._common import add_out, add_vehicle, check_output_dir, load_vehicle
+from hsv_jsbsim.commands._common import (add_deprecated_km, add_out, add_quiet, add_verbose, add_vehicle,
+                                         check_output_dir, jsbsim_console, load_vehicle, plain, progress_callback)
 
 _vehicle = load_vehicle
 
@@ -38,12 +43,12 @@ def _k(args):
     from hsv_jsbsim.stability import lateral
 
     kw = _model_kw(args) if args.assumptions == "full" else {}
-    m = lateral.linear_model(_vehicle(args), args.mach, args.altitude_km * 1000.0, args.alpha, args.assumptions, **kw)
+    m = lateral.linear_model(_vehicle(args), args.mach, args.altitude, args.alpha, args.assumptions, **kw)
     k = float(m.growth_rate(args.freq, args.scale))
     kp = float(m.paper_growth_rate(args.freq, args.scale))
     dm = m.damped_mathieu()
     ev = m.eigenvalues()
-    print(f"lateral model ({args.assumptions}) at Mach {args.mach:g}, {args.altitude_km:g} km, alpha {args.alpha:g} deg; "
+    print(f"lateral model ({args.assumptions}) at Mach {args.mach:g}, {args.altitude:g} m, alpha {args.alpha:g} deg; "
           f"sine {args.freq:g} Hz, scale {args.scale:g}")
     print(f"  paper's a = {float(m.coefficients.a):.6g} 1/s^2, b = {float(m.coefficients.b):.6g} 1/s^2 (scale 1)")
     print("  eigenvalues of A0 [1/s]: " + ", ".join(f"{complex(e):.4g}" for e in ev))
@@ -56,7 +61,7 @@ def _k(args):
 
 def _maps_kw(args):
     return {
-        "altitudes_m": np.linspace(args.alt_min_km, args.alt_max_km, args.n_alt) * 1000.0,
+        "altitudes_m": np.linspace(args.alt_min, args.alt_max, args.n_alt),
         "scales": np.linspace(0.0, args.scale_max, args.n_scale),
         "machs": np.linspace(args.mach_min, args.mach_max, args.n_mach),
         "mach": args.mach,
@@ -64,6 +69,24 @@ def _maps_kw(args):
         "alpha_deg": args.alpha,
         **_model_kw(args),
     }
+
+
+def _stability_maps(veh, args, kw):
+    """:func:`hsv_jsbsim.stability.lateral.stability_maps` one frequency at a time, so that the
+    progress (about 5 s per frequency on the default grids) shows on stderr; the same Dataset."""
+    import xarray as xr
+
+    from hsv_jsbsim.stability import lateral
+
+    parts = []
+    with progress_callback("lateral maps", unit="freq", enabled=not args.quiet, total=len(args.freq)) as update:
+        for i, f in enumerate(args.freq):
+            parts.append(lateral.stability_maps(veh, [f], **kw))
+            update(i + 1, len(args.freq))
+    if len(parts) == 1:
+        return parts[0]
+    return xr.concat(parts, dim="freq", data_vars="minimal", coords="minimal", compat="override",
+                     combine_attrs="override")
 
 
 def _write_maps(out_dir, ds):
@@ -83,7 +106,7 @@ def _chart(args):
     from hsv_jsbsim.stability import lateral
 
     check_output_dir(args.out)  # before the maps
-    ds = lateral.stability_maps(_vehicle(args), args.freq, **_maps_kw(args))
+    ds = _stability_maps(_vehicle(args), args, _maps_kw(args))
     paths = save_maps_figures(args.out, ds)
     paths += _write_maps(args.out, ds)
     for f in ds["freq"].values:
@@ -106,7 +129,7 @@ def _mechanism(args):
 
     check_output_dir(args.out)
     ds = lateral.mechanism_map(_vehicle(args), np.linspace(args.mach_min, args.mach_max, args.n_mach),
-                               np.linspace(args.alt_min_km, args.alt_max_km, args.n_alt) * 1000.0,
+                               np.linspace(args.alt_min, args.alt_max, args.n_alt),
                                alpha_deg=args.alpha, trim=not args.no_trim, freq_hz=args.freq, scale=args.scale,
                                **_model_kw(args))
     csv = Path(args.out) / "mechanism_map.csv"
@@ -133,7 +156,7 @@ def _yaw_damper(args):
     veh = _vehicle(args)
     kw = _maps_kw(args)
     model_kw = {k: v for k, v in kw.items() if k in ("roll_hold",)}
-    maps = lateral.stability_maps(veh, args.freq, **kw)
+    maps = _stability_maps(veh, args, kw)
     df = lateral.yaw_damper_study(veh, maps, gain_max=args.gain_max, **model_kw)
     print(f"yaw-damper gain kr [deg rudder per deg/s of r] that brings the worst case of the maps to k <= 0 "
           f"(gain_max {args.gain_max:g}; NaN: none does):")
@@ -154,19 +177,20 @@ def _yaw_damper_check(args):
     from hsv_jsbsim.stability import lateral
 
     veh = _vehicle(args)
-    lin_j = linearization.jsbsim_linearization(veh, args.mach, args.altitude_km * 1000.0, args.alpha)
+    jsbsim_console(args.verbose)
+    lin_j = linearization.jsbsim_linearization(veh, args.mach, args.altitude, args.alpha)
     tr = lin_j.derivatives["jsbsim_trim"]
-    model = lateral.linear_model(veh, args.mach, args.altitude_km * 1000.0, tr["alpha_trim_deg"],
+    model = lateral.linear_model(veh, args.mach, args.altitude, tr["alpha_trim_deg"],
                                  elevator_deg=tr["elevator_trim_deg"])
     res = lateral.required_yaw_damper_gain(model, args.freq, args.scale, gain_max=args.gain_max)
-    print(f"Mach {args.mach:g}, {args.altitude_km:g} km, JSBSim trim alpha {tr['alpha_trim_deg']:.4g} deg, elevator "
+    print(f"Mach {args.mach:g}, {args.altitude:g} m, JSBSim trim alpha {tr['alpha_trim_deg']:.4g} deg, elevator "
           f"{tr['elevator_trim_deg']:.4g} deg; sine {args.freq:g} Hz, scale {args.scale:g}")
     print(f"  lateral model: k = {res.k_without:.5g} log10/s without the yaw damper; required kr = {res.gain:.5g} "
           f"deg/(deg/s) (k = {res.k_with:.3g})")
     if not np.isfinite(res.gain):
         return 0
     gains = [f * res.gain for f in args.factors]
-    df = linearization.yaw_damper_jsbsim_check(veh, args.mach, args.altitude_km * 1000.0, args.freq, args.scale, gains,
+    df = linearization.yaw_damper_jsbsim_check(veh, args.mach, args.altitude, args.freq, args.scale, gains,
                                          alpha_deg=args.alpha, duration_s=args.duration, dt_s=args.dt)
     print("  JSBSim runs (k over whole periods from 2 s; log10/s):")
     print(df[["gain_deg_per_deg_s", "k_jsbsim", "k_lateral", "diverged"]].to_string(index=False, float_format=lambda x: f"{x:.5g}"))
@@ -176,43 +200,67 @@ def _yaw_damper_check(args):
 def _add_common(p, alpha=True):
     add_vehicle(p)
     if alpha:
-        p.add_argument("--alpha", type=float, default=0.0, help="trim angle of attack [deg] (default 0)")
+        p.add_argument("--alpha", type=float, default=0.0, metavar="DEG", help="trim angle of attack [deg] (default 0)")
+
+
+def _add_condition(p):
+    """``--mach`` and ``--altitude`` [m] of one flight condition (``--altitude-km``: deprecated)."""
+    p.add_argument("--mach", type=float, default=10.0, help="flight Mach number [-] (default 10)")
+    p.add_argument("--altitude", type=float, default=20000.0, metavar="M", help="altitude [m] (default 20000)")
+    add_deprecated_km(p, "--altitude-km", "--altitude", "altitude")
+
+
+def _add_altitude_range(p):
+    p.add_argument("--alt-min", type=float, default=20000.0, metavar="M", help="lowest altitude of the maps [m] (default 20000)")
+    p.add_argument("--alt-max", type=float, default=60000.0, metavar="M", help="highest altitude of the maps [m] (default 60000)")
+    add_deprecated_km(p, "--alt-min-km", "--alt-min", "alt_min")
+    add_deprecated_km(p, "--alt-max-km", "--alt-max", "alt_max")
+
+
+def _add_mach_range(p, n_mach):
+    p.add_argument("--mach-min", type=float, default=5.0, help="lowest Mach number of the Mach axis [-] (default 5)")
+    p.add_argument("--mach-max", type=float, default=25.0, help="highest Mach number of the Mach axis [-] (default 25)")
+    p.add_argument("--n-mach", type=int, default=n_mach, help=f"number of Mach points [-] (default {n_mach})")
 
 
 def _add_sas(p):
     p.add_argument("--no-roll-hold", action="store_true", help="switch the roll-attitude hold off")
-    p.add_argument("--yaw-damper-gain", type=float, default=None,
+    p.add_argument("--yaw-damper-gain", type=float, default=None, metavar="KR",
                    help="engage the yaw damper with this kr [deg rudder per deg/s of r]")
 
 
 def _add_maps(p):
-    p.add_argument("--freq", type=float, nargs="+", default=[1.0, 10.0, 100.0], help="forcing frequencies [Hz]")
-    p.add_argument("--mach", type=float, default=10.0, help="Mach of the altitude x scale map (default 10)")
-    p.add_argument("--map-scale", type=float, default=1.0, help="p_rms scale of the Mach x altitude map (default 1)")
-    p.add_argument("--alt-min-km", type=float, default=20.0)
-    p.add_argument("--alt-max-km", type=float, default=60.0)
-    p.add_argument("--n-alt", type=int, default=41)
-    p.add_argument("--scale-max", type=float, default=20.0, help="largest p_rms scale of the altitude x scale map")
-    p.add_argument("--n-scale", type=int, default=41)
-    p.add_argument("--mach-min", type=float, default=5.0)
-    p.add_argument("--mach-max", type=float, default=25.0)
-    p.add_argument("--n-mach", type=int, default=21)
+    p.add_argument("--freq", type=float, nargs="+", default=[1.0, 10.0, 100.0], metavar="HZ",
+                   help="forcing frequencies [Hz] (default 1 10 100)")
+    p.add_argument("--mach", type=float, default=10.0, help="Mach of the altitude x scale map [-] (default 10)")
+    p.add_argument("--map-scale", type=float, default=1.0, help="p_rms scale of the Mach x altitude map [-] (default 1)")
+    _add_altitude_range(p)
+    p.add_argument("--n-alt", type=int, default=41, help="number of altitude points [-] (default 41)")
+    p.add_argument("--scale-max", type=float, default=20.0,
+                   help="largest p_rms scale of the altitude x scale map [-] (default 20)")
+    p.add_argument("--n-scale", type=int, default=41, help="number of scale points [-] (default 41)")
+    _add_mach_range(p, 21)
+    add_quiet(p)
 
 
 def register(subparsers):
     p = subparsers.add_parser("lateral", help="4-state linear periodic lateral model: k, stability maps, yaw damper",
-                              description=__doc__.split("\n\n")[0])
+                              description=plain(__doc__.split("\n\n")[0]))
     sub = p.add_subparsers(dest="lateral_command", metavar="SUBCOMMAND")
-    pk = sub.add_parser("k", help="growth rate k [log10/s] of the lateral model at one condition")
+    pk = sub.add_parser("k", help="growth rate k [log10/s] of the lateral model at one condition",
+                        description="Growth rate k [log10/s] of the 4-state lateral model at one flight condition, "
+                                    "beside the paper's 1-DOF k and the nearest damped Mathieu equation.")
     _add_common(pk)
-    pk.add_argument("--mach", type=float, default=10.0)
-    pk.add_argument("--altitude-km", type=float, default=20.0)
-    pk.add_argument("--freq", type=float, required=True, help="forcing frequency [Hz]")
-    pk.add_argument("--scale", type=float, default=1.0, help="p_rms scale factor (default 1)")
-    pk.add_argument("--assumptions", choices=("full", "paper"), default="full")
+    _add_condition(pk)
+    pk.add_argument("--freq", type=float, required=True, metavar="HZ", help="forcing frequency [Hz]")
+    pk.add_argument("--scale", type=float, default=1.0, help="p_rms scale factor [-] (default 1)")
+    pk.add_argument("--assumptions", choices=("full", "paper"), default="full",
+                    help="full physics with SAS, or the paper's simplifications (default full)")
     _add_sas(pk)
     pk.set_defaults(func=_k)
-    pc = sub.add_parser("chart", help="stability maps: full model vs the paper's 1-DOF, and their disagreement")
+    pc = sub.add_parser("chart", help="stability maps: full model vs the paper's 1-DOF, and their disagreement",
+                        description="Stability maps of the lateral model beside the paper's 1-DOF model (PNG per "
+                                    "frequency, CSV, NetCDF), with progress on stderr.")
     _add_common(pc)
     _add_maps(pc)
     _add_sas(pc)
@@ -220,15 +268,12 @@ def register(subparsers):
     pc.set_defaults(func=_chart)
     pm = sub.add_parser("mechanism", help="map of the lateral model's mechanism over Mach x altitude (CSV + PNG)")
     _add_common(pm)
-    pm.add_argument("--freq", type=float, default=None, help="forcing frequency [Hz] (default: unforced)")
-    pm.add_argument("--scale", type=float, default=1.0, help="p_rms scale with --freq (default 1)")
+    pm.add_argument("--freq", type=float, default=None, metavar="HZ", help="forcing frequency [Hz] (default: unforced)")
+    pm.add_argument("--scale", type=float, default=1.0, help="p_rms scale with --freq [-] (default 1)")
     pm.add_argument("--no-trim", action="store_true", help="at --alpha and elevator 0 instead of the vertical trim")
-    pm.add_argument("--mach-min", type=float, default=5.0)
-    pm.add_argument("--mach-max", type=float, default=25.0)
-    pm.add_argument("--n-mach", type=int, default=9)
-    pm.add_argument("--alt-min-km", type=float, default=20.0)
-    pm.add_argument("--alt-max-km", type=float, default=60.0)
-    pm.add_argument("--n-alt", type=int, default=9)
+    _add_mach_range(pm, 9)
+    _add_altitude_range(pm)
+    pm.add_argument("--n-alt", type=int, default=9, help="number of altitude points [-] (default 9)")
     _add_sas(pm)
     add_out(pm, "output directory", default="mechanism_map")
     pm.set_defaults(func=_mechanism)
@@ -241,16 +286,17 @@ def register(subparsers):
     py.set_defaults(func=_yaw_damper)
     pj = sub.add_parser("yaw-damper-check", help="required yaw-damper gain at one condition, flown in JSBSim")
     _add_common(pj)
-    pj.add_argument("--mach", type=float, default=10.0)
-    pj.add_argument("--altitude-km", type=float, default=20.0)
-    pj.add_argument("--freq", type=float, default=1.0, help="forcing frequency [Hz] (default 1)")
-    pj.add_argument("--scale", type=float, default=1.0, help="p_rms scale (default 1)")
+    _add_condition(pj)
+    pj.add_argument("--freq", type=float, default=1.0, metavar="HZ", help="forcing frequency [Hz] (default 1)")
+    pj.add_argument("--scale", type=float, default=1.0, help="p_rms scale [-] (default 1)")
     pj.add_argument("--factors", type=float, nargs="+", default=[0.75, 1.25],
-                    help="fly these multiples of the required gain (default 0.75 1.25)")
-    pj.add_argument("--duration", type=float, default=20.0, help="simulated time per run [s] (default 20)")
-    pj.add_argument("--dt", type=float, default=0.001,
+                    help="fly these multiples of the required gain [-] (default 0.75 1.25)")
+    pj.add_argument("--duration", type=float, default=20.0, metavar="S", help="simulated time per run [s] (default 20)")
+    pj.add_argument("--dt", type=float, default=0.001, metavar="S",
                     help="JSBSim time step [s] (default 0.001; a strong yaw damper puts a root near -1/dt: "
                          "Mach 25 at 20 km needs 0.00025)")
-    pj.add_argument("--gain-max", type=float, default=10.0)
+    pj.add_argument("--gain-max", type=float, default=10.0,
+                    help="largest gain searched [deg rudder per deg/s of r] (default 10)")
+    add_verbose(pj)
     pj.set_defaults(func=_yaw_damper_check)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])

@@ -10,7 +10,7 @@ chart data as NetCDF.
 
 from __future__ import annotations
 
-from hsv_jsbsim.commands._common import add_out
+from hsv_jsbsim.commands._common import plain, add_out
 
 
 def _k(args):
@@ -36,7 +36,7 @@ def _chart(args):
 
 def register(subparsers):
     p = subparsers.add_parser("mathieu", help="Floquet growth rate and stability charts of the Mathieu equation",
-                              description=__doc__.split("\n\n")[0])
+                              description=plain(__doc__.split("\n\n")[0]))
     sub = p.add_subparsers(dest="mathieu_command", metavar="SUBCOMMAND")
     pk = sub.add_parser("k", help="growth rate k [log10/s] at one (a, b, f)")
     pk.add_argument("--a", type=float, required=True, help="stationary stiffness a [1/s^2]")

@@ -30,7 +30,7 @@ def register(subparsers) -> None:
                        description="Run a study (TOML, see data/studies/) into a Parquet store. "
                                    "Default: a local Dask cluster, one single-threaded worker "
                                    "process per core.")
-    r.add_argument("study", metavar="STUDY.toml")
+    r.add_argument("study", metavar="STUDY.toml", help="study file (TOML; examples in data/studies/)")
     r.add_argument("--out", required=True, metavar="DIR", help="results folder")
     r.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local worker processes (default: number of cores)")
@@ -38,19 +38,22 @@ def register(subparsers) -> None:
                    help="use an existing Dask cluster, e.g. tcp://127.0.0.1:8786")
     r.add_argument("--resume", action="store_true",
                    help="continue a study already in DIR (runs only the ids not yet stored)")
-    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true", help="no progress on stderr")
     r.set_defaults(func=_run)
 
     s = sub.add_parser("summarize", help="tables and figures of a results folder")
-    s.add_argument("dir", metavar="DIR")
+    s.add_argument("dir", metavar="DIR", help="results folder written by hsv mc run")
     s.add_argument("--out", default=None, metavar="DIR", help="where to write (default DIR/summary)")
     s.add_argument("--k-threshold", type=float, default=None, metavar="K",
                    help="k_jsbsim [log10/s] above which a run counts as unstable (default 0.002)")
     s.set_defaults(func=_summarize)
 
     o = sub.add_parser("one", help="re-run one run of a study alone and print its row (JSON)")
-    o.add_argument("study", metavar="STUDY.toml")
-    o.add_argument("--run-id", type=int, required=True, metavar="ID")
+    o.add_argument("study", metavar="STUDY.toml", help="study file (TOML) the run belongs to")
+    o.add_argument("--run-id", type=int, required=True, metavar="ID",
+                   help="run id in the study (the run_id column of its results)")
+    o.add_argument("--verbose", action="store_true",
+                   help="show JSBSim's own console output (start-up banner, model loading); silenced by default")
     o.set_defaults(func=_one)
 
     p.set_defaults(func=lambda args: (p.print_help(sys.stderr), 2)[1])
@@ -86,6 +89,9 @@ def _one(args) -> int:
     from hsv_jsbsim.batch.runner import run_one
     from hsv_jsbsim.batch.study import load_study
 
+    from hsv_jsbsim.commands._common import jsbsim_console
+
+    jsbsim_console(args.verbose)
     spec = load_study(args.study).spec(args.run_id)
     spec["save_history"] = False
     row = run_one(spec)

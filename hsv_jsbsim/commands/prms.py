@@ -14,7 +14,7 @@ from __future__ import annotations
 import sys
 
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.commands._common import add_out, add_vehicle, load_vehicle, parse_range, parse_single
+from hsv_jsbsim.commands._common import plain, add_out, add_vehicle, load_vehicle, parse_range, parse_single
 
 
 def _cmd_plot(args):
@@ -82,27 +82,27 @@ def _cmd_spl(args):
 
 def register(subparsers):
     p = subparsers.add_parser("prms", help="pressure fluctuation p_rms: the paper's Figure 3",
-                              description=__doc__.split("\n\n")[0])
+                              description=plain(__doc__.split("\n\n")[0]))
     sub = p.add_subparsers(dest="prms_command", metavar="SUBCOMMAND")
     q = sub.add_parser("plot", help="Figure 3 (p_rms vs q on ABD and ACD) and the SPL envelope")
     add_out(q, "output image (PNG, PDF, SVG ...)", required=True)
     add_vehicle(q)
-    q.add_argument("--mach", default="5:25:5", help="Mach numbers of the curves (default 5:25:5)")
-    q.add_argument("--altitude", default="10000:60000:10000", help="altitudes [m] along each curve")
-    q.add_argument("--envelope-mach", default="5:25:0.5", help="Mach grid of the SPL envelope")
-    q.add_argument("--envelope-altitude", default="10000:60000:1000", help="altitude grid [m] of the envelope")
+    q.add_argument("--mach", default="5:25:5", help="Mach numbers of the curves [-] (default 5:25:5)")
+    q.add_argument("--altitude", default="10000:60000:10000", help="altitudes [m] along each curve (default 10000:60000:10000)")
+    q.add_argument("--envelope-mach", default="5:25:0.5", help="Mach grid of the SPL envelope [-] (default 5:25:0.5)")
+    q.add_argument("--envelope-altitude", default="10000:60000:1000", help="altitude grid [m] of the envelope (default 10000:60000:1000)")
     q.add_argument("--alpha", default="0", help="angle of attack [deg] (default 0)")
     q.add_argument("--beta", default="0", help="sideslip [deg] (default 0)")
     q.add_argument("--surfaces", default="ABD,ACD", help="named surfaces (default ABD,ACD)")
     q.add_argument("--wall", choices=("paper", "adiabatic"), default="paper",
                    help="wall temperature in Laganelli's F: paper (Tw/Te = 1, Eq. 1 as printed; default) or "
                         "adiabatic (the turbulent recovery temperature)")
-    q.add_argument("--dpi", type=int, default=120)
+    q.add_argument("--dpi", type=int, default=120, help="resolution of a raster image [dots per inch] (default 120)")
     q.set_defaults(func=_cmd_plot)
 
     w = sub.add_parser("spl", help="lateral-face SPL at one condition under each wall model of Laganelli's F")
     add_vehicle(w)
-    w.add_argument("--mach", default="5", help="freestream Mach number (default 5, the paper's peak)")
+    w.add_argument("--mach", default="5", help="freestream Mach number [-] (default 5, the paper's peak)")
     w.add_argument("--altitude", default="10000", help="altitude [m] (default 10000)")
     w.add_argument("--alpha", default="0", help="angle of attack [deg] (default 0)")
     w.add_argument("--beta", default="0", help="sideslip [deg] (default 0)")

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from hsv_jsbsim.commands._common import add_out, add_vehicle
+from hsv_jsbsim.commands._common import add_out, add_vehicle, add_verbose, jsbsim_console, plain
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.prms.signals import AMPLITUDES, MODELS
 
@@ -27,12 +27,12 @@ def _add_fluctuation_args(p):
     g.add_argument("--freq", type=float, default=None, metavar="HZ", help="forcing frequency [Hz] (sine models)")
     g.add_argument("--phase", type=float, default=0.0, metavar="RAD", help="phase [rad] (sine models)")
     g.add_argument("--scale", type=float, default=1.0,
-                   help="factor on the fluctuating derivatives (Mathieu b -> scale*b; default 1)")
+                   help="factor on the fluctuating derivatives [-] (Mathieu b -> scale*b; default 1)")
     g.add_argument("--amplitude", choices=AMPLITUDES, default="peak",
                    help="sine amplitude convention: peak = p_rms (the paper's reading, default) or rms "
                         "(peak = sqrt(2) p_rms: equal rms with the broadband model)")
     g.add_argument("--freqs", type=float, nargs="+", default=None, metavar="HZ", help="multi-sine frequencies [Hz]")
-    g.add_argument("--amplitudes", type=float, nargs="+", default=None, help="multi-sine relative amplitudes")
+    g.add_argument("--amplitudes", type=float, nargs="+", default=None, help="multi-sine relative amplitudes [-]")
     g.add_argument("--tau", type=float, default=None, metavar="S",
                    help="broadband correlation time tau [s] (Laganelli-Wolfe F^1.433 delta*/U_e)")
     g.add_argument("--sampling", choices=("average", "point"), default="average",
@@ -158,6 +158,7 @@ def _cmd_simulate(args):
     fl = _fluctuation(args)
     if args.out is not None and not str(args.out).lower().endswith((".csv", ".parquet")):
         raise InputError(f"--out {args.out!r} must end in .csv or .parquet")
+    jsbsim_console(args.verbose)
     df = simulate(args.vehicle, args.altitude, args.mach, alpha_deg=args.alpha, beta0_deg=args.beta0,
                   duration_s=args.duration, dt_s=args.dt, fluctuation=fl, seed=args.seed,
                   assumptions=args.assumptions, root_dir=args.root, beta_limit_deg=args.beta_limit,
@@ -180,6 +181,7 @@ def _cmd_run(args):
     fl = _fluctuation(args)
     if args.out is not None and not str(args.out).lower().endswith((".csv", ".parquet")):
         raise InputError(f"--out {args.out!r} must end in .csv or .parquet")
+    jsbsim_console(args.verbose)
     df = run_script(args.script, fluctuation=fl, seed=args.seed, root_dir=args.root, duration_s=args.duration,
                     beta_limit_deg=args.beta_limit, growth_window_s=args.window)
     name = df.attrs["aircraft"]
@@ -212,11 +214,11 @@ def _cmd_plot(args):
 
 def register(subparsers):
     p = subparsers.add_parser("simulate", help="JSBSim run from a trimmed condition with injected fluctuation",
-                              description=__doc__.split("\n\n")[0])
+                              description=plain(__doc__.split("\n\n")[0]))
     add_vehicle(p, ", or a JSBSim aircraft XML")
     p.add_argument("--root", default=None, help="JSBSim root folder holding aircraft/<name>/ (default: repo or cache)")
     p.add_argument("--altitude", type=float, default=20000.0, metavar="M", help="initial altitude [m] (default 20000)")
-    p.add_argument("--mach", type=float, default=10.0, help="initial Mach number (default 10)")
+    p.add_argument("--mach", type=float, default=10.0, help="initial Mach number [-] (default 10)")
     p.add_argument("--alpha", type=float, default=0.0, metavar="DEG",
                    help="angle of attack [deg]: trim guess (full) or held value (paper); default 0")
     p.add_argument("--beta0", type=float, default=1.0, metavar="DEG", help="initial sideslip [deg] (default 1)")
@@ -224,19 +226,24 @@ def register(subparsers):
     p.add_argument("--dt", type=float, default=0.001, metavar="S", help="JSBSim time step [s] (default 0.001)")
     p.add_argument("--assumptions", choices=("full", "paper"), default="full",
                    help="full 6-DOF with SAS, or the paper's simplifications (default full)")
-    p.add_argument("--beta-limit", type=float, default=30.0, metavar="DEG", help="stop when |beta| exceeds this")
+    p.add_argument("--beta-limit", type=float, default=30.0, metavar="DEG", help="stop when |beta| exceeds this [deg] (default 30)")
     p.add_argument("--hold-mach", action="store_true", help="full: cancel the trim drag with a constant force")
     _add_fluctuation_args(p)
     add_out(p, "write the time history (.csv or .parquet)")
+    add_verbose(p)
     p.set_defaults(func=_cmd_simulate)
 
-    r = subparsers.add_parser("run", help="run a JSBSim script with the fluctuation hook active")
-    r.add_argument("script", help="JSBSim script (e.g. scripts/htv2_20km_yaw_kick.xml)")
+    r = subparsers.add_parser("run", help="run a JSBSim script with the fluctuation hook active",
+                              description="Run a JSBSim script with the p_rms injection hook, e.g. "
+                                          "hsv run scripts/htv2_like_20km_mach10_yaw_kick.xml --fluctuation sine "
+                                          "--freq 1 --out kick.csv")
+    r.add_argument("script", help="JSBSim script (e.g. scripts/htv2_like_20km_mach10_yaw_kick.xml)")
     r.add_argument("--root", default=None, help="JSBSim root (default: the folder above scripts/)")
-    r.add_argument("--duration", type=float, default=None, metavar="S", help="stop earlier than the script's end")
+    r.add_argument("--duration", type=float, default=None, metavar="S", help="stop earlier than the script's end [s]")
     r.add_argument("--beta-limit", type=float, default=30.0, metavar="DEG", help="stop when |beta| exceeds this")
     _add_fluctuation_args(r)
     add_out(r, "write the time history (.csv or .parquet)")
+    add_verbose(r)
     r.set_defaults(func=_cmd_run)
 
     q = subparsers.add_parser("plot", help="plot a time history written by hsv simulate / hsv run")

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import sys
 
+from hsv_jsbsim.commands._common import plain
 from hsv_jsbsim.errors import InputError
 
 #: Exit status when the fit could not meet the targets within the bounds.
@@ -86,7 +87,7 @@ def _cmd_fit(args):
 
 def register(subparsers):
     p = subparsers.add_parser("vehicle", help="vehicle design: fit fins to target stability derivatives",
-                              description=__doc__.split("\n\n")[0])
+                              description=plain(__doc__.split("\n\n")[0]))
     sub = p.add_subparsers(dest="vehicle_command", metavar="SUBCOMMAND")
     f = sub.add_parser("fit", help="fit fin parameters to target derivatives; write a vehicle TOML")
     f.add_argument("targets", metavar="TARGETS.toml", help="targets file (see data/vehicles/targets/paper_tables.toml)")
