@@ -1,0 +1,217 @@
+"""Every ``hsv ...`` example the user can read runs (issue 15 item 5): the usage lines of the
+command modules' docstrings, the help texts and descriptions, docs/cli.md and README.md.
+
+Each example runs through :func:`hsv_jsbsim.cli.main` in its own temporary folder that holds
+links to the repository's ``data/``, ``aircraft/`` and ``scripts/`` (so the relative paths of
+the examples resolve), and must exit with status 0.  A synopsis is made runnable by a fixed
+rule (:func:`runnable`): an optional ``[...]`` group is kept when it is concrete and dropped when
+it holds a choice (``a|b``), an ellipsis or a placeholder; placeholders (``DIR``, ``FILE.nc``,
+``STUDY.toml`` ...) are replaced by :data:`PLACEHOLDERS`.  An example whose input is the output
+of another example (``hsv plot run.parquet``) first runs the one that writes it
+(:data:`PREREQUISITES`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import os
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+from hsv_jsbsim import cli
+
+REPO = Path(__file__).resolve().parents[1]
+
+#: Placeholder -> what the example runs with.
+PLACEHOLDERS = {
+    "scripts/FILE.xml": "scripts/htv2_like_20km_mach10_yaw_kick.xml",
+    "FILE.nc": "aero.nc",
+    "FILE.png": "fig.png",
+    "STUDY.toml": "data/studies/smoke.toml",
+    "TARGETS.toml": "data/vehicles/targets/paper_tables.toml",
+    "VEHICLE.toml": "fit.toml",
+    "NAME_OR_PATH": "htv2_like",
+    "DIR2": "out_dir2",
+    "DIR": "out_dir",
+    "ID": "0",
+    "V": "htv2_like",
+    "/tmp/hsv": "hsv_root",
+}
+
+#: An example as written -> the command the test runs instead, only where the example itself
+#: takes too long for the suite (each says why); the option it shows is still exercised.
+TOO_SLOW = {
+    # the full reproduction takes about a minute; --quick runs the same stages on coarse grids
+    "hsv reproduce": "hsv reproduce --quick",
+    "hsv reproduce --out out_dir --quick --vehicle htv2_like": None,  # already quick
+    # the default database grid (21 x 31 x 21 with the rudder axis) takes minutes: a small grid
+    "hsv aero build --out aero.nc --rudder=-20:20:10":
+        "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2 --rudder=-20:20:20",
+    # the default maps (41 x 41 and 21 x 41 points at three frequencies, then the gain search on
+    # each) take about a minute: the same frequencies on 5-point axes
+    "hsv lateral yaw-damper --freq 1 10 100 --out out_dir":
+        "hsv lateral yaw-damper --freq 1 10 100 --out out_dir --n-alt 5 --n-scale 5 --n-mach 5",
+    "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1":
+        "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1 --n-alt 5 --n-scale 5 --n-mach 5",
+    "hsv aero build --out aero.nc":
+        "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2",
+}
+
+#: Examples that read a file another example writes: run the writer first (a short form of it).
+PREREQUISITES = {
+    "run.parquet": "hsv simulate --duration 1 --out run.parquet",
+    "mc_smoke": "hsv mc run data/studies/smoke.toml --out mc_smoke",
+    "out_dir --out out_dir2": "hsv mc run data/studies/smoke.toml --out out_dir",
+}
+
+#: Examples that take more than a few seconds (marked slow).
+SLOW_WORDS = ("reproduce", "simulate", "hsv run", "mc ", "chart", "mechanism", "yaw-damper", "aero build",
+              "build-aircraft", "vehicle fit", "export", "prms plot")
+
+_PLACEHOLDER_TOKEN = re.compile(r"\b[A-Z][A-Z0-9_]*(?::[A-Z]+)?\b")
+
+
+def _has_arguments(tokens) -> bool:
+    """True if ``tokens`` (after ``hsv``) hold more than a path of command and subcommand names."""
+    parser = cli.build_parser()
+    for i, tok in enumerate(tokens):
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if subs and tok in subs[0].choices:
+            parser = subs[0].choices[tok]
+            continue
+        return True
+    return False
+
+
+def runnable(synopsis: str) -> str | None:
+    """A synopsis as a command line, or None if it is not an example (a bare command name, a
+    list ``a / b``, an ellipsis outside an optional group)."""
+    text = " ".join(synopsis.split())
+    if " / " in text or text.startswith("hsv COMMAND"):
+        return None
+
+    def group(m):
+        inner = m.group(1)
+        if "|" in inner or "..." in inner:
+            return ""
+        for k, v in PLACEHOLDERS.items():
+            inner = inner.replace(k, v)
+        return "" if _PLACEHOLDER_TOKEN.search(inner) else inner
+
+    text = re.sub(r"\[([^\[\]]*)\]", group, text)
+    text = re.sub(r"\s\.\.\.$", "", text)  # "[--opt 1] ...": more options may follow
+    if "..." in text:  # "hsv ... > out": prose, not an example
+        return None
+    for k, v in sorted(PLACEHOLDERS.items(), key=lambda kv: -len(kv[0])):
+        text = re.sub(rf"(?<![\w/.-]){re.escape(k)}(?![\w.-])", v, text)
+    text = " ".join(text.split())
+    if "..." in text or _PLACEHOLDER_TOKEN.search(text.replace("--", " ")):
+        return None
+    if not _has_arguments(shlex.split(text)[1:]):
+        return None  # a bare command name in prose ("hsv mc run")
+    return text
+
+
+def _docstring_examples():
+    for f in sorted((REPO / "hsv_jsbsim" / "commands").glob("*.py")):
+        doc = ast.get_docstring(ast.parse(f.read_text())) or ""
+        for m in re.finditer(r"``(hsv [^`]*)``|^\s*(hsv .*)$", doc, re.M):
+            yield f"{f.name} docstring", m.group(1) or m.group(2)
+
+
+def _help_examples():
+    def walk(p):
+        yield p
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for sub in a.choices.values():
+                    yield from walk(sub)
+
+    for p in walk(cli.build_parser()):
+        texts = [p.description or ""] + [a.help or "" for a in p._actions if isinstance(a.help, str)]
+        for t in texts:
+            for m in re.finditer(r"\bhsv (?:[a-z][\w-]* )+[^;)]*?(?=[;)]|: |$)", t):
+                if re.search(r"--\w|\.xml|\.toml", m.group(0)):
+                    yield f"{p.prog} help", m.group(0)
+
+
+def _markdown_examples(name):
+    text = (REPO / name).read_text()
+    for block in re.findall(r"```[^\n]*\n(.*?)```", text, re.S):
+        for line in block.splitlines():
+            line = line.split("#")[0].strip()
+            if " && " in line:
+                line = line.split(" && ")[-1]
+            if line.startswith("hsv "):
+                yield f"{name} code", line
+    for m in re.finditer(r"`(hsv [^`]+)`", re.sub(r"```.*?```", "", text, flags=re.S)):
+        yield f"{name} text", m.group(1)
+
+
+def collect():
+    seen = {}
+    sources = [*_docstring_examples(), *_help_examples(), *_markdown_examples("README.md"),
+               *_markdown_examples("docs/cli.md")]
+    for where, synopsis in sources:
+        cmd = runnable(synopsis)
+        if cmd is None:
+            continue
+        cmd = TOO_SLOW.get(cmd) or cmd
+        seen.setdefault(cmd, where)
+    return seen
+
+
+EXAMPLES = collect()
+
+
+def _params():
+    for cmd, where in EXAMPLES.items():
+        marks = [pytest.mark.slow] if any(w in cmd for w in SLOW_WORDS) else []
+        yield pytest.param(cmd, id=f"{where}: {cmd}", marks=marks)
+
+
+def _run(cmd: str) -> int:
+    argv = shlex.split(cmd)
+    assert argv[0] == "hsv"
+    try:
+        return cli.main(argv[1:])
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    for name in ("data", "aircraft", "scripts"):
+        (tmp_path / name).symlink_to(REPO / name)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    return tmp_path
+
+
+def test_examples_are_found():
+    """The collection finds the examples of every source (a test that runs none proves nothing)."""
+    wheres = {w.split(" ")[0] for w in EXAMPLES.values()}
+    assert {"README.md", "lateral.py", "simulate.py", "mathieu.py", "aero.py"} <= wheres
+    assert "hsv run scripts/htv2_like_20km_mach10_yaw_kick.xml --fluctuation sine --freq 1 --out kick.csv" in EXAMPLES
+    assert not [c for c in EXAMPLES if "htv2_20km_yaw_kick" in c]
+
+
+def test_runnable_rule():
+    assert runnable("hsv mc summarize DIR [--out DIR2]") == "hsv mc summarize out_dir --out out_dir2"
+    assert runnable("hsv lateral mechanism [--out DIR] [--freq HZ --scale S] [--no-trim]") == \
+        "hsv lateral mechanism --out out_dir --no-trim"
+    assert runnable("hsv aero table / build / mathieu") is None
+    assert runnable("hsv geometry") is None
+
+
+@pytest.mark.parametrize("cmd", list(_params()))
+def test_example_runs(cmd, workdir, capsys):
+    for needs, writer in PREREQUISITES.items():
+        if needs in cmd and writer != cmd:
+            assert _run(writer) == 0, f"prerequisite {writer!r} failed:\n{capsys.readouterr().err}"
+    status = _run(cmd)
+    assert status == 0, f"{cmd!r} exited with {status}:\n{capsys.readouterr().err[-3000:]}"
