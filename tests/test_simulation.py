@@ -31,6 +31,7 @@ from hsv_jsbsim.vehicle.geometry import default_vehicle
 from hsv_jsbsim.jsbsim.simulation import (
     COLUMNS,
     aircraft_envelope,
+    engage_fcs_pitch_hold,
     load_history,
     resolve_aircraft,
     run_script,
@@ -343,16 +344,6 @@ def _old_pitch_sas_gains(m_alpha, m_delta, omega, zeta):
     return {"k_alpha_deg_per_rad": -(omega**2 + m_alpha) / m_delta, "k_q_deg_per_rad_s": -2.0 * zeta * omega / m_delta}
 
 
-def _engage_fcs_pitch_hold(fdm, trim, q0, gains):
-    """The aircraft's FCS pitch hold with the given gains about the trim (the documented law)."""
-    fdm[PITCH_SAS_PROPS["enabled"]] = 1.0
-    fdm[PITCH_SAS_PROPS["alpha_command_deg"]] = trim["alpha_trim_deg"]
-    fdm[PITCH_SAS_PROPS["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / DEG_PER_RAD
-    fdm[PITCH_SAS_PROPS["kq_deg_per_deg_s"]] = gains["k_q_deg_per_rad_s"] / DEG_PER_RAD
-    fdm[PITCH_SAS_PROPS["qbar_ref_Pa"]] = fdm["aero/qbar-psf"] * PSF_PA
-    fdm[CHANNEL_CMD_PROPS["elevator"]] = trim["elevator_trim_deg"] - gains["k_q_deg_per_rad_s"] * q0
-
-
 def test_pitch_sas_places_the_short_period_roots():
     """The one pitch-SAS design (stability.sas) with the derivatives JSBSim's trim measures places
     the short-period roots at s^2 + 2 zeta w s + w^2: checked (1) on the 2x2 short-period matrix
@@ -378,7 +369,7 @@ def test_pitch_sas_places_the_short_period_roots():
         return np.sort_complex(np.linalg.eigvals(A))
 
     def jsbsim_roots(g):
-        _engage_fcs_pitch_hold(fdm, trim, q0, g)
+        engage_fcs_pitch_hold(fdm, trim, q0, g)
         a0 = trim["alpha_trim_deg"]
 
         def f(da_deg, dq):

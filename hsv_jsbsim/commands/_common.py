@@ -136,6 +136,14 @@ def load_vehicle(args):
     return _load(args.vehicle)
 
 
+def parse_surfaces(text: str, option: str = "--surfaces") -> tuple[str, ...]:
+    """The comma-separated surface names of ``option``; InputError if it names none."""
+    surfaces = tuple(s.strip() for s in text.split(",") if s.strip())
+    if not surfaces:
+        raise InputError(f"{option} must name at least one surface")
+    return surfaces
+
+
 def check_output_dir(path, option: str = "--out") -> None:
     """Make sure the output folder ``path`` can be written, before a long computation: InputError
     if it exists and is not a folder or is not writable; created (with its parents) if missing

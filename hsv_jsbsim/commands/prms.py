@@ -14,7 +14,8 @@ from __future__ import annotations
 import sys
 
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.commands._common import plain, add_out, add_vehicle, load_vehicle, parse_range, parse_single
+from hsv_jsbsim.commands._common import (plain, add_out, add_vehicle, load_vehicle, parse_range, parse_single,
+                                        parse_surfaces)
 
 
 def _cmd_plot(args):
@@ -34,9 +35,7 @@ def _cmd_plot(args):
         check_altitude(a)
     alpha = parse_single(args.alpha, "--alpha")
     beta = parse_single(args.beta, "--beta")
-    surfaces = tuple(s.strip() for s in args.surfaces.split(",") if s.strip())
-    if not surfaces:
-        raise InputError("--surfaces must name at least one surface")
+    surfaces = parse_surfaces(args.surfaces)
     paper = paper_numbers()
     data = figure3_data(vehicle, paper, mach, alts, alpha, beta, em, eh, surfaces, wall=args.wall)
     env, at_paper = data.envelope, data.at_paper_db
@@ -61,9 +60,7 @@ def _cmd_spl(args):
     check_altitude(altitude)
     alpha = parse_single(args.alpha, "--alpha")
     beta = parse_single(args.beta, "--beta")
-    surfaces = tuple(s.strip() for s in args.surfaces.split(",") if s.strip())
-    if not surfaces:
-        raise InputError("--surfaces must name at least one surface")
+    surfaces = parse_surfaces(args.surfaces)
     for t in args.wall_temperature:
         if not t > 0:
             raise InputError(f"--wall-temperature must be > 0 K, got {t!r}")

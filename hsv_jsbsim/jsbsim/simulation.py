@@ -446,12 +446,7 @@ def _set_up_full(fdm, altitude_m, mach, alpha_deg, beta0_deg, hold_mach, pitch_h
         if has_fcs_pitch:
             # the aircraft's own pitch SAS (FCS, no Python per step), with this trim's gains:
             # elevator = cmd + kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref/qbar) q  [deg]
-            fdm[PITCH_SAS_PROPS["enabled"]] = 1.0
-            fdm[PITCH_SAS_PROPS["alpha_command_deg"]] = trim["alpha_trim_deg"]
-            fdm[PITCH_SAS_PROPS["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / DEG_PER_RAD
-            fdm[PITCH_SAS_PROPS["kq_deg_per_deg_s"]] = gains["k_q_deg_per_rad_s"] / DEG_PER_RAD
-            fdm[PITCH_SAS_PROPS["qbar_ref_Pa"]] = fdm["aero/qbar-psf"] * PSF_PA
-            fdm[CHANNEL_CMD_PROPS["elevator"]] = trim["elevator_trim_deg"] - gains["k_q_deg_per_rad_s"] * q0
+            engage_fcs_pitch_hold(fdm, trim, q0, gains)
             trim["pitch_sas_impl"] = "fcs"
         else:
             pitch_sas = {"elevator_deg": trim["elevator_trim_deg"], "alpha_rad": math.radians(trim["alpha_trim_deg"]),
@@ -517,6 +512,21 @@ def _surfaces(vehicle):
         return None
     return [(surface_position_prop(s.name), float(s.deflection_limits_deg[0]), float(s.deflection_limits_deg[1]))
             for s in vehicle.control_surfaces]
+
+
+def engage_fcs_pitch_hold(fdm, trim, q0_rad_s, gains) -> None:
+    """Engage the aircraft's own pitch SAS (its FCS, no Python per step) about ``trim`` (the
+    ``alpha_trim_deg`` / ``elevator_trim_deg`` of :func:`hsv_jsbsim.jsbsim.trim.trim_full`) with
+    ``gains`` (``k_alpha_deg_per_rad``, ``k_q_deg_per_rad_s`` of
+    :func:`hsv_jsbsim.stability.sas.pitch_sas_gains`): elevator = cmd + kalpha (alpha - alpha_cmd)
+    + kq sqrt(qbar_ref/qbar) q [deg], the command offset so that the initial pitch rate
+    ``q0_rad_s`` (the turn of the local horizontal) needs no elevator change."""
+    fdm[PITCH_SAS_PROPS["enabled"]] = 1.0
+    fdm[PITCH_SAS_PROPS["alpha_command_deg"]] = trim["alpha_trim_deg"]
+    fdm[PITCH_SAS_PROPS["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / DEG_PER_RAD
+    fdm[PITCH_SAS_PROPS["kq_deg_per_deg_s"]] = gains["k_q_deg_per_rad_s"] / DEG_PER_RAD
+    fdm[PITCH_SAS_PROPS["qbar_ref_Pa"]] = fdm["aero/qbar-psf"] * PSF_PA
+    fdm[CHANNEL_CMD_PROPS["elevator"]] = trim["elevator_trim_deg"] - gains["k_q_deg_per_rad_s"] * q0_rad_s
 
 
 def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0, duration_s=20.0, dt_s=0.001,
