@@ -283,31 +283,6 @@ def test_save_refuses_a_missing_folder_and_leaves_no_partial_file(ds, tmp_path, 
     assert list(tmp_path.iterdir()) == []
 
 
-class _Stream(io.StringIO):
-    def __init__(self, tty):
-        super().__init__()
-        self._tty = tty
-
-    def isatty(self):
-        return self._tty
-
-
-def test_progress_bar_redraws_on_a_terminal_and_writes_one_line_to_a_log():
-    from hsv_jsbsim.commands.aero import ProgressBar
-
-    for tty in (True, False):
-        stream = _Stream(tty)
-        bar = ProgressBar("build", stream=stream, width=4)
-        for done in range(5):
-            bar(done, 4)
-        text = stream.getvalue()
-        assert text.endswith("] 4/4" + text.split("4/4")[-1]) and text.endswith(" s\n")
-        if tty:
-            assert text.count("\r") == 5 and "[##..] 2/4" in text
-        else:
-            assert "\r" not in text and text.count("\n") == 1 and text.startswith("build [####] 4/4")
-
-
 @pytest.mark.parametrize("text, message", [
     ("5:-5:1", "--beta range '5:-5:1' needs start <= stop and a positive step"),
     ("0:5:0", "--beta range '0:5:0' needs start <= stop and a positive step"),

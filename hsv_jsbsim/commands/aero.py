@@ -26,7 +26,7 @@ import numpy as np
 from hsv_jsbsim.commands._common import (plain, add_out, add_quiet, add_vehicle, load_vehicle, parse_range, parse_single,
                                          progress_callback)
 
-__all__ = ["ProgressBar", "format_mathieu", "format_table", "parse_range", "register"]
+__all__ = ["format_mathieu", "format_table", "parse_range", "register"]
 
 # parse_range is re-exported here for callers of the 0.1 path hsv_jsbsim.commands.aero.parse_range.
 _single = parse_single
@@ -112,33 +112,6 @@ def format_mathieu(vehicle, mach, altitudes_m, alpha_deg) -> str:
             "stationary ones (b ~ a/10).",
         ]
     return "\n".join(lines)
-
-
-class ProgressBar:
-    """Deprecated (the commands use :func:`hsv_jsbsim.io.progress.progress` through
-    :func:`hsv_jsbsim.commands._common.progress_callback`); kept for 0.1 callers until 0.3.
-
-    A one-line text progress bar on a stream (stderr by default), called as
-    ``bar(done, total)``.  On a terminal the line is redrawn in place; on a pipe or a log file
-    only the final line is written (no run-together carriage-return updates)."""
-
-    def __init__(self, label, stream=None, width=30):
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.width = width
-        self.t0 = time.perf_counter()
-
-    def __call__(self, done, total):
-        finished = done >= total
-        if not (self.tty or finished):
-            return
-        frac = done / total if total else 1.0
-        n = int(round(frac * self.width))
-        elapsed = time.perf_counter() - self.t0
-        line = f"{self.label} [{'#' * n}{'.' * (self.width - n)}] {done}/{total} {elapsed:5.1f} s"
-        self.stream.write(("\r" if self.tty else "") + line + ("\n" if finished else ""))
-        self.stream.flush()
 
 
 # ----------------------------------------------------------------------------------------
