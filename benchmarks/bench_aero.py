@@ -56,17 +56,22 @@ def bench_oblique_shock_kernel(n=10**6, n_ref=10**3, seed=0, repeat=5):
     t_ref = _best_time(ref, 2) / n_ref
     max_rel = max(
         float(np.max(np.abs(ours[idx] / np.asarray(theirs, float) - 1.0)))
-        for ours, theirs in ((np.degrees(result.beta_rad), out[4]), (result.p_ratio, out[6]),
-                             (result.mach2, out[2]))
+        for ours, theirs in ((np.degrees(result.beta_rad), out[4]), (result.p_ratio, out[6]), (result.mach2, out[2]))
     )
     ratio = t_ref / t_ours
-    print(f"kernel: oblique_shock {t_ours * 1e9:.0f} ns/element over {n} pairs "
-          f"({100 * (1 - result.attached.mean()):.1f} % detached); pygasflow "
-          f"oblique_shockwave_solver {t_ref * 1e6:.0f} us/element over {n_ref}; "
-          f"speed ratio {ratio:.0f} (target >= 1000); max relative difference "
-          f"{max_rel:.1e}")
-    return {"ours_s_per_element": t_ours, "pygasflow_s_per_element": t_ref, "ratio": ratio,
-            "max_rel_difference": max_rel}
+    print(
+        f"kernel: oblique_shock {t_ours * 1e9:.0f} ns/element over {n} pairs "
+        f"({100 * (1 - result.attached.mean()):.1f} % detached); pygasflow "
+        f"oblique_shockwave_solver {t_ref * 1e6:.0f} us/element over {n_ref}; "
+        f"speed ratio {ratio:.0f} (target >= 1000); max relative difference "
+        f"{max_rel:.1e}"
+    )
+    return {
+        "ours_s_per_element": t_ours,
+        "pygasflow_s_per_element": t_ref,
+        "ratio": ratio,
+        "max_rel_difference": max_rel,
+    }
 
 
 def bench_database(repeat=3, n_loop=200, seed=0):
@@ -85,8 +90,12 @@ def bench_database(repeat=3, n_loop=200, seed=0):
     from hsv_jsbsim.vehicle.geometry import default_vehicle
 
     vehicle = default_vehicle()
-    grid = dict(mach=np.linspace(5.0, 25.0, 21), alpha_deg=np.linspace(-10.0, 20.0, 31),
-                beta_deg=np.linspace(-10.0, 10.0, 21), rudder=np.linspace(-20.0, 20.0, 5))
+    grid = dict(
+        mach=np.linspace(5.0, 25.0, 21),
+        alpha_deg=np.linspace(-10.0, 20.0, 31),
+        beta_deg=np.linspace(-10.0, 10.0, 21),
+        rudder=np.linspace(-20.0, 20.0, 5),
+    )
     n = int(np.prod([v.size for v in grid.values()]))
     aerodb.build(vehicle, [10.0], [0.0], [0.0], rudder=[0.0])  # warm-up (lazy imports)
     t_build = _best_time(lambda: aerodb.build(vehicle, **grid), repeat)
@@ -102,19 +111,28 @@ def bench_database(repeat=3, n_loop=200, seed=0):
 
     def loop():
         for m, a, b, r in pts:
-            res = ff.evaluate(panels, m, np.radians(a), np.radians(b), channels_deg={"rudder": r},
-                              per_facet=True, derivatives=True)
+            res = ff.evaluate(
+                panels, m, np.radians(a), np.radians(b), channels_deg={"rudder": r}, per_facet=True, derivatives=True
+            )
             prms(res.rho_ratio, res.velocity_ratio, res.mach_e)
             ff.damping_derivatives(panels, m, np.radians(a), np.radians(b))
 
     t_loop = _best_time(loop, 1) / n_loop
     ratio = t_loop / (t_build / n)
-    print(f"database: {n} conditions x {ds.sizes['facet']} facets in {t_build:.3f} s (target < 2 s; "
-          f"{t_build / 2.0:.2f} of the target), {t_build / n * 1e6:.1f} us/condition; peak traced memory "
-          f"{peak / 2**20:.0f} MiB (Dataset {ds.nbytes / 2**20:.0f} MiB), peak RSS {rss_mb:.0f} MiB; "
-          f"Python loop of scalar calls {t_loop * 1e6:.0f} us/condition, speed ratio {ratio:.0f}")
-    return {"seconds": t_build, "conditions": n, "peak_traced_bytes": peak, "peak_rss_mib": rss_mb,
-            "loop_s_per_condition": t_loop, "ratio": ratio}
+    print(
+        f"database: {n} conditions x {ds.sizes['facet']} facets in {t_build:.3f} s (target < 2 s; "
+        f"{t_build / 2.0:.2f} of the target), {t_build / n * 1e6:.1f} us/condition; peak traced memory "
+        f"{peak / 2**20:.0f} MiB (Dataset {ds.nbytes / 2**20:.0f} MiB), peak RSS {rss_mb:.0f} MiB; "
+        f"Python loop of scalar calls {t_loop * 1e6:.0f} us/condition, speed ratio {ratio:.0f}"
+    )
+    return {
+        "seconds": t_build,
+        "conditions": n,
+        "peak_traced_bytes": peak,
+        "peak_rss_mib": rss_mb,
+        "loop_s_per_condition": t_loop,
+        "ratio": ratio,
+    }
 
 
 BENCHMARKS = {
@@ -127,8 +145,7 @@ def main(argv=None):
     names = (sys.argv[1:] if argv is None else argv) or list(BENCHMARKS)
     unknown = [name for name in names if name not in BENCHMARKS]
     if unknown:
-        print(f"unknown benchmark {unknown[0]!r}; choose from {', '.join(BENCHMARKS)}",
-              file=sys.stderr)
+        print(f"unknown benchmark {unknown[0]!r}; choose from {', '.join(BENCHMARKS)}", file=sys.stderr)
         return 2
     return {name: BENCHMARKS[name]() for name in names} and 0
 

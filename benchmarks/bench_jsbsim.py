@@ -52,7 +52,9 @@ def main(argv=None):
 
     def reset():
         fdm_mod.set_initial_conditions(fdm, args.altitude, args.mach, trim["alpha_trim_deg"], 0.5, 0.0)
-        fdm_mod.set_initial_conditions(fdm, args.altitude, args.mach, trim["alpha_trim_deg"], 0.5, fdm_mod.arc_pitch_rate(fdm))
+        fdm_mod.set_initial_conditions(
+            fdm, args.altitude, args.mach, trim["alpha_trim_deg"], 0.5, fdm_mod.arc_pitch_rate(fdm)
+        )
 
     signals = {
         "sine": synthesise({"model": "sine", "freq_hz": 1.0}, n, dt).tolist(),
@@ -77,8 +79,17 @@ def main(argv=None):
     def injected(name):
         reset()
         t0 = time.process_time()
-        loop_mod.run_loop(fdm, n, dt, g=signals[name], parametric=True, coeff_fn=coeff_fn, update_every=1000,
-                      beta_limit_rad=1e9, record_every=stride)
+        loop_mod.run_loop(
+            fdm,
+            n,
+            dt,
+            g=signals[name],
+            parametric=True,
+            coeff_fn=coeff_fn,
+            update_every=1000,
+            beta_limit_rad=1e9,
+            record_every=stride,
+        )
         return time.process_time() - t0
 
     times = {"bare": [], "sine": [], "broadband": []}
@@ -89,25 +100,40 @@ def main(argv=None):
     best = {k: min(v) / n * 1e6 for k, v in times.items()}
     med = {k: statistics.median(v) / n * 1e6 for k, v in times.items()}
     print(f"aircraft {ref.name} ({ref.xml_path}); {args.repeats} interleaved segments of {n} steps at dt {dt} s")
-    print(f"bare fdm.run() loop:        best {best['bare']:7.3f} us/step ({1e6 / best['bare']:8.0f} steps/s), "
-          f"median {med['bare']:7.3f}")
+    print(
+        f"bare fdm.run() loop:        best {best['bare']:7.3f} us/step ({1e6 / best['bare']:8.0f} steps/s), "
+        f"median {med['bare']:7.3f}"
+    )
     for k in ("sine", "broadband"):
-        print(f"{k + ' injection loop:':27s} best {best[k]:7.3f} us/step ({1e6 / best[k]:8.0f} steps/s), "
-              f"median {med[k]:7.3f}; ratio best/best {best[k] / best['bare']:.3f} "
-              f"({(best[k] / best['bare'] - 1) * 100:+.1f} %, target <= +10 %)")
+        print(
+            f"{k + ' injection loop:':27s} best {best[k]:7.3f} us/step ({1e6 / best[k]:8.0f} steps/s), "
+            f"median {med[k]:7.3f}; ratio best/best {best[k] / best['bare']:.3f} "
+            f"({(best[k] / best['bare'] - 1) * 100:+.1f} %, target <= +10 %)"
+        )
 
     # the full model of the default vehicle departs within a second at 20 km, Mach 10 (its lateral
     # modes are unstable with the vehicle file's SAS gains), so the timing run lifts the limits
     for assumptions, limits in (("full", {"beta_limit_deg": 1e9, "alpha_limit_deg": None}), ("paper", {})):
         t0 = time.perf_counter()
-        df = sim.simulate(args.vehicle, args.altitude, args.mach, beta0_deg=0.1, duration_s=60.0, dt_s=dt,
-                          fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 1.0}, assumptions=assumptions,
-                          root_dir=args.root, **limits)
+        df = sim.simulate(
+            args.vehicle,
+            args.altitude,
+            args.mach,
+            beta0_deg=0.1,
+            duration_s=60.0,
+            dt_s=dt,
+            fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 1.0},
+            assumptions=assumptions,
+            root_dir=args.root,
+            **limits,
+        )
         wall = time.perf_counter() - t0
         end = df["time_s"].iloc[-1]
-        print(f"60 s run at dt 1 ms (simulate, sine, {assumptions}{', limits off' if limits else ''}): "
-              f"{wall:.3f} s wall including load and trim (target < 2 s); simulated to {end:.2f} s"
-              f"{' (diverged)' if df.attrs['diverged'] else ''}, {len(df)} rows")
+        print(
+            f"60 s run at dt 1 ms (simulate, sine, {assumptions}{', limits off' if limits else ''}): "
+            f"{wall:.3f} s wall including load and trim (target < 2 s); simulated to {end:.2f} s"
+            f"{' (diverged)' if df.attrs['diverged'] else ''}, {len(df)} rows"
+        )
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ T = 1.0 / F_HZ
 
 def k_solve_ivp(a, b):
     """k [log10/s] from a tight solve_ivp monodromy (independent oracle)."""
+
     def rhs(t, y):
         q = a + b * np.sin(W * t)
         return [y[1], -q * y[0], y[3], -q * y[2]]
@@ -43,6 +44,7 @@ def k_solve_ivp(a, b):
 
 def k_paper_point(a, b):
     """The paper's per-point approach: solve_ivp over ten periods, k = log10|beta(T)| / T."""
+
     def rhs(t, y):
         return [y[1], -(a + b * np.sin(W * t)) * y[0]]
 
@@ -53,8 +55,9 @@ def k_paper_point(a, b):
 def rk4_chart(a, b, steps=100):
     """Plain vectorised classical RK4 one-period monodromy, k from its eigenvalues."""
     h = T / steps
-    y = np.stack(np.broadcast_arrays(np.ones_like(a * b), np.zeros_like(a * b),
-                                     np.zeros_like(a * b), np.ones_like(a * b)))
+    y = np.stack(
+        np.broadcast_arrays(np.ones_like(a * b), np.zeros_like(a * b), np.zeros_like(a * b), np.ones_like(a * b))
+    )
     for i in range(steps):
         t = i * h
 
@@ -85,8 +88,10 @@ def main():
         times.append(time.perf_counter() - t0)
     t_chart = min(times)
     n_pts = a.size * b.size
-    print(f"chart 400x400 at 1 Hz: {t_chart:.4f} s (best of 5; median {np.median(times):.4f} s), "
-          f"{t_chart / n_pts * 1e6:.3f} us/point")
+    print(
+        f"chart 400x400 at 1 Hz: {t_chart:.4f} s (best of 5; median {np.median(times):.4f} s), "
+        f"{t_chart / n_pts * 1e6:.3f} us/point"
+    )
 
     rng = np.random.default_rng(20240401)
     ia = rng.integers(0, a.size, 240)

@@ -65,7 +65,7 @@ def machine_ceiling(n: int = 4_000_000) -> float:
     import multiprocessing as mp
 
     with mp.get_context("spawn").Pool(2) as pool:
-        pool.map(_spin, [1000, 1000])                 # start-up out of the timing
+        pool.map(_spin, [1000, 1000])  # start-up out of the timing
         t = time.perf_counter()
         pool.map(_spin, [n], chunksize=1)
         pool.map(_spin, [n], chunksize=1)
@@ -84,8 +84,13 @@ def _once(study, out, workers):
     elapsed = time.perf_counter() - t0
     df = load_results(out)
     assert len(df) == study.n_runs and (df["error"] == "").all(), df["error"].unique()
-    return {"elapsed": elapsed, "startup": outcome.startup_s, "phase": outcome.run_phase_s,
-            "sim": float(df["sim_time_s"].sum()), "run_one": float(df["wall_time_s"].sum())}
+    return {
+        "elapsed": elapsed,
+        "startup": outcome.startup_s,
+        "phase": outcome.run_phase_s,
+        "sim": float(df["sim_time_s"].sum()),
+        "run_one": float(df["wall_time_s"].sum()),
+    }
 
 
 def main(argv=None) -> int:
@@ -97,8 +102,7 @@ def main(argv=None) -> int:
     from hsv_jsbsim.batch.study import load_study
 
     n_alt = 5
-    study = load_study(STUDY.format(duration=args.duration, n_alt=n_alt,
-                                    n_mach=max(1, args.runs // n_alt)))
+    study = load_study(STUDY.format(duration=args.duration, n_alt=n_alt, n_mach=max(1, args.runs // n_alt)))
     tmp = Path(tempfile.mkdtemp(prefix="bench_mc_"))
     best: dict[int, dict] = {}
     try:
@@ -107,10 +111,12 @@ def main(argv=None) -> int:
             ceilings.append(machine_ceiling())
             for workers in (1, 2):
                 r = _once(study, tmp / f"w{workers}-{rep}", workers)
-                print(f"workers={workers} repeat={rep}: {study.n_runs} runs of {args.duration:g} s: "
-                      f"{r['elapsed']:.2f} s in all, start-up {r['startup']:.2f} s, run phase "
-                      f"{r['phase']:.2f} s; sum of JSBSim runs {r['sim']:.2f} s, of run_one "
-                      f"{r['run_one']:.2f} s")
+                print(
+                    f"workers={workers} repeat={rep}: {study.n_runs} runs of {args.duration:g} s: "
+                    f"{r['elapsed']:.2f} s in all, start-up {r['startup']:.2f} s, run phase "
+                    f"{r['phase']:.2f} s; sum of JSBSim runs {r['sim']:.2f} s, of run_one "
+                    f"{r['run_one']:.2f} s"
+                )
                 if workers not in best or r["elapsed"] < best[workers]["elapsed"]:
                     best[workers] = r
     finally:
@@ -118,14 +124,22 @@ def main(argv=None) -> int:
     one, two = best[1], best[2]
     print(f"speedup_2_vs_1 = {one['elapsed'] / two['elapsed']:.3f}   (whole call; target >= 1.7)")
     print(f"speedup_2_vs_1_run_phase = {one['phase'] / two['phase']:.3f}")
-    print(f"machine_ceiling = {max(ceilings):.3f}   (two CPU-bound pure-Python processes side by "
-          f"side vs one after the other, same run: the most any 2-worker run could gain now)")
-    print(f"overhead_fraction = {1 - one['sim'] / one['phase']:.4f}   (1 worker, run phase, outside "
-          f"the JSBSim runs; target < 0.05)")
-    print(f"  of which scheduling, sampling, writing = {1 - one['run_one'] / one['phase']:.4f}, "
-          f"reduced-model predictions = {(one['run_one'] - one['sim']) / one['phase']:.4f}")
-    print(f"overhead_fraction_whole_call = {1 - one['sim'] / one['elapsed']:.4f}   (cluster start-up "
-          f"and shut-down included)")
+    print(
+        f"machine_ceiling = {max(ceilings):.3f}   (two CPU-bound pure-Python processes side by "
+        f"side vs one after the other, same run: the most any 2-worker run could gain now)"
+    )
+    print(
+        f"overhead_fraction = {1 - one['sim'] / one['phase']:.4f}   (1 worker, run phase, outside "
+        f"the JSBSim runs; target < 0.05)"
+    )
+    print(
+        f"  of which scheduling, sampling, writing = {1 - one['run_one'] / one['phase']:.4f}, "
+        f"reduced-model predictions = {(one['run_one'] - one['sim']) / one['phase']:.4f}"
+    )
+    print(
+        f"overhead_fraction_whole_call = {1 - one['sim'] / one['elapsed']:.4f}   (cluster start-up "
+        f"and shut-down included)"
+    )
     return 0
 
 

@@ -192,8 +192,14 @@ def notes_after_parameter_lists(app, what, name, obj, options, lines):
             section = line.strip().lower()
             i += 2
             continue
-        if (section in _LIST_SECTIONS and i > 0 and not lines[i - 1].strip() and line.strip()
-                and not line.startswith(" ") and not _NAME_LIST.match(line.strip())):
+        if (
+            section in _LIST_SECTIONS
+            and i > 0
+            and not lines[i - 1].strip()
+            and line.strip()
+            and not line.startswith(" ")
+            and not _NAME_LIST.match(line.strip())
+        ):
             lines[i:i] = ["Notes", "-----"]
             section = "notes"
             i += 2

@@ -33,9 +33,21 @@ ISSUE_TRACKER = "the hsv_jsbsim issue tracker (see README.md)"
 
 #: errno values of an OSError that is the user's file system, not a bug: missing file or
 #: folder, permission, file/folder mix-up, read-only file system, disk full or over quota.
-USER_OS_ERRNOS = frozenset({errno.ENOENT, errno.EACCES, errno.EPERM, errno.EISDIR, errno.ENOTDIR,
-                            errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EEXIST, errno.ENOTEMPTY,
-                            errno.ENAMETOOLONG})
+USER_OS_ERRNOS = frozenset(
+    {
+        errno.ENOENT,
+        errno.EACCES,
+        errno.EPERM,
+        errno.EISDIR,
+        errno.ENOTDIR,
+        errno.EROFS,
+        errno.ENOSPC,
+        errno.EDQUOT,
+        errno.EEXIST,
+        errno.ENOTEMPTY,
+        errno.ENAMETOOLONG,
+    }
+)
 
 #: Command modules, in the order their commands are listed by ``hsv --help``.
 COMMAND_MODULES = (
@@ -112,8 +124,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"hsv: error: {_one_line(exc)}", file=sys.stderr)
             return 2
         traceback.print_exc(file=sys.stderr)
-        print(f"hsv: internal error ({type(exc).__name__}): this is a bug in hsv_jsbsim; please report it at "
-              f"{ISSUE_TRACKER} with the command you ran and the traceback above.", file=sys.stderr)
+        print(
+            f"hsv: internal error ({type(exc).__name__}): this is a bug in hsv_jsbsim; please report it at "
+            f"{ISSUE_TRACKER} with the command you ran and the traceback above.",
+            file=sys.stderr,
+        )
         return 1
     return int(status or 0)
 

@@ -10,7 +10,11 @@ from hsv_jsbsim.io.export import __all__ as _io_all
 from hsv_jsbsim.aero.export import *  # noqa: F401,F403  (vehicle-level names win: write_daveml, export)
 from hsv_jsbsim.aero.export import __all__ as _aero_all
 from hsv_jsbsim.io.daveml import (  # noqa: F401  (the 0.1 module re-exported these too)
-    StaticShot, check_tables, daveml_document, squeeze_singletons, table_dims,
+    StaticShot,
+    check_tables,
+    daveml_document,
+    squeeze_singletons,
+    table_dims,
 )
 from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS, COEFFICIENTS  # noqa: F401
 from hsv_jsbsim.names import DAMPING_NAMES as DAMPING  # noqa: F401

@@ -9,8 +9,14 @@ Cn_beta > 0 weathercock-stable, a positive deflection of a channel as JSBSim's F
 from __future__ import annotations
 
 __all__ = [
-    "CHANNELS", "BODY_COEFFICIENTS", "WIND_COEFFICIENTS", "COEFFICIENTS",
-    "STABILITY_DERIVATIVES", "DAMPING_DERIVATIVES", "DAMPING_NAMES", "RATE_NAMES",
+    "CHANNELS",
+    "BODY_COEFFICIENTS",
+    "WIND_COEFFICIENTS",
+    "COEFFICIENTS",
+    "STABILITY_DERIVATIVES",
+    "DAMPING_DERIVATIVES",
+    "DAMPING_NAMES",
+    "RATE_NAMES",
 ]
 
 #: Control channels, in table order (the FCS commands ``fcs/<channel>-cmd-deg``).

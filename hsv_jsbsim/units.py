@@ -20,8 +20,17 @@ import math
 import numpy as np
 
 __all__ = [
-    "FT_M", "LBF_N", "SLUG_KG", "SLUG_FT2_KG_M2", "LBFFT_NM", "PSF_PA", "G0_M_S2",
-    "DEG_PER_RAD", "RAD_PER_DEG", "body_to_structural", "structural_to_body",
+    "FT_M",
+    "LBF_N",
+    "SLUG_KG",
+    "SLUG_FT2_KG_M2",
+    "LBFFT_NM",
+    "PSF_PA",
+    "G0_M_S2",
+    "DEG_PER_RAD",
+    "RAD_PER_DEG",
+    "body_to_structural",
+    "structural_to_body",
 ]
 
 #: Standard gravity [m/s^2] (defines the pound-force; also JSBSim's and the US 1976 g0).

@@ -44,12 +44,19 @@ def residual(params):
 
 
 def main():
-    res = minimize(lambda p: p[0], x0=[3.8, 0.51, 0.54, 0.16], method="SLSQP",
-                   constraints=[{"type": "eq", "fun": residual}], options={"ftol": 1e-15, "maxiter": 1000})
+    res = minimize(
+        lambda p: p[0],
+        x0=[3.8, 0.51, 0.54, 0.16],
+        method="SLSQP",
+        constraints=[{"type": "eq", "fun": residual}],
+        options={"ftol": 1e-15, "maxiter": 1000},
+    )
     L, s, h, zb = res.x
     mass, inertia = tetra_inertia(vertices(res.x))
-    print(f"solution: L = {L:.6f} m, s = {s:.6f} m, h = {h:.6f} m, zB = {zb:.6f} m, "
-          f"mass = {mass:.3f} kg, max |residual| = {np.abs(residual(res.x)).max():.1e}")
+    print(
+        f"solution: L = {L:.6f} m, s = {s:.6f} m, h = {h:.6f} m, zB = {zb:.6f} m, "
+        f"mass = {mass:.3f} kg, max |residual| = {np.abs(residual(res.x)).max():.1e}"
+    )
     rounded = np.round(vertices(res.x), 5)
     for name, p in zip("ABCD", rounded):
         print(f"  {name} = [{p[0]:.5f}, {p[1]:.5f}, {p[2]:.5f}]")

@@ -32,11 +32,19 @@ MINIMAL_AIRCRAFT = """<?xml version="1.0"?>
 """
 
 
-def write_minimal_aircraft(root: Path, name: str = "testbody", aerodynamics: str = "", *,
-                           aerodynamics_section: str | None = None, s_ref_m2: float = 1.0,
-                           b_ref_m: float = 1.0, c_ref_m: float = 1.0,
-                           inertia_kg_m2: tuple = (10.0, 10.0, 10.0), mass_kg: float = 100.0,
-                           description: str = "minimal test body") -> Path:
+def write_minimal_aircraft(
+    root: Path,
+    name: str = "testbody",
+    aerodynamics: str = "",
+    *,
+    aerodynamics_section: str | None = None,
+    s_ref_m2: float = 1.0,
+    b_ref_m: float = 1.0,
+    c_ref_m: float = 1.0,
+    inertia_kg_m2: tuple = (10.0, 10.0, 10.0),
+    mass_kg: float = 100.0,
+    description: str = "minimal test body",
+) -> Path:
     """Write ``root/aircraft/<name>/<name>.xml`` and return ``root``.
 
     ``aerodynamics`` is the inside of the ``<aerodynamics>`` element; ``aerodynamics_section``
@@ -48,8 +56,18 @@ def write_minimal_aircraft(root: Path, name: str = "testbody", aerodynamics: str
     ixx, iyy, izz = (float(x) for x in inertia_kg_m2)
     folder = Path(root) / "aircraft" / name
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / f"{name}.xml").write_text(MINIMAL_AIRCRAFT.format(
-        name=name, description=description, s_ref_m2=float(s_ref_m2), b_ref_m=float(b_ref_m),
-        c_ref_m=float(c_ref_m), ixx=ixx, iyy=iyy, izz=izz, mass_kg=float(mass_kg),
-        aerodynamics_section=aerodynamics_section))
+    (folder / f"{name}.xml").write_text(
+        MINIMAL_AIRCRAFT.format(
+            name=name,
+            description=description,
+            s_ref_m2=float(s_ref_m2),
+            b_ref_m=float(b_ref_m),
+            c_ref_m=float(c_ref_m),
+            ixx=ixx,
+            iyy=iyy,
+            izz=izz,
+            mass_kg=float(mass_kg),
+            aerodynamics_section=aerodynamics_section,
+        )
+    )
     return Path(root)

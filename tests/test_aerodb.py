@@ -35,8 +35,14 @@ def vehicle():
 
 @pytest.fixture(scope="module")
 def ds(vehicle):
-    return aerodb.build(vehicle, mach=[6.0, 10.0, 22.0], alpha_deg=[-4.0, 0.0, 8.0], beta_deg=[-3.0, 0.0, 2.0, 5.0],
-                        altitude_m=30000.0, rudder=[-10.0, 0.0, 15.0])
+    return aerodb.build(
+        vehicle,
+        mach=[6.0, 10.0, 22.0],
+        alpha_deg=[-4.0, 0.0, 8.0],
+        beta_deg=[-3.0, 0.0, 2.0, 5.0],
+        altitude_m=30000.0,
+        rudder=[-10.0, 0.0, 15.0],
+    )
 
 
 def test_schema(ds, vehicle):
@@ -55,8 +61,18 @@ def test_schema(ds, vehicle):
     assert ds["beta"].attrs["units"] == "deg" and ds["rudder"].attrs["units"] == "deg"
     assert list(ds["facet_name"].values[:4]) == ["ABC", "ABD", "ACD", "BCD"]
     assert ds.sizes["facet"] == len(vehicle.facets) + 2 * len(vehicle.control_surfaces)
-    for key in ("vehicle", "gamma", "method", "n_detached", "s_ref_m2", "b_ref_m", "c_ref_m", "cg_m",
-                "altitude_m", "hsv_jsbsim_version"):
+    for key in (
+        "vehicle",
+        "gamma",
+        "method",
+        "n_detached",
+        "s_ref_m2",
+        "b_ref_m",
+        "c_ref_m",
+        "cg_m",
+        "altitude_m",
+        "hsv_jsbsim_version",
+    ):
         assert key in ds.attrs
     assert ds.attrs["vehicle"] == "htv2_like" and ds.attrs["altitude_m"] == 30000.0
     for name, var in ds.data_vars.items():
@@ -72,8 +88,10 @@ def test_values_equal_the_facet_flow_and_derivatives_its_central_differences(ds,
     h = 1e-5
     for name, (coef, angle) in aerodb.STABILITY_DERIVATIVES.items():
         da, db = (h, 0.0) if angle == "alpha" else (0.0, h)
-        fd = (getattr(ff.evaluate(vehicle, m, a + da, b + db, channels_deg={"rudder": 15.0}), coef)
-              - getattr(ff.evaluate(vehicle, m, a - da, b - db, channels_deg={"rudder": 15.0}), coef)) / (2 * h)
+        fd = (
+            getattr(ff.evaluate(vehicle, m, a + da, b + db, channels_deg={"rudder": 15.0}), coef)
+            - getattr(ff.evaluate(vehicle, m, a - da, b - db, channels_deg={"rudder": 15.0}), coef)
+        ) / (2 * h)
         np.testing.assert_allclose(float(ds[name].sel(sel)), fd, rtol=1e-5, atol=1e-9)
     hr = 1e-5
     sel3 = dict(mach=10.0, alpha=8.0, beta=2.0)
@@ -115,7 +133,9 @@ def test_prms_over_qbar_on_the_windward_face_matches_pygasflow_and_laganelli(ds,
         assert stored == pytest.approx(expected, rel=1e-12), mach
     for alt in (10000.0, 45000.0):
         fp = fluctuation.facet_prms(vehicle, 10.0, alt, 8.0, 0.0)
-        assert float(fp.prms_Pa[0] / fp.qbar_Pa) == pytest.approx(_laganelli_behind_oblique_shock(10.0, theta), rel=1e-12)
+        assert float(fp.prms_Pa[0] / fp.qbar_Pa) == pytest.approx(
+            _laganelli_behind_oblique_shock(10.0, theta), rel=1e-12
+        )
 
 
 def test_netcdf_round_trip_is_exact(ds, tmp_path):
@@ -195,7 +215,7 @@ def test_paper_tables_transcription_matches_the_tex():
     tex = TEX.read_text()
     tab = aerodb.paper_tables()
     for number in (1, 2):
-        body = tex[tex.index(f"\\label{{table{number}}}"):]
+        body = tex[tex.index(f"\\label{{table{number}}}") :]
         body = body[: body.index("\\end{tabular}")]
         rows = []
         for line in body.splitlines():
@@ -219,7 +239,9 @@ def _run(argv):
 
 
 def test_cli_table_csv(vehicle):
-    code, out, _ = _run(["aero", "table", "--mach", "10", "--altitude", "20000", "--alpha", "0", "--beta=-2:2:1", "--csv"])
+    code, out, _ = _run(
+        ["aero", "table", "--mach", "10", "--altitude", "20000", "--alpha", "0", "--beta=-2:2:1", "--csv"]
+    )
     assert code == 0
     lines = out.strip().splitlines()
     assert lines[0] == "beta_deg,Cx,Cy,Cz,Cl,Cm,Cn,L_Nm,N_Nm"
@@ -242,8 +264,20 @@ def test_cli_table_text_shows_the_paper_and_mathieu():
 
 def test_cli_build_and_bad_input(tmp_path):
     out_file = tmp_path / "db.nc"
-    code, out, err = _run(["aero", "build", "--out", str(out_file), "--mach", "8:10:1", "--alpha", "0,4",
-                           "--beta=-2:2:2", "--rudder=-5,5"])
+    code, out, err = _run(
+        [
+            "aero",
+            "build",
+            "--out",
+            str(out_file),
+            "--mach",
+            "8:10:1",
+            "--alpha",
+            "0,4",
+            "--beta=-2:2:2",
+            "--rudder=-5,5",
+        ]
+    )
     assert code == 0 and out_file.is_file()
     assert "3/3" in err  # the progress bar reached the end
     d = aerodb.load(out_file)
@@ -262,11 +296,14 @@ def test_cli_build_and_bad_input(tmp_path):
 
 
 def test_cli_build_refuses_a_missing_output_folder_before_building(tmp_path):
-    code, out, err = _run(["aero", "build", "--out", str(tmp_path / "nope" / "db.nc"), "--mach", "8:10:1",
-                           "--alpha", "0", "--beta", "0"])
+    code, out, err = _run(
+        ["aero", "build", "--out", str(tmp_path / "nope" / "db.nc"), "--mach", "8:10:1", "--alpha", "0", "--beta", "0"]
+    )
     assert code == 2 and out == ""
-    assert err.strip().splitlines() == [f"hsv: error: output folder {str(tmp_path / 'nope')!r} does not exist "
-                                        f"(for {str(tmp_path / 'nope' / 'db.nc')!r})"]  # no progress bar: not built
+    assert err.strip().splitlines() == [
+        f"hsv: error: output folder {str(tmp_path / 'nope')!r} does not exist "
+        f"(for {str(tmp_path / 'nope' / 'db.nc')!r})"
+    ]  # no progress bar: not built
 
 
 def test_save_refuses_a_missing_folder_and_leaves_no_partial_file(ds, tmp_path, monkeypatch):
@@ -283,13 +320,16 @@ def test_save_refuses_a_missing_folder_and_leaves_no_partial_file(ds, tmp_path, 
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("text, message", [
-    ("5:-5:1", "--beta range '5:-5:1' needs start <= stop and a positive step"),
-    ("0:5:0", "--beta range '0:5:0' needs start <= stop and a positive step"),
-    ("0:inf:1", "--beta range '0:inf:1' must be finite"),
-    (",", "--beta needs at least one value, got ','"),
-    ("a:b", "--beta must be a number, a list a,b,c or a range start:stop:step, got 'a:b'"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("5:-5:1", "--beta range '5:-5:1' needs start <= stop and a positive step"),
+        ("0:5:0", "--beta range '0:5:0' needs start <= stop and a positive step"),
+        ("0:inf:1", "--beta range '0:inf:1' must be finite"),
+        (",", "--beta needs at least one value, got ','"),
+        ("a:b", "--beta must be a number, a list a,b,c or a range start:stop:step, got 'a:b'"),
+    ],
+)
 def test_cli_range_errors_say_what_is_wrong(text, message):
     code, out, err = _run(["aero", "table", f"--beta={text}"])
     assert code == 2 and out == "" and err.strip() == f"hsv: error: {message}"

@@ -28,18 +28,22 @@ def test_public_names_resolve_lazily_to_documented_objects():
 
 
 def test_issue_named_api_is_present():
-    required = ("Vehicle MassProperties load_vehicle default_vehicle atmosphere build_database "
-                "mathieu_coefficients mathieu_growth_rate stability_chart transition_curves linear_model "
-                "estimate_growth simulate run_script write_aircraft load_study run_study load_results "
-                "read_daveml reproduce InputError").split()
+    required = (
+        "Vehicle MassProperties load_vehicle default_vehicle atmosphere build_database "
+        "mathieu_coefficients mathieu_growth_rate stability_chart transition_curves linear_model "
+        "estimate_growth simulate run_script write_aircraft load_study run_study load_results "
+        "read_daveml reproduce InputError"
+    ).split()
     assert set(required) <= set(hsv_jsbsim.__all__)
 
 
 @pytest.mark.parametrize("old", sorted(_deprecated.MOVED))
 def test_old_module_paths_import_with_a_deprecation_warning(old):
     # a fresh interpreter, so the alias is imported for the first time there
-    code = (f"import warnings; warnings.simplefilter('error', DeprecationWarning)\n"
-            f"try:\n    import {old}\nexcept DeprecationWarning as w:\n    print(w)\n")
+    code = (
+        f"import warnings; warnings.simplefilter('error', DeprecationWarning)\n"
+        f"try:\n    import {old}\nexcept DeprecationWarning as w:\n    print(w)\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stderr
     assert _deprecated.MOVED[old] in out.stdout and "deprecated" in out.stdout

@@ -83,8 +83,13 @@ def test_correlation_time_on_flow_aligned_faces_uses_the_freestream_edge_state()
     ts = t * (0.5 + 0.039 * mach**2 + 0.5)
     mu = 1.458e-6 * ts**1.5 / (ts + 110.4)
     taw = 1.0 + 0.89 * 0.2 * mach**2
-    ratio, _ = quad(lambda e: 1.0 - e ** (1 / 7) / (1.0 + (taw - 1.0) * e ** (1 / 7) - (taw - 1.0) * e ** (2 / 7)),
-                    0.0, 1.0, epsabs=1e-13, limit=200)
+    ratio, _ = quad(
+        lambda e: 1.0 - e ** (1 / 7) / (1.0 + (taw - 1.0) * e ** (1 / 7) - (taw - 1.0) * e ** (2 / 7)),
+        0.0,
+        1.0,
+        epsabs=1e-13,
+        limit=200,
+    )
     side = names == "side"
     x_run = 1.5 - box.triangles_center[side, 0]
     dstar = 0.37 * x_run * (rho * t / ts * u * x_run / mu) ** -0.2 * ratio

@@ -31,14 +31,16 @@ def db():
 
 def cf_report(path, tmp_path):
     """(error messages, warning messages) of the compliance-checker's cf:1.10 suite on ``path``."""
-    runner = pytest.importorskip("compliance_checker.runner",
-                                 reason="IOOS compliance-checker not installed (pip install compliance-checker)")
+    runner = pytest.importorskip(
+        "compliance_checker.runner", reason="IOOS compliance-checker not installed (pip install compliance-checker)"
+    )
     runner.CheckSuite.load_all_available_checkers()
     if SUITE not in runner.CheckSuite.checkers:
         pytest.skip(f"compliance-checker has no {SUITE} suite (it has {sorted(runner.CheckSuite.checkers)})")
     out = tmp_path / f"{path.stem}.cf.json"
-    runner.ComplianceChecker.run_checker(str(path), [SUITE], 0, "normal", output_filename=str(out),
-                                         output_format="json")
+    runner.ComplianceChecker.run_checker(
+        str(path), [SUITE], 0, "normal", output_filename=str(out), output_format="json"
+    )
     report = json.loads(out.read_text())[SUITE]
 
     def msgs(key):

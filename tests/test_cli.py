@@ -99,9 +99,14 @@ def _patch_command(monkeypatch, name, func):
     monkeypatch.setattr(cli, "build_parser", build)
 
 
-@pytest.mark.parametrize("exc", [ValueError("operands could not be broadcast together"),
-                                 ZeroDivisionError("float division by zero"),
-                                 OSError(errno.EIO, "Input/output error")])
+@pytest.mark.parametrize(
+    "exc",
+    [
+        ValueError("operands could not be broadcast together"),
+        ZeroDivisionError("float division by zero"),
+        OSError(errno.EIO, "Input/output error"),
+    ],
+)
 def test_a_bug_shows_its_traceback_exit_1(monkeypatch, capsys, exc):
     def buggy(args):
         raise exc
@@ -120,7 +125,9 @@ def test_input_error_from_a_command_is_one_line(monkeypatch, capsys):
 
     _patch_command(monkeypatch, "geometry", bad_input)
     assert cli.main(["geometry"]) == 2
-    assert _one_error_line(capsys.readouterr().err) == "hsv: error: altitude_m 1e9 is above the atmosphere model's 86 km"
+    assert (
+        _one_error_line(capsys.readouterr().err) == "hsv: error: altitude_m 1e9 is above the atmosphere model's 86 km"
+    )
 
 
 def test_keyboard_interrupt_exit_130(monkeypatch, capsys):
@@ -135,16 +142,28 @@ def test_keyboard_interrupt_exit_130(monkeypatch, capsys):
 HEAVY = ("matplotlib", "jsbsim", "dask", "distributed", "xarray", "scipy", "pandas", "trimesh")
 
 
-@pytest.mark.parametrize("name", [
-    "reproduce", "geometry", "aero", "prms", "mathieu", "build_aircraft", "lateral", "simulate",
-])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "reproduce",
+        "geometry",
+        "aero",
+        "prms",
+        "mathieu",
+        "build_aircraft",
+        "lateral",
+        "simulate",
+    ],
+)
 def test_registering_a_command_imports_no_heavy_library(name):
     """``hsv --help`` registers every command: registering one must not import a heavy library
     (each of them costs 0.1-0.6 s; the library is imported inside the command's handler)."""
-    code = ("import argparse, sys, importlib\n"
-            f"m = importlib.import_module('hsv_jsbsim.commands.{name}')\n"
-            "m.register(argparse.ArgumentParser().add_subparsers())\n"
-            f"print(','.join(sorted(h for h in {HEAVY!r} if h in sys.modules)))")
+    code = (
+        "import argparse, sys, importlib\n"
+        f"m = importlib.import_module('hsv_jsbsim.commands.{name}')\n"
+        "m.register(argparse.ArgumentParser().add_subparsers())\n"
+        f"print(','.join(sorted(h for h in {HEAVY!r} if h in sys.modules)))"
+    )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "", f"registering hsv {name} imports {proc.stdout.strip()}"
@@ -159,8 +178,10 @@ def test_default_vehicle_name_is_the_vehicle_modules():
     assert _common.DEFAULT_VEHICLE == geometry.DEFAULT_VEHICLE
 
 
-@pytest.mark.parametrize("text, expected", [("-5:5:2.5", [-5.0, -2.5, 0.0, 2.5, 5.0]), ("1:3", [1.0, 2.0, 3.0]),
-                                            ("3, 1,2", [3.0, 1.0, 2.0]), ("7", [7.0])])
+@pytest.mark.parametrize(
+    "text, expected",
+    [("-5:5:2.5", [-5.0, -2.5, 0.0, 2.5, 5.0]), ("1:3", [1.0, 2.0, 3.0]), ("3, 1,2", [3.0, 1.0, 2.0]), ("7", [7.0])],
+)
 def test_parse_range(text, expected):
     from hsv_jsbsim.commands._common import parse_range
 
@@ -182,8 +203,12 @@ def test_lateral_chart_writes_figure_table_and_dataset(tmp_path, capsys):
     import pandas as pd
 
     out = tmp_path / "maps"
-    assert cli.main(["lateral", "chart", "--freq", "1", "--n-alt", "3", "--n-scale", "3", "--n-mach", "3",
-                     "--out", str(out)]) == 0
+    assert (
+        cli.main(
+            ["lateral", "chart", "--freq", "1", "--n-alt", "3", "--n-scale", "3", "--n-mach", "3", "--out", str(out)]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     for name in ("lateral_maps_1Hz.png", "lateral_maps.csv", "lateral_maps.nc"):
         assert (out / name).stat().st_size > 0
@@ -228,8 +253,12 @@ def _visible_actions(parser):
 
 
 def test_every_option_of_every_command_has_help():
-    missing = [(" ".join(path), a.option_strings or a.dest) for path, p in _parsers(cli.build_parser())
-               for a in _visible_actions(p) if not (a.help or "").strip()]
+    missing = [
+        (" ".join(path), a.option_strings or a.dest)
+        for path, p in _parsers(cli.build_parser())
+        for a in _visible_actions(p)
+        if not (a.help or "").strip()
+    ]
     assert missing == []
 
 
@@ -254,9 +283,12 @@ def test_plain_strips_rest_roles():
     assert plain("see :func:`~a.b.c` and ``x = 1``") == "see a.b.c and x = 1"
 
 
-@pytest.mark.parametrize("old, new, km, dest", [
-    ("--altitude-km", "--altitude", 30.0, "altitude"),
-])
+@pytest.mark.parametrize(
+    "old, new, km, dest",
+    [
+        ("--altitude-km", "--altitude", 30.0, "altitude"),
+    ],
+)
 def test_lateral_k_km_alias_is_deprecated_but_works(old, new, km, dest, capsys):
     parser = cli.build_parser()
     args = parser.parse_args(["lateral", "k", "--freq", "1", old, str(km)])
@@ -275,8 +307,9 @@ def test_lateral_altitude_range_in_metres(cmd, capsys):
     a = parser.parse_args(["lateral", cmd, "--alt-min-km", "25", "--alt-max", "45000"])
     assert (a.alt_min, a.alt_max) == (25000.0, 45000.0)
     assert "--alt-min-km is deprecated" in capsys.readouterr().err
-    help_text = parser._subparsers._group_actions[0].choices["lateral"]._subparsers._group_actions[0] \
-        .choices[cmd].format_help()
+    help_text = (
+        parser._subparsers._group_actions[0].choices["lateral"]._subparsers._group_actions[0].choices[cmd].format_help()
+    )
     assert "-km" not in help_text
 
 
@@ -290,8 +323,9 @@ def test_lateral_k_metres_equals_deprecated_km(capsys):
 def _hsv(*argv, cwd=REPO):
     env = {**os.environ, "PYTHONPATH": str(REPO), "MPLBACKEND": "Agg"}
     env.pop("JSBSIM_DEBUG", None)
-    return subprocess.run([sys.executable, "-m", "hsv_jsbsim", *argv], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "hsv_jsbsim", *argv], cwd=cwd, env=env, capture_output=True, text=True, timeout=300
+    )
 
 
 @pytest.mark.slow
@@ -324,8 +358,9 @@ def test_lateral_maps_one_frequency_at_a_time_equal_the_library_call():
     from hsv_jsbsim.stability import lateral
     from hsv_jsbsim.vehicle.geometry import load_vehicle
 
-    args = cli.build_parser().parse_args(["lateral", "chart", "--freq", "1", "10", "--n-alt", "2", "--n-scale", "2",
-                                          "--n-mach", "2", "--quiet"])
+    args = cli.build_parser().parse_args(
+        ["lateral", "chart", "--freq", "1", "10", "--n-alt", "2", "--n-scale", "2", "--n-mach", "2", "--quiet"]
+    )
     veh = load_vehicle("htv2_like")
     kw = cmd._maps_kw(args)
     xr.testing.assert_identical(cmd._stability_maps(veh, args, kw), lateral.stability_maps(veh, [1.0, 10.0], **kw))

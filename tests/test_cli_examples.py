@@ -49,16 +49,12 @@ TOO_SLOW = {
     "hsv reproduce": "hsv reproduce --quick",
     "hsv reproduce --out out_dir --quick --vehicle htv2_like": None,  # already quick
     # the default database grid (21 x 31 x 21 with the rudder axis) takes minutes: a small grid
-    "hsv aero build --out aero.nc --rudder=-20:20:10":
-        "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2 --rudder=-20:20:20",
+    "hsv aero build --out aero.nc --rudder=-20:20:10": "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2 --rudder=-20:20:20",
     # the default maps (41 x 41 and 21 x 41 points at three frequencies, then the gain search on
     # each) take about a minute: the same frequencies on 5-point axes
-    "hsv lateral yaw-damper --freq 1 10 100 --out out_dir":
-        "hsv lateral yaw-damper --freq 1 10 100 --out out_dir --n-alt 5 --n-scale 5 --n-mach 5",
-    "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1":
-        "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1 --n-alt 5 --n-scale 5 --n-mach 5",
-    "hsv aero build --out aero.nc":
-        "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2",
+    "hsv lateral yaw-damper --freq 1 10 100 --out out_dir": "hsv lateral yaw-damper --freq 1 10 100 --out out_dir --n-alt 5 --n-scale 5 --n-mach 5",
+    "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1": "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1 --n-alt 5 --n-scale 5 --n-mach 5",
+    "hsv aero build --out aero.nc": "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2",
 }
 
 #: Examples that read a file another example writes: run the writer first (a short form of it).
@@ -69,8 +65,20 @@ PREREQUISITES = {
 }
 
 #: Examples that take more than a few seconds (marked slow).
-SLOW_WORDS = ("reproduce", "simulate", "hsv run", "mc ", "chart", "mechanism", "yaw-damper", "aero build",
-              "build-aircraft", "vehicle fit", "export", "prms plot")
+SLOW_WORDS = (
+    "reproduce",
+    "simulate",
+    "hsv run",
+    "mc ",
+    "chart",
+    "mechanism",
+    "yaw-damper",
+    "aero build",
+    "build-aircraft",
+    "vehicle fit",
+    "export",
+    "prms plot",
+)
 
 _PLACEHOLDER_TOKEN = re.compile(r"\b[A-Z][A-Z0-9_]*(?::[A-Z]+)?\b")
 
@@ -154,8 +162,12 @@ def _markdown_examples(name):
 
 def collect():
     seen = {}
-    sources = [*_docstring_examples(), *_help_examples(), *_markdown_examples("README.md"),
-               *_markdown_examples("docs/cli.md")]
+    sources = [
+        *_docstring_examples(),
+        *_help_examples(),
+        *_markdown_examples("README.md"),
+        *_markdown_examples("docs/cli.md"),
+    ]
     for where, synopsis in sources:
         cmd = runnable(synopsis)
         if cmd is None:
@@ -202,8 +214,10 @@ def test_examples_are_found():
 
 def test_runnable_rule():
     assert runnable("hsv mc summarize DIR [--out DIR2]") == "hsv mc summarize out_dir --out out_dir2"
-    assert runnable("hsv lateral mechanism [--out DIR] [--freq HZ --scale S] [--no-trim]") == \
-        "hsv lateral mechanism --out out_dir --no-trim"
+    assert (
+        runnable("hsv lateral mechanism [--out DIR] [--freq HZ --scale S] [--no-trim]")
+        == "hsv lateral mechanism --out out_dir --no-trim"
+    )
     assert runnable("hsv aero table / build / mathieu") is None
     assert runnable("hsv geometry") is None
 

@@ -97,8 +97,9 @@ def test_predictions_follow_the_amplitude_convention():
     k_expected = float(mathieu.growth_rate(a, math.sqrt(2.0) * 25.0 * b, 1.0))
     assert k_expected > 0.1 and peak["k_mathieu"] < 0.01
     assert rms["k_mathieu"] == pytest.approx(k_expected, rel=1e-9)
-    same = predicted_growth(v, 20000.0, 10.0, 0.0, fluctuation={**base, "scale": 25.0 * math.sqrt(2.0)},
-                            assumptions="paper")
+    same = predicted_growth(
+        v, 20000.0, 10.0, 0.0, fluctuation={**base, "scale": 25.0 * math.sqrt(2.0)}, assumptions="paper"
+    )
     assert rms["k_lateral"] == pytest.approx(same["k_lateral"], rel=1e-9, abs=1e-12)
 
 
@@ -110,7 +111,9 @@ def test_jsbsim_injection_follows_the_amplitude_convention():
 
     v = default_vehicle()
     kw = dict(duration_s=0.5, assumptions="paper")
-    a = simulate(v, 20000.0, 10.0, fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 2.0, "amplitude": "rms"}, **kw)
+    a = simulate(
+        v, 20000.0, 10.0, fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 2.0, "amplitude": "rms"}, **kw
+    )
     b = simulate(v, 20000.0, 10.0, fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 2.0 * math.sqrt(2.0)}, **kw)
     assert np.max(np.abs(a["N_injected_Nm"])) > 1.0
     np.testing.assert_allclose(a["N_injected_Nm"], b["N_injected_Nm"], rtol=1e-12, atol=1e-12)
@@ -142,7 +145,7 @@ def test_study_fluctuation_amplitude():
     with pytest.raises(InputError, match=r"\[fluctuation\] amplitude"):
         _study('[fluctuation]\namplitude = "energy"')
     with pytest.raises(InputError, match="unknown key"):
-        _study('[fluctuation]\nphase = 1.0')
+        _study("[fluctuation]\nphase = 1.0")
 
 
 # ------------------------------------------------------------------ wall temperature
@@ -188,8 +191,9 @@ def test_prms_is_the_papers_eq1_and_laganellis_F():
     np.testing.assert_allclose(prms(rho, v, m, wall="adiabatic"), 0.006 * (0.5 * rho * v**2) / f_hot, rtol=3e-3)
     # a given wall temperature: Tw/Te = 1000 K / 250 K = 4
     f4 = 0.5 + 4.0 * (0.5 + 0.09 * m**2) + 0.04 * m**2
-    np.testing.assert_allclose(prms(rho, v, m, wall_temperature_K=1000.0, edge_temperature_K=250.0),
-                               0.003 * rho * v**2 / f4, rtol=1e-14)
+    np.testing.assert_allclose(
+        prms(rho, v, m, wall_temperature_K=1000.0, edge_temperature_K=250.0), 0.003 * rho * v**2 / f4, rtol=1e-14
+    )
     np.testing.assert_allclose(laganelli_factor(m, 4.0), f4, rtol=1e-14)
 
 
@@ -257,12 +261,15 @@ def test_mathieu_b_and_correlation_time_take_the_wall():
     assert np.all(tau_h > tau_p)  # F^1.433 grows and the hot wall thickens delta*
 
 
-@pytest.mark.parametrize("kw, match", [
-    ({"wall": "hot"}, "unknown wall model"),
-    ({"wall": "adiabatic", "wall_temperature_ratio": 2.0}, "one way"),
-    ({"wall_temperature_K": 300.0}, "edge_temperature_K"),
-    ({"wall_temperature_K": -3.0, "edge_temperature_K": 250.0}, "wall_temperature_K"),
-])
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"wall": "hot"}, "unknown wall model"),
+        ({"wall": "adiabatic", "wall_temperature_ratio": 2.0}, "one way"),
+        ({"wall_temperature_K": 300.0}, "edge_temperature_K"),
+        ({"wall_temperature_K": -3.0, "edge_temperature_K": 250.0}, "wall_temperature_K"),
+    ],
+)
 def test_bad_wall(kw, match):
     with pytest.raises(InputError, match=match):
         prms(1.0, 1000.0, 5.0, **kw)

@@ -24,8 +24,14 @@ from hsv_jsbsim.errors import InputError
 def test_every_shipped_data_path_lies_in_the_data_folder():
     data = datafiles.DATA_DIR
     assert data.is_dir() and data == datafiles.data_path()
-    for path in (geometry.VEHICLES_DIR, geometry.PAPER_REFERENCE_PATH, export.GRIDS_DIR, export.DEFAULT_GRID,
-                 export.SMALL_GRID, aerodb.PAPER_TABLES_PATH):
+    for path in (
+        geometry.VEHICLES_DIR,
+        geometry.PAPER_REFERENCE_PATH,
+        export.GRIDS_DIR,
+        export.DEFAULT_GRID,
+        export.SMALL_GRID,
+        aerodb.PAPER_TABLES_PATH,
+    ):
         assert path.exists(), path
         assert data in path.parents, path
 
@@ -37,15 +43,18 @@ def no_data_folder(tmp_path, monkeypatch):
     return missing
 
 
-@pytest.mark.parametrize("call", [
-    geometry.default_vehicle,
-    geometry.available_vehicles,
-    lambda: geometry.load_vehicle("htv2_like"),
-    geometry.paper_mass_properties,
-    export.load_grid,
-    lambda: export.load_grid("export_small"),
-    aerodb.paper_tables,
-])
+@pytest.mark.parametrize(
+    "call",
+    [
+        geometry.default_vehicle,
+        geometry.available_vehicles,
+        lambda: geometry.load_vehicle("htv2_like"),
+        geometry.paper_mass_properties,
+        export.load_grid,
+        lambda: export.load_grid("export_small"),
+        aerodb.paper_tables,
+    ],
+)
 def test_a_missing_data_folder_is_one_clear_error(no_data_folder, call):
     with pytest.raises(FileNotFoundError, match="data folder .*not_here.* is missing.*pip install -e"):
         call()
@@ -138,11 +147,15 @@ def test_netcdf_round_trip_is_exact_and_cf_units_are_what_a_plain_netcdf_reader_
 
     rng = np.random.default_rng(1)
     ds = xr.Dataset(
-        {"CY_beta": (("mach", "facet"), rng.normal(size=(3, 2)), {"units": "1/rad"}),
-         "cp": (("mach", "facet"), rng.normal(size=(3, 2)), {"units": "1"})},
-        coords={"mach": ("mach", [2.0, 5.0, 10.0], {"units": "1"}),
-                "alpha": ((), 3.0, {"units": "deg"}),
-                "facet_name": ("facet", np.array(["ABD", "ACD"]))},
+        {
+            "CY_beta": (("mach", "facet"), rng.normal(size=(3, 2)), {"units": "1/rad"}),
+            "cp": (("mach", "facet"), rng.normal(size=(3, 2)), {"units": "1"}),
+        },
+        coords={
+            "mach": ("mach", [2.0, 5.0, 10.0], {"units": "1"}),
+            "alpha": ((), 3.0, {"units": "deg"}),
+            "facet_name": ("facet", np.array(["ABD", "ACD"])),
+        },
         attrs={"vehicle": "v"},
     )
     plain = netcdf.write_netcdf(ds, tmp_path / "plain.nc")

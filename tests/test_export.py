@@ -57,8 +57,15 @@ def db(vehicle):
 @pytest.fixture(scope="module")
 def db6(vehicle):
     """Six table dims (more than JSBSim's named lookups): mach, alpha, beta and all channels."""
-    return aerodb.build(vehicle, mach=[8.0, 10.0, 12.0], alpha_deg=[-3.0, 0.0, 3.0], beta_deg=[-2.0, 0.0, 2.0],
-                        elevator=[-5.0, 5.0], aileron=[-4.0, 0.0, 4.0], rudder=[-6.0, 6.0])
+    return aerodb.build(
+        vehicle,
+        mach=[8.0, 10.0, 12.0],
+        alpha_deg=[-3.0, 0.0, 3.0],
+        beta_deg=[-2.0, 0.0, 2.0],
+        elevator=[-5.0, 5.0],
+        aileron=[-4.0, 0.0, 4.0],
+        rudder=[-6.0, 6.0],
+    )
 
 
 def tables(ds):
@@ -215,8 +222,10 @@ def test_csv_without_its_sidecar_reads_as_a_grid_over_the_leading_columns(db, tm
 def test_csv_header_that_disagrees_with_its_sidecar_is_refused(db, tmp_path):
     path = export.write_csv(db, tmp_path / "aero.csv")
     meta = json.loads(export.csv_metadata_path(path).read_text())
-    meta["tableSchema"]["columns"][4], meta["tableSchema"]["columns"][5] = (meta["tableSchema"]["columns"][5],
-                                                                            meta["tableSchema"]["columns"][4])
+    meta["tableSchema"]["columns"][4], meta["tableSchema"]["columns"][5] = (
+        meta["tableSchema"]["columns"][5],
+        meta["tableSchema"]["columns"][4],
+    )
     export.csv_metadata_path(path).write_text(json.dumps(meta))
     with pytest.raises(InputError, match="does not match the columns of its CSVW metadata"):
         export.read_csv(path)
@@ -260,8 +269,14 @@ def test_mat_loads_with_scipy_in_simulink_order(db6, tmp_path):
     path = export.write_mat(db6, tmp_path / "aero.mat")
     m = loadmat(path)  # scipy's plain reader, not ours
     dims = db6["CX"].dims
-    names = {"mach": "mach", "alpha": "alpha_deg", "beta": "beta_deg", "elevator": "elevator_deg",
-             "aileron": "aileron_deg", "rudder": "rudder_deg"}
+    names = {
+        "mach": "mach",
+        "alpha": "alpha_deg",
+        "beta": "beta_deg",
+        "elevator": "elevator_deg",
+        "aileron": "aileron_deg",
+        "rudder": "rudder_deg",
+    }
     for d in dims:
         np.testing.assert_array_equal(m[names[d]].ravel(), db6[d].values)
     for v in tables(db6):
@@ -310,8 +325,10 @@ def _validate_with_dtd(path: Path) -> tuple[bool, str]:
     return res.returncode == 0, res.stdout + res.stderr
 
 
-@pytest.mark.skipif(not (DAVEML_DIR / "catalog.xml").is_file(),
-                    reason=f"the DAVE-ML 2.0 DTD and XML catalog are not at {DAVEML_DIR} (../shared/reference/daveml)")
+@pytest.mark.skipif(
+    not (DAVEML_DIR / "catalog.xml").is_file(),
+    reason=f"the DAVE-ML 2.0 DTD and XML catalog are not at {DAVEML_DIR} (../shared/reference/daveml)",
+)
 def test_daveml_is_valid_against_the_dtd(dml, tmp_path):
     pytest.importorskip("lxml")
     ok, out = _validate_with_dtd(dml)
@@ -355,7 +372,9 @@ def test_daveml_meets_the_consumer_checklist(dml):
     assert '<!DOCTYPE DAVEfunc PUBLIC "-//AIAA//DTD for Flight Dynamic Models - Functions 2.0//EN"' in text
     root = ET.parse(dml).getroot()
     assert root.tag == "{http://daveml.org/2010/DAVEML}DAVEfunc"
-    assert all(el.tag.startswith("{http://www.w3.org/1998/Math/MathML}") for el in root.iter() if el.tag.endswith("math"))
+    assert all(
+        el.tag.startswith("{http://www.w3.org/1998/Math/MathML}") for el in root.iter() if el.tag.endswith("math")
+    )
     header = root.find("d:fileHeader", NS)
     author = header.find("d:author", NS)
     assert author.get("name") and author.get("org")
@@ -441,8 +460,9 @@ def test_daveml_quotes_the_facet_flow_values_at_the_check_points(dml, vehicle):
     """The shots' descriptions give the facet-flow code's own values at the check inputs."""
     for shot in export.read_daveml_checkcases(dml):
         p = shot.inputs
-        direct = aerodb.build(vehicle, mach=[p["mach"]], alpha_deg=[p["alpha"]], beta_deg=[p["beta"]],
-                              rudder=[p["rudder"]])
+        direct = aerodb.build(
+            vehicle, mach=[p["mach"]], alpha_deg=[p["alpha"]], beta_deg=[p["beta"]], rudder=[p["rudder"]]
+        )
         for c in ("CX", "Cn", "CD"):
             assert _quoted(shot, c) == pytest.approx(float(direct[c].values.ravel()[0]), rel=1e-12, abs=1e-15)
 
@@ -453,13 +473,15 @@ def test_io_daveml_quotes_the_reference_values_it_is_given_and_nothing_without(d
     points, held = export.check_inputs(db, variables, n_check_points=2)
     assert held == {} and len(points) == 2 and set(points[0]) == {"mach", "alpha", "beta", "rudder"}
     given = {"CX": np.array([0.125, -0.5]), "Cn": np.array([1e-3, 2.5e-4])}
-    quoted = export.read_daveml_checkcases(export.write_daveml(
-        db, tmp_path / "ref.dml", variables=variables, check_points=points, reference_values=given))
+    quoted = export.read_daveml_checkcases(
+        export.write_daveml(db, tmp_path / "ref.dml", variables=variables, check_points=points, reference_values=given)
+    )
     for k, shot in enumerate(quoted):
         assert {c: _quoted(shot, c) for c in variables} == {c: float(given[c][k]) for c in variables}
         assert shot.inputs == pytest.approx(points[k], rel=0, abs=0)
-    plain = export.read_daveml_checkcases(export.write_daveml(db, tmp_path / "plain.dml", variables=variables,
-                                                              check_points=points))
+    plain = export.read_daveml_checkcases(
+        export.write_daveml(db, tmp_path / "plain.dml", variables=variables, check_points=points)
+    )
     assert all("facet-flow code" not in s.description for s in plain)
     assert [s.outputs for s in plain] == [s.outputs for s in quoted]
 
@@ -469,8 +491,9 @@ def test_daveml_check_values_converge_to_the_facet_flow(vehicle, tmp_path):
     around the check points shrinks |table - facet flow| about 25 times."""
     errors = []
     for h in (0.5, 0.1):
-        ds = aerodb.build(vehicle, mach=[10 - h, 10 + h], alpha_deg=[1 - h, 1 + h], beta_deg=[-1 - h, -1 + h],
-                          rudder=[2 - h, 2 + h])
+        ds = aerodb.build(
+            vehicle, mach=[10 - h, 10 + h], alpha_deg=[1 - h, 1 + h], beta_deg=[-1 - h, -1 + h], rudder=[2 - h, 2 + h]
+        )
         path = vexport.write_daveml(ds, tmp_path / f"cell_{h}.dml", vehicle=vehicle)
         shots = export.read_daveml_checkcases(path)
         errors.append(np.array([[s.outputs[c][0] - _quoted(s, c) for c in ("CX", "CY", "Cl", "Cn")] for s in shots]))
@@ -535,14 +558,22 @@ def test_daveml_holds_single_valued_dims(vehicle, tmp_path):
 # --------------------------------------------------------------------------------------------
 # JSBSim: the exported section pasted into a minimal aircraft
 
+
 def _jsbsim_with(ds, tmp_path, name="exported"):
     jsbsim = pytest.importorskip("jsbsim")
     section = tmp_path / "aero_section.xml"
     export.write_jsbsim(ds, section)
-    write_minimal_aircraft(tmp_path, name, aerodynamics_section=section.read_text(), s_ref_m2=ds.attrs["s_ref_m2"],
-                           b_ref_m=ds.attrs["b_ref_m"], c_ref_m=ds.attrs["c_ref_m"],
-                           inertia_kg_m2=(25.0, 390.0, 395.0), mass_kg=731.0,
-                           description="minimal aircraft around exported aero")
+    write_minimal_aircraft(
+        tmp_path,
+        name,
+        aerodynamics_section=section.read_text(),
+        s_ref_m2=ds.attrs["s_ref_m2"],
+        b_ref_m=ds.attrs["b_ref_m"],
+        c_ref_m=ds.attrs["c_ref_m"],
+        inertia_kg_m2=(25.0, 390.0, 395.0),
+        mass_kg=731.0,
+        description="minimal aircraft around exported aero",
+    )
     fdm = jsbsim.FGFDMExec(str(tmp_path))
     fdm.set_debug_level(0)
     assert fdm.load_model(name)
@@ -577,7 +608,10 @@ def test_jsbsim_section_gives_the_same_coefficients(which, request, tmp_path):
         point = {d: float(ds[d].values[j]) for d, j in zip(dims, i)}
         _set(fdm, point)
         for c in statics:
-            assert fdm[f"aero/coefficient/{c}"] == pytest.approx(float(ds[c].values[i]), rel=1e-9, abs=1e-12), (c, point)
+            assert fdm[f"aero/coefficient/{c}"] == pytest.approx(float(ds[c].values[i]), rel=1e-9, abs=1e-12), (
+                c,
+                point,
+            )
         for c in ("Cl_p", "Cm_q", "CY_r"):
             assert fdm[f"aero/coefficient/{c}"] == pytest.approx(float(ds[c].values[i[:3]]), rel=1e-9, abs=1e-12)
     # off the grid: multilinear interpolation of the database at JSBSim's own inputs

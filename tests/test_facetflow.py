@@ -44,11 +44,25 @@ def plate_vehicle(chord=2.0, span=1.0, with_plate=True):
     cs = ()
     if with_plate:
         x, y = chord / 2, span / 2
-        cs = (ControlSurface(name="plate", vertices_m=np.array([[x, -y, 0], [x, y, 0], [-x, y, 0], [-x, -y, 0]]),
-                             hinge_point_m=np.array([0.0, 0, 0]), hinge_axis=np.array([0.0, 1, 0]),
-                             deflection_limits_deg=(-30.0, 30.0), channels={"elevator": 1.0}),)
-    return Vehicle("plate", np.asarray(mesh.vertices), np.asarray(mesh.faces), control_surfaces=cs,
-                   s_ref_m2=chord * span, b_ref_m=span, c_ref_m=chord)
+        cs = (
+            ControlSurface(
+                name="plate",
+                vertices_m=np.array([[x, -y, 0], [x, y, 0], [-x, y, 0], [-x, -y, 0]]),
+                hinge_point_m=np.array([0.0, 0, 0]),
+                hinge_axis=np.array([0.0, 1, 0]),
+                deflection_limits_deg=(-30.0, 30.0),
+                channels={"elevator": 1.0},
+            ),
+        )
+    return Vehicle(
+        "plate",
+        np.asarray(mesh.vertices),
+        np.asarray(mesh.faces),
+        control_surfaces=cs,
+        s_ref_m2=chord * span,
+        b_ref_m=span,
+        c_ref_m=chord,
+    )
 
 
 def _plate_only(mach, alpha_rad, **kw):
@@ -82,8 +96,9 @@ def test_per_facet_loads_reproduce_the_coefficients(vehicle):
     force = -(res.cp[:, None] * a * res.normals).sum(axis=0) / vehicle.s_ref_m2
     moment = -(res.cp[:, None] * a * np.cross(res.arms_m, res.normals)).sum(axis=0) / vehicle.s_ref_m2
     np.testing.assert_allclose(force, [res.CX, res.CY, res.CZ], rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(moment / [vehicle.b_ref_m, vehicle.c_ref_m, vehicle.b_ref_m],
-                               [res.Cl, res.Cm, res.Cn], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(
+        moment / [vehicle.b_ref_m, vehicle.c_ref_m, vehicle.b_ref_m], [res.Cl, res.Cm, res.Cn], rtol=1e-12, atol=1e-15
+    )
 
 
 def test_symmetry_in_beta(vehicle):
@@ -258,8 +273,16 @@ def test_damping_derivatives_match_rate_central_differences_and_a_finer_mesh(veh
     # the same body split into 16 times more triangles (same surfaces, same control surfaces)
     mesh = vehicle.mesh.subdivide().subdivide()
     names = np.repeat(vehicle.facets.names, 16)
-    fine = Vehicle("fine", mesh.vertices, mesh.faces, face_names=names, control_surfaces=vehicle.control_surfaces,
-                   s_ref_m2=vehicle.s_ref_m2, b_ref_m=vehicle.b_ref_m, c_ref_m=vehicle.c_ref_m)
+    fine = Vehicle(
+        "fine",
+        mesh.vertices,
+        mesh.faces,
+        face_names=names,
+        control_surfaces=vehicle.control_surfaces,
+        s_ref_m2=vehicle.s_ref_m2,
+        b_ref_m=vehicle.b_ref_m,
+        c_ref_m=vehicle.c_ref_m,
+    )
     df = ff.damping_derivatives(fine, mach, alpha, beta)
     for name in ff.DAMPING:
         np.testing.assert_allclose(df[name], d[name], rtol=1e-9, atol=1e-12)
@@ -300,17 +323,34 @@ def test_sign_conventions_of_an_aft_ventral_fin_against_shock_expansion_theory()
     mesh = trimesh.Trimesh(verts, faces, process=False)
     mesh.fix_normals()
     xc, zc, chord, height = -2.5, 0.5, 1.0, 0.6
-    fin = ControlSurface(name="fin", vertices_m=np.array([[xc + chord / 2, 0, zc - height / 2],
-                                                          [xc + chord / 2, 0, zc + height / 2],
-                                                          [xc - chord / 2, 0, zc + height / 2],
-                                                          [xc - chord / 2, 0, zc - height / 2]]),
-                         hinge_point_m=np.array([xc + chord / 2, 0, zc]), hinge_axis=np.array([0.0, 0, 1]),
-                         deflection_limits_deg=(-20.0, 20.0), channels={"rudder": 1.0})
+    fin = ControlSurface(
+        name="fin",
+        vertices_m=np.array(
+            [
+                [xc + chord / 2, 0, zc - height / 2],
+                [xc + chord / 2, 0, zc + height / 2],
+                [xc - chord / 2, 0, zc + height / 2],
+                [xc - chord / 2, 0, zc - height / 2],
+            ]
+        ),
+        hinge_point_m=np.array([xc + chord / 2, 0, zc]),
+        hinge_axis=np.array([0.0, 0, 1]),
+        deflection_limits_deg=(-20.0, 20.0),
+        channels={"rudder": 1.0},
+    )
     s_ref, b_ref, c_ref = 2.0, 1.5, 3.0
-    with_fin = Vehicle("fin", np.asarray(mesh.vertices), np.asarray(mesh.faces), control_surfaces=(fin,),
-                       s_ref_m2=s_ref, b_ref_m=b_ref, c_ref_m=c_ref)
-    body = Vehicle("body", np.asarray(mesh.vertices), np.asarray(mesh.faces), s_ref_m2=s_ref, b_ref_m=b_ref,
-                   c_ref_m=c_ref)
+    with_fin = Vehicle(
+        "fin",
+        np.asarray(mesh.vertices),
+        np.asarray(mesh.faces),
+        control_surfaces=(fin,),
+        s_ref_m2=s_ref,
+        b_ref_m=b_ref,
+        c_ref_m=c_ref,
+    )
+    body = Vehicle(
+        "body", np.asarray(mesh.vertices), np.asarray(mesh.faces), s_ref_m2=s_ref, b_ref_m=b_ref, c_ref_m=c_ref
+    )
     mach, beta = 8.0, np.radians(4.0)
     a = ff.evaluate(with_fin, mach, 0.0, beta)
     b = ff.evaluate(body, mach, 0.0, beta)

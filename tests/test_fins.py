@@ -32,9 +32,15 @@ def vehicle():
 def test_fin_parameters_invert_the_fin_constructor():
     rng = np.random.default_rng(3)
     for _ in range(20):
-        p = dict(root_leading_edge_m=rng.uniform(-4, 0, 3), root_chord_m=rng.uniform(0.1, 2),
-                 tip_chord_m=rng.uniform(0.0, 1), span_m=rng.uniform(0.1, 1), le_sweep_deg=rng.uniform(-60, 60),
-                 cant_deg=rng.uniform(-80, 80), hinge_chord_fraction=rng.uniform(0, 1))
+        p = dict(
+            root_leading_edge_m=rng.uniform(-4, 0, 3),
+            root_chord_m=rng.uniform(0.1, 2),
+            tip_chord_m=rng.uniform(0.0, 1),
+            span_m=rng.uniform(0.1, 1),
+            le_sweep_deg=rng.uniform(-60, 60),
+            cant_deg=rng.uniform(-80, 80),
+            hinge_chord_fraction=rng.uniform(0, 1),
+        )
         p = {k: (v if isinstance(v, np.ndarray) else float(v)) for k, v in p.items()}
         got = fingeo.fin_parameters(ControlSurface.fin("f", **p))
         assert got is not None
@@ -44,9 +50,14 @@ def test_fin_parameters_invert_the_fin_constructor():
 
 
 def test_a_non_fin_polygon_has_no_fin_parameters():
-    plate = ControlSurface("p", vertices_m=np.array([[0, 0, 0], [-1, 0.2, 0], [-1.2, 0.1, 0.0], [-0.1, -0.3, 0]], float),
-                           hinge_point_m=np.zeros(3), hinge_axis=np.array([1.0, 0, 0]),
-                           deflection_limits_deg=(-1, 1), channels={})
+    plate = ControlSurface(
+        "p",
+        vertices_m=np.array([[0, 0, 0], [-1, 0.2, 0], [-1.2, 0.1, 0.0], [-0.1, -0.3, 0]], float),
+        hinge_point_m=np.zeros(3),
+        hinge_axis=np.array([1.0, 0, 0]),
+        deflection_limits_deg=(-1, 1),
+        channels={},
+    )
     assert fingeo.fin_parameters(plate) is None
 
 
@@ -108,8 +119,13 @@ def test_bounds_lo_above_hi_is_an_input_error(vehicle):
 def test_root_off_the_body_is_an_input_error(vehicle):
     # at x = -3.3322 the lower surface ends at |y| = 0.42545 * 3.3322 / 3.73224 = 0.380 m
     with pytest.raises(InputError, match=r"bounds\['rudder_right_yaw'\].*y_m.*root off the body"):
-        fit.fit_fins(vehicle, _targets_of(vehicle)[:1], {YAW: {"y_m": (0.05, 0.39)}}, mirror=MIRROR,
-                     root_on={YAW: "ABC", "rudder_left_yaw": "ABC"})
+        fit.fit_fins(
+            vehicle,
+            _targets_of(vehicle)[:1],
+            {YAW: {"y_m": (0.05, 0.39)}},
+            mirror=MIRROR,
+            root_on={YAW: "ABC", "rudder_left_yaw": "ABC"},
+        )
 
 
 def test_overlapping_fins_is_an_input_error(vehicle):
@@ -126,7 +142,9 @@ def test_unknown_parameter_and_mirror_with_bounds_are_input_errors(vehicle):
     with pytest.raises(InputError, match="unknown fin parameter"):
         fit.fit_fins(vehicle, t, {YAW: {"chord": (0.1, 0.2)}})
     with pytest.raises(InputError, match="mirror"):
-        fit.fit_fins(vehicle, t, {YAW: {"span_m": (0.3, 0.9)}, "rudder_left_yaw": {"span_m": (0.3, 0.9)}}, mirror=MIRROR)
+        fit.fit_fins(
+            vehicle, t, {YAW: {"span_m": (0.3, 0.9)}, "rudder_left_yaw": {"span_m": (0.3, 0.9)}}, mirror=MIRROR
+        )
     with pytest.raises(InputError, match="valid range"):
         fit.fit_fins(vehicle, t, {YAW: {"cant_deg": (-95.0, 10.0)}})
 
@@ -153,7 +171,9 @@ def test_bound_target_and_overhang_limit(vehicle):
     target = [fit.Target("Cn_beta", 10.0, 30000.0, 0.0, minimum=0.12, scale=0.01)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", fit.UnreachableTargetWarning)
-        res = fit.fit_fins(vehicle, target, {YAW: {"span_m": (0.3, 1.2)}}, mirror=MIRROR, max_overhang_m=0.5, n_starts=1)
+        res = fit.fit_fins(
+            vehicle, target, {YAW: {"span_m": (0.3, 1.2)}}, mirror=MIRROR, max_overhang_m=0.5, n_starts=1
+        )
     # overhang = base - tip TE = -3.73224 - (-3.3322 - span tan 30 - 0.44): at the limit 0.5 m
     span_at_limit = (0.5 + 3.73224 - 3.3322 - 0.44) / math.tan(math.radians(30.0))
     assert res.overhang_m == pytest.approx(0.5, abs=2e-3)

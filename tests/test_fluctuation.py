@@ -127,8 +127,22 @@ def test_cli_prms_plot(tmp_path):
     out_file = tmp_path / "fig3.png"
     out, err = io.StringIO(), io.StringIO()
     with redirect_stdout(out), redirect_stderr(err):
-        code = cli.main(["prms", "plot", "--out", str(out_file), "--mach", "5,10", "--altitude", "10000,30000",
-                         "--envelope-mach", "5:10:5", "--envelope-altitude", "10000,20000"])
+        code = cli.main(
+            [
+                "prms",
+                "plot",
+                "--out",
+                str(out_file),
+                "--mach",
+                "5,10",
+                "--altitude",
+                "10000,30000",
+                "--envelope-mach",
+                "5:10:5",
+                "--envelope-altitude",
+                "10000,20000",
+            ]
+        )
     assert code == 0, err.getvalue()
     assert out_file.stat().st_size > 10000
     text = out.getvalue()
@@ -145,7 +159,8 @@ def test_cli_prms_plot_refuses_a_missing_output_folder_first(tmp_path):
         code = cli.main(["prms", "plot", "--out", str(tmp_path / "nope" / "fig3.png")])
     assert code == 2 and out.getvalue() == ""
     assert err.getvalue().strip().splitlines() == [
-        f"hsv: error: output folder {str(tmp_path / 'nope')!r} does not exist (for {str(tmp_path / 'nope' / 'fig3.png')!r})"]
+        f"hsv: error: output folder {str(tmp_path / 'nope')!r} does not exist (for {str(tmp_path / 'nope' / 'fig3.png')!r})"
+    ]
 
 
 def test_cli_prms_spl_prints_each_wall_model():
@@ -157,7 +172,11 @@ def test_cli_prms_spl_prints_each_wall_model():
     assert code == 0, err.getvalue()
     text = out.getvalue()
     spl = spl_by_wall_model(default_vehicle(), 5.0, 10000.0, wall_temperatures_K=(800.0,))
-    for label, key in (("paper (Tw/Te = 1", "paper"), ("adiabatic (recovery", "adiabatic"), ("T_w = 800 K", "T_w = 800 K")):
+    for label, key in (
+        ("paper (Tw/Te = 1", "paper"),
+        ("adiabatic (recovery", "adiabatic"),
+        ("T_w = 800 K", "T_w = 800 K"),
+    ):
         line = next(ln for ln in text.splitlines() if label in ln)
         assert f"{spl[key]:6.1f} dB" in line
     assert "140.0 dB" in text

@@ -41,8 +41,7 @@ def _theta_beta_mach(mach, beta_rad, gamma):
     so it is written out here)."""
     mach, beta_rad = np.broadcast_arrays(mach, beta_rad)
     msq = mach * mach
-    rhs = 2.0 / np.tan(beta_rad) * (msq * np.sin(beta_rad) ** 2 - 1.0) / (
-        msq * (gamma + np.cos(2.0 * beta_rad)) + 2.0)
+    rhs = 2.0 / np.tan(beta_rad) * (msq * np.sin(beta_rad) ** 2 - 1.0) / (msq * (gamma + np.cos(2.0 * beta_rad)) + 2.0)
     return np.arctan(rhs)
 
 
@@ -189,8 +188,7 @@ def test_oblique_shock_properties(mach, frac, gamma):
 )
 def test_normal_shock_naca1135(mach, p, mach2, rho, temp, p0):
     s = gd.normal_shock(mach)
-    for value, table in zip((s.p_ratio, s.mach2, s.rho_ratio, s.T_ratio, s.p0_ratio),
-                            (p, mach2, rho, temp, p0)):
+    for value, table in zip((s.p_ratio, s.mach2, s.rho_ratio, s.T_ratio, s.p0_ratio), (p, mach2, rho, temp, p0)):
         assert float(value) == pytest.approx(table, rel=6e-5)
 
 
@@ -214,8 +212,9 @@ def test_prandtl_meyer_angle():
 
     mach = np.concatenate([[1.0], np.random.default_rng(4).uniform(1.0001, 50.0, 1000)])
     for gamma in (1.4, 1.15, 5.0 / 3.0):
-        np.testing.assert_allclose(np.degrees(gd.prandtl_meyer_angle(mach, gamma)),
-                                   pgf_nu(mach, gamma), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            np.degrees(gd.prandtl_meyer_angle(mach, gamma)), pgf_nu(mach, gamma), rtol=1e-12, atol=1e-12
+        )
     # NACA 1135 table I: nu(2) = 26.380 deg, nu(3) = 49.757 deg, nu(10) = 102.316 deg
     assert round(float(np.degrees(gd.prandtl_meyer_angle(2.0))), 3) == 26.380
     assert round(float(np.degrees(gd.prandtl_meyer_angle(3.0))), 3) == 49.757
@@ -228,11 +227,13 @@ def test_inverse_prandtl_meyer_round_trip(gamma):
     """The fixed Newton count of the module reaches 1e-10 (in fact ~1e-13) everywhere."""
     assert max(gd.INVERSE_PM_NEWTON_ITERATIONS.values()) <= 8
     nu_max = gd.max_prandtl_meyer_angle(gamma)
-    nu = nu_max * np.concatenate([
-        np.linspace(0.0, 1.0, 20001)[1:-1],
-        10.0 ** -np.linspace(1, 12, 500),        # near sonic
-        1.0 - 10.0 ** -np.linspace(1, 6, 500),   # near nu_max (M up to ~1e5)
-    ])
+    nu = nu_max * np.concatenate(
+        [
+            np.linspace(0.0, 1.0, 20001)[1:-1],
+            10.0 ** -np.linspace(1, 12, 500),  # near sonic
+            1.0 - 10.0 ** -np.linspace(1, 6, 500),  # near nu_max (M up to ~1e5)
+        ]
+    )
     mach = gd.inverse_prandtl_meyer(nu, gamma)
     assert np.all(mach >= 1.0)
     np.testing.assert_allclose(gd.prandtl_meyer_angle(mach, gamma), nu, rtol=0, atol=1e-10)
@@ -267,8 +268,7 @@ def test_expansion_matches_isentropic_relations():
     m2_ref = m_from_prandtl_meyer_angle(nu2_deg)
     np.testing.assert_allclose(e.mach2, m2_ref, rtol=1e-8)
     # ratios through the stagnation state, from the (exact) downstream Mach number
-    for value, func in ((e.p_ratio, pressure_ratio), (e.rho_ratio, density_ratio),
-                        (e.T_ratio, temperature_ratio)):
+    for value, func in ((e.p_ratio, pressure_ratio), (e.rho_ratio, density_ratio), (e.T_ratio, temperature_ratio)):
         np.testing.assert_allclose(value, func(e.mach2) / func(mach), rtol=1e-12)
     same = gd.expansion(mach, 0.0)
     np.testing.assert_allclose(same.mach2, mach, rtol=1e-13)

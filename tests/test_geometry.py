@@ -207,8 +207,7 @@ def test_random_rotated_boxes(extents, quat, translation, density):
     assert mp.volume_m3 == pytest.approx(np.prod(extents), rel=1e-9)
     np.testing.assert_allclose(mp.cg, translation, rtol=0, atol=1e-9 * (1 + max(extents)))
     assert_tensor_close(mp.inertia, R @ box_inertia(extents, mass) @ R.T)
-    np.testing.assert_allclose(mp.principal_moments, np.sort(np.diag(box_inertia(extents, mass))),
-                               rtol=1e-9)
+    np.testing.assert_allclose(mp.principal_moments, np.sort(np.diag(box_inertia(extents, mass))), rtol=1e-9)
 
 
 @FAST
@@ -356,7 +355,9 @@ def test_channel_sign_conventions_of_default_vehicle():
 def test_surface_deflection_mixing():
     c = default_vehicle().control_surface("rudder_right_pitch")
     d = c.surface_deflection_deg(elevator=np.array([1.0, 2.0]), aileron=np.array([[3.0], [4.0]]))
-    np.testing.assert_allclose(d, c.channels["elevator"] * np.array([1.0, 2.0]) + c.channels["aileron"] * np.array([[3.0], [4.0]]))
+    np.testing.assert_allclose(
+        d, c.channels["elevator"] * np.array([1.0, 2.0]) + c.channels["aileron"] * np.array([[3.0], [4.0]])
+    )
     with pytest.raises(InputError, match="unknown channel 'flaps'"):
         c.surface_deflection_deg(flaps=1.0)
     assert c.within_limits([0.0, 30.0]).tolist() == [True, False]
@@ -480,8 +481,11 @@ def _edited_default(tmp_path, old, new):
         (r"BCD = \[\"B\", \"C\", \"D\"\]", 'BCD = ["B", "C", "E"]', "names vertex 'E'"),
         (r"BCD = \[\"B\", \"C\", \"D\"\]", 'BCD = ["B", "C", "D"]\nBCD2 = ["B", "C", "D"]', "duplicates"),
         (r"s_ref_m2 = [0-9.]+", "s_ref_m2 = 0.0", "'reference.s_ref_m2' must be > 0"),
-        (r"\[sas\]", "[mass_properties]\ninertia_kg_m2 = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]\n\n[sas]",
-         "not positive definite"),
+        (
+            r"\[sas\]",
+            "[mass_properties]\ninertia_kg_m2 = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]\n\n[sas]",
+            "not positive definite",
+        ),
         (r"\[sas\]", "[mass_properties]\ninertia_kg_m2 = [[1.0, 0.0], [0.0, 1.0]]\n\n[sas]", "3x3"),
         (r"\[sas\]", "[mass_properties]\nmass_kg = -3.0\n\n[sas]", "'mass_properties.mass_kg' must be > 0"),
     ],
@@ -510,8 +514,12 @@ def test_bad_toml_files(tmp_path):
 
 def test_all_inward_toml_is_non_positive_volume(tmp_path):
     text = DEFAULT_TOML.read_text()
-    for a, b in (('["A", "C", "B"]', '["A", "B", "C"]'), ('["A", "B", "D"]', '["A", "D", "B"]'),
-                 ('["A", "D", "C"]', '["A", "C", "D"]'), ('["B", "C", "D"]', '["B", "D", "C"]')):
+    for a, b in (
+        ('["A", "C", "B"]', '["A", "B", "C"]'),
+        ('["A", "B", "D"]', '["A", "D", "B"]'),
+        ('["A", "D", "C"]', '["A", "C", "D"]'),
+        ('["B", "C", "D"]', '["B", "D", "C"]'),
+    ):
         text = text.replace(a, b)
     path = tmp_path / "v.toml"
     path.write_text(text)
@@ -556,15 +564,23 @@ def test_cli_bad_input_one_line_exit_2(tmp_path, capsys):
 
 def test_console_script_end_to_end(tmp_path):
     """The installed ``hsv`` entry point: JSON on success; one stderr line, exit 2, on bad input."""
-    ok = subprocess.run([sys.executable, "-m", "hsv_jsbsim", "geometry", "--vehicle", str(DEFAULT_TOML), "--json"],
-                        capture_output=True, text=True, timeout=120)
+    ok = subprocess.run(
+        [sys.executable, "-m", "hsv_jsbsim", "geometry", "--vehicle", str(DEFAULT_TOML), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert ok.returncode == 0, ok.stderr
     data = json.loads(ok.stdout)
     assert data["inertia_kg_m2"][0][0] == pytest.approx(PAPER_IX, rel=1e-3)
     v, f = _box_arrays()
     open_mesh = tmp_path / "open.stl"
     trimesh.Trimesh(v, f[1:], process=False).export(open_mesh)
-    bad = subprocess.run([sys.executable, "-m", "hsv_jsbsim", "geometry", "--vehicle", str(open_mesh)],
-                         capture_output=True, text=True, timeout=120)
+    bad = subprocess.run(
+        [sys.executable, "-m", "hsv_jsbsim", "geometry", "--vehicle", str(open_mesh)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert bad.returncode == 2
     assert bad.stderr.count("\n") == 1 and "not watertight" in bad.stderr and "Traceback" not in bad.stderr

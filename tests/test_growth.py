@@ -135,8 +135,10 @@ def test_too_short_is_flagged_and_too_few_periods_refused():
         ({"time_s": np.arange(20.0), "beta": np.zeros(20)}, "constant"),
         ({"time_s": np.arange(20.0), "beta": np.full(20, np.nan)}, "NaN"),
         ({"time_s": np.arange(5.0), "beta": np.arange(5.0)}, "at least 8 samples"),
-        ({"time_s": np.arange(20.0), "beta": np.r_[np.cos(np.arange(5.0)), np.full(15, np.nan)]},
-         "at least 8 samples.*not finite from t = 5"),
+        (
+            {"time_s": np.arange(20.0), "beta": np.r_[np.cos(np.arange(5.0)), np.full(15, np.nan)]},
+            "at least 8 samples.*not finite from t = 5",
+        ),
         ({"time_s": np.arange(20.0), "beta": np.r_[np.nan, np.cos(np.arange(19.0))]}, "first sample"),
         ({"time_s": np.arange(20.0), "beta": np.ones(20), "method": "slope"}, "unknown"),
         ({"time_s": np.arange(20.0), "beta": np.ones(20), "freq_hz": 0.0}, "positive"),
@@ -172,8 +174,7 @@ def _slow_real_mode_record(f_hz=1.0, duration_s=20.0):
     mult = np.linalg.eigvals(mono.y[:, -1].reshape(4, 4))
     lead = mult[np.argmax(np.abs(mult))]
     t = np.arange(0.0, duration_s + 5e-4, 1e-3)
-    sol = solve_ivp(rhs, (0.0, duration_s), [1.0, 0.5, -0.3, 0.2], method="DOP853", rtol=1e-12, atol=1e-15,
-                    t_eval=t)
+    sol = solve_ivp(rhs, (0.0, duration_s), [1.0, 0.5, -0.3, 0.2], method="DOP853", rtol=1e-12, atol=1e-15, t_eval=t)
     return t, sol.y[0], float(np.log10(np.abs(lead)) * f_hz), lead
 
 
@@ -330,8 +331,7 @@ def test_weak_growth_in_heavy_noise_is_undetermined():
     rng = np.random.default_rng(8)
     n_undetermined = 0
     for _ in range(10):
-        est = _quiet(estimate_growth, t, beta + 0.5 * np.max(np.abs(beta)) * rng.standard_normal(t.size),
-                     freq_hz=1.0)
+        est = _quiet(estimate_growth, t, beta + 0.5 * np.max(np.abs(beta)) * rng.standard_normal(t.size), freq_hz=1.0)
         n_undetermined += est.verdict == "undetermined"
         assert est.verdict != "decaying"
     assert n_undetermined >= 8
@@ -348,8 +348,10 @@ def test_interval_coverage_stroboscopic():
     ests = [_quiet(estimate_growth, t, beta + e, freq_hz=1.0, window_s=(0.0, 12.0)) for e in noise]
     ci = np.array([e.k_ci_log10_per_s for e in ests])
     cover = np.mean((ci[:, 0] <= k_exact) & (k_exact <= ci[:, 1]))
-    print(f"stroboscopic 95 % interval coverage {cover:.3f}, median half-width "
-          f"{np.median(np.diff(ci, axis=1)) / 2:.2e} log10/s, k exact {k_exact:.5f}")
+    print(
+        f"stroboscopic 95 % interval coverage {cover:.3f}, median half-width "
+        f"{np.median(np.diff(ci, axis=1)) / 2:.2e} log10/s, k exact {k_exact:.5f}"
+    )
     assert 0.90 <= cover <= 0.995
 
 
@@ -364,8 +366,9 @@ def test_interval_coverage_norm():
     ests = [_quiet(estimate_growth, t, beta + e, window_s=(0.0, 10.0)) for e in noise]
     ci = np.array([e.k_ci_log10_per_s for e in ests])
     cover = np.mean((ci[:, 0] <= k_exact) & (k_exact <= ci[:, 1]))
-    print(f"norm 95 % interval coverage {cover:.3f}, median half-width "
-          f"{np.median(np.diff(ci, axis=1)) / 2:.2e} log10/s")
+    print(
+        f"norm 95 % interval coverage {cover:.3f}, median half-width {np.median(np.diff(ci, axis=1)) / 2:.2e} log10/s"
+    )
     assert 0.90 <= cover <= 0.995
 
 
@@ -400,8 +403,10 @@ def test_real_jsbsim_records():
     from hsv_jsbsim.vehicle.geometry import default_vehicle
 
     root = Path(__file__).resolve().parents[1]
-    records = [simulate(default_vehicle(), 20000.0, 10.0),
-               run_script(root / "scripts" / "htv2_like_20km_mach10_yaw_kick.xml", root_dir=root)]
+    records = [
+        simulate(default_vehicle(), 20000.0, 10.0),
+        run_script(root / "scripts" / "htv2_like_20km_mach10_yaw_kick.xml", root_dir=root),
+    ]
     for df in records:
         est = _quiet(estimate_growth, df["time_s"].to_numpy(), df["beta_deg"].to_numpy())
         print(f"JSBSim record: k {est.k_log10_per_s:.4f} {est.k_ci_log10_per_s}, {est.verdict}: {est.reason}")
@@ -421,7 +426,7 @@ def test_decay_reaching_a_floor_in_its_last_cycle(freq_hz, dt_s):
     t, beta = mathieu_history(a, b, freq_hz, 5.95, dt_s=dt_s, damping=c, x0=(1.0, 0.0))
     rng = np.random.default_rng(3)
     floor = -1.4e-8 * (1.0 + 0.3 * np.sin(0.7 * t)) + 2e-10 * rng.standard_normal(t.size)
-    assert 5.4 < t[np.flatnonzero(np.abs(beta) > 1.4e-8)[-1]] < 5.6   # the floor's last 0.4 s
+    assert 5.4 < t[np.flatnonzero(np.abs(beta) > 1.4e-8)[-1]] < 5.6  # the floor's last 0.4 s
     est = _quiet(estimate_growth, t, beta + floor, freq_hz=freq_hz)
     print(f"{freq_hz:g} Hz: k {est.k_log10_per_s:.5f} (exact {k_exact:.5f}) {est.k_ci_log10_per_s}: {est.reason}")
     assert est.k_log10_per_s == pytest.approx(k_exact, rel=K_REL)
@@ -442,7 +447,7 @@ def test_growth_into_a_bounded_beat():
     t, beta = nonlinear_mathieu_history(a, b, 1.0, 60.0, cubic=0.1)
     late = t > 10.0
     block_peaks = np.abs(beta[late]).reshape(-1, 100).max(axis=1)
-    assert np.log10(block_peaks.max() / block_peaks.min()) > 1.0          # a beat, not a plateau
+    assert np.log10(block_peaks.max() / block_peaks.min()) > 1.0  # a beat, not a plateau
     est = _quiet(estimate_growth, t, beta, freq_hz=1.0)
     print(f"beat: k {est.k_log10_per_s:.5f} (exact {k_exact:.5f}) {est.k_ci_log10_per_s}: {est.reason}")
     assert est.k_log10_per_s == pytest.approx(k_exact, rel=0.02)

@@ -59,14 +59,19 @@ def fdm(root, vehicle):
     return jm.load_aircraft(root, vehicle.name)
 
 
-def set_state(fdm, mach, alpha_deg, beta_deg, altitude_m=20000.0, channels=None, rates=(0.0, 0.0, 0.0),
-              phi_deg=0.0, sas=False):
+def set_state(
+    fdm, mach, alpha_deg, beta_deg, altitude_m=20000.0, channels=None, rates=(0.0, 0.0, 0.0), phi_deg=0.0, sas=False
+):
     """Controls, switches and injection zeroed, then the initial conditions through the package's
     one writer (:func:`hsv_jsbsim.jsbsim.fdm.set_initial_conditions`, JSBSim's order)."""
     for prop in (*jm.INJECTED_MOMENT_PROPS.values(), *jm.INJECTED_FORCE_PROPS.values()):
         fdm[prop] = 0.0
-    for key in ("roll_hold_enabled", "yaw_damper_enabled", "sideslip_feedback_enabled",
-                "aileron_rudder_interconnect_enabled"):
+    for key in (
+        "roll_hold_enabled",
+        "yaw_damper_enabled",
+        "sideslip_feedback_enabled",
+        "aileron_rudder_interconnect_enabled",
+    ):
         fdm[jm.SAS_PROPS[key]] = 1.0 if sas else 0.0
     for c in jm.CHANNELS:
         fdm[jm.CHANNEL_CMD_PROPS[c]] = float((channels or {}).get(c, 0.0))
@@ -103,8 +108,14 @@ def test_grid_points_equal_the_database(fdm, vehicle, channels):
     points = [(10.0, 0.0, 0.0), (8.0, 2.5, 1.0), (12.0, -2.5, -2.0), (10.0, 5.0, 2.0)]
     for mach, alpha, beta in points:
         set_state(fdm, mach, alpha, beta, channels=channels)
-        ref = aerodb.build(vehicle, mach=[mach], alpha_deg=[alpha], beta_deg=[beta], altitude_m=20000.0,
-                           **{k: [v] for k, v in channels.items()})
+        ref = aerodb.build(
+            vehicle,
+            mach=[mach],
+            alpha_deg=[alpha],
+            beta_deg=[beta],
+            altitude_m=20000.0,
+            **{k: [v] for k, v in channels.items()},
+        )
         forces = jsbsim_coefficients(fdm)
         for c in COEFS:
             expected = float(ref[c].values.ravel()[0])
@@ -135,7 +146,9 @@ def test_off_grid_equals_multilinear_interpolation(fdm, vehicle, components):
         ch = {"elevator": rng.uniform(-4.5, 4.5), "aileron": rng.uniform(-4.5, 4.5), "rudder": rng.uniform(-9.0, 9.0)}
         set_state(fdm, mach, alpha, beta, channels=ch)
         # interpolate at JSBSim's own state (it reproduces alpha, beta, Mach to ~1e-15)
-        ref = _interpolated(components, vehicle, fdm["velocities/mach"], fdm["aero/alpha-deg"], fdm["aero/beta-deg"], ch)
+        ref = _interpolated(
+            components, vehicle, fdm["velocities/mach"], fdm["aero/alpha-deg"], fdm["aero/beta-deg"], ch
+        )
         forces = jsbsim_coefficients(fdm)
         for c in COEFS:
             assert forces[c] == pytest.approx(ref[c], rel=1e-9, abs=1e-12), (c, mach, alpha, beta, ch)
@@ -148,8 +161,10 @@ def test_damping_terms_and_paper_switches(fdm, vehicle, components):
     p, q, r = (fdm[f"velocities/{x}-aero-rad_sec"] for x in "pqr")
     v = fdm["velocities/vt-fps"] * FT
     hb, hc = vehicle.b_ref_m / (2 * v), vehicle.c_ref_m / (2 * v)
-    d = {k: float(components[k].sel(mach=mach, alpha=alpha, beta=beta)) for k in
-         ("Cl_p", "Cl_r", "Cn_p", "Cn_r", "CY_p", "CY_r", "Cm_q", "CZ_q", "CX_q")}
+    d = {
+        k: float(components[k].sel(mach=mach, alpha=alpha, beta=beta))
+        for k in ("Cl_p", "Cl_r", "Cn_p", "Cn_r", "CY_p", "CY_r", "Cm_q", "CZ_q", "CX_q")
+    }
     static = {c: fdm[jm.COEFFICIENT_PROPS[c]] for c in COEFS}
     expected = {
         "CX": static["CX"] + d["CX_q"] * q * hc,
@@ -203,24 +218,40 @@ def test_injected_moments_and_forces_obey_euler_equations(fdm, vehicle):
     det = ixx * izz - ixz**2
 
     def accelerations():
-        return np.array([fdm["accelerations/pdot-rad_sec2"], fdm["accelerations/qdot-rad_sec2"],
-                         fdm["accelerations/rdot-rad_sec2"], fdm["accelerations/udot-ft_sec2"] * FT,
-                         fdm["accelerations/vdot-ft_sec2"] * FT, fdm["accelerations/wdot-ft_sec2"] * FT])
+        return np.array(
+            [
+                fdm["accelerations/pdot-rad_sec2"],
+                fdm["accelerations/qdot-rad_sec2"],
+                fdm["accelerations/rdot-rad_sec2"],
+                fdm["accelerations/udot-ft_sec2"] * FT,
+                fdm["accelerations/vdot-ft_sec2"] * FT,
+                fdm["accelerations/wdot-ft_sec2"] * FT,
+            ]
+        )
 
     set_state(fdm, 10.0, 0.0, 0.0)
     base = accelerations()
     L, M, N, X, Y, Z = 1500.0, -800.0, 600.0, 2000.0, -900.0, 700.0
     try:
-        for prop, val in zip((jm.INJECTED_ROLL_MOMENT_PROP, jm.INJECTED_PITCH_MOMENT_PROP, jm.INJECTED_YAW_MOMENT_PROP,
-                              jm.INJECTED_FORCE_X_PROP, jm.INJECTED_FORCE_Y_PROP, jm.INJECTED_FORCE_Z_PROP),
-                             (L, M, N, X, Y, Z)):
+        for prop, val in zip(
+            (
+                jm.INJECTED_ROLL_MOMENT_PROP,
+                jm.INJECTED_PITCH_MOMENT_PROP,
+                jm.INJECTED_YAW_MOMENT_PROP,
+                jm.INJECTED_FORCE_X_PROP,
+                jm.INJECTED_FORCE_Y_PROP,
+                jm.INJECTED_FORCE_Z_PROP,
+            ),
+            (L, M, N, X, Y, Z),
+        ):
             fdm[prop] = val
         assert fdm.run_ic()
         delta = accelerations() - base
     finally:
         set_state(fdm, 10.0, 0.0, 0.0)
-    expected = np.array([(izz * L + ixz * N) / det, M / iyy, (ixz * L + ixx * N) / det,
-                         X / mp.mass, Y / mp.mass, Z / mp.mass])
+    expected = np.array(
+        [(izz * L + ixz * N) / det, M / iyy, (ixz * L + ixx * N) / det, X / mp.mass, Y / mp.mass, Z / mp.mass]
+    )
     np.testing.assert_allclose(delta, expected, rtol=1e-7)
     assert jm.DRAG_CANCEL_FORCE_PROP == jm.INJECTED_FORCE_X_PROP
 
@@ -229,8 +260,9 @@ def test_all_products_of_inertia_of_an_asymmetric_body(tmp_path):
     """J w' = M at zero rates, J the body-axes tensor about the CG (every product's sign and frame)."""
     verts = np.array([[0.0, 0.0, 0.0], [-3.0, -0.5, 0.3], [-3.0, 0.7, 0.2], [-2.5, 0.1, -0.6]])
     body = Vehicle("skew", verts, np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]))
-    comps = aerodb.build_components(body, mach=[8.0, 10.0], alpha_deg=[0.0, 2.0], beta_deg=[-1.0, 0.0, 1.0],
-                                    deflection_deg=[-1.0, 1.0])
+    comps = aerodb.build_components(
+        body, mach=[8.0, 10.0], alpha_deg=[0.0, 2.0], beta_deg=[-1.0, 0.0, 1.0], deflection_deg=[-1.0, 1.0]
+    )
     jm.write_aircraft(body, comps, tmp_path)
     f = jm.load_aircraft(tmp_path, "skew")
     J = body.mass_properties().inertia
@@ -275,9 +307,11 @@ def test_channel_mixing_limits_and_sas_laws(fdm, vehicle):
             sched = min(sas["gain_schedule_qbar_ref_Pa"] / qbar_pa, sas["gain_schedule_max_factor"])
             kphi, kp = sas["roll_hold_kphi_deg_per_deg"], sas["roll_hold_kp_deg_per_deg_s"]
             ail = sched * (kphi * (sas["roll_hold_phi_command_deg"] - fdm["attitude/phi-deg"]) - kp * p_deg)
-            rud = (sched * fdm[jm.SAS_YAW_DAMPER_GAIN_PROP] * r_deg
-                   - sched * sas["sideslip_feedback_kbeta_deg_per_deg"] * fdm["aero/beta-deg"]
-                   + sas["aileron_rudder_interconnect_k_deg_per_deg"] * ail)
+            rud = (
+                sched * fdm[jm.SAS_YAW_DAMPER_GAIN_PROP] * r_deg
+                - sched * sas["sideslip_feedback_kbeta_deg_per_deg"] * fdm["aero/beta-deg"]
+                + sas["aileron_rudder_interconnect_k_deg_per_deg"] * ail
+            )
             return sched, ail, rud
 
         sched, ail, rud = expected()
@@ -287,8 +321,10 @@ def test_channel_mixing_limits_and_sas_laws(fdm, vehicle):
         fdm[jm.SAS_YAW_DAMPER_GAIN_PROP] = 2.0  # writable at run time: the next step's FCS uses it
         fdm[jm.SAS_PROPS["sideslip_feedback_enabled"]] = 0.0
         fdm.run()  # JSBSim propagates the state first, then runs the FCS on the new state
-        rud = (fdm[jm.SAS_SCHEDULE_FACTOR_PROP] * 2.0 * math.degrees(fdm["velocities/r-rad_sec"])
-               + sas["aileron_rudder_interconnect_k_deg_per_deg"] * fdm[jm.CHANNEL_SAS_PROPS["aileron"]])
+        rud = (
+            fdm[jm.SAS_SCHEDULE_FACTOR_PROP] * 2.0 * math.degrees(fdm["velocities/r-rad_sec"])
+            + sas["aileron_rudder_interconnect_k_deg_per_deg"] * fdm[jm.CHANNEL_SAS_PROPS["aileron"]]
+        )
         assert fdm[jm.CHANNEL_POS_PROPS["rudder"]] == pytest.approx(rud, rel=1e-12)
         # the schedule: at 50 km the gains are qbar_ref / qbar (about 69) times larger
         set_state(fdm, 10.0, 0.0, 0.0, altitude_m=50000.0, sas=True)
@@ -363,8 +399,13 @@ def test_bad_input(tmp_path, vehicle, components):
 def test_cli_writes_loadable_aircraft(tmp_path, monkeypatch, vehicle):
     # The CLI's own default grid is what the committed-aircraft test covers; here a small one
     # (wide enough in deflection for the scripts' pitch trims).
-    components = aerodb.build_components(vehicle, mach=[8.0, 10.0, 12.0], alpha_deg=[-2.5, 0.0, 2.5, 5.0, 7.5],
-                                         beta_deg=[-2.0, 0.0, 2.0], deflection_deg=[-25.0, -10.0, 0.0, 10.0, 25.0])
+    components = aerodb.build_components(
+        vehicle,
+        mach=[8.0, 10.0, 12.0],
+        alpha_deg=[-2.5, 0.0, 2.5, 5.0, 7.5],
+        beta_deg=[-2.0, 0.0, 2.0],
+        deflection_deg=[-25.0, -10.0, 0.0, 10.0, 25.0],
+    )
     monkeypatch.setattr(jm, "build_default_components", lambda v, grid=None: components)
     assert hsv_main(["build-aircraft", "--root", str(tmp_path)]) == 0
     for name in (vehicle.name, jm.paper_name(vehicle.name)):

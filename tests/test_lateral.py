@@ -109,8 +109,9 @@ def test_full_signs_and_kinematics(full20, vehicle):
     assert float(d["N"]["beta"]) > 0
     # beta' r-entry: -cos(alpha0) + Y_r/(mV) + the side force of the rudder loop's r feedback
     d_r = d["K_rudder"][IR] * full20.B_rudder[IB] + d["K_aileron"][IR] * d["B_aileron"][IB]
-    assert full20.A0[IB, IR] == pytest.approx(-1.0 + float(d["Y"]["r"]) / (d["mass_kg"] * float(d["V_m_s"])) + d_r,
-                                              rel=1e-12)
+    assert full20.A0[IB, IR] == pytest.approx(
+        -1.0 + float(d["Y"]["r"]) / (d["mass_kg"] * float(d["V_m_s"])) + d_r, rel=1e-12
+    )
     assert full20.A0[IB, IB] < 0 and float(d["aero"]["CY_beta"]) < 0
     assert float(d["aero"]["Cl_p"]) < 0 and float(d["aero"]["Cn_r"]) < 0
     # roll hold: phi > 0 (right wing down) commands aileron < 0, which rolls left (p' < 0)
@@ -131,8 +132,10 @@ def _monodromy_ivp(A0, A1, f):
     return np.log10(np.max(np.abs(np.linalg.eigvals(M)))) * f
 
 
-@pytest.mark.parametrize("freq_hz,alt_m,scale,roll_hold", [(1.0, 20000.0, 40.0, True), (1.0, 40000.0, 10.0, False),
-                                                           (10.0, 30000.0, 60.0, True)])
+@pytest.mark.parametrize(
+    "freq_hz,alt_m,scale,roll_hold",
+    [(1.0, 20000.0, 40.0, True), (1.0, 40000.0, 10.0, False), (10.0, 30000.0, 60.0, True)],
+)
 def test_full_growth_rate_against_solve_ivp(vehicle, freq_hz, alt_m, scale, roll_hold):
     m = lateral.linear_model(vehicle, 10.0, alt_m, 1.0, roll_hold=roll_hold)
     k_ref = _monodromy_ivp(m.A0, scale * m.A1, freq_hz)
@@ -176,7 +179,7 @@ def test_damped_mathieu_exact_for_embedded_oscillator(full20):
     A1z[1, 0] = -b
     rng = np.random.default_rng(3)
     T = np.eye(4)
-    T[1:, :] = rng.normal(size=(3, 4)) + 2 * np.eye(4)[1:]   # beta = z0 kept as the first state
+    T[1:, :] = rng.normal(size=(3, 4)) + 2 * np.eye(4)[1:]  # beta = z0 kept as the first state
     Ti = np.linalg.inv(T)
     # x = T z: beta = x0 = z0 + ... keep the beta row of T equal to e0
     A0 = T @ Az @ Ti
@@ -216,14 +219,17 @@ def test_required_yaw_damper_gain_is_the_smallest(vehicle):
 
 # ----------------------------------------------------------------------------- maps
 def test_stability_maps_small(vehicle):
-    ds = lateral.stability_maps(vehicle, [1.0, 10.0], altitudes_m=[20000.0, 40000.0], scales=[0.0, 8.0],
-                                machs=[8.0, 12.0])
+    ds = lateral.stability_maps(
+        vehicle, [1.0, 10.0], altitudes_m=[20000.0, 40000.0], scales=[0.0, 8.0], machs=[8.0, 12.0]
+    )
     m = lateral.linear_model(vehicle, 12.0, 40000.0, 0.0)
     assert float(ds["k_full_ma"].sel(freq=10.0, mach=12.0, altitude=40000.0)) == pytest.approx(
-        float(m.growth_rate(10.0, 1.0)), abs=1e-9)
+        float(m.growth_rate(10.0, 1.0)), abs=1e-9
+    )
     a, b = float(m.coefficients.a), float(m.coefficients.b)
     assert float(ds["k_paper_ma"].sel(freq=10.0, mach=12.0, altitude=40000.0)) == pytest.approx(
-        float(mathieu.growth_rate(a, b, 10.0)), abs=1e-12)
+        float(mathieu.growth_rate(a, b, 10.0)), abs=1e-12
+    )
     dis = (ds["k_full_as"] > lateral.K_NEUTRAL) != (ds["k_paper_as"] > lateral.K_NEUTRAL)
     assert bool((dis == ds["disagree_as"]).all())
     tab = lateral.maps_table(ds)
@@ -286,21 +292,30 @@ def _jsbsim_k(vehicle, f, s, k_pred, A1_max, assumptions, max_beta_deg=0.25):
     # step-held moment and Adams-Bashforth 2 need h sqrt(s max|A1|) small
     dt = 1e-3 if 1e-3 * np.sqrt(s * A1_max) <= 0.1 else 5e-5
     T = 1.0 / f
-    if k_pred > 0.3:      # fast growth: whole periods from GROW_T0_S, ending near max_beta_deg / 3
+    if k_pred > 0.3:  # fast growth: whole periods from GROW_T0_S, ending near max_beta_deg / 3
         n = max(3, min(int(GROW_SPAN_S / T), int(GROW_DECADES / (k_pred * T))))
         window = (GROW_T0_S, GROW_T0_S + n * T)
         beta0 = (max_beta_deg / 3.0) * 10.0 ** (-k_pred * window[1])
         dur = window[1] + 0.05
-    elif assumptions == "full":   # decaying (SAS-damped): a small start, fit after the fast modes
+    elif assumptions == "full":  # decaying (SAS-damped): a small start, fit after the fast modes
         beta0, window = DECAY_BETA0_DEG, DECAY_WINDOW_S
         dur = window[1] + 0.05
-    else:                 # paper, slow or no growth: 10 periods of 1 Hz (20 of 10 Hz)
+    else:  # paper, slow or no growth: 10 periods of 1 Hz (20 of 10 Hz)
         dur = 10.0 if f == 1.0 else 2.0
         beta0 = (max_beta_deg / 3.0) * 10.0 ** (-max(k_pred, 0.0) * dur)
         window = (0.0, dur)
-    df = simulation.simulate(vehicle, ALT_M, MACH, beta0_deg=beta0, duration_s=dur, dt_s=dt,
-                             fluctuation={"model": "sine", "freq_hz": f, "scale": s}, beta_limit_deg=6.0,
-                             hold_mach=assumptions == "full", assumptions=assumptions)
+    df = simulation.simulate(
+        vehicle,
+        ALT_M,
+        MACH,
+        beta0_deg=beta0,
+        duration_s=dur,
+        dt_s=dt,
+        fluctuation={"model": "sine", "freq_hz": f, "scale": s},
+        beta_limit_deg=6.0,
+        hold_mach=assumptions == "full",
+        assumptions=assumptions,
+    )
     t, beta = df["time_s"].to_numpy(), df["beta_deg"].to_numpy()
     sel = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
     assert not df.attrs["diverged"] and np.max(np.abs(beta[sel])) < max_beta_deg, ((f, s), beta0)
@@ -325,18 +340,26 @@ def jsbsim_chain(vehicle):
             k_ref = float(mathieu.growth_rate(a, s * b, f))
             k_j, meth, dt, _ = _jsbsim_k(vehicle, f, s, k_ref, abs(b), "paper")
             out["paper"][(f, s)] = {"k_jsbsim": k_j, "k_ref": k_ref, "method": meth, "dt_s": dt}
-            if "model" not in trim_model:   # the run's trim, from a 1 ms run
+            if "model" not in trim_model:  # the run's trim, from a 1 ms run
                 from hsv_jsbsim.jsbsim import simulation
 
-                at = simulation.simulate(vehicle, ALT_M, MACH, beta0_deg=0.0, duration_s=0.001, dt_s=0.001,
-                                         hold_mach=True).attrs
-                trim_model["model"] = lateral.linear_model(vehicle, MACH, ALT_M, at["alpha_trim_deg"],
-                                                           elevator_deg=at["elevator_trim_deg"])
+                at = simulation.simulate(
+                    vehicle, ALT_M, MACH, beta0_deg=0.0, duration_s=0.001, dt_s=0.001, hold_mach=True
+                ).attrs
+                trim_model["model"] = lateral.linear_model(
+                    vehicle, MACH, ALT_M, at["alpha_trim_deg"], elevator_deg=at["elevator_trim_deg"]
+                )
             lin = trim_model["model"]
             k_lin = float(lin.growth_rate(f, s))
             k_j, meth, dt, attrs = _jsbsim_k(vehicle, f, s, k_lin, float(np.max(np.abs(lin.A1))), "full")
-            out["full"][(f, s)] = {"k_jsbsim": k_j, "k_ref": k_lin, "method": meth, "dt_s": dt,
-                                   "k_paper": k_ref, "alpha_trim_deg": attrs["alpha_trim_deg"]}
+            out["full"][(f, s)] = {
+                "k_jsbsim": k_j,
+                "k_ref": k_lin,
+                "method": meth,
+                "dt_s": dt,
+                "k_paper": k_ref,
+                "alpha_trim_deg": attrs["alpha_trim_deg"],
+            }
     out["_model"] = trim_model["model"]
     return out
 
@@ -451,4 +474,6 @@ def test_mechanism_map_uses_the_vertical_trim_where_it_exists(vehicle):
     assert not bool(ds["trimmed"].values[0, 1])
     assert float(ds["alpha_deg"].values[0, 1]) == 1.5 and float(ds["elevator_deg"].values[0, 1]) == 0.0
     one = lateral.linear_model(vehicle, 10.0, 20000.0, al, "full", elevator_deg=el)
-    assert float(ds["k_unforced"].values[1, 0]) == pytest.approx(np.max(one.eigenvalues().real) / np.log(10.0), rel=1e-9)
+    assert float(ds["k_unforced"].values[1, 0]) == pytest.approx(
+        np.max(one.eigenvalues().real) / np.log(10.0), rel=1e-9
+    )

@@ -61,9 +61,17 @@ def test_very_unstable_does_not_overflow():
 def test_floquet_against_solve_ivp():
     rng = np.random.default_rng(7)
     pts = [(rng.uniform(-10, 120), rng.uniform(0, 120), 1.0) for _ in range(12)]
-    pts += [(40.0, 30.0, 1.0), (9.87, 5.0, 1.0), (-10.0, 50.0, 1.0), (0.3, 100.0, 1.0),
-            (500.0, 400.0, 1.0), (4000.0, 9000.0, 10.0), (-3.0, 120.0, 10.0), (5e4, 2e4, 100.0),
-            (3000.0, 2500.0, 1.0)]
+    pts += [
+        (40.0, 30.0, 1.0),
+        (9.87, 5.0, 1.0),
+        (-10.0, 50.0, 1.0),
+        (0.3, 100.0, 1.0),
+        (500.0, 400.0, 1.0),
+        (4000.0, 9000.0, 10.0),
+        (-3.0, 120.0, 10.0),
+        (5e4, 2e4, 100.0),
+        (3000.0, 2500.0, 1.0),
+    ]
     a, b, f = (np.array(x) for x in zip(*pts))
     k_ref = np.array([ivp_k(*p) for p in pts])
     np.testing.assert_allclose(m.growth_rate(a, b, f), k_ref, rtol=0, atol=2e-8)
@@ -88,8 +96,9 @@ def test_damping_identity_and_det():
         np.testing.assert_allclose(m.growth_rate(a, b, f, damping=c_vals, method="magnus"), k_direct, atol=2e-7)
         M = m.monodromy_matrix(a, b, f, damping=c_vals)
         np.testing.assert_allclose(np.linalg.det(M), np.exp(-c_vals / f), rtol=1e-10)
-        np.testing.assert_allclose(M, np.stack([ivp_monodromy(a, b, f, c)[0] for c in c_vals]),
-                                   rtol=1e-7, atol=1e-7 * np.abs(M).max())
+        np.testing.assert_allclose(
+            M, np.stack([ivp_monodromy(a, b, f, c)[0] for c in c_vals]), rtol=1e-7, atol=1e-7 * np.abs(M).max()
+        )
 
 
 def test_stable_damped_region_is_minus_c_over_2ln10():
@@ -101,8 +110,9 @@ def test_even_in_b():
     a = np.array([5.0, 12.0, 40.0, -3.0, 90.0])
     b = np.array([3.0, 8.0, 30.0, 20.0, 60.0])
     for method in ("floquet", "magnus"):
-        np.testing.assert_allclose(m.growth_rate(a, -b, 1.0, method=method),
-                                   m.growth_rate(a, b, 1.0, method=method), atol=1e-9)
+        np.testing.assert_allclose(
+            m.growth_rate(a, -b, 1.0, method=method), m.growth_rate(a, b, 1.0, method=method), atol=1e-9
+        )
     assert m.growth_rate(40.0, -30.0, 1.0) == pytest.approx(ivp_k(40.0, -30.0, 1.0), abs=2e-8)
 
 
@@ -117,8 +127,9 @@ def test_transition_curves_match_scipy_below_q10():
         A_ref = mathieu_a(n, q)
         np.testing.assert_allclose(cur.sel(curve=f"a{n}").values * 4 / w**2, A_ref, rtol=1e-10, atol=1e-10)
         if n:
-            np.testing.assert_allclose(cur.sel(curve=f"b{n}").values * 4 / w**2, mathieu_b(n, q),
-                                       rtol=1e-10, atol=1e-10)
+            np.testing.assert_allclose(
+                cur.sel(curve=f"b{n}").values * 4 / w**2, mathieu_b(n, q), rtol=1e-10, atol=1e-10
+            )
 
 
 @pytest.mark.parametrize("q", [0.4, 2.0, 7.0, 18.0, 30.0])
@@ -132,8 +143,8 @@ def test_tongues_inside_unstable_outside_stable(q):
         lo, hi = val[f"b{n}"], val[f"a{n}"]
         assert lo < hi
         inside = 0.5 * (lo + hi)
-        above = hi + 0.05 * (val[f"b{n + 1}"] - hi)      # stable band (a_n, b_{n+1})
-        below = lo - 0.05 * (lo - val[f"a{n - 1}"])      # stable band (a_{n-1}, b_n)
+        above = hi + 0.05 * (val[f"b{n + 1}"] - hi)  # stable band (a_n, b_{n+1})
+        below = lo - 0.05 * (lo - val[f"a{n - 1}"])  # stable band (a_{n-1}, b_n)
         k = m.growth_rate(np.array([inside, above, below]), b, f)
         assert k[0] > 0
         assert k[1] == 0.0 and k[2] == 0.0
@@ -222,8 +233,14 @@ def test_multi_frequency_commensurate_and_not():
 
 
 # ------------------------------------------------------------------ broadband
-@pytest.mark.parametrize("spec", [{"model": "ou", "tau_s": 0.25}, {"model": "ou", "tau_s": 0.05, "variance": 2.0},
-                                  {"model": "band-limited-white", "f_max_hz": 1.0}])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        {"model": "ou", "tau_s": 0.25},
+        {"model": "ou", "tau_s": 0.05, "variance": 2.0},
+        {"model": "band-limited-white", "f_max_hz": 1.0},
+    ],
+)
 def test_spectral_density_convention(spec):
     # Phi(w) = int R(tau) e^{-i w tau} dtau (numerically), and var = (1/2pi) int Phi dw
     var = spec.get("variance", 1.0)
@@ -252,8 +269,9 @@ def test_sampled_paths_have_the_spectrum_covariance(spec):
         assert r == pytest.approx(float(autocorrelation(spec, lag * dt)), abs=0.04)
 
 
-@pytest.mark.parametrize("spec,b", [({"model": "ou", "tau_s": 0.25}, 0.8),
-                                    ({"model": "band-limited-white", "f_max_hz": 1.0}, 0.8)])
+@pytest.mark.parametrize(
+    "spec,b", [({"model": "ou", "tau_s": 0.25}, 0.8), ({"model": "band-limited-white", "f_max_hz": 1.0}, 0.8)]
+)
 def test_broadband_matches_small_noise_asymptotics(spec, b):
     a = 4.0
     est = m.lyapunov_broadband(a, b, spec, duration_s=1500.0, n_paths=80, seed=2024)
@@ -268,24 +286,27 @@ def test_broadband_matches_small_noise_asymptotics(spec, b):
 
 
 # ------------------------------------------------------------------ bad input and CLI
-@pytest.mark.parametrize("call,word", [
-    (lambda: m.growth_rate(1.0, 1.0, 0.0), "freq_hz"),
-    (lambda: m.growth_rate(1.0, 1.0, -2.0), "freq_hz"),
-    (lambda: m.growth_rate(np.nan, 1.0, 1.0), "a"),
-    (lambda: m.growth_rate(1.0, np.inf, 1.0), "b"),
-    (lambda: m.growth_rate(1.0, 1.0, 1.0, damping=np.nan), "damping"),
-    (lambda: m.growth_rate(1.0, 1.0, 1.0, method="euler"), "method"),
-    (lambda: m.stability_chart([1.0, 2.0], [0.0, 1.0], 0.0), "freq_hz"),
-    (lambda: m.transition_curves(-1.0, [1.0]), "freq_hz"),
-    (lambda: m.floquet_growth_rate(np.eye(2), np.eye(2), 0.0), "freq_hz"),
-    (lambda: m.floquet_growth_rate(np.ones((2, 3)), np.ones((2, 3)), 1.0), "A0"),
-    (lambda: m.lyapunov_broadband(4.0, 1.0, {"model": "ou", "tau_s": 0.1}, -5.0, 10, 0), "duration_s"),
-    (lambda: m.lyapunov_broadband(4.0, 1.0, {"model": "ou", "tau_s": 0.1}, 5.0, -3, 0), "n_paths"),
-    (lambda: m.lyapunov_broadband(4.0, 1.0, {"model": "pink"}, 5.0, 10, 0), "model"),
-    (lambda: m.asymptotic_lyapunov(4.0, 1.0, {"model": "ou", "tau_s": -1.0}), "tau_s"),
-    (lambda: m.asymptotic_lyapunov(-4.0, 1.0, {"model": "ou", "tau_s": 1.0}), "a"),
-    (lambda: m.multi_frequency_growth_rate(4.0, [1.0], [0.0]), "freqs_hz"),
-])
+@pytest.mark.parametrize(
+    "call,word",
+    [
+        (lambda: m.growth_rate(1.0, 1.0, 0.0), "freq_hz"),
+        (lambda: m.growth_rate(1.0, 1.0, -2.0), "freq_hz"),
+        (lambda: m.growth_rate(np.nan, 1.0, 1.0), "a"),
+        (lambda: m.growth_rate(1.0, np.inf, 1.0), "b"),
+        (lambda: m.growth_rate(1.0, 1.0, 1.0, damping=np.nan), "damping"),
+        (lambda: m.growth_rate(1.0, 1.0, 1.0, method="euler"), "method"),
+        (lambda: m.stability_chart([1.0, 2.0], [0.0, 1.0], 0.0), "freq_hz"),
+        (lambda: m.transition_curves(-1.0, [1.0]), "freq_hz"),
+        (lambda: m.floquet_growth_rate(np.eye(2), np.eye(2), 0.0), "freq_hz"),
+        (lambda: m.floquet_growth_rate(np.ones((2, 3)), np.ones((2, 3)), 1.0), "A0"),
+        (lambda: m.lyapunov_broadband(4.0, 1.0, {"model": "ou", "tau_s": 0.1}, -5.0, 10, 0), "duration_s"),
+        (lambda: m.lyapunov_broadband(4.0, 1.0, {"model": "ou", "tau_s": 0.1}, 5.0, -3, 0), "n_paths"),
+        (lambda: m.lyapunov_broadband(4.0, 1.0, {"model": "pink"}, 5.0, 10, 0), "model"),
+        (lambda: m.asymptotic_lyapunov(4.0, 1.0, {"model": "ou", "tau_s": -1.0}), "tau_s"),
+        (lambda: m.asymptotic_lyapunov(-4.0, 1.0, {"model": "ou", "tau_s": 1.0}), "a"),
+        (lambda: m.multi_frequency_growth_rate(4.0, [1.0], [0.0]), "freqs_hz"),
+    ],
+)
 def test_bad_input(call, word):
     with pytest.raises(InputError, match=word):
         call()

@@ -13,8 +13,12 @@ from hsv_jsbsim.stability import mathieu
 def _k_solve_ivp(a, b, f):
     w, T = 2 * math.pi * f, 1.0 / f
     rhs = lambda t, y: [y[1], -(a + b * math.sin(w * t)) * y[0]]  # noqa: E731
-    M = np.column_stack([solve_ivp(rhs, (0, T), y0, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
-                         for y0 in ([1.0, 0.0], [0.0, 1.0])])
+    M = np.column_stack(
+        [
+            solve_ivp(rhs, (0, T), y0, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+            for y0 in ([1.0, 0.0], [0.0, 1.0])
+        ]
+    )
     return math.log(max(abs(np.linalg.eigvals(M)))) / (T * math.log(10))
 
 
@@ -36,7 +40,7 @@ def test_onset_matches_the_first_tongue_boundary_for_small_modulation():
     series of a_1), i.e. delta = 1 + eps/2 - eps^2/32 with eps = 2 q."""
     f = 1.0
     w = 2 * math.pi * f
-    a = (w / 2) ** 2 * 1.004                      # 0.4 % above the tongue tip
+    a = (w / 2) ** 2 * 1.004  # 0.4 % above the tongue tip
     b = 0.01
     eps = np.linspace(0, 0.05, 200001)
     delta = 1 + eps / 2 - eps**2 / 32
@@ -49,7 +53,7 @@ def test_onset_matches_the_first_tongue_boundary_for_small_modulation():
 def test_onset_is_vectorised_zero_when_statically_unstable_and_nan_when_never():
     r = mathieu.onset_scale([66.24, -5.0, 66.24], [2.23, 2.23, 2.23], [1.0, 1.0, 10.0])
     assert r.scale[1] == 0.0
-    assert np.isnan(r.scale[2])             # the 10 Hz tongues lie far above a = 66 for s <= 200
+    assert np.isnan(r.scale[2])  # the 10 Hz tongues lie far above a = 66 for s <= 200
     assert r.scale[0] == pytest.approx(mathieu.onset_scale(66.24, 2.23, 1.0).scale, rel=1e-12)
 
 
@@ -59,8 +63,15 @@ def test_damping_delays_the_onset():
     assert damped > undamped
 
 
-@pytest.mark.parametrize("kw, match", [({"scale_max": 0.0}, "scale_max"), ({"scan_step": -1.0}, "scan_step"),
-                                       ({"scan_step": 500.0}, "scan_step"), ({"rtol": float("nan")}, "rtol")])
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"scale_max": 0.0}, "scale_max"),
+        ({"scan_step": -1.0}, "scan_step"),
+        ({"scan_step": 500.0}, "scan_step"),
+        ({"rtol": float("nan")}, "rtol"),
+    ],
+)
 def test_bad_input(kw, match):
     with pytest.raises(InputError, match=match):
         mathieu.onset_scale(66.24, 2.23, 1.0, **kw)

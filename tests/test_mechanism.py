@@ -20,22 +20,24 @@ def _companion(roots):
     return A
 
 
-@pytest.mark.parametrize("roots, k_forced, expected", [
-    ([-1 + 3j, -1 - 3j, -5.0, -0.1], 0.0, "stable"),
-    ([-1 + 3j, -1 - 3j, -5.0, +0.3], 0.0, "static_divergence"),          # a real root in the RHP
-    ([+0.2 + 3j, +0.2 - 3j, -5.0, -0.1], 0.0, "dynamic_instability"),    # an unstable Dutch roll
-    ([-1e-3 + 3j, -1e-3 - 3j, -5.0, -0.1], 0.05, "parametric_resonance"),
-    ([+0.2 + 3j, +0.2 - 3j, -5.0, +0.3], 0.5, "static_divergence"),      # precedence: no fluctuation needed
-    ([-1 + 3j, -1 - 3j, -5.0, 1e-8], 0.0, "stable"),                     # inside the neutral band
-])
+@pytest.mark.parametrize(
+    "roots, k_forced, expected",
+    [
+        ([-1 + 3j, -1 - 3j, -5.0, -0.1], 0.0, "stable"),
+        ([-1 + 3j, -1 - 3j, -5.0, +0.3], 0.0, "static_divergence"),  # a real root in the RHP
+        ([+0.2 + 3j, +0.2 - 3j, -5.0, -0.1], 0.0, "dynamic_instability"),  # an unstable Dutch roll
+        ([-1e-3 + 3j, -1e-3 - 3j, -5.0, -0.1], 0.05, "parametric_resonance"),
+        ([+0.2 + 3j, +0.2 - 3j, -5.0, +0.3], 0.5, "static_divergence"),  # precedence: no fluctuation needed
+        ([-1 + 3j, -1 - 3j, -5.0, 1e-8], 0.0, "stable"),  # inside the neutral band
+    ],
+)
 def test_linear_mechanism_from_known_roots(roots, k_forced, expected):
     lam = np.linalg.eigvals(_companion(roots))
     assert mech.linear_mechanism(lam, k_forced) == expected
 
 
 def test_linear_mechanism_is_vectorised():
-    lam = np.stack([np.linalg.eigvals(_companion(r)) for r in
-                    ([-1 + 3j, -1 - 3j], [0.5, -2.0], [0.1 + 1j, 0.1 - 1j])])
+    lam = np.stack([np.linalg.eigvals(_companion(r)) for r in ([-1 + 3j, -1 - 3j], [0.5, -2.0], [0.1 + 1j, 0.1 - 1j])])
     got = mech.linear_mechanism(lam, [0.0, 0.0, 0.0])
     assert got.tolist() == ["stable", "static_divergence", "dynamic_instability"]
 
@@ -48,11 +50,14 @@ def _floquet_k_solve_ivp(a, b, f):
     return math.log(max(abs(np.linalg.eigvals(M)))) / (T * math.log(10))
 
 
-@pytest.mark.parametrize("a, b, expected", [
-    ((math.pi * 1.0) ** 2, 2.0, "parametric_resonance"),   # the first tongue of f = 1 Hz (w/2 = sqrt(a))
-    (60.0, 2.0, "stable"),                                  # between tongues
-    (-5.0, 0.0, "static_divergence"),                       # negative stiffness
-])
+@pytest.mark.parametrize(
+    "a, b, expected",
+    [
+        ((math.pi * 1.0) ** 2, 2.0, "parametric_resonance"),  # the first tongue of f = 1 Hz (w/2 = sqrt(a))
+        (60.0, 2.0, "stable"),  # between tongues
+        (-5.0, 0.0, "static_divergence"),  # negative stiffness
+    ],
+)
 def test_paper_mechanism_of_the_mathieu_equation(a, b, expected):
     k = _floquet_k_solve_ivp(a, b, 1.0)
     assert mech.paper_mechanism(a, k) == expected
@@ -68,13 +73,16 @@ def test_run_mechanism_limits_and_saturation():
     assert mech.run_mechanism("stable", departed=False, saturated_share=0.05) == "stable"
 
 
-@pytest.mark.parametrize("call, match", [
-    (lambda: mech.linear_mechanism(np.array([]), 0.0), "eigenvalues"),
-    (lambda: mech.linear_mechanism([np.nan], 0.0), "finite"),
-    (lambda: mech.linear_mechanism([1.0], np.nan), "k_forced"),
-    (lambda: mech.run_mechanism("wobbly", departed=False), "unknown mechanism"),
-    (lambda: mech.run_mechanism("stable", departed=False, saturated_share=2.0), "saturated_share"),
-])
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: mech.linear_mechanism(np.array([]), 0.0), "eigenvalues"),
+        (lambda: mech.linear_mechanism([np.nan], 0.0), "finite"),
+        (lambda: mech.linear_mechanism([1.0], np.nan), "k_forced"),
+        (lambda: mech.run_mechanism("wobbly", departed=False), "unknown mechanism"),
+        (lambda: mech.run_mechanism("stable", departed=False, saturated_share=2.0), "saturated_share"),
+    ],
+)
 def test_bad_input(call, match):
     with pytest.raises(InputError, match=match):
         call()
@@ -124,7 +132,7 @@ def test_25_to_35_km_the_one_dof_form_diverges_statically(altitude_m):
 
     v = load_vehicle("htv2_like")
     alpha, _ = vertical_trim(v, build_default_components(v), altitude_m, 8.0)
-    pred = predicted_growth(v, altitude_m, 8.0, alpha_deg=alpha)   # unforced: b = 0
+    pred = predicted_growth(v, altitude_m, 8.0, alpha_deg=alpha)  # unforced: b = 0
     a = pred["a_per_s2"]
     assert a < 0
     assert pred["k_mathieu"] == pytest.approx(math.sqrt(-a) / math.log(10.0), rel=1e-6)

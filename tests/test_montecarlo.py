@@ -36,8 +36,9 @@ from hsv_jsbsim.io.files import atomic_output
 REPO = Path(__file__).resolve().parents[1]
 
 
-def study_text(disp: str = "", study: str = "", sim: str = "", nominal: str = "freq_hz = 5.0",
-               outputs: str = "") -> str:
+def study_text(
+    disp: str = "", study: str = "", sim: str = "", nominal: str = "freq_hz = 5.0", outputs: str = ""
+) -> str:
     return f"""
 [study]
 name = "t"
@@ -61,8 +62,12 @@ def parse(text: str, envelope: bool = False):
 
 # ============================================================================ study files
 def test_grid_is_the_full_factorial():
-    st = parse(study_text('altitude_m = {start = 20000.0, stop = 40000.0, num = 3}\n'
-                          'mach = [8.0, 12.0]\nbeta0_deg = {start = 0.5, stop = 1.5, step = 0.5}'))
+    st = parse(
+        study_text(
+            "altitude_m = {start = 20000.0, stop = 40000.0, num = 3}\n"
+            "mach = [8.0, 12.0]\nbeta0_deg = {start = 0.5, stop = 1.5, step = 0.5}"
+        )
+    )
     assert st.n_runs == 3 * 2 * 3
     got = {(s["altitude_m"], s["mach"], s["beta0_deg"]) for s in st.specs()}
     want = set(itertools.product([20000.0, 30000.0, 40000.0], [8.0, 12.0], [0.5, 1.0, 1.5]))
@@ -91,10 +96,14 @@ def test_latin_hypercube_puts_one_sample_in_every_stratum():
     from scipy import stats
 
     n = 20
-    st = parse(study_text('mach = {dist = "uniform", low = 6.0, high = 14.0}\n'
-                          'beta0_deg = {dist = "truncnorm", mean = 1.0, std = 0.5, low = 0.2, high = 2.0}\n'
-                          'fluctuation = ["sine", "none"]',
-                          study=f'plan = "lhs"\nruns = {n}'))
+    st = parse(
+        study_text(
+            'mach = {dist = "uniform", low = 6.0, high = 14.0}\n'
+            'beta0_deg = {dist = "truncnorm", mean = 1.0, std = 0.5, low = 0.2, high = 2.0}\n'
+            'fluctuation = ["sine", "none"]',
+            study=f'plan = "lhs"\nruns = {n}',
+        )
+    )
     specs = st.specs()
     u_mach = (np.array([s["mach"] for s in specs]) - 6.0) / 8.0
     beta = np.array([s["beta0_deg"] for s in specs])
@@ -108,12 +117,19 @@ def test_latin_hypercube_puts_one_sample_in_every_stratum():
     from scipy.stats import qmc
 
     rng = np.random.default_rng(np.random.SeedSequence(7, spawn_key=LHS_SPAWN_KEY))
-    u = qmc.LatinHypercube(d=3, rng=rng).random(n)       # (mach, fluctuation, beta0) order
+    u = qmc.LatinHypercube(d=3, rng=rng).random(n)  # (mach, fluctuation, beta0) order
     np.testing.assert_allclose([s["mach"] for s in specs], 6.0 + 8.0 * u[:, 0], rtol=1e-15)
-    assert parse(study_text('mach = {dist = "uniform", low = 6.0, high = 14.0}\n'
-                            'beta0_deg = {dist = "truncnorm", mean = 1.0, std = 0.5, low = 0.2, high = 2.0}\n'
-                            'fluctuation = ["sine", "none"]',
-                            study=f'plan = "lhs"\nruns = {n}')).specs() == specs
+    assert (
+        parse(
+            study_text(
+                'mach = {dist = "uniform", low = 6.0, high = 14.0}\n'
+                'beta0_deg = {dist = "truncnorm", mean = 1.0, std = 0.5, low = 0.2, high = 2.0}\n'
+                'fluctuation = ["sine", "none"]',
+                study=f'plan = "lhs"\nruns = {n}',
+            )
+        ).specs()
+        == specs
+    )
 
 
 def test_random_plan_matches_the_distribution_and_runs_do_not_depend_on_the_count():
@@ -132,8 +148,7 @@ def test_random_plan_matches_the_distribution_and_runs_do_not_depend_on_the_coun
 
 def test_fingerprint_ignores_layout_and_run_settings_but_not_the_runs():
     a = parse(study_text("mach = [8.0, 10.0]"))
-    b = parse("# a comment\n" + study_text("mach = [8.0, 10.0]", study="retries = 5",
-                                           outputs="part_rows = 3"))
+    b = parse("# a comment\n" + study_text("mach = [8.0, 10.0]", study="retries = 5", outputs="part_rows = 3"))
     c = parse(study_text("mach = [8.0, 11.0]"))
     assert a.fingerprint() == b.fingerprint() != c.fingerprint()
 
@@ -156,7 +171,7 @@ BAD_STUDIES = [
     (study_text('mach = {dist = "gamma", k = 2.0}'), "unknown distribution 'gamma'"),
     (study_text('mach = {dist = "uniform", low = 8.0, high = 9.0}'), "full grid cannot enumerate"),
     (study_text("mach = [8.0, 9.0]", study="runs = 3"), "the grid has 2 points"),
-    (study_text('mach = [8.0]', study='plan = "lhs"'), "runs is needed"),
+    (study_text("mach = [8.0]", study='plan = "lhs"'), "runs is needed"),
     (study_text('fluctuation = ["sine", "gusty"]'), "fluctuation model 'gusty'"),
     (study_text("mach = [0.8, 10.0]"), r"mach: the list \[0.8, 10\] lies outside"),
     (study_text("altitude_m = [20000.0, 90000.0]"), r"altitude_m: the list .* outside .*\[0, 86000\]"),
@@ -174,8 +189,7 @@ def test_bad_study_files_raise_one_clear_error(text, message):
 
 def _tree(root: Path) -> dict:
     """Every file under ``root`` with its size and modification time."""
-    return {str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns)
-            for p in root.rglob("*") if p.is_file()}
+    return {str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns) for p in root.rglob("*") if p.is_file()}
 
 
 def test_loading_a_study_writes_nothing(tmp_path, monkeypatch):
@@ -188,10 +202,9 @@ def test_loading_a_study_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert not (REPO / "aircraft" / "htv2_paper_inertia").exists()
     path = tmp_path / "study.toml"
-    path.write_text(study_text("mach = [8.0, 10.0]", study='vehicle = "htv2_paper_inertia"',
-                               nominal="freq_hz = 5.0"))
+    path.write_text(study_text("mach = [8.0, 10.0]", study='vehicle = "htv2_paper_inertia"', nominal="freq_hz = 5.0"))
     before, repo_before = _tree(tmp_path), _tree(REPO / "aircraft")
-    st = load_study(path)                                   # check_envelope=True
+    st = load_study(path)  # check_envelope=True
     assert st.n_runs == 2 and st.config["study"]["vehicle"] == "htv2_paper_inertia"
     assert _tree(tmp_path) == before
     assert _tree(REPO / "aircraft") == repo_before
@@ -199,16 +212,16 @@ def test_loading_a_study_writes_nothing(tmp_path, monkeypatch):
 
 # ============================================================================ progress bar
 def test_progress_line_reports_done_failed_rate_and_eta():
-    buf = io.StringIO()                 # not a terminal: one plain line per update
+    buf = io.StringIO()  # not a terminal: one plain line per update
     bar = mc._progress(100, done=10, failed=0, stream=buf, min_interval_s=0.0)
-    bar.start_t -= 20.0                 # started 20 s ago
+    bar.start_t -= 20.0  # started 20 s ago
     mc._advance(bar, done=50, failed=3)
     mc._close_progress(bar)
     lines = buf.getvalue().strip().splitlines()
     assert len(lines) >= 2 and "10/100" in lines[0] and "0 failed" in lines[0]
     # 40 new runs in 20 s = 2 runs/s (the 10 already stored do not count); 50 left -> 25 s
     assert re.search(r"\b50/100 \[00:20<00:25, +2\.00runs/s, 3 failed\]", lines[-1]), lines
-    assert lines[-1] != lines[-2]       # the final state once
+    assert lines[-1] != lines[-2]  # the final state once
     assert "\r" not in buf.getvalue()
 
 
@@ -248,7 +261,7 @@ def test_store_parts_are_atomic_and_each_run_is_written_once(tmp_path):
     # read and is removed on reopen
     tmp = atomic_output(store.results_dir / "part-0000001-x.parquet").__enter__()
     tmp.write_bytes(b"half a file")
-    old_tmp = store.results_dir / ".part-0000001-y.parquet.abcd.tmp"   # 0.1 stores' naming
+    old_tmp = store.results_dir / ".part-0000001-y.parquet.abcd.tmp"  # 0.1 stores' naming
     old_tmp.write_bytes(b"half a file")
     store.close()
     again = ResultStore.create(tmp_path / "o", st, resume=True)
@@ -287,8 +300,14 @@ def flaky_run(marker_dir: str, spec: dict) -> dict:
     if rid % 2 == 0 and not mark.exists():
         mark.write_text("1")
         raise ValueError(f"transient failure of run {rid}")
-    return {"k_jsbsim": spec["mach"] / 100.0, "k_mathieu": 0.0, "k_lateral": math.nan,
-            "max_abs_beta_deg": 1.0, "diverged": False, "sim_time_s": 0.0}
+    return {
+        "k_jsbsim": spec["mach"] / 100.0,
+        "k_mathieu": 0.0,
+        "k_lateral": math.nan,
+        "max_abs_beta_deg": 1.0,
+        "diverged": False,
+        "sim_time_s": 0.0,
+    }
 
 
 @pytest.mark.slow
@@ -301,8 +320,9 @@ def test_retries_then_failures_are_recorded_and_the_batch_goes_on(tmp_path):
     try:
         st = parse(study_text("mach = [6.0, 7.0, 8.0, 9.0, 10.0, 11.0]", study="retries = 1"))
         buf = io.StringIO()
-        out = mc.run_study(st, tmp_path / "o", workers=2, stream=buf,
-                           run_fn=functools.partial(flaky_run, str(tmp_path)))
+        out = mc.run_study(
+            st, tmp_path / "o", workers=2, stream=buf, run_fn=functools.partial(flaky_run, str(tmp_path))
+        )
     finally:
         cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
     df = mc.load_results(tmp_path / "o")
@@ -431,22 +451,53 @@ class DaskCluster:
     def _popen(self, args, name):
         log = open(self.tmp / f"{name}.log", "wb")
         self._logs.append(log)
-        return subprocess.Popen([sys.executable, "-m", *args], stdout=log, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, start_new_session=True,
-                                env=dict(os.environ, JSBSIM_DEBUG="0"))
+        return subprocess.Popen(
+            [sys.executable, "-m", *args],
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
+            env=dict(os.environ, JSBSIM_DEBUG="0"),
+        )
 
     def __enter__(self):
         try:
-            self.scheduler = self._popen(["distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                                          "--port", str(self.port), "--no-dashboard",
-                                          "--dashboard-address", "127.0.0.1:0"], "scheduler")
+            self.scheduler = self._popen(
+                [
+                    "distributed.cli.dask_scheduler",
+                    "--host",
+                    "127.0.0.1",
+                    "--port",
+                    str(self.port),
+                    "--no-dashboard",
+                    "--dashboard-address",
+                    "127.0.0.1:0",
+                ],
+                "scheduler",
+            )
             _wait_port(self.port)
             for i in range(self.n_workers):
-                self.workers.append(self._popen(
-                    ["distributed.cli.dask_worker", self.address, "--nthreads", "1", "--no-nanny",
-                     "--host", "127.0.0.1", "--no-dashboard", "--dashboard-address",
-                     "127.0.0.1:0", "--name", f"w{i}",
-                     "--local-directory", str(self.tmp / f"w{i}")], f"worker{i}"))
+                self.workers.append(
+                    self._popen(
+                        [
+                            "distributed.cli.dask_worker",
+                            self.address,
+                            "--nthreads",
+                            "1",
+                            "--no-nanny",
+                            "--host",
+                            "127.0.0.1",
+                            "--no-dashboard",
+                            "--dashboard-address",
+                            "127.0.0.1:0",
+                            "--name",
+                            f"w{i}",
+                            "--local-directory",
+                            str(self.tmp / f"w{i}"),
+                        ],
+                        f"worker{i}",
+                    )
+                )
             from distributed import Client
 
             with Client(self.address, timeout="30s") as c:
@@ -473,7 +524,8 @@ def _assert_same_code(*outs: Path) -> None:
     codes = {json.loads((o / "manifest.json").read_text())["code_fingerprint"] for o in outs}
     resumed = [json.loads((o / "manifest.json").read_text()).get("resumed_with_code") for o in outs]
     assert len(codes) == 1 and not any(resumed), (
-        f"the package sources changed during the test ({codes}, {resumed}): rerun it")
+        f"the package sources changed during the test ({codes}, {resumed}): rerun it"
+    )
 
 
 def _comparable(df: pd.DataFrame) -> pd.DataFrame:
@@ -493,8 +545,12 @@ def reference(real_study, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("reference")
     out = tmp / "out"
     with DaskCluster(tmp) as cluster:
-        res = subprocess.run(_hsv("run", str(real_study), "--out", str(out), "--scheduler",
-                                  cluster.address), capture_output=True, text=True, timeout=600)
+        res = subprocess.run(
+            _hsv("run", str(real_study), "--out", str(out), "--scheduler", cluster.address),
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
     assert res.returncode == 0, res.stderr
     return out, res
 
@@ -506,14 +562,15 @@ def test_a_study_on_an_external_dask_cluster_stores_every_run_once(reference, re
     df = mc.load_results(out)
     assert (df["error"] == "").all(), df["error"].unique()
     assert df["worker"].str.startswith("tcp://127.0.0.1:").all()
-    assert df["worker"].nunique() == 2               # both external workers took runs
-    last = res.stderr.strip().splitlines()[-1]                  # the progress bar, on stderr
+    assert df["worker"].nunique() == 2  # both external workers took runs
+    last = res.stderr.strip().splitlines()[-1]  # the progress bar, on stderr
     assert f"{N_REAL}/{N_REAL} [" in last and "0 failed]" in last, res.stderr
     assert f"{N_REAL} runs done (0 failed)" in res.stdout
     st = load_study(real_study)
-    pd.testing.assert_frame_equal(df[["run_id", "seed", "altitude_m", "mach"]],
-                                  pd.DataFrame({k: [s[k] for s in st.specs()]
-                                                for k in ("run_id", "seed", "altitude_m", "mach")}))
+    pd.testing.assert_frame_equal(
+        df[["run_id", "seed", "altitude_m", "mach"]],
+        pd.DataFrame({k: [s[k] for s in st.specs()] for k in ("run_id", "seed", "altitude_m", "mach")}),
+    )
     # the stored numbers are those of the physics modules for each run's own condition:
     # k_mathieu from one vectorised evaluation over all 20 conditions here ...
     from hsv_jsbsim.prms import levels as fluctuation
@@ -529,15 +586,28 @@ def test_a_study_on_an_external_dask_cluster_stores_every_run_once(reference, re
     # ... and a JSBSim run flown again directly with simulation.simulate, in this process,
     # from the run's stored inputs and seed: the same k and the same max |beta|
     row = df.set_index("run_id").loc[13]
-    again = simulation.simulate(v, row["altitude_m"], row["mach"], alpha_deg=row["alpha_deg"],
-                                beta0_deg=row["beta0_deg"], duration_s=3.4, dt_s=0.002,
-                                fluctuation={"model": "sine", "freq_hz": 3.0, "scale": 10.0},
-                                seed=int(row["seed"]), assumptions="paper")
+    again = simulation.simulate(
+        v,
+        row["altitude_m"],
+        row["mach"],
+        alpha_deg=row["alpha_deg"],
+        beta0_deg=row["beta0_deg"],
+        duration_s=3.4,
+        dt_s=0.002,
+        fluctuation={"model": "sine", "freq_hz": 3.0, "scale": 10.0},
+        seed=int(row["seed"]),
+        assumptions="paper",
+    )
     assert again.attrs["k_log10_per_s"] == row["k_jsbsim"]
     assert again["beta_deg"].abs().max() == row["max_abs_beta_deg"]
     # any single run re-run alone through the study (hsv mc one) gives the same row
-    one = subprocess.run(_hsv("one", str(real_study), "--run-id", "7"), capture_output=True,
-                         text=True, timeout=300, env=dict(os.environ, JSBSIM_DEBUG="0"))
+    one = subprocess.run(
+        _hsv("one", str(real_study), "--run-id", "7"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, JSBSIM_DEBUG="0"),
+    )
     assert one.returncode == 0, one.stderr
     got = json.loads(one.stdout)
     ref = df.set_index("run_id").loc[7]
@@ -550,13 +620,16 @@ def test_a_study_on_an_external_dask_cluster_stores_every_run_once(reference, re
 def test_a_killed_worker_does_not_lose_runs(real_study, reference, tmp_path):
     out = tmp_path / "out"
     with DaskCluster(tmp_path) as cluster:
-        proc = subprocess.Popen(_hsv("run", str(real_study), "--out", str(out), "--scheduler",
-                                     cluster.address, "--no-progress"),
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                start_new_session=True)
+        proc = subprocess.Popen(
+            _hsv("run", str(real_study), "--out", str(out), "--scheduler", cluster.address, "--no-progress"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
         killed = cluster.worker_addresses["w0"]
         try:
-            t_end = time.monotonic() + 120                 # until w0 has finished a stored run
+            t_end = time.monotonic() + 120  # until w0 has finished a stored run
             while killed not in _stored_ids(out, column="worker"):
                 assert proc.poll() is None and time.monotonic() < t_end, "no run by w0 stored"
                 time.sleep(0.05)
@@ -572,23 +645,25 @@ def test_a_killed_worker_does_not_lose_runs(real_study, reference, tmp_path):
     assert sorted(ids) == list(range(N_REAL))
     df = mc.load_results(out)
     assert (df["error"] == "").all(), df["error"].unique()
-    assert 0 < (df["worker"] == killed).sum() < N_REAL      # it worked, then died mid-study
+    assert 0 < (df["worker"] == killed).sum() < N_REAL  # it worked, then died mid-study
     _assert_same_code(out, reference[0])
     pd.testing.assert_frame_equal(_comparable(df), _comparable(mc.load_results(reference[0])))
 
 
 @pytest.mark.slow
-def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_study, reference,
-                                                                         tmp_path):
+def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_study, reference, tmp_path):
     out = tmp_path / "out"
-    proc = subprocess.Popen(_hsv("run", str(real_study), "--out", str(out), "--workers", "2"),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        _hsv("run", str(real_study), "--out", str(out), "--workers", "2"),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     try:
         before = _wait_parts(out, proc, 4)
-        proc.send_signal(signal.SIGKILL)                 # the client and, with it, its cluster
+        proc.send_signal(signal.SIGKILL)  # the client and, with it, its cluster
         proc.wait(timeout=10)
-        t_end = time.monotonic() + 30                    # its worker processes follow it
+        t_end = time.monotonic() + 30  # its worker processes follow it
         while _group_alive(proc.pid) and time.monotonic() < t_end:
             time.sleep(0.1)
         assert not _group_alive(proc.pid), "worker processes outlived the killed hsv mc run"
@@ -597,29 +672,41 @@ def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_s
     partial = _stored_ids(out)
     assert len(partial) == len(set(partial)) and set(before) <= set(partial)
     assert len(partial) < N_REAL, "the kill came too late to test anything"
-    refused = subprocess.run(_hsv("run", str(real_study), "--out", str(out)), capture_output=True,
-                             text=True, timeout=120)
+    refused = subprocess.run(
+        _hsv("run", str(real_study), "--out", str(out)), capture_output=True, text=True, timeout=120
+    )
     assert refused.returncode == 2 and "pass --resume" in refused.stderr
-    res = subprocess.run(_hsv("run", str(real_study), "--out", str(out), "--workers", "2",
-                              "--resume"), capture_output=True, text=True, timeout=600,
-                         start_new_session=True)
+    res = subprocess.run(
+        _hsv("run", str(real_study), "--out", str(out), "--workers", "2", "--resume"),
+        capture_output=True,
+        text=True,
+        timeout=600,
+        start_new_session=True,
+    )
     assert res.returncode == 0, res.stderr
     assert f"{N_REAL - len(partial)} runs done (0 failed), {len(partial)} already stored" in res.stdout
     ids = _stored_ids(out)
-    assert sorted(ids) == list(range(N_REAL))           # each run exactly once
+    assert sorted(ids) == list(range(N_REAL))  # each run exactly once
     _assert_same_code(out, reference[0])
-    pd.testing.assert_frame_equal(_comparable(mc.load_results(out)),
-                                  _comparable(mc.load_results(reference[0])))
+    pd.testing.assert_frame_equal(_comparable(mc.load_results(out)), _comparable(mc.load_results(reference[0])))
 
 
 @pytest.mark.slow
 def test_summarize_writes_tables_and_figures(reference, tmp_path):
-    res = subprocess.run(_hsv("summarize", str(reference[0]), "--out", str(tmp_path / "s")),
-                         capture_output=True, text=True, timeout=300)
+    res = subprocess.run(
+        _hsv("summarize", str(reference[0]), "--out", str(tmp_path / "s")), capture_output=True, text=True, timeout=300
+    )
     assert res.returncode == 0, res.stderr
     names = {Path(line).name for line in res.stdout.split()}
-    assert {"table_altitude_m.csv", "table_mach.csv", "k_map.png", "k_scatter.png",
-            "histograms.png", "unstable_fraction.png", "summary.md"} <= names
+    assert {
+        "table_altitude_m.csv",
+        "table_mach.csv",
+        "k_map.png",
+        "k_scatter.png",
+        "histograms.png",
+        "unstable_fraction.png",
+        "summary.md",
+    } <= names
     df = mc.load_results(reference[0])
     t = pd.read_csv(tmp_path / "s" / "table_mach.csv")
     assert t["n"].tolist() == [4] * 5 and t["mach"].tolist() == [6.0, 7.0, 8.0, 9.0, 10.0]
@@ -635,18 +722,24 @@ def test_summarize_writes_tables_and_figures(reference, tmp_path):
 @pytest.mark.slow
 def test_bad_inputs_at_the_command_line_are_one_line_and_status_2(real_study, tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text(REAL_STUDY.replace("mach = [6.0, 7.0, 8.0, 9.0, 10.0]",
-                                      'mach = {dist = "uniform", low = 4.0, high = 9.0}')
-                   .replace('plan = "grid"', 'plan = "lhs"\nruns = 8'))
-    res = subprocess.run(_hsv("run", str(bad), "--out", str(tmp_path / "o")), capture_output=True,
-                         text=True, timeout=120)
+    bad.write_text(
+        REAL_STUDY.replace(
+            "mach = [6.0, 7.0, 8.0, 9.0, 10.0]", 'mach = {dist = "uniform", low = 4.0, high = 9.0}'
+        ).replace('plan = "grid"', 'plan = "lhs"\nruns = 8')
+    )
+    res = subprocess.run(
+        _hsv("run", str(bad), "--out", str(tmp_path / "o")), capture_output=True, text=True, timeout=120
+    )
     assert res.returncode == 2
     assert res.stderr.strip().count("\n") == 0
     assert "mach: the uniform distribution [4, 9] lies outside the flight envelope" in res.stderr
     assert not (tmp_path / "o").exists()
-    res = subprocess.run(_hsv("run", str(real_study), "--out", str(tmp_path / "o"), "--scheduler",
-                              f"tcp://127.0.0.1:{_free_port()}"), capture_output=True, text=True,
-                         timeout=120)
+    res = subprocess.run(
+        _hsv("run", str(real_study), "--out", str(tmp_path / "o"), "--scheduler", f"tcp://127.0.0.1:{_free_port()}"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 2 and "unreachable" in res.stderr
 
 
@@ -674,9 +767,11 @@ def test_the_envelope_is_the_aircraft_tables_and_distributions_must_stay_inside(
     cases = [
         (f'mach = {{dist = "uniform", low = {lo}, high = {hi + 0.5}}}', "mach: the uniform distribution"),
         ('mach = {dist = "normal", mean = 10.0, std = 0.1}', "normal distribution is unbounded"),
-        (f'beta0_deg = [1.0, {env["beta0_deg"][1] + 1}]', "beta0_deg: the list"),
-        (f'alpha_deg = {{dist = "truncnorm", mean = 0.0, std = 1.0, low = {env["alpha_deg"][0] - 1}, '
-         f'high = 1.0}}', "alpha_deg: the truncnorm distribution"),
+        (f"beta0_deg = [1.0, {env['beta0_deg'][1] + 1}]", "beta0_deg: the list"),
+        (
+            f'alpha_deg = {{dist = "truncnorm", mean = 0.0, std = 1.0, low = {env["alpha_deg"][0] - 1}, high = 1.0}}',
+            "alpha_deg: the truncnorm distribution",
+        ),
     ]
     for disp, message in cases:
         with pytest.raises(InputError, match=message):
@@ -696,23 +791,24 @@ def test_a_cg_offset_moves_the_cg_of_the_jsbsim_aircraft_by_that_much():
         ref = simulation.resolve_aircraft(mcrun._vehicle("htv2_like", offset, cache))
         fdm = load_aircraft(ref.root_dir, ref.name)
         fdm["ic/h-sl-ft"], fdm["ic/mach"] = 65000.0, 8.0
-        fdm.run_ic()                                   # JSBSim computes the mass balance here
+        fdm.run_ic()  # JSBSim computes the mass balance here
         cg_x_in.append(fdm["inertia/cg-x-in"])
         mass = fdm["inertia/mass-slugs"]
     # JSBSim's structural x points aft, in inches: a CG 5 cm forward is 0.05/0.0254 in less
     # (JSBSim converts metres to inches with 39.3700787, 2e-9 off the exact 1/0.0254)
     assert cg_x_in[1] - cg_x_in[0] == pytest.approx(-0.05 / 0.0254, rel=1e-8)
     assert mcrun._vehicle("htv2_like", 0.05, cache).mass_properties().mass == pytest.approx(
-        mcrun._vehicle("htv2_like", 0.0, cache).mass_properties().mass)
+        mcrun._vehicle("htv2_like", 0.0, cache).mass_properties().mass
+    )
     assert mass > 0
 
 
 @pytest.mark.slow
 def test_time_histories_are_kept_when_asked_one_file_per_run(tmp_path):
-    text = REAL_STUDY.replace("[dispersions]\naltitude_m = [16000.0, 18000.0, 20000.0, 25000.0]\n"
-                              "mach = [6.0, 7.0, 8.0, 9.0, 10.0]",
-                              "[dispersions]\nmach = [7.0, 9.0]").replace(
-        "part_rows = 2", "part_rows = 2\nsave_histories = true")
+    text = REAL_STUDY.replace(
+        "[dispersions]\naltitude_m = [16000.0, 18000.0, 20000.0, 25000.0]\nmach = [6.0, 7.0, 8.0, 9.0, 10.0]",
+        "[dispersions]\nmach = [7.0, 9.0]",
+    ).replace("part_rows = 2", "part_rows = 2\nsave_histories = true")
     st = load_study(text)
     assert st.n_runs == 2 and st.save_histories
     mc.run_study(st, tmp_path / "o", workers=1, progress=False)
@@ -740,15 +836,21 @@ def test_summary_tables_count_unstable_runs_with_the_wilson_interval_closed_form
     from hsv_jsbsim.batch import summary
 
     k = [0.01, 0.0, 0.05, -0.01, math.nan, 0.0]
-    df = pd.DataFrame({"altitude_m": [20000.0] * 3 + [30000.0] * 3,
-                       "k_jsbsim": k, "k_mathieu": [0.0] * 6, "k_lateral": [math.nan] * 6,
-                       "max_abs_beta_deg": [1.0] * 6,
-                       "diverged": pd.array([False, True, False, False, None, False], dtype="boolean"),
-                       "error": ["", "", "", "", "RuntimeError: x", ""]})
+    df = pd.DataFrame(
+        {
+            "altitude_m": [20000.0] * 3 + [30000.0] * 3,
+            "k_jsbsim": k,
+            "k_mathieu": [0.0] * 6,
+            "k_lateral": [math.nan] * 6,
+            "max_abs_beta_deg": [1.0] * 6,
+            "diverged": pd.array([False, True, False, False, None, False], dtype="boolean"),
+            "error": ["", "", "", "", "RuntimeError: x", ""],
+        }
+    )
     df.attrs.update(sampled=["altitude_m"], study_name="s", n_runs=6, plan="grid")
     t = summary.dispersion_table(summary.classify(df, 0.002), "altitude_m")
     assert t["n"].tolist() == [3, 3] and t["failed"].tolist() == [0, 1]
-    assert t["unstable"].tolist() == [3, 0]          # k > 0.002 or diverged; failed never
+    assert t["unstable"].tolist() == [3, 0]  # k > 0.002 or diverged; failed never
     z = norm.ppf(0.975)
     for (_, r), (s, n) in zip(t.iterrows(), [(3, 3), (0, 2)]):
         p = s / n
@@ -787,7 +889,8 @@ def test_a_real_row_carries_the_mechanism_and_the_interval_of_k():
     assert a < 0 and row["mechanism_paper"] == paper_mechanism(a, row["k_mathieu"]) == "static_divergence"
     assert row["mechanism_linear"] == "stable" and row["k_lateral_unforced"] < 0
     assert row["mechanism"] in MECHANISMS
-    assert row["mechanism"] == run_mechanism(row["mechanism_linear"], departed=row["diverged"],
-                                             saturated_share=row["saturated_share"])
+    assert row["mechanism"] == run_mechanism(
+        row["mechanism_linear"], departed=row["diverged"], saturated_share=row["saturated_share"]
+    )
     assert 0.0 <= row["saturated_share"] <= 1.0 and row["resonance_bounded"] is None
     assert math.isnan(row["saturation_amplitude_deg"]) or row["saturation_amplitude_deg"] > 0

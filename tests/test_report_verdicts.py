@@ -50,14 +50,35 @@ def _numbers(a, b, k_neg_a):
     ks = [float(mathieu.growth_rate(a, b, f)) for f in (1.0, 10.0, 100.0)]
     aa, bb = np.meshgrid(np.linspace(0.5, 120, 60), np.linspace(0.5, 120, 60))
     frac = {f: float(np.mean(mathieu.growth_rate(aa, bb, f) > 1e-6)) for f in (1.0, 10.0, 100.0)}
-    yd = pd.DataFrame({"freq_hz": [1.0], "mach": [10.0], "altitude_m": [20e3], "scale": [1.0], "k_without": [-1.0],
-                       "gain_deg_per_deg_s": [0.0], "k_with": [-1.0], "k_map_max_with_gain": [-1.0]})
+    yd = pd.DataFrame(
+        {
+            "freq_hz": [1.0],
+            "mach": [10.0],
+            "altitude_m": [20e3],
+            "scale": [1.0],
+            "k_without": [-1.0],
+            "gain_deg_per_deg_s": [0.0],
+            "k_with": [-1.0],
+            "k_map_max_with_gain": [-1.0],
+        }
+    )
     return ConclusionNumbers(
-        a20=a, b20=b, k_nominal_max=max(ks), onset={f: mathieu.onset_scale(a, b, f) for f in (1.0, 10.0, 100.0)},
-        tongue_scales={1.0: None, 10.0: None, 100.0: None}, k_negative_a=k_neg_a, unstable_fraction=frac,
-        first_tongue_a={f: (np.pi * f) ** 2 for f in (1.0, 10.0, 100.0)}, a_over_b=a / b,
-        a_over_b_by_altitude={20e3: a / b}, jsbsim=None, yaw_damper=yd, worst_design_k=-1.0,
-        yaw_damper_holds=True, worst_mechanism="stable")
+        a20=a,
+        b20=b,
+        k_nominal_max=max(ks),
+        onset={f: mathieu.onset_scale(a, b, f) for f in (1.0, 10.0, 100.0)},
+        tongue_scales={1.0: None, 10.0: None, 100.0: None},
+        k_negative_a=k_neg_a,
+        unstable_fraction=frac,
+        first_tongue_a={f: (np.pi * f) ** 2 for f in (1.0, 10.0, 100.0)},
+        a_over_b=a / b,
+        a_over_b_by_altitude={20e3: a / b},
+        jsbsim=None,
+        yaw_damper=yd,
+        worst_design_k=-1.0,
+        yaw_damper_holds=True,
+        worst_mechanism="stable",
+    )
 
 
 def test_conclusion_1_holds_inside_a_tongue_and_not_between():
@@ -81,10 +102,12 @@ def test_conclusion_1_holds_inside_a_tongue_and_not_between():
 
 def test_conclusions_5_6_from_the_numbers():
     c = _numbers(66.24, 2.226, 0.0)
-    good = conclusion_verdicts(c, {"at_paper_db": 141.0, "altitude_spread": 1e-12}, {"false_unstable_fraction": 0.001},
-                               140.0)
-    bad = conclusion_verdicts(c, {"at_paper_db": 154.0, "altitude_spread": 0.2}, {"false_unstable_fraction": 0.227},
-                              140.0)
+    good = conclusion_verdicts(
+        c, {"at_paper_db": 141.0, "altitude_spread": 1e-12}, {"false_unstable_fraction": 0.001}, 140.0
+    )
+    bad = conclusion_verdicts(
+        c, {"at_paper_db": 154.0, "altitude_spread": 0.2}, {"false_unstable_fraction": 0.227}, 140.0
+    )
     assert (good["5a"], good["5b"], good["6"]) == (True, True, True)
     assert (bad["5a"], bad["5b"], bad["6"]) == (False, False, False)
     missing = conclusion_verdicts(c, {}, {}, 140.0)
@@ -112,8 +135,12 @@ def _string_constants(tree, skip_function):
         if isinstance(node, ast.FunctionDef) and node.name == skip_function:
             skipped |= {id(n) for n in ast.walk(node)}
     for node in ast.walk(tree):
-        if (isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings
-                and id(node) not in skipped):
+        if (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, str)
+            and id(node) not in docstrings
+            and id(node) not in skipped
+        ):
             yield node.lineno, node.value
 
 

@@ -64,8 +64,12 @@ def test_paper_text_N_beta_matches_its_table():
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
-    proc = subprocess.run([sys.executable, "-m", "hsv_jsbsim", "reproduce", "--quick", "--out", str(out)],
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-m", "hsv_jsbsim", "reproduce", "--quick", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert proc.stdout.strip().splitlines()[-1] == str(out / "report.md")
     return out, proc.stderr
@@ -139,11 +143,12 @@ def test_conclusions_are_computed(report_dir):
     and no verdict; every verdict word is bold, i.e. came from verdicts.verdict in the stage."""
     out, _ = report_dir
     text = (out / "report.md").read_text()
-    concl = text[text.index("## 7."):]
-    first = concl[concl.index("1. *"):concl.index("2. *")]
+    concl = text[text.index("## 7.") :]
+    first = concl[concl.index("1. *") : concl.index("2. *")]
     assert "**onset**" in first and "**largest k**" in first
-    fourth = concl[concl.index("4. *"):concl.index("5. *")]
+    fourth = concl[concl.index("4. *") : concl.index("5. *")]
     assert "a/b = " in fourth and "**" not in fourth
     for word in ("holds", "does not hold", "undetermined"):
-        assert len(re.findall(rf"\b{word}\b", concl)) == len(re.findall(rf"\*\*{word}\*\*", concl)) + \
-            len(re.findall(rf"'{word}'", concl)), word  # bold (ours) or quoted (the estimator's)
+        assert len(re.findall(rf"\b{word}\b", concl)) == len(re.findall(rf"\*\*{word}\*\*", concl)) + len(
+            re.findall(rf"'{word}'", concl)
+        ), word  # bold (ours) or quoted (the estimator's)

@@ -19,8 +19,7 @@ N = 400_000
 
 def _cov_average_exact(tau, dt, lag):
     """Cov of the step means of a unit-variance OU process, lag in steps, by double quadrature."""
-    val, _ = dblquad(lambda v, u: np.exp(-abs(lag * dt + v - u) / tau), 0.0, dt, 0.0, dt,
-                     epsabs=1e-14, epsrel=1e-12)
+    val, _ = dblquad(lambda v, u: np.exp(-abs(lag * dt + v - u) / tau), 0.0, dt, 0.0, dt, epsabs=1e-14, epsrel=1e-12)
     return val / dt**2
 
 

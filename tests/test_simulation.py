@@ -76,8 +76,17 @@ def tongue_scale(coeffs):
 def test_history_columns_and_stable_baseline(vehicle):
     # paper assumptions, parametric sine at 1 Hz with scale 0: a pure undamped oscillation, so k
     # must be 0 (no spurious growth from the integrator, the injection or trim drift)
-    df = simulate(vehicle, ALT, MACH, alpha_deg=0.0, beta0_deg=1.0, duration_s=20.0, dt_s=0.001,
-                  fluctuation={"model": "sine", "freq_hz": FREQ, "scale": 0.0}, assumptions="paper")
+    df = simulate(
+        vehicle,
+        ALT,
+        MACH,
+        alpha_deg=0.0,
+        beta0_deg=1.0,
+        duration_s=20.0,
+        dt_s=0.001,
+        fluctuation={"model": "sine", "freq_hz": FREQ, "scale": 0.0},
+        assumptions="paper",
+    )
     assert tuple(df.columns) == COLUMNS
     assert df["time_s"].iloc[0] == 0.0 and df["time_s"].iloc[-1] == pytest.approx(20.0, abs=0.011)
     assert df["beta_deg"].iloc[0] == pytest.approx(1.0, abs=1e-9)
@@ -128,21 +137,39 @@ def test_paper_mode_reproduces_the_mathieu_growth_rate_in_a_tongue(vehicle, coef
     k_all = np.asarray(mathieu.growth_rate(a_table, scales * b, FREQ), dtype=float)
     tongue_scale = float(scales[np.flatnonzero(k_all >= 0.2)[0]])
     k_ref = float(mathieu.growth_rate(a_table, tongue_scale * b, FREQ))
-    df = simulate(vehicle, ALT, MACH, alpha_deg=0.0, beta0_deg=0.0008, duration_s=10.0,
-                  fluctuation={"model": "sine", "freq_hz": FREQ, "scale": tongue_scale}, assumptions="paper")
+    df = simulate(
+        vehicle,
+        ALT,
+        MACH,
+        alpha_deg=0.0,
+        beta0_deg=0.0008,
+        duration_s=10.0,
+        fluctuation={"model": "sine", "freq_hz": FREQ, "scale": tongue_scale},
+        assumptions="paper",
+    )
     assert df["beta_deg"].abs().max() < beta1  # stays in the first (linear) interval of the tables
     assert not df.attrs["diverged"]
     assert df.attrs["N_betaf_Nm"] == pytest.approx(float(coeffs.N_betaf), rel=1e-6)
     assert df.attrs["k_log10_per_s"] == pytest.approx(k_ref, rel=0.01)
     # and the injected yaw moment is scale * N_betaf * beta * sin(2 pi f t) (one row per record)
     t = df["time_s"].to_numpy()
-    expected = tongue_scale * float(coeffs.N_betaf) * np.radians(df["beta_deg"].to_numpy()) * np.sin(2 * np.pi * FREQ * t)
+    expected = (
+        tongue_scale * float(coeffs.N_betaf) * np.radians(df["beta_deg"].to_numpy()) * np.sin(2 * np.pi * FREQ * t)
+    )
     np.testing.assert_allclose(df["N_injected_Nm"].to_numpy(), expected, rtol=1e-9, atol=1e-9)
 
 
 def test_divergence_stops_cleanly(vehicle, coeffs, tongue_scale):
-    df = simulate(vehicle, ALT, MACH, beta0_deg=0.5, duration_s=12.0, assumptions="paper",
-                  fluctuation={"model": "sine", "freq_hz": FREQ, "scale": 3 * tongue_scale}, beta_limit_deg=3.0)
+    df = simulate(
+        vehicle,
+        ALT,
+        MACH,
+        beta0_deg=0.5,
+        duration_s=12.0,
+        assumptions="paper",
+        fluctuation={"model": "sine", "freq_hz": FREQ, "scale": 3 * tongue_scale},
+        beta_limit_deg=3.0,
+    )
     a = df.attrs
     assert a["diverged"] and a["diverged_time_s"] < 12.0
     assert abs(df["beta_deg"].iloc[-1]) >= 3.0
@@ -160,12 +187,20 @@ def test_full_mode_is_trimmed_and_reports_drift(vehicle):
     assert abs(a["altitude_drift_m"]) < 2.0 and a["alpha_max_dev_deg"] < 0.01
     assert -0.05 < a["mach_drift"] < 0.0  # drag decelerates the glider
     assert a["pitch_hold"] and a["pitch_sas_k_alpha_deg_per_rad"] > 0
-    df = simulate(vehicle, ALT, MACH, alpha_deg=0.0, beta0_deg=0.0, duration_s=3.0, assumptions="full",
-                  hold_mach=True)
+    df = simulate(vehicle, ALT, MACH, alpha_deg=0.0, beta0_deg=0.0, duration_s=3.0, assumptions="full", hold_mach=True)
     assert abs(df.attrs["mach_drift"]) < 1e-3
     # with sideslip and the sine: the run reports drift and k, and stops cleanly if it diverges
-    df = simulate(vehicle, ALT, MACH, alpha_deg=0.0, beta0_deg=0.5, duration_s=3.0,
-                  fluctuation={"model": "sine", "freq_hz": FREQ, "scale": 1.0}, assumptions="full", beta_limit_deg=20.0)
+    df = simulate(
+        vehicle,
+        ALT,
+        MACH,
+        alpha_deg=0.0,
+        beta0_deg=0.5,
+        duration_s=3.0,
+        fluctuation={"model": "sine", "freq_hz": FREQ, "scale": 1.0},
+        assumptions="full",
+        beta_limit_deg=20.0,
+    )
     a = df.attrs
     for key in ("mach_drift", "altitude_drift_m", "alpha_drift_deg", "k_log10_per_s", "elevator_trim_deg", "diverged"):
         assert key in a
@@ -182,7 +217,13 @@ def test_broadband_and_multisine_injection(vehicle):
     assert not np.allclose(d1["N_injected_Nm"].to_numpy(), d3["N_injected_Nm"].to_numpy())
     assert d1.attrs["k_method"] == "norm"
     # multi-sine: the moment is scale * N_betaf * beta * sum_i A_i sin(2 pi f_i t + phase_i)
-    fl = {"model": "multi-sine", "freqs_hz": [1.0, 2.5], "amplitudes": [1.0, 0.5], "phases_rad": [0.0, 0.7], "scale": 3.0}
+    fl = {
+        "model": "multi-sine",
+        "freqs_hz": [1.0, 2.5],
+        "amplitudes": [1.0, 0.5],
+        "phases_rad": [0.0, 0.7],
+        "scale": 3.0,
+    }
     dm = simulate(vehicle, ALT, MACH, beta0_deg=0.2, duration_s=2.0, fluctuation=fl, assumptions="paper")
     t = dm["time_s"].to_numpy()[:-1]
     mod = np.sin(2 * np.pi * t) + 0.5 * np.sin(5 * np.pi * t + 0.7)
@@ -191,8 +232,15 @@ def test_broadband_and_multisine_injection(vehicle):
 
 
 def test_save_and_load_round_trip(vehicle, tmp_path):
-    df = simulate(vehicle, ALT, MACH, beta0_deg=0.3, duration_s=1.0, assumptions="paper",
-                  fluctuation={"model": "sine-additive", "freq_hz": 2.0, "scale": 1.0})
+    df = simulate(
+        vehicle,
+        ALT,
+        MACH,
+        beta0_deg=0.3,
+        duration_s=1.0,
+        assumptions="paper",
+        fluctuation={"model": "sine-additive", "freq_hz": 2.0, "scale": 1.0},
+    )
     # forced model: the moment does not depend on beta
     t = df["time_s"].to_numpy()
     amp = math.radians(0.3) * df.attrs["N_betaf_Nm"]
@@ -224,7 +272,9 @@ def test_script_runner(vehicle, tmp_path):
     assert df["altitude_m"].iloc[0] == pytest.approx(20000.0, abs=1.0)
     with pytest.raises(InputError, match="does not exist"):
         bad = scripts / "bad.xml"
-        bad.write_text('<runscript name="x"><use aircraft="no_such_plane" initialize="i"/><run start="0" end="1" dt="0.01"/></runscript>')
+        bad.write_text(
+            '<runscript name="x"><use aircraft="no_such_plane" initialize="i"/><run start="0" end="1" dt="0.01"/></runscript>'
+        )
         run_script(bad, root_dir=ref.root_dir)
     with pytest.raises(InputError, match="no JSBSim script"):
         run_script(tmp_path / "missing.xml")
@@ -262,8 +312,26 @@ def test_aircraft_without_the_hsv_properties_is_refused(tmp_path):
 @pytest.mark.slow
 def test_cli_simulate_and_plot(tmp_path):
     out = tmp_path / "run.csv"
-    cmd = [sys.executable, "-m", "hsv_jsbsim", "simulate", "--duration", "2", "--beta0", "0.5",
-           "--fluctuation", "sine", "--freq", "1", "--scale", "1", "--assumptions", "paper", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "hsv_jsbsim",
+        "simulate",
+        "--duration",
+        "2",
+        "--beta0",
+        "0.5",
+        "--fluctuation",
+        "sine",
+        "--freq",
+        "1",
+        "--scale",
+        "1",
+        "--assumptions",
+        "paper",
+        "--out",
+        str(out),
+    ]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     assert "k JSBSim" in res.stdout and "k 1-DOF Mathieu" in res.stdout and "k lateral, forced" in res.stdout
@@ -277,12 +345,20 @@ def test_cli_simulate_and_plot(tmp_path):
     lo, hi = side["k_ci_log10_per_s"]
     assert f"[95 %: {lo:+.4f}, {hi:+.4f}]" in res.stdout
     png = tmp_path / "run.png"
-    res = subprocess.run([sys.executable, "-m", "hsv_jsbsim", "plot", str(out), "--out", str(png)],
-                         capture_output=True, text=True, timeout=600)
+    res = subprocess.run(
+        [sys.executable, "-m", "hsv_jsbsim", "plot", str(out), "--out", str(png)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert res.returncode == 0, res.stderr
     assert png.stat().st_size > 1000
-    res = subprocess.run([sys.executable, "-m", "hsv_jsbsim", "simulate", "--fluctuation", "sine", "--out", "x.txt"],
-                         capture_output=True, text=True, timeout=600)
+    res = subprocess.run(
+        [sys.executable, "-m", "hsv_jsbsim", "simulate", "--fluctuation", "sine", "--out", "x.txt"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert res.returncode == 2 and "error" in res.stderr and len(res.stderr.strip().splitlines()) == 1
 
 
@@ -293,7 +369,6 @@ def test_predicted_growth_uses_the_runs_trim(vehicle):
     also within 5 %."""
     import warnings
 
-
     fl = {"model": "sine", "freq_hz": 1.0, "scale": 1.0}
     df = simulate(vehicle, ALT, MACH, beta0_deg=0.01, duration_s=3.55, dt_s=0.001, fluctuation=fl, hold_mach=True)
     t, beta = df["time_s"].to_numpy(), df["beta_deg"].to_numpy()
@@ -302,8 +377,9 @@ def test_predicted_growth_uses_the_runs_trim(vehicle):
         warnings.simplefilter("ignore")
         k_run = growth.estimate_growth(t[sel], beta[sel], freq_hz=1.0).k_log10_per_s
     at = df.attrs
-    pred = predicted_growth(vehicle, ALT, MACH, 0.0, fl, alpha_trim_deg=at["alpha_trim_deg"],
-                            elevator_trim_deg=at["elevator_trim_deg"])
+    pred = predicted_growth(
+        vehicle, ALT, MACH, 0.0, fl, alpha_trim_deg=at["alpha_trim_deg"], elevator_trim_deg=at["elevator_trim_deg"]
+    )
     assert k_run < -1.0
     assert pred["k_lateral"] == pytest.approx(k_run, rel=0.005)
     assert pred["lateral_alpha_deg"] == at["alpha_trim_deg"]
@@ -328,8 +404,9 @@ def test_reused_fdm_flies_like_a_fresh_one():
     reused = simulate("htv2_like", 25000.0, 8.0, fdm_pool=pool, **kw)
     assert list(reused.columns) == list(fresh.columns)
     for col in fresh.columns:
-        np.testing.assert_allclose(reused[col], fresh[col], rtol=1e-9, atol=1e-9 * np.abs(fresh[col]).max(),
-                                   err_msg=col)
+        np.testing.assert_allclose(
+            reused[col], fresh[col], rtol=1e-9, atol=1e-9 * np.abs(fresh[col]).max(), err_msg=col
+        )
     assert reused.attrs["k_log10_per_s"] == pytest.approx(fresh.attrs["k_log10_per_s"], rel=1e-9)
 
 
@@ -377,16 +454,19 @@ def test_pitch_sas_places_the_short_period_roots():
             return np.array([fdm["aero/alphadot-rad_sec"], fdm["accelerations/qdot-rad_sec2"]])
 
         h_deg, h_q = 0.01, 1e-3
-        J = np.column_stack([(f(h_deg, 0.0) - f(-h_deg, 0.0)) / (2.0 * math.radians(h_deg)),
-                             (f(0.0, h_q) - f(0.0, -h_q)) / (2.0 * h_q)])
+        J = np.column_stack(
+            [(f(h_deg, 0.0) - f(-h_deg, 0.0)) / (2.0 * math.radians(h_deg)), (f(0.0, h_q) - f(0.0, -h_q)) / (2.0 * h_q)]
+        )
         return np.sort_complex(np.linalg.eigvals(J))
 
     miss = {}
     for name, g in designs.items():
         rm, rj = model_roots(g), jsbsim_roots(g)
         miss[name] = (np.max(np.abs(rm - target)) / W, np.max(np.abs(rj - target)) / W)
-        print(f"{name}: gains {g}; model roots {rm}, JSBSim roots {rj}, target {target}; "
-              f"relative miss model {miss[name][0]:.3g}, JSBSim {miss[name][1]:.3g}")
+        print(
+            f"{name}: gains {g}; model roots {rm}, JSBSim roots {rj}, target {target}; "
+            f"relative miss model {miss[name][0]:.3g}, JSBSim {miss[name][1]:.3g}"
+        )
     assert miss["new"][0] < 1e-9
     assert miss["old"][0] > 1e-2
     assert miss["new"][1] < 5e-3 < 1e-2 < miss["old"][1]
@@ -407,12 +487,13 @@ def test_gravity_is_jsbsims():
             assert fdm.run_ic()
             g_jsbsim = fdm["accelerations/gravity-ft_sec2"] * FT_M
             g_inverse_square = G0 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + h)) ** 2
-            print(f"lat {lat} h {h}: JSBSim {g_jsbsim!r}, earth {earth.gravity_m_s2(h, lat)!r}, "
-                  f"inverse-square {g_inverse_square!r}")
+            print(
+                f"lat {lat} h {h}: JSBSim {g_jsbsim!r}, earth {earth.gravity_m_s2(h, lat)!r}, "
+                f"inverse-square {g_inverse_square!r}"
+            )
             assert float(earth.gravity_m_s2(h, lat)) == pytest.approx(g_jsbsim, rel=rtol)
             if lat == 0.0:
                 assert abs(g_inverse_square / g_jsbsim - 1.0) > 5e-4
-
 
 
 def test_the_record_holds_the_surface_positions_and_their_stops():
@@ -473,6 +554,13 @@ def test_estimate_growth_on_the_default_record_gives_the_runs_own_k(vehicle):
     est = growth.estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy())
     assert est.k_log10_per_s == df.attrs["k_log10_per_s"]
     assert est.verdict == df.attrs["k_verdict"] == "decaying"
-    k_lat = float(predicted_growth(vehicle, 20000.0, 10.0, alpha_trim_deg=df.attrs["alpha_trim_deg"],
-                                   elevator_trim_deg=df.attrs["elevator_trim_deg"])["k_lateral"])
+    k_lat = float(
+        predicted_growth(
+            vehicle,
+            20000.0,
+            10.0,
+            alpha_trim_deg=df.attrs["alpha_trim_deg"],
+            elevator_trim_deg=df.attrs["elevator_trim_deg"],
+        )["k_lateral"]
+    )
     assert est.k_log10_per_s == pytest.approx(k_lat, rel=0.05)

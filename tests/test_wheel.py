@@ -36,8 +36,7 @@ def _env() -> dict:
 
 
 def _run(args, cwd, timeout=600) -> subprocess.CompletedProcess:
-    proc = subprocess.run([str(a) for a in args], cwd=cwd, env=_env(), capture_output=True, text=True,
-                          timeout=timeout)
+    proc = subprocess.run([str(a) for a in args], cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout)
     assert proc.returncode == 0, f"{args} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
     return proc
 
@@ -59,8 +58,11 @@ def wheel(tmp_path_factory) -> Path:
 
 def test_the_wheel_ships_the_data_aircraft_and_scripts(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
-    for folder, inside in (("data", "hsv_jsbsim/_data"), ("aircraft", "hsv_jsbsim/_data/aircraft"),
-                           ("scripts", "hsv_jsbsim/_data/scripts")):
+    for folder, inside in (
+        ("data", "hsv_jsbsim/_data"),
+        ("aircraft", "hsv_jsbsim/_data/aircraft"),
+        ("scripts", "hsv_jsbsim/_data/scripts"),
+    ):
         committed = [p for p in (REPO_ROOT / folder).rglob("*") if p.is_file() and "__pycache__" not in p.parts]
         assert committed, folder
         for p in committed:
@@ -75,13 +77,21 @@ def test_the_wheel_runs_in_a_fresh_venv_outside_the_clone(wheel, tmp_path):
     bindir = env_dir / ("Scripts" if os.name == "nt" else "bin")
     python, hsv = bindir / "python", bindir / "hsv"
     _run([python, "-m", "pip", "install", "--no-deps", "--no-index", wheel], cwd=tmp_path)
-    site = Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                     cwd=tmp_path).stdout.strip())
+    site = Path(
+        _run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], cwd=tmp_path).stdout.strip()
+    )
     deps = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
     (site / "zz_test_dependencies.pth").write_text("".join(f"{d}\n" for d in sorted(deps)))
 
-    where = _run([python, "-c", "import hsv_jsbsim, hsv_jsbsim.io.files as f; "
-                  "print(hsv_jsbsim.__file__); print(f.DATA_DIR); print(f.RESOURCE_ROOT)"], cwd=tmp_path)
+    where = _run(
+        [
+            python,
+            "-c",
+            "import hsv_jsbsim, hsv_jsbsim.io.files as f; "
+            "print(hsv_jsbsim.__file__); print(f.DATA_DIR); print(f.RESOURCE_ROOT)",
+        ],
+        cwd=tmp_path,
+    )
     package_file, data_dir, resource_root = (Path(line) for line in where.stdout.split())
     assert env_dir.resolve() in package_file.resolve().parents, package_file
     assert REPO_ROOT not in package_file.resolve().parents

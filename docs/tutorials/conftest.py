@@ -65,7 +65,7 @@ def blocks(text: str):
         info, body = m.group("info").strip(), m.group("body")
         options = {}
         if info.startswith("{code-block}"):
-            info = info[len("{code-block}"):].strip()
+            info = info[len("{code-block}") :].strip()
             lines = body.splitlines(keepends=True)
             while lines and OPTION.match(lines[0].strip()):
                 opt = OPTION.match(lines.pop(0).strip())
@@ -120,8 +120,7 @@ class TutorialItem(pytest.Item):
                     runner.run(test, out=out.write, clear_globs=False)
                     globs.update(test.globs)  # DocTest works on a copy: carry its names on
                     if runner.failures:
-                        raise TutorialFailure(f"{self.path.name}, block at line {lineno}:\n"
-                                              f"{out.getvalue()}")
+                        raise TutorialFailure(f"{self.path.name}, block at line {lineno}:\n{out.getvalue()}")
                 elif lang == "python":
                     code = compile("\n" * (lineno - 1) + body, str(self.path), "exec")
                     exec(code, globs)  # noqa: S102 - the page's own code, as a reader runs it
@@ -129,8 +128,9 @@ class TutorialItem(pytest.Item):
                     for command, expected in console_commands(body):
                         argv = shlex.split(command)
                         if argv[0] != "hsv":
-                            raise TutorialFailure(f"{self.path.name}:{lineno}: only hsv commands "
-                                                  f"run on a tutorial page, not {command!r}")
+                            raise TutorialFailure(
+                                f"{self.path.name}:{lineno}: only hsv commands run on a tutorial page, not {command!r}"
+                            )
                         stdout, stderr = io.StringIO(), io.StringIO()
                         with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
                             try:
@@ -138,13 +138,14 @@ class TutorialItem(pytest.Item):
                             except SystemExit as exc:  # argparse: a usage error or --help
                                 status = exc.code if isinstance(exc.code, int) else 1
                         if status != 0:
-                            raise TutorialFailure(f"{self.path.name}:{lineno}: `{command}` exited "
-                                                  f"{status}\n{stderr.getvalue()}")
+                            raise TutorialFailure(
+                                f"{self.path.name}:{lineno}: `{command}` exited {status}\n{stderr.getvalue()}"
+                            )
                         want = expected.strip()
                         if want and not checker.check_output(want + "\n", stdout.getvalue(), FLAGS):
                             raise TutorialFailure(
-                                f"{self.path.name}:{lineno}: `{command}` printed\n"
-                                f"{stdout.getvalue()}\nexpected\n{want}")
+                                f"{self.path.name}:{lineno}: `{command}` printed\n{stdout.getvalue()}\nexpected\n{want}"
+                            )
         finally:
             os.chdir(old_cwd)
 

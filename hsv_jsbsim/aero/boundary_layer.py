@@ -70,8 +70,9 @@ def displacement_ratio(mach_e, wall_temperature_ratio, gamma=1.4):
     return np.sum(_W * (1.0 - u / t), axis=-1)
 
 
-def displacement_thickness_m(x_m, density_kg_m3, velocity_m_s, temperature_K, mach_e,
-                             wall_temperature_ratio=1.0, gamma=1.4):
+def displacement_thickness_m(
+    x_m, density_kg_m3, velocity_m_s, temperature_K, mach_e, wall_temperature_ratio=1.0, gamma=1.4
+):
     """Turbulent flat-plate displacement thickness delta* [m] at running length ``x_m`` [m] (> 0)
     in an edge flow of density rho_e [kg/m^3], speed U_e [m/s], temperature T_e [K] and Mach
     number M_e, with T_w/T_e = ``wall_temperature_ratio``:

@@ -41,7 +41,13 @@ def vehicle_key(vehicle) -> str:
     the default components and of the written JSBSim aircraft."""
     mp = vehicle.mass_properties()
     h = hashlib.sha1()
-    for arr in (vehicle.vertices_m, vehicle.faces, mp.inertia, mp.cg, [mp.mass, vehicle.s_ref_m2, vehicle.b_ref_m, vehicle.c_ref_m]):
+    for arr in (
+        vehicle.vertices_m,
+        vehicle.faces,
+        mp.inertia,
+        mp.cg,
+        [mp.mass, vehicle.s_ref_m2, vehicle.b_ref_m, vehicle.c_ref_m],
+    ):
         h.update(np.ascontiguousarray(np.asarray(arr, dtype=float)).tobytes())
     h.update(json.dumps(sorted((vehicle.sas or {}).items())).encode())
     for s in vehicle.control_surfaces:
@@ -62,7 +68,6 @@ def channel_limits(vehicle, channel: str):
     if not math.isfinite(lo):
         return None
     return lo, hi
-
 
 
 def build_default_components(vehicle, grid: dict | None = None):
@@ -88,7 +93,6 @@ def build_default_components(vehicle, grid: dict | None = None):
     )
 
 
-
 def _axis(ds, name: str) -> np.ndarray:
     if name not in ds.coords:
         raise InputError(f"aero database has no coordinate {name!r} (from aerodb.build_components)")
@@ -111,7 +115,9 @@ def check_components(vehicle, components):
     a surface the vehicle does not have (or lacks) or reference values that disagree.
     """
     if components is None or not hasattr(components, "data_vars"):
-        raise InputError(f"aero database must be an xarray.Dataset from aerodb.build_components, got {type(components).__name__}")
+        raise InputError(
+            f"aero database must be an xarray.Dataset from aerodb.build_components, got {type(components).__name__}"
+        )
     axes = {k: _axis(components, k) for k in ("mach", "alpha", "beta", "deflection")}
     if "surface" in components.coords:
         db_surfaces = [str(s) for s in np.atleast_1d(components["surface"].values)]
@@ -120,8 +126,7 @@ def check_components(vehicle, components):
     v_surfaces = [s.name for s in vehicle.control_surfaces]
     if sorted(db_surfaces) != sorted(v_surfaces):
         raise InputError(
-            f"aero database surfaces {db_surfaces} do not match vehicle {vehicle.name!r} "
-            f"control surfaces {v_surfaces}"
+            f"aero database surfaces {db_surfaces} do not match vehicle {vehicle.name!r} control surfaces {v_surfaces}"
         )
     for key, attr in (("s_ref_m2", "s_ref_m2"), ("b_ref_m", "b_ref_m"), ("c_ref_m", "c_ref_m")):
         if key in components.attrs:

@@ -119,8 +119,18 @@ def _grid(mach, alpha_deg, beta_deg, altitude_m):
     return mach, alpha_deg, beta_deg, alt
 
 
-def build(vehicle, mach, alpha_deg, beta_deg, altitude_m=20000.0, *, gamma=1.4, wall_temperature_ratio=1.0,
-          progress=None, **deflections_deg) -> xr.Dataset:
+def build(
+    vehicle,
+    mach,
+    alpha_deg,
+    beta_deg,
+    altitude_m=20000.0,
+    *,
+    gamma=1.4,
+    wall_temperature_ratio=1.0,
+    progress=None,
+    **deflections_deg,
+) -> xr.Dataset:
     """Aerodynamic database of ``vehicle`` over the grid ``mach x alpha_deg x beta_deg x
     deflections`` (see the module docstring for the variables).
 
@@ -155,8 +165,9 @@ def build(vehicle, mach, alpha_deg, beta_deg, altitude_m=20000.0, *, gamma=1.4, 
         raise InputError(f"gamma must be > 1, got {gamma!r}")
     panels = ff.prepare(vehicle)
     channels = _channel_axes(panels, deflections_deg)
-    out, n_detached = _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temperature_ratio,
-                                     progress)
+    out, n_detached = _evaluate_grid(
+        panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temperature_ratio, progress
+    )
     dims = ("mach", "alpha", "beta") + tuple(channels)
     attrs = {
         "wall_temperature_ratio": float(wall_temperature_ratio),
@@ -164,8 +175,17 @@ def build(vehicle, mach, alpha_deg, beta_deg, altitude_m=20000.0, *, gamma=1.4, 
         "sin_theta_step": ff.SIN_STEP,
         "mach_step_relative": ff.MACH_STEP,
     }
-    return _dataset("build", "database", panels, gamma, n_detached, alt, _data_variables(dims, out),
-                    _coordinates(panels, mach, alpha_deg, beta_deg, channels), attrs)
+    return _dataset(
+        "build",
+        "database",
+        panels,
+        gamma,
+        n_detached,
+        alt,
+        _data_variables(dims, out),
+        _coordinates(panels, mach, alpha_deg, beta_deg, channels),
+        attrs,
+    )
 
 
 def _channel_axes(panels, deflections_deg) -> dict[str, np.ndarray]:
@@ -174,9 +194,7 @@ def _channel_axes(panels, deflections_deg) -> dict[str, np.ndarray]:
     channels = {}
     for name, values in deflections_deg.items():
         if name not in CHANNELS:
-            raise InputError(
-                f"unknown keyword {name!r}: deflection keywords are the channels {', '.join(CHANNELS)}"
-            )
+            raise InputError(f"unknown keyword {name!r}: deflection keywords are the channels {', '.join(CHANNELS)}")
         channels[name] = _axis(f"{name} deflection (deg)", values)
     if channels:
         grids = np.meshgrid(*channels.values(), indexing="ij")
@@ -214,14 +232,22 @@ def _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temp
     b3 = _expand(beta_rad, 2, 3)
     for i0 in range(0, nm, chunk):
         sl = slice(i0, min(nm, i0 + chunk))
-        base = ff.evaluate(panels, _expand(mach[sl], 0, ndim), a_full, b_full, channels_deg=ch_full, gamma=gamma,
-                           per_facet=True, derivatives=True, check=False)
+        base = ff.evaluate(
+            panels,
+            _expand(mach[sl], 0, ndim),
+            a_full,
+            b_full,
+            channels_deg=ch_full,
+            gamma=gamma,
+            per_facet=True,
+            derivatives=True,
+            check=False,
+        )
         n_detached += base.n_detached
         for k in COEFFICIENTS:
             out[k][sl] = np.broadcast_to(getattr(base, k), out[k][sl].shape)
         out["cp"][sl] = base.cp
-        out["prms_over_qbar"][sl] = 2.0 * prms(base.rho_ratio, base.velocity_ratio, base.mach_e,
-                                               wall_temperature_ratio)
+        out["prms_over_qbar"][sl] = 2.0 * prms(base.rho_ratio, base.velocity_ratio, base.mach_e, wall_temperature_ratio)
         # stability derivatives (central differences of the facet pressure law, chain rule)
         for name, (coef, angle) in STABILITY_DERIVATIVES.items():
             d = (base.d_dalpha if angle == "alpha" else base.d_dbeta)[coef]
@@ -241,7 +267,11 @@ def _coordinates(panels, mach, alpha_deg, beta_deg, channels) -> dict:
         "alpha": ("alpha", alpha_deg, {"units": "deg", "long_name": "angle of attack"}),
         "beta": ("beta", beta_deg, {"units": "deg", "long_name": "angle of sideslip (positive: wind from the right)"}),
         "facet": ("facet", np.arange(panels.n_facets), {"units": "1", "long_name": "facet index"}),
-        "facet_name": ("facet", panels.facet_names.astype(str), {"long_name": "named surface of the facet; control-surface faces are <surface>+ / <surface>-"}),
+        "facet_name": (
+            "facet",
+            panels.facet_names.astype(str),
+            {"long_name": "named surface of the facet; control-surface faces are <surface>+ / <surface>-"},
+        ),
     }
     for name, values in channels.items():
         coords[name] = (name, values, {"units": "deg", "long_name": f"{name} channel deflection"})
@@ -258,13 +288,16 @@ def _data_variables(dims, out) -> dict:
         data_vars[f"{name}_per_deg"] = (dims, out[name] * RAD_PER_DEG, {"units": "1/deg", "long_name": how})
     for name, (coef, idx) in DAMPING_DERIVATIVES.items():
         data_vars[name] = (
-            ("mach", "alpha", "beta"), out[name],
+            ("mach", "alpha", "beta"),
+            out[name],
             {"units": "1/rad", "long_name": f"d{coef}/d({_RATE_NAMES[idx]}) at zero deflection, linearised facet flow"},
         )
     fdims = dims + ("facet",)
     data_vars["cp"] = (fdims, out["cp"], {"units": "1", "long_name": "pressure coefficient (p_e - p_inf)/q_inf"})
     data_vars["prms_over_qbar"] = (
-        fdims, out["prms_over_qbar"], {"units": "1", "long_name": "rms pressure fluctuation / freestream dynamic pressure"},
+        fdims,
+        out["prms_over_qbar"],
+        {"units": "1", "long_name": "rms pressure fluctuation / freestream dynamic pressure"},
     )
     return data_vars
 
@@ -338,11 +371,19 @@ def table(vehicle, mach, altitude_m, alpha_deg, beta_deg, channels_deg=None):
     res = ff.evaluate(vehicle, mach, np.radians(alpha_deg), np.radians(beta_deg), channels_deg=channels_deg)
     qbar = float(dynamic_pressure_Pa(altitude_m, mach))
     qsb = qbar * vehicle.s_ref_m2 * vehicle.b_ref_m
-    return pd.DataFrame({
-        "beta_deg": beta_deg,
-        "Cx": res.CX, "Cy": res.CY, "Cz": res.CZ, "Cl": res.Cl, "Cm": res.Cm, "Cn": res.Cn,
-        "L_Nm": res.Cl * qsb, "N_Nm": res.Cn * qsb,
-    })
+    return pd.DataFrame(
+        {
+            "beta_deg": beta_deg,
+            "Cx": res.CX,
+            "Cy": res.CY,
+            "Cz": res.CZ,
+            "Cl": res.Cl,
+            "Cm": res.Cm,
+            "Cn": res.Cn,
+            "L_Nm": res.Cl * qsb,
+            "N_Nm": res.Cn * qsb,
+        }
+    )
 
 
 def paper_rows(vehicle_name, mach, altitude_m, alpha_deg, beta_deg):
@@ -374,13 +415,18 @@ def _part_coefficients(res, mask, panels):
     f = force.sum(axis=-2) / panels.s_ref_m2
     m = moment.sum(axis=-2) / panels.s_ref_m2
     return {
-        "CX": f[..., 0], "CY": f[..., 1], "CZ": f[..., 2],
-        "Cl": m[..., 0] / panels.b_ref_m, "Cm": m[..., 1] / panels.c_ref_m, "Cn": m[..., 2] / panels.b_ref_m,
+        "CX": f[..., 0],
+        "CY": f[..., 1],
+        "CZ": f[..., 2],
+        "Cl": m[..., 0] / panels.b_ref_m,
+        "Cm": m[..., 1] / panels.c_ref_m,
+        "Cn": m[..., 2] / panels.b_ref_m,
     }
 
 
-def build_components(vehicle, mach, alpha_deg, beta_deg, deflection_deg, altitude_m=20000.0, *, gamma=1.4,
-                     progress=None) -> xr.Dataset:
+def build_components(
+    vehicle, mach, alpha_deg, beta_deg, deflection_deg, altitude_m=20000.0, *, gamma=1.4, progress=None
+) -> xr.Dataset:
     """The database split by part, for simulators that mix the control channels themselves.
 
     Facet forces are additive and each control surface's force depends only on its own
@@ -404,8 +450,10 @@ def build_components(vehicle, mach, alpha_deg, beta_deg, deflection_deg, altitud
         lo, hi = s.deflection_limits_deg
         bad = (delta < lo) | (delta > hi)
         if np.any(bad):
-            raise InputError(f"deflection_deg = {float(delta[bad][0])!r} is outside the limits [{lo}, {hi}] deg "
-                             f"of control surface {s.name!r}")
+            raise InputError(
+                f"deflection_deg = {float(delta[bad][0])!r} is outside the limits [{lo}, {hi}] deg "
+                f"of control surface {s.name!r}"
+            )
     nm, na, nb, nd = mach.size, alpha_deg.size, beta_deg.size, delta.size
     m3 = mach[:, None, None]
     a3 = np.radians(alpha_deg)[None, :, None]
@@ -424,8 +472,9 @@ def build_components(vehicle, mach, alpha_deg, beta_deg, deflection_deg, altitud
         # drive this surface to each deflection through one of its channels; the other
         # surfaces' faces are not used, so their (possibly out-of-range) setting is irrelevant
         channel, gain = next((c, g) for c, g in s.channels.items() if g != 0.0)
-        res_s = ff.evaluate(panels, m4, a4, b4, channels_deg={channel: d4 / gain}, gamma=gamma,
-                            per_facet=True, check=False)
+        res_s = ff.evaluate(
+            panels, m4, a4, b4, channels_deg={channel: d4 / gain}, gamma=gamma, per_facet=True, check=False
+        )
         mask = np.isin(names, [f"{s.name}+", f"{s.name}-"])
         part = _part_coefficients(res_s, mask, panels)
         for k in COMPONENT_COEFFICIENTS:
@@ -438,21 +487,45 @@ def build_components(vehicle, mach, alpha_deg, beta_deg, deflection_deg, altitud
         "mach": ("mach", mach, {"units": "1", "long_name": "freestream Mach number"}),
         "alpha": ("alpha", alpha_deg, {"units": "deg", "long_name": "angle of attack"}),
         "beta": ("beta", beta_deg, {"units": "deg", "long_name": "angle of sideslip (positive: wind from the right)"}),
-        "deflection": ("deflection", delta, {"units": "deg", "long_name": "control-surface deflection (right-hand rotation about its hinge axis)"}),
+        "deflection": (
+            "deflection",
+            delta,
+            {"units": "deg", "long_name": "control-surface deflection (right-hand rotation about its hinge axis)"},
+        ),
         "surface": ("surface", np.array([s.name for s in surfaces], dtype=str), {"long_name": "control surface"}),
-        "deflection_min_deg": ("surface", np.array([s.deflection_limits_deg[0] for s in surfaces], float), {"units": "deg"}),
-        "deflection_max_deg": ("surface", np.array([s.deflection_limits_deg[1] for s in surfaces], float), {"units": "deg"}),
+        "deflection_min_deg": (
+            "surface",
+            np.array([s.deflection_limits_deg[0] for s in surfaces], float),
+            {"units": "deg"},
+        ),
+        "deflection_max_deg": (
+            "surface",
+            np.array([s.deflection_limits_deg[1] for s in surfaces], float),
+            {"units": "deg"},
+        ),
     }
     for c in ff.CHANNELS:
-        coords[f"gain_{c}"] = ("surface", np.array([float(s.channels.get(c, 0.0)) for s in surfaces]),
-                               {"units": "deg/deg", "long_name": f"surface deflection per degree of {c}"})
+        coords[f"gain_{c}"] = (
+            "surface",
+            np.array([float(s.channels.get(c, 0.0)) for s in surfaces]),
+            {"units": "deg/deg", "long_name": f"surface deflection per degree of {c}"},
+        )
     data_vars = {}
     for k in COMPONENT_COEFFICIENTS:
-        data_vars[f"body_{k}"] = (("mach", "alpha", "beta"), np.broadcast_to(body[k], (nm, na, nb)).copy(),
-                                  {"units": "1", "long_name": _LONG_NAMES[k] + ", closed body alone"})
-        data_vars[f"surface_{k}"] = (("surface", "mach", "alpha", "beta", "deflection"), surf[k],
-                                     {"units": "1", "long_name": _LONG_NAMES[k] + ", one control surface alone"})
+        data_vars[f"body_{k}"] = (
+            ("mach", "alpha", "beta"),
+            np.broadcast_to(body[k], (nm, na, nb)).copy(),
+            {"units": "1", "long_name": _LONG_NAMES[k] + ", closed body alone"},
+        )
+        data_vars[f"surface_{k}"] = (
+            ("surface", "mach", "alpha", "beta", "deflection"),
+            surf[k],
+            {"units": "1", "long_name": _LONG_NAMES[k] + ", one control surface alone"},
+        )
     for name, (coef, idx) in DAMPING_DERIVATIVES.items():
-        data_vars[name] = (("mach", "alpha", "beta"), np.broadcast_to(damp[name], (nm, na, nb)).copy(),
-                           {"units": "1/rad", "long_name": f"d{coef}/d({_RATE_NAMES[idx]}) at zero deflection"})
+        data_vars[name] = (
+            ("mach", "alpha", "beta"),
+            np.broadcast_to(damp[name], (nm, na, nb)).copy(),
+            {"units": "1/rad", "long_name": f"d{coef}/d({_RATE_NAMES[idx]}) at zero deflection"},
+        )
     return _dataset("build_components", "components", panels, gamma, n_detached, alt, data_vars, coords, {})

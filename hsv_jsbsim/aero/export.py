@@ -60,19 +60,33 @@ class ExportGrid:
 
     def build(self, vehicle) -> xr.Dataset:
         """The aero database of ``vehicle`` on this grid (:func:`hsv_jsbsim.aero.database.build`)."""
-        return aerodb.build(vehicle, mach=list(self.mach), alpha_deg=list(self.alpha_deg),
-                            beta_deg=list(self.beta_deg), altitude_m=self.altitude_m,
-                            **{k: list(v) for k, v in self.deflections_deg.items()})
+        return aerodb.build(
+            vehicle,
+            mach=list(self.mach),
+            alpha_deg=list(self.alpha_deg),
+            beta_deg=list(self.beta_deg),
+            altitude_m=self.altitude_m,
+            **{k: list(v) for k, v in self.deflections_deg.items()},
+        )
 
 
 #: Keys of a grid file and their TOML types (:func:`hsv_jsbsim.io.toml.check_table`).
-_GRID_SCHEMA = {"description": str, "altitude_m": float, "mach": list, "alpha_deg": list, "beta_deg": list,
-                "deflections_deg": dict}
+_GRID_SCHEMA = {
+    "description": str,
+    "altitude_m": float,
+    "mach": list,
+    "alpha_deg": list,
+    "beta_deg": list,
+    "deflections_deg": dict,
+}
 
 
 def _grid_axis(values, name: str, where: str) -> tuple[float, ...]:
-    if not isinstance(values, list) or not values or not all(
-            isinstance(x, int | float) and not isinstance(x, bool) for x in values):
+    if (
+        not isinstance(values, list)
+        or not values
+        or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in values)
+    ):
         raise InputError(f"{where}: {name} must be a non-empty list of numbers, got {values!r}")
     arr = np.asarray(values, dtype=float)
     if not np.all(np.isfinite(arr)):
@@ -115,15 +129,24 @@ def load_grid(path=None) -> ExportGrid:
         worst = max(abs(angles[key][0]), abs(angles[key][-1]))
         if worst >= 90.0:
             raise InputError(f"{where}: {key} value {worst!r} is outside |angle| < 90 deg")
-    deflections = check_table(data.get("deflections_deg", {}), dict.fromkeys(CHANNELS, list), where,
-                              prefix="deflections_deg")
+    deflections = check_table(
+        data.get("deflections_deg", {}), dict.fromkeys(CHANNELS, list), where, prefix="deflections_deg"
+    )
     defl = {ch: _grid_axis(deflections[ch], f"deflections_deg.{ch}", where) for ch in CHANNELS if ch in deflections}
-    return ExportGrid(mach, angles["alpha_deg"], angles["beta_deg"], defl, data.get("altitude_m", 20000.0),
-                      data.get("description", ""), str(path))
+    return ExportGrid(
+        mach,
+        angles["alpha_deg"],
+        angles["beta_deg"],
+        defl,
+        data.get("altitude_m", 20000.0),
+        data.get("description", ""),
+        str(path),
+    )
 
 
-def facetflow_reference_values(vehicle, ds: xr.Dataset, points: list[dict[str, float]],
-                               held: dict[str, tuple[float, str]], variables) -> dict[str, np.ndarray]:
+def facetflow_reference_values(
+    vehicle, ds: xr.Dataset, points: list[dict[str, float]], held: dict[str, tuple[float, str]], variables
+) -> dict[str, np.ndarray]:
     """The facet-flow code's own coefficients of ``vehicle`` at the check ``points`` (one small
     :func:`hsv_jsbsim.aero.database.build` per point, at the database's altitude; ``held``: the
     single-valued grid dims, from :func:`hsv_jsbsim.io.daveml.check_inputs`)."""
@@ -133,15 +156,22 @@ def facetflow_reference_values(vehicle, ds: xr.Dataset, points: list[dict[str, f
     for k, point in enumerate(points):
         full = {**{d: v for d, (v, _) in held.items()}, **point}
         deflections = {d: [full[d]] for d in full if d not in ("mach", "alpha", "beta")}
-        built = aerodb.build(vehicle, mach=[full["mach"]], alpha_deg=[full["alpha"]], beta_deg=[full["beta"]],
-                             altitude_m=altitude_m, **deflections)
+        built = aerodb.build(
+            vehicle,
+            mach=[full["mach"]],
+            alpha_deg=[full["alpha"]],
+            beta_deg=[full["beta"]],
+            altitude_m=altitude_m,
+            **deflections,
+        )
         for v in coefficient_names:
             out[v][k] = float(np.asarray(built[v].values).ravel()[0])
     return out
 
 
-def write_daveml(ds: xr.Dataset, path, *, vehicle=None, check_points=None, n_check_points: int = 3,
-                 variables=None, **header) -> Path:
+def write_daveml(
+    ds: xr.Dataset, path, *, vehicle=None, check_points=None, n_check_points: int = 3, variables=None, **header
+) -> Path:
     """:func:`hsv_jsbsim.io.export.write_daveml`; with ``vehicle`` (the
     :class:`~hsv_jsbsim.vehicle.geometry.Vehicle` the database was built for) the facet-flow
     values at the check points are computed and quoted in the check cases' descriptions."""
@@ -150,8 +180,15 @@ def write_daveml(ds: xr.Dataset, path, *, vehicle=None, check_points=None, n_che
     if vehicle is not None:
         check_points, held = check_inputs(io_export.with_units(ds, variables), variables, check_points, n_check_points)
         reference = facetflow_reference_values(vehicle, ds, check_points, held, variables)
-    return io_export.write_daveml(ds, path, reference_values=reference, check_points=check_points,
-                                  n_check_points=n_check_points, variables=variables, **header)
+    return io_export.write_daveml(
+        ds,
+        path,
+        reference_values=reference,
+        check_points=check_points,
+        n_check_points=n_check_points,
+        variables=variables,
+        **header,
+    )
 
 
 def export(ds: xr.Dataset, fmt: str, path, *, vehicle=None, **options) -> Path:

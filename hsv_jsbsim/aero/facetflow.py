@@ -395,9 +395,7 @@ def check_conditions(mach, alpha_rad, beta_rad):
         v = check_finite(f"{name}_deg", value)
         bad = np.abs(v) >= 0.5 * np.pi
         if np.any(bad):
-            raise InputError(
-                f"{name}_deg must satisfy |{name}| < 90 deg, got {float(np.degrees(v[bad].ravel()[0]))!r}"
-            )
+            raise InputError(f"{name}_deg must satisfy |{name}| < 90 deg, got {float(np.degrees(v[bad].ravel()[0]))!r}")
         out.append(v)
     return tuple(out)
 
@@ -492,8 +490,9 @@ def _setup(panels, mach, alpha_rad, beta_rad, channels_deg, rates, check):
     mach = np.asarray(mach, dtype=float)
     alpha_rad = np.asarray(alpha_rad, dtype=float)
     beta_rad = np.asarray(beta_rad, dtype=float)
-    shape = np.broadcast_shapes(mach.shape, alpha_rad.shape, beta_rad.shape,
-                                *(d.shape for d in deltas_deg), *(r.shape for r in rate_arrays))
+    shape = np.broadcast_shapes(
+        mach.shape, alpha_rad.shape, beta_rad.shape, *(d.shape for d in deltas_deg), *(r.shape for r in rate_arrays)
+    )
     nc = int(np.prod(shape))
 
     def flat(x):
@@ -501,9 +500,21 @@ def _setup(panels, mach, alpha_rad, beta_rad, channels_deg, rates, check):
 
     alpha, beta = flat(alpha_rad), flat(beta_rad)
     ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
-    return dict(shape=shape, nc=nc, flat=flat, m=flat(mach), alpha=alpha, beta=beta, ca=ca, sa=sa, cb=cb, sb=sb,
-                u=np.stack([ca * cb, sb, sa * cb], axis=-1), deltas_deg=deltas_deg,
-                rates=[flat(r) for r in rate_arrays])
+    return dict(
+        shape=shape,
+        nc=nc,
+        flat=flat,
+        m=flat(mach),
+        alpha=alpha,
+        beta=beta,
+        ca=ca,
+        sa=sa,
+        cb=cb,
+        sb=sb,
+        u=np.stack([ca * cb, sb, sa * cb], axis=-1),
+        deltas_deg=deltas_deg,
+        rates=[flat(r) for r in rate_arrays],
+    )
 
 
 def evaluate(
@@ -567,8 +578,9 @@ def evaluate(
     if derivatives:
         d_dalpha, d_dbeta = _angle_derivatives(panels, c0, plates, sol, c)
     extra = _per_facet_state(panels, c0, plates, sol) if per_facet else {}
-    return FacetAero(**coeffs, n_detached=sol.n_detached, facet_names=panels.facet_names,
-                     d_dalpha=d_dalpha, d_dbeta=d_dbeta, **extra)
+    return FacetAero(
+        **coeffs, n_detached=sol.n_detached, facet_names=panels.facet_names, d_dalpha=d_dalpha, d_dbeta=d_dbeta, **extra
+    )
 
 
 @dataclass(frozen=True)
@@ -643,8 +655,9 @@ def _solve_uniform(panels, c0, plates, gamma, derivatives) -> _Solution:
         cp3 = (fl3.p_ratio - 1.0) / q_over_p[:, None]
         cp = cp3[0]
         dcp_ds = (cp3[1] - cp3[2]) / (s_hi - s_lo)
-        flow = LocalFlow(*(x[0] for x in (fl3.regime, fl3.p_ratio, fl3.rho_ratio, fl3.T_ratio,
-                                          fl3.mach, fl3.velocity_ratio)))
+        flow = LocalFlow(
+            *(x[0] for x in (fl3.regime, fl3.p_ratio, fl3.rho_ratio, fl3.T_ratio, fl3.mach, fl3.velocity_ratio))
+        )
     else:
         flow = local_flow(m_loc, np.arcsin(sin_t), base, gamma)
         cp = (flow.p_ratio - 1.0) / q_over_p[:, None]  # on the freestream q, (N, nb + 2K)
@@ -717,8 +730,14 @@ def _coefficients(panels, fx, mx) -> dict:
     """Body-axis coefficients of the loads sum Cp A n, sum Cp A (r x n) (pressure pushes along -n)."""
     cf = -fx / panels.s_ref_m2
     cm = -mx / panels.s_ref_m2
-    return dict(CX=cf[:, 0], CY=cf[:, 1], CZ=cf[:, 2], Cl=cm[:, 0] / panels.b_ref_m,
-                Cm=cm[:, 1] / panels.c_ref_m, Cn=cm[:, 2] / panels.b_ref_m)
+    return dict(
+        CX=cf[:, 0],
+        CY=cf[:, 1],
+        CZ=cf[:, 2],
+        Cl=cm[:, 0] / panels.b_ref_m,
+        Cm=cm[:, 1] / panels.c_ref_m,
+        Cn=cm[:, 2] / panels.b_ref_m,
+    )
 
 
 def _add_wind_axes(c, c0) -> None:
@@ -745,8 +764,7 @@ def _angle_derivatives(panels, c0, plates, sol, c):
     da["CL"] = da["CX"] * sa + cx * ca - da["CZ"] * ca + cz * sa
     da["CD"] = -(da["CX"] * ca * cb - cx * sa * cb + da["CY"] * sb + da["CZ"] * sa * cb + cz * ca * cb)
     db["CL"] = db["CX"] * sa - db["CZ"] * ca
-    db["CD"] = -(db["CX"] * ca * cb - cx * ca * sb + db["CY"] * sb + cy * cb + db["CZ"] * sa * cb
-                 - cz * sa * sb)
+    db["CD"] = -(db["CX"] * ca * cb - cx * ca * sb + db["CY"] * sb + cy * cb + db["CZ"] * sa * cb - cz * sa * sb)
     return ({k: v.reshape(shape) for k, v in da.items()}, {k: v.reshape(shape) for k, v in db.items()})
 
 
@@ -762,6 +780,7 @@ def _per_facet_state(panels, c0, plates, sol) -> dict:
 
         def pick(x):
             return x[:, idx]
+
         vel = sol.flow.velocity_ratio
     else:
         owner, wts = sol.owner, sol.weights
@@ -775,12 +794,19 @@ def _per_facet_state(panels, c0, plates, sol) -> dict:
             acc = np.zeros((nf, nc))
             np.add.at(acc, owner, (x * wts[None, :]).T)
             return acc.T / wsum[None, :]
+
         vel = sol.flow.velocity_ratio * sol.w_norm
     areas = np.concatenate([panels.areas_m2, np.repeat(plates.areas_m2, 2)])
-    normals = np.concatenate([np.broadcast_to(panels.normals, (nc, nfb, 3))]
-                             + [np.stack([_full(c0, n1), -_full(c0, n1)], axis=1) for n1 in plates.normals], axis=1)
-    arms = np.concatenate([np.broadcast_to(panels.arms_m, (nc, nfb, 3))]
-                          + [np.stack([_full(c0, a), _full(c0, a)], axis=1) for a in plates.arms_m], axis=1)
+    normals = np.concatenate(
+        [np.broadcast_to(panels.normals, (nc, nfb, 3))]
+        + [np.stack([_full(c0, n1), -_full(c0, n1)], axis=1) for n1 in plates.normals],
+        axis=1,
+    )
+    arms = np.concatenate(
+        [np.broadcast_to(panels.arms_m, (nc, nfb, 3))]
+        + [np.stack([_full(c0, a), _full(c0, a)], axis=1) for a in plates.arms_m],
+        axis=1,
+    )
     return dict(
         cp=pick(sol.cp).reshape(shape + (nf,)),
         rho_ratio=pick(sol.flow.rho_ratio).reshape(shape + (nf,)),
@@ -831,7 +857,13 @@ def damping_derivatives(vehicle, mach, alpha_rad, beta_rad, gamma=_GAMMA, check=
         e_a = np.concatenate([panels.areas_m2, np.repeat(s_area, 2)])
         e_base = np.concatenate([panels.base, np.zeros(2 * nk, dtype=bool)])
     else:
-        e_n, e_r, e_j, e_a, e_base = panels.normals, panels.arms_m, panels.second_moment_m4, panels.areas_m2, panels.base
+        e_n, e_r, e_j, e_a, e_base = (
+            panels.normals,
+            panels.arms_m,
+            panels.second_moment_m4,
+            panels.areas_m2,
+            panels.base,
+        )
     s0 = np.clip(u @ e_n.T, -1.0, 1.0)  # (N, E)
     s_hi, s_lo = np.minimum(s0 + SIN_STEP, 1.0), np.maximum(s0 - SIN_STEP, -1.0)
     m_col = np.broadcast_to(m[:, None], s0.shape)

@@ -148,8 +148,7 @@ def _blocked(core, *args):
     scalars for a scalar call)."""
     shape = np.broadcast_shapes(*(a.shape for a in args))
     size = int(np.prod(shape))
-    flat = [np.float64(a.ravel()[0]) if (a.size == 1 and size > 1) else
-            np.broadcast_to(a, shape).ravel() for a in args]
+    flat = [np.float64(a.ravel()[0]) if (a.size == 1 and size > 1) else np.broadcast_to(a, shape).ravel() for a in args]
     outs = None
     for lo in range(0, size, _BLOCK) if size else [0]:
         hi = min(lo + _BLOCK, size)
@@ -310,8 +309,7 @@ def _oblique_block(m1, th, g):
     abu3 = 3.0 * a * b * u
     lam = np.sqrt(np.maximum(m * m - abu3, 0.0))
     s = m + lam
-    one_minus_chi = 4.5 * a * a * u * (3.0 + b * b * u * (m + 2.0 * lam) / (s * s)) / (
-        lam * lam * lam)
+    one_minus_chi = 4.5 * a * a * u * (3.0 + b * b * u * (m + 2.0 * lam) / (s * s)) / (lam * lam * lam)
     np.clip(one_minus_chi, 0.0, 2.0, out=one_minus_chi)  # rounding at the detachment point
     # phi/2 = acos(chi)/6 = atan2(sqrt(1 - chi), sqrt(1 + chi)) / 3
     half_phi = np.arctan2(np.sqrt(one_minus_chi), np.sqrt(2.0 - one_minus_chi)) * (1.0 / 3.0)

@@ -38,6 +38,7 @@ WALL_MODELS = ("paper", "adiabatic")
 #: Reference pressure for the sound pressure level [Pa] (20 micropascal).
 P_REF_PA = 20e-6
 
+
 def _nonneg(name, value, allow_inf=False):
     arr = np.asarray(value, dtype=float)
     if np.isnan(arr).any() or (not allow_inf and np.isinf(arr).any()):
@@ -47,8 +48,15 @@ def _nonneg(name, value, allow_inf=False):
     return arr
 
 
-def wall_temperature_ratio_of(mach, wall_temperature_ratio=None, wall=None, wall_temperature_K=None,
-                              edge_temperature_K=None, gamma=1.4, recovery=RECOVERY_FACTOR_TURBULENT):
+def wall_temperature_ratio_of(
+    mach,
+    wall_temperature_ratio=None,
+    wall=None,
+    wall_temperature_K=None,
+    edge_temperature_K=None,
+    gamma=1.4,
+    recovery=RECOVERY_FACTOR_TURBULENT,
+):
     """T_w/T_e [-] of the wall at the local edge Mach number ``mach`` (broadcast): the wall
     arguments of :func:`prms` and of :mod:`hsv_jsbsim.prms.levels`.
 
@@ -65,11 +73,13 @@ def wall_temperature_ratio_of(mach, wall_temperature_ratio=None, wall=None, wall
     (p_rms = 0).  InputError names an unknown ``wall``, two ways given at once, or a bad value.
     """
     ratio = wall_temperature_ratio
-    given = [n for n, v in (("wall_temperature_ratio", ratio), ("wall_temperature_K", wall_temperature_K))
-             if v is not None]
+    given = [
+        n for n, v in (("wall_temperature_ratio", ratio), ("wall_temperature_K", wall_temperature_K)) if v is not None
+    ]
     if len(given) > 1 or (given and wall not in (None, "paper")):
-        raise InputError(f"give the wall one way: wall={wall!r}, "
-                         + ", ".join(f"{n}=..." for n in given) + " (choose one)")
+        raise InputError(
+            f"give the wall one way: wall={wall!r}, " + ", ".join(f"{n}=..." for n in given) + " (choose one)"
+        )
     if ratio is not None:
         return _nonneg("wall_temperature_ratio", ratio)
     if wall_temperature_K is not None:
@@ -104,8 +114,17 @@ def laganelli_factor(mach, wall_temperature_ratio=1.0):
     return np.where(np.isnan(f), np.inf, f) if np.isnan(f).any() else f
 
 
-def prms(rho, velocity, mach, wall_temperature_ratio=None, *, wall=None, wall_temperature_K=None,
-         edge_temperature_K=None, gamma=1.4):
+def prms(
+    rho,
+    velocity,
+    mach,
+    wall_temperature_ratio=None,
+    *,
+    wall=None,
+    wall_temperature_K=None,
+    edge_temperature_K=None,
+    gamma=1.4,
+):
     """Rms surface pressure fluctuation [Pa] under a turbulent boundary layer,
     ``p_rms = 0.006 (rho_e V_e^2 / 2) / F`` (Laganelli et al. 1983; Wei & Huang Eq. 1 at
     Tw/Te = 1: ``0.003 rho_e V_e^2 / (1 + 0.13 M_e^2)``).

@@ -44,13 +44,14 @@ def check_interval(d, name: str, lo: float, hi: float, what: str = "") -> None:
     """InputError unless every possible sample of dispersion ``d`` lies in [lo, hi]."""
     s_lo, s_hi = d.support()
     if s_lo < lo or s_hi > hi:
-        kind = {"dist": f"{d.dist} distribution", "range": "range", "list": "list",
-                "fixed": "value"}[d.kind]
+        kind = {"dist": f"{d.dist} distribution", "range": "range", "list": "list", "fixed": "value"}[d.kind]
         span = f"[{s_lo:g}, {s_hi:g}]" if d.kind != "fixed" else f"{s_lo:g}"
-        hint = " (a normal distribution is unbounded: use dist = \"truncnorm\" with low/high)" \
-            if d.dist == "normal" else ""
-        raise InputError(f"{name}: the {kind} {span} lies outside {what or 'the allowed interval'}"
-                         f" [{lo:g}, {hi:g}]{hint}")
+        hint = (
+            ' (a normal distribution is unbounded: use dist = "truncnorm" with low/high)' if d.dist == "normal" else ""
+        )
+        raise InputError(
+            f"{name}: the {kind} {span} lies outside {what or 'the allowed interval'} [{lo:g}, {hi:g}]{hint}"
+        )
 
 
 def check_envelope(study) -> None:
@@ -59,13 +60,14 @@ def check_envelope(study) -> None:
     :data:`hsv_jsbsim.stability.growth.MIN_PERIODS_FIT` periods of its lowest frequency."""
     vehicle = study.config["study"]["vehicle"]
     for name, (lo, hi) in flight_envelope(vehicle).items():
-        check_interval(study.dispersions[name], name, lo, hi,
-                       what=f"the flight envelope of vehicle {vehicle!r}")
+        check_interval(study.dispersions[name], name, lo, hi, what=f"the flight envelope of vehicle {vehicle!r}")
     dur = study.config["simulation"]["duration_s"]
     fmin = study.dispersions["freq_hz"].support()[0]
     if dur * fmin < MIN_PERIODS_FIT:
-        raise InputError(f"[simulation] duration_s={dur:g} s holds {dur * fmin:.3g} periods of the "
-                         f"lowest frequency {fmin:g} Hz; k needs at least {MIN_PERIODS_FIT}")
+        raise InputError(
+            f"[simulation] duration_s={dur:g} s holds {dur * fmin:.3g} periods of the "
+            f"lowest frequency {fmin:g} Hz; k needs at least {MIN_PERIODS_FIT}"
+        )
 
 
 def check_aircraft_covers(tables: dict | None, vehicle: str, where: str) -> None:
@@ -80,6 +82,8 @@ def check_aircraft_covers(tables: dict | None, vehicle: str, where: str) -> None
             continue
         t_lo, t_hi = tables.get(axis, (-math.inf, math.inf))
         if t_lo > lo or t_hi < hi:
-            raise InputError(f"the JSBSim aircraft {where} spans {axis} [{t_lo:g}, {t_hi:g}], "
-                             f"narrower than the envelope [{lo:g}, {hi:g}] studies are checked "
-                             f"against: delete it so that it is written again")
+            raise InputError(
+                f"the JSBSim aircraft {where} spans {axis} [{t_lo:g}, {t_hi:g}], "
+                f"narrower than the envelope [{lo:g}, {hi:g}] studies are checked "
+                f"against: delete it so that it is written again"
+            )

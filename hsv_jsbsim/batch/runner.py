@@ -58,8 +58,15 @@ from hsv_jsbsim.batch.study import INPUTS, Study, load_study
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.progress import progress as progress_bar
 
-__all__ = ["run_one", "run_study", "load_results", "check_scheduler", "StudyOutcome",
-           "check_envelope", "flight_envelope"]
+__all__ = [
+    "run_one",
+    "run_study",
+    "load_results",
+    "check_scheduler",
+    "StudyOutcome",
+    "check_envelope",
+    "flight_envelope",
+]
 
 #: Seconds allowed to reach a ``--scheduler`` address before it is declared unreachable.
 SCHEDULER_TIMEOUT_S = 5.0
@@ -151,21 +158,29 @@ def check_scheduler(address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> str
         with socket.create_connection((host, port), timeout=timeout_s):
             pass
     except OSError as exc:
-        raise InputError(f"scheduler {address} is unreachable ({exc.strerror or exc}) within "
-                         f"{timeout_s:g} s") from None
+        raise InputError(f"scheduler {address} is unreachable ({exc.strerror or exc}) within {timeout_s:g} s") from None
     return address
 
 
 # ============================================================================ progress bar
-def _progress(total: int, done: int, failed: int, stream=None, enabled: bool = True,
-              min_interval_s: float = PROGRESS_INTERVAL_S):
+def _progress(
+    total: int, done: int, failed: int, stream=None, enabled: bool = True, min_interval_s: float = PROGRESS_INTERVAL_S
+):
     """The study's progress bar (:func:`hsv_jsbsim.io.progress.progress`) at ``done`` of ``total``
     runs (``done`` already stored), with ``failed`` in its postfix; the rate and the ETA are
     the average over this session's runs (``smoothing=0``)."""
-    bar = progress_bar(total, desc="hsv mc run", unit="runs", enabled=enabled,
-                       min_interval_s=0.1 if min_interval_s is None else min_interval_s,
-                       file=sys.stderr if stream is None else stream, initial=done,
-                       smoothing=0, miniters=1, postfix=f"{failed} failed")
+    bar = progress_bar(
+        total,
+        desc="hsv mc run",
+        unit="runs",
+        enabled=enabled,
+        min_interval_s=0.1 if min_interval_s is None else min_interval_s,
+        file=sys.stderr if stream is None else stream,
+        initial=done,
+        smoothing=0,
+        miniters=1,
+        postfix=f"{failed} failed",
+    )
     return bar
 
 
@@ -189,27 +204,46 @@ class StudyOutcome:
     ``run_phase_s`` from then to the last row written (opening the store, sampling, submitting,
     running, writing; the rest of ``elapsed_s`` is closing the cluster)."""
 
-    def __init__(self, out_dir, n_runs, n_skipped, n_done, n_failed, elapsed_s, n_workers,
-                 startup_s=0.0, run_phase_s=0.0):
+    def __init__(
+        self, out_dir, n_runs, n_skipped, n_done, n_failed, elapsed_s, n_workers, startup_s=0.0, run_phase_s=0.0
+    ):
         self.out_dir, self.n_runs, self.n_skipped = Path(out_dir), n_runs, n_skipped
         self.n_done, self.n_failed, self.elapsed_s = n_done, n_failed, elapsed_s
         self.n_workers, self.startup_s, self.run_phase_s = n_workers, startup_s, run_phase_s
 
     def __repr__(self):
-        return (f"StudyOutcome(out_dir={str(self.out_dir)!r}, n_runs={self.n_runs}, "
-                f"skipped={self.n_skipped}, done={self.n_done}, failed={self.n_failed}, "
-                f"elapsed_s={self.elapsed_s:.2f}, workers={self.n_workers})")
+        return (
+            f"StudyOutcome(out_dir={str(self.out_dir)!r}, n_runs={self.n_runs}, "
+            f"skipped={self.n_skipped}, done={self.n_done}, failed={self.n_failed}, "
+            f"elapsed_s={self.elapsed_s:.2f}, workers={self.n_workers})"
+        )
 
 
 def _failed_row(exc: BaseException) -> dict:
     text = f"{type(exc).__name__}: {exc}".strip()
-    return {"k_jsbsim": math.nan, "k_mathieu": math.nan, "k_lateral": math.nan,
-            "k_jsbsim_ci_lo": math.nan, "k_jsbsim_ci_hi": math.nan, "k_jsbsim_verdict": "",
-            "k_lateral_unforced": math.nan, "mechanism": "", "mechanism_linear": "", "mechanism_paper": "",
-            "saturated_share": math.nan, "saturation_amplitude_deg": math.nan, "resonance_bounded": None,
-            "max_abs_beta_deg": math.nan, "alpha_trim_deg": math.nan, "diverged": None,
-            "error": text, "note": "", "wall_time_s": math.nan, "sim_time_s": math.nan,
-            "worker": ""}
+    return {
+        "k_jsbsim": math.nan,
+        "k_mathieu": math.nan,
+        "k_lateral": math.nan,
+        "k_jsbsim_ci_lo": math.nan,
+        "k_jsbsim_ci_hi": math.nan,
+        "k_jsbsim_verdict": "",
+        "k_lateral_unforced": math.nan,
+        "mechanism": "",
+        "mechanism_linear": "",
+        "mechanism_paper": "",
+        "saturated_share": math.nan,
+        "saturation_amplitude_deg": math.nan,
+        "resonance_bounded": None,
+        "max_abs_beta_deg": math.nan,
+        "alpha_trim_deg": math.nan,
+        "diverged": None,
+        "error": text,
+        "note": "",
+        "wall_time_s": math.nan,
+        "sim_time_s": math.nan,
+        "worker": "",
+    }
 
 
 def _complete_row(spec: dict, out: dict) -> dict:
@@ -217,9 +251,20 @@ def _complete_row(spec: dict, out: dict) -> dict:
     row = {"run_id": int(spec["run_id"]), "seed": int(spec["seed"])}
     for k in INPUTS:
         row[k] = spec[k]
-    for k in ("k_jsbsim", "k_mathieu", "k_lateral", "k_jsbsim_ci_lo", "k_jsbsim_ci_hi", "k_lateral_unforced",
-              "saturated_share", "saturation_amplitude_deg", "max_abs_beta_deg", "alpha_trim_deg",
-              "wall_time_s", "sim_time_s"):
+    for k in (
+        "k_jsbsim",
+        "k_mathieu",
+        "k_lateral",
+        "k_jsbsim_ci_lo",
+        "k_jsbsim_ci_hi",
+        "k_lateral_unforced",
+        "saturated_share",
+        "saturation_amplitude_deg",
+        "max_abs_beta_deg",
+        "alpha_trim_deg",
+        "wall_time_s",
+        "sim_time_s",
+    ):
         v = out.get(k, math.nan)
         row[k] = math.nan if v is None else float(v)
     for k in ("k_jsbsim_verdict", "mechanism", "mechanism_linear", "mechanism_paper"):
@@ -234,9 +279,17 @@ def _complete_row(spec: dict, out: dict) -> dict:
     return row
 
 
-def run_study(study, out_dir, *, workers: int | None = None, scheduler: str | None = None,
-              resume: bool = False, progress: bool = True, run_fn=None,
-              stream=None) -> StudyOutcome:
+def run_study(
+    study,
+    out_dir,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    run_fn=None,
+    stream=None,
+) -> StudyOutcome:
     """Run a study (a :class:`Study` or the path of its TOML file) into ``out_dir``.
 
     ``workers``: the number of single-threaded worker processes of the local cluster (default:
@@ -266,8 +319,17 @@ def run_study(study, out_dir, *, workers: int | None = None, scheduler: str | No
         run_phase_s = time.monotonic() - t_submit
     finally:
         _finish(collector, bar, client, cluster, store)
-    return StudyOutcome(out_dir, study.n_runs, len(stored), collector.n_done, collector.n_failed,
-                        time.monotonic() - t_start, n_workers, t_submit - t_start, run_phase_s)
+    return StudyOutcome(
+        out_dir,
+        study.n_runs,
+        len(stored),
+        collector.n_done,
+        collector.n_failed,
+        time.monotonic() - t_start,
+        n_workers,
+        t_submit - t_start,
+        run_phase_s,
+    )
 
 
 def _prepare(study, out_dir, workers, scheduler, resume) -> tuple[Study, set[int]]:
@@ -282,7 +344,7 @@ def _prepare(study, out_dir, workers, scheduler, resume) -> tuple[Study, set[int
         raise InputError(f"--workers must be a positive integer, got {workers!r}")
     if scheduler is not None:
         check_scheduler(scheduler)
-    existing = ResultStore.check(out_dir, study, resume=resume)   # before starting anything
+    existing = ResultStore.check(out_dir, study, resume=resume)  # before starting anything
     done = ResultStore.open(out_dir).stored_ids() if existing is not None else set()
     return study, done
 
@@ -292,8 +354,7 @@ def _nothing_left(study: Study, out_dir, resume: bool, progress: bool, stream) -
     store = ResultStore.create(out_dir, study, resume=resume)
     try:
         n_stored = len(store.stored_ids())
-        _close_progress(_progress(study.n_runs, n_stored, store.n_failed(), stream,
-                                  enabled=progress))
+        _close_progress(_progress(study.n_runs, n_stored, store.n_failed(), stream, enabled=progress))
     finally:
         store.close()
     return StudyOutcome(out_dir, study.n_runs, n_stored, 0, 0, 0.0, 0)
@@ -313,24 +374,27 @@ def _connect(scheduler: str | None, workers: int | None, progress: bool, stream)
             client.wait_for_workers(1, timeout=WORKER_WAIT_S)
         except TimeoutError:
             client.close()
-            raise InputError(f"scheduler {scheduler} has no workers (waited "
-                             f"{WORKER_WAIT_S:g} s)") from None
+            raise InputError(f"scheduler {scheduler} has no workers (waited {WORKER_WAIT_S:g} s)") from None
         return None, client
     n = workers or os.cpu_count() or 1
     # every socket on 127.0.0.1, the dashboard on a free port; JSBSIM_DEBUG=0: JSBSim
     # prints its banner at every FGFDMExec construction otherwise, into our stdout
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                           silence_logs=logging.CRITICAL,
-                           env={"JSBSIM_DEBUG": os.environ.get("JSBSIM_DEBUG", "0")})
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
+        silence_logs=logging.CRITICAL,
+        env={"JSBSIM_DEBUG": os.environ.get("JSBSIM_DEBUG", "0")},
+    )
     try:
         client = Client(cluster)
     except BaseException:
         cluster.close()
         raise
     if progress:
-        print(f"Dask dashboard: {client.dashboard_link}",
-              file=sys.stderr if stream is None else stream)
+        print(f"Dask dashboard: {client.dashboard_link}", file=sys.stderr if stream is None else stream)
     return cluster, client
 
 
@@ -347,8 +411,10 @@ def _check_workers(client, run_fn) -> str:
         raise InputError(f"worker {w} runs hsv_jsbsim {v}, this client {__version__}")
     codes = sorted({i["code"] for i in infos.values()})
     if len(codes) > 1:
-        raise InputError(f"the workers run different hsv_jsbsim sources (fingerprints "
-                         f"{', '.join(codes)}): restart them so one study runs one code")
+        raise InputError(
+            f"the workers run different hsv_jsbsim sources (fingerprints "
+            f"{', '.join(codes)}): restart them so one study runs one code"
+        )
     return codes[0] if codes else code_fingerprint()
 
 
@@ -359,8 +425,9 @@ def _submit(client, study: Study, stored: set[int], run_fn) -> dict:
     for s in study.specs():
         if s["run_id"] in stored:
             continue
-        f = client.submit(_run_on_worker, run_fn, s, key=f"hsv-mc-{tag}-{s['run_id']}",
-                          retries=study.retries, pure=False)
+        f = client.submit(
+            _run_on_worker, run_fn, s, key=f"hsv-mc-{tag}-{s['run_id']}", retries=study.retries, pure=False
+        )
         futures[f.key] = (f, s)
     return futures
 
@@ -390,7 +457,7 @@ class _Collector:
                 time.sleep(0.05)
             for f in batch:
                 out = self._result(f)
-                if out is None:      # to be fetched again
+                if out is None:  # to be fetched again
                     ac.add(f)
                     continue
                 spec = futures.pop(f.key)[1]
@@ -434,8 +501,11 @@ class _Collector:
         """Write the buffered rows as one part when full, old enough or ``force``."""
         if not self.buffer:
             return
-        if force or len(self.buffer) >= self.part_rows \
-                or time.monotonic() - self.first_buffered >= self.flush_interval_s:
+        if (
+            force
+            or len(self.buffer) >= self.part_rows
+            or time.monotonic() - self.first_buffered >= self.flush_interval_s
+        ):
             self.store.write_rows(self.buffer)
             self.buffer, self.first_buffered = [], None
 

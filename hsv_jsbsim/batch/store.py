@@ -48,47 +48,85 @@ LOCK = ".lock"
 
 #: Output columns after the sampled inputs, with their Arrow types and meaning.
 OUTPUT_COLUMNS: dict[str, tuple[pa.DataType, str]] = {
-    "k_jsbsim": (pa.float64(), "growth rate of beta from the JSBSim run [log10/s] "
-                               "(growth.growth_rate on the time history)"),
-    "k_mathieu": (pa.float64(), "1-DOF Mathieu/Floquet growth rate for the same condition "
-                                "[log10/s] (mathieu.growth_rate of fluctuation.mathieu_coefficients)"),
-    "k_lateral": (pa.float64(), "4-state lateral Floquet model growth rate [log10/s] "
-                                "(lateral.linear_model(...).growth_rate); NaN where not available"),
-    "k_jsbsim_ci_lo": (pa.float64(), "lower end of the 95 % interval of k_jsbsim [log10/s] "
-                                     "(growth.estimate_growth; NaN when none can be formed)"),
+    "k_jsbsim": (
+        pa.float64(),
+        "growth rate of beta from the JSBSim run [log10/s] (growth.growth_rate on the time history)",
+    ),
+    "k_mathieu": (
+        pa.float64(),
+        "1-DOF Mathieu/Floquet growth rate for the same condition "
+        "[log10/s] (mathieu.growth_rate of fluctuation.mathieu_coefficients)",
+    ),
+    "k_lateral": (
+        pa.float64(),
+        "4-state lateral Floquet model growth rate [log10/s] "
+        "(lateral.linear_model(...).growth_rate); NaN where not available",
+    ),
+    "k_jsbsim_ci_lo": (
+        pa.float64(),
+        "lower end of the 95 % interval of k_jsbsim [log10/s] (growth.estimate_growth; NaN when none can be formed)",
+    ),
     "k_jsbsim_ci_hi": (pa.float64(), "upper end of the 95 % interval of k_jsbsim [log10/s]"),
-    "k_jsbsim_verdict": (pa.string(), "growing, decaying, neutral or undetermined: decided from "
-                                      "the interval of k_jsbsim (growth.estimate_growth)"),
-    "k_lateral_unforced": (pa.float64(), "largest real part of the unforced eigenvalues of the "
-                                         "4-state lateral model at the run's trim / ln 10 [log10/s]"),
-    "mechanism": (pa.string(), "the run's mechanism (stability.mechanism.run_mechanism): "
-                               "mechanism_linear overridden by the run's own departure "
-                               "(diverged) and control saturation (saturated_share)"),
-    "mechanism_linear": (pa.string(), "stability.mechanism.linear_mechanism of the 4-state "
-                                      "lateral model at the run's trim: unforced eigenvalues and "
-                                      "forced Floquet k (k_lateral; k_mathieu for broadband and "
-                                      "multi-sine)"),
-    "mechanism_paper": (pa.string(), "stability.mechanism.paper_mechanism of the 1-DOF form "
-                                     "(a, k_mathieu): static_divergence where a < 0 (the "
-                                     "-alpha0 L_beta / Ix term at the trim alpha)"),
-    "saturated_share": (pa.float64(), "share of the recorded samples with any control surface "
-                                      "at a deflection stop [0..1] (NaN: surfaces not known)"),
-    "saturation_amplitude_deg": (pa.float64(), "|beta| level of the trailing saturation plateau "
-                                               "that growth.estimate_growth found [deg] (NaN: none)"),
-    "resonance_bounded": (pa.bool_(), "for a parametric_resonance run: True when beta grew then "
-                                      "stayed on a plateau (bounded oscillation), False when it "
-                                      "diverged or grew to the end; null otherwise"),
+    "k_jsbsim_verdict": (
+        pa.string(),
+        "growing, decaying, neutral or undetermined: decided from the interval of k_jsbsim (growth.estimate_growth)",
+    ),
+    "k_lateral_unforced": (
+        pa.float64(),
+        "largest real part of the unforced eigenvalues of the "
+        "4-state lateral model at the run's trim / ln 10 [log10/s]",
+    ),
+    "mechanism": (
+        pa.string(),
+        "the run's mechanism (stability.mechanism.run_mechanism): "
+        "mechanism_linear overridden by the run's own departure "
+        "(diverged) and control saturation (saturated_share)",
+    ),
+    "mechanism_linear": (
+        pa.string(),
+        "stability.mechanism.linear_mechanism of the 4-state "
+        "lateral model at the run's trim: unforced eigenvalues and "
+        "forced Floquet k (k_lateral; k_mathieu for broadband and "
+        "multi-sine)",
+    ),
+    "mechanism_paper": (
+        pa.string(),
+        "stability.mechanism.paper_mechanism of the 1-DOF form "
+        "(a, k_mathieu): static_divergence where a < 0 (the "
+        "-alpha0 L_beta / Ix term at the trim alpha)",
+    ),
+    "saturated_share": (
+        pa.float64(),
+        "share of the recorded samples with any control surface at a deflection stop [0..1] (NaN: surfaces not known)",
+    ),
+    "saturation_amplitude_deg": (
+        pa.float64(),
+        "|beta| level of the trailing saturation plateau that growth.estimate_growth found [deg] (NaN: none)",
+    ),
+    "resonance_bounded": (
+        pa.bool_(),
+        "for a parametric_resonance run: True when beta grew then "
+        "stayed on a plateau (bounded oscillation), False when it "
+        "diverged or grew to the end; null otherwise",
+    ),
     "max_abs_beta_deg": (pa.float64(), "largest |beta| over the run [deg]"),
-    "alpha_trim_deg": (pa.float64(), "angle of attack the predictions were made at [deg] (the "
-                                     "JSBSim run's trimmed alpha under assumptions='full')"),
-    "diverged": (pa.bool_(), "the run stopped early because |beta| passed the limit or a state "
-                             "became non-finite (null for a failed run)"),
-    "error": (pa.string(), "empty for a successful run, else 'ExceptionType: message' of the "
-                           "last attempt"),
-    "note": (pa.string(), "remarks on the run: k estimate too short, k_lateral unavailable, "
-                          "warnings raised during the run"),
-    "wall_time_s": (pa.float64(), "wall-clock time of the run in the worker [s] (all of "
-                                  "run_one: simulation and predictions)"),
+    "alpha_trim_deg": (
+        pa.float64(),
+        "angle of attack the predictions were made at [deg] (the JSBSim run's trimmed alpha under assumptions='full')",
+    ),
+    "diverged": (
+        pa.bool_(),
+        "the run stopped early because |beta| passed the limit or a state became non-finite (null for a failed run)",
+    ),
+    "error": (pa.string(), "empty for a successful run, else 'ExceptionType: message' of the last attempt"),
+    "note": (
+        pa.string(),
+        "remarks on the run: k estimate too short, k_lateral unavailable, warnings raised during the run",
+    ),
+    "wall_time_s": (
+        pa.float64(),
+        "wall-clock time of the run in the worker [s] (all of run_one: simulation and predictions)",
+    ),
     "sim_time_s": (pa.float64(), "wall-clock time inside the JSBSim run itself [s]"),
     "worker": (pa.string(), "the Dask worker that ran it (address); not reproducible"),
 }
@@ -122,8 +160,10 @@ def column_notes() -> dict[str, str]:
     notes.update({n: f"sampled input {n}" for n in INPUTS})
     notes.update({n: d for n, (_, d) in OUTPUT_COLUMNS.items()})
     if importlib.util.find_spec("hsv_jsbsim.stability.lateral") is None:
-        notes["k_lateral"] = ("NaN in every run: hsv_jsbsim.stability.lateral (the 4-state lateral Floquet "
-                              "model) is not available in the build that wrote this store")
+        notes["k_lateral"] = (
+            "NaN in every run: hsv_jsbsim.stability.lateral (the 4-state lateral Floquet "
+            "model) is not available in the build that wrote this store"
+        )
     return notes
 
 
@@ -178,8 +218,9 @@ class ResultStore:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(fd)
-            raise InputError(f"another process is writing to {str(self.root)!r} "
-                             f"(hsv mc run holds {LOCK}); wait for it or stop it") from None
+            raise InputError(
+                f"another process is writing to {str(self.root)!r} (hsv mc run holds {LOCK}); wait for it or stop it"
+            ) from None
         self._lock_fd = fd
 
     def close(self) -> None:
@@ -206,19 +247,20 @@ class ResultStore:
                 raise InputError(
                     f"output folder {str(root)!r} holds a different study "
                     f"({old.get('study_name', '?')!r}, fingerprint {old.get('fingerprint', '?')[:12]}"
-                    f"; this one is {study.name!r}, {study.fingerprint()[:12]}): use another --out")
+                    f"; this one is {study.name!r}, {study.fingerprint()[:12]}): use another --out"
+                )
             if not resume:
-                raise InputError(f"output folder {str(root)!r} already holds this study: pass "
-                                 f"--resume to finish it, or use another --out")
+                raise InputError(
+                    f"output folder {str(root)!r} already holds this study: pass "
+                    f"--resume to finish it, or use another --out"
+                )
             return old
         if root.is_dir() and any(not _own_leftover(p) for p in root.iterdir()):
-            raise InputError(f"output folder {str(root)!r} is not empty and holds no study: "
-                             f"use a new or empty folder")
+            raise InputError(f"output folder {str(root)!r} is not empty and holds no study: use a new or empty folder")
         return None
 
     @classmethod
-    def create(cls, out_dir, study: Study, resume: bool = False,
-               code: str | None = None) -> "ResultStore":
+    def create(cls, out_dir, study: Study, resume: bool = False, code: str | None = None) -> "ResultStore":
         """Open or start the store (see the class docstring); ``code`` is the source
         fingerprint of the workers that will write to it (default this process's)."""
         code = code_fingerprint() if code is None else code
@@ -232,15 +274,17 @@ class ResultStore:
             code = f"{__version__}+{code}"
             if code != f"{old.get('hsv_jsbsim_version')}+{old.get('code_fingerprint')}":
                 # the runs stored so far came from other code: say so, and record it
-                warnings.warn(f"resuming {str(root)!r} with other hsv_jsbsim code ({code}) than "
-                              f"the one that started it ({old.get('hsv_jsbsim_version')}+"
-                              f"{old.get('code_fingerprint')}): the runs will not all match an "
-                              f"uninterrupted study", stacklevel=3)
+                warnings.warn(
+                    f"resuming {str(root)!r} with other hsv_jsbsim code ({code}) than "
+                    f"the one that started it ({old.get('hsv_jsbsim_version')}+"
+                    f"{old.get('code_fingerprint')}): the runs will not all match an "
+                    f"uninterrupted study",
+                    stacklevel=3,
+                )
                 resumed = store.manifest.setdefault("resumed_with_code", [])
                 if code not in resumed:
                     resumed.append(code)
-                    atomic_write_bytes(manifest_path, json.dumps(store.manifest, indent=2).encode(),
-                                       fsync=True)
+                    atomic_write_bytes(manifest_path, json.dumps(store.manifest, indent=2).encode(), fsync=True)
             return store
         root.mkdir(parents=True, exist_ok=True)
         store = cls(root, {})
@@ -316,11 +360,15 @@ class ResultStore:
             table = schema().empty_table()
         df = table.to_pandas(types_mapper={pa.bool_(): pd.BooleanDtype()}.get)
         df = df.sort_values("run_id", kind="stable").reset_index(drop=True)
-        df.attrs.update(study=self.manifest.get("study"), study_name=self.manifest.get("study_name"),
-                        fingerprint=self.manifest.get("fingerprint"),
-                        hsv_jsbsim_version=self.manifest.get("hsv_jsbsim_version"),
-                        n_runs=self.manifest.get("n_runs"), sampled=self.manifest.get("sampled"),
-                        plan=self.manifest.get("plan"))
+        df.attrs.update(
+            study=self.manifest.get("study"),
+            study_name=self.manifest.get("study_name"),
+            fingerprint=self.manifest.get("fingerprint"),
+            hsv_jsbsim_version=self.manifest.get("hsv_jsbsim_version"),
+            n_runs=self.manifest.get("n_runs"),
+            sampled=self.manifest.get("sampled"),
+            plan=self.manifest.get("plan"),
+        )
         return df
 
     # ---------------------------------------------------------------- writing
@@ -333,9 +381,13 @@ class ResultStore:
         table = pa.Table.from_pandas(history.reset_index(drop=True), preserve_index=False)
         meta = dict(table.schema.metadata or {})
         meta[b"hsv_jsbsim_run"] = json.dumps(
-            {"run_id": int(run_id), "study": self.manifest.get("study_name"),
-             "hsv_jsbsim_version": __version__,
-             "attrs": to_jsonable(getattr(history, "attrs", {}))}).encode()
+            {
+                "run_id": int(run_id),
+                "study": self.manifest.get("study_name"),
+                "hsv_jsbsim_version": __version__,
+                "attrs": to_jsonable(getattr(history, "attrs", {})),
+            }
+        ).encode()
         atomic_write_table(self.history_path(run_id), table.replace_schema_metadata(meta))
 
     def write_rows(self, rows: list[dict]) -> Path | None:
@@ -350,9 +402,11 @@ class ResultStore:
         sch = schema()
         cols = {f.name: [r.get(f.name) for r in rows] for f in sch}
         table = pa.Table.from_pydict(cols, schema=sch)
-        meta = {b"hsv_jsbsim_version": __version__.encode(),
-                b"code_fingerprint": str(self.manifest.get("code_fingerprint")).encode(),
-                b"study_fingerprint": str(self.manifest.get("fingerprint")).encode()}
+        meta = {
+            b"hsv_jsbsim_version": __version__.encode(),
+            b"code_fingerprint": str(self.manifest.get("code_fingerprint")).encode(),
+            b"study_fingerprint": str(self.manifest.get("fingerprint")).encode(),
+        }
         table = table.replace_schema_metadata(meta)
         self.results_dir.mkdir(exist_ok=True)
         path = self.results_dir / f"part-{min(ids):07d}-{uuid.uuid4().hex[:12]}.parquet"

@@ -93,13 +93,11 @@ INPUTS: dict[str, tuple[str, object]] = {
 FLUCTUATION_MODELS = ("none", "sine", "sine-additive", "broadband")
 
 PLANS = ("grid", "lhs", "random")
-DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"),
-                 "truncnorm": ("mean", "std", "low", "high")}
+DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "truncnorm": ("mean", "std", "low", "high")}
 ASSUMPTIONS = ("full", "paper")
 
 _SCHEMA = {
-    "study": {"name": str, "description": str, "vehicle": str, "plan": str, "runs": int,
-              "seed": int, "retries": int},
+    "study": {"name": str, "description": str, "vehicle": str, "plan": str, "runs": int, "seed": int, "retries": int},
     "simulation": {"duration_s": float, "dt_s": float, "assumptions": str},
     "nominal": {k: (float if t == "float" else str) for k, (t, _) in INPUTS.items()},
     "dispersions": None,  # checked by _parse_dispersion
@@ -115,8 +113,12 @@ _DEFAULTS = {
 _REQUIRED = {"study": ("name", "seed")}
 
 #: (section, key) pairs that do not change a study's runs (see Study.canonical)
-_NOT_IDENTITY = (("study", "retries"), ("study", "description"), ("outputs", "part_rows"),
-                 ("outputs", "flush_interval_s"))
+_NOT_IDENTITY = (
+    ("study", "retries"),
+    ("study", "description"),
+    ("outputs", "part_rows"),
+    ("outputs", "flush_interval_s"),
+)
 
 #: sampled CG offsets are rounded to this lattice [m] (each distinct value is its own aircraft)
 CG_RESOLUTION_M = 0.001
@@ -155,8 +157,7 @@ class Dispersion:
         u = np.asarray(u, dtype=float)
         if self.kind in ("fixed", "list"):
             idx = np.minimum((u * len(self.values)).astype(int), len(self.values) - 1)
-            return np.asarray(self.values, dtype=object if isinstance(self.values[0], str)
-                              else float)[idx]
+            return np.asarray(self.values, dtype=object if isinstance(self.values[0], str) else float)[idx]
         if self.kind == "range":
             lo, hi = self.values[0], self.values[-1]
             return lo + u * (hi - lo)
@@ -203,18 +204,18 @@ def _parse_dispersion(name: str, raw) -> Dispersion:
             raise InputError(f"{where} is an empty list")
         return Dispersion(name, "list", tuple(_number(f"{where}[{i}]", v) for i, v in enumerate(raw)))
     if not isinstance(raw, dict):
-        raise InputError(f"{where} must be a number, a list, a range table or a distribution "
-                         f"table, got {raw!r} ({type(raw).__name__})")
+        raise InputError(
+            f"{where} must be a number, a list, a range table or a distribution "
+            f"table, got {raw!r} ({type(raw).__name__})"
+        )
     if "dist" in raw:
         dist = raw["dist"]
         if dist not in DISTRIBUTIONS:
-            raise InputError(f"{where}: unknown distribution {dist!r}; choose from "
-                             f"{', '.join(DISTRIBUTIONS)}")
+            raise InputError(f"{where}: unknown distribution {dist!r}; choose from {', '.join(DISTRIBUTIONS)}")
         need = DISTRIBUTIONS[dist]
         unknown = sorted(set(raw) - set(need) - {"dist"})
         if unknown:
-            raise InputError(f"{where}: unknown key {unknown[0]!r} for a {dist} distribution "
-                             f"(keys: {', '.join(need)})")
+            raise InputError(f"{where}: unknown key {unknown[0]!r} for a {dist} distribution (keys: {', '.join(need)})")
         missing = [k for k in need if k not in raw]
         if missing:
             raise InputError(f"{where}: a {dist} distribution needs {missing[0]!r}")
@@ -222,18 +223,18 @@ def _parse_dispersion(name: str, raw) -> Dispersion:
         if "std" in p and p["std"] <= 0:
             raise InputError(f"{where}.std must be > 0, got {p['std']!r}")
         if "low" in p and not p["low"] < p["high"]:
-            raise InputError(f"{where}: empty interval, low={p['low']!r} must be < "
-                             f"high={p['high']!r}")
+            raise InputError(f"{where}: empty interval, low={p['low']!r} must be < high={p['high']!r}")
         if dist == "truncnorm" and not p["low"] <= p["mean"] <= p["high"]:
             # allowed by scipy, but almost always a typo; the sample would sit at one end
-            raise InputError(f"{where}: mean={p['mean']!r} lies outside [low, high] = "
-                             f"[{p['low']!r}, {p['high']!r}]")
+            raise InputError(f"{where}: mean={p['mean']!r} lies outside [low, high] = [{p['low']!r}, {p['high']!r}]")
         return Dispersion(name, "dist", dist=dist, params=p)
     keys = set(raw)
     unknown = sorted(keys - {"start", "stop", "num", "step"})
     if unknown:
-        raise InputError(f"{where}: unknown key {unknown[0]!r} (a range takes start, stop and "
-                         f"num or step; a distribution takes dist = ...)")
+        raise InputError(
+            f"{where}: unknown key {unknown[0]!r} (a range takes start, stop and "
+            f"num or step; a distribution takes dist = ...)"
+        )
     for k in ("start", "stop"):
         if k not in raw:
             raise InputError(f"{where}: a range needs {k!r}")
@@ -252,8 +253,7 @@ def _parse_dispersion(name: str, raw) -> Dispersion:
     else:
         step = _number(f"{where}.step", raw["step"])
         if step == 0 or (stop - start) / step < 0:
-            raise InputError(f"{where}: empty range (start={start!r}, stop={stop!r}, "
-                             f"step={step!r})")
+            raise InputError(f"{where}: empty range (start={start!r}, stop={stop!r}, step={step!r})")
         n = int(math.floor((stop - start) / step * (1 + 1e-12))) + 1
         values = start + step * np.arange(n)
     return Dispersion(name, "range", tuple(float(v) for v in values))
@@ -264,9 +264,9 @@ def _parse_dispersion(name: str, raw) -> Dispersion:
 class Study:
     """A parsed, validated study (see the module docstring for the file format)."""
 
-    config: dict            # every section with defaults filled in (JSON-serialisable)
-    dispersions: dict       # name -> Dispersion, one per entry of INPUTS
-    source_text: str = ""   # the TOML text the study was read from
+    config: dict  # every section with defaults filled in (JSON-serialisable)
+    dispersions: dict  # name -> Dispersion, one per entry of INPUTS
+    source_text: str = ""  # the TOML text the study was read from
     source_path: str = ""
 
     @property
@@ -338,8 +338,9 @@ class Study:
         else:  # random: run i's inputs from a grandchild of run i's SeedSequence child
             axes = [d for d in self.dispersions.values() if d.kind != "fixed"]
             children = np.random.SeedSequence(self.seed).spawn(n)
-            u = np.array([np.random.default_rng(c.spawn(1)[0]).random(len(axes))
-                          for c in children]).reshape(n, len(axes))
+            u = np.array([np.random.default_rng(c.spawn(1)[0]).random(len(axes)) for c in children]).reshape(
+                n, len(axes)
+            )
             for j, d in enumerate(axes):
                 out[d.name] = d.from_unit(u[:, j])
         for name, d in self.dispersions.items():
@@ -347,8 +348,7 @@ class Study:
                 out[name] = np.full(n, d.values[0], dtype=_dtype(d))
         # each distinct CG offset builds (and caches) its own JSBSim aircraft: sample it on a
         # 1 mm lattice, and store the value that is flown
-        out["cg_offset_m"] = np.round(np.asarray(out["cg_offset_m"], dtype=float) / CG_RESOLUTION_M) \
-            * CG_RESOLUTION_M
+        out["cg_offset_m"] = np.round(np.asarray(out["cg_offset_m"], dtype=float) / CG_RESOLUTION_M) * CG_RESOLUTION_M
         return {k: out[k] for k in INPUTS}
 
     def specs(self) -> list[dict]:
@@ -429,8 +429,9 @@ def _resolve_vehicle(study: Study, base: Path) -> None:
     if not p.is_absolute():
         p = (base / p) if (base / p).exists() else (Path.cwd() / p)
     if not p.is_file():
-        raise InputError(f"[study] vehicle {v!r} is neither a vehicle name "
-                         f"({', '.join(available_vehicles())}) nor an existing file")
+        raise InputError(
+            f"[study] vehicle {v!r} is neither a vehicle name ({', '.join(available_vehicles())}) nor an existing file"
+        )
     study.config["study"]["vehicle"] = str(p.resolve())
 
 
@@ -440,8 +441,7 @@ def _check_sections(raw: dict) -> dict:
     :func:`_parse_dispersion`.  The one place the study file's schema is enforced."""
     unknown = sorted(set(raw) - set(_SCHEMA))
     if unknown:
-        raise InputError(f"unknown section [{unknown[0]}] in the study file (sections: "
-                         f"{', '.join(_SCHEMA)})")
+        raise InputError(f"unknown section [{unknown[0]}] in the study file (sections: {', '.join(_SCHEMA)})")
     config: dict = {}
     for section, keys in _SCHEMA.items():
         body = raw.get(section, {})
@@ -486,8 +486,7 @@ def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> S
     if st["retries"] < 0:
         raise InputError(f"[study] retries must be >= 0, got {st['retries']!r}")
     if sim["assumptions"] not in ASSUMPTIONS:
-        raise InputError(f"[simulation] assumptions {sim['assumptions']!r} is not one of "
-                         f"{', '.join(ASSUMPTIONS)}")
+        raise InputError(f"[simulation] assumptions {sim['assumptions']!r} is not one of {', '.join(ASSUMPTIONS)}")
     if sim["duration_s"] <= 0:
         raise InputError(f"[simulation] duration_s must be > 0, got {sim['duration_s']!r}")
     if not 0 < sim["dt_s"] <= 0.05:
@@ -499,8 +498,10 @@ def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> S
     if out["flush_interval_s"] <= 0:
         raise InputError(f"[outputs] flush_interval_s must be > 0, got {out['flush_interval_s']!r}")
     if config["fluctuation"]["amplitude"] not in AMPLITUDES:
-        raise InputError(f"[fluctuation] amplitude {config['fluctuation']['amplitude']!r} is not one of "
-                         f"{', '.join(AMPLITUDES)} (peak = p_rms, or rms: peak = sqrt(2) p_rms)")
+        raise InputError(
+            f"[fluctuation] amplitude {config['fluctuation']['amplitude']!r} is not one of "
+            f"{', '.join(AMPLITUDES)} (peak = p_rms, or rms: peak = sqrt(2) p_rms)"
+        )
 
     disp_raw = raw.get("dispersions", {})
     for k in disp_raw:
@@ -521,12 +522,13 @@ def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> S
     if st["plan"] == "grid":
         dists = [d.name for d in varying if d.kind == "dist"]
         if dists:
-            raise InputError(f"[dispersions] {dists[0]} is a distribution, which a full grid "
-                             f"cannot enumerate: use plan = \"lhs\" or \"random\", or a list/range")
+            raise InputError(
+                f"[dispersions] {dists[0]} is a distribution, which a full grid "
+                f'cannot enumerate: use plan = "lhs" or "random", or a list/range'
+            )
         n_grid = int(np.prod([len(d.values) for d in varying])) if varying else 1
         if "runs" in st and st["runs"] != n_grid:
-            raise InputError(f"[study] runs = {st['runs']} but the grid has {n_grid} points "
-                             f"(omit runs for a grid)")
+            raise InputError(f"[study] runs = {st['runs']} but the grid has {n_grid} points (omit runs for a grid)")
         st["runs"] = n_grid
     elif "runs" not in st:
         raise InputError(f"[study] runs is needed for plan = {st['plan']!r}")
@@ -540,14 +542,16 @@ def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> S
     check_interval(dispersions["altitude_m"], "altitude_m", 0.0, MAX_ALTITUDE_M)
     fmax = dispersions["freq_hz"].support()[1]
     if fmax * sim["dt_s"] * 20 > 1:
-        raise InputError(f"[dispersions] freq_hz up to {fmax!r} Hz needs dt_s <= "
-                         f"{1 / (20 * fmax):.3g} s (20 steps per period), got {sim['dt_s']!r}")
+        raise InputError(
+            f"[dispersions] freq_hz up to {fmax!r} Hz needs dt_s <= "
+            f"{1 / (20 * fmax):.3g} s (20 steps per period), got {sim['dt_s']!r}"
+        )
     for m in dispersions["fluctuation"].values:
         if m not in FLUCTUATION_MODELS:
-            raise InputError(f"fluctuation model {m!r} is not one of "
-                             f"{', '.join(FLUCTUATION_MODELS)}")
-    return Study(config=copy.deepcopy(config), dispersions=dispersions,
-                 source_text=source_text, source_path=source_path)
+            raise InputError(f"fluctuation model {m!r} is not one of {', '.join(FLUCTUATION_MODELS)}")
+    return Study(
+        config=copy.deepcopy(config), dispersions=dispersions, source_text=source_text, source_path=source_path
+    )
 
 
 def _dispersion_config(d: Dispersion) -> dict:

@@ -24,10 +24,22 @@ from scipy.stats import binomtest
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.markdown import markdown_table
 
-__all__ = ["DEFAULT_K_THRESHOLD", "MAX_LEVELS", "N_BINS", "wilson_interval", "classify",
-           "dispersion_table", "tables_by_input", "is_altitude_mach_grid", "k_grid",
-           "summary_markdown", "write_tables", "write_markdown", "check_k_threshold",
-           "sampled_inputs"]
+__all__ = [
+    "DEFAULT_K_THRESHOLD",
+    "MAX_LEVELS",
+    "N_BINS",
+    "wilson_interval",
+    "classify",
+    "dispersion_table",
+    "tables_by_input",
+    "is_altitude_mach_grid",
+    "k_grid",
+    "summary_markdown",
+    "write_tables",
+    "write_markdown",
+    "check_k_threshold",
+    "sampled_inputs",
+]
 
 DEFAULT_K_THRESHOLD = 0.002
 #: An input with more distinct values than this is tabulated by quantile bins.
@@ -46,8 +58,7 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     """Wilson score interval of a binomial proportion (scipy's implementation); NaN for n = 0."""
     if n == 0:
         return (math.nan, math.nan)
-    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence,
-                                                          method="wilson")
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
     return (float(ci.low), float(ci.high))
 
 
@@ -72,17 +83,25 @@ def dispersion_table(df: pd.DataFrame, name: str) -> pd.DataFrame:
         ok = g[g["ok"]]
         n_ok, n_uns = len(ok), int(ok["unstable"].sum())
         lo, hi = wilson_interval(n_uns, n_ok)
-        rows.append({
-            name: str(level) if isinstance(level, pd.Interval) else level,
-            "n": len(g), "failed": int((~g["ok"]).sum()),
-            "diverged": int(ok["diverged"].fillna(False).astype(bool).sum()),
-            "unstable": n_uns, "unstable_frac": n_uns / n_ok if n_ok else math.nan,
-            "ci95_low": lo, "ci95_high": hi,
-            "k_jsbsim_mean": ok["k_jsbsim"].mean(), "k_jsbsim_std": ok["k_jsbsim"].std(),
-            "k_jsbsim_min": ok["k_jsbsim"].min(), "k_jsbsim_max": ok["k_jsbsim"].max(),
-            "k_mathieu_mean": ok["k_mathieu"].mean(), "k_lateral_mean": ok["k_lateral"].mean(),
-            "max_abs_beta_deg_mean": ok["max_abs_beta_deg"].mean(),
-        })
+        rows.append(
+            {
+                name: str(level) if isinstance(level, pd.Interval) else level,
+                "n": len(g),
+                "failed": int((~g["ok"]).sum()),
+                "diverged": int(ok["diverged"].fillna(False).astype(bool).sum()),
+                "unstable": n_uns,
+                "unstable_frac": n_uns / n_ok if n_ok else math.nan,
+                "ci95_low": lo,
+                "ci95_high": hi,
+                "k_jsbsim_mean": ok["k_jsbsim"].mean(),
+                "k_jsbsim_std": ok["k_jsbsim"].std(),
+                "k_jsbsim_min": ok["k_jsbsim"].min(),
+                "k_jsbsim_max": ok["k_jsbsim"].max(),
+                "k_mathieu_mean": ok["k_mathieu"].mean(),
+                "k_lateral_mean": ok["k_lateral"].mean(),
+                "max_abs_beta_deg_mean": ok["max_abs_beta_deg"].mean(),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -111,6 +130,7 @@ def k_grid(ok: pd.DataFrame, col: str) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 def _integers_as_int(t: pd.DataFrame) -> pd.DataFrame:
     """Integer-valued floats (counts, grid values such as 20000 m) written without exponent."""
+
     def cell(v):
         if isinstance(v, float) and math.isfinite(v) and v.is_integer() and abs(v) < 1e9:
             return int(v)
@@ -119,26 +139,28 @@ def _integers_as_int(t: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame({c: pd.Series([cell(v) for v in t[c]], dtype=object) for c in t.columns})
 
 
-def summary_markdown(df: pd.DataFrame, tables: dict[str, pd.DataFrame],
-                     k_threshold: float) -> str:
+def summary_markdown(df: pd.DataFrame, tables: dict[str, pd.DataFrame], k_threshold: float) -> str:
     """The text of ``summary.md``: counts, the unstable fraction with its Wilson interval, the
     agreement of JSBSim with the 1-DOF prediction and one table per sampled input."""
     ok = df[df["ok"]]
     n_ok, n_uns = len(ok), int(ok["unstable"].sum())
     lo, hi = wilson_interval(n_uns, n_ok)
-    lines = [f"# Monte Carlo study {df.attrs.get('study_name')!r}", "",
-             f"- runs stored: {len(df)} of {df.attrs.get('n_runs')} (plan {df.attrs.get('plan')}; "
-             f"written by hsv_jsbsim {df.attrs.get('hsv_jsbsim_version')})",
-             f"- failed: {int((~df['ok']).sum())}; diverged: "
-             f"{int(ok['diverged'].fillna(False).astype(bool).sum())}",
-             f"- unstable (diverged or k_jsbsim > {k_threshold:g} log10/s): {n_uns} of {n_ok}"
-             + (f" = {n_uns / n_ok:.3f}, 95 % Wilson interval [{lo:.3f}, {hi:.3f}]" if n_ok else ""),
-             ""]
+    lines = [
+        f"# Monte Carlo study {df.attrs.get('study_name')!r}",
+        "",
+        f"- runs stored: {len(df)} of {df.attrs.get('n_runs')} (plan {df.attrs.get('plan')}; "
+        f"written by hsv_jsbsim {df.attrs.get('hsv_jsbsim_version')})",
+        f"- failed: {int((~df['ok']).sum())}; diverged: {int(ok['diverged'].fillna(False).astype(bool).sum())}",
+        f"- unstable (diverged or k_jsbsim > {k_threshold:g} log10/s): {n_uns} of {n_ok}"
+        + (f" = {n_uns / n_ok:.3f}, 95 % Wilson interval [{lo:.3f}, {hi:.3f}]" if n_ok else ""),
+        "",
+    ]
     if ok["k_mathieu"].notna().any():
         both = ok[ok["k_mathieu"].notna()]
         agree = ((both["k_jsbsim"] > k_threshold) == (both["k_mathieu"] > k_threshold)).mean()
-        lines.append(f"- JSBSim and the 1-DOF Mathieu prediction agree on stable/unstable in "
-                     f"{agree:.1%} of {len(both)} runs")
+        lines.append(
+            f"- JSBSim and the 1-DOF Mathieu prediction agree on stable/unstable in {agree:.1%} of {len(both)} runs"
+        )
     if ok["k_lateral"].isna().all():
         lines.append("- k_lateral: not available (NaN) for these runs")
     for col, what in (("mechanism", "mechanism of the runs"), ("mechanism_paper", "mechanism of the 1-DOF form")):
@@ -163,8 +185,7 @@ def write_tables(df: pd.DataFrame, out: Path) -> tuple[dict[str, pd.DataFrame], 
     return tables, written
 
 
-def write_markdown(df: pd.DataFrame, tables: dict[str, pd.DataFrame], out: Path,
-                   k_threshold: float) -> Path:
+def write_markdown(df: pd.DataFrame, tables: dict[str, pd.DataFrame], out: Path, k_threshold: float) -> Path:
     """Write :func:`summary_markdown` to ``out/summary.md``; returns its path."""
     p = Path(out) / "summary.md"
     p.write_text(summary_markdown(df, tables, k_threshold))

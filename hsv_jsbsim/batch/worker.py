@@ -67,13 +67,24 @@ def _vehicle(name: str, cg_offset_m: float, cache: dict):
     mp = base.mass_properties()
     cg = np.asarray(mp.cg, dtype=float) + np.array([float(cg_offset_m), 0.0, 0.0])
     tag = f"{abs(cg_offset_m) * 1000:.3f}".replace(".", "p")
-    v = Vehicle(f"{base.name}_cg{'f' if cg_offset_m > 0 else 'a'}{tag}mm",
-                base.vertices_m, base.faces, face_names=base.facets.names,
-                control_surfaces=base.control_surfaces, density_kg_m3=base.density_kg_m3,
-                s_ref_m2=base.s_ref_m2, b_ref_m=base.b_ref_m, c_ref_m=base.c_ref_m, sas=base.sas,
-                mass_kg=mp.mass, cg_m=cg, inertia_kg_m2=np.asarray(mp.inertia),
-                allow_unphysical=True, source=base.source,
-                description=f"{base.name} with the CG moved {cg_offset_m:+g} m along body x")
+    v = Vehicle(
+        f"{base.name}_cg{'f' if cg_offset_m > 0 else 'a'}{tag}mm",
+        base.vertices_m,
+        base.faces,
+        face_names=base.facets.names,
+        control_surfaces=base.control_surfaces,
+        density_kg_m3=base.density_kg_m3,
+        s_ref_m2=base.s_ref_m2,
+        b_ref_m=base.b_ref_m,
+        c_ref_m=base.c_ref_m,
+        sas=base.sas,
+        mass_kg=mp.mass,
+        cg_m=cg,
+        inertia_kg_m2=np.asarray(mp.inertia),
+        allow_unphysical=True,
+        source=base.source,
+        description=f"{base.name} with the CG moved {cg_offset_m:+g} m along body x",
+    )
     cache[key] = v
     return v
 
@@ -84,8 +95,7 @@ def _aircraft(vehicle, assumptions: str, cache: dict):
     key = ("aircraft", vehicle.name, id(vehicle), assumptions)
     if key not in cache:
         ref = simulation.resolve_aircraft(vehicle, assumptions)
-        check_aircraft_covers(simulation.aircraft_envelope(ref.xml_path), vehicle.name,
-                              str(ref.xml_path))
+        check_aircraft_covers(simulation.aircraft_envelope(ref.xml_path), vehicle.name, str(ref.xml_path))
         cache[key] = ref
     return cache[key]
 
@@ -115,20 +125,38 @@ def evaluate(spec: dict, cache: dict) -> dict:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         t0 = time.perf_counter()
-        df = simulation.simulate(vehicle, spec["altitude_m"], spec["mach"],
-                                 alpha_deg=spec["alpha_deg"], beta0_deg=spec["beta0_deg"],
-                                 duration_s=spec["duration_s"], dt_s=spec["dt_s"],
-                                 fluctuation=_fluctuation(spec), seed=int(spec["seed"]),
-                                 assumptions=spec["assumptions"], root_dir=ref.root_dir,
-                                 fdm_pool=_fdm_pool(cache))
+        df = simulation.simulate(
+            vehicle,
+            spec["altitude_m"],
+            spec["mach"],
+            alpha_deg=spec["alpha_deg"],
+            beta0_deg=spec["beta0_deg"],
+            duration_s=spec["duration_s"],
+            dt_s=spec["dt_s"],
+            fluctuation=_fluctuation(spec),
+            seed=int(spec["seed"]),
+            assumptions=spec["assumptions"],
+            root_dir=ref.root_dir,
+            fdm_pool=_fdm_pool(cache),
+        )
         sim_time_s = time.perf_counter() - t0
         attrs = df.attrs
-        alpha_c = float(attrs.get("alpha_trim_deg", spec["alpha_deg"])) \
-            if spec["assumptions"] == "full" else float(spec["alpha_deg"])
-        pred = predicted_growth(vehicle, spec["altitude_m"], spec["mach"], alpha_deg=alpha_c,
-                                fluctuation=_fluctuation(spec), assumptions=spec["assumptions"],
-                                tau_s=attrs.get("tau_s"), alpha_trim_deg=attrs.get("alpha_trim_deg"),
-                                elevator_trim_deg=attrs.get("elevator_trim_deg"))
+        alpha_c = (
+            float(attrs.get("alpha_trim_deg", spec["alpha_deg"]))
+            if spec["assumptions"] == "full"
+            else float(spec["alpha_deg"])
+        )
+        pred = predicted_growth(
+            vehicle,
+            spec["altitude_m"],
+            spec["mach"],
+            alpha_deg=alpha_c,
+            fluctuation=_fluctuation(spec),
+            assumptions=spec["assumptions"],
+            tau_s=attrs.get("tau_s"),
+            alpha_trim_deg=attrs.get("alpha_trim_deg"),
+            elevator_trim_deg=attrs.get("elevator_trim_deg"),
+        )
         k_m = math.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"])
         k_l = math.nan if pred["k_lateral"] is None else float(pred["k_lateral"])
         lat_note = "" if pred["k_lateral"] is not None else f"k_lateral NaN: {pred['lateral_note']}"
@@ -141,12 +169,13 @@ def evaluate(spec: dict, cache: dict) -> dict:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", growth.GrowthWarning)
-                est = growth.estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(),
-                                             method="norm")
+                est = growth.estimate_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(), method="norm")
             k_jsbsim = float(est.k_log10_per_s)
             ci, verdict = [float(x) for x in est.k_ci_log10_per_s], est.verdict
-            notes.append(f"k_jsbsim by the state-norm fit over {df['time_s'].iloc[-1]:.3g} s "
-                         f"({attrs.get('k_note') or 'no one-period-map fit'})")
+            notes.append(
+                f"k_jsbsim by the state-norm fit over {df['time_s'].iloc[-1]:.3g} s "
+                f"({attrs.get('k_note') or 'no one-period-map fit'})"
+            )
         except Exception as exc:  # noqa: BLE001 - recorded, the row keeps NaN
             notes.append(f"{attrs.get('k_note') or 'no k'}; norm fit impossible: {exc}")
     else:

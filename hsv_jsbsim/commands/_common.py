@@ -20,8 +20,21 @@ import numpy as np
 
 from hsv_jsbsim.errors import InputError
 
-__all__ = ["DEFAULT_VEHICLE", "parse_range", "parse_single", "add_vehicle", "add_out", "add_quiet", "add_verbose",
-           "add_deprecated_km", "plain", "jsbsim_console", "load_vehicle", "check_output_dir", "progress_callback"]
+__all__ = [
+    "DEFAULT_VEHICLE",
+    "parse_range",
+    "parse_single",
+    "add_vehicle",
+    "add_out",
+    "add_quiet",
+    "add_verbose",
+    "add_deprecated_km",
+    "plain",
+    "jsbsim_console",
+    "load_vehicle",
+    "check_output_dir",
+    "progress_callback",
+]
 
 #: The shipped vehicle a command uses without ``--vehicle`` (the same name as
 #: :data:`hsv_jsbsim.vehicle.geometry.DEFAULT_VEHICLE`, written here so that registering a
@@ -66,9 +79,13 @@ def parse_single(text, name="value") -> float:
 
 def add_vehicle(parser, help_extra: str = "") -> None:
     """``--vehicle NAME_OR_PATH`` (default :data:`DEFAULT_VEHICLE`)."""
-    parser.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME_OR_PATH",
-                        help="shipped vehicle name (a file in data/vehicles, e.g. htv2_like, htv2_paper_inertia) "
-                             f"or a .toml / mesh file{help_extra} (default {DEFAULT_VEHICLE})")
+    parser.add_argument(
+        "--vehicle",
+        default=DEFAULT_VEHICLE,
+        metavar="NAME_OR_PATH",
+        help="shipped vehicle name (a file in data/vehicles, e.g. htv2_like, htv2_paper_inertia) "
+        f"or a .toml / mesh file{help_extra} (default {DEFAULT_VEHICLE})",
+    )
 
 
 def add_out(parser, what: str, *, required: bool = False, default=None, type=str) -> None:
@@ -84,8 +101,11 @@ def add_quiet(parser) -> None:
 
 def add_verbose(parser) -> None:
     """``--verbose``: let JSBSim print its own console output (start-up banner, load messages)."""
-    parser.add_argument("--verbose", action="store_true",
-                        help="show JSBSim's own console output (start-up banner, model loading); silenced by default")
+    parser.add_argument(
+        "--verbose",
+        action="store_true",
+        help="show JSBSim's own console output (start-up banner, model loading); silenced by default",
+    )
 
 
 def jsbsim_console(verbose: bool) -> None:
@@ -109,15 +129,25 @@ class _DeprecatedKm(argparse.Action):
         super().__init__(option_strings, dest, **kwargs)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        print(f"hsv: warning: {option_string} is deprecated and will be removed; use {self.new_option} "
-              f"{values * 1000.0:g} (metres)", file=sys.stderr)
+        print(
+            f"hsv: warning: {option_string} is deprecated and will be removed; use {self.new_option} "
+            f"{values * 1000.0:g} (metres)",
+            file=sys.stderr,
+        )
         setattr(namespace, self.dest, values * 1000.0)
 
 
 def add_deprecated_km(parser, old_option: str, new_option: str, dest: str) -> None:
     """Hidden ``old_option`` (kilometres) kept working as an alias of ``new_option`` (metres)."""
-    parser.add_argument(old_option, dest=dest, type=float, action=_DeprecatedKm, new_option=new_option,
-                        default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    parser.add_argument(
+        old_option,
+        dest=dest,
+        type=float,
+        action=_DeprecatedKm,
+        new_option=new_option,
+        default=argparse.SUPPRESS,
+        help=argparse.SUPPRESS,
+    )
 
 
 _ROLE = re.compile(r":(?:func|mod|class|data|meth|attr|ref|doc):`~?([^`]+)`")
@@ -167,6 +197,7 @@ def progress_callback(desc: str, unit: str = "it", enabled: bool = True, total: 
     from hsv_jsbsim.io.progress import progress
 
     with progress(total=total, desc=desc, unit=unit, enabled=enabled) as bar:
+
         def update(done: int, total: int) -> None:
             if bar.total != total:
                 bar.total = total

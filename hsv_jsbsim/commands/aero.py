@@ -23,8 +23,16 @@ import time
 import numpy as np
 
 
-from hsv_jsbsim.commands._common import (plain, add_out, add_quiet, add_vehicle, load_vehicle, parse_range, parse_single,
-                                         progress_callback)
+from hsv_jsbsim.commands._common import (
+    plain,
+    add_out,
+    add_quiet,
+    add_vehicle,
+    load_vehicle,
+    parse_range,
+    parse_single,
+    progress_callback,
+)
 
 __all__ = ["format_mathieu", "format_table", "parse_range", "register"]
 
@@ -56,12 +64,16 @@ def format_table(df, vehicle, mach, altitude_m, alpha_deg) -> str:
     paper = aerodb.paper_rows(vehicle.name, mach, altitude_m, alpha_deg, df["beta_deg"].to_numpy())
     for (_, row), prow in zip(df.iterrows(), paper):
         vals = [row[c] for c in aerodb.TABLE_COLUMNS[1:]]
-        lines.append(f"{row['beta_deg']:>9g} {'ours':6}" + "".join(_fmt(v, 9) for v in vals[:6])
-                     + "".join(_fmt(v, 13, zero=1e-6) for v in vals[6:]))
+        lines.append(
+            f"{row['beta_deg']:>9g} {'ours':6}"
+            + "".join(_fmt(v, 9) for v in vals[:6])
+            + "".join(_fmt(v, 13, zero=1e-6) for v in vals[6:])
+        )
         if prow is not None:
             pv = [prow[c] for c in aerodb.TABLE_COLUMNS[1:]]
-            lines.append(f"{'':>9} {'paper':6}" + "".join(_fmt(v, 9) for v in pv[:6])
-                         + "".join(_fmt(v, 13) for v in pv[6:]))
+            lines.append(
+                f"{'':>9} {'paper':6}" + "".join(_fmt(v, 9) for v in pv[:6]) + "".join(_fmt(v, 13) for v in pv[6:])
+            )
     if any(p is not None for p in paper):
         lines += [
             "",
@@ -122,8 +134,11 @@ def _channels(args, single=False):
     """Channel deflections [deg] given on the command line: a grid each, or one value each
     with ``single``."""
     parse = _single if single else parse_range
-    return {ch: parse(getattr(args, ch), f"--{ch}") for ch in ("elevator", "aileron", "rudder")
-            if getattr(args, ch, None) is not None}
+    return {
+        ch: parse(getattr(args, ch), f"--{ch}")
+        for ch in ("elevator", "aileron", "rudder")
+        if getattr(args, ch, None) is not None
+    }
 
 
 def _condition(args):
@@ -142,7 +157,9 @@ def _cmd_table(args):
     channels = _channels(args, single=True)
     df = aerodb.table(vehicle, mach, altitude, alpha, beta, channels_deg=channels or None)
     if args.csv:
-        df.to_csv(sys.stdout, index=False, columns=list(aerodb.TABLE_COLUMNS), float_format="%.10g", lineterminator="\n")
+        df.to_csv(
+            sys.stdout, index=False, columns=list(aerodb.TABLE_COLUMNS), float_format="%.10g", lineterminator="\n"
+        )
         return 0
     print(format_table(df, vehicle, mach, altitude, alpha))
     if not channels:
@@ -164,10 +181,19 @@ def _cmd_build(args):
     channels = _channels(args)
     n = mach.size * alpha.size * beta.size * int(np.prod([v.size for v in channels.values()] or [1]))
     t0 = time.perf_counter()
-    with progress_callback(f"hsv aero build: {n} conditions, Mach", unit="Mach", enabled=not args.quiet,
-                           total=mach.size) as bar:
-        ds = aerodb.build(vehicle, mach, alpha, beta, altitude_m=altitude,
-                          wall_temperature_ratio=args.wall_temperature_ratio, progress=bar, **channels)
+    with progress_callback(
+        f"hsv aero build: {n} conditions, Mach", unit="Mach", enabled=not args.quiet, total=mach.size
+    ) as bar:
+        ds = aerodb.build(
+            vehicle,
+            mach,
+            alpha,
+            beta,
+            altitude_m=altitude,
+            wall_temperature_ratio=args.wall_temperature_ratio,
+            progress=bar,
+            **channels,
+        )
     path = aerodb.save(ds, args.out)
     dt = time.perf_counter() - t0
     dims = ", ".join(f"{k} {v}" for k, v in ds.sizes.items())
@@ -186,13 +212,19 @@ def _cmd_mathieu(args):
 
 
 def register(subparsers):
-    p = subparsers.add_parser("aero", help="facet-flow aerodynamics: tables, database, Mathieu coefficients",
-                              description=plain(__doc__.split("\n\n")[0]))
+    p = subparsers.add_parser(
+        "aero",
+        help="facet-flow aerodynamics: tables, database, Mathieu coefficients",
+        description=plain(__doc__.split("\n\n")[0]),
+    )
     sub = p.add_subparsers(dest="aero_command", metavar="SUBCOMMAND")
 
-    t = sub.add_parser("table", help="the paper's Table 1 layout for a vehicle, paper values beside",
-                       description="Facet-flow coefficients and moments over sideslip in the layout of Wei & Huang's "
-                                   "Table 1, with the paper's values beside ours for the default vehicle.")
+    t = sub.add_parser(
+        "table",
+        help="the paper's Table 1 layout for a vehicle, paper values beside",
+        description="Facet-flow coefficients and moments over sideslip in the layout of Wei & Huang's "
+        "Table 1, with the paper's values beside ours for the default vehicle.",
+    )
     add_vehicle(t)
     t.add_argument("--mach", default="10", help="freestream Mach number [-] (default 10)")
     t.add_argument("--altitude", default="20000", help="geometric altitude [m] (default 20000)")
@@ -203,9 +235,12 @@ def register(subparsers):
     t.add_argument("--csv", action="store_true", help="CSV (ours only): beta_deg,Cx,Cy,Cz,Cl,Cm,Cn,L_Nm,N_Nm")
     t.set_defaults(func=_cmd_table)
 
-    b = sub.add_parser("build", help="build the aero database (NetCDF)",
-                       description="Build the facet-flow aero database of a vehicle over Mach x alpha x beta (and the "
-                                   "control deflections) and write it as NetCDF, with progress on stderr.")
+    b = sub.add_parser(
+        "build",
+        help="build the aero database (NetCDF)",
+        description="Build the facet-flow aero database of a vehicle over Mach x alpha x beta (and the "
+        "control deflections) and write it as NetCDF, with progress on stderr.",
+    )
     add_vehicle(b)
     add_out(b, "output NetCDF file", required=True)
     b.add_argument("--mach", default="5:25:1", help="Mach grid [-] (default 5:25:1)")
@@ -214,13 +249,21 @@ def register(subparsers):
     b.add_argument("--altitude", default="20000", help="altitude [m] recorded in the file (default 20000)")
     for ch in ("elevator", "aileron", "rudder"):
         b.add_argument(f"--{ch}", default=None, help=f"{ch} deflection grid [deg] (default: no {ch} dimension)")
-    b.add_argument("--wall-temperature-ratio", type=float, default=1.0, help="wall-to-edge temperature ratio Tw/Te in the p_rms formula [-] (default 1)")
+    b.add_argument(
+        "--wall-temperature-ratio",
+        type=float,
+        default=1.0,
+        help="wall-to-edge temperature ratio Tw/Te in the p_rms formula [-] (default 1)",
+    )
     add_quiet(b)
     b.set_defaults(func=_cmd_build)
 
-    m = sub.add_parser("mathieu", help="Mathieu coefficients a, b beside the paper's",
-                       description="The Mathieu coefficients a, b [1/s^2] and sqrt(a)/(2 pi) [Hz] of the lateral "
-                                   "equation with their breakdown, beside the paper's.")
+    m = sub.add_parser(
+        "mathieu",
+        help="Mathieu coefficients a, b beside the paper's",
+        description="The Mathieu coefficients a, b [1/s^2] and sqrt(a)/(2 pi) [Hz] of the lateral "
+        "equation with their breakdown, beside the paper's.",
+    )
     add_vehicle(m)
     m.add_argument("--mach", default="10", help="Mach number [-] (default 10)")
     m.add_argument("--altitude", default="20000,50000", help="altitudes [m] (default 20000,50000)")

@@ -18,11 +18,15 @@ def register(subparsers) -> None:
     )
     # no argparse `choices`: an unknown format is one clear InputError line, like every other bad input
     p.add_argument("--format", required=True, metavar="FORMAT", help=f"one of: {', '.join(FORMATS)}")
-    p.add_argument("--vehicle", default=None, metavar="V",
-                   help="shipped vehicle name or a .toml / mesh file (default: htv2_like)")
-    p.add_argument("--grid", default=None, metavar="GRID.toml",
-                   help=f"export grid TOML, or the name of a shipped one (default: {DEFAULT_GRID_NAME}; "
-                        f"also {SMALL_GRID_NAME!r})")
+    p.add_argument(
+        "--vehicle", default=None, metavar="V", help="shipped vehicle name or a .toml / mesh file (default: htv2_like)"
+    )
+    p.add_argument(
+        "--grid",
+        default=None,
+        metavar="GRID.toml",
+        help=f"export grid TOML, or the name of a shipped one (default: {DEFAULT_GRID_NAME}; also {SMALL_GRID_NAME!r})",
+    )
     p.add_argument("--out", required=True, metavar="PATH", help="output file (its folder must exist)")
     p.set_defaults(func=run)
 

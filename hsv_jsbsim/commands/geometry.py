@@ -184,4 +184,3 @@ def register(subparsers) -> None:
 
 
 __all__ = ["format_report", "register", "run", "summary"]
-

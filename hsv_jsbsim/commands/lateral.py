@@ -24,8 +24,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from hsv_jsbsim.commands._common import (add_deprecated_km, add_out, add_quiet, add_verbose, add_vehicle,
-                                         check_output_dir, jsbsim_console, load_vehicle, plain, progress_callback)
+from hsv_jsbsim.commands._common import (
+    add_deprecated_km,
+    add_out,
+    add_quiet,
+    add_verbose,
+    add_vehicle,
+    check_output_dir,
+    jsbsim_console,
+    load_vehicle,
+    plain,
+    progress_callback,
+)
 
 _vehicle = load_vehicle
 
@@ -48,11 +58,15 @@ def _k(args):
     kp = float(m.paper_growth_rate(args.freq, args.scale))
     dm = m.damped_mathieu()
     ev = m.eigenvalues()
-    print(f"lateral model ({args.assumptions}) at Mach {args.mach:g}, {args.altitude:g} m, alpha {args.alpha:g} deg; "
-          f"sine {args.freq:g} Hz, scale {args.scale:g}")
+    print(
+        f"lateral model ({args.assumptions}) at Mach {args.mach:g}, {args.altitude:g} m, alpha {args.alpha:g} deg; "
+        f"sine {args.freq:g} Hz, scale {args.scale:g}"
+    )
     print(f"  paper's a = {float(m.coefficients.a):.6g} 1/s^2, b = {float(m.coefficients.b):.6g} 1/s^2 (scale 1)")
     print("  eigenvalues of A0 [1/s]: " + ", ".join(f"{complex(e):.4g}" for e in ev))
-    print(f"  nearest damped Mathieu: a = {float(dm.a):.6g} 1/s^2, b = {float(dm.b):.6g} 1/s^2, c = {float(dm.damping):.6g} 1/s")
+    print(
+        f"  nearest damped Mathieu: a = {float(dm.a):.6g} 1/s^2, b = {float(dm.b):.6g} 1/s^2, c = {float(dm.damping):.6g} 1/s"
+    )
     print(f"  paper's 1-DOF k = {kp:.6g} log10/s")
     print("  lateral-model k [log10/s]:")
     print(f"{k:.10g}")
@@ -85,8 +99,9 @@ def _stability_maps(veh, args, kw):
             update(i + 1, len(args.freq))
     if len(parts) == 1:
         return parts[0]
-    return xr.concat(parts, dim="freq", data_vars="minimal", coords="minimal", compat="override",
-                     combine_attrs="override")
+    return xr.concat(
+        parts, dim="freq", data_vars="minimal", coords="minimal", compat="override", combine_attrs="override"
+    )
 
 
 def _write_maps(out_dir, ds):
@@ -113,9 +128,11 @@ def _chart(args):
         s = ds.sel(freq=f)
         for tag, name in (("as", "altitude x scale"), ("ma", "Mach x altitude")):
             dis = float(s[f"disagree_{tag}"].mean())
-            print(f"{float(f):g} Hz, {name}: k_full in [{float(s[f'k_full_{tag}'].min()):.4g}, "
-                  f"{float(s[f'k_full_{tag}'].max()):.4g}], k_paper in [{float(s[f'k_paper_{tag}'].min()):.4g}, "
-                  f"{float(s[f'k_paper_{tag}'].max()):.4g}] log10/s; disagree on {100 * dis:.1f} % of the map")
+            print(
+                f"{float(f):g} Hz, {name}: k_full in [{float(s[f'k_full_{tag}'].min()):.4g}, "
+                f"{float(s[f'k_full_{tag}'].max()):.4g}], k_paper in [{float(s[f'k_paper_{tag}'].min()):.4g}, "
+                f"{float(s[f'k_paper_{tag}'].max()):.4g}] log10/s; disagree on {100 * dis:.1f} % of the map"
+            )
     for p in paths:
         print(p)
     return 0
@@ -128,10 +145,16 @@ def _mechanism(args):
     from hsv_jsbsim.stability import lateral
 
     check_output_dir(args.out)
-    ds = lateral.mechanism_map(_vehicle(args), np.linspace(args.mach_min, args.mach_max, args.n_mach),
-                               np.linspace(args.alt_min, args.alt_max, args.n_alt),
-                               alpha_deg=args.alpha, trim=not args.no_trim, freq_hz=args.freq, scale=args.scale,
-                               **_model_kw(args))
+    ds = lateral.mechanism_map(
+        _vehicle(args),
+        np.linspace(args.mach_min, args.mach_max, args.n_mach),
+        np.linspace(args.alt_min, args.alt_max, args.n_alt),
+        alpha_deg=args.alpha,
+        trim=not args.no_trim,
+        freq_hz=args.freq,
+        scale=args.scale,
+        **_model_kw(args),
+    )
     csv = Path(args.out) / "mechanism_map.csv"
     lateral.mechanism_table(ds).to_csv(csv, index=False, float_format="%.10g")
     png = save_mechanism_figure(ds, Path(args.out) / "mechanism_map.png")
@@ -141,9 +164,12 @@ def _mechanism(args):
     if not args.no_trim:
         n = int((~ds["trimmed"].values).sum())
         if n:
-            where = ", ".join(f"Mach {float(m):g} {float(h) / 1000:g} km" for m, h in
-                              zip(*(ds[c].broadcast_like(ds["trimmed"]).values[~ds["trimmed"].values]
-                                    for c in ("mach", "altitude"))))
+            where = ", ".join(
+                f"Mach {float(m):g} {float(h) / 1000:g} km"
+                for m, h in zip(
+                    *(ds[c].broadcast_like(ds["trimmed"]).values[~ds["trimmed"].values] for c in ("mach", "altitude"))
+                )
+            )
             print(f"no vertical trim at {n} points (model at alpha {args.alpha:g} deg, elevator 0): {where}")
     print(csv)
     print(png)
@@ -158,8 +184,10 @@ def _yaw_damper(args):
     model_kw = {k: v for k, v in kw.items() if k in ("roll_hold",)}
     maps = _stability_maps(veh, args, kw)
     df = lateral.yaw_damper_study(veh, maps, gain_max=args.gain_max, **model_kw)
-    print(f"yaw-damper gain kr [deg rudder per deg/s of r] that brings the worst case of the maps to k <= 0 "
-          f"(gain_max {args.gain_max:g}; NaN: none does):")
+    print(
+        f"yaw-damper gain kr [deg rudder per deg/s of r] that brings the worst case of the maps to k <= 0 "
+        f"(gain_max {args.gain_max:g}; NaN: none does):"
+    )
     print(df.to_string(index=False, float_format=lambda x: f"{x:.5g}"))
     if args.out:
         from pathlib import Path
@@ -180,20 +208,38 @@ def _yaw_damper_check(args):
     jsbsim_console(args.verbose)
     lin_j = linearization.jsbsim_linearization(veh, args.mach, args.altitude, args.alpha)
     tr = lin_j.derivatives["jsbsim_trim"]
-    model = lateral.linear_model(veh, args.mach, args.altitude, tr["alpha_trim_deg"],
-                                 elevator_deg=tr["elevator_trim_deg"])
+    model = lateral.linear_model(
+        veh, args.mach, args.altitude, tr["alpha_trim_deg"], elevator_deg=tr["elevator_trim_deg"]
+    )
     res = lateral.required_yaw_damper_gain(model, args.freq, args.scale, gain_max=args.gain_max)
-    print(f"Mach {args.mach:g}, {args.altitude:g} m, JSBSim trim alpha {tr['alpha_trim_deg']:.4g} deg, elevator "
-          f"{tr['elevator_trim_deg']:.4g} deg; sine {args.freq:g} Hz, scale {args.scale:g}")
-    print(f"  lateral model: k = {res.k_without:.5g} log10/s without the yaw damper; required kr = {res.gain:.5g} "
-          f"deg/(deg/s) (k = {res.k_with:.3g})")
+    print(
+        f"Mach {args.mach:g}, {args.altitude:g} m, JSBSim trim alpha {tr['alpha_trim_deg']:.4g} deg, elevator "
+        f"{tr['elevator_trim_deg']:.4g} deg; sine {args.freq:g} Hz, scale {args.scale:g}"
+    )
+    print(
+        f"  lateral model: k = {res.k_without:.5g} log10/s without the yaw damper; required kr = {res.gain:.5g} "
+        f"deg/(deg/s) (k = {res.k_with:.3g})"
+    )
     if not np.isfinite(res.gain):
         return 0
     gains = [f * res.gain for f in args.factors]
-    df = linearization.yaw_damper_jsbsim_check(veh, args.mach, args.altitude, args.freq, args.scale, gains,
-                                         alpha_deg=args.alpha, duration_s=args.duration, dt_s=args.dt)
+    df = linearization.yaw_damper_jsbsim_check(
+        veh,
+        args.mach,
+        args.altitude,
+        args.freq,
+        args.scale,
+        gains,
+        alpha_deg=args.alpha,
+        duration_s=args.duration,
+        dt_s=args.dt,
+    )
     print("  JSBSim runs (k over whole periods from 2 s; log10/s):")
-    print(df[["gain_deg_per_deg_s", "k_jsbsim", "k_lateral", "diverged"]].to_string(index=False, float_format=lambda x: f"{x:.5g}"))
+    print(
+        df[["gain_deg_per_deg_s", "k_jsbsim", "k_lateral", "diverged"]].to_string(
+            index=False, float_format=lambda x: f"{x:.5g}"
+        )
+    )
     return 0
 
 
@@ -211,8 +257,12 @@ def _add_condition(p):
 
 
 def _add_altitude_range(p):
-    p.add_argument("--alt-min", type=float, default=20000.0, metavar="M", help="lowest altitude of the maps [m] (default 20000)")
-    p.add_argument("--alt-max", type=float, default=60000.0, metavar="M", help="highest altitude of the maps [m] (default 60000)")
+    p.add_argument(
+        "--alt-min", type=float, default=20000.0, metavar="M", help="lowest altitude of the maps [m] (default 20000)"
+    )
+    p.add_argument(
+        "--alt-max", type=float, default=60000.0, metavar="M", help="highest altitude of the maps [m] (default 60000)"
+    )
     add_deprecated_km(p, "--alt-min-km", "--alt-min", "alt_min")
     add_deprecated_km(p, "--alt-max-km", "--alt-max", "alt_max")
 
@@ -225,42 +275,69 @@ def _add_mach_range(p, n_mach):
 
 def _add_sas(p):
     p.add_argument("--no-roll-hold", action="store_true", help="switch the roll-attitude hold off")
-    p.add_argument("--yaw-damper-gain", type=float, default=None, metavar="KR",
-                   help="engage the yaw damper with this kr [deg rudder per deg/s of r]")
+    p.add_argument(
+        "--yaw-damper-gain",
+        type=float,
+        default=None,
+        metavar="KR",
+        help="engage the yaw damper with this kr [deg rudder per deg/s of r]",
+    )
 
 
 def _add_maps(p):
-    p.add_argument("--freq", type=float, nargs="+", default=[1.0, 10.0, 100.0], metavar="HZ",
-                   help="forcing frequencies [Hz] (default 1 10 100)")
+    p.add_argument(
+        "--freq",
+        type=float,
+        nargs="+",
+        default=[1.0, 10.0, 100.0],
+        metavar="HZ",
+        help="forcing frequencies [Hz] (default 1 10 100)",
+    )
     p.add_argument("--mach", type=float, default=10.0, help="Mach of the altitude x scale map [-] (default 10)")
-    p.add_argument("--map-scale", type=float, default=1.0, help="p_rms scale of the Mach x altitude map [-] (default 1)")
+    p.add_argument(
+        "--map-scale", type=float, default=1.0, help="p_rms scale of the Mach x altitude map [-] (default 1)"
+    )
     _add_altitude_range(p)
     p.add_argument("--n-alt", type=int, default=41, help="number of altitude points [-] (default 41)")
-    p.add_argument("--scale-max", type=float, default=20.0,
-                   help="largest p_rms scale of the altitude x scale map [-] (default 20)")
+    p.add_argument(
+        "--scale-max", type=float, default=20.0, help="largest p_rms scale of the altitude x scale map [-] (default 20)"
+    )
     p.add_argument("--n-scale", type=int, default=41, help="number of scale points [-] (default 41)")
     _add_mach_range(p, 21)
     add_quiet(p)
 
 
 def register(subparsers):
-    p = subparsers.add_parser("lateral", help="4-state linear periodic lateral model: k, stability maps, yaw damper",
-                              description=plain(__doc__.split("\n\n")[0]))
+    p = subparsers.add_parser(
+        "lateral",
+        help="4-state linear periodic lateral model: k, stability maps, yaw damper",
+        description=plain(__doc__.split("\n\n")[0]),
+    )
     sub = p.add_subparsers(dest="lateral_command", metavar="SUBCOMMAND")
-    pk = sub.add_parser("k", help="growth rate k [log10/s] of the lateral model at one condition",
-                        description="Growth rate k [log10/s] of the 4-state lateral model at one flight condition, "
-                                    "beside the paper's 1-DOF k and the nearest damped Mathieu equation.")
+    pk = sub.add_parser(
+        "k",
+        help="growth rate k [log10/s] of the lateral model at one condition",
+        description="Growth rate k [log10/s] of the 4-state lateral model at one flight condition, "
+        "beside the paper's 1-DOF k and the nearest damped Mathieu equation.",
+    )
     _add_common(pk)
     _add_condition(pk)
     pk.add_argument("--freq", type=float, required=True, metavar="HZ", help="forcing frequency [Hz]")
     pk.add_argument("--scale", type=float, default=1.0, help="p_rms scale factor [-] (default 1)")
-    pk.add_argument("--assumptions", choices=("full", "paper"), default="full",
-                    help="full physics with SAS, or the paper's simplifications (default full)")
+    pk.add_argument(
+        "--assumptions",
+        choices=("full", "paper"),
+        default="full",
+        help="full physics with SAS, or the paper's simplifications (default full)",
+    )
     _add_sas(pk)
     pk.set_defaults(func=_k)
-    pc = sub.add_parser("chart", help="stability maps: full model vs the paper's 1-DOF, and their disagreement",
-                        description="Stability maps of the lateral model beside the paper's 1-DOF model (PNG per "
-                                    "frequency, CSV, NetCDF), with progress on stderr.")
+    pc = sub.add_parser(
+        "chart",
+        help="stability maps: full model vs the paper's 1-DOF, and their disagreement",
+        description="Stability maps of the lateral model beside the paper's 1-DOF model (PNG per "
+        "frequency, CSV, NetCDF), with progress on stderr.",
+    )
     _add_common(pc)
     _add_maps(pc)
     _add_sas(pc)
@@ -289,14 +366,25 @@ def register(subparsers):
     _add_condition(pj)
     pj.add_argument("--freq", type=float, default=1.0, metavar="HZ", help="forcing frequency [Hz] (default 1)")
     pj.add_argument("--scale", type=float, default=1.0, help="p_rms scale [-] (default 1)")
-    pj.add_argument("--factors", type=float, nargs="+", default=[0.75, 1.25],
-                    help="fly these multiples of the required gain [-] (default 0.75 1.25)")
+    pj.add_argument(
+        "--factors",
+        type=float,
+        nargs="+",
+        default=[0.75, 1.25],
+        help="fly these multiples of the required gain [-] (default 0.75 1.25)",
+    )
     pj.add_argument("--duration", type=float, default=20.0, metavar="S", help="simulated time per run [s] (default 20)")
-    pj.add_argument("--dt", type=float, default=0.001, metavar="S",
-                    help="JSBSim time step [s] (default 0.001; a strong yaw damper puts a root near -1/dt: "
-                         "Mach 25 at 20 km needs 0.00025)")
-    pj.add_argument("--gain-max", type=float, default=10.0,
-                    help="largest gain searched [deg rudder per deg/s of r] (default 10)")
+    pj.add_argument(
+        "--dt",
+        type=float,
+        default=0.001,
+        metavar="S",
+        help="JSBSim time step [s] (default 0.001; a strong yaw damper puts a root near -1/dt: "
+        "Mach 25 at 20 km needs 0.00025)",
+    )
+    pj.add_argument(
+        "--gain-max", type=float, default=10.0, help="largest gain searched [deg rudder per deg/s of r] (default 10)"
+    )
     add_verbose(pj)
     pj.set_defaults(func=_yaw_damper_check)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])

@@ -14,8 +14,15 @@ from __future__ import annotations
 import sys
 
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.commands._common import (plain, add_out, add_vehicle, load_vehicle, parse_range, parse_single,
-                                        parse_surfaces)
+from hsv_jsbsim.commands._common import (
+    plain,
+    add_out,
+    add_vehicle,
+    load_vehicle,
+    parse_range,
+    parse_single,
+    parse_surfaces,
+)
 
 
 def _cmd_plot(args):
@@ -42,11 +49,15 @@ def _cmd_plot(args):
     fig = figure3(data, vehicle.name)
     fig.savefig(args.out, dpi=args.dpi)
     print(f"wrote {args.out}")
-    print(f"peak SPL on {'/'.join(surfaces)} over Mach {em.min():g}-{em.max():g}, "
-          f"{eh.min() / 1e3:g}-{eh.max() / 1e3:g} km (alpha {alpha:g}, beta {beta:g} deg): "
-          f"{env.peak_db:.1f} dB re 20 uPa at Mach {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km on {env.peak_surface}")
-    print(f"at Mach {paper.peak_mach:g}, {paper.peak_altitude_m / 1e3:g} km: ours {at_paper:.1f} dB, "
-          f"paper about {paper.peak_spl_db:g} dB (its peak)")
+    print(
+        f"peak SPL on {'/'.join(surfaces)} over Mach {em.min():g}-{em.max():g}, "
+        f"{eh.min() / 1e3:g}-{eh.max() / 1e3:g} km (alpha {alpha:g}, beta {beta:g} deg): "
+        f"{env.peak_db:.1f} dB re 20 uPa at Mach {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km on {env.peak_surface}"
+    )
+    print(
+        f"at Mach {paper.peak_mach:g}, {paper.peak_altitude_m / 1e3:g} km: ours {at_paper:.1f} dB, "
+        f"paper about {paper.peak_spl_db:g} dB (its peak)"
+    )
     return 0
 
 
@@ -66,34 +77,48 @@ def _cmd_spl(args):
             raise InputError(f"--wall-temperature must be > 0 K, got {t!r}")
     spl = spl_by_wall_model(load_vehicle(args), mach, altitude, alpha, beta, surfaces, args.wall_temperature)
     paper = paper_numbers()
-    print(f"SPL on {'/'.join(surfaces)} at Mach {mach:g}, {altitude / 1e3:g} km (alpha {alpha:g}, beta {beta:g} deg), "
-          f"dB re 20 uPa, by the wall of Laganelli's F:")
-    labels = {"paper": "paper (Tw/Te = 1, Eq. 1 as printed)",
-              "adiabatic": "adiabatic (recovery temperature, r = 0.89)"}
+    print(
+        f"SPL on {'/'.join(surfaces)} at Mach {mach:g}, {altitude / 1e3:g} km (alpha {alpha:g}, beta {beta:g} deg), "
+        f"dB re 20 uPa, by the wall of Laganelli's F:"
+    )
+    labels = {"paper": "paper (Tw/Te = 1, Eq. 1 as printed)", "adiabatic": "adiabatic (recovery temperature, r = 0.89)"}
     for k, v in spl.items():
         print(f"  {labels.get(k, k):<45s} {v:6.1f} dB")
-    print(f"  {'the paper (its peak, Mach %g, %g km)' % (paper.peak_mach, paper.peak_altitude_m / 1e3):<45s} "
-          f"{paper.peak_spl_db:6.1f} dB")
+    print(
+        f"  {'the paper (its peak, Mach %g, %g km)' % (paper.peak_mach, paper.peak_altitude_m / 1e3):<45s} "
+        f"{paper.peak_spl_db:6.1f} dB"
+    )
     return 0
 
 
 def register(subparsers):
-    p = subparsers.add_parser("prms", help="pressure fluctuation p_rms: the paper's Figure 3",
-                              description=plain(__doc__.split("\n\n")[0]))
+    p = subparsers.add_parser(
+        "prms", help="pressure fluctuation p_rms: the paper's Figure 3", description=plain(__doc__.split("\n\n")[0])
+    )
     sub = p.add_subparsers(dest="prms_command", metavar="SUBCOMMAND")
     q = sub.add_parser("plot", help="Figure 3 (p_rms vs q on ABD and ACD) and the SPL envelope")
     add_out(q, "output image (PNG, PDF, SVG ...)", required=True)
     add_vehicle(q)
     q.add_argument("--mach", default="5:25:5", help="Mach numbers of the curves [-] (default 5:25:5)")
-    q.add_argument("--altitude", default="10000:60000:10000", help="altitudes [m] along each curve (default 10000:60000:10000)")
+    q.add_argument(
+        "--altitude", default="10000:60000:10000", help="altitudes [m] along each curve (default 10000:60000:10000)"
+    )
     q.add_argument("--envelope-mach", default="5:25:0.5", help="Mach grid of the SPL envelope [-] (default 5:25:0.5)")
-    q.add_argument("--envelope-altitude", default="10000:60000:1000", help="altitude grid [m] of the envelope (default 10000:60000:1000)")
+    q.add_argument(
+        "--envelope-altitude",
+        default="10000:60000:1000",
+        help="altitude grid [m] of the envelope (default 10000:60000:1000)",
+    )
     q.add_argument("--alpha", default="0", help="angle of attack [deg] (default 0)")
     q.add_argument("--beta", default="0", help="sideslip [deg] (default 0)")
     q.add_argument("--surfaces", default="ABD,ACD", help="named surfaces (default ABD,ACD)")
-    q.add_argument("--wall", choices=("paper", "adiabatic"), default="paper",
-                   help="wall temperature in Laganelli's F: paper (Tw/Te = 1, Eq. 1 as printed; default) or "
-                        "adiabatic (the turbulent recovery temperature)")
+    q.add_argument(
+        "--wall",
+        choices=("paper", "adiabatic"),
+        default="paper",
+        help="wall temperature in Laganelli's F: paper (Tw/Te = 1, Eq. 1 as printed; default) or "
+        "adiabatic (the turbulent recovery temperature)",
+    )
     q.add_argument("--dpi", type=int, default=120, help="resolution of a raster image [dots per inch] (default 120)")
     q.set_defaults(func=_cmd_plot)
 
@@ -104,8 +129,14 @@ def register(subparsers):
     w.add_argument("--alpha", default="0", help="angle of attack [deg] (default 0)")
     w.add_argument("--beta", default="0", help="sideslip [deg] (default 0)")
     w.add_argument("--surfaces", default="ABD,ACD", help="named surfaces (default ABD,ACD)")
-    w.add_argument("--wall-temperature", type=float, nargs="*", default=[], metavar="K",
-                   help="also these wall temperatures [K] (Tw/Te from each facet's edge temperature)")
+    w.add_argument(
+        "--wall-temperature",
+        type=float,
+        nargs="*",
+        default=[],
+        metavar="K",
+        help="also these wall temperatures [K] (Tw/Te from each facet's edge temperature)",
+    )
     w.set_defaults(func=_cmd_spl)
 
     def _help(args):

@@ -22,33 +22,64 @@ from hsv_jsbsim.prms.signals import AMPLITUDES, MODELS
 
 def _add_fluctuation_args(p):
     g = p.add_argument_group("fluctuation (injected moments; see hsv_jsbsim.prms.signals)")
-    g.add_argument("--fluctuation", choices=("none",) + MODELS, default="none",
-                   help="fluctuation model (default none)")
+    g.add_argument("--fluctuation", choices=("none",) + MODELS, default="none", help="fluctuation model (default none)")
     g.add_argument("--freq", type=float, default=None, metavar="HZ", help="forcing frequency [Hz] (sine models)")
     g.add_argument("--phase", type=float, default=0.0, metavar="RAD", help="phase [rad] (sine models)")
-    g.add_argument("--scale", type=float, default=1.0,
-                   help="factor on the fluctuating derivatives [-] (Mathieu b -> scale*b; default 1)")
-    g.add_argument("--amplitude", choices=AMPLITUDES, default="peak",
-                   help="sine amplitude convention: peak = p_rms (the paper's reading, default) or rms "
-                        "(peak = sqrt(2) p_rms: equal rms with the broadband model)")
+    g.add_argument(
+        "--scale",
+        type=float,
+        default=1.0,
+        help="factor on the fluctuating derivatives [-] (Mathieu b -> scale*b; default 1)",
+    )
+    g.add_argument(
+        "--amplitude",
+        choices=AMPLITUDES,
+        default="peak",
+        help="sine amplitude convention: peak = p_rms (the paper's reading, default) or rms "
+        "(peak = sqrt(2) p_rms: equal rms with the broadband model)",
+    )
     g.add_argument("--freqs", type=float, nargs="+", default=None, metavar="HZ", help="multi-sine frequencies [Hz]")
     g.add_argument("--amplitudes", type=float, nargs="+", default=None, help="multi-sine relative amplitudes [-]")
-    g.add_argument("--tau", type=float, default=None, metavar="S",
-                   help="broadband correlation time tau [s] (Laganelli-Wolfe F^1.433 delta*/U_e)")
-    g.add_argument("--sampling", choices=("average", "point"), default="average",
-                   help="broadband: step averages (default) or point samples of the OU process")
-    g.add_argument("--update-interval", type=float, default=1.0, metavar="S",
-                   help="re-evaluate the fluctuation coefficients every S seconds (0: never; default 1)")
+    g.add_argument(
+        "--tau",
+        type=float,
+        default=None,
+        metavar="S",
+        help="broadband correlation time tau [s] (Laganelli-Wolfe F^1.433 delta*/U_e)",
+    )
+    g.add_argument(
+        "--sampling",
+        choices=("average", "point"),
+        default="average",
+        help="broadband: step averages (default) or point samples of the OU process",
+    )
+    g.add_argument(
+        "--update-interval",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="re-evaluate the fluctuation coefficients every S seconds (0: never; default 1)",
+    )
     g.add_argument("--seed", type=int, default=None, help="random seed (broadband, random phases)")
-    g.add_argument("--window", type=float, nargs=2, default=None, metavar=("T0", "T1"),
-                   help="time window [s] of the growth-rate fit (default: automatic)")
+    g.add_argument(
+        "--window",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("T0", "T1"),
+        help="time window [s] of the growth-rate fit (default: automatic)",
+    )
 
 
 def _fluctuation(args):
     if args.fluctuation == "none":
         return None
-    d = {"model": args.fluctuation, "scale": args.scale, "update_interval_s": args.update_interval,
-         "amplitude": args.amplitude}
+    d = {
+        "model": args.fluctuation,
+        "scale": args.scale,
+        "update_interval_s": args.update_interval,
+        "amplitude": args.amplitude,
+    }
     if args.fluctuation in ("sine", "sine-additive"):
         if args.freq is None:
             raise InputError(f"--fluctuation {args.fluctuation} needs --freq HZ")
@@ -76,8 +107,7 @@ def _k_jsbsim_line(a):
     k = a.get("k_log10_per_s")
     ci = a.get("k_ci_log10_per_s") or [math.nan, math.nan]
     lo, hi = (math.nan if x is None else float(x) for x in ci)
-    interval = (f" [95 %: {lo:+.4f}, {hi:+.4f}]" if math.isfinite(lo) and math.isfinite(hi)
-                else " [95 %: none]")
+    interval = f" [95 %: {lo:+.4f}, {hi:+.4f}]" if math.isfinite(lo) and math.isfinite(hi) else " [95 %: none]"
     reason = a.get("k_reason") or a.get("k_note") or ""
     method = f"{a.get('k_method')}: " if a.get("k_method") else ""
     return f"k JSBSim:            {_fmt_k(k)}{interval}, {a.get('k_verdict', 'undetermined')} ({method}{reason})"
@@ -89,27 +119,40 @@ def _report(df, pred):
     status = "diverged at t = %.3f s" % a["diverged_time_s"] if a.get("diverged") else "completed"
     lines.append(f"run: {len(df)} rows to t = {df['time_s'].iloc[-1]:.3f} s, {status}")
     if "altitude_drift_m" in a:
-        lines.append(f"drift: altitude {a['altitude_drift_m']:+.3f} m, Mach {a['mach_drift']:+.5f}, "
-                     f"alpha {a['alpha_drift_deg']:+.5f} deg")
+        lines.append(
+            f"drift: altitude {a['altitude_drift_m']:+.3f} m, Mach {a['mach_drift']:+.5f}, "
+            f"alpha {a['alpha_drift_deg']:+.5f} deg"
+        )
     if a.get("alpha_trim_deg") is not None:
         lines.append(f"trim: alpha {a['alpha_trim_deg']:.5f} deg, elevator {a.get('elevator_trim_deg', 0.0):.4f} deg")
     lines.append(_k_jsbsim_line(a))
     if pred is not None:
-        lines.append(f"k lateral, unforced: {_fmt_k(pred.get('k_lateral_unforced'))} (largest Re of the 4-state "
-                     "model's eigenvalues / ln 10)")
+        lines.append(
+            f"k lateral, unforced: {_fmt_k(pred.get('k_lateral_unforced'))} (largest Re of the 4-state "
+            "model's eigenvalues / ln 10)"
+        )
         if pred["k_lateral"] is not None:
             lines.append(f"k lateral, forced:   {_fmt_k(pred['k_lateral'])} ({pred['lateral_note']})")
         else:
             lines.append(f"k lateral, forced:   {pred['lateral_note']}")
-        lines.append(f"k 1-DOF Mathieu:     {_fmt_k(pred['k_mathieu'])} (a = {pred['a_per_s2']:.6g} 1/s^2, "
-                     f"b = {pred['b_per_s2']:.6g} 1/s^2; {pred['mathieu_note']})")
+        lines.append(
+            f"k 1-DOF Mathieu:     {_fmt_k(pred['k_mathieu'])} (a = {pred['a_per_s2']:.6g} 1/s^2, "
+            f"b = {pred['b_per_s2']:.6g} 1/s^2; {pred['mathieu_note']})"
+        )
         if pred.get("k_mathieu_table") is not None:
-            lines.append(f"k 1-DOF, table a:    {_fmt_k(pred['k_mathieu_table'])} (a = {pred['a_table_per_s2']:.6g} 1/s^2:"
-                         " the aircraft's tables at |beta| below their first breakpoint)")
+            lines.append(
+                f"k 1-DOF, table a:    {_fmt_k(pred['k_mathieu_table'])} (a = {pred['a_table_per_s2']:.6g} 1/s^2:"
+                " the aircraft's tables at |beta| below their first breakpoint)"
+            )
         lines.append(f"mechanism, lateral:  {pred['mechanism_linear']} ({pred['mechanism_linear_note']})")
-        lines.append(f"mechanism, 1-DOF:    {pred['mechanism_paper']}"
-                     + (" (a < 0: negative restoring stiffness, no fluctuation needed)"
-                        if pred["mechanism_paper"] == "static_divergence" else ""))
+        lines.append(
+            f"mechanism, 1-DOF:    {pred['mechanism_paper']}"
+            + (
+                " (a < 0: negative restoring stiffness, no fluctuation needed)"
+                if pred["mechanism_paper"] == "static_divergence"
+                else ""
+            )
+        )
     if a.get("mechanism"):
         extra = []
         if a.get("diverged"):
@@ -125,8 +168,19 @@ def _report(df, pred):
     return "\n".join(lines)
 
 
-def _predict(vehicle, altitude_m, mach, alpha_deg, fluctuation, assumptions, tau_s, variance, aircraft_xml=None,
-             attrs=None, df=None):
+def _predict(
+    vehicle,
+    altitude_m,
+    mach,
+    alpha_deg,
+    fluctuation,
+    assumptions,
+    tau_s,
+    variance,
+    aircraft_xml=None,
+    attrs=None,
+    df=None,
+):
     """The reduced models' k for a run; the lateral model at the run's own trim (``attrs``).
     With the run's history ``df``, its mechanism (``run_mechanism_attrs``) goes into its attrs."""
     if vehicle is None:
@@ -134,10 +188,19 @@ def _predict(vehicle, altitude_m, mach, alpha_deg, fluctuation, assumptions, tau
     from hsv_jsbsim.jsbsim.predictions import predicted_growth, run_mechanism_attrs
 
     attrs = attrs or {}
-    pred = predicted_growth(vehicle, altitude_m, mach, alpha_deg, fluctuation, assumptions,
-                            tau_s=tau_s, variance=variance, aircraft_xml=aircraft_xml,
-                            alpha_trim_deg=attrs.get("alpha_trim_deg"),
-                            elevator_trim_deg=attrs.get("elevator_trim_deg"))
+    pred = predicted_growth(
+        vehicle,
+        altitude_m,
+        mach,
+        alpha_deg,
+        fluctuation,
+        assumptions,
+        tau_s=tau_s,
+        variance=variance,
+        aircraft_xml=aircraft_xml,
+        alpha_trim_deg=attrs.get("alpha_trim_deg"),
+        elevator_trim_deg=attrs.get("elevator_trim_deg"),
+    )
     if df is not None:
         df.attrs.update(run_mechanism_attrs(df.attrs, pred))
     return pred
@@ -159,13 +222,36 @@ def _cmd_simulate(args):
     if args.out is not None and not str(args.out).lower().endswith((".csv", ".parquet")):
         raise InputError(f"--out {args.out!r} must end in .csv or .parquet")
     jsbsim_console(args.verbose)
-    df = simulate(args.vehicle, args.altitude, args.mach, alpha_deg=args.alpha, beta0_deg=args.beta0,
-                  duration_s=args.duration, dt_s=args.dt, fluctuation=fl, seed=args.seed,
-                  assumptions=args.assumptions, root_dir=args.root, beta_limit_deg=args.beta_limit,
-                  hold_mach=args.hold_mach, growth_window_s=args.window)
+    df = simulate(
+        args.vehicle,
+        args.altitude,
+        args.mach,
+        alpha_deg=args.alpha,
+        beta0_deg=args.beta0,
+        duration_s=args.duration,
+        dt_s=args.dt,
+        fluctuation=fl,
+        seed=args.seed,
+        assumptions=args.assumptions,
+        root_dir=args.root,
+        beta_limit_deg=args.beta_limit,
+        hold_mach=args.hold_mach,
+        growth_window_s=args.window,
+    )
     ref = resolve_aircraft(args.vehicle, args.assumptions, args.root)
-    pred = _predict(ref.vehicle, args.altitude, args.mach, args.alpha, fl, args.assumptions, df.attrs.get("tau_s"),
-                    _variance(df), aircraft_xml=ref.xml_path, attrs=df.attrs, df=df)
+    pred = _predict(
+        ref.vehicle,
+        args.altitude,
+        args.mach,
+        args.alpha,
+        fl,
+        args.assumptions,
+        df.attrs.get("tau_s"),
+        _variance(df),
+        aircraft_xml=ref.xml_path,
+        attrs=df.attrs,
+        df=df,
+    )
     if args.out is not None:
         save_history(df, args.out)
     print(_report(df, pred))
@@ -182,21 +268,39 @@ def _cmd_run(args):
     if args.out is not None and not str(args.out).lower().endswith((".csv", ".parquet")):
         raise InputError(f"--out {args.out!r} must end in .csv or .parquet")
     jsbsim_console(args.verbose)
-    df = run_script(args.script, fluctuation=fl, seed=args.seed, root_dir=args.root, duration_s=args.duration,
-                    beta_limit_deg=args.beta_limit, growth_window_s=args.window)
+    df = run_script(
+        args.script,
+        fluctuation=fl,
+        seed=args.seed,
+        root_dir=args.root,
+        duration_s=args.duration,
+        beta_limit_deg=args.beta_limit,
+        growth_window_s=args.window,
+    )
     name = df.attrs["aircraft"]
     base = name[: -len("_paper")] if name.endswith("_paper") else name
     pred = None
     if base in available_vehicles() and len(df):
         row = df.iloc[0]
-        pred = _predict(load_vehicle(base), float(row["altitude_m"]), float(row["mach"]), float(row["alpha_deg"]),
-                        fl, "full", df.attrs.get("tau_s"), _variance(df), df=df)
+        pred = _predict(
+            load_vehicle(base),
+            float(row["altitude_m"]),
+            float(row["mach"]),
+            float(row["alpha_deg"]),
+            fl,
+            "full",
+            df.attrs.get("tau_s"),
+            _variance(df),
+            df=df,
+        )
     if args.out is not None:
         save_history(df, args.out)
     print(_report(df, pred))
     if pred is not None:
-        print("(predictions at the script's initial condition, with the vehicle file's SAS gains: a script that"
-              " sets other gains is not what the lateral model describes)")
+        print(
+            "(predictions at the script's initial condition, with the vehicle file's SAS gains: a script that"
+            " sets other gains is not what the lateral model describes)"
+        )
     if args.out is not None:
         print(f"wrote {args.out}")
     return 0
@@ -213,30 +317,47 @@ def _cmd_plot(args):
 
 
 def register(subparsers):
-    p = subparsers.add_parser("simulate", help="JSBSim run from a trimmed condition with injected fluctuation",
-                              description=plain(__doc__.split("\n\n")[0]))
+    p = subparsers.add_parser(
+        "simulate",
+        help="JSBSim run from a trimmed condition with injected fluctuation",
+        description=plain(__doc__.split("\n\n")[0]),
+    )
     add_vehicle(p, ", or a JSBSim aircraft XML")
     p.add_argument("--root", default=None, help="JSBSim root folder holding aircraft/<name>/ (default: repo or cache)")
     p.add_argument("--altitude", type=float, default=20000.0, metavar="M", help="initial altitude [m] (default 20000)")
     p.add_argument("--mach", type=float, default=10.0, help="initial Mach number [-] (default 10)")
-    p.add_argument("--alpha", type=float, default=0.0, metavar="DEG",
-                   help="angle of attack [deg]: trim guess (full) or held value (paper); default 0")
+    p.add_argument(
+        "--alpha",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="angle of attack [deg]: trim guess (full) or held value (paper); default 0",
+    )
     p.add_argument("--beta0", type=float, default=1.0, metavar="DEG", help="initial sideslip [deg] (default 1)")
     p.add_argument("--duration", type=float, default=20.0, metavar="S", help="simulated time [s] (default 20)")
     p.add_argument("--dt", type=float, default=0.001, metavar="S", help="JSBSim time step [s] (default 0.001)")
-    p.add_argument("--assumptions", choices=("full", "paper"), default="full",
-                   help="full 6-DOF with SAS, or the paper's simplifications (default full)")
-    p.add_argument("--beta-limit", type=float, default=30.0, metavar="DEG", help="stop when |beta| exceeds this [deg] (default 30)")
+    p.add_argument(
+        "--assumptions",
+        choices=("full", "paper"),
+        default="full",
+        help="full 6-DOF with SAS, or the paper's simplifications (default full)",
+    )
+    p.add_argument(
+        "--beta-limit", type=float, default=30.0, metavar="DEG", help="stop when |beta| exceeds this [deg] (default 30)"
+    )
     p.add_argument("--hold-mach", action="store_true", help="full: cancel the trim drag with a constant force")
     _add_fluctuation_args(p)
     add_out(p, "write the time history (.csv or .parquet)")
     add_verbose(p)
     p.set_defaults(func=_cmd_simulate)
 
-    r = subparsers.add_parser("run", help="run a JSBSim script with the fluctuation hook active",
-                              description="Run a JSBSim script with the p_rms injection hook, e.g. "
-                                          "hsv run scripts/htv2_like_20km_mach10_yaw_kick.xml --fluctuation sine "
-                                          "--freq 1 --out kick.csv")
+    r = subparsers.add_parser(
+        "run",
+        help="run a JSBSim script with the fluctuation hook active",
+        description="Run a JSBSim script with the p_rms injection hook, e.g. "
+        "hsv run scripts/htv2_like_20km_mach10_yaw_kick.xml --fluctuation sine "
+        "--freq 1 --out kick.csv",
+    )
     r.add_argument("script", help="JSBSim script (e.g. scripts/htv2_like_20km_mach10_yaw_kick.xml)")
     r.add_argument("--root", default=None, help="JSBSim root (default: the folder above scripts/)")
     r.add_argument("--duration", type=float, default=None, metavar="S", help="stop earlier than the script's end [s]")

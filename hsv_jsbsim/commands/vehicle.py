@@ -52,16 +52,29 @@ def _cmd_fit(args):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     summary = fit.summary()
     print(summary)
-    header = (f"Fitted by `hsv vehicle fit {Path(args.targets).name}` (hsv_jsbsim.stability.fins.fit_fins) on the\n"
-              f"facet-flow model.  Fins are massless: mass properties are those of the base vehicle.\n\n" + summary)
-    text = vehicle_toml_text(spec.base_vehicle_path, out, spec.name, spec.description, fit.vehicle.control_surfaces,
-                             header=header)
+    header = (
+        f"Fitted by `hsv vehicle fit {Path(args.targets).name}` (hsv_jsbsim.stability.fins.fit_fins) on the\n"
+        f"facet-flow model.  Fins are massless: mass properties are those of the base vehicle.\n\n" + summary
+    )
+    text = vehicle_toml_text(
+        spec.base_vehicle_path, out, spec.name, spec.description, fit.vehicle.control_surfaces, header=header
+    )
     atomic_write_text(out, text)
     check = load_vehicle(out)  # the file must read back
     stem = out.with_suffix("")
-    report = [f"# Fin fit: {spec.name}", "", f"Targets: `{spec.source}`; base vehicle: `{spec.base_vehicle_path}`.", "",
-              "```", summary, "```", "", "## Residuals", "",
-              markdown_table(fit.residuals.drop(columns=["unit"]), floatfmt="{:.5g}")]
+    report = [
+        f"# Fin fit: {spec.name}",
+        "",
+        f"Targets: `{spec.source}`; base vehicle: `{spec.base_vehicle_path}`.",
+        "",
+        "```",
+        summary,
+        "```",
+        "",
+        "## Residuals",
+        "",
+        markdown_table(fit.residuals.drop(columns=["unit"]), floatfmt="{:.5g}"),
+    ]
     if spec.tradeoff_overhangs_m:
         table = spec.tradeoff()
         csv_path = Path(f"{stem}_tradeoff.csv")
@@ -73,8 +86,14 @@ def _cmd_fit(args):
         fig = tradeoff_figure(table, title=f"{spec.name}: match error against overhang ({Path(args.targets).name})")
         fig.savefig(png_path, dpi=120)
         plt.close(fig)
-        report += ["", "## Trade-off: match error against overhang", "", markdown_table(table, floatfmt="{:.4g}"), "",
-                   f"![trade-off]({png_path.name})"]
+        report += [
+            "",
+            "## Trade-off: match error against overhang",
+            "",
+            markdown_table(table, floatfmt="{:.4g}"),
+            "",
+            f"![trade-off]({png_path.name})",
+        ]
         print()
         print("trade-off (match error against overhang):")
         print(markdown_table(table))
@@ -86,8 +105,11 @@ def _cmd_fit(args):
 
 
 def register(subparsers):
-    p = subparsers.add_parser("vehicle", help="vehicle design: fit fins to target stability derivatives",
-                              description=plain(__doc__.split("\n\n")[0]))
+    p = subparsers.add_parser(
+        "vehicle",
+        help="vehicle design: fit fins to target stability derivatives",
+        description=plain(__doc__.split("\n\n")[0]),
+    )
     sub = p.add_subparsers(dest="vehicle_command", metavar="SUBCOMMAND")
     f = sub.add_parser("fit", help="fit fin parameters to target derivatives; write a vehicle TOML")
     f.add_argument("targets", metavar="TARGETS.toml", help="targets file (see data/vehicles/targets/paper_tables.toml)")

@@ -51,12 +51,18 @@ def metadata_path(csv_path) -> Path:
     return path.with_name(path.name + "-metadata.json")
 
 
-def column(name: str, *, units: str, long_name: str, variable: str, dims=None,
-           datatype: str = "double") -> dict:
+def column(name: str, *, units: str, long_name: str, variable: str, dims=None, datatype: str = "double") -> dict:
     """One ``tableSchema.columns`` entry: CSVW ``name``/``titles``/``datatype``/``required``,
     ``dc:description`` (the long name), ``schema:unitText`` (the units, UDUNITS-like text)."""
-    col = {"name": name, "titles": name, "datatype": datatype, "required": True,
-           "dc:description": long_name, "schema:unitText": units, NS + "variable": variable}
+    col = {
+        "name": name,
+        "titles": name,
+        "datatype": datatype,
+        "required": True,
+        "dc:description": long_name,
+        "schema:unitText": units,
+        NS + "variable": variable,
+    }
     if dims is not None:
         col[NS + "dims"] = list(dims)
     return col
@@ -75,8 +81,9 @@ def _note(key: str, value) -> dict:
     return note
 
 
-def table_metadata(url: str, columns: list[dict], primary_key: list[str], *, title: str, description: str,
-                   creator: str, attrs: dict) -> dict:
+def table_metadata(
+    url: str, columns: list[dict], primary_key: list[str], *, title: str, description: str, creator: str, attrs: dict
+) -> dict:
     """The CSVW metadata document of one table (see the module docstring for the layout)."""
     return {
         "@context": CONTEXT,
@@ -122,6 +129,8 @@ def read_metadata(path, csv_columns=None) -> dict:
     if csv_columns is not None:
         names = [c["name"] for c in columns]
         if list(csv_columns) != names:
-            raise InputError(f"the CSV header {list(csv_columns)} does not match the columns of its CSVW "
-                             f"metadata {str(path)!r}: {names}")
+            raise InputError(
+                f"the CSV header {list(csv_columns)} does not match the columns of its CSVW "
+                f"metadata {str(path)!r}: {names}"
+            )
     return meta

@@ -171,8 +171,11 @@ def squeeze_singletons(ds: xr.Dataset, variables) -> tuple[xr.Dataset, dict[str,
 
     Returns the dataset without them and ``{dim: (held value, units)}``.
     """
-    held = {d: (float(ds[d].values[0]), str(ds[d].attrs.get("units", "1")))
-            for d in table_dims(ds, variables) if ds.sizes[d] == 1}
+    held = {
+        d: (float(ds[d].values[0]), str(ds[d].attrs.get("units", "1")))
+        for d in table_dims(ds, variables)
+        if ds.sizes[d] == 1
+    }
     if held:
         ds = ds.isel({d: 0 for d in held}, drop=True)
     return ds, held
@@ -200,8 +203,9 @@ def check_tables(ds: xr.Dataset, variables, what: str = "DAVE-ML") -> None:
 # writer
 
 
-def check_inputs(ds: xr.Dataset, variables, check_points: list[dict[str, float]] | None = None,
-                 n_check_points: int = 3) -> tuple[list[dict[str, float]], dict[str, tuple[float, str]]]:
+def check_inputs(
+    ds: xr.Dataset, variables, check_points: list[dict[str, float]] | None = None, n_check_points: int = 3
+) -> tuple[list[dict[str, float]], dict[str, tuple[float, str]]]:
     """The check inputs of the DAVE-ML file of the tables ``variables`` and the held inputs.
 
     Returns ``(points, held)``: ``points`` one dict table input -> value (dataset units) per
@@ -257,9 +261,12 @@ def daveml_document(
     inputs = table_dims(ds, variables)
     coords = {d: np.asarray(ds[d].values, dtype=float) for d in inputs}
     creation_date = creation_date or _dt.date.today().isoformat()
-    expected = {v: multilinear(ds[v].values, [coords[d] for d in ds[v].dims],
-                               np.array([[p[d] for d in ds[v].dims] for p in check_points]))
-                for v in variables}
+    expected = {
+        v: multilinear(
+            ds[v].values, [coords[d] for d in ds[v].dims], np.array([[p[d] for d in ds[v].dims] for p in check_points])
+        )
+        for v in variables
+    }
 
     root = ET.Element("DAVEfunc", {"xmlns": DAVEML_NS})
     _file_header(root, ds, variables, held, author, organisation, creation_date, reference_values is not None)
@@ -307,20 +314,26 @@ def _variable_defs(root, ds, inputs, variables) -> dict[str, str]:
 
 def _breakpoint_defs(root, ds, inputs, coords, names) -> None:
     for d in inputs:
-        bp = ET.SubElement(root, "breakpointDef", {"name": f"{d} breakpoints", "bpID": f"{d}_bp",
-                                                   "units": daveml_units(ds[d].attrs.get("units", "1"))})
+        bp = ET.SubElement(
+            root,
+            "breakpointDef",
+            {"name": f"{d} breakpoints", "bpID": f"{d}_bp", "units": daveml_units(ds[d].attrs.get("units", "1"))},
+        )
         ET.SubElement(bp, "description").text = f"Breakpoints of {names[d]} ({d})"
         ET.SubElement(bp, "bpVals").text = _fmt(coords[d])
 
 
 def _gridded_tables(root, ds, variables) -> None:
     for v in variables:
-        gt = ET.SubElement(root, "griddedTableDef", {"name": f"{v} table", "gtID": f"{v}_table",
-                                                     "units": daveml_units(_var_units(ds, v))})
-        dims = list(ds[v].dims)
-        ET.SubElement(gt, "description").text = (
-            f"{v} over ({', '.join(dims)}); values with the last breakpoint varying fastest"
+        gt = ET.SubElement(
+            root,
+            "griddedTableDef",
+            {"name": f"{v} table", "gtID": f"{v}_table", "units": daveml_units(_var_units(ds, v))},
         )
+        dims = list(ds[v].dims)
+        ET.SubElement(
+            gt, "description"
+        ).text = f"{v} over ({', '.join(dims)}); values with the last breakpoint varying fastest"
         refs = ET.SubElement(gt, "breakpointRefs")
         for d in dims:
             ET.SubElement(refs, "bpRef", {"bpID": f"{d}_bp"})
@@ -332,9 +345,17 @@ def _functions(root, ds, variables, coords, names) -> None:
         fn = ET.SubElement(root, "function", {"name": f"{v}_function"})
         ET.SubElement(fn, "description").text = f"{names[v]} by multilinear interpolation of {v}_table"
         for d in ds[v].dims:
-            ET.SubElement(fn, "independentVarRef", {"varID": d, "min": repr(float(coords[d][0])),
-                                                    "max": repr(float(coords[d][-1])),
-                                                    "extrapolate": "neither", "interpolate": "linear"})
+            ET.SubElement(
+                fn,
+                "independentVarRef",
+                {
+                    "varID": d,
+                    "min": repr(float(coords[d][0])),
+                    "max": repr(float(coords[d][-1])),
+                    "extrapolate": "neither",
+                    "interpolate": "linear",
+                },
+            )
         ET.SubElement(fn, "dependentVarRef", {"varID": v})
         defn = ET.SubElement(fn, "functionDefn", {"name": f"{v}_defn"})
         ET.SubElement(defn, "griddedTableRef", {"gtID": f"{v}_table"})
@@ -343,9 +364,7 @@ def _functions(root, ds, variables, coords, names) -> None:
 def _check_data(root, ds, inputs, variables, names, check_points, expected, reference_values) -> None:
     """``checkData``: one static shot per check point, expected outputs = the tables' multilinear
     interpolation, tolerance relative to each table's largest |value|."""
-    tolerance = {
-        v: float(max(CHECK_RELATIVE_TOLERANCE * np.max(np.abs(ds[v].values)), 1e-15)) for v in variables
-    }
+    tolerance = {v: float(max(CHECK_RELATIVE_TOLERANCE * np.max(np.abs(ds[v].values)), 1e-15)) for v in variables}
     check = ET.SubElement(root, "checkData")
     for k, point in enumerate(check_points):
         shot = ET.SubElement(check, "staticShot", {"name": f"off-grid point {k + 1}"})
@@ -380,7 +399,9 @@ def _check_data(root, ds, inputs, variables, names, check_points, expected, refe
 
 
 def _file_header(root, ds, variables, held, author, organisation, creation_date, with_facetflow):
-    header = ET.SubElement(root, "fileHeader", {"name": f"hsv_jsbsim aero database: {ds.attrs.get('vehicle', 'vehicle')}"})
+    header = ET.SubElement(
+        root, "fileHeader", {"name": f"hsv_jsbsim aero database: {ds.attrs.get('vehicle', 'vehicle')}"}
+    )
     ET.SubElement(header, "author", {"name": author, "org": organisation})
     ET.SubElement(header, "creationDate", {"date": creation_date})
     ET.SubElement(header, "fileVersion").text = f"hsv_jsbsim {ds.attrs.get('hsv_jsbsim_version', __version__)}"
@@ -396,21 +417,30 @@ def _file_header(root, ds, variables, held, author, organisation, creation_date,
         "q c_ref/2V, r b_ref/2V. Tables interpolate multilinearly and hold their edge values. "
         "Reference values of the check cases: the expected outputs are the multilinear interpolation "
         "of these tables at off-grid inputs"
-        + (", and each shot's description quotes the facet-flow code's own values at the same inputs."
-           if with_facetflow else ".")
+        + (
+            ", and each shot's description quotes the facet-flow code's own values at the same inputs."
+            if with_facetflow
+            else "."
+        )
     )
     if held:
-        desc += " Inputs held fixed (a single value on the grid, so not a table dimension): " + ", ".join(
-            f"{d} = {v!r} {u if u != '1' else ''}".strip() for d, (v, u) in held.items()
-        ) + "."
+        desc += (
+            " Inputs held fixed (a single value on the grid, so not a table dimension): "
+            + ", ".join(f"{d} = {v!r} {u if u != '1' else ''}".strip() for d, (v, u) in held.items())
+            + "."
+        )
     ET.SubElement(header, "description").text = desc
-    ref = ET.SubElement(header, "reference", {
-        "refID": "WeiHuang",
-        "author": "Qingkai Wei and Xun Huang",
-        "title": "Lateral Stability Analysis of Hypersonic Vehicle under Pressure Fluctuation by "
-                 "Solving Mathieu Differential Equation",
-        "date": "undated (the note's own copy gives no year)",
-    })
+    ref = ET.SubElement(
+        header,
+        "reference",
+        {
+            "refID": "WeiHuang",
+            "author": "Qingkai Wei and Xun Huang",
+            "title": "Lateral Stability Analysis of Hypersonic Vehicle under Pressure Fluctuation by "
+            "Solving Mathieu Differential Equation",
+            "date": "undated (the note's own copy gives no year)",
+        },
+    )
     ET.SubElement(ref, "description").text = (
         "Peking University note whose facet-flow vehicle model and lateral-stability analysis "
         "hsv_jsbsim reproduces and extends."
@@ -510,8 +540,15 @@ def read_daveml(path) -> xr.Dataset:
                 continue
             in_ids = [iv.get("varID") for iv in ivpts]
             bps = [_numbers(iv.text, f"independentVarPts of {fn.get('name')!r}") for iv in ivpts]
-            specs.append((dvpts.get("varID"), in_ids, [f"{fn.get('name')}:{i}" for i in range(len(bps))], bps,
-                          _numbers(dvpts.text, f"dependentVarPts of {fn.get('name')!r}")))
+            specs.append(
+                (
+                    dvpts.get("varID"),
+                    in_ids,
+                    [f"{fn.get('name')}:{i}" for i in range(len(bps))],
+                    bps,
+                    _numbers(dvpts.text, f"dependentVarPts of {fn.get('name')!r}"),
+                )
+            )
             continue
         table = _child(defn, "griddedTableDef")
         if table is None:
@@ -558,12 +595,17 @@ def read_daveml(path) -> xr.Dataset:
             info = variables.get(i, {"name": i, "units": "", "description": i})
             if dim in coords and not np.array_equal(coords[dim][1], vals):
                 raise InputError(f"DAVE-ML input {i!r} has conflicting breakpoints")
-            coords[dim] = (dim, vals, {"units": dataset_units(info["units"]), "long_name": info["description"],
-                                       "daveml_name": info["name"]})
+            coords[dim] = (
+                dim,
+                vals,
+                {"units": dataset_units(info["units"]), "long_name": info["description"], "daveml_name": info["name"]},
+            )
         info = variables.get(out_id, {"name": out_id, "units": "", "description": out_id})
-        data_vars[out_id] = (dims, data.reshape(shape), {"units": dataset_units(info["units"]),
-                                                          "long_name": info["description"],
-                                                          "daveml_name": info["name"]})
+        data_vars[out_id] = (
+            dims,
+            data.reshape(shape),
+            {"units": dataset_units(info["units"]), "long_name": info["description"], "daveml_name": info["name"]},
+        )
     not_read += [v for v, info in variables.items() if info["calculation"]]
     header = _child(root, "fileHeader")
     attrs = {"daveml_file": str(path)}
@@ -619,14 +661,21 @@ def read_daveml_checkcases(path) -> list[StaticShot]:
         inputs = {}
         outputs = {}
         cin = _child(shot, "checkInputs")
-        for sig in (_children(cin, "signal") if cin is not None else []):
+        for sig in _children(cin, "signal") if cin is not None else []:
             vid, value, _ = resolve(sig)
             inputs[vid] = value
         for sig in _children(_child(shot, "checkOutputs"), "signal"):
             vid, value, tol = resolve(sig)
             outputs[vid] = (value, tol)
-        shots.append(StaticShot(shot.get("name"), inputs, outputs,
-                                _clean_text(desc.text) if desc is not None and desc.text else "", dict(units)))
+        shots.append(
+            StaticShot(
+                shot.get("name"),
+                inputs,
+                outputs,
+                _clean_text(desc.text) if desc is not None and desc.text else "",
+                dict(units),
+            )
+        )
     return shots
 
 
@@ -659,6 +708,14 @@ def verify_checkcases(path) -> list[dict]:
         computed = evaluate_tables(tables[[v for v in shot.outputs if v in tables]], shot.inputs)
         for v, (expected, tol) in shot.outputs.items():
             got = computed.get(v, float("nan"))
-            rows.append({"shot": shot.name, "output": v, "expected": expected, "computed": got, "tol": tol,
-                         "ok": bool(abs(got - expected) <= tol)})
+            rows.append(
+                {
+                    "shot": shot.name,
+                    "output": v,
+                    "expected": expected,
+                    "computed": got,
+                    "tol": tol,
+                    "ok": bool(abs(got - expected) <= tol),
+                }
+            )
     return rows

@@ -208,15 +208,21 @@ def write_csv(ds: xr.Dataset, path) -> Path:
     frame = ds[variables].reset_coords(drop=True).to_dataframe(dim_order=dims).rename(columns=var_columns)
     frame.index = frame.index.set_names([columns[d] for d in dims])
     schema = [csvw.column(columns[d], units=_units(ds, d), long_name=_long_name(ds, d), variable=d) for d in dims]
-    schema += [csvw.column(var_columns[v], units=_units(ds, v), long_name=_long_name(ds, v), variable=v,
-                           dims=ds[v].dims) for v in variables]
+    schema += [
+        csvw.column(var_columns[v], units=_units(ds, v), long_name=_long_name(ds, v), variable=v, dims=ds[v].dims)
+        for v in variables
+    ]
     meta = csvw.table_metadata(
-        Path(path).name, schema, [columns[d] for d in dims],
+        Path(path).name,
+        schema,
+        [columns[d] for d in dims],
         title=f"hsv_jsbsim aero database of {ds.attrs.get('vehicle', '?')}",
         description="Tidy long format, one row per grid point (the primary key columns, the last varying "
-                    "fastest), full double precision. Angles and deflections in deg; derivatives per rad "
-                    "unless named _per_deg; damping derivatives depend on (mach, alpha, beta) only and repeat.",
-        creator=f"hsv_jsbsim {__version__}", attrs=ds.attrs)
+        "fastest), full double precision. Angles and deflections in deg; derivatives per rad "
+        "unless named _per_deg; damping derivatives depend on (mach, alpha, beta) only and repeat.",
+        creator=f"hsv_jsbsim {__version__}",
+        attrs=ds.attrs,
+    )
     with atomic_output(path) as tmp, atomic_output(csv_metadata_path(path)) as tmp_meta:
         Path(tmp_meta).write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
         with open(tmp, "w", newline="", encoding="utf-8") as f:
@@ -233,9 +239,11 @@ def _plain_grid(frame: pd.DataFrame, path: Path) -> tuple[list[str], dict[str, s
             break
         dim_cols.append(col)
     if not dim_cols:
-        raise InputError(f"CSV {str(path)!r} has no CSVW metadata ({csvw.metadata_path(path).name}) and its first "
-                         f"column {frame.columns[0]!r} is not a grid column (mach, alpha_deg, beta_deg, "
-                         "<channel>_deg): read it as a flat table with pandas.read_csv")
+        raise InputError(
+            f"CSV {str(path)!r} has no CSVW metadata ({csvw.metadata_path(path).name}) and its first "
+            f"column {frame.columns[0]!r} is not a grid column (mach, alpha_deg, beta_deg, "
+            "<channel>_deg): read it as a flat table with pandas.read_csv"
+        )
     return dim_cols, {c: known[c] for c in dim_cols}
 
 
@@ -266,13 +274,30 @@ def read_csv(path) -> xr.Dataset:
             raise InputError(f"CSVW metadata {str(meta_path)!r} has no primaryKey naming the grid columns")
     else:
         names, dim_of = _plain_grid(frame, path)
-        dim_cols = [{"name": c, csvw.NS + "variable": dim_of[c], "schema:unitText": _units_of_column(c),
-                     "dc:description": _LONG_NAMES.get(dim_of[c], dim_of[c])} for c in names]
-        var_cols = [{"name": c, csvw.NS + "variable": c, csvw.NS + "dims": [dim_of[n] for n in names],
-                     "schema:unitText": _units_of_column(c), "dc:description": _LONG_NAMES.get(c, c)}
-                    for c in frame.columns if c not in dim_of]
-        attrs = {"note": f"read from {path.name} without its CSVW metadata: every column is a table over "
-                         f"{', '.join(dim_of.values())}; units inferred from the column names"}
+        dim_cols = [
+            {
+                "name": c,
+                csvw.NS + "variable": dim_of[c],
+                "schema:unitText": _units_of_column(c),
+                "dc:description": _LONG_NAMES.get(dim_of[c], dim_of[c]),
+            }
+            for c in names
+        ]
+        var_cols = [
+            {
+                "name": c,
+                csvw.NS + "variable": c,
+                csvw.NS + "dims": [dim_of[n] for n in names],
+                "schema:unitText": _units_of_column(c),
+                "dc:description": _LONG_NAMES.get(c, c),
+            }
+            for c in frame.columns
+            if c not in dim_of
+        ]
+        attrs = {
+            "note": f"read from {path.name} without its CSVW metadata: every column is a table over "
+            f"{', '.join(dim_of.values())}; units inferred from the column names"
+        }
     var_of = {c["name"]: c.get(csvw.NS + "variable", c["name"]) for c in dim_cols + var_cols}
     dims = [var_of[c["name"]] for c in dim_cols]
     frame = frame.rename(columns={c["name"]: var_of[c["name"]] for c in dim_cols}).set_index(dims)
@@ -286,13 +311,17 @@ def read_csv(path) -> xr.Dataset:
         for d in [d for d in da.dims if d not in keep]:
             first = da.isel({d: 0})
             if not bool((da == first).all()):
-                raise InputError(f"CSV column {c['name']!r} varies along {d!r}, which its metadata says it does not depend on")
+                raise InputError(
+                    f"CSV column {c['name']!r} varies along {d!r}, which its metadata says it does not depend on"
+                )
             da = first.drop_vars(d)
-        out[var_of[c["name"]]] = da.transpose(*keep).assign_attrs(units=c.get("schema:unitText", "1"),
-                                                                   long_name=c.get("dc:description", c["name"]))
+        out[var_of[c["name"]]] = da.transpose(*keep).assign_attrs(
+            units=c.get("schema:unitText", "1"), long_name=c.get("dc:description", c["name"])
+        )
     for c in dim_cols:
-        out[var_of[c["name"]]].attrs.update(units=c.get("schema:unitText", "1"),
-                                           long_name=c.get("dc:description", c["name"]))
+        out[var_of[c["name"]]].attrs.update(
+            units=c.get("schema:unitText", "1"), long_name=c.get("dc:description", c["name"])
+        )
     return out
 
 
@@ -311,8 +340,9 @@ def _units_of_column(name: str) -> str:
 # DAVE-ML
 
 
-def write_daveml(ds: xr.Dataset, path, *, reference_values=None, check_points=None, n_check_points: int = 3,
-                 variables=None, **header) -> Path:
+def write_daveml(
+    ds: xr.Dataset, path, *, reference_values=None, check_points=None, n_check_points: int = 3, variables=None, **header
+) -> Path:
     """Write the tables as a DAVE-ML 2.0 file (see :mod:`hsv_jsbsim.io.daveml` for the content).
 
     ``reference_values`` (optional): name -> values at the check points, quoted in the check
@@ -320,13 +350,20 @@ def write_daveml(ds: xr.Dataset, path, *, reference_values=None, check_points=No
     code's own values). ``header``: ``author``, ``organisation``, ``creation_date``.
     """
     variables = list(variables) if variables is not None else table_variables(ds)
-    text = daveml_document(with_units(ds, variables), variables, reference_values=reference_values,
-                           check_points=check_points, n_check_points=n_check_points, **header)
+    text = daveml_document(
+        with_units(ds, variables),
+        variables,
+        reference_values=reference_values,
+        check_points=check_points,
+        n_check_points=n_check_points,
+        **header,
+    )
     return atomic_write_text(path, text)
 
 
 # --------------------------------------------------------------------------------------------
 # NetCDF
+
 
 def write_netcdf(ds: xr.Dataset, path) -> Path:
     """Write the whole database (tables and per-facet variables) as CF-style NetCDF-4.
@@ -345,14 +382,16 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
         out[name].attrs["units"] = _units(ds, name)
         out[name].attrs.setdefault("long_name", _long_name(ds, name))
     attrs = netcdf.netcdf_attrs(ds.attrs)
-    attrs.update({
-        "Conventions": "CF-1.10",
-        "title": f"hsv_jsbsim aero database of {ds.attrs.get('vehicle', '?')}",
-        "source": f"hsv_jsbsim {__version__} facet-flow aerodynamics ({ds.attrs.get('method', '?')})",
-        "history": "written by hsv_jsbsim.io.export.write_netcdf",
-        "references": "Q. Wei and X. Huang, Lateral Stability Analysis of Hypersonic Vehicle under "
-                      "Pressure Fluctuation by Solving Mathieu Differential Equation (Peking University)",
-    })
+    attrs.update(
+        {
+            "Conventions": "CF-1.10",
+            "title": f"hsv_jsbsim aero database of {ds.attrs.get('vehicle', '?')}",
+            "source": f"hsv_jsbsim {__version__} facet-flow aerodynamics ({ds.attrs.get('method', '?')})",
+            "history": "written by hsv_jsbsim.io.export.write_netcdf",
+            "references": "Q. Wei and X. Huang, Lateral Stability Analysis of Hypersonic Vehicle under "
+            "Pressure Fluctuation by Solving Mathieu Differential Equation (Peking University)",
+        }
+    )
     out.attrs = attrs
     return netcdf.write_netcdf(out, path)
 
@@ -407,8 +446,11 @@ def write_mat(ds: xr.Dataset, path) -> Path:
     mdict["attrs"] = attrs
     held_text = ""
     if held:
-        held_text = " Held fixed (single-valued on the grid, not a table dimension): " + ", ".join(
-            f"{d} = {v!r} {u if u != '1' else ''}".rstrip() for d, (v, u) in held.items()) + "."
+        held_text = (
+            " Held fixed (single-valued on the grid, not a table dimension): "
+            + ", ".join(f"{d} = {v!r} {u if u != '1' else ''}".rstrip() for d, (v, u) in held.items())
+            + "."
+        )
         mdict["held"] = {d: v for d, (v, _) in held.items()}
     mdict["README"] = _MAT_README.format(version=__version__, vehicle=ds.attrs.get("vehicle", "?"), held=held_text)
     with atomic_output(path) as tmp:
@@ -432,8 +474,11 @@ def read_mat(path) -> xr.Dataset:
             dim_of[col] = col[:-4] if col.endswith("_deg") else col
     out = xr.Dataset(attrs={k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in m.get("attrs", {}).items()})
     for col, dim in dim_of.items():
-        out.coords[dim] = (dim, np.atleast_1d(np.asarray(m[col], dtype=float)).ravel(),
-                           {"units": units.get(col, "1"), "long_name": long_names.get(col, dim)})
+        out.coords[dim] = (
+            dim,
+            np.atleast_1d(np.asarray(m[col], dtype=float)).ravel(),
+            {"units": units.get(col, "1"), "long_name": long_names.get(col, dim)},
+        )
     for v, bps in m["breakpoints"].items():
         dims = [dim_of[c] for c in str(bps).split(",")]
         shape = tuple(out.sizes[d] for d in dims)
@@ -448,8 +493,7 @@ def read_mat(path) -> xr.Dataset:
 # JSBSim
 
 
-def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None,
-                        prefix: str = "aero/coefficient/") -> str:
+def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None, prefix: str = "aero/coefficient/") -> str:
     """The JSBSim ``<aerodynamics>`` section of the database, for pasting into an aircraft.
 
     Functions (values are coefficients, properties under ``prefix``): one table per static
@@ -482,21 +526,42 @@ def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None,
         f"     Reference: S_ref = {a.get('s_ref_m2', '?')} m2, b_ref = {a.get('b_ref_m', '?')} m, "
         f"c_ref = {a.get('c_ref_m', '?')} m; moments about the CG {a.get('cg_m', '?')} m (body axes x fwd,",
         "     y right, z down): put the host aircraft's AERORP at that CG. Table inputs: "
-        + ", ".join(f"{d} <- {props[d]}" for d in table_dims(ds, statics + damping)) + ".",
+        + ", ".join(f"{d} <- {props[d]}" for d in table_dims(ds, statics + damping))
+        + ".",
     ]
     if held:
-        lines.append("     Held fixed (single grid value): "
-                     + ", ".join(f"{d} = {v!r} {u if u != '1' else ''}".rstrip() for d, (v, u) in held.items()) + ".")
+        lines.append(
+            "     Held fixed (single grid value): "
+            + ", ".join(f"{d} = {v!r} {u if u != '1' else ''}".rstrip() for d, (v, u) in held.items())
+            + "."
+        )
     lines.append("     Tables interpolate multilinearly and hold their edge values. -->")
     lines.append("<aerodynamics>")
     for v in statics + damping:
         dims = list(ds[v].dims)
-        lines.append(jsbsim_xml.table_function(f"{prefix}{v}", [props[d] for d in dims], [ds[d].values for d in dims],
-                                               ds[v].values, 2, description=f"{v}: {_long_name(ds, v)} [{_units(ds, v)}]"))
-    rate = {"p": ("velocities/p-aero-rad_sec", "aero/bi2vel"), "q": ("velocities/q-aero-rad_sec", "aero/ci2vel"),
-            "r": ("velocities/r-aero-rad_sec", "aero/bi2vel")}
-    axes = {"CX": ("X", "metrics/Sw-sqft"), "CY": ("Y", None), "CZ": ("Z", None),
-            "Cl": ("ROLL", "metrics/bw-ft"), "Cm": ("PITCH", "metrics/cbarw-ft"), "Cn": ("YAW", "metrics/bw-ft")}
+        lines.append(
+            jsbsim_xml.table_function(
+                f"{prefix}{v}",
+                [props[d] for d in dims],
+                [ds[d].values for d in dims],
+                ds[v].values,
+                2,
+                description=f"{v}: {_long_name(ds, v)} [{_units(ds, v)}]",
+            )
+        )
+    rate = {
+        "p": ("velocities/p-aero-rad_sec", "aero/bi2vel"),
+        "q": ("velocities/q-aero-rad_sec", "aero/ci2vel"),
+        "r": ("velocities/r-aero-rad_sec", "aero/bi2vel"),
+    }
+    axes = {
+        "CX": ("X", "metrics/Sw-sqft"),
+        "CY": ("Y", None),
+        "CZ": ("Z", None),
+        "Cl": ("ROLL", "metrics/bw-ft"),
+        "Cm": ("PITCH", "metrics/cbarw-ft"),
+        "Cn": ("YAW", "metrics/bw-ft"),
+    }
     for c in BODY_COEFFICIENTS:
         if c not in statics:
             continue
@@ -557,6 +622,11 @@ def export(ds: xr.Dataset, fmt: str, path, **options) -> Path:
     """
     fmt = check_format(fmt)
     check_output_path(path)
-    writer = {"csv": write_csv, "daveml": write_daveml, "netcdf": write_netcdf, "mat": write_mat,
-              "jsbsim": write_jsbsim}[fmt]
+    writer = {
+        "csv": write_csv,
+        "daveml": write_daveml,
+        "netcdf": write_netcdf,
+        "mat": write_mat,
+        "jsbsim": write_jsbsim,
+    }[fmt]
     return writer(ds, path, **options)

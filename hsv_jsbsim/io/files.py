@@ -35,8 +35,16 @@ from pathlib import Path
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.toml import read_toml  # noqa: F401  (the one TOML reader lives in io.toml)
 
-__all__ = ["DATA_DIR", "RESOURCE_ROOT", "data_path", "read_toml", "check_output_path", "atomic_output", "atomic_write_bytes",
-           "atomic_write_text"]
+__all__ = [
+    "DATA_DIR",
+    "RESOURCE_ROOT",
+    "data_path",
+    "read_toml",
+    "check_output_path",
+    "atomic_output",
+    "atomic_write_bytes",
+    "atomic_write_text",
+]
 
 #: The package folder (``.../hsv_jsbsim``) and the folder that holds it: the clone's top in an
 #: editable install, ``site-packages`` in an installed wheel.

@@ -55,10 +55,7 @@ def location(name: str | None, xyz, unit: str, indent: int) -> str:
     """A JSBSim ``<location>`` element with x, y, z children (structural frame)."""
     pad = " " * indent
     x, y, z = (fmt(c) for c in np.asarray(xyz, dtype=float))
-    return (
-        f"{pad}<location{attrs(name=name, unit=unit)}>"
-        f"<x>{x}</x><y>{y}</y><z>{z}</z></location>"
-    )
+    return f"{pad}<location{attrs(name=name, unit=unit)}><x>{x}</x><y>{y}</y><z>{z}</z></location>"
 
 
 def table(lookups, breakpoints, data, indent: int) -> str:

@@ -32,8 +32,16 @@ from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import atomic_output
 from hsv_jsbsim.io.jsonsafe import to_jsonable
 
-__all__ = ["CF_CONVENTIONS", "CF_UNITS", "STANDARD_NAMES", "CASE_RENAMES", "netcdf_attrs", "file_names",
-           "write_netcdf", "read_netcdf"]
+__all__ = [
+    "CF_CONVENTIONS",
+    "CF_UNITS",
+    "STANDARD_NAMES",
+    "CASE_RENAMES",
+    "netcdf_attrs",
+    "file_names",
+    "write_netcdf",
+    "read_netcdf",
+]
 
 #: The ``Conventions`` attribute written.
 CF_CONVENTIONS = "CF-1.10"
@@ -98,8 +106,10 @@ def file_names(names) -> dict[str, str]:
             head, _, tail = n.partition("_")
             new = CASE_RENAMES[head] + ("_" + tail if tail else "") if head in CASE_RENAMES else f"{n}_{i}"
             if new.lower() in taken:
-                raise InputError(f"NetCDF: cannot rename {n!r} (clashes by case with another variable) to "
-                                 f"{new!r}: that name is taken")
+                raise InputError(
+                    f"NetCDF: cannot rename {n!r} (clashes by case with another variable) to "
+                    f"{new!r}: that name is taken"
+                )
             taken.add(new.lower())
             out[n] = new
     return out

@@ -64,12 +64,27 @@ class _LineBar(tqdm):
             self.fp = real
 
 
-def progress(total: int | None = None, desc: str = "", unit: str = "it", *, enabled: bool = True,
-             min_interval_s: float = 1.0, file=None, **kwargs) -> tqdm:
+def progress(
+    total: int | None = None,
+    desc: str = "",
+    unit: str = "it",
+    *,
+    enabled: bool = True,
+    min_interval_s: float = 1.0,
+    file=None,
+    **kwargs,
+) -> tqdm:
     """A progress bar for ``total`` steps (use as a context manager; ``.update(n)``,
     ``.set_postfix_str(s)``).  Written to ``file`` (default stderr)."""
     fp = sys.stderr if file is None else file
     interactive = hasattr(fp, "isatty") and fp.isatty()
     cls = tqdm if interactive else _LineBar
-    return cls(total=total, desc=desc, unit=unit, file=fp, disable=not enabled,
-               mininterval=min_interval_s if not interactive else 0.1, **kwargs)
+    return cls(
+        total=total,
+        desc=desc,
+        unit=unit,
+        file=fp,
+        disable=not enabled,
+        mininterval=min_interval_s if not interactive else 0.1,
+        **kwargs,
+    )

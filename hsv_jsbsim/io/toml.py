@@ -91,6 +91,7 @@ def check_table(table, allowed: dict, where: str, *, required=(), prefix: str = 
 
     Raises InputError naming ``where``, the key and, for an unknown key, the allowed keys.
     """
+
     def name(k):
         return f"{prefix}.{k}" if prefix else k
 

@@ -76,7 +76,13 @@ from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table_function
 from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
 from hsv_jsbsim.names import DAMPING_DERIVATIVES as NAMES_DAMPING
-from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S, PITCH_SAS_ZETA, SAS_DEFAULTS, pitch_sas_gains_deg, sas_values
+from hsv_jsbsim.stability.sas import (
+    PITCH_SAS_OMEGA_RAD_S,
+    PITCH_SAS_ZETA,
+    SAS_DEFAULTS,
+    pitch_sas_gains_deg,
+    sas_values,
+)
 from hsv_jsbsim.stability.trim import (
     StaticAero,
     pitch_trim_elevator,
@@ -223,7 +229,11 @@ SAS_YAW_DAMPER_ON_PROP = SAS_PROPS["yaw_damper_enabled"]
 SAS_YAW_DAMPER_GAIN_PROP = SAS_PROPS["yaw_damper_kr_deg_per_deg_s"]
 #: Channel commands [deg] (inputs: pilot, script or trim) and positions after SAS and limits [deg].
 CHANNEL_CMD_PROPS = {c: f"fcs/{c}-cmd-deg" for c in CHANNELS}
-CHANNEL_SAS_PROPS = {"elevator": "fcs/elevator-sas-deg", "aileron": "fcs/aileron-sas-deg", "rudder": "fcs/rudder-sas-deg"}
+CHANNEL_SAS_PROPS = {
+    "elevator": "fcs/elevator-sas-deg",
+    "aileron": "fcs/aileron-sas-deg",
+    "rudder": "fcs/rudder-sas-deg",
+}
 CHANNEL_POS_PROPS = {c: f"fcs/{c}-pos-deg" for c in CHANNELS}
 
 
@@ -238,11 +248,16 @@ AXES = dict(zip(("X", "Y", "Z", "ROLL", "PITCH", "YAW"), BODY_COEFFICIENTS))
 COEFFICIENT_PROPS = {c: f"hsv/aero/{c}" for c in AXES.values()}
 #: JSBSim's aerodynamic body rates and reference length of each rate index of
 #: :data:`hsv_jsbsim.names.DAMPING_DERIVATIVES` (0: p b/2V, 1: q c/2V, 2: r b/2V).
-_RATE_TERMS = (("velocities/p-aero-rad_sec", "b"), ("velocities/q-aero-rad_sec", "c"), ("velocities/r-aero-rad_sec", "b"))
+_RATE_TERMS = (
+    ("velocities/p-aero-rad_sec", "b"),
+    ("velocities/q-aero-rad_sec", "c"),
+    ("velocities/r-aero-rad_sec", "b"),
+)
 #: Damping derivatives per axis: (derivative, rate property, reference length b or c).
 DAMPING_DERIVATIVES = {
-    axis: tuple((name, *_RATE_TERMS[i]) for name, (c, i) in sorted(NAMES_DAMPING.items(), key=lambda kv: kv[1][1])
-                if c == coef)
+    axis: tuple(
+        (name, *_RATE_TERMS[i]) for name, (c, i) in sorted(NAMES_DAMPING.items(), key=lambda kv: kv[1][1]) if c == coef
+    )
     for axis, coef in AXES.items()
 }
 _DAMPING_NAMES = tuple(d for terms in DAMPING_DERIVATIVES.values() for d, _, _ in terms)
@@ -272,14 +287,8 @@ def paper_name(name: str) -> str:
 
 def _check_name(what: str, name: str) -> str:
     if not isinstance(name, str) or not _NAME_RE.match(name):
-        raise InputError(
-            f"{what} {name!r} cannot be a JSBSim property/file name (letters, digits, '_', '-', '.')"
-        )
+        raise InputError(f"{what} {name!r} cannot be a JSBSim property/file name (letters, digits, '_', '-', '.')")
     return name
-
-
-
-
 
 
 # ---------------------------------------------------------------------------------------------
@@ -342,7 +351,10 @@ def _ground_reactions(vehicle, mass_kg) -> str:
     weight_n = mass_kg * G0_M_S2
     spring = 20.0 * weight_n  # N/m: 5 cm static compression shared by the contacts
     damping = 2.0 * math.sqrt(spring * mass_kg)  # critical damping of the whole mass on one contact
-    lines = ["  <ground_reactions>", "    <!-- structure contacts at the body's nose and aft corners; never touch in flight -->"]
+    lines = [
+        "  <ground_reactions>",
+        "    <!-- structure contacts at the body's nose and aft corners; never touch in flight -->",
+    ]
     for name, p in (("NOSE", nose), ("AFT_LEFT", left), ("AFT_RIGHT", right)):
         lines += [
             f'    <contact type="STRUCTURE" name="{name}">',
@@ -396,55 +408,128 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
     L.append('    <channel name="lateral_sas">')
     qbar_pa = "<product>" + _p("aero/qbar-psf") + _v(LBF_N / FT_M**2) + "</product>"
     sched_expr = (
-        "<ifthen><gt>" + _p(S["gain_schedule_qbar_ref_Pa"]) + _v(0.0) + "</gt>"
-        + "<min><quotient>" + _p(S["gain_schedule_qbar_ref_Pa"]) + "<max>" + qbar_pa + _v(1e-6) + "</max></quotient>"
-        + _p(S["gain_schedule_max_factor"]) + "</min>"
-        + _v(1.0) + "</ifthen>"
+        "<ifthen><gt>"
+        + _p(S["gain_schedule_qbar_ref_Pa"])
+        + _v(0.0)
+        + "</gt>"
+        + "<min><quotient>"
+        + _p(S["gain_schedule_qbar_ref_Pa"])
+        + "<max>"
+        + qbar_pa
+        + _v(1e-6)
+        + "</max></quotient>"
+        + _p(S["gain_schedule_max_factor"])
+        + "</min>"
+        + _v(1.0)
+        + "</ifthen>"
     )
     L.append("      <!-- gain schedule of the lateral loops: min(qbar_ref / qbar, max_factor), 1 if qbar_ref = 0 -->")
     L.append(_fcs_function(SAS_SCHEDULE_FACTOR_PROP, sched_expr, 6))
     beta_expr = (
-        "<atan2>" + _p("velocities/v-fps") + "<pow><sum>"
-        + "<pow>" + _p("velocities/u-fps") + _v(2.0) + "</pow>"
-        + "<pow>" + _p("velocities/w-fps") + _v(2.0) + "</pow>"
-        + "</sum>" + _v(0.5) + "</pow></atan2>"
+        "<atan2>"
+        + _p("velocities/v-fps")
+        + "<pow><sum>"
+        + "<pow>"
+        + _p("velocities/u-fps")
+        + _v(2.0)
+        + "</pow>"
+        + "<pow>"
+        + _p("velocities/w-fps")
+        + _v(2.0)
+        + "</pow>"
+        + "</sum>"
+        + _v(0.5)
+        + "</pow></atan2>"
     )
-    L.append("      <!-- sideslip of the propagated state, atan2(v, sqrt(u^2 + w^2)) [rad] (no wind: = aero/beta-rad, which")
+    L.append(
+        "      <!-- sideslip of the propagated state, atan2(v, sqrt(u^2 + w^2)) [rad] (no wind: = aero/beta-rad, which"
+    )
     L.append("           FGAuxiliary computes after the FCS and would reach the loop one time step late) -->")
     L.append(_fcs_function(SAS_BETA_PROP, beta_expr, 6))
     roll_expr = (
-        "<product>" + _p(S["roll_hold_enabled"]) + _p(SAS_SCHEDULE_FACTOR_PROP) + "<difference>"
-        + "<product>" + _p(S["roll_hold_kphi_deg_per_deg"]) + "<difference>"
-        + _p(S["roll_hold_phi_command_deg"]) + "<product>" + _p("attitude/phi-rad") + r2d + "</product>"
+        "<product>"
+        + _p(S["roll_hold_enabled"])
+        + _p(SAS_SCHEDULE_FACTOR_PROP)
+        + "<difference>"
+        + "<product>"
+        + _p(S["roll_hold_kphi_deg_per_deg"])
+        + "<difference>"
+        + _p(S["roll_hold_phi_command_deg"])
+        + "<product>"
+        + _p("attitude/phi-rad")
+        + r2d
+        + "</product>"
         + "</difference></product>"
-        + "<product>" + _p(S["roll_hold_kp_deg_per_deg_s"]) + _p("velocities/p-rad_sec") + r2d + "</product>"
+        + "<product>"
+        + _p(S["roll_hold_kp_deg_per_deg_s"])
+        + _p("velocities/p-rad_sec")
+        + r2d
+        + "</product>"
         + "</difference></product>"
     )
     L.append("      <!-- roll-attitude hold: on * sched * (kphi (phi_cmd - phi) - kp p), degrees -->")
     L.append(_fcs_function(CHANNEL_SAS_PROPS["aileron"], roll_expr, 6))
     yaw_expr = (
         "<sum>"
-        + "<product>" + _p(S["yaw_damper_enabled"]) + _p(SAS_SCHEDULE_FACTOR_PROP) + _p(S["yaw_damper_kr_deg_per_deg_s"])
-        + _p("velocities/r-rad_sec") + r2d + "</product>"
-        + "<product>" + _v(-1.0) + _p(S["sideslip_feedback_enabled"]) + _p(SAS_SCHEDULE_FACTOR_PROP)
-        + _p(S["sideslip_feedback_kbeta_deg_per_deg"]) + _p(SAS_BETA_PROP) + r2d + "</product>"
-        + "<product>" + _p(S["aileron_rudder_interconnect_enabled"]) + _p(S["aileron_rudder_interconnect_k_deg_per_deg"])
-        + "<sum>" + _p(CHANNEL_CMD_PROPS["aileron"]) + _p(CHANNEL_SAS_PROPS["aileron"]) + "</sum></product>"
+        + "<product>"
+        + _p(S["yaw_damper_enabled"])
+        + _p(SAS_SCHEDULE_FACTOR_PROP)
+        + _p(S["yaw_damper_kr_deg_per_deg_s"])
+        + _p("velocities/r-rad_sec")
+        + r2d
+        + "</product>"
+        + "<product>"
+        + _v(-1.0)
+        + _p(S["sideslip_feedback_enabled"])
+        + _p(SAS_SCHEDULE_FACTOR_PROP)
+        + _p(S["sideslip_feedback_kbeta_deg_per_deg"])
+        + _p(SAS_BETA_PROP)
+        + r2d
+        + "</product>"
+        + "<product>"
+        + _p(S["aileron_rudder_interconnect_enabled"])
+        + _p(S["aileron_rudder_interconnect_k_deg_per_deg"])
+        + "<sum>"
+        + _p(CHANNEL_CMD_PROPS["aileron"])
+        + _p(CHANNEL_SAS_PROPS["aileron"])
+        + "</sum></product>"
         + "</sum>"
     )
-    L.append("      <!-- rudder SAS, degrees: yaw damper on * sched * kr r, sideslip feedback - on * sched * kbeta beta,")
+    L.append(
+        "      <!-- rudder SAS, degrees: yaw damper on * sched * kr r, sideslip feedback - on * sched * kbeta beta,"
+    )
     L.append("           aileron-rudder interconnect on * k_ari * (aileron command + aileron SAS) -->")
     L.append(_fcs_function(CHANNEL_SAS_PROPS["rudder"], yaw_expr, 6))
     L.append("    </channel>")
     P = PITCH_SAS_PROPS
     pitch_expr = (
-        "<product>" + _p(P["enabled"]) + "<sum>"
-        + "<product>" + _p(P["kalpha_deg_per_deg"]) + "<difference>"
-        + "<product>" + _p("aero/alpha-rad") + r2d + "</product>" + _p(P["alpha_command_deg"]) + "</difference></product>"
-        + "<product>" + _p(P["kq_deg_per_deg_s"]) + _p("velocities/q-rad_sec") + r2d
-        + "<pow><quotient>" + _p(P["qbar_ref_Pa"])
-        + "<max><product>" + _p("aero/qbar-psf") + _v(LBF_N / FT_M**2) + "</product>" + _v(1.0) + "</max>"
-        + "</quotient>" + _v(0.5) + "</pow></product>"
+        "<product>"
+        + _p(P["enabled"])
+        + "<sum>"
+        + "<product>"
+        + _p(P["kalpha_deg_per_deg"])
+        + "<difference>"
+        + "<product>"
+        + _p("aero/alpha-rad")
+        + r2d
+        + "</product>"
+        + _p(P["alpha_command_deg"])
+        + "</difference></product>"
+        + "<product>"
+        + _p(P["kq_deg_per_deg_s"])
+        + _p("velocities/q-rad_sec")
+        + r2d
+        + "<pow><quotient>"
+        + _p(P["qbar_ref_Pa"])
+        + "<max><product>"
+        + _p("aero/qbar-psf")
+        + _v(LBF_N / FT_M**2)
+        + "</product>"
+        + _v(1.0)
+        + "</max>"
+        + "</quotient>"
+        + _v(0.5)
+        + "</pow></product>"
         + "</sum></product>"
     )
     L.append('    <channel name="pitch_sas">')
@@ -469,9 +554,13 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
             if float(g) != 0.0
         )
         mix = " + ".join(f"{fmt(g)} {c}" for c, g in s.channels.items() if float(g) != 0.0) or "0"
-        L.append(f"      <!-- {s.name} = {mix}, within [{fmt(s.deflection_limits_deg[0])}, {fmt(s.deflection_limits_deg[1])}] deg -->")
         L.append(
-            _fcs_function(surface_position_prop(s.name), f"<sum>{terms}{_v(0.0)}</sum>", 6, clip=s.deflection_limits_deg)
+            f"      <!-- {s.name} = {mix}, within [{fmt(s.deflection_limits_deg[0])}, {fmt(s.deflection_limits_deg[1])}] deg -->"
+        )
+        L.append(
+            _fcs_function(
+                surface_position_prop(s.name), f"<sum>{terms}{_v(0.0)}</sum>", 6, clip=s.deflection_limits_deg
+            )
         )
     L.append("    </channel>")
     L.append("  </flight_control>")
@@ -481,15 +570,24 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
 def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
     L = ["  <aerodynamics>"]
     L.append("    <!-- static coefficients (body axes, JSBSim signs, moments about the CG):")
-    L.append("         body table over (Mach, alpha, beta) + each surface's table over (Mach, alpha, beta, own deflection) -->")
+    L.append(
+        "         body table over (Mach, alpha, beta) + each surface's table over (Mach, alpha, beta, own deflection) -->"
+    )
     bp3 = (axes["mach"], axes["alpha"], axes["beta"])
     look3 = (_LOOKUP_MACH, _LOOKUP_ALPHA, _LOOKUP_BETA)
     for c in AXES.values():
         L.append(table_function(f"hsv/aero/{c}-body", look3, bp3, body[c], 4, description=f"{c} of the closed body"))
         for s in vehicle.control_surfaces:
-            L.append(table_function(f"hsv/aero/{c}-{s.name}", look3 + (surface_position_prop(s.name),),
-                                    bp3 + (axes["deflection"],), surfaces[s.name][c], 4,
-                                    description=f"{c} of control surface {s.name} alone at its own deflection"))
+            L.append(
+                table_function(
+                    f"hsv/aero/{c}-{s.name}",
+                    look3 + (surface_position_prop(s.name),),
+                    bp3 + (axes["deflection"],),
+                    surfaces[s.name][c],
+                    4,
+                    description=f"{c} of control surface {s.name} alone at its own deflection",
+                )
+            )
         terms = _p(f"hsv/aero/{c}-body") + "".join(_p(f"hsv/aero/{c}-{s.name}") for s in vehicle.control_surfaces)
         L.append(f'    <function name="{COEFFICIENT_PROPS[c]}">')
         L.append(f"      <description>static {c}: body + surfaces</description>")
@@ -506,12 +604,16 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
         unit = "lbs ft" if length else "lbs"
         side = _p(SWITCH_SIDE_FORCE_PROP) if axis == "Y" else ""
         L.append(f'      <function name="hsv/aero/force/{axis}-static">')
-        L.append(f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {c} [{unit}]</description>")
+        L.append(
+            f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {c} [{unit}]</description>"
+        )
         L.append(f"        <product>{qs}{length}{side}{_p(COEFFICIENT_PROPS[c])}</product>")
         L.append("      </function>")
         for d, rate, ref in DAMPING_DERIVATIVES[axis]:
             L.append(f'      <function name="hsv/aero/force/{axis}-{d}">')
-            L.append(f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {d} x {'p' if 'p-aero' in rate else 'q' if 'q-aero' in rate else 'r'} {ref}/2V [{unit}]</description>")
+            L.append(
+                f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {d} x {'p' if 'p-aero' in rate else 'q' if 'q-aero' in rate else 'r'} {ref}/2V [{unit}]</description>"
+            )
             L.append(
                 f"        <product>{qs}{length}{side}{_p(SWITCH_DAMPING_PROP)}{_p('hsv/aero/' + d)}"
                 f"{_p(rate)}{_p(_REF_LENGTH_PROP[ref])}</product>"
@@ -523,7 +625,10 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
 
 
 def _external_reactions(cg_s) -> str:
-    L = ["  <external_reactions>", "    <!-- body-frame moments and forces at the CG; magnitudes in SI from the hsv/injection properties -->"]
+    L = [
+        "  <external_reactions>",
+        "    <!-- body-frame moments and forces at the CG; magnitudes in SI from the hsv/injection properties -->",
+    ]
     for axis, (prop, d) in {
         "roll": (INJECTED_ROLL_MOMENT_PROP, (1, 0, 0)),
         "pitch": (INJECTED_PITCH_MOMENT_PROP, (0, 1, 0)),
@@ -575,8 +680,8 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
         f"    <description>{vehicle.name}{': Ixz = 0 variant for the paper assumptions' if ixz_zero else ''}. "
         f"Facet-flow aero database{' at altitude ' + fmt(float(alt)) + ' m' if alt is not None else ''}; grid: {grid}</description>",
         f"    <version>hsv_jsbsim {__version__}</version>",
-        "    <reference refID=\"WeiHuang\" author=\"Wei, Huang\" title=\"Lateral stability analysis of hypersonic"
-        " vehicle under pressure fluctuation by solving Mathieu differential equation\" date=\"\"/>",
+        '    <reference refID="WeiHuang" author="Wei, Huang" title="Lateral stability analysis of hypersonic'
+        ' vehicle under pressure fluctuation by solving Mathieu differential equation" date=""/>',
         "  </fileheader>",
     ]
     parts = header + [
@@ -689,17 +794,28 @@ def write_aircraft(vehicle, aerodb=None, root_dir=".", *, ixz_zero: bool = False
 # ---------------------------------------------------------------------------------------------
 
 
-def pitch_sas_gains(vehicle, components, altitude_m: float, mach: float, alpha_deg: float, elevator_deg: float,
-                    omega_rad_s: float = PITCH_SAS_OMEGA_RAD_S, zeta: float = PITCH_SAS_ZETA) -> tuple[float, float]:
+def pitch_sas_gains(
+    vehicle,
+    components,
+    altitude_m: float,
+    mach: float,
+    alpha_deg: float,
+    elevator_deg: float,
+    omega_rad_s: float = PITCH_SAS_OMEGA_RAD_S,
+    zeta: float = PITCH_SAS_ZETA,
+) -> tuple[float, float]:
     """Gains (k_alpha [deg/deg], k_q [deg per deg/s]) of the pitch SAS at one flight condition:
     the one design :func:`hsv_jsbsim.stability.sas.pitch_sas_gains` fed with the short-period
     derivatives of the aircraft's own tables (:func:`hsv_jsbsim.stability.trim.short_period_derivatives`).
     Raises InputError without pitch authority."""
     d = short_period_derivatives(vehicle, components, altitude_m, mach, alpha_deg, elevator_deg)
     if not abs(d["m_delta_per_s2_deg"]) > 0:
-        raise InputError(f"the elevator of {vehicle.name!r} has no pitch authority at Mach {mach}, alpha {alpha_deg} deg")
-    return pitch_sas_gains_deg(d["z_alpha_per_s"], d["m_alpha_per_s2"], d["m_q_per_s"], d["m_delta_per_s2_deg"],
-                               omega_rad_s, zeta)
+        raise InputError(
+            f"the elevator of {vehicle.name!r} has no pitch authority at Mach {mach}, alpha {alpha_deg} deg"
+        )
+    return pitch_sas_gains_deg(
+        d["z_alpha_per_s"], d["m_alpha_per_s2"], d["m_q_per_s"], d["m_delta_per_s2_deg"], omega_rad_s, zeta
+    )
 
 
 #: Reference condition of the aircraft's default pitch-SAS gains: 20 km, Mach 10.
@@ -709,8 +825,13 @@ PITCH_SAS_REFERENCE = (20000.0, 10.0)
 def _default_pitch_sas(vehicle, components) -> dict[str, float]:
     """Default pitch-SAS settings: off, gains designed at the 20 km, Mach 10 trim (alpha 0 if none)."""
     alt, mach = PITCH_SAS_REFERENCE
-    values = {"enabled": 0.0, "alpha_command_deg": 0.0, "kalpha_deg_per_deg": 0.0, "kq_deg_per_deg_s": 0.0,
-              "qbar_ref_Pa": float(dynamic_pressure_Pa(alt, mach))}
+    values = {
+        "enabled": 0.0,
+        "alpha_command_deg": 0.0,
+        "kalpha_deg_per_deg": 0.0,
+        "kq_deg_per_deg_s": 0.0,
+        "qbar_ref_Pa": float(dynamic_pressure_Pa(alt, mach)),
+    }
     if channel_limits(vehicle, "elevator") is None:
         return values
     try:
@@ -757,8 +878,16 @@ def _event(name: str, condition: str, sets: dict, indent: int = 4, logic: str | 
     return "\n".join(out)
 
 
-def _script_xml(aircraft: str, title: str, description: str, init: str, end_s: float, dt_s: float,
-                start_sets: dict, events: list[str]) -> str:
+def _script_xml(
+    aircraft: str,
+    title: str,
+    description: str,
+    init: str,
+    end_s: float,
+    dt_s: float,
+    start_sets: dict,
+    events: list[str],
+) -> str:
     L = [
         '<?xml version="1.0"?>',
         f'<runscript name="{title}">',
@@ -829,29 +958,47 @@ def script_texts(vehicle, components, name: str | None = None) -> dict[str, str]
     ]
     return {
         f"{name}_20km_mach10_yaw_kick.xml": _script_xml(
-            name, f"{name}: 20 km Mach 10 yaw kick",
+            name,
+            f"{name}: 20 km Mach 10 yaw kick",
             f"20 km, Mach 10, trimmed (alpha {alpha20:.4f} deg, elevator {elev20:.4f} deg), pitch SAS,"
             f" lateral SAS on; a {fmt(YAW_KICK_DEG)} deg rudder kick from 1.0 s to 1.2 s excites the lateral modes.",
-            "init_20km_mach10_trim", 20.0, 0.0005, controls("20km_mach10_yaw_kick", alpha20, elev20), kick,
+            "init_20km_mach10_trim",
+            20.0,
+            0.0005,
+            controls("20km_mach10_yaw_kick", alpha20, elev20),
+            kick,
         ),
         f"{name}_50km_mach10_yaw_kick.xml": _script_xml(
-            name, f"{name}: 50 km Mach 10 yaw kick",
+            name,
+            f"{name}: 50 km Mach 10 yaw kick",
             f"50 km, Mach 10, alpha {fmt(GLIDE_ALPHA_DEG)} deg held by the pitch SAS (elevator command"
             f" {elev_glide:.4f} deg; lift cannot carry the weight there: the vehicle sinks), lateral SAS"
             f" on; a {fmt(YAW_KICK_DEG)} deg rudder kick from 1.0 s to 1.2 s.",
-            "init_50km_mach10", 20.0, 0.001, controls("50km_mach10_yaw_kick", GLIDE_ALPHA_DEG, elev_glide), kick,
+            "init_50km_mach10",
+            20.0,
+            0.001,
+            controls("50km_mach10_yaw_kick", GLIDE_ALPHA_DEG, elev_glide),
+            kick,
         ),
         f"{name}_glide_50km_to_20km.xml": _script_xml(
-            name, f"{name}: glide from 50 km to 20 km",
+            name,
+            f"{name}: glide from 50 km to 20 km",
             f"From 50 km, Mach 10: the pitch SAS holds alpha {fmt(GLIDE_ALPHA_DEG)} deg (elevator command"
             f" {elev_glide:.4f} deg) down to {fmt(GLIDE_SWITCH_ALTITUDE_M)} m, then {fmt(GLIDE_LOW_ALPHA_DEG)} deg"
             f" (elevator command {elev_low:.4f} deg); lateral SAS on; an unpowered descent that"
             " stops when the altitude passes 20 km (or at 600 s).",
-            "init_50km_mach10", 600.0, 0.001, controls("glide_50km_to_20km", GLIDE_ALPHA_DEG, elev_glide),
-            [_event(f"below {fmt(GLIDE_SWITCH_ALTITUDE_M)} m: descend at alpha {fmt(GLIDE_LOW_ALPHA_DEG)} deg",
+            "init_50km_mach10",
+            600.0,
+            0.001,
+            controls("glide_50km_to_20km", GLIDE_ALPHA_DEG, elev_glide),
+            [
+                _event(
+                    f"below {fmt(GLIDE_SWITCH_ALTITUDE_M)} m: descend at alpha {fmt(GLIDE_LOW_ALPHA_DEG)} deg",
                     f"position/h-sl-meters le {fmt(GLIDE_SWITCH_ALTITUDE_M)}",
-                    {k: v for k, v in controls("glide_below_30km", GLIDE_LOW_ALPHA_DEG, elev_low).items()}),
-             _event("reached 20 km", "position/h-sl-meters le 20000.0", {"simulation/terminate": 1})],
+                    {k: v for k, v in controls("glide_below_30km", GLIDE_LOW_ALPHA_DEG, elev_low).items()},
+                ),
+                _event("reached 20 km", "position/h-sl-meters le 20000.0", {"simulation/terminate": 1}),
+            ],
         ),
     }
 

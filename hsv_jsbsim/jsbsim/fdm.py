@@ -22,8 +22,16 @@ from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.jsbsim.aircraft import load_aircraft
 from hsv_jsbsim.units import FT_M
 
-__all__ = ["ADAMS_BASHFORTH_2", "INTEGRATOR_PROPS", "FDMPool", "load", "nodes", "set_integrators",
-           "set_initial_conditions", "arc_pitch_rate"]
+__all__ = [
+    "ADAMS_BASHFORTH_2",
+    "INTEGRATOR_PROPS",
+    "FDMPool",
+    "load",
+    "nodes",
+    "set_integrators",
+    "set_initial_conditions",
+    "arc_pitch_rate",
+]
 
 #: JSBSim's enum value of Adams-Bashforth 2 (eIntegrateType: 3 = AB2, 4 = AB3, 5 = AB4), used for
 #: the rotational integrators (the Adams-Bashforth family removes Euler's growth).
@@ -37,8 +45,19 @@ def load(ref):
 
 
 #: Property-tree branches whose writable values a reused FDM gets back from its as-loaded state.
-_RESTORED_BRANCHES = ("ic/", "hsv/", "fcs/", "external_reactions/", "simulation/", "aero/", "ap/",
-                      "atmosphere/wind-", "atmosphere/gust-", "atmosphere/turb-", "atmosphere/psiw")
+_RESTORED_BRANCHES = (
+    "ic/",
+    "hsv/",
+    "fcs/",
+    "external_reactions/",
+    "simulation/",
+    "aero/",
+    "ap/",
+    "atmosphere/wind-",
+    "atmosphere/gust-",
+    "atmosphere/turb-",
+    "atmosphere/psiw",
+)
 
 
 class FDMPool:
@@ -88,16 +107,16 @@ class FDMPool:
         self._idle[self._key(ref)] = (fdm, snapshot)
 
 
-
 def nodes(fdm, paths):
     """Cached property nodes; InputError naming any that does not exist."""
     pm = fdm.get_property_manager()
     missing = [p for p in paths if not pm.hasNode(p)]
     if missing:
-        raise InputError(f"JSBSim aircraft {fdm.get_model_name()!r} lacks the properties {missing} "
-                         "(JSBSim would silently create them on write)")
+        raise InputError(
+            f"JSBSim aircraft {fdm.get_model_name()!r} lacks the properties {missing} "
+            "(JSBSim would silently create them on write)"
+        )
     return {p: pm.get_node(p) for p in paths}
-
 
 
 def set_integrators(fdm) -> None:
@@ -106,8 +125,9 @@ def set_integrators(fdm) -> None:
         fdm[p] = ADAMS_BASHFORTH_2
 
 
-def set_initial_conditions(fdm, altitude_m, mach, alpha_deg, beta_deg, q_rad_s, *, phi_deg=0.0, p_rad_s=0.0,
-                           r_rad_s=0.0) -> None:
+def set_initial_conditions(
+    fdm, altitude_m, mach, alpha_deg, beta_deg, q_rad_s, *, phi_deg=0.0, p_rad_s=0.0, r_rad_s=0.0
+) -> None:
     """Set JSBSim's initial conditions and run them (``run_ic``), in JSBSim's order: position
     (latitude 0, longitude 0, ``altitude_m`` [m] above sea level), Mach, alpha and beta [deg],
     heading east (psi 90 deg) and flight-path angle 0, roll angle ``phi_deg`` [deg], body rates

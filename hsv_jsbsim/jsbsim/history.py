@@ -26,9 +26,24 @@ __all__ = ["COLUMNS", "COLUMN_NOTES", "RECORD", "SURFACE_CHANNELS", "history", "
 
 #: Columns of every time history, in order.
 COLUMNS = (
-    "time_s", "beta_deg", "alpha_deg", "p_rad_s", "q_rad_s", "r_rad_s", "phi_deg", "theta_deg",
-    "psi_deg", "altitude_m", "mach", "qbar_Pa", "L_injected_Nm", "N_injected_Nm",
-    "elevator_pos_deg", "aileron_pos_deg", "rudder_pos_deg", "surfaces_at_stop",
+    "time_s",
+    "beta_deg",
+    "alpha_deg",
+    "p_rad_s",
+    "q_rad_s",
+    "r_rad_s",
+    "phi_deg",
+    "theta_deg",
+    "psi_deg",
+    "altitude_m",
+    "mach",
+    "qbar_Pa",
+    "L_injected_Nm",
+    "N_injected_Nm",
+    "elevator_pos_deg",
+    "aileron_pos_deg",
+    "rudder_pos_deg",
+    "surfaces_at_stop",
 )
 #: Meaning of the columns after the recorded state (:data:`RECORD`).
 COLUMN_NOTES = {
@@ -38,7 +53,7 @@ COLUMN_NOTES = {
     "aileron_pos_deg": "aileron channel after SAS and channel limits, fcs/aileron-pos-deg [deg] (NaN: none)",
     "rudder_pos_deg": "rudder channel after SAS and channel limits, fcs/rudder-pos-deg [deg] (NaN: none)",
     "surfaces_at_stop": "number of control surfaces (fcs/<surface>-pos-deg) at a deflection limit "
-                        "(within loop.STOP_TOL_DEG); NaN when the surfaces are not known",
+    "(within loop.STOP_TOL_DEG); NaN when the surfaces are not known",
 }
 #: The channels whose positions are recorded, in the order of their columns.
 SURFACE_CHANNELS = ("elevator", "aileron", "rudder")
@@ -78,9 +93,11 @@ def history(out, diverged, attrs, spec, growth_window_s):
     attrs.update(_growth_attrs(df, spec.periodic_freq_hz if spec is not None else None, growth_window_s))
     stop = df["surfaces_at_stop"].to_numpy(dtype=float)
     attrs["saturated_share"] = float(np.mean(stop > 0)) if stop.size and np.all(np.isfinite(stop)) else float("nan")
-    bounded, amp = (bounded_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(),
-                                   attrs.get("k_plateau_deg", float("nan")))
-                    if not diverged and len(df) else (False, float("nan")))
+    bounded, amp = (
+        bounded_growth(df["time_s"].to_numpy(), df["beta_deg"].to_numpy(), attrs.get("k_plateau_deg", float("nan")))
+        if not diverged and len(df)
+        else (False, float("nan"))
+    )
     attrs["beta_bounded"] = bool(bounded)
     attrs["saturation_amplitude_deg"] = float(amp)
     df.attrs.update(to_jsonable(attrs))
@@ -96,10 +113,20 @@ def _growth_attrs(df, freq_hz, window_s=None):
     chooses its own window unless ``window_s`` is given: k, its 95 % interval, verdict and
     reason.  With a periodic forcing whose record holds too few periods for the one-period map,
     the state-norm fit is used and ``k_note`` says so."""
-    res = {"k_log10_per_s": float("nan"), "k_ci_log10_per_s": [float("nan"), float("nan")],
-           "k_verdict": "undetermined", "k_reason": "", "k_method": None, "k_too_short": True,
-           "k_spread_log10_per_s": float("nan"), "k_r_squared": float("nan"), "k_window_s": None, "k_note": "",
-           "k_saturated": False, "k_plateau_deg": float("nan")}
+    res = {
+        "k_log10_per_s": float("nan"),
+        "k_ci_log10_per_s": [float("nan"), float("nan")],
+        "k_verdict": "undetermined",
+        "k_reason": "",
+        "k_method": None,
+        "k_too_short": True,
+        "k_spread_log10_per_s": float("nan"),
+        "k_r_squared": float("nan"),
+        "k_window_s": None,
+        "k_note": "",
+        "k_saturated": False,
+        "k_plateau_deg": float("nan"),
+    }
     t, beta = df["time_s"].to_numpy(), df["beta_deg"].to_numpy()
     try:
         with warnings.catch_warnings():
@@ -119,11 +146,20 @@ def _growth_attrs(df, freq_hz, window_s=None):
             res["k_note"] = res["k_reason"] = f"{exc}; state-norm fit: {exc2}"
             return res
         res["k_note"] = f"state-norm fit: {exc}"
-    res.update(k_log10_per_s=float(est.k_log10_per_s), k_ci_log10_per_s=[float(x) for x in est.k_ci_log10_per_s],
-               k_verdict=est.verdict, k_reason=est.reason, k_method=est.method, k_too_short=bool(est.too_short),
-               k_spread_log10_per_s=float(est.spread_log10_per_s), k_r_squared=float(est.r_squared),
-               k_n_periods=float(est.n_periods), k_window_s=[float(est.window_s[0]), float(est.window_s[1])],
-               k_saturated=bool(est.saturated), k_plateau_deg=float(est.plateau_amplitude))
+    res.update(
+        k_log10_per_s=float(est.k_log10_per_s),
+        k_ci_log10_per_s=[float(x) for x in est.k_ci_log10_per_s],
+        k_verdict=est.verdict,
+        k_reason=est.reason,
+        k_method=est.method,
+        k_too_short=bool(est.too_short),
+        k_spread_log10_per_s=float(est.spread_log10_per_s),
+        k_r_squared=float(est.r_squared),
+        k_n_periods=float(est.n_periods),
+        k_window_s=[float(est.window_s[0]), float(est.window_s[1])],
+        k_saturated=bool(est.saturated),
+        k_plateau_deg=float(est.plateau_amplitude),
+    )
     return res
 
 
@@ -138,7 +174,6 @@ def _drift_attrs(df):
         "mach_max_dev": float(np.max(np.abs(df["mach"] - df["mach"].iloc[0]))),
         "alpha_max_dev_deg": float(np.max(np.abs(df["alpha_deg"] - df["alpha_deg"].iloc[0]))),
     }
-
 
 
 def save_history(df: pd.DataFrame, path) -> Path:

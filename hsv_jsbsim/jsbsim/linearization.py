@@ -35,8 +35,9 @@ __all__ = ["JSBSIM_FD_STEPS", "jsbsim_linearization", "yaw_damper_jsbsim_check"]
 JSBSIM_FD_STEPS = (0.01, 1e-4, 1e-4, 0.01)
 
 
-def jsbsim_linearization(vehicle, mach, altitude_m, alpha_deg=0.0, *, yaw_damper_gain_deg_per_deg_s=None,
-                         root_dir=None) -> lateral.LateralModel:
+def jsbsim_linearization(
+    vehicle, mach, altitude_m, alpha_deg=0.0, *, yaw_damper_gain_deg_per_deg_s=None, root_dir=None
+) -> lateral.LateralModel:
     """The lateral model with A0 measured on the JSBSim aircraft itself.
 
     Trims the aircraft as :func:`hsv_jsbsim.jsbsim.simulation.simulate` does (``assumptions="full"``,
@@ -53,8 +54,17 @@ def jsbsim_linearization(vehicle, mach, altitude_m, alpha_deg=0.0, *, yaw_damper
     :data:`hsv_jsbsim.aero.components.DEFAULT_GRID`); the difference between this model's k and a
     JSBSim run's k is what the Floquet chain (frames, inertia, SAS, injection, integrator) adds.
     """
-    trim = simulate(vehicle, float(altitude_m), float(mach), alpha_deg=float(alpha_deg), beta0_deg=0.0,
-                        duration_s=0.001, dt_s=0.001, hold_mach=True, root_dir=root_dir).attrs
+    trim = simulate(
+        vehicle,
+        float(altitude_m),
+        float(mach),
+        alpha_deg=float(alpha_deg),
+        beta0_deg=0.0,
+        duration_s=0.001,
+        dt_s=0.001,
+        hold_mach=True,
+        root_dir=root_dir,
+    ).attrs
     ref = resolve_aircraft(vehicle, "full", root_dir)
     fdm = load(ref)
     fdm.set_dt(0.001)
@@ -72,8 +82,14 @@ def jsbsim_linearization(vehicle, mach, altitude_m, alpha_deg=0.0, *, yaw_damper
 
         ic(0.0)
         ic(arc_pitch_rate(fdm))  # the curved level path
-        return np.array([fdm["aero/betadot-rad_sec"], fdm["accelerations/pdot-rad_sec2"],
-                         fdm["accelerations/rdot-rad_sec2"], fdm["velocities/phidot-rad_sec"]])
+        return np.array(
+            [
+                fdm["aero/betadot-rad_sec"],
+                fdm["accelerations/pdot-rad_sec2"],
+                fdm["accelerations/rdot-rad_sec2"],
+                fdm["velocities/phidot-rad_sec"],
+            ]
+        )
 
     h = JSBSIM_FD_STEPS
     keys = ("beta_deg", "p", "r", "phi_deg")
@@ -81,16 +97,36 @@ def jsbsim_linearization(vehicle, mach, altitude_m, alpha_deg=0.0, *, yaw_damper
     A0 = np.empty((4, 4))
     for j, key in enumerate(keys):
         A0[:, j] = (derivs(**{key: h[j]}) - derivs(**{key: -h[j]})) / (2.0 * to_si[j])
-    kw = {} if yaw_damper_gain_deg_per_deg_s is None else {"yaw_damper_gain_deg_per_deg_s": yaw_damper_gain_deg_per_deg_s}
-    base = lateral.linear_model(vehicle, float(mach), float(altitude_m), alpha_trim, "full",
-                        elevator_deg=float(trim["elevator_trim_deg"]), **kw)
+    kw = (
+        {}
+        if yaw_damper_gain_deg_per_deg_s is None
+        else {"yaw_damper_gain_deg_per_deg_s": yaw_damper_gain_deg_per_deg_s}
+    )
+    base = lateral.linear_model(
+        vehicle, float(mach), float(altitude_m), alpha_trim, "full", elevator_deg=float(trim["elevator_trim_deg"]), **kw
+    )
     deriv = dict(base.derivatives)
-    deriv.update(jsbsim_trim={k: trim[k] for k in ("alpha_trim_deg", "elevator_trim_deg", "trim_force_x_N") if k in trim})
+    deriv.update(
+        jsbsim_trim={k: trim[k] for k in ("alpha_trim_deg", "elevator_trim_deg", "trim_force_x_N") if k in trim}
+    )
     return replace(base, A0=A0, derivatives=deriv)
 
 
-def yaw_damper_jsbsim_check(vehicle, mach, altitude_m, freq_hz, scale, gains_deg_per_deg_s, *, alpha_deg=0.0,
-                            duration_s=20.0, dt_s=0.001, beta0_deg=0.1, fit_start_s=2.0, root_dir=None):
+def yaw_damper_jsbsim_check(
+    vehicle,
+    mach,
+    altitude_m,
+    freq_hz,
+    scale,
+    gains_deg_per_deg_s,
+    *,
+    alpha_deg=0.0,
+    duration_s=20.0,
+    dt_s=0.001,
+    beta0_deg=0.1,
+    fit_start_s=2.0,
+    root_dir=None,
+):
     """JSBSim runs with the yaw damper engaged at each gain, beside the lateral model's k.
 
     For each gain kr [deg rudder per deg/s of r] a copy of ``vehicle`` with
@@ -109,10 +145,19 @@ def yaw_damper_jsbsim_check(vehicle, mach, altitude_m, freq_hz, scale, gains_deg
     for kr in np.atleast_1d(check_finite("gains_deg_per_deg_s", gains_deg_per_deg_s)).astype(float):
         veh = copy.copy(vehicle)
         veh.sas = dict(getattr(vehicle, "sas", {}) or {}, yaw_damper_enabled=1.0, yaw_damper_kr_deg_per_deg_s=float(kr))
-        df = simulate(veh, float(altitude_m), float(mach), alpha_deg=float(alpha_deg), beta0_deg=float(beta0_deg),
-                          duration_s=float(duration_s), dt_s=float(dt_s),
-                          fluctuation={"model": "sine", "freq_hz": f, "scale": float(scale)},
-                          beta_limit_deg=6.0, hold_mach=True, root_dir=root_dir)
+        df = simulate(
+            veh,
+            float(altitude_m),
+            float(mach),
+            alpha_deg=float(alpha_deg),
+            beta0_deg=float(beta0_deg),
+            duration_s=float(duration_s),
+            dt_s=float(dt_s),
+            fluctuation={"model": "sine", "freq_hz": f, "scale": float(scale)},
+            beta_limit_deg=6.0,
+            hold_mach=True,
+            root_dir=root_dir,
+        )
         at, et = float(df.attrs["alpha_trim_deg"]), float(df.attrs["elevator_trim_deg"])
         t = df["time_s"].to_numpy()
         b = df["beta_deg"].to_numpy()
@@ -126,10 +171,25 @@ def yaw_damper_jsbsim_check(vehicle, mach, altitude_m, freq_hz, scale, gains_deg
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 k_j = growth.estimate_growth(t[sel], b[sel], freq_hz=f, method="paper").k_log10_per_s
-        model = lateral.linear_model(vehicle, float(mach), float(altitude_m), at, "full", elevator_deg=et,
-                             yaw_damper_gain_deg_per_deg_s=float(kr))
-        rows.append({"gain_deg_per_deg_s": float(kr), "k_jsbsim": float(k_j),
-                     "k_lateral": float(model.growth_rate(f, float(scale))), "diverged": bool(df.attrs["diverged"]),
-                     "alpha_trim_deg": at, "elevator_trim_deg": et, "window_start_s": float(fit_start_s),
-                     "window_end_s": float(t1) if n >= 1 else float("nan")})
+        model = lateral.linear_model(
+            vehicle,
+            float(mach),
+            float(altitude_m),
+            at,
+            "full",
+            elevator_deg=et,
+            yaw_damper_gain_deg_per_deg_s=float(kr),
+        )
+        rows.append(
+            {
+                "gain_deg_per_deg_s": float(kr),
+                "k_jsbsim": float(k_j),
+                "k_lateral": float(model.growth_rate(f, float(scale))),
+                "diverged": bool(df.attrs["diverged"]),
+                "alpha_trim_deg": at,
+                "elevator_trim_deg": et,
+                "window_start_s": float(fit_start_s),
+                "window_end_s": float(t1) if n >= 1 else float("nan"),
+            }
+        )
     return pd.DataFrame(rows)

@@ -40,9 +40,15 @@ STOP_TOL_DEG = 1e-6
 
 #: Properties the paper's compensation reads every step.
 PAPER_READ = (
-    "velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec",
-    "forces/fbx-aero-lbs", "forces/fby-aero-lbs", "forces/fbz-aero-lbs", "moments/m-aero-lbsft",
-    "aero/alphadot-rad_sec", "moments/l-aero-lbsft",
+    "velocities/pi-rad_sec",
+    "velocities/qi-rad_sec",
+    "velocities/ri-rad_sec",
+    "forces/fbx-aero-lbs",
+    "forces/fby-aero-lbs",
+    "forces/fbz-aero-lbs",
+    "moments/m-aero-lbsft",
+    "aero/alphadot-rad_sec",
+    "moments/l-aero-lbsft",
 )
 
 
@@ -50,7 +56,7 @@ class CoefficientSchedule:
     """N_betaf, L_betaf [N m/rad] at (Mach, altitude), bilinear on a local 3x3 grid of
     :func:`hsv_jsbsim.prms.levels.mathieu_coefficients` (rebuilt when the vehicle leaves it)."""
 
-    DM = 0.05   # relative Mach half-width of the local grid
+    DM = 0.05  # relative Mach half-width of the local grid
     DH = 2000.0  # altitude half-width [m]
 
     def __init__(self, vehicle, alpha_deg):
@@ -72,7 +78,9 @@ class CoefficientSchedule:
 
     def at(self, mach, alt):
         """(N_betaf, L_betaf) [N m/rad] at Mach ``mach`` and altitude ``alt`` [m]."""
-        if self.grid is None or not (self.grid[0][0] <= mach <= self.grid[0][-1] and self.grid[1][0] <= alt <= self.grid[1][-1]):
+        if self.grid is None or not (
+            self.grid[0][0] <= mach <= self.grid[0][-1] and self.grid[1][0] <= alt <= self.grid[1][-1]
+        ):
             self._build(mach, alt)
         ms, hs, nf, lf = self.grid
         i = min(max(int(np.searchsorted(ms, mach) - 1), 0), 1)
@@ -117,34 +125,69 @@ def paper_compensation(fdm, paper, node, g_phi, g_theta, g_psi, g_alpha, set_L, 
     prev = [0.0] * 5  # the aero outputs of the previous step (lx, my, fx, fy, fz)
 
     def comp(n, Li, Ni):
-        ph = g_phi(); th = g_theta(); ps = g_psi()
-        sph = sin(ph); cph = cos(ph); sth = sin(th); cth = cos(th); sps = sin(ps); cps = cos(ps)
-        r11 = cth * cps; r12 = cth * sps; r13 = -sth
-        r21 = sph * sth * cps - cph * sps; r22 = sph * sth * sps + cph * cps; r23 = sph * cth
-        r31 = cph * sth * cps + sph * sps; r32 = cph * sth * sps - sph * cps; r33 = cph * cth
+        ph = g_phi()
+        th = g_theta()
+        ps = g_psi()
+        sph = sin(ph)
+        cph = cos(ph)
+        sth = sin(th)
+        cth = cos(th)
+        sps = sin(ps)
+        cps = cos(ps)
+        r11 = cth * cps
+        r12 = cth * sps
+        r13 = -sth
+        r21 = sph * sth * cps - cph * sps
+        r22 = sph * sth * sps + cph * cps
+        r23 = sph * cth
+        r31 = cph * sth * cps + sph * sps
+        r32 = cph * sth * sps - sph * cps
+        r33 = cph * cth
         wx = r11 * WN + r12 * WE + r13 * WD
         wy = r21 * WN + r22 * WE + r23 * WD
         wz = r31 * WN + r32 * WE + r33 * WD
-        pw = g_pi(); qw = g_qi(); rw = g_ri()
-        ux = pw - wx; uy = qw - wy; uz = rw - wz
-        hx = Ixx * pw - Ixz * rw; hy = Iyy * qw; hz = Izz * rw - Ixz * pw
-        cx = uy * wz - uz * wy; cy = uz * wx - ux * wz; cz = ux * wy - uy * wx
+        pw = g_pi()
+        qw = g_qi()
+        rw = g_ri()
+        ux = pw - wx
+        uy = qw - wy
+        uz = rw - wz
+        hx = Ixx * pw - Ixz * rw
+        hy = Iyy * qw
+        hz = Izz * rw - Ixz * pw
+        cx = uy * wz - uz * wy
+        cy = uz * wx - ux * wz
+        cz = ux * wy - uy * wx
         # JSBSim's aero outputs read now belong to the start of the previous step: extrapolate
         # them linearly to this step's start (second-order cancellation)
-        lx = g_lx(); my = g_my(); fx = g_fx(); fy = g_fy(); fz = g_fz()
+        lx = g_lx()
+        my = g_my()
+        fx = g_fx()
+        fy = g_fy()
+        fz = g_fz()
         if n:
-            lx_e = 2.0 * lx - prev[0]; my_e = 2.0 * my - prev[1]
-            fx_e = 2.0 * fx - prev[2]; fy_e = 2.0 * fy - prev[3]; fz_e = 2.0 * fz - prev[4]
+            lx_e = 2.0 * lx - prev[0]
+            my_e = 2.0 * my - prev[1]
+            fx_e = 2.0 * fx - prev[2]
+            fy_e = 2.0 * fy - prev[3]
+            fz_e = 2.0 * fz - prev[4]
         else:
-            lx_e = lx; my_e = my; fx_e = fx; fy_e = fy; fz_e = fz
-        prev[0] = lx; prev[1] = my; prev[2] = fx; prev[3] = fy; prev[4] = fz
+            lx_e = lx
+            my_e = my
+            fx_e = fx
+            fy_e = fy
+            fz_e = fz
+        prev[0] = lx
+        prev[1] = my
+        prev[2] = fx
+        prev[3] = fy
+        prev[4] = fz
         if roll_free:
             set_L(Li + (qw * hz - rw * hy) - (Ixx * cx - Ixz * cz))
         else:  # the whole roll moment cancelled: p_rel' = 0, phi stays 0
             Li = 0.0
             set_L((qw * hz - rw * hy) - (Ixx * cx - Ixz * cz) - lx_e * lbfft)
-        set_M((rw * hx - pw * hz) - Iyy * cy - my_e * lbfft
-              - kp_alpha * (g_alpha() - alpha_hold) - kd_alpha * g_ad())
+        set_M((rw * hx - pw * hz) - Iyy * cy - my_e * lbfft - kp_alpha * (g_alpha() - alpha_hold) - kd_alpha * g_ad())
         set_N(Ni + (pw * hy - qw * hx) - (Izz * cz - Ixz * cx))
         set_Fx(r11 * GN + r12 * GE + r13 * GD - fx_e * lbf)
         set_Fy(r21 * GN + r22 * GE + r23 * GD - fy_e * lbf)
@@ -154,9 +197,23 @@ def paper_compensation(fdm, paper, node, g_phi, g_theta, g_psi, g_alpha, set_L, 
     return comp
 
 
-def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_limit_rad,
-             paper=None, stop_on_script_end=False, record_every=1, pitch_sas=None, alpha_limit_rad=None,
-             surfaces=None):
+def run_loop(
+    fdm,
+    n_steps,
+    dt_s,
+    *,
+    g,
+    parametric,
+    coeff_fn,
+    update_every,
+    beta_limit_rad,
+    paper=None,
+    stop_on_script_end=False,
+    record_every=1,
+    pitch_sas=None,
+    alpha_limit_rad=None,
+    surfaces=None,
+):
     """Step JSBSim ``n_steps`` times (or until the script ends); return (arrays, diverged, script_ended).
 
     ``g``: list of the modulation per step (or None: no injection); ``coeff_fn(mach, alt)`` ->
@@ -188,8 +245,26 @@ def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_
     n_max = int(n_steps)
     stride = max(1, int(record_every))
     cols = [[0.0] * (n_max // stride + 2) for _ in range(len(COLUMNS))]
-    (c_t, c_beta, c_alpha, c_p, c_q, c_r, c_phi, c_theta, c_psi, c_h, c_mach, c_qbar, c_L, c_N,
-     c_de, c_da, c_dr, c_stop) = cols
+    (
+        c_t,
+        c_beta,
+        c_alpha,
+        c_p,
+        c_q,
+        c_r,
+        c_phi,
+        c_theta,
+        c_psi,
+        c_h,
+        c_mach,
+        c_qbar,
+        c_L,
+        c_N,
+        c_de,
+        c_da,
+        c_dr,
+        c_stop,
+    ) = cols
     pm = fdm.get_property_manager()
     nan = math.nan
 
@@ -199,23 +274,26 @@ def run_loop(fdm, n_steps, dt_s, *, g, parametric, coeff_fn, update_every, beta_
     g_de, g_da, g_dr = (_getter(CHANNEL_POS_PROPS[c]) for c in SURFACE_CHANNELS)
     stops = None
     if surfaces is not None:
-        stops = [(_getter(prop), float(lo) + STOP_TOL_DEG, float(hi) - STOP_TOL_DEG) for prop, lo, hi in surfaces
-                 if pm.hasNode(prop)]
+        stops = [
+            (_getter(prop), float(lo) + STOP_TOL_DEG, float(hi) - STOP_TOL_DEG)
+            for prop, lo, hi in surfaces
+            if pm.hasNode(prop)
+        ]
         if len(stops) != len(surfaces):
             stops = None  # a surface the aircraft lacks: saturation unknown
     lim = float(beta_limit_rad)
     alim = math.inf if alpha_limit_rad is None else float(alpha_limit_rad)
     alpha0 = g_alpha()  # the limit applies to the departure from the initial alpha
     inject = g is not None
-    comp = None if paper is None else paper_compensation(fdm, paper, node, g_phi, g_theta, g_psi, g_alpha,
-                                                         set_L, set_N)
+    comp = None if paper is None else paper_compensation(fdm, paper, node, g_phi, g_theta, g_psi, g_alpha, set_L, set_N)
     compensate = comp is not None
     pitch = pitch_sas is not None
     if pitch:
         elev = CHANNEL_CMD_PROPS["elevator"]
         set_E = nodes(fdm, [elev])[elev].set_double_value
-        e0, ka, kq, a0, q0 = (pitch_sas[k] for k in ("elevator_deg", "k_alpha_deg_per_rad", "k_q_deg_per_rad_s",
-                                                     "alpha_rad", "q_rad_s"))
+        e0, ka, kq, a0, q0 = (
+            pitch_sas[k] for k in ("elevator_deg", "k_alpha_deg_per_rad", "k_q_deg_per_rad_s", "alpha_rad", "q_rad_s")
+        )
     cN = cL = 0.0
     next_update = 0
     diverged = False
@@ -329,12 +407,12 @@ def _arrays(cols, n_rec):
     """The recorded rows as arrays in the columns' units, cut before the first non-finite row;
     (arrays, whether every row was finite)."""
     out = {}
-    extra = tuple((c, None, 1.0) for c in COLUMNS[len(RECORD) + 1:])
+    extra = tuple((c, None, 1.0) for c in COLUMNS[len(RECORD) + 1 :])
     for (name, _, fac), col in zip((("time_s", None, 1.0),) + RECORD + extra, cols):
         arr = np.array(col[:n_rec], dtype=float)
         out[name] = arr * fac if fac != 1.0 else arr
     finite = np.ones(n_rec, dtype=bool)
-    for name in COLUMNS[:len(RECORD) + 3]:  # the state and the moments (surfaces may be NaN)
+    for name in COLUMNS[: len(RECORD) + 3]:  # the state and the moments (surfaces may be NaN)
         finite &= np.isfinite(out[name])
     if finite.all():
         return out, True

@@ -39,8 +39,9 @@ def table_mathieu_a(vehicle, xml_path, mach, altitude_m, alpha_deg=0.0):
         return None
     beta1 = min(pos)
     mc = mathieu_coefficients(vehicle, float(mach), float(altitude_m), float(alpha_deg))
-    ds = aerodb.build(vehicle, mach=[float(mach)], alpha_deg=[float(alpha_deg)], beta_deg=[0.0, beta1],
-                      altitude_m=float(altitude_m))
+    ds = aerodb.build(
+        vehicle, mach=[float(mach)], alpha_deg=[float(alpha_deg)], beta_deg=[0.0, beta1], altitude_m=float(altitude_m)
+    )
     b1 = math.radians(beta1)
     cn = np.asarray(ds["Cn"].values, dtype=float).ravel()
     cl = np.asarray(ds["Cl"].values, dtype=float).ravel()
@@ -49,9 +50,20 @@ def table_mathieu_a(vehicle, xml_path, mach, altitude_m, alpha_deg=0.0):
     return n0 / float(mc.Iz) - math.radians(float(alpha_deg)) * l0 / float(mc.Ix)
 
 
-def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None, assumptions="full",
-                     tau_s=None, variance=1.0, aircraft_xml=None, *, alpha_trim_deg=None,
-                     elevator_trim_deg=None) -> dict:
+def predicted_growth(
+    vehicle,
+    altitude_m,
+    mach,
+    alpha_deg=0.0,
+    fluctuation=None,
+    assumptions="full",
+    tau_s=None,
+    variance=1.0,
+    aircraft_xml=None,
+    *,
+    alpha_trim_deg=None,
+    elevator_trim_deg=None,
+) -> dict:
     """Growth rates [log10/s] that the reduced models predict for a run's condition.
 
     ``k_mathieu``: the paper's 1-DOF equation beta'' + (a + scale b g(t)) beta = 0 with a, b of
@@ -95,8 +107,9 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
                 out["a_table_per_s2"] = a_tab
                 out["k_mathieu_table"] = float(mathieu.growth_rate(a_tab, scale * b, spec.freq_hz))
     elif spec.model == "multi-sine":
-        res = mathieu.multi_frequency_growth_rate(a, [scale * amp * b for amp in spec.amplitudes], list(spec.freqs_hz),
-                                                  phases_rad=spec.phases_rad)
+        res = mathieu.multi_frequency_growth_rate(
+            a, [scale * amp * b for amp in spec.amplitudes], list(spec.freqs_hz), phases_rad=spec.phases_rad
+        )
         out["k_mathieu"] = float(res.k)
         out["mathieu_note"] = f"multi-sine ({res.method})"
     elif spec.model == "broadband":
@@ -104,8 +117,11 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
         if tau is None:
             out["mathieu_note"] = "broadband: no tau_s"
         else:
-            out["k_mathieu"] = float(mathieu.asymptotic_lyapunov(a, scale * b, {"model": "ou", "tau_s": float(tau),
-                                                                               "variance": float(variance)}))
+            out["k_mathieu"] = float(
+                mathieu.asymptotic_lyapunov(
+                    a, scale * b, {"model": "ou", "tau_s": float(tau), "variance": float(variance)}
+                )
+            )
             out["mathieu_note"] = f"small-noise Lyapunov exponent, OU tau = {float(tau):.3g} s"
     trim_note = ""
     kw = {}
@@ -119,11 +135,14 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
             try:
                 comp = build_default_components(vehicle)
                 al_lat, kw["elevator_deg"] = vertical_trim(vehicle, comp, float(altitude_m), float(mach))
-                trim_note = f", at the tables' vertical trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
+                trim_note = (
+                    f", at the tables' vertical trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
+                )
             except InputError:
                 trim_note = f", untrimmed (no vertical trim): alpha {al_lat:g} deg, elevator 0"
-    model = lateral.linear_model(vehicle, float(mach), float(altitude_m), alpha_deg=al_lat,
-                                 assumptions=assumptions, **kw)
+    model = lateral.linear_model(
+        vehicle, float(mach), float(altitude_m), alpha_deg=al_lat, assumptions=assumptions, **kw
+    )
     lam = np.asarray(model.eigenvalues())
     out["k_lateral_unforced"] = float(np.max(lam.real) / math.log(10.0))
     out["lateral_alpha_deg"] = al_lat
@@ -137,13 +156,20 @@ def predicted_growth(vehicle, altitude_m, mach, alpha_deg=0.0, fluctuation=None,
     else:
         out["lateral_note"] = f"lateral model: single-frequency only, not {spec.model!r}"
         k_forced = out["k_mathieu"] if out["k_mathieu"] is not None else 0.0
-        forced_note = ("forced k of the 1-DOF equation (the lateral model is single-frequency only)"
-                       if out["k_mathieu"] is not None else "no forced k (unforced roots only)")
+        forced_note = (
+            "forced k of the 1-DOF equation (the lateral model is single-frequency only)"
+            if out["k_mathieu"] is not None
+            else "no forced k (unforced roots only)"
+        )
     out["mechanism_linear"] = str(linear_mechanism(lam, k_forced))
-    out["mechanism_linear_note"] = (f"unforced roots of the 4-state lateral model ({assumptions}{trim_note}) "
-                                    f"and the {forced_note}")
-    out["mechanism_paper"] = (str(paper_mechanism(a, out["k_mathieu"])) if out["k_mathieu"] is not None
-                              else ("static_divergence" if a < 0 else "undetermined"))
+    out["mechanism_linear_note"] = (
+        f"unforced roots of the 4-state lateral model ({assumptions}{trim_note}) and the {forced_note}"
+    )
+    out["mechanism_paper"] = (
+        str(paper_mechanism(a, out["k_mathieu"]))
+        if out["k_mathieu"] is not None
+        else ("static_divergence" if a < 0 else "undetermined")
+    )
     return out
 
 
@@ -167,6 +193,10 @@ def run_mechanism_attrs(attrs, pred) -> dict:
     bounded = None
     if mech == "parametric_resonance":
         bounded = bool(not departed and attrs.get("beta_bounded", False))
-    return {"mechanism": mech, "mechanism_linear": pred["mechanism_linear"],
-            "mechanism_paper": pred["mechanism_paper"], "resonance_bounded": bounded,
-            "k_lateral_unforced": pred["k_lateral_unforced"]}
+    return {
+        "mechanism": mech,
+        "mechanism_linear": pred["mechanism_linear"],
+        "mechanism_paper": pred["mechanism_paper"],
+        "resonance_bounded": bounded,
+        "k_lateral_unforced": pred["k_lateral_unforced"],
+    }

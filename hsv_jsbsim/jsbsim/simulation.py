@@ -162,9 +162,16 @@ ALPHA_HOLD_OMEGA_RAD_S = 2.0 * math.pi * 40.0
 ALPHA_HOLD_ZETA = 0.8
 #: Properties the full-mode trim reads.
 _TRIM_READ = (
-    "accelerations/udot-ft_sec2", "accelerations/wdot-ft_sec2", "accelerations/qdot-rad_sec2",
-    "velocities/vt-fps", "position/radius-to-vehicle-ft", "inertia/mass-slugs",
-    "inertia/ixx-slugs_ft2", "inertia/iyy-slugs_ft2", "inertia/izz-slugs_ft2", "inertia/ixz-slugs_ft2",
+    "accelerations/udot-ft_sec2",
+    "accelerations/wdot-ft_sec2",
+    "accelerations/qdot-rad_sec2",
+    "velocities/vt-fps",
+    "position/radius-to-vehicle-ft",
+    "inertia/mass-slugs",
+    "inertia/ixx-slugs_ft2",
+    "inertia/iyy-slugs_ft2",
+    "inertia/izz-slugs_ft2",
+    "inertia/ixz-slugs_ft2",
 )
 
 #: Where the committed aircraft (``aircraft/``) and scripts (``scripts/``) are found: the clone's
@@ -258,8 +265,10 @@ def resolve_aircraft(vehicle_or_aircraft, assumptions="full", root_dir=None) -> 
         elif isinstance(vehicle_or_aircraft, (str, Path)):
             vehicle = load_vehicle(vehicle_or_aircraft)
         else:
-            raise InputError(f"vehicle_or_aircraft must be a Vehicle, a vehicle name or an aircraft path, "
-                             f"got {type(vehicle_or_aircraft).__name__}")
+            raise InputError(
+                f"vehicle_or_aircraft must be a Vehicle, a vehicle name or an aircraft path, "
+                f"got {type(vehicle_or_aircraft).__name__}"
+            )
         if root_dir is not None:
             ref = AircraftRef(Path(root_dir).resolve(), vehicle.name, vehicle)
         else:
@@ -292,12 +301,14 @@ def aircraft_envelope(xml_path) -> dict | None:
     first = re.search(r"<tableData[^>]*>(.*?)</tableData>", block, re.S).group(1).strip().splitlines()
     alphas = [float(x) for x in first[0].split()]
     machs = [float(line.split()[0]) for line in first[1:] if line.strip()]
-    return {"mach": (min(machs), max(machs)), "alpha_deg": (min(alphas), max(alphas)),
-            "beta_deg": (min(betas), max(betas)) if betas else (-math.inf, math.inf),
-            "mach_breakpoints": tuple(machs), "alpha_breakpoints_deg": tuple(alphas),
-            "beta_breakpoints_deg": tuple(betas)}
-
-
+    return {
+        "mach": (min(machs), max(machs)),
+        "alpha_deg": (min(alphas), max(alphas)),
+        "beta_deg": (min(betas), max(betas)) if betas else (-math.inf, math.inf),
+        "mach_breakpoints": tuple(machs),
+        "alpha_breakpoints_deg": tuple(alphas),
+        "beta_breakpoints_deg": tuple(betas),
+    }
 
 
 # ---------------------------------------------------------------------------------------------
@@ -342,8 +353,10 @@ def broadband_tau_s(vehicle, mach, altitude_m, alpha_deg=0.0):
     """
     fn = getattr(fl, "correlation_time_s", None)
     if fn is None:
-        raise InputError("broadband fluctuation needs 'tau_s' [s] (the Laganelli-Wolfe correlation time "
-                         "F^1.433 delta*/U_e): this build's fluctuation module has no correlation_time_s")
+        raise InputError(
+            "broadband fluctuation needs 'tau_s' [s] (the Laganelli-Wolfe correlation time "
+            "F^1.433 delta*/U_e): this build's fluctuation module has no correlation_time_s"
+        )
     return float(np.asarray(fn(vehicle, mach, altitude_m, alpha_deg)).max())
 
 
@@ -354,12 +367,14 @@ def _check_condition(ref, altitude_m, mach, alpha_deg, beta0_deg):
     check_altitude(altitude_m)
     env = aircraft_envelope(ref.xml_path)
     if env is not None:
-        for name, v, key in (("mach", mach, "mach"), ("alpha_deg", alpha_deg, "alpha_deg"), ("beta0_deg", beta0_deg, "beta_deg")):
+        for name, v, key in (
+            ("mach", mach, "mach"),
+            ("alpha_deg", alpha_deg, "alpha_deg"),
+            ("beta0_deg", beta0_deg, "beta_deg"),
+        ):
             lo, hi = env[key]
             if not (lo <= float(v) <= hi):
-                raise InputError(f"{name}={v!r} is outside the aero database of aircraft {ref.name!r} "
-                                 f"[{lo:g}, {hi:g}]")
-
+                raise InputError(f"{name}={v!r} is outside the aero database of aircraft {ref.name!r} [{lo:g}, {hi:g}]")
 
 
 def _check_run(assumptions, duration_s, dt_s, beta_limit_deg, paper_roll, alpha_deg, hold_mach):
@@ -396,10 +411,21 @@ def _prepare_fdm(ref, dt_s, fdm_pool):
         fdm, snapshot = load(ref), None
     fdm.set_dt(float(dt_s))
     set_integrators(fdm)
-    nodes(fdm, list(_TRIM_READ) + [p for _, p, _ in RECORD] + list(PAPER_READ)
-          + [CHANNEL_CMD_PROPS["elevator"], SWITCH_DAMPING_PROP, SWITCH_SIDE_FORCE_PROP,
-             SAS_ROLL_HOLD_ON_PROP, SAS_YAW_DAMPER_ON_PROP, *INJECTED_MOMENT_PROPS.values(),
-             *INJECTED_FORCE_PROPS.values()])
+    nodes(
+        fdm,
+        list(_TRIM_READ)
+        + [p for _, p, _ in RECORD]
+        + list(PAPER_READ)
+        + [
+            CHANNEL_CMD_PROPS["elevator"],
+            SWITCH_DAMPING_PROP,
+            SWITCH_SIDE_FORCE_PROP,
+            SAS_ROLL_HOLD_ON_PROP,
+            SAS_YAW_DAMPER_ON_PROP,
+            *INJECTED_MOMENT_PROPS.values(),
+            *INJECTED_FORCE_PROPS.values(),
+        ],
+    )
     pm = fdm.get_property_manager()
     has_fcs_pitch = all(pm.hasNode(p) for p in PITCH_SAS_PROPS.values())
     if has_fcs_pitch:
@@ -414,17 +440,27 @@ def _set_up_paper(fdm, altitude_m, mach, alpha_deg, beta0_deg, dt_s, paper_roll)
     fdm[SWITCH_SIDE_FORCE_PROP] = 0.0
     # the paper has no SAS: every lateral loop off (those the aircraft has)
     pm = fdm.get_property_manager()
-    for key in ("roll_hold_enabled", "yaw_damper_enabled", "sideslip_feedback_enabled",
-                "aileron_rudder_interconnect_enabled"):
+    for key in (
+        "roll_hold_enabled",
+        "yaw_damper_enabled",
+        "sideslip_feedback_enabled",
+        "aileron_rudder_interconnect_enabled",
+    ):
         prop = SAS_PROPS.get(key)
         if prop is not None and pm.hasNode(prop):
             fdm[prop] = 0.0
     trim, g_ned, w_ned = trim_paper(fdm, altitude_m, mach, alpha_deg)
     inertia = tuple(fdm[f"inertia/{c}-slugs_ft2"] * SLUG_FT2_KG_M2 for c in ("ixx", "iyy", "izz", "ixz"))
     omega = min(ALPHA_HOLD_OMEGA_RAD_S, 0.3 / dt_s)
-    paper = {"G_ned": tuple(g_ned), "w_ned": tuple(w_ned), "inertia": inertia,
-             "alpha_rad": math.radians(alpha_deg), "alpha_hold_omega": omega,
-             "alpha_hold_zeta": ALPHA_HOLD_ZETA, "roll": paper_roll}
+    paper = {
+        "G_ned": tuple(g_ned),
+        "w_ned": tuple(w_ned),
+        "inertia": inertia,
+        "alpha_rad": math.radians(alpha_deg),
+        "alpha_hold_omega": omega,
+        "alpha_hold_zeta": ALPHA_HOLD_ZETA,
+        "roll": paper_roll,
+    }
     trim["paper_roll"] = paper_roll
     trim["alpha_hold_omega_rad_s"] = omega
     set_initial_conditions(fdm, altitude_m, mach, alpha_deg, beta0_deg, arc_pitch_rate(fdm))
@@ -439,18 +475,28 @@ def _set_up_full(fdm, altitude_m, mach, alpha_deg, beta0_deg, hold_mach, pitch_h
     set_initial_conditions(fdm, altitude_m, mach, trim["alpha_trim_deg"], beta0_deg, q0)
     pitch_sas = None
     if pitch_hold:
-        gains = pitch_sas_gains(trim["z_alpha_per_s"], trim["dqdot_dalpha_per_s2_deg"] * DEG_PER_RAD,
-                                trim["dqdot_dq_per_s"], trim["dqdot_delevator_per_s2_deg"])
-        trim.update(pitch_sas_k_alpha_deg_per_rad=gains["k_alpha_deg_per_rad"],
-                    pitch_sas_k_q_deg_per_rad_s=gains["k_q_deg_per_rad_s"])
+        gains = pitch_sas_gains(
+            trim["z_alpha_per_s"],
+            trim["dqdot_dalpha_per_s2_deg"] * DEG_PER_RAD,
+            trim["dqdot_dq_per_s"],
+            trim["dqdot_delevator_per_s2_deg"],
+        )
+        trim.update(
+            pitch_sas_k_alpha_deg_per_rad=gains["k_alpha_deg_per_rad"],
+            pitch_sas_k_q_deg_per_rad_s=gains["k_q_deg_per_rad_s"],
+        )
         if has_fcs_pitch:
             # the aircraft's own pitch SAS (FCS, no Python per step), with this trim's gains:
             # elevator = cmd + kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref/qbar) q  [deg]
             engage_fcs_pitch_hold(fdm, trim, q0, gains)
             trim["pitch_sas_impl"] = "fcs"
         else:
-            pitch_sas = {"elevator_deg": trim["elevator_trim_deg"], "alpha_rad": math.radians(trim["alpha_trim_deg"]),
-                         "q_rad_s": q0, **gains}
+            pitch_sas = {
+                "elevator_deg": trim["elevator_trim_deg"],
+                "alpha_rad": math.radians(trim["alpha_trim_deg"]),
+                "q_rad_s": q0,
+                **gains,
+            }
             trim["pitch_sas_impl"] = "python"
         set_initial_conditions(fdm, altitude_m, mach, trim["alpha_trim_deg"], beta0_deg, q0)
     trim["pitch_hold"] = bool(pitch_hold)
@@ -497,11 +543,18 @@ def _injection(spec, vehicle, n_steps, dt_s, seed, mach, altitude_m, alpha_deg, 
         def coeff_fn(m, h, _c=const):
             return _c
     else:
+
         def coeff_fn(m, h):
             nb, lb = coeffs.at(m, h)
             return (fixed_n if fixed_n is not None else amp * nb, fixed_l if fixed_l is not None else amp * lb)
-    attrs = {"fluctuation": to_jsonable({k: v for k, v in spec.__dict__.items() if k != "extra"}),
-             "N_betaf_Nm": nb0, "L_betaf_Nm": lb0, "tau_s": tau, "update_every_steps": update_every}
+
+    attrs = {
+        "fluctuation": to_jsonable({k: v for k, v in spec.__dict__.items() if k != "extra"}),
+        "N_betaf_Nm": nb0,
+        "L_betaf_Nm": lb0,
+        "tau_s": tau,
+        "update_every_steps": update_every,
+    }
     return _Injection(g=g, parametric=parametric, coeff_fn=coeff_fn, update_every=update_every, attrs=attrs)
 
 
@@ -510,8 +563,10 @@ def _surfaces(vehicle):
     (None for an unknown vehicle): what the loop checks for saturation."""
     if vehicle is None:
         return None
-    return [(surface_position_prop(s.name), float(s.deflection_limits_deg[0]), float(s.deflection_limits_deg[1]))
-            for s in vehicle.control_surfaces]
+    return [
+        (surface_position_prop(s.name), float(s.deflection_limits_deg[0]), float(s.deflection_limits_deg[1]))
+        for s in vehicle.control_surfaces
+    ]
 
 
 def engage_fcs_pitch_hold(fdm, trim, q0_rad_s, gains) -> None:
@@ -529,10 +584,28 @@ def engage_fcs_pitch_hold(fdm, trim, q0_rad_s, gains) -> None:
     fdm[CHANNEL_CMD_PROPS["elevator"]] = trim["elevator_trim_deg"] - gains["k_q_deg_per_rad_s"] * q0_rad_s
 
 
-def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0, duration_s=20.0, dt_s=0.001,
-             fluctuation=None, seed=None, assumptions="full", *, root_dir=None, beta_limit_deg=DEFAULT_BETA_LIMIT_DEG,
-             hold_mach=False, growth_window_s=None, paper_roll="auto", record_every=None, pitch_hold=True,
-             alpha_limit_deg=DEFAULT_ALPHA_LIMIT_DEG, fdm_pool=None) -> pd.DataFrame:
+def simulate(
+    vehicle_or_aircraft,
+    altitude_m,
+    mach,
+    alpha_deg=0.0,
+    beta0_deg=1.0,
+    duration_s=20.0,
+    dt_s=0.001,
+    fluctuation=None,
+    seed=None,
+    assumptions="full",
+    *,
+    root_dir=None,
+    beta_limit_deg=DEFAULT_BETA_LIMIT_DEG,
+    hold_mach=False,
+    growth_window_s=None,
+    paper_roll="auto",
+    record_every=None,
+    pitch_hold=True,
+    alpha_limit_deg=DEFAULT_ALPHA_LIMIT_DEG,
+    fdm_pool=None,
+) -> pd.DataFrame:
     """Fly the vehicle's JSBSim aircraft from a trimmed condition with an initial sideslip.
 
     Parameters
@@ -620,19 +693,51 @@ def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0
         trim, paper = _set_up_paper(fdm, h, m, a, b0, float(dt_s), paper_roll)
     else:
         trim, pitch_sas = _set_up_full(fdm, h, m, a, b0, hold_mach, pitch_hold, has_fcs_pitch)
-    attrs = {"assumptions": assumptions, "aircraft": ref.name, "aircraft_root": str(ref.root_dir),
-             "altitude_m": h, "mach": m, "alpha_deg": a, "beta0_deg": b0, "duration_s": float(duration_s),
-             "dt_s": float(dt_s), "seed": seed, "fluctuation": None, "integrator_rotational": ADAMS_BASHFORTH_2,
-             "integrator_rotational_name": "Adams-Bashforth 2", **trim}
-    beta_ref = (spec.beta_ref_deg if spec is not None and spec.beta_ref_deg is not None else b0)
-    inj = _injection(spec, ref.vehicle, n_steps, float(dt_s), seed, m, h, trim["alpha_trim_deg"], beta_ref,
-                     constant=assumptions == "paper" or (spec is not None and spec.update_interval_s is None))
+    attrs = {
+        "assumptions": assumptions,
+        "aircraft": ref.name,
+        "aircraft_root": str(ref.root_dir),
+        "altitude_m": h,
+        "mach": m,
+        "alpha_deg": a,
+        "beta0_deg": b0,
+        "duration_s": float(duration_s),
+        "dt_s": float(dt_s),
+        "seed": seed,
+        "fluctuation": None,
+        "integrator_rotational": ADAMS_BASHFORTH_2,
+        "integrator_rotational_name": "Adams-Bashforth 2",
+        **trim,
+    }
+    beta_ref = spec.beta_ref_deg if spec is not None and spec.beta_ref_deg is not None else b0
+    inj = _injection(
+        spec,
+        ref.vehicle,
+        n_steps,
+        float(dt_s),
+        seed,
+        m,
+        h,
+        trim["alpha_trim_deg"],
+        beta_ref,
+        constant=assumptions == "paper" or (spec is not None and spec.update_interval_s is None),
+    )
     attrs.update(inj.attrs)
-    out, diverged, _ = run_loop(fdm, n_steps, float(dt_s), g=inj.g, parametric=inj.parametric, coeff_fn=inj.coeff_fn,
-                                update_every=inj.update_every, record_every=record_every,
-                                beta_limit_rad=math.radians(float(beta_limit_deg)), paper=paper, pitch_sas=pitch_sas,
-                                alpha_limit_rad=None if alpha_limit_deg is None else math.radians(float(alpha_limit_deg)),
-                                surfaces=_surfaces(ref.vehicle))
+    out, diverged, _ = run_loop(
+        fdm,
+        n_steps,
+        float(dt_s),
+        g=inj.g,
+        parametric=inj.parametric,
+        coeff_fn=inj.coeff_fn,
+        update_every=inj.update_every,
+        record_every=record_every,
+        beta_limit_rad=math.radians(float(beta_limit_deg)),
+        paper=paper,
+        pitch_sas=pitch_sas,
+        alpha_limit_rad=None if alpha_limit_deg is None else math.radians(float(alpha_limit_deg)),
+        surfaces=_surfaces(ref.vehicle),
+    )
     if fdm_pool is not None:
         fdm_pool.release(ref, fdm, snapshot)
     return history(out, diverged, attrs, spec, growth_window_s)
@@ -643,8 +748,17 @@ def simulate(vehicle_or_aircraft, altitude_m, mach, alpha_deg=0.0, beta0_deg=1.0
 # ---------------------------------------------------------------------------------------------
 
 
-def run_script(script_path, fluctuation=None, seed=None, *, root_dir=None, beta_limit_deg=DEFAULT_BETA_LIMIT_DEG,
-               duration_s=None, record_every=None, growth_window_s=None) -> pd.DataFrame:
+def run_script(
+    script_path,
+    fluctuation=None,
+    seed=None,
+    *,
+    root_dir=None,
+    beta_limit_deg=DEFAULT_BETA_LIMIT_DEG,
+    duration_s=None,
+    record_every=None,
+    growth_window_s=None,
+) -> pd.DataFrame:
     """Run a JSBSim script with the fluctuation hook active; return the time history.
 
     The script's aircraft is loaded from ``root_dir`` (default: the repository, the folder that
@@ -657,7 +771,11 @@ def run_script(script_path, fluctuation=None, seed=None, *, root_dir=None, beta_
     p = Path(script_path)
     if not p.is_file():
         raise InputError(f"no JSBSim script {str(p)!r}")
-    root = Path(root_dir) if root_dir is not None else (p.resolve().parent.parent if p.resolve().parent.name == "scripts" else _REPO_ROOT)
+    root = (
+        Path(root_dir)
+        if root_dir is not None
+        else (p.resolve().parent.parent if p.resolve().parent.name == "scripts" else _REPO_ROOT)
+    )
     spec = FluctuationSpec.from_dict(fluctuation) if fluctuation is not None else None
     text = p.read_text()
     m = re.search(r'<use\s+aircraft="([^"]+)"', text)
@@ -674,7 +792,9 @@ def run_script(script_path, fluctuation=None, seed=None, *, root_dir=None, beta_
     except Exception as exc:
         raise InputError(f"JSBSim could not load script {str(p)!r}: {exc}") from None
     if not ok:
-        raise InputError(f"JSBSim could not load script {str(p)!r} or its aircraft {name!r} (load_script returned False)")
+        raise InputError(
+            f"JSBSim could not load script {str(p)!r} or its aircraft {name!r} (load_script returned False)"
+        )
     set_integrators(fdm)
     if not fdm.run_ic():
         raise InputError(f"JSBSim refused the initial conditions of script {str(p)!r}")
@@ -689,9 +809,16 @@ def run_script(script_path, fluctuation=None, seed=None, *, root_dir=None, beta_
         raise InputError(f"script {str(p)!r} has no <run end=...> and no duration_s was given")
     n_steps = int(round(end / dt)) + 1
     record_every = _record_every(record_every, dt, spec)
-    attrs = {"script": str(p), "aircraft": name, "aircraft_root": str(root), "dt_s": float(dt), "seed": seed,
-             "fluctuation": None, "integrator_rotational": ADAMS_BASHFORTH_2,
-             "integrator_rotational_name": "Adams-Bashforth 2"}
+    attrs = {
+        "script": str(p),
+        "aircraft": name,
+        "aircraft_root": str(root),
+        "dt_s": float(dt),
+        "seed": seed,
+        "fluctuation": None,
+        "integrator_rotational": ADAMS_BASHFORTH_2,
+        "integrator_rotational_name": "Adams-Bashforth 2",
+    }
     vehicle = None
     base = name[: -len("_paper")] if name.endswith("_paper") else name
     if spec is not None:
@@ -700,12 +827,31 @@ def run_script(script_path, fluctuation=None, seed=None, *, root_dir=None, beta_
             raise InputError(f"script aircraft {name!r} has no known vehicle: the fluctuation coefficients need one")
     if base in available_vehicles():
         vehicle = load_vehicle(base)
-    inj = _injection(spec, vehicle, n_steps, dt, seed, fdm["velocities/mach"], fdm["position/h-sl-ft"] * FT_M,
-                     fdm["aero/alpha-deg"], spec.beta_ref_deg if spec is not None and spec.beta_ref_deg is not None else 1.0,
-                     constant=False)
+    inj = _injection(
+        spec,
+        vehicle,
+        n_steps,
+        dt,
+        seed,
+        fdm["velocities/mach"],
+        fdm["position/h-sl-ft"] * FT_M,
+        fdm["aero/alpha-deg"],
+        spec.beta_ref_deg if spec is not None and spec.beta_ref_deg is not None else 1.0,
+        constant=False,
+    )
     attrs.update({k: inj.attrs[k] for k in ("fluctuation", "tau_s") if k in inj.attrs})
-    out, diverged, ended = run_loop(fdm, n_steps, dt, g=inj.g, parametric=inj.parametric, coeff_fn=inj.coeff_fn,
-                                    update_every=inj.update_every, record_every=record_every,
-                                    beta_limit_rad=math.radians(float(beta_limit_deg)), paper=None,
-                                    stop_on_script_end=True, surfaces=_surfaces(vehicle))
+    out, diverged, ended = run_loop(
+        fdm,
+        n_steps,
+        dt,
+        g=inj.g,
+        parametric=inj.parametric,
+        coeff_fn=inj.coeff_fn,
+        update_every=inj.update_every,
+        record_every=record_every,
+        beta_limit_rad=math.radians(float(beta_limit_deg)),
+        paper=None,
+        stop_on_script_end=True,
+        surfaces=_surfaces(vehicle),
+    )
     return history(out, diverged, attrs, spec, growth_window_s)

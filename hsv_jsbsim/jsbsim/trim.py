@@ -26,13 +26,21 @@ Q_STEP_RAD_S = 1e-3
 
 def ned_to_body(phi, theta, psi):
     """NED -> body rotation matrix of the 3-2-1 Euler angles [rad] (Stevens & Lewis eq. 1.3-20)."""
-    sph, cph, sth, cth, sps, cps = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), math.sin(psi), math.cos(psi)
-    return np.array([
-        [cth * cps, cth * sps, -sth],
-        [sph * sth * cps - cph * sps, sph * sth * sps + cph * cps, sph * cth],
-        [cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth],
-    ])
-
+    sph, cph, sth, cth, sps, cps = (
+        math.sin(phi),
+        math.cos(phi),
+        math.sin(theta),
+        math.cos(theta),
+        math.sin(psi),
+        math.cos(psi),
+    )
+    return np.array(
+        [
+            [cth * cps, cth * sps, -sth],
+            [sph * sth * cps - cph * sps, sph * sth * sps + cph * cps, sph * cth],
+            [cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth],
+        ]
+    )
 
 
 def trim_full(fdm, altitude_m, mach, alpha_deg, hold_mach):
@@ -76,8 +84,10 @@ def trim_full(fdm, altitude_m, mach, alpha_deg, hold_mach):
             ok = True
             break
     if not ok:
-        raise InputError(f"cannot trim at altitude {altitude_m} m, Mach {mach}: residual wdot "
-                         f"{f[0]:.3g} m/s^2, qdot {f[1]:.3g} rad/s^2 at alpha {x[0]:.3g} deg, elevator {x[1]:.3g} deg")
+        raise InputError(
+            f"cannot trim at altitude {altitude_m} m, Mach {mach}: residual wdot "
+            f"{f[0]:.3g} m/s^2, qdot {f[1]:.3g} rad/s^2 at alpha {x[0]:.3g} deg, elevator {x[1]:.3g} deg"
+        )
     fx = 0.0
     if hold_mach:
         u0 = fdm["accelerations/udot-ft_sec2"]
@@ -97,12 +107,18 @@ def trim_full(fdm, altitude_m, mach, alpha_deg, hold_mach):
         qdot.append(fdm["accelerations/qdot-rad_sec2"])
     set_initial_conditions(fdm, altitude_m, mach, float(x[0]), 0.0, q0)
     m_q = (qdot[0] - qdot[1]) / (2.0 * Q_STEP_RAD_S)
-    return {"alpha_trim_deg": float(x[0]), "elevator_trim_deg": float(x[1]), "trim_force_x_N": float(fx),
-            "trim_residual_wdot_m_s2": float(f[0]), "trim_residual_qdot_rad_s2": float(f[1]),
-            "dqdot_dalpha_per_s2_deg": float(jac[1, 0]), "dqdot_delevator_per_s2_deg": float(jac[1, 1]),
-            "dwdot_dalpha_m_s2_deg": float(jac[0, 0]), "dqdot_dq_per_s": float(m_q),
-            "z_alpha_per_s": float(-jac[0, 0] * DEG_PER_RAD / v_m_s)}
-
+    return {
+        "alpha_trim_deg": float(x[0]),
+        "elevator_trim_deg": float(x[1]),
+        "trim_force_x_N": float(fx),
+        "trim_residual_wdot_m_s2": float(f[0]),
+        "trim_residual_qdot_rad_s2": float(f[1]),
+        "dqdot_dalpha_per_s2_deg": float(jac[1, 0]),
+        "dqdot_delevator_per_s2_deg": float(jac[1, 1]),
+        "dwdot_dalpha_m_s2_deg": float(jac[0, 0]),
+        "dqdot_dq_per_s": float(m_q),
+        "z_alpha_per_s": float(-jac[0, 0] * DEG_PER_RAD / v_m_s),
+    }
 
 
 def trim_paper(fdm, altitude_m, mach, alpha_deg):
@@ -123,8 +139,16 @@ def trim_paper(fdm, altitude_m, mach, alpha_deg):
     for _ in range(4):
         fdm[fx], fdm[fy], fdm[fz], fdm[mprop] = f_ext[0], f_ext[1], f_ext[2], m_ext
         fdm.run_ic()
-        acc = np.array([fdm["accelerations/udot-ft_sec2"], fdm["accelerations/vdot-ft_sec2"],
-                        fdm["accelerations/wdot-ft_sec2"]]) * FT_M
+        acc = (
+            np.array(
+                [
+                    fdm["accelerations/udot-ft_sec2"],
+                    fdm["accelerations/vdot-ft_sec2"],
+                    fdm["accelerations/wdot-ft_sec2"],
+                ]
+            )
+            * FT_M
+        )
         qdot = fdm["accelerations/qdot-rad_sec2"]
         if np.max(np.abs(acc)) < 1e-9 and abs(qdot) < 1e-11:
             break
@@ -135,9 +159,13 @@ def trim_paper(fdm, altitude_m, mach, alpha_deg):
     g_ned = tlb.T @ (f_ext + f_aero)
     w_body = np.array([fdm["velocities/pi-rad_sec"], fdm["velocities/qi-rad_sec"], fdm["velocities/ri-rad_sec"]])
     w_ned = tlb.T @ w_body
-    info = {"alpha_trim_deg": float(alpha_deg), "elevator_trim_deg": 0.0,
-            "trim_force_x_N": float(f_ext[0]), "trim_force_z_N": float(f_ext[2]),
-            "trim_pitch_moment_Nm": float(m_ext),
-            "trim_residual_wdot_m_s2": float(acc[2]), "trim_residual_qdot_rad_s2": float(qdot)}
+    info = {
+        "alpha_trim_deg": float(alpha_deg),
+        "elevator_trim_deg": 0.0,
+        "trim_force_x_N": float(f_ext[0]),
+        "trim_force_z_N": float(f_ext[2]),
+        "trim_pitch_moment_Nm": float(m_ext),
+        "trim_residual_wdot_m_s2": float(acc[2]),
+        "trim_residual_qdot_rad_s2": float(qdot),
+    }
     return info, g_ned, w_ned
-

@@ -36,26 +36,42 @@ def figure3(data, vehicle_name: str):
         for i, mval in enumerate(curves.mach):
             ax.plot(curves.qbar_Pa[i] / 1e3, p[i], "-", color=f"C{i}", label=f"M = {mval:g}")
             for j, h in enumerate(curves.altitude_m):
-                ax.plot(curves.qbar_Pa[i, j] / 1e3, p[i, j], markers[j % len(markers)], color=f"C{i}",
-                        mfc="none", ms=5)
+                ax.plot(curves.qbar_Pa[i, j] / 1e3, p[i, j], markers[j % len(markers)], color=f"C{i}", mfc="none", ms=5)
         for j, h in enumerate(curves.altitude_m):
             ax.plot([], [], markers[j % len(markers)], color="k", mfc="none", label=f"{h / 1e3:g} km")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(r"freestream $\bar q$ [kPa]")
         ax.set_ylabel(r"$p_{rms}$ [Pa]")
-        ax.set_title(f"({'abcdefgh'[list(surfaces).index(s)]}) plane {s}, alpha {alpha_deg:g}, beta {beta_deg:g} deg",
-                     fontsize=10)
+        ax.set_title(
+            f"({'abcdefgh'[list(surfaces).index(s)]}) plane {s}, alpha {alpha_deg:g}, beta {beta_deg:g} deg",
+            fontsize=10,
+        )
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8.5, ncol=2)
     ax = axes[-1]
     cs = ax.contourf(env.mach, env.altitude_m / 1e3, env.spl_db.T, levels=20, cmap="viridis")
     fig.colorbar(cs, ax=ax, label="peak SPL on " + "/".join(surfaces) + " [dB re 20 uPa]")
-    ax.plot(env.peak_mach, env.peak_altitude_m / 1e3, "r*", ms=14, clip_on=False, zorder=5,
-            label=f"ours: {env.peak_db:.1f} dB (M {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km, {env.peak_surface})")
-    ax.plot(data.paper_peak_mach, data.paper_peak_altitude_m / 1e3, "wo", mec="k", ms=9, clip_on=False, zorder=5,
-            label=f"paper: about {data.paper_peak_db:g} dB (M {data.paper_peak_mach:g}, "
-                  f"{data.paper_peak_altitude_m / 1e3:g} km); ours there {at_paper:.1f} dB")
+    ax.plot(
+        env.peak_mach,
+        env.peak_altitude_m / 1e3,
+        "r*",
+        ms=14,
+        clip_on=False,
+        zorder=5,
+        label=f"ours: {env.peak_db:.1f} dB (M {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km, {env.peak_surface})",
+    )
+    ax.plot(
+        data.paper_peak_mach,
+        data.paper_peak_altitude_m / 1e3,
+        "wo",
+        mec="k",
+        ms=9,
+        clip_on=False,
+        zorder=5,
+        label=f"paper: about {data.paper_peak_db:g} dB (M {data.paper_peak_mach:g}, "
+        f"{data.paper_peak_altitude_m / 1e3:g} km); ours there {at_paper:.1f} dB",
+    )
     ax.set_xlabel("Mach number")
     ax.set_ylabel("altitude [km]")
     ax.set_title(f"({'abcdefgh'[len(surfaces)]}) SPL over the envelope")

@@ -23,13 +23,26 @@ def tradeoff_figure(table, title: str = ""):
     x = np.asarray(table["overhang_m"], dtype=float)
     cols = [c for c in table.columns if c.startswith("error_pct: ")]
     for i, c in enumerate(cols):
-        ax.plot(x, np.abs(np.asarray(table[c], dtype=float)), "o-", color=f"C{i}", ms=4, lw=1,
-                label=c.removeprefix("error_pct: "))
+        ax.plot(
+            x,
+            np.abs(np.asarray(table[c], dtype=float)),
+            "o-",
+            color=f"C{i}",
+            ms=4,
+            lw=1,
+            label=c.removeprefix("error_pct: "),
+        )
     ax.plot(x, np.asarray(table["rms_error_pct"], dtype=float), "k-", lw=2, label="rms")
     unmet = ~np.asarray(table["met"], dtype=bool)
     if unmet.any():
-        ax.plot(x[unmet], np.asarray(table["rms_error_pct"], dtype=float)[unmet], "ko", mfc="none", ms=9,
-                label="targets not met")
+        ax.plot(
+            x[unmet],
+            np.asarray(table["rms_error_pct"], dtype=float)[unmet],
+            "ko",
+            mfc="none",
+            ms=9,
+            label="targets not met",
+        )
     ax.set_yscale("log")
     ax.set_xlabel("trailing-edge overhang behind the base [m]")
     ax.set_ylabel("|match error| [%]")

@@ -46,10 +46,22 @@ def maps_figure(ds, freq_hz):
     cmap_cls = mcolors.ListedColormap([c for _, _, c in CLASSES])
     norm_cls = mcolors.BoundaryNorm(np.arange(-0.5, len(CLASSES) + 0.5), len(CLASSES))
     rows = (
-        ("as", sub["scale"].values, sub["altitude"].values / 1000.0, "p_rms scale factor", "altitude [km]",
-         f"Mach {ds.attrs['mach_altitude_scale_map_mach']:g}"),
-        ("ma", sub["altitude"].values / 1000.0, sub["mach"].values, "altitude [km]", "Mach",
-         f"p_rms scale {ds.attrs['mach_altitude_map_scale']:g}"),
+        (
+            "as",
+            sub["scale"].values,
+            sub["altitude"].values / 1000.0,
+            "p_rms scale factor",
+            "altitude [km]",
+            f"Mach {ds.attrs['mach_altitude_scale_map_mach']:g}",
+        ),
+        (
+            "ma",
+            sub["altitude"].values / 1000.0,
+            sub["mach"].values,
+            "altitude [km]",
+            "Mach",
+            f"p_rms scale {ds.attrs['mach_altitude_map_scale']:g}",
+        ),
     )
     for r, (tag, x, y, xl, yl, cond) in enumerate(rows):
         kf = sub[f"k_full_{tag}"].values
@@ -57,8 +69,9 @@ def maps_figure(ds, freq_hz):
         for c, (k, title) in enumerate(((kf, "full lateral model (4 states, SAS)"), (kp, "paper's 1-DOF Mathieu"))):
             # own colour scale per panel (the paper's tongues are far weaker than the full
             # model's divergence); white is k = 0 in both, the black line the neutral contour
-            norm = mcolors.TwoSlopeNorm(vmin=min(float(np.nanmin(k)), -1e-3), vcenter=0.0,
-                                        vmax=max(float(np.nanmax(k)), 1e-3))
+            norm = mcolors.TwoSlopeNorm(
+                vmin=min(float(np.nanmin(k)), -1e-3), vcenter=0.0, vmax=max(float(np.nanmax(k)), 1e-3)
+            )
             ax = axes[r, c]
             mesh = ax.pcolormesh(x, y, k, cmap="RdBu_r", norm=norm, shading="auto", rasterized=True)
             ax.contour(x, y, k, levels=[eps], colors="k", linewidths=0.8)
@@ -70,17 +83,22 @@ def maps_figure(ds, freq_hz):
         cls = _classes(kf, kp, eps)
         ax.pcolormesh(x, y, cls, cmap=cmap_cls, norm=norm_cls, shading="auto", rasterized=True)
         frac = float(sub[f"disagree_{tag}"].mean())  # computed with the maps (stability.lateral)
-        ax.set_title(f"disagreement on stable/unstable: {100 * frac:.0f} % of the map\n{cond}, {freq_hz:g} Hz",
-                     fontsize=9)
+        ax.set_title(
+            f"disagreement on stable/unstable: {100 * frac:.0f} % of the map\n{cond}, {freq_hz:g} Hz", fontsize=9
+        )
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for _, _, c in CLASSES]
     axes[0, 2].legend(handles, [lab for _, lab, _ in CLASSES], loc="upper right", fontsize=7, framealpha=0.9)
-    sas = (f"roll hold {'on' if ds.attrs['roll_hold'] else 'off'} (kphi {ds.attrs['roll_hold_kphi_deg_per_deg']:g}, "
-           f"kp {ds.attrs['roll_hold_kp_deg_per_deg_s']:g}), yaw damper "
-           + (f"kr {ds.attrs['yaw_damper_kr_deg_per_deg_s']:g}" if ds.attrs["yaw_damper"] else "off"))
-    fig.suptitle(f"{ds.attrs['vehicle']}: lateral stability at {freq_hz:g} Hz, alpha {ds.attrs['alpha_deg']:g} deg; {sas}",
-                 fontsize=11)
+    sas = (
+        f"roll hold {'on' if ds.attrs['roll_hold'] else 'off'} (kphi {ds.attrs['roll_hold_kphi_deg_per_deg']:g}, "
+        f"kp {ds.attrs['roll_hold_kp_deg_per_deg_s']:g}), yaw damper "
+        + (f"kr {ds.attrs['yaw_damper_kr_deg_per_deg_s']:g}" if ds.attrs["yaw_damper"] else "off")
+    )
+    fig.suptitle(
+        f"{ds.attrs['vehicle']}: lateral stability at {freq_hz:g} Hz, alpha {ds.attrs['alpha_deg']:g} deg; {sas}",
+        fontsize=11,
+    )
     return fig
 
 

@@ -42,10 +42,9 @@ def _panel(ax, chart, curves, points, title):
     kmin = float(np.nanmin(k))
     if kmin >= 0.0:  # undamped: k >= 0, white where stable (k = 0)
         norm, cmap = mcolors.Normalize(vmin=0.0, vmax=kmax), "Reds"
-    else:            # damped: blue decaying, red growing, white at k = 0
+    else:  # damped: blue decaying, red growing, white at k = 0
         norm, cmap = mcolors.TwoSlopeNorm(vmin=kmin, vcenter=0.0, vmax=max(kmax, -1e-3 * kmin)), "RdBu_r"
-    mesh = ax.pcolormesh(chart["a"], chart["b"], k, cmap=cmap, norm=norm, shading="auto",
-                         rasterized=True)
+    mesh = ax.pcolormesh(chart["a"], chart["b"], k, cmap=cmap, norm=norm, shading="auto", rasterized=True)
     a_lo, a_hi = float(chart["a"].min()), float(chart["a"].max())
     b_lo, b_hi = float(chart["b"].min()), float(chart["b"].max())
     for name in curves["curve"].values:
@@ -56,8 +55,9 @@ def _panel(ax, chart, curves, points, title):
         if a_lo <= pa <= a_hi and b_lo <= pb <= b_hi:
             # clip_on=False: a point on the panel's edge (b ~ 0) is drawn whole, not halved
             ax.plot([pa], [pb], "o", ms=6, mfc="gold", mec="k", clip_on=False, zorder=5)
-            ax.annotate(str(label), (pa, pb), textcoords="offset points", xytext=(4, 4), fontsize=9,
-                        annotation_clip=False)
+            ax.annotate(
+                str(label), (pa, pb), textcoords="offset points", xytext=(4, 4), fontsize=9, annotation_clip=False
+            )
     ax.set_xlim(a_lo, a_hi)
     ax.set_ylim(b_lo, b_hi)
     ax.set_xlabel("a [1/s$^2$]")
@@ -66,8 +66,9 @@ def _panel(ax, chart, curves, points, title):
     return mesh
 
 
-def stability_figure(freqs_hz=(1.0, 10.0, 100.0), damping=0.0, n=400, zoom=None, points=None,
-                     orders=6, a_range=A_RANGE, b_range=B_RANGE):
+def stability_figure(
+    freqs_hz=(1.0, 10.0, 100.0), damping=0.0, n=400, zoom=None, points=None, orders=6, a_range=A_RANGE, b_range=B_RANGE
+):
     """The paper's Figure 4 with the exact k: one row per frequency, main and enlarged panels.
 
     Parameters
@@ -96,13 +97,11 @@ def stability_figure(freqs_hz=(1.0, 10.0, 100.0), damping=0.0, n=400, zoom=None,
         for p in points:
             if len(p) != 3:
                 raise InputError(f"each operating point must be (label, a, b), got {p!r}")
-    fig, axes = plt.subplots(len(freqs), 2, figsize=(10, 3.6 * len(freqs)), squeeze=False,
-                             constrained_layout=True)
+    fig, axes = plt.subplots(len(freqs), 2, figsize=(10, 3.6 * len(freqs)), squeeze=False, constrained_layout=True)
     charts = {}
     letters = "abcdefghijklmnopqrstuvwxyz"
     for row, f in enumerate(freqs):
-        windows = {"main": (a_range, b_range),
-                   "zoom": (zoom or {}).get(f, default_zoom(f))}
+        windows = {"main": (a_range, b_range), "zoom": (zoom or {}).get(f, default_zoom(f))}
         for col, (key, (ar, br)) in enumerate(windows.items()):
             a = np.linspace(ar[0], ar[1], int(n))
             b = np.linspace(br[0], br[1], int(n))
@@ -110,13 +109,14 @@ def stability_figure(freqs_hz=(1.0, 10.0, 100.0), damping=0.0, n=400, zoom=None,
             charts[(f, key)] = chart
             curves = mathieu.transition_curves(f, np.linspace(br[0], br[1], 300), orders)
             label = letters[2 * row + col]
-            title = (f"({label}) Stability region of {f:g} Hz" if key == "main"
-                     else f"({label}) Enlarged, {f:g} Hz")
+            title = f"({label}) Stability region of {f:g} Hz" if key == "main" else f"({label}) Enlarged, {f:g} Hz"
             mesh = _panel(axes[row, col], chart, curves, points, title)
             fig.colorbar(mesh, ax=axes[row, col], label="k [log$_{10}$/s]")
-    fig.suptitle("Floquet growth rate k of $\\beta'' + c\\beta' + (a + b\\,\\sin 2\\pi f t)\\beta = 0$"
-                 f" (c = {damping:g} 1/s); lines: transition curves (solid a$_n$, dashed b$_n$)",
-                 fontsize=10)
+    fig.suptitle(
+        "Floquet growth rate k of $\\beta'' + c\\beta' + (a + b\\,\\sin 2\\pi f t)\\beta = 0$"
+        f" (c = {damping:g} 1/s); lines: transition curves (solid a$_n$, dashed b$_n$)",
+        fontsize=10,
+    )
     return fig, charts
 
 

@@ -57,23 +57,49 @@ def mechanism_figure(ds):
     for i in range(ms.size):
         for j in range(hs_km.size):
             if bool(ds.attrs.get("trim", 1)) and not trimmed[i, j]:
-                ax.add_patch(plt.Rectangle((me[i], he[j]), me[i + 1] - me[i], he[j + 1] - he[j], fill=False,
-                                           hatch="//", edgecolor="#7f7f7f", linewidth=0))
+                ax.add_patch(
+                    plt.Rectangle(
+                        (me[i], he[j]),
+                        me[i + 1] - me[i],
+                        he[j + 1] - he[j],
+                        fill=False,
+                        hatch="//",
+                        edgecolor="#7f7f7f",
+                        linewidth=0,
+                    )
+                )
             ax.text(ms[i], hs_km[j], f"{k0[i, j]:+.2f}", ha="center", va="center", fontsize=7)
     present = [n for c, n in enumerate(MECHANISMS) if np.any(code == c)]
     handles = [Patch(facecolor=COLOURS[n], edgecolor="#7f7f7f", label=n.replace("_", " ")) for n in present]
     if bool(ds.attrs.get("trim", 1)) and not trimmed.all():
-        handles.append(Patch(facecolor="white", edgecolor="#7f7f7f", hatch="//",
-                             label=f"no vertical trim: alpha {ds.attrs.get('alpha_untrimmed_deg', 0.0):g} deg, elevator 0"))
+        handles.append(
+            Patch(
+                facecolor="white",
+                edgecolor="#7f7f7f",
+                hatch="//",
+                label=f"no vertical trim: alpha {ds.attrs.get('alpha_untrimmed_deg', 0.0):g} deg, elevator 0",
+            )
+        )
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, fontsize=9)
     ax.set_xlabel("Mach")
     ax.set_ylabel("altitude [km]")
     f = float(ds.attrs.get("freq_hz", float("nan")))
-    forcing = (f"with the fluctuation at {f:g} Hz, scale {float(ds.attrs.get('scale', 1.0)):g}"
-               if np.isfinite(f) else "unforced (no fluctuation)")
-    trim = "at the tables' vertical trim" if ds.attrs.get("trim", 1) else f"at alpha {ds.attrs.get('alpha_untrimmed_deg', 0.0):g} deg"
-    ax.set_title(f"{ds.attrs.get('vehicle', '')}: mechanism of the 4-state lateral model\n{forcing}, {trim}\n"
-                 "numbers: unforced k [log10/s] (largest Re of the eigenvalues / ln 10)", fontsize=10, loc="left")
+    forcing = (
+        f"with the fluctuation at {f:g} Hz, scale {float(ds.attrs.get('scale', 1.0)):g}"
+        if np.isfinite(f)
+        else "unforced (no fluctuation)"
+    )
+    trim = (
+        "at the tables' vertical trim"
+        if ds.attrs.get("trim", 1)
+        else f"at alpha {ds.attrs.get('alpha_untrimmed_deg', 0.0):g} deg"
+    )
+    ax.set_title(
+        f"{ds.attrs.get('vehicle', '')}: mechanism of the 4-state lateral model\n{forcing}, {trim}\n"
+        "numbers: unforced k [log10/s] (largest Re of the eigenvalues / ln 10)",
+        fontsize=10,
+        loc="left",
+    )
     return fig
 
 

@@ -24,19 +24,33 @@ import numpy as np
 import pandas as pd
 
 from hsv_jsbsim.batch.store import load_results
-from hsv_jsbsim.batch.summary import (DEFAULT_K_THRESHOLD, check_k_threshold, classify,
-                                      is_altitude_mach_grid, k_grid, sampled_inputs,
-                                      write_markdown, write_tables)
+from hsv_jsbsim.batch.summary import (
+    DEFAULT_K_THRESHOLD,
+    check_k_threshold,
+    classify,
+    is_altitude_mach_grid,
+    k_grid,
+    sampled_inputs,
+    write_markdown,
+    write_tables,
+)
+
 # the statistics' names as hsv_jsbsim.plots_mc (0.1) exposed them
 from hsv_jsbsim.batch.summary import MAX_LEVELS, N_BINS, dispersion_table, wilson_interval  # noqa: F401
 from hsv_jsbsim.errors import InputError
 
 __all__ = ["summarize", "DEFAULT_K_THRESHOLD"]
 
-_LABELS = {"altitude_m": "altitude [km]", "mach": "Mach", "alpha_deg": "alpha [deg]",
-           "cg_offset_m": "CG offset [m]", "prms_scale": "p_rms scale",
-           "fluctuation": "fluctuation model", "freq_hz": "frequency [Hz]",
-           "beta0_deg": "initial beta [deg]"}
+_LABELS = {
+    "altitude_m": "altitude [km]",
+    "mach": "Mach",
+    "alpha_deg": "alpha [deg]",
+    "cg_offset_m": "CG offset [m]",
+    "prms_scale": "p_rms scale",
+    "fluctuation": "fluctuation model",
+    "freq_hz": "frequency [Hz]",
+    "beta0_deg": "initial beta [deg]",
+}
 
 
 def summarize(results_dir, out_dir=None, k_threshold: float = DEFAULT_K_THRESHOLD) -> list[Path]:
@@ -80,8 +94,14 @@ def _norm(values):
 
 
 #: Marker of each mechanism on the k maps (``mechanism`` column, when the results have it).
-_MECHANISM_MARKERS = {"stable": "o", "static_divergence": "s", "dynamic_instability": "D",
-                      "parametric_resonance": "^", "control_saturation": "v", "departure": "X"}
+_MECHANISM_MARKERS = {
+    "stable": "o",
+    "static_divergence": "s",
+    "dynamic_instability": "D",
+    "parametric_resonance": "^",
+    "control_saturation": "v",
+    "departure": "X",
+}
 
 
 def _k_map(ok, plan, sampled, path, plt):
@@ -100,19 +120,50 @@ def _k_map(ok, plan, sampled, path, plt):
             ax.text(0.5, 0.5, f"no {col} values", ha="center", va="center", transform=ax.transAxes)
         elif averaged:  # one point per grid node: the mean over the other sampled inputs
             m, a, k = k_grid(ok, col)
-            sc = ax.scatter(m.ravel(), a.ravel(), c=k.ravel(), cmap="RdBu_r", norm=norm, s=90,
-                            edgecolors="k", linewidths=0.6, clip_on=False, zorder=3)
+            sc = ax.scatter(
+                m.ravel(),
+                a.ravel(),
+                c=k.ravel(),
+                cmap="RdBu_r",
+                norm=norm,
+                s=90,
+                edgecolors="k",
+                linewidths=0.6,
+                clip_on=False,
+                zorder=3,
+            )
         elif has_mech:
             mech = ok["mechanism"].fillna("unknown").astype(str)
             for name in sorted(mech.unique()):
                 sel = (mech == name).to_numpy()
-                sc = ax.scatter(ok.loc[sel, "mach"], alt_km[sel], c=ok.loc[sel, col], cmap="RdBu_r", norm=norm,
-                                s=90, marker=_MECHANISM_MARKERS.get(name, "P"), edgecolors="k", linewidths=0.6,
-                                clip_on=False, zorder=3, label=name.replace("_", " "))
+                sc = ax.scatter(
+                    ok.loc[sel, "mach"],
+                    alt_km[sel],
+                    c=ok.loc[sel, col],
+                    cmap="RdBu_r",
+                    norm=norm,
+                    s=90,
+                    marker=_MECHANISM_MARKERS.get(name, "P"),
+                    edgecolors="k",
+                    linewidths=0.6,
+                    clip_on=False,
+                    zorder=3,
+                    label=name.replace("_", " "),
+                )
             ax.legend(fontsize=8, loc="best", title="mechanism", title_fontsize=8, framealpha=0.9)
         else:
-            sc = ax.scatter(ok["mach"], alt_km, c=ok[col], cmap="RdBu_r", norm=norm, s=90,
-                            edgecolors="k", linewidths=0.6, clip_on=False, zorder=3)
+            sc = ax.scatter(
+                ok["mach"],
+                alt_km,
+                c=ok[col],
+                cmap="RdBu_r",
+                norm=norm,
+                s=90,
+                edgecolors="k",
+                linewidths=0.6,
+                clip_on=False,
+                zorder=3,
+            )
         if sc is not None:
             fig.colorbar(sc, ax=ax, label="k [log10/s]")
         ax.margins(0.08)
@@ -135,8 +186,7 @@ def _k_scatter(ok, path, plt):
     vals.append(ok.loc[m, "k_mathieu"])
     lat = ok["k_lateral"].notna() & ok["k_jsbsim"].notna()
     if lat.any():
-        ax.scatter(ok.loc[lat, "k_lateral"], ok.loc[lat, "k_jsbsim"], s=16, marker="x",
-                   label="4-state lateral model")
+        ax.scatter(ok.loc[lat, "k_lateral"], ok.loc[lat, "k_jsbsim"], s=16, marker="x", label="4-state lateral model")
         vals.append(ok.loc[lat, "k_lateral"])
     v = pd.concat(vals).to_numpy(float)
     v = v[np.isfinite(v)]
@@ -154,13 +204,14 @@ def _k_scatter(ok, path, plt):
 
 def _histograms(ok, path, plt):
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    for ax, col, label in ((axes[0], "k_jsbsim", "k from JSBSim [log10/s]"),
-                           (axes[1], "max_abs_beta_deg", "max |beta| [deg]")):
+    for ax, col, label in (
+        (axes[0], "k_jsbsim", "k from JSBSim [log10/s]"),
+        (axes[1], "max_abs_beta_deg", "max |beta| [deg]"),
+    ):
         v = ok[col].to_numpy(float)
         v = v[np.isfinite(v)]
         if v.size:
-            ax.hist(v, bins=min(30, max(5, int(np.sqrt(v.size)) + 1)), color="C0", edgecolor="k",
-                    linewidth=0.4)
+            ax.hist(v, bins=min(30, max(5, int(np.sqrt(v.size)) + 1)), color="C0", edgecolor="k", linewidth=0.4)
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
     fig.savefig(path, dpi=110)
@@ -176,8 +227,14 @@ def _unstable_fraction(tables, path, plt):
         f = t["unstable_frac"].to_numpy(float)
         err = np.vstack([f - t["ci95_low"].to_numpy(float), t["ci95_high"].to_numpy(float) - f])
         ax.errorbar(x, f, yerr=np.nan_to_num(err), fmt="o", capsize=3)
-        labels = [(f"{v / 1000:g}" if name == "altitude_m" and not isinstance(v, str) else
-                   (f"{v:g}" if isinstance(v, float) else str(v))) for v in t[name]]
+        labels = [
+            (
+                f"{v / 1000:g}"
+                if name == "altitude_m" and not isinstance(v, str)
+                else (f"{v:g}" if isinstance(v, float) else str(v))
+            )
+            for v in t[name]
+        ]
         ax.set_xticks(x, labels, rotation=45 if len(t) > 6 else 0, fontsize=8)
         ax.set_ylim(-0.05, 1.05)
         ax.set_xlabel(_LABELS.get(name, name))

@@ -59,7 +59,9 @@ def plot_history(df, path=None, title=None):
             parts.append(f"{a['altitude_m'] / 1000:g} km, Mach {a['mach']:g}")
         fl = a.get("fluctuation")
         if isinstance(fl, dict):
-            parts.append(f"{fl.get('model')} x{fl.get('scale', 1):g}" + (f" {fl['freq_hz']:g} Hz" if fl.get("freq_hz") else ""))
+            parts.append(
+                f"{fl.get('model')} x{fl.get('scale', 1):g}" + (f" {fl['freq_hz']:g} Hz" if fl.get("freq_hz") else "")
+            )
         if a.get("assumptions"):
             parts.append(str(a["assumptions"]))
         k = a.get("k_log10_per_s")

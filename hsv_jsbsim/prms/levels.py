@@ -125,8 +125,20 @@ def edge_temperature_K(mach, temperature_K, velocity_ratio, mach_e, gamma=1.4):
     return te
 
 
-def facet_prms(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, wall_temperature_ratio=None,
-               channels_deg=None, gamma=1.4, check=True, *, wall=None, wall_temperature_K=None) -> FacetPrms:
+def facet_prms(
+    vehicle,
+    mach,
+    altitude_m,
+    alpha_deg=0.0,
+    beta_deg=0.0,
+    wall_temperature_ratio=None,
+    channels_deg=None,
+    gamma=1.4,
+    check=True,
+    *,
+    wall=None,
+    wall_temperature_K=None,
+) -> FacetPrms:
     """p_rms [Pa] on every facet of ``vehicle`` at the given flight conditions (broadcast
     together): facet flow from :func:`hsv_jsbsim.aero.facetflow.evaluate`, then :func:`prms` with the
     local rho_e, V_e, M_e; freestream from the US Standard Atmosphere 1976.  The wall: at most one
@@ -137,8 +149,9 @@ def facet_prms(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, wall_temp
     atm = atmosphere(altitude_m)
     alpha = np.radians(check_finite("alpha_deg", alpha_deg))
     beta = np.radians(check_finite("beta_deg", beta_deg))
-    res = facetflow.evaluate(vehicle, mach, alpha, beta, channels_deg=channels_deg, gamma=gamma,
-                             per_facet=True, check=check)
+    res = facetflow.evaluate(
+        vehicle, mach, alpha, beta, channels_deg=channels_deg, gamma=gamma, per_facet=True, check=check
+    )
     shape = res.CX.shape
     m = np.broadcast_to(np.asarray(mach, dtype=float), shape)
     p_inf = np.broadcast_to(atm.pressure_Pa, np.broadcast_shapes(np.shape(atm.pressure_Pa), shape))
@@ -195,9 +208,18 @@ class MathieuCoefficients:
             return np.where(a > 0, np.sqrt(np.where(a > 0, a, 0.0)) / (2 * np.pi), np.nan)
 
 
-def mathieu_coefficients(vehicle, mach, altitude_m, alpha_deg=0.0, *, wall_temperature_ratio=None,
-                         gamma=1.4, beta_step_rad=BETA_STEP_RAD, wall=None,
-                         wall_temperature_K=None) -> MathieuCoefficients:
+def mathieu_coefficients(
+    vehicle,
+    mach,
+    altitude_m,
+    alpha_deg=0.0,
+    *,
+    wall_temperature_ratio=None,
+    gamma=1.4,
+    beta_step_rad=BETA_STEP_RAD,
+    wall=None,
+    wall_temperature_K=None,
+) -> MathieuCoefficients:
     """Wei & Huang's Mathieu coefficients a and b [1/s^2] of ``vehicle`` (a ``Vehicle``) at
     ``mach``, ``altitude_m`` [m] and trim angle of attack ``alpha_deg`` (broadcast together),
     about beta = 0 with zero control deflections.
@@ -214,9 +236,18 @@ def mathieu_coefficients(vehicle, mach, altitude_m, alpha_deg=0.0, *, wall_tempe
     panels = facetflow.prepare(vehicle)
     h = float(beta_step_rad)
     beta = np.array([h, -h]).reshape((2,) + (1,) * np.ndim(np.broadcast(mach_arr, alpha_rad, altitude_m)))
-    fp = facet_prms(panels, mach_arr, altitude_m, np.degrees(alpha_rad), np.degrees(beta),
-                    wall_temperature_ratio=wall_temperature_ratio, gamma=gamma, check=False, wall=wall,
-                    wall_temperature_K=wall_temperature_K)
+    fp = facet_prms(
+        panels,
+        mach_arr,
+        altitude_m,
+        np.degrees(alpha_rad),
+        np.degrees(beta),
+        wall_temperature_ratio=wall_temperature_ratio,
+        gamma=gamma,
+        check=False,
+        wall=wall,
+        wall_temperature_K=wall_temperature_K,
+    )
     res = facetflow.evaluate(panels, mach_arr, alpha_rad, beta, gamma=gamma, check=False)
     qbar = fp.qbar_Pa[0]
     qsb = qbar * panels.s_ref_m2 * panels.b_ref_m
@@ -263,9 +294,17 @@ def paper_mathieu_reference():
         n_beta = -(g.loc[1.0, "N_Nm"] - g.loc[-1.0, "N_Nm"]) / 2.0
         l_beta = -(g.loc[1.0, "L_Nm"] - g.loc[-1.0, "L_Nm"]) / 2.0
         a = n_beta * DEG_PER_RAD / iz
-        out.append(dict(altitude_m=float(alt), N_beta_Nm_per_deg=float(n_beta), L_beta_Nm_per_deg=float(l_beta),
-                        Iz_kg_m2=iz, Ix_kg_m2=ix, a_per_s2=float(a),
-                        natural_frequency_hz=float(np.sqrt(a) / (2 * np.pi))))
+        out.append(
+            dict(
+                altitude_m=float(alt),
+                N_beta_Nm_per_deg=float(n_beta),
+                L_beta_Nm_per_deg=float(l_beta),
+                Iz_kg_m2=iz,
+                Ix_kg_m2=ix,
+                a_per_s2=float(a),
+                natural_frequency_hz=float(np.sqrt(a) / (2 * np.pi)),
+            )
+        )
     return out
 
 
@@ -273,8 +312,19 @@ def paper_mathieu_reference():
 # Correlation time of the broadband (Laganelli-Wolfe) spectrum
 
 
-def correlation_time_s(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, surfaces=("ABD", "ACD"),
-                       wall_temperature_ratio=None, gamma=1.4, *, wall=None, wall_temperature_K=None):
+def correlation_time_s(
+    vehicle,
+    mach,
+    altitude_m,
+    alpha_deg=0.0,
+    beta_deg=0.0,
+    surfaces=("ABD", "ACD"),
+    wall_temperature_ratio=None,
+    gamma=1.4,
+    *,
+    wall=None,
+    wall_temperature_K=None,
+):
     """Correlation time tau [s] of the broadband p_rms model on each named body surface, the
     tau = F^1.433 delta*/U_e of :func:`hsv_jsbsim.prms.signals.laganelli_tau_s` (the Laganelli-Wolfe
     Lorentzian G(f) = 4 p_rms^2 tau / (1 + (2 pi f tau)^2), whose autocorrelation is
@@ -324,8 +374,10 @@ def correlation_time_s(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, s
 
         me = on_surface(res.mach_e)
         if not np.all(np.isfinite(me) & (me > 0)):
-            raise InputError(f"surface {s!r} has a facet without an attached boundary layer at this condition "
-                             "(a base facet, M_e = 0, or one expanded to vacuum); no correlation time")
+            raise InputError(
+                f"surface {s!r} has a facet without an attached boundary layer at this condition "
+                "(a base facet, M_e = 0, or one expanded to vacuum); no correlation time"
+            )
         vr = on_surface(res.velocity_ratio)
         ue = vr * m * a_inf
         te = edge_temperature_K(m, t_inf, vr, me, gamma)
@@ -342,8 +394,9 @@ def correlation_time_s(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, s
 # The lateral-face SPL under each wall model
 
 
-def spl_by_wall_model(vehicle, mach=5.0, altitude_m=10000.0, alpha_deg=0.0, beta_deg=0.0,
-                      surfaces=("ABD", "ACD"), wall_temperatures_K=()) -> dict:
+def spl_by_wall_model(
+    vehicle, mach=5.0, altitude_m=10000.0, alpha_deg=0.0, beta_deg=0.0, surfaces=("ABD", "ACD"), wall_temperatures_K=()
+) -> dict:
     """SPL [dB re 20 uPa] of the lateral faces of ``vehicle`` at one flight condition under each
     wall model of Laganelli's F: ``{"paper": ..., "adiabatic": ..., "T_w = 1000 K": ...}``
     (one entry per temperature in ``wall_temperatures_K`` [K]), each the larger over

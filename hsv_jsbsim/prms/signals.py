@@ -92,9 +92,21 @@ AMPLITUDES = ("peak", "rms")
 _SINE_MODELS = ("sine", "sine-additive", "multi-sine")
 
 _KEYS = {
-    "model", "freq_hz", "phase_rad", "scale", "freqs_hz", "amplitudes", "phases_rad",
-    "random_phase", "tau_s", "sampling", "update_interval_s", "beta_ref_deg",
-    "N_amplitude_Nm", "L_amplitude_Nm", "amplitude",
+    "model",
+    "freq_hz",
+    "phase_rad",
+    "scale",
+    "freqs_hz",
+    "amplitudes",
+    "phases_rad",
+    "random_phase",
+    "tau_s",
+    "sampling",
+    "update_interval_s",
+    "beta_ref_deg",
+    "N_amplitude_Nm",
+    "L_amplitude_Nm",
+    "amplitude",
 }
 
 
@@ -234,8 +246,9 @@ class FluctuationSpec:
         if isinstance(d, FluctuationSpec):
             return d
         if not isinstance(d, dict):
-            raise InputError(f"fluctuation must be a dict such as "
-                             f"{{'model': 'sine', 'freq_hz': 1.0, 'scale': 1.0}}, got {d!r}")
+            raise InputError(
+                f"fluctuation must be a dict such as {{'model': 'sine', 'freq_hz': 1.0, 'scale': 1.0}}, got {d!r}"
+            )
         unknown = set(d) - _KEYS
         if unknown:
             raise InputError(f"unknown fluctuation key(s) {sorted(unknown)}; known: {sorted(_KEYS)}")
@@ -245,8 +258,10 @@ class FluctuationSpec:
         scale = _finite("scale", d.get("scale", 1.0))
         amplitude = d.get("amplitude", "peak")
         if amplitude not in AMPLITUDES:
-            raise InputError(f"fluctuation amplitude must be one of {AMPLITUDES} (peak = p_rms, or "
-                             f"peak = sqrt(2) p_rms: equal rms with broadband), got {amplitude!r}")
+            raise InputError(
+                f"fluctuation amplitude must be one of {AMPLITUDES} (peak = p_rms, or "
+                f"peak = sqrt(2) p_rms: equal rms with broadband), got {amplitude!r}"
+            )
         kw = {"model": model, "scale": scale, "amplitude": amplitude}
         if model in ("sine", "sine-additive"):
             if d.get("freq_hz") is None:
@@ -270,8 +285,9 @@ class FluctuationSpec:
                 phases = tuple(float(p) for p in np.atleast_1d(phases))
                 if len(phases) != len(freqs):
                     raise InputError(f"multi-sine: {len(phases)} phases for {len(freqs)} frequencies")
-            kw.update(freqs_hz=freqs, amplitudes=amps, phases_rad=phases,
-                      random_phase=bool(d.get("random_phase", False)))
+            kw.update(
+                freqs_hz=freqs, amplitudes=amps, phases_rad=phases, random_phase=bool(d.get("random_phase", False))
+            )
         elif model == "broadband":
             if d.get("tau_s") is not None:
                 kw["tau_s"] = _positive("tau_s", d["tau_s"])
@@ -292,9 +308,11 @@ class FluctuationSpec:
         """InputError when dt_s gives fewer than :data:`MIN_STEPS_PER_PERIOD` steps per period."""
         fmax = self.max_freq_hz
         if fmax is not None and 1.0 / (fmax * dt_s) < MIN_STEPS_PER_PERIOD - 1e-9:
-            raise InputError(f"dt_s={dt_s:g} s gives {1.0 / (fmax * dt_s):.3g} steps per period of "
-                             f"the {fmax:g} Hz fluctuation: at least {MIN_STEPS_PER_PERIOD} are needed "
-                             f"(dt_s <= {1.0 / (MIN_STEPS_PER_PERIOD * fmax):g} s)")
+            raise InputError(
+                f"dt_s={dt_s:g} s gives {1.0 / (fmax * dt_s):.3g} steps per period of "
+                f"the {fmax:g} Hz fluctuation: at least {MIN_STEPS_PER_PERIOD} are needed "
+                f"(dt_s <= {1.0 / (MIN_STEPS_PER_PERIOD * fmax):g} s)"
+            )
 
     def modulation(self, n_steps: int, dt_s: float, seed=None, tau_s=None) -> np.ndarray:
         """The dimensionless g[n] for steps n = 0..n_steps-1 (time t_n = n dt_s); see module doc."""

@@ -16,7 +16,10 @@ _OLD_NAMES = ("Context", "Section", "markdown_table", "run_stages", "write_repor
 
 def __getattr__(name):
     if name in _OLD_NAMES:
-        warnings.warn(f"hsv_jsbsim.report.{name} is deprecated; import it from hsv_jsbsim.report.document",
-                      DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            f"hsv_jsbsim.report.{name} is deprecated; import it from hsv_jsbsim.report.document",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         return getattr(importlib.import_module("hsv_jsbsim.report.document"), name)
     raise AttributeError(f"module 'hsv_jsbsim.report' has no attribute {name!r}")

@@ -18,8 +18,19 @@ from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.stability import lateral, mathieu
 from hsv_jsbsim.stability.mechanism import linear_mechanism
 
-__all__ = ["PrmsCurves", "SplEnvelope", "Figure3Data", "prms_vs_qbar", "spl_envelope", "figure3_data",
-           "tongue_scale", "paper_k_false_unstable_fraction", "jsbsim_errors", "ConclusionNumbers", "conclusion_numbers"]
+__all__ = [
+    "PrmsCurves",
+    "SplEnvelope",
+    "Figure3Data",
+    "prms_vs_qbar",
+    "spl_envelope",
+    "figure3_data",
+    "tongue_scale",
+    "paper_k_false_unstable_fraction",
+    "jsbsim_errors",
+    "ConclusionNumbers",
+    "conclusion_numbers",
+]
 
 
 # ----------------------------------------------------------------------------------------
@@ -57,41 +68,96 @@ class Figure3Data:
 
     curves: PrmsCurves
     envelope: SplEnvelope
-    at_paper_db: float        #: our peak SPL on the surfaces at the paper's (Mach, altitude)
-    paper_peak_db: float      #: the paper's peak [dB]
+    at_paper_db: float  #: our peak SPL on the surfaces at the paper's (Mach, altitude)
+    paper_peak_db: float  #: the paper's peak [dB]
     paper_peak_mach: float
     paper_peak_altitude_m: float
     alpha_deg: float
     beta_deg: float
 
 
-def prms_vs_qbar(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, surfaces=("ABD", "ACD"),
-                 wall_temperature_ratio=None, *, wall=None, wall_temperature_K=None) -> PrmsCurves:
+def prms_vs_qbar(
+    vehicle,
+    mach,
+    altitude_m,
+    alpha_deg=0.0,
+    beta_deg=0.0,
+    surfaces=("ABD", "ACD"),
+    wall_temperature_ratio=None,
+    *,
+    wall=None,
+    wall_temperature_K=None,
+) -> PrmsCurves:
     """p_rms [Pa] (area-weighted over each named surface, :func:`fluctuation.facet_prms`) and
     freestream q [Pa] on the grid ``mach x altitude_m``."""
     m = np.atleast_1d(np.asarray(mach, dtype=float))
     h = np.atleast_1d(np.asarray(altitude_m, dtype=float))
-    fp = fluctuation.facet_prms(vehicle, m[:, None], h[None, :], alpha_deg, beta_deg,
-                                wall_temperature_ratio=wall_temperature_ratio, wall=wall,
-                                wall_temperature_K=wall_temperature_K)
+    fp = fluctuation.facet_prms(
+        vehicle,
+        m[:, None],
+        h[None, :],
+        alpha_deg,
+        beta_deg,
+        wall_temperature_ratio=wall_temperature_ratio,
+        wall=wall,
+        wall_temperature_K=wall_temperature_K,
+    )
     prms = np.stack([fp.surface_mean_Pa(s) for s in surfaces])
     return PrmsCurves(tuple(surfaces), m, h, np.broadcast_to(fp.qbar_Pa, (m.size, h.size)), prms)
 
 
-def spl_envelope(vehicle, mach, altitude_m, alpha_deg=0.0, beta_deg=0.0, surfaces=("ABD", "ACD"),
-                 wall_temperature_ratio=None, *, wall=None, wall_temperature_K=None) -> SplEnvelope:
+def spl_envelope(
+    vehicle,
+    mach,
+    altitude_m,
+    alpha_deg=0.0,
+    beta_deg=0.0,
+    surfaces=("ABD", "ACD"),
+    wall_temperature_ratio=None,
+    *,
+    wall=None,
+    wall_temperature_K=None,
+) -> SplEnvelope:
     """Largest SPL [dB] over the named surfaces on the grid ``mach x altitude_m`` and its peak."""
-    c = prms_vs_qbar(vehicle, mach, altitude_m, alpha_deg, beta_deg, surfaces, wall_temperature_ratio, wall=wall,
-                     wall_temperature_K=wall_temperature_K)
+    c = prms_vs_qbar(
+        vehicle,
+        mach,
+        altitude_m,
+        alpha_deg,
+        beta_deg,
+        surfaces,
+        wall_temperature_ratio,
+        wall=wall,
+        wall_temperature_K=wall_temperature_K,
+    )
     spl = fluctuation.spl_db(c.prms_Pa)  # (surface, mach, altitude)
     k, i, j = np.unravel_index(int(np.argmax(spl)), spl.shape)
-    return SplEnvelope(c.surfaces, c.mach, c.altitude_m, spl.max(axis=0), float(spl[k, i, j]),
-                       float(c.mach[i]), float(c.altitude_m[j]), c.surfaces[k])
+    return SplEnvelope(
+        c.surfaces,
+        c.mach,
+        c.altitude_m,
+        spl.max(axis=0),
+        float(spl[k, i, j]),
+        float(c.mach[i]),
+        float(c.altitude_m[j]),
+        c.surfaces[k],
+    )
 
 
-def figure3_data(vehicle, paper, mach=(5, 10, 15, 20, 25), altitude_m=(10e3, 20e3, 30e3, 40e3, 50e3, 60e3),
-                 alpha_deg=0.0, beta_deg=0.0, envelope_mach=None, envelope_altitude_m=None,
-                 surfaces=("ABD", "ACD"), *, wall=None, wall_temperature_K=None) -> Figure3Data:
+def figure3_data(
+    vehicle,
+    paper,
+    mach=(5, 10, 15, 20, 25),
+    altitude_m=(10e3, 20e3, 30e3, 40e3, 50e3, 60e3),
+    alpha_deg=0.0,
+    beta_deg=0.0,
+    envelope_mach=None,
+    envelope_altitude_m=None,
+    surfaces=("ABD", "ACD"),
+    *,
+    wall=None,
+    wall_temperature_K=None,
+) -> Figure3Data:
     """The data of Wei & Huang's Figure 3 for ``vehicle`` plus the SPL envelope (default grid
     Mach 5-25 step 0.5, 10-60 km step 1 km) and our SPL at the paper's peak point
     (``paper``: :func:`hsv_jsbsim.report.paper.paper_numbers`); ``wall`` / ``wall_temperature_K``:
@@ -101,10 +167,19 @@ def figure3_data(vehicle, paper, mach=(5, 10, 15, 20, 25), altitude_m=(10e3, 20e
     em = np.arange(5.0, 25.0 + 1e-9, 0.5) if envelope_mach is None else np.asarray(envelope_mach, float)
     eh = np.arange(10e3, 60e3 + 1e-6, 1e3) if envelope_altitude_m is None else np.asarray(envelope_altitude_m, float)
     env = spl_envelope(vehicle, em, eh, alpha_deg, beta_deg, surfaces, **walls)
-    at_paper = spl_envelope(vehicle, [paper.peak_mach], [paper.peak_altitude_m], alpha_deg, beta_deg, surfaces,
-                            **walls).peak_db
-    return Figure3Data(curves, env, at_paper, paper.peak_spl_db, paper.peak_mach, paper.peak_altitude_m,
-                       float(alpha_deg), float(beta_deg))
+    at_paper = spl_envelope(
+        vehicle, [paper.peak_mach], [paper.peak_altitude_m], alpha_deg, beta_deg, surfaces, **walls
+    ).peak_db
+    return Figure3Data(
+        curves,
+        env,
+        at_paper,
+        paper.peak_spl_db,
+        paper.peak_mach,
+        paper.peak_altitude_m,
+        float(alpha_deg),
+        float(beta_deg),
+    )
 
 
 def prms_table(curves: PrmsCurves) -> pd.DataFrame:
@@ -113,8 +188,16 @@ def prms_table(curves: PrmsCurves) -> pd.DataFrame:
     for k, s in enumerate(curves.surfaces):
         for i, m in enumerate(curves.mach):
             for j, h in enumerate(curves.altitude_m):
-                rows.append((s, m, h, curves.qbar_Pa[i, j], curves.prms_Pa[k, i, j],
-                             curves.prms_Pa[k, i, j] / curves.qbar_Pa[i, j]))
+                rows.append(
+                    (
+                        s,
+                        m,
+                        h,
+                        curves.qbar_Pa[i, j],
+                        curves.prms_Pa[k, i, j],
+                        curves.prms_Pa[k, i, j] / curves.qbar_Pa[i, j],
+                    )
+                )
     return pd.DataFrame(rows, columns=["surface", "mach", "altitude_m", "qbar_Pa", "prms_Pa", "prms_over_qbar"])
 
 
@@ -161,21 +244,21 @@ def paper_k_false_unstable_fraction(m: int, freq_hz: float = 1.0, a_range=(-10.0
 class ConclusionNumbers:
     """What the conclusions stage quotes (log10/s for k, 1/s^2 for a and b)."""
 
-    a20: float                     #: a at the first paper altitude (20 km)
+    a20: float  #: a at the first paper altitude (20 km)
     b20: float
-    k_nominal_max: float           #: largest exact k at the operating points, 1/10/100 Hz
-    onset: dict                    #: freq [Hz] -> :class:`mathieu.OnsetScale` at 20 km (onset of instability)
-    tongue_scales: dict            #: freq [Hz] -> :func:`tongue_scale` at 20 km (scale of the largest k), or None
-    k_negative_a: float            #: exact k at a = -10, b = 0 (1 Hz)
-    unstable_fraction: dict        #: freq [Hz] -> unstable fraction over a, b in 0.5-120
-    first_tongue_a: dict           #: freq [Hz] -> a = (pi f)^2 of the first tongue
-    a_over_b: float                #: a/b at 20 km
-    a_over_b_by_altitude: dict     #: altitude [m] -> a/b at every paper altitude
-    jsbsim: dict | None            #: err_paper, err_full, err_1dof, dk_max from stage 5's runs
-    yaw_damper: pd.DataFrame       #: :func:`lateral.yaw_damper_study` on the maps
-    worst_design_k: float          #: largest k of the full model on the maps over Mach 6-12
-    yaw_damper_holds: bool         #: a finite gain exists and brings every case into the neutral band
-    worst_mechanism: str           #: :func:`linear_mechanism` of the yaw-damper study's worst case (1st freq)
+    k_nominal_max: float  #: largest exact k at the operating points, 1/10/100 Hz
+    onset: dict  #: freq [Hz] -> :class:`mathieu.OnsetScale` at 20 km (onset of instability)
+    tongue_scales: dict  #: freq [Hz] -> :func:`tongue_scale` at 20 km (scale of the largest k), or None
+    k_negative_a: float  #: exact k at a = -10, b = 0 (1 Hz)
+    unstable_fraction: dict  #: freq [Hz] -> unstable fraction over a, b in 0.5-120
+    first_tongue_a: dict  #: freq [Hz] -> a = (pi f)^2 of the first tongue
+    a_over_b: float  #: a/b at 20 km
+    a_over_b_by_altitude: dict  #: altitude [m] -> a/b at every paper altitude
+    jsbsim: dict | None  #: err_paper, err_full, err_1dof, dk_max from stage 5's runs
+    yaw_damper: pd.DataFrame  #: :func:`lateral.yaw_damper_study` on the maps
+    worst_design_k: float  #: largest k of the full model on the maps over Mach 6-12
+    yaw_damper_holds: bool  #: a finite gain exists and brings every case into the neutral band
+    worst_mechanism: str  #: :func:`linear_mechanism` of the yaw-damper study's worst case (1st freq)
 
 
 def jsbsim_errors(frame) -> dict | None:
@@ -189,14 +272,23 @@ def jsbsim_errors(frame) -> dict | None:
     full = frame[frame.assumptions == "full"]
     paper = frame[frame.assumptions == "paper"]
     dk = np.abs(full.k_jsbsim.to_numpy() - paper.k_jsbsim.to_numpy())
-    return dict(err_paper=float(np.nanmax(np.abs(paper.k_jsbsim - paper.k_mathieu))),
-                err_full=float(np.nanmax(np.abs(full.k_jsbsim - full.k_lateral))),
-                err_1dof=float(np.nanmax(np.abs(full.k_jsbsim - full.k_mathieu))),
-                dk_max=float(np.nanmax(dk)))
+    return dict(
+        err_paper=float(np.nanmax(np.abs(paper.k_jsbsim - paper.k_mathieu))),
+        err_full=float(np.nanmax(np.abs(full.k_jsbsim - full.k_lateral))),
+        err_1dof=float(np.nanmax(np.abs(full.k_jsbsim - full.k_mathieu))),
+        dk_max=float(np.nanmax(dk)),
+    )
 
 
-def conclusion_numbers(vehicle, paper, quick: bool, jsbsim_runs=None, freqs_hz=(1.0, 10.0, 100.0),
-                       k_neutral: float = 1e-6, onset_scale_max: float = 200.0) -> ConclusionNumbers:
+def conclusion_numbers(
+    vehicle,
+    paper,
+    quick: bool,
+    jsbsim_runs=None,
+    freqs_hz=(1.0, 10.0, 100.0),
+    k_neutral: float = 1e-6,
+    onset_scale_max: float = 200.0,
+) -> ConclusionNumbers:
     """The analyses behind the paper's conclusions for ``vehicle`` at the paper's Mach and
     altitudes (``paper``: :func:`hsv_jsbsim.report.paper.paper_numbers`); ``jsbsim_runs`` is
     stage 5's table of runs (or None); ``quick`` uses 4 instead of 6 points per map axis;
@@ -208,22 +300,40 @@ def conclusion_numbers(vehicle, paper, quick: bool, jsbsim_runs=None, freqs_hz=(
     aa, bb = np.meshgrid(np.linspace(0.5, 120, 200), np.linspace(0.5, 120, 200))
     frac = {f: float(np.mean(mathieu.growth_rate(aa, bb, f) > k_neutral)) for f in freqs_hz}
     n = 4 if quick else 6
-    maps = lateral.stability_maps(vehicle, list(freqs_hz), altitudes_m=np.linspace(20e3, 60e3, n),
-                                  scales=np.linspace(0.0, 20.0, n), machs=np.linspace(6.0, 25.0, n))
+    maps = lateral.stability_maps(
+        vehicle,
+        list(freqs_hz),
+        altitudes_m=np.linspace(20e3, 60e3, n),
+        scales=np.linspace(0.0, 20.0, n),
+        machs=np.linspace(6.0, 25.0, n),
+    )
     yd = lateral.yaw_damper_study(vehicle, maps)
     in_design = maps["k_full_ma"].where(maps["mach"] <= 12.0, drop=True)
     holds = bool(np.all(np.isfinite(yd["gain_deg_per_deg_s"])) and np.all(yd["k_with"] <= k_neutral))
     worst = yd.iloc[0]
-    wmodel = lateral.linear_model(vehicle, float(worst["mach"]), float(worst["altitude_m"]),
-                                  float(maps.attrs["alpha_deg"]), "full")
-    worst_mech = str(linear_mechanism(wmodel.eigenvalues(), wmodel.growth_rate(float(worst["freq_hz"]),
-                                                                                float(worst["scale"])), k_neutral))
+    wmodel = lateral.linear_model(
+        vehicle, float(worst["mach"]), float(worst["altitude_m"]), float(maps.attrs["alpha_deg"]), "full"
+    )
+    worst_mech = str(
+        linear_mechanism(
+            wmodel.eigenvalues(), wmodel.growth_rate(float(worst["freq_hz"]), float(worst["scale"])), k_neutral
+        )
+    )
     onset = {f: mathieu.onset_scale(a20, b20, f, k_neutral=k_neutral, scale_max=onset_scale_max) for f in freqs_hz}
     return ConclusionNumbers(
-        a20=a20, b20=b20, k_nominal_max=max(k_nominal), onset=onset,
+        a20=a20,
+        b20=b20,
+        k_nominal_max=max(k_nominal),
+        onset=onset,
         tongue_scales={f: tongue_scale(a20, b20, f, scale_max=onset_scale_max) for f in freqs_hz},
         a_over_b_by_altitude={float(h): float(a / b) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b)},
-        k_negative_a=float(mathieu.growth_rate(-10.0, 0.0, 1.0)), unstable_fraction=frac,
-        first_tongue_a={f: (np.pi * f) ** 2 for f in freqs_hz}, a_over_b=a20 / b20,
-        jsbsim=jsbsim_errors(jsbsim_runs), yaw_damper=yd, worst_design_k=float(in_design.max()),
-        yaw_damper_holds=holds, worst_mechanism=worst_mech)
+        k_negative_a=float(mathieu.growth_rate(-10.0, 0.0, 1.0)),
+        unstable_fraction=frac,
+        first_tongue_a={f: (np.pi * f) ** 2 for f in freqs_hz},
+        a_over_b=a20 / b20,
+        jsbsim=jsbsim_errors(jsbsim_runs),
+        yaw_damper=yd,
+        worst_design_k=float(in_design.max()),
+        yaw_damper_holds=holds,
+        worst_mechanism=worst_mech,
+    )

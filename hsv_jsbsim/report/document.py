@@ -128,7 +128,9 @@ def write_report(ctx: Context, sections: list[Section]) -> Path:
     text = "\n".join(head + body)
     md_path = ctx.out_dir / "report.md"
     md_path.write_text(text)
-    page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>hsv_jsbsim report</title>"
-            f"<style>{_STYLE}</style></head><body>\n" + markdown_to_html(text, ctx.out_dir) + "</body></html>\n")
+    page = (
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>hsv_jsbsim report</title>"
+        f"<style>{_STYLE}</style></head><body>\n" + markdown_to_html(text, ctx.out_dir) + "</body></html>\n"
+    )
     (ctx.out_dir / "report.html").write_text(page)
     return md_path

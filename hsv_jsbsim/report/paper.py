@@ -23,14 +23,14 @@ __all__ = ["PaperNumbers", "paper_numbers"]
 class PaperNumbers:
     """Wei & Huang's numbers (SI units; see the data file for the citation of each)."""
 
-    mach: float                      #: Tables 1-2: freestream Mach number
-    alpha_deg: float                 #: Tables 1-2: angle of attack [deg]
-    altitudes_m: tuple[float, ...]   #: Tables 1-2: altitudes [m] (Table 1, Table 2)
+    mach: float  #: Tables 1-2: freestream Mach number
+    alpha_deg: float  #: Tables 1-2: angle of attack [deg]
+    altitudes_m: tuple[float, ...]  #: Tables 1-2: altitudes [m] (Table 1, Table 2)
     N_beta_Nm_per_deg: tuple[float, ...]  #: text after Table 2, per table
     L_beta_Nm_per_deg: tuple[float, ...]  #: text after Table 2, per table
-    peak_spl_db: float               #: text after Figure 3: peak p_rms [dB re 20 uPa]
-    peak_mach: float                 #: ... achieved at this Mach number
-    peak_altitude_m: float           #: ... and this altitude [m]
+    peak_spl_db: float  #: text after Figure 3: peak p_rms [dB re 20 uPa]
+    peak_mach: float  #: ... achieved at this Mach number
+    peak_altitude_m: float  #: ... and this altitude [m]
     figure3_surfaces: tuple[str, ...]  #: Figure 3: the lateral planes shown
     figure4_freqs_hz: tuple[float, ...]  #: Figure 4: forcing frequencies [Hz]
     citation: str

@@ -23,9 +23,25 @@ from hsv_jsbsim.report.stages.prms import stage_prms
 from hsv_jsbsim.report.stages.tables import stage_tables
 from hsv_jsbsim.vehicle.geometry import default_vehicle, load_vehicle
 
-__all__ = ["STAGES", "reproduce", "Context", "Section", "STUDIES_DIR", "GROWING_BETA0_DEG",
-           "PAPER_ALTITUDES_M", "PAPER_MACH", "tongue_scale", "_jsbsim_cases", "stage_geometry", "stage_tables",
-           "stage_prms", "stage_mathieu", "stage_jsbsim", "stage_montecarlo", "stage_conclusions"]
+__all__ = [
+    "STAGES",
+    "reproduce",
+    "Context",
+    "Section",
+    "STUDIES_DIR",
+    "GROWING_BETA0_DEG",
+    "PAPER_ALTITUDES_M",
+    "PAPER_MACH",
+    "tongue_scale",
+    "_jsbsim_cases",
+    "stage_geometry",
+    "stage_tables",
+    "stage_prms",
+    "stage_mathieu",
+    "stage_jsbsim",
+    "stage_montecarlo",
+    "stage_conclusions",
+]
 
 #: The paper's Tables 1-2 conditions (data/reference/paper_numbers.toml), kept for old callers.
 PAPER_ALTITUDES_M = paper_numbers().altitudes_m

@@ -88,8 +88,13 @@ _LATERAL = ("N_beta", "L_beta", "Cn_beta", "Cl_beta")
 OVERHANG_PENALTY_M = 1e-3
 
 #: Geometric validity limits a bound may not cross (those of ``ControlSurface.fin``).
-_HARD_LIMITS = {"cant_deg": (-89.0, 89.0), "le_sweep_deg": (-89.0, 89.0), "span_m": (0.0, np.inf),
-                "root_chord_m": (0.0, np.inf), "tip_chord_m": (0.0, np.inf)}  # open, but tip_chord_m may be 0
+_HARD_LIMITS = {
+    "cant_deg": (-89.0, 89.0),
+    "le_sweep_deg": (-89.0, 89.0),
+    "span_m": (0.0, np.inf),
+    "root_chord_m": (0.0, np.inf),
+    "tip_chord_m": (0.0, np.inf),
+}  # open, but tip_chord_m may be 0
 
 
 class UnreachableTargetWarning(UserWarning):
@@ -120,13 +125,20 @@ class Target:
             raise InputError(f"target quantity {self.quantity!r} is not one of {', '.join(QUANTITIES)}")
         given = [k for k in ("value", "minimum", "maximum") if getattr(self, k) is not None]
         if len(given) != 1:
-            raise InputError(f"target {self.quantity}: give exactly one of value, minimum, maximum (got {given or 'none'})")
+            raise InputError(
+                f"target {self.quantity}: give exactly one of value, minimum, maximum (got {given or 'none'})"
+            )
         try:
-            m, h, a = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float)).ravel()
-                                            for x in (self.mach, self.altitude_m, self.alpha_deg)))
+            m, h, a = np.broadcast_arrays(
+                *(
+                    np.atleast_1d(np.asarray(x, dtype=float)).ravel()
+                    for x in (self.mach, self.altitude_m, self.alpha_deg)
+                )
+            )
         except ValueError:
-            raise InputError(f"target {self.quantity}: mach, altitude_m and alpha_deg must be numbers or arrays "
-                             "of one common length") from None
+            raise InputError(
+                f"target {self.quantity}: mach, altitude_m and alpha_deg must be numbers or arrays of one common length"
+            ) from None
         if not np.all(np.isfinite(m) & (m > 1.0)):
             raise InputError(f"target {self.quantity}: mach must be finite and > 1, got {m.tolist()}")
         check_altitude(h)
@@ -146,7 +158,11 @@ class Target:
 
     def _default_label(self) -> str:
         bits = [self.quantity]
-        for name, arr, unit in (("M", self.mach, ""), ("h", self.altitude_m / 1000.0, " km"), ("alpha", self.alpha_deg, " deg")):
+        for name, arr, unit in (
+            ("M", self.mach, ""),
+            ("h", self.altitude_m / 1000.0, " km"),
+            ("alpha", self.alpha_deg, " deg"),
+        ):
             u = np.unique(arr)
             bits.append(f"{name} {u[0]:g}{unit}" if u.size == 1 else f"{name} {u.min():g}..{u.max():g}{unit}")
         return " ".join(bits)
@@ -157,7 +173,9 @@ class Target:
 
     @property
     def goal(self) -> float:
-        return float(self.value if self.value is not None else (self.minimum if self.minimum is not None else self.maximum))
+        return float(
+            self.value if self.value is not None else (self.minimum if self.minimum is not None else self.maximum)
+        )
 
     @property
     def residual_scale(self) -> float:
@@ -212,8 +230,12 @@ def derivatives(vehicle, targets) -> list[np.ndarray]:
     values = {}
     if lat[0].size:
         mc = mathieu_coefficients(vehicle, lat[0], lat[1], lat[2])
-        values.update(N_beta=np.asarray(mc.N_beta0) * RAD_PER_DEG, L_beta=np.asarray(mc.L_beta0) * RAD_PER_DEG,
-                      Cn_beta=np.asarray(mc.Cn_beta), Cl_beta=np.asarray(mc.Cl_beta))
+        values.update(
+            N_beta=np.asarray(mc.N_beta0) * RAD_PER_DEG,
+            L_beta=np.asarray(mc.L_beta0) * RAD_PER_DEG,
+            Cn_beta=np.asarray(mc.Cn_beta),
+            Cl_beta=np.asarray(mc.Cl_beta),
+        )
     if lon[0].size:
         res = facetflow.evaluate(vehicle, lon[0], np.radians(lon[2]), 0.0, derivatives=True)
         values["Cm_alpha"] = np.asarray(res.d_dalpha["Cm"])
@@ -258,18 +280,27 @@ class FinFit:
         lines = ["fitted fin parameters (initial -> fitted):"]
         for name, p in self.parameters.items():
             p0 = self.initial_parameters[name]
-            moved = [f"{k} {getattr(p0, k):.4g} -> {getattr(p, k):.4g}" for k in fingeo.FIN_PARAMETERS
-                     if abs(getattr(p, k) - getattr(p0, k)) > 1e-9]
+            moved = [
+                f"{k} {getattr(p0, k):.4g} -> {getattr(p, k):.4g}"
+                for k in fingeo.FIN_PARAMETERS
+                if abs(getattr(p, k) - getattr(p0, k)) > 1e-9
+            ]
             lines.append(f"  {name}: " + ("; ".join(moved) if moved else "unchanged"))
-        lines.append(f"overhang behind the base: {self.overhang_m:.3f} m"
-                     + ("" if self.max_overhang_m is None else f" (limit {self.max_overhang_m:.3f} m)"))
+        lines.append(
+            f"overhang behind the base: {self.overhang_m:.3f} m"
+            + ("" if self.max_overhang_m is None else f" (limit {self.max_overhang_m:.3f} m)")
+        )
         lines.append("residuals:")
         for r in self.residuals.itertuples(index=False):
             err = f"{r.error_pct:+.2f} %" if np.isfinite(r.error_pct) else f"{r.kind} {r.goal:g}"
-            lines.append(f"  {r.label:<40s} at M {r.mach:g}, h {r.altitude_m / 1000:g} km, alpha {r.alpha_deg:g}: "
-                         f"{r.value:.5g} {r.unit} (goal {r.goal:g}; {err}){'' if r.met else '  NOT MET'}")
+            lines.append(
+                f"  {r.label:<40s} at M {r.mach:g}, h {r.altitude_m / 1000:g} km, alpha {r.alpha_deg:g}: "
+                f"{r.value:.5g} {r.unit} (goal {r.goal:g}; {err}){'' if r.met else '  NOT MET'}"
+            )
         lines.append("active bounds: " + (", ".join(self.active_bounds) if self.active_bounds else "none"))
-        lines.append(f"targets met: {'yes' if self.met else 'NO'}  (cost {self.cost:.4g}, {self.nfev} evaluations; {self.message})")
+        lines.append(
+            f"targets met: {'yes' if self.met else 'NO'}  (cost {self.cost:.4g}, {self.nfev} evaluations; {self.message})"
+        )
         return "\n".join(lines)
 
 
@@ -300,17 +331,25 @@ class _Problem:
             raise InputError("bounds: give at least one fin with at least one free parameter")
         for name in list(bounds) + list(mirror) + list(mirror.values()) + list(root_on):
             if name not in surfaces:
-                raise InputError(f"bounds: vehicle {vehicle.name!r} has no control surface {name!r}; it has {list(surfaces)}")
+                raise InputError(
+                    f"bounds: vehicle {vehicle.name!r} has no control surface {name!r}; it has {list(surfaces)}"
+                )
         for name in set(bounds) | set(mirror) | set(mirror.values()):
             p = fingeo.fin_parameters(surfaces[name])
             if p is None:
-                raise InputError(f"bounds: control surface {name!r} is not a trapezoidal fin (shape = \"fin\"); only fins can be fitted")
+                raise InputError(
+                    f'bounds: control surface {name!r} is not a trapezoidal fin (shape = "fin"); only fins can be fitted'
+                )
             self.params0[name] = p
         for follower, leader in mirror.items():
             if follower in bounds:
-                raise InputError(f"bounds: fin {follower!r} is the mirror of {leader!r}; give bounds on {leader!r} only")
+                raise InputError(
+                    f"bounds: fin {follower!r} is the mirror of {leader!r}; give bounds on {leader!r} only"
+                )
             if leader in mirror:
-                raise InputError(f"bounds: mirror chain {follower!r} -> {leader!r} -> {mirror[leader]!r}; mirror a fin that moves itself")
+                raise InputError(
+                    f"bounds: mirror chain {follower!r} -> {leader!r} -> {mirror[leader]!r}; mirror a fin that moves itself"
+                )
             if leader not in bounds:
                 raise InputError(f"bounds: fin {follower!r} mirrors {leader!r}, which has no bounds (nothing moves)")
         self.mirror = mirror
@@ -322,7 +361,9 @@ class _Problem:
             for param, lohi in tab.items():
                 where = f"bounds[{name!r}][{param!r}]"
                 if param not in fingeo.FIN_PARAMETERS:
-                    raise InputError(f"{where}: unknown fin parameter; fin parameters are {', '.join(fingeo.FIN_PARAMETERS)}")
+                    raise InputError(
+                        f"{where}: unknown fin parameter; fin parameters are {', '.join(fingeo.FIN_PARAMETERS)}"
+                    )
                 try:
                     lo, hi = (float(x) for x in lohi)
                 except (TypeError, ValueError):
@@ -330,16 +371,22 @@ class _Problem:
                 if not (np.isfinite(lo) and np.isfinite(hi)):
                     raise InputError(f"{where} must be finite, got [{lo}, {hi}]")
                 if not lo < hi:
-                    raise InputError(f"{where}: lo must be < hi, got [{lo}, {hi}] (leave a parameter out to keep it fixed)")
+                    raise InputError(
+                        f"{where}: lo must be < hi, got [{lo}, {hi}] (leave a parameter out to keep it fixed)"
+                    )
                 hard = _HARD_LIMITS.get(param)
                 if hard is not None:
                     low_ok = lo >= hard[0] if param == "tip_chord_m" else lo > hard[0]
                     if not (low_ok and hi < hard[1]):
-                        valid = {"cant_deg": "(-89, 89)", "le_sweep_deg": "(-89, 89)", "tip_chord_m": ">= 0"}.get(param, "> 0")
+                        valid = {"cant_deg": "(-89, 89)", "le_sweep_deg": "(-89, 89)", "tip_chord_m": ">= 0"}.get(
+                            param, "> 0"
+                        )
                         raise InputError(f"{where}: [{lo}, {hi}] leaves the valid range of a fin, {valid}")
                 if param == "z_m" and name in root_on:
-                    raise InputError(f"{where}: the root of {name!r} is kept on body surface {root_on[name]!r}, "
-                                     "which sets z_m; do not give z_m bounds too")
+                    raise InputError(
+                        f"{where}: the root of {name!r} is kept on body surface {root_on[name]!r}, "
+                        "which sets z_m; do not give z_m bounds too"
+                    )
                 self.free.append(_Free(name, param, lo, hi))
         self.lo = np.array([f.lo for f in self.free])
         self.hi = np.array([f.hi for f in self.free])
@@ -399,8 +446,11 @@ class _Problem:
         # a root off the body: the (x, y) box of every moving root inside the planform
         for name in sorted(moving, key=lambda n: (n in self.mirror, n)):  # a fin's own bounds first
             xs, ys = self._range(name, "x_m"), self._range(name, "y_m")
-            label = f"bounds[{name!r}]" if name not in self.mirror else \
-                f"bounds[{self.mirror[name]!r}] (mirrored onto {name!r})"
+            label = (
+                f"bounds[{name!r}]"
+                if name not in self.mirror
+                else f"bounds[{self.mirror[name]!r}] (mirrored onto {name!r})"
+            )
             surface = self.root_on.get(name)
             if surface is not None:
                 fingeo.surface_plane_z_m(v, surface, 0.0, 0.0)  # InputError if edge-on
@@ -409,9 +459,11 @@ class _Problem:
             if not inside.all():
                 i = np.flatnonzero(~inside.ravel())[0]
                 what = f"body surface {surface!r}" if surface else "the body's planform"
-                raise InputError(f"{label} x_m {list(xs)}, y_m {list(ys)}: the root can leave {what} "
-                                 f"(corner x = {corners_x.ravel()[i]:g}, y = {corners_y.ravel()[i]:g} m is off it): "
-                                 "a root off the body")
+                raise InputError(
+                    f"{label} x_m {list(xs)}, y_m {list(ys)}: the root can leave {what} "
+                    f"(corner x = {corners_x.ravel()[i]:g}, y = {corners_y.ravel()[i]:g} m is off it): "
+                    "a root off the body"
+                )
         # overlapping fins: two roots whose y ranges and root-chord x ranges both intersect
         names = [c.name for c in v.control_surfaces]
         boxes = {}
@@ -426,7 +478,7 @@ class _Problem:
                 boxes[name] = (verts[:, 0].min(), verts[:, 0].max(), y0[0], y0[1])
         order = sorted(names, key=lambda n: (n in self.mirror, n not in moving))  # own bounds first
         for i, a in enumerate(order):
-            for b in order[i + 1:]:
+            for b in order[i + 1 :]:
                 if a not in moving and b not in moving:
                     continue
                 ba, bb = boxes[a], boxes[b]
@@ -434,9 +486,11 @@ class _Problem:
                     culprit = a if a in moving else b
                     leader = self.mirror.get(culprit, culprit)
                     label = f"bounds[{leader!r}]" + (f" (mirrored onto {culprit!r})" if culprit != leader else "")
-                    raise InputError(f"{label} let fins {a!r} and {b!r} overlap: their roots' y ranges "
-                                     f"[{ba[2]:g}, {ba[3]:g}] and [{bb[2]:g}, {bb[3]:g}] m intersect where their root "
-                                     "chords overlap in x; narrow the y_m (or x_m) bounds")
+                    raise InputError(
+                        f"{label} let fins {a!r} and {b!r} overlap: their roots' y ranges "
+                        f"[{ba[2]:g}, {ba[3]:g}] and [{bb[2]:g}, {bb[3]:g}] m intersect where their root "
+                        "chords overlap in x; narrow the y_m (or x_m) bounds"
+                    )
 
     def free_fins(self):
         return {f.fin for f in self.free}
@@ -455,8 +509,20 @@ def _active_bounds(problem, theta, overhang, rtol=1e-4) -> list:
     return out
 
 
-def fit_fins(vehicle, targets, bounds, *, mirror=None, root_on=None, max_overhang_m=None, x0=None,
-             n_starts=3, seed=0, warn=True, max_nfev=400) -> FinFit:
+def fit_fins(
+    vehicle,
+    targets,
+    bounds,
+    *,
+    mirror=None,
+    root_on=None,
+    max_overhang_m=None,
+    x0=None,
+    n_starts=3,
+    seed=0,
+    warn=True,
+    max_nfev=400,
+) -> FinFit:
     """Fit fin parameters of ``vehicle`` to ``targets`` within ``bounds`` (module docstring).
 
     Parameters
@@ -519,8 +585,17 @@ def fit_fins(vehicle, targets, bounds, *, mirror=None, root_on=None, max_overhan
     starts += [rng.uniform(0.05, 0.95, len(problem.free)) for _ in range(max(0, n_starts - 2))]
     best, nfev = None, 0
     for u0 in starts:
-        sol = least_squares(fun, u0, bounds=(0.0, 1.0), x_scale=1.0, diff_step=1e-6, max_nfev=max_nfev,
-                            xtol=1e-10, ftol=1e-12, gtol=1e-12)
+        sol = least_squares(
+            fun,
+            u0,
+            bounds=(0.0, 1.0),
+            x_scale=1.0,
+            diff_step=1e-6,
+            max_nfev=max_nfev,
+            xtol=1e-10,
+            ftol=1e-12,
+            gtol=1e-12,
+        )
         nfev += int(sol.nfev)
         if best is None or sol.cost < best.cost - 1e-15:
             best = sol
@@ -532,28 +607,57 @@ def fit_fins(vehicle, targets, bounds, *, mirror=None, root_on=None, max_overhan
         met = t.met(q)
         for i in range(q.size):
             err = 100.0 * (q[i] - t.value) / t.value if t.value is not None else np.nan
-            rows.append(dict(label=t.label, quantity=t.quantity, unit=QUANTITIES[t.quantity], kind=t.kind,
-                             mach=float(t.mach[i]), altitude_m=float(t.altitude_m[i]), alpha_deg=float(t.alpha_deg[i]),
-                             goal=t.goal, value=float(q[i]), error_pct=float(err), met=bool(met[i])))
+            rows.append(
+                dict(
+                    label=t.label,
+                    quantity=t.quantity,
+                    unit=QUANTITIES[t.quantity],
+                    kind=t.kind,
+                    mach=float(t.mach[i]),
+                    altitude_m=float(t.altitude_m[i]),
+                    alpha_deg=float(t.alpha_deg[i]),
+                    goal=t.goal,
+                    value=float(q[i]),
+                    error_pct=float(err),
+                    met=bool(met[i]),
+                )
+            )
     table = pd.DataFrame(rows)
     overhangs = problem.overhangs(fitted)
     oh = max(overhangs.values())
     met_all = bool(table["met"].all())
     if problem.max_overhang_m is not None and oh > problem.max_overhang_m + 1e-3:
         met_all = False
-    fit = FinFit(vehicle=fitted, parameters=params, initial_parameters={k: problem.params0[k] for k in params},
-                 residuals=table, active_bounds=_active_bounds(problem, theta, oh), overhang_m=float(oh),
-                 overhang_by_surface_m=overhangs, max_overhang_m=problem.max_overhang_m, met=met_all,
-                 cost=float(best.cost), success=bool(best.success), message=str(best.message), nfev=nfev,
-                 free=[f"{f.fin}.{f.param}" for f in problem.free])
+    fit = FinFit(
+        vehicle=fitted,
+        parameters=params,
+        initial_parameters={k: problem.params0[k] for k in params},
+        residuals=table,
+        active_bounds=_active_bounds(problem, theta, oh),
+        overhang_m=float(oh),
+        overhang_by_surface_m=overhangs,
+        max_overhang_m=problem.max_overhang_m,
+        met=met_all,
+        cost=float(best.cost),
+        success=bool(best.success),
+        message=str(best.message),
+        nfev=nfev,
+        free=[f"{f.fin}.{f.param}" for f in problem.free],
+    )
     if warn and not met_all:
         bad = table[~table["met"]]
-        worst = "; ".join(f"{r.label} at M {r.mach:g}, h {r.altitude_m / 1000:g} km: {r.value:.4g} {r.unit} "
-                          f"(goal {r.kind} {r.goal:g})" for r in bad.head(4).itertuples(index=False))
+        worst = "; ".join(
+            f"{r.label} at M {r.mach:g}, h {r.altitude_m / 1000:g} km: {r.value:.4g} {r.unit} "
+            f"(goal {r.kind} {r.goal:g})"
+            for r in bad.head(4).itertuples(index=False)
+        )
         extra = "" if oh <= (problem.max_overhang_m or np.inf) + 1e-3 else f"; overhang {oh:.3f} m over the limit"
-        warnings.warn(f"fin fit: {len(bad)} of {len(table)} target condition(s) not met within the bounds "
-                      f"(best fit returned; active bounds: {', '.join(fit.active_bounds) or 'none'}): {worst}{extra}",
-                      UnreachableTargetWarning, stacklevel=2)
+        warnings.warn(
+            f"fin fit: {len(bad)} of {len(table)} target condition(s) not met within the bounds "
+            f"(best fit returned; active bounds: {', '.join(fit.active_bounds) or 'none'}): {worst}{extra}",
+            UnreachableTargetWarning,
+            stacklevel=2,
+        )
     return fit
 
 
@@ -576,21 +680,41 @@ def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, **kwargs) -> pd.Dat
     for lim in limits[::-1]:  # from the loosest limit down
         # two starts per limit: warm (the previous limit's fit) and the base vehicle's fins; the
         # better is kept (a warm start alone follows one branch of local minima down the sweep)
-        fits = [fit_fins(vehicle, targets, bounds, max_overhang_m=float(lim), x0=x0, n_starts=1 if x0 else n_first,
-                         warn=False, **kwargs)]
+        fits = [
+            fit_fins(
+                vehicle,
+                targets,
+                bounds,
+                max_overhang_m=float(lim),
+                x0=x0,
+                n_starts=1 if x0 else n_first,
+                warn=False,
+                **kwargs,
+            )
+        ]
         if x0 is not None:
             fits.append(fit_fins(vehicle, targets, bounds, max_overhang_m=float(lim), n_starts=1, warn=False, **kwargs))
         fit = min(fits, key=lambda f: f.cost)
         x0 = {tuple(k.split(".", 1)): getattr(fit.parameters[k.split(".", 1)[0]], k.split(".", 1)[1]) for k in fit.free}
         eq = fit.residuals[fit.residuals["kind"] == "value"]
-        row = dict(max_overhang_m=float(lim), overhang_m=fit.overhang_m,
-                   rms_error_pct=float(np.sqrt(np.mean(eq["error_pct"] ** 2))) if len(eq) else np.nan,
-                   max_abs_error_pct=float(np.max(np.abs(eq["error_pct"]))) if len(eq) else np.nan)
+        row = dict(
+            max_overhang_m=float(lim),
+            overhang_m=fit.overhang_m,
+            rms_error_pct=float(np.sqrt(np.mean(eq["error_pct"] ** 2))) if len(eq) else np.nan,
+            max_abs_error_pct=float(np.max(np.abs(eq["error_pct"]))) if len(eq) else np.nan,
+        )
         for r in eq.itertuples(index=False):
             row[f"error_pct: {r.label}"] = r.error_pct
         bnd = fit.residuals[fit.residuals["kind"] != "value"]
-        row["bound_violation"] = float(np.max(np.where(bnd["kind"] == "minimum", bnd["goal"] - bnd["value"],
-                                                       bnd["value"] - bnd["goal"]).clip(0))) if len(bnd) else 0.0
+        row["bound_violation"] = (
+            float(
+                np.max(
+                    np.where(bnd["kind"] == "minimum", bnd["goal"] - bnd["value"], bnd["value"] - bnd["goal"]).clip(0)
+                )
+            )
+            if len(bnd)
+            else 0.0
+        )
         row["met"] = fit.met
         rows.append(row)
     return pd.DataFrame(rows[::-1])
@@ -618,12 +742,26 @@ class FitSpec:
     source: Path
 
     def fit(self, **kwargs) -> FinFit:
-        return fit_fins(self.base_vehicle, self.targets, self.bounds, mirror=self.mirror, root_on=self.root_on,
-                        max_overhang_m=self.max_overhang_m, **kwargs)
+        return fit_fins(
+            self.base_vehicle,
+            self.targets,
+            self.bounds,
+            mirror=self.mirror,
+            root_on=self.root_on,
+            max_overhang_m=self.max_overhang_m,
+            **kwargs,
+        )
 
     def tradeoff(self, **kwargs) -> pd.DataFrame:
-        return overhang_tradeoff(self.base_vehicle, self.targets, self.bounds, self.tradeoff_overhangs_m,
-                                 mirror=self.mirror, root_on=self.root_on, **kwargs)
+        return overhang_tradeoff(
+            self.base_vehicle,
+            self.targets,
+            self.bounds,
+            self.tradeoff_overhangs_m,
+            mirror=self.mirror,
+            root_on=self.root_on,
+            **kwargs,
+        )
 
 
 def _numbers(t: Table, key, default=...):
@@ -645,7 +783,7 @@ def load_fit_spec(path) -> FitSpec:
         raise InputError(f"targets file {str(path)!r} does not exist")
     top = Table(read_toml(path), "", str(path))
     base_name = top.get("base_vehicle", str)
-    candidate = (path.parent / base_name)
+    candidate = path.parent / base_name
     base_path = candidate if candidate.is_file() else None
     base = load_vehicle(candidate if base_path is not None else base_name)
     if base.source is None or not str(base.source).endswith(".toml"):
@@ -659,8 +797,12 @@ def load_fit_spec(path) -> FitSpec:
     targets = []
     for i, item in enumerate(top.get("target", list)):
         t = Table(item, f"target[{i}]", str(path))
-        kw = dict(quantity=t.get("quantity", str), mach=_numbers(t, "mach"), altitude_m=_numbers(t, "altitude_m", 20000.0),
-                  alpha_deg=_numbers(t, "alpha_deg", 0.0))
+        kw = dict(
+            quantity=t.get("quantity", str),
+            mach=_numbers(t, "mach"),
+            altitude_m=_numbers(t, "altitude_m", 20000.0),
+            alpha_deg=_numbers(t, "alpha_deg", 0.0),
+        )
         for k in ("value", "minimum", "maximum", "scale", "tolerance"):
             kw[k] = t.get(k, float, None)
         kw["weight"] = t.get("weight", float, 1.0)
@@ -693,8 +835,18 @@ def load_fit_spec(path) -> FitSpec:
         t.finish()
     top.finish()
     try:
-        return FitSpec(base_vehicle=base, base_vehicle_path=Path(base.source), name=name, description=description,
-                       targets=tuple(targets), bounds=bounds, mirror=mirror, root_on=root_on, max_overhang_m=max_oh,
-                       tradeoff_overhangs_m=tuple(float(x) for x in trade), source=path)
+        return FitSpec(
+            base_vehicle=base,
+            base_vehicle_path=Path(base.source),
+            name=name,
+            description=description,
+            targets=tuple(targets),
+            bounds=bounds,
+            mirror=mirror,
+            root_on=root_on,
+            max_overhang_m=max_oh,
+            tradeoff_overhangs_m=tuple(float(x) for x in trade),
+            source=path,
+        )
     except InputError as exc:  # pragma: no cover - dataclass has no checks of its own
         raise InputError(f"{path}: {exc}") from None

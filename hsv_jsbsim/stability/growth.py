@@ -271,12 +271,10 @@ def _prepare(time_s, beta, window_s):
         bad = int(np.flatnonzero(~finite)[0])
         if bad == 0:
             raise InputError(f"beta is not finite at the first sample (t = {t[0]:g} s)")
-        note = (f"beta is not finite from t = {t[bad]:g} s (a divergence): fitted up to the first "
-                "non-finite sample")
+        note = f"beta is not finite from t = {t[bad]:g} s (a divergence): fitted up to the first non-finite sample"
         t, y = t[:bad], y[:bad]
     if t.size < 8:
-        raise InputError(f"a time history needs at least 8 samples, got {t.size}"
-                         + (f" ({note})" if note else ""))
+        raise InputError(f"a time history needs at least 8 samples, got {t.size}" + (f" ({note})" if note else ""))
     if np.all(y == y[0]):
         raise InputError(f"beta is constant ({y[0]:g}) over the record: no growth rate can be taken")
     if window_s is not None:
@@ -285,8 +283,7 @@ def _prepare(time_s, beta, window_s):
             raise InputError(f"window_s must be (start, end) with end > start, got {window_s!r}")
         sel = (t >= t0 - 1e-12) & (t <= t1 + 1e-12)
         if np.count_nonzero(sel) < 8:
-            raise InputError(f"window_s={window_s!r} holds fewer than 8 samples of the record "
-                             f"[{t[0]:g}, {t[-1]:g}] s")
+            raise InputError(f"window_s={window_s!r} holds fewer than 8 samples of the record [{t[0]:g}, {t[-1]:g}] s")
         t, y = t[sel], y[sel]
     return t, y, note
 
@@ -311,8 +308,9 @@ def _solve2(a, b):
     """a^-1 b for 2x2 matrices (..., 2, 2) in closed form: a singular a gives inf/NaN, not an
     exception (the caller turns a non-finite k into an infinite standard error)."""
     det = a[..., 0, 0] * a[..., 1, 1] - a[..., 0, 1] * a[..., 1, 0]
-    adj = np.stack([np.stack([a[..., 1, 1], -a[..., 0, 1]], axis=-1),
-                    np.stack([-a[..., 1, 0], a[..., 0, 0]], axis=-1)], axis=-2)
+    adj = np.stack(
+        [np.stack([a[..., 1, 1], -a[..., 0, 1]], axis=-1), np.stack([-a[..., 1, 0], a[..., 0, 0]], axis=-1)], axis=-2
+    )
     return (adj @ b) / det[..., None, None]
 
 
@@ -324,8 +322,11 @@ def _jackknife_se(values, axis=-1):
 
 def _flag(too_short, what, n):
     if too_short:
-        warnings.warn(f"growth rate from {n:.3g} {what} (fewer than {MIN_PERIODS_RELIABLE}): "
-                      "too short to judge", GrowthWarning, stacklevel=3)
+        warnings.warn(
+            f"growth rate from {n:.3g} {what} (fewer than {MIN_PERIODS_RELIABLE}): too short to judge",
+            GrowthWarning,
+            stacklevel=3,
+        )
 
 
 def _stroboscopic(t, y, freq_hz, error_model="white"):
@@ -333,9 +334,11 @@ def _stroboscopic(t, y, freq_hz, error_model="white"):
     span_s = t[-1] - t[0]
     n_samples = int(np.floor(span_s / period_s + 1e-9))  # samples per phase
     if n_samples < MIN_PERIODS_FIT:
-        raise InputError(f"record of {span_s:g} s holds {span_s / period_s:.3g} periods of "
-                         f"{freq_hz:g} Hz: at least {MIN_PERIODS_FIT} are needed for a "
-                         "one-period-map fit")
+        raise InputError(
+            f"record of {span_s:g} s holds {span_s / period_s:.3g} periods of "
+            f"{freq_hz:g} Hz: at least {MIN_PERIODS_FIT} are needed for a "
+            "one-period-map fit"
+        )
     spline = CubicSpline(t, y)
     phase_s = np.arange(N_PHASES) * (period_s / N_PHASES)
     # sample times (phase, n); the last one stays inside the record
@@ -351,7 +354,7 @@ def _stroboscopic(t, y, freq_hz, error_model="white"):
     z, w = z / norm, w / norm
     # conditioning of the 2-D map fit: a slow real (non-oscillating) mode makes (beta, beta')
     # collinear, the pairs matrix rank-deficient and the fitted map's second eigenvalue noise
-    sv = np.linalg.svd(z, compute_uv=False)                              # (phase, 2)
+    sv = np.linalg.svd(z, compute_uv=False)  # (phase, 2)
     cond = float(np.median(sv[:, 0] / np.maximum(sv[:, -1], 1e-300)))
     ks = np.empty(N_PHASES)
     r2 = np.empty(N_PHASES)
@@ -384,8 +387,18 @@ def _stroboscopic(t, y, freq_hz, error_model="white"):
     _flag(too_short, "forcing periods", n_periods)
     eig = mults[mid]
     eig = eig[np.argsort(-np.abs(eig))]
-    return GrowthEstimate(k, "stroboscopic", float(n_periods), spread, float(np.nanmean(r2)),
-                          tuple(complex(e) for e in eig), too_short, (float(t[0]), float(t[-1])), cond, ci)
+    return GrowthEstimate(
+        k,
+        "stroboscopic",
+        float(n_periods),
+        spread,
+        float(np.nanmean(r2)),
+        tuple(complex(e) for e in eig),
+        too_short,
+        (float(t[0]), float(t[-1])),
+        cond,
+        ci,
+    )
 
 
 def _map_k(x, period_s):
@@ -405,15 +418,15 @@ def _map_k_gradient(x, period_s):
     """d k / d x (phase, n, 2) of :func:`_map_k`, by central differences; a sample x_n enters
     only the pairs n - 1 and n, so each perturbation updates the normal equations locally."""
     n_phase, n_samp, _ = x.shape
-    h = 1e-6 * np.sqrt(np.mean(x**2, axis=(1, 2)))[:, None, None, None]   # (P, 1, 1, 1)
-    nrm = np.linalg.norm(x, axis=-1)                                     # (P, n)
+    h = 1e-6 * np.sqrt(np.mean(x**2, axis=(1, 2)))[:, None, None, None]  # (P, 1, 1, 1)
+    nrm = np.linalg.norm(x, axis=-1)  # (P, n)
     nrm = np.where(nrm > 0.0, nrm, 1.0)
     z = x[:, :-1] / nrm[:, :-1, None]
     w = x[:, 1:] / nrm[:, :-1, None]
     aa = np.einsum("pni,pnj->pij", z, z)
     bb = np.einsum("pni,pnj->pij", z, w)
     # perturbed samples: (P, n, coordinate c, sign s, 2)
-    delta = np.stack([np.eye(2), -np.eye(2)], axis=1)[None, None] * h[..., None]   # (P,1,2,2,2)
+    delta = np.stack([np.eye(2), -np.eye(2)], axis=1)[None, None] * h[..., None]  # (P,1,2,2,2)
     xn = x[:, :, None, None, :] + delta
     d_aa = np.zeros(xn.shape[:4] + (2, 2))
     d_bb = np.zeros_like(d_aa)
@@ -428,7 +441,7 @@ def _map_k_gradient(x, period_s):
     d_bb[:, :-1] += z_new[..., :, None] * w_new[..., None, :] - (z[..., :, None] * w[..., None, :])[:, :, None, None]
     with np.errstate(all="ignore"):
         mt = _solve2(aa[:, None, None, None] + d_aa, bb[:, None, None, None] + d_bb)
-        k = np.log10(_eig2_rho(mt)) / period_s                          # (P, n, 2, 2)
+        k = np.log10(_eig2_rho(mt)) / period_s  # (P, n, 2, 2)
     return (k[..., 0] - k[..., 1]) / (2.0 * h[..., 0])
 
 
@@ -453,10 +466,10 @@ def _error_profile(x, res, rho):
     floor near the end; a white-noise model alone would apply the residuals of the first,
     largest periods to the last, smallest ones and inflate the interval by orders of magnitude.
     """
-    amp = np.linalg.norm(x, axis=-1)                                   # (P, n)
+    amp = np.linalg.norm(x, axis=-1)  # (P, n)
     amp = amp / max(float(np.sqrt(np.mean(amp**2))), 1e-300)
     amp = np.maximum(amp, 1e-150)
-    r2 = np.sum(res**2, axis=-1)                                       # (P, n - 1)
+    r2 = np.sum(res**2, axis=-1)  # (P, n - 1)
 
     def nll(s):
         d = s[:, 1:] ** 2 + (rho[:, None] * s[:, :-1]) ** 2
@@ -498,7 +511,7 @@ def _stroboscopic_se(x, period_s, error_model="white"):
     holds noise and any misfit (a floor, a nonlinearity) alike, and the cross-phase term counts
     correlated errors (a smooth floor) as one, not 16, observations.
     """
-    k_p, a_p = _map_k(x, period_s)                                   # (P,), (P, 2, 2)
+    k_p, a_p = _map_k(x, period_s)  # (P,), (P, 2, 2)
     if not np.all(np.isfinite(k_p)):
         return float("inf")
     n_phase, n_samp, _ = x.shape
@@ -508,12 +521,13 @@ def _stroboscopic_se(x, period_s, error_model="white"):
     if error_model == "amplitude":
         s, lr = _error_profile(x, res, rho)
         if not lr > WHITE_REJECT_LR:
-            return float("nan")   # the data do not reject white errors: no amplitude model
+            return float("nan")  # the data do not reject white errors: no amplitude model
     dof = max(n_samp - 1 - 2, 1)
-    d = (s[:, None, 1:] * s[None, :, 1:]
-         + (rho[:, None] * rho[None, :])[..., None] * s[:, None, :-1] * s[None, :, :-1])  # (P, P, n - 1)
-    s_pq = np.einsum("pni,qnj,pqn->pqij", res, res, 1.0 / d) / dof     # (P, P, 2, 2)
-    grad = _map_k_gradient(x, period_s) * s[..., None]                 # (P, n, 2)
+    d = (
+        s[:, None, 1:] * s[None, :, 1:] + (rho[:, None] * rho[None, :])[..., None] * s[:, None, :-1] * s[None, :, :-1]
+    )  # (P, P, n - 1)
+    s_pq = np.einsum("pni,qnj,pqn->pqij", res, res, 1.0 / d) / dof  # (P, P, 2, 2)
+    grad = _map_k_gradient(x, period_s) * s[..., None]  # (P, n, 2)
     if not np.all(np.isfinite(grad)):
         return float("inf")
     var = np.einsum("pni,pqij,qnj->", grad, s_pq, grad) / n_phase**2
@@ -535,7 +549,7 @@ def _serial_inflation(res, s, rho):
     and r > 0: the errors are not independent and their effective number is smaller (AR(1)
     effective sample size; e.g. Box, Jenkins & Reinsel, *Time Series Analysis*, sec. 2.1).
     """
-    u = res / np.sqrt(s[:, 1:] ** 2 + (rho[:, None] * s[:, :-1]) ** 2)[..., None]   # (P, n - 1, 2)
+    u = res / np.sqrt(s[:, 1:] ** 2 + (rho[:, None] * s[:, :-1]) ** 2)[..., None]  # (P, n - 1, 2)
     if u.shape[1] < 3:
         return 1.0
     u = u - u.mean(axis=1, keepdims=True)
@@ -550,7 +564,7 @@ def _serial_inflation(res, s, rho):
 def _stroboscopic_1d(t, y, b, period_s, span_s, cond):
     """Scalar one-period map beta(t + T) = mu beta(t) per phase (the fallback of the 2-D fit when
     (beta, beta') are collinear): exact for a single real Floquet mode x = e^(m t) P(t), m real."""
-    z, w = b[:, :-1], b[:, 1:]                                               # (phase, n - 1)
+    z, w = b[:, :-1], b[:, 1:]  # (phase, n - 1)
     norm = np.where(np.abs(z) > 0.0, np.abs(z), 1.0)
     z, w = z / norm, w / norm
     mu = np.sum(z * w, axis=1) / np.maximum(np.sum(z * z, axis=1), 1e-300)  # (phase,)
@@ -573,8 +587,18 @@ def _stroboscopic_1d(t, y, b, period_s, span_s, cond):
     too_short = n_periods < MIN_PERIODS_RELIABLE
     _flag(too_short, "forcing periods", n_periods)
     mid = int(np.argsort(ks)[N_PHASES // 2])
-    return GrowthEstimate(k, "stroboscopic-1d", float(n_periods), spread, float(np.nanmean(r2)),
-                          (complex(mu[mid]),), too_short, (float(t[0]), float(t[-1])), cond, ci)
+    return GrowthEstimate(
+        k,
+        "stroboscopic-1d",
+        float(n_periods),
+        spread,
+        float(np.nanmean(r2)),
+        (complex(mu[mid]),),
+        too_short,
+        (float(t[0]), float(t[-1])),
+        cond,
+        ci,
+    )
 
 
 def _norm(t, y):
@@ -608,18 +632,21 @@ def _norm(t, y):
     # delete-one-cycle jackknife of the slope (blocks of one oscillation cycle, at least 4)
     n_blocks = int(np.clip(np.floor(n_cycles), 4, 400))
     grp = np.minimum(((t - t[0]) / span_s * n_blocks).astype(int), n_blocks - 1)
-    sums = np.stack([np.bincount(grp, v, minlength=n_blocks)
-                     for v in (np.ones_like(t), t, logn, t * t, t * logn)])
+    sums = np.stack([np.bincount(grp, v, minlength=n_blocks) for v in (np.ones_like(t), t, logn, t * t, t * logn)])
     rest = sums.sum(axis=1, keepdims=True) - sums
     n_, st, sl, stt, stl = rest
     with np.errstate(all="ignore"):
         s_i = (stl - st * sl / n_) / (stt - st * st / n_)
-    ci = _interval(slope, float(_jackknife_se(s_i)), n_blocks - 1) if np.all(np.isfinite(s_i)) \
+    ci = (
+        _interval(slope, float(_jackknife_se(s_i)), n_blocks - 1)
+        if np.all(np.isfinite(s_i))
         else (float("nan"), float("nan"))
+    )
     too_short = n_cycles < MIN_PERIODS_RELIABLE
     _flag(too_short, "oscillation cycles", n_cycles)
-    return GrowthEstimate(slope, "norm", float(n_cycles), se, r2, (), too_short,
-                          (float(t[0]), float(t[-1])), float("nan"), ci)
+    return GrowthEstimate(
+        slope, "norm", float(n_cycles), se, r2, (), too_short, (float(t[0]), float(t[-1])), float("nan"), ci
+    )
 
 
 def _paper(t, y, freq_hz):
@@ -630,8 +657,7 @@ def _paper(t, y, freq_hz):
     n_periods = span_s * freq_hz if freq_hz is not None else np.nan
     too_short = bool(freq_hz is not None and n_periods < MIN_PERIODS_RELIABLE)
     _flag(too_short, "forcing periods", n_periods)
-    return GrowthEstimate(k, "paper", float(n_periods), np.nan, np.nan, (), too_short,
-                          (float(t[0]), float(t[-1])))
+    return GrowthEstimate(k, "paper", float(n_periods), np.nan, np.nan, (), too_short, (float(t[0]), float(t[-1])))
 
 
 def _cycle_s(t, y):
@@ -684,11 +710,11 @@ def _segment(x, e, penalty, min_len=3, max_seg=6):
         sxy = s12 - s1 * s2 / s0
         cost = (s22 - s2 * s2 / s0) - np.where(sxx > 0, sxy * sxy / sxx, 0.0)
     cost = np.where(j - i >= min_len, np.maximum(cost, 0.0), np.inf)
-    best = cost[0].copy()                     # best[j]: one piece over [0, j)
+    best = cost[0].copy()  # best[j]: one piece over [0, j)
     back = [np.zeros(n + 1, dtype=int)]
     totals = [best[n] + penalty]
     for _ in range(1, max_seg):
-        cand = best[:, None] + cost           # (i, j): pieces over [0, i) then [i, j)
+        cand = best[:, None] + cost  # (i, j): pieces over [0, i) then [i, j)
         arg = np.argmin(cand, axis=0)
         best = cand[arg, np.arange(n + 1)]
         back.append(arg)
@@ -720,18 +746,21 @@ def _bounded_saturation(x, env):
     low = np.flatnonzero(env < top - SATURATION_RISE_DECADES)
     if low.size == 0:
         return None
-    near = np.flatnonzero(env[low[0]:] >= top - PLATEAU_DECADES)
-    if near.size == 0:      # a decay: the envelope never comes back up
+    near = np.flatnonzero(env[low[0] :] >= top - PLATEAU_DECADES)
+    if near.size == 0:  # a decay: the envelope never comes back up
         return None
     i_sat = int(low[0] + near[0])
-    i_min = int(low[0] + np.argmin(env[low[0]:i_sat]))
+    i_min = int(low[0] + np.argmin(env[low[0] : i_sat]))
     if n - i_sat < 3 or i_sat - i_min < 1:
         return None
     rest_x, rest_e = x[i_sat:], env[i_sat:]
     trend = float(np.polyfit(rest_x, rest_e, 1)[0]) * (rest_x[-1] - rest_x[0])
     rise_rate = (env[i_sat] - env[i_min]) / (x[i_sat] - x[i_min])
-    if (abs(trend) > FLAT_DECADES or np.median(rest_e) < top - PLATEAU_DECADES
-            or rise_rate * (rest_x[-1] - rest_x[0]) < PLATEAU_DECADES + SATURATION_EXTRA_DECADES):
+    if (
+        abs(trend) > FLAT_DECADES
+        or np.median(rest_e) < top - PLATEAU_DECADES
+        or rise_rate * (rest_x[-1] - rest_x[0]) < PLATEAU_DECADES + SATURATION_EXTRA_DECADES
+    ):
         return None
     return i_sat, top
 
@@ -789,9 +818,11 @@ def _auto_window(t, y, freq_hz):
         i_sat, bounded = sat
         # the fit stops BEAT_MARGIN_DECADES below the bound (the detuning's effect on k there)
         i_cut = i_sat + int(np.flatnonzero(env[i_sat:] >= bounded - BEAT_MARGIN_DECADES)[0])
-        why_sat = (f"stopped {BEAT_MARGIN_DECADES:g} decade below the bound {10.0 ** bounded:.2g} of "
-                   f"the bounded oscillation the record saturates into from t = {ts[i_sat]:.3g} s "
-                   f"(within {PLATEAU_DECADES:g} decade of that bound to the end)")
+        why_sat = (
+            f"stopped {BEAT_MARGIN_DECADES:g} decade below the bound {10.0**bounded:.2g} of "
+            f"the bounded oscillation the record saturates into from t = {ts[i_sat]:.3g} s "
+            f"(within {PLATEAU_DECADES:g} decade of that bound to the end)"
+        )
         ts, te, env, x = ts[:i_cut], te[:i_cut], env[:i_cut], x[:i_cut]
         n = i_cut
         if n < 6:
@@ -846,7 +877,7 @@ def _window_pieces(t, y, ts, te, env, x, block_s, peak):
         slope, level, d, _ = info[-1]
         if abs(d) < FLAT_DECADES and level < peak - FLOOR_DECADES:
             floor_end = level if floor_end is None else min(floor_end, level)
-        elif abs(d) < FLAT_DECADES and level > peak - PLATEAU_DECADES and any(grew[:len(segs) - 1]):
+        elif abs(d) < FLAT_DECADES and level > peak - PLATEAU_DECADES and any(grew[: len(segs) - 1]):
             plateau = level if plateau is None else min(plateau, level)
         else:
             break
@@ -878,28 +909,33 @@ def _window_pieces(t, y, ts, te, env, x, block_s, peak):
         inside = (t >= ts[i0]) & (t <= te[i0])
         t_start = float(t[inside][np.argmax(np.abs(y[inside]))])
     if first > 0 or floor_start is not None:
-        why.append(f"skipped {t_start - t[0]:.3g} s of initial transient"
-                   + (" and quiet start" if floor_start is not None else ""))
+        why.append(
+            f"skipped {t_start - t[0]:.3g} s of initial transient"
+            + (" and quiet start" if floor_start is not None else "")
+        )
     if floor_end is not None:
         keep = np.flatnonzero(env[i0:i1] >= floor_end + FLOOR_MARGIN_DECADES)
         if keep.size:
             i1 = i0 + int(keep[-1]) + 1
-        why.append(f"stopped {FLOOR_MARGIN_DECADES:g} decades above the floor at "
-                   f"{10.0 ** floor_end:.2g} ({peak - floor_end:.1f} decades below the peak)")
+        why.append(
+            f"stopped {FLOOR_MARGIN_DECADES:g} decades above the floor at "
+            f"{10.0**floor_end:.2g} ({peak - floor_end:.1f} decades below the peak)"
+        )
     if plateau is not None:
         keep = np.flatnonzero(env[i0:i1] <= plateau - SATURATION_MARGIN_DECADES)
         if keep.size:
             i1 = i0 + int(keep[-1]) + 1
-        why.append(f"stopped {SATURATION_MARGIN_DECADES:g} decade below the saturation plateau at "
-                   f"{10.0 ** plateau:.2g}")
+        why.append(f"stopped {SATURATION_MARGIN_DECADES:g} decade below the saturation plateau at {10.0**plateau:.2g}")
     t_end = float(te[i1 - 1])
     if floor_end is None and info[k][2] < -FLAT_DECADES:
         short = _short_floor(t, y, t_start, t_end, 0.5 * _cycle_s(t, y), peak)
         if short is not None and short[1] > t_start:
             t_end = min(t_end, short[1])
-            why.append(f"stopped {FLOOR_MARGIN_DECADES:g} decades above the floor at "
-                       f"{10.0 ** short[0]:.2g} ({peak - short[0]:.1f} decades below the peak) "
-                       "that the envelope reaches in its last cycle")
+            why.append(
+                f"stopped {FLOOR_MARGIN_DECADES:g} decades above the floor at "
+                f"{10.0 ** short[0]:.2g} ({peak - short[0]:.1f} decades below the peak) "
+                "that the envelope reaches in its last cycle"
+            )
     if not why:
         why.append(ONE_EXPONENTIAL)
     return t_start, t_end, "; ".join(why), plateau
@@ -960,8 +996,14 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
     if method == "paper":
         est = _paper(t, y, freq_hz)
         why = "the given window" if window_s is not None else "the whole record (the paper's definition)"
-        return replace(est, reason=_sentence([f"window {est.window_s[0]:g}-{est.window_s[1]:g} s: {why}"]
-                                             + notes + ["the paper's end-point ratio has no interval"]))
+        return replace(
+            est,
+            reason=_sentence(
+                [f"window {est.window_s[0]:g}-{est.window_s[1]:g} s: {why}"]
+                + notes
+                + ["the paper's end-point ratio has no interval"]
+            ),
+        )
     chosen = method
     if method == "auto":
         chosen = "stroboscopic" if freq_hz is not None else "norm"
@@ -978,8 +1020,10 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
     if chosen == "stroboscopic" and (t[-1] - t[0]) * freq_hz < MIN_PERIODS_FIT - 1e-9:
         if method == "stroboscopic":
             _stroboscopic(t, y, freq_hz)  # raises the InputError naming the periods
-        notes.append(f"{(t[-1] - t[0]) * freq_hz:.3g} forcing periods in the window (fewer than "
-                     f"{MIN_PERIODS_FIT}): state-norm fit instead of the one-period map")
+        notes.append(
+            f"{(t[-1] - t[0]) * freq_hz:.3g} forcing periods in the window (fewer than "
+            f"{MIN_PERIODS_FIT}): state-norm fit instead of the one-period map"
+        )
         chosen = "norm"
     est = _stroboscopic(t, y, freq_hz) if chosen == "stroboscopic" else _norm(t, y)
     if chosen == "stroboscopic":
@@ -987,7 +1031,7 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
         if note:
             notes.append(note)
     verdict, vwhy = _verdict(est.k_ci_log10_per_s)
-    sat = {} if plateau is None else {"saturated": True, "plateau_amplitude": float(10.0 ** plateau)}
+    sat = {} if plateau is None else {"saturated": True, "plateau_amplitude": float(10.0**plateau)}
     return replace(est, verdict=verdict, reason=_sentence(notes + [vwhy]), **sat)
 
 
@@ -1019,19 +1063,25 @@ def _robust_interval(t, y, freq_hz, est):
         amp = _quiet_stroboscopic(t, y, freq_hz, "amplitude")
         amp_half = _half_width(amp.k_ci_log10_per_s)
         if amp.method != est.method or not np.isfinite(amp_half):
-            return est, ""        # white errors not rejected by the residuals: keep their interval
+            return est, ""  # white errors not rejected by the residuals: keep their interval
         if amp_half <= norm_half:
             return replace(est, k_ci_log10_per_s=amp.k_ci_log10_per_s), (
                 f"the one-period map's interval for white sample errors (half-width {half:.3g} "
                 "log10/s) is wider than the state-norm fit's: sample errors scaling with the "
-                "amplitude (with a white part: a floor, noise) instead")
+                "amplitude (with a white part: a floor, noise) instead"
+            )
     if not np.isfinite(norm_half):
         return est, ""
-    why = ("too few periods for the one-period map's own interval" if not np.isfinite(half) else
-           f"the one-period map's interval (half-width {half:.3g} log10/s) is wider than the "
-           "state-norm fit's, for white or amplitude-scaled sample errors")
-    return (replace(est, k_ci_log10_per_s=(k - norm_half, k + norm_half)),
-            f"{why}: its half-width is the state-norm fit's")
+    why = (
+        "too few periods for the one-period map's own interval"
+        if not np.isfinite(half)
+        else f"the one-period map's interval (half-width {half:.3g} log10/s) is wider than the "
+        "state-norm fit's, for white or amplitude-scaled sample errors"
+    )
+    return (
+        replace(est, k_ci_log10_per_s=(k - norm_half, k + norm_half)),
+        f"{why}: its half-width is the state-norm fit's",
+    )
 
 
 def _quiet_norm(t, y):
@@ -1057,5 +1107,4 @@ def growth_rate(time_s, beta, freq_hz=None, method="auto", window_s=None) -> flo
     A record too short to judge (fewer than :data:`MIN_PERIODS_RELIABLE` periods) gives a
     :class:`GrowthWarning`; use :func:`estimate_growth` for the flags and fit quality.
     """
-    return estimate_growth(time_s, beta, freq_hz=freq_hz, method=method,
-                           window_s=window_s).k_log10_per_s
+    return estimate_growth(time_s, beta, freq_hz=freq_hz, method=method, window_s=window_s).k_log10_per_s

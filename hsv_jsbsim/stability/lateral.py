@@ -225,8 +225,9 @@ class LateralModel:
         sas["yaw_damper_enabled"] = 1.0
         sas["yaw_damper_kr_deg_per_deg_s"] = kr if kr.ndim else float(kr)
         A1 = np.broadcast_to(self.A1, shape + (4, 4))
-        return replace(self, A0=A0, A1=A1, B_rudder=np.broadcast_to(self.B_rudder, shape + (4,)),
-                       yaw_damper=True, sas=sas)
+        return replace(
+            self, A0=A0, A1=A1, B_rudder=np.broadcast_to(self.B_rudder, shape + (4,)), yaw_damper=True, sas=sas
+        )
 
     def eigenvalues(self):
         """Eigenvalues of A0 [1/s] (..., 4): the unforced modes (Dutch roll, roll, spiral)."""
@@ -254,15 +255,15 @@ class LateralModel:
         lam_dr = np.take_along_axis(lam, idx[..., None], axis=-1)[..., 0]
         osc = np.abs(lam_dr.imag) > 1e-9 * np.maximum(np.abs(lam_dr), 1e-300)
         inv = np.linalg.inv(vec)
-        v = np.take_along_axis(vec, idx[..., None, None], axis=-1)[..., 0]        # (..., 4)
-        w = np.take_along_axis(inv, idx[..., None, None], axis=-2)[..., 0, :]     # (..., 4)
-        V = np.stack([v.real, v.imag], axis=-1)                                    # (..., 4, 2)
+        v = np.take_along_axis(vec, idx[..., None, None], axis=-1)[..., 0]  # (..., 4)
+        w = np.take_along_axis(inv, idx[..., None, None], axis=-2)[..., 0, :]  # (..., 4)
+        V = np.stack([v.real, v.imag], axis=-1)  # (..., 4, 2)
         # left basis of the real plane: rows 2 Re w, -2 Im w (W V = I for v, w with w v = 1, w vbar = 0)
-        W = np.stack([2.0 * w.real, -2.0 * w.imag], axis=-2)                       # (..., 2, 4)
+        W = np.stack([2.0 * w.real, -2.0 * w.imag], axis=-2)  # (..., 2, 4)
         A0r = W @ self.A0 @ V
         A1r = W @ self.A1 @ V
-        cb = V[..., _IB, :]                                                        # (..., 2)
-        T = np.stack([cb, np.einsum("...i,...ij->...j", cb, A0r)], axis=-2)       # (..., 2, 2)
+        cb = V[..., _IB, :]  # (..., 2)
+        T = np.stack([cb, np.einsum("...i,...ij->...j", cb, A0r)], axis=-2)  # (..., 2, 2)
         with np.errstate(invalid="ignore", divide="ignore"):
             det = np.linalg.det(T)
             good = osc & (np.abs(det) > 1e-300)
@@ -274,8 +275,9 @@ class LateralModel:
         with np.errstate(invalid="ignore"):
             fr = np.sqrt(a) / (2.0 * np.pi)
             zeta = c / (2.0 * np.sqrt(a))
-        return DampedMathieu(a=_out(a), b=_out(b), damping=_out(c), dutch_roll_frequency_hz=_out(fr),
-                             dutch_roll_damping_ratio=_out(zeta))
+        return DampedMathieu(
+            a=_out(a), b=_out(b), damping=_out(c), dutch_roll_frequency_hz=_out(fr), dutch_roll_damping_ratio=_out(zeta)
+        )
 
 
 def _out(x):
@@ -334,8 +336,16 @@ def _aero_derivatives(vehicle, mach, alpha_deg, altitude_m, step_deg, elevator_d
     h = float(step_deg)
     betas = [0.0] if beta_step_deg is None else [-float(beta_step_deg), 0.0, float(beta_step_deg)]
     i0 = 0 if beta_step_deg is None else 1
-    ds = aerodb.build(vehicle, mach_u, alpha_u, betas, float(np.ravel(altitude_m)[0]),
-                      elevator=[float(elevator_deg)], aileron=[-h, 0.0, h], rudder=[-h, 0.0, h]).isel(elevator=0)
+    ds = aerodb.build(
+        vehicle,
+        mach_u,
+        alpha_u,
+        betas,
+        float(np.ravel(altitude_m)[0]),
+        elevator=[float(elevator_deg)],
+        aileron=[-h, 0.0, h],
+        rudder=[-h, 0.0, h],
+    ).isel(elevator=0)
     d0 = ds.isel(beta=i0, aileron=1, rudder=1)
     out = {}
 
@@ -406,17 +416,35 @@ def _table_derivatives(vehicle, mach, alpha_deg, elevator_deg):
         cm = sa(m, a, 0.0, elevator=e, **{chan: -h})
         for c in ("CY", "Cl", "Cn"):
             out[f"{c}_{tag}"] = (cp[c] - cm[c]) / (2.0 * hr)
-    pts = np.stack([np.clip(m, axes["mach"][0], axes["mach"][-1]).ravel(),
-                    np.clip(a, axes["alpha"][0], axes["alpha"][-1]).ravel(), np.zeros(m.size)], axis=-1)
+    pts = np.stack(
+        [
+            np.clip(m, axes["mach"][0], axes["mach"][-1]).ravel(),
+            np.clip(a, axes["alpha"][0], axes["alpha"][-1]).ravel(),
+            np.zeros(m.size),
+        ],
+        axis=-1,
+    )
     for k in _LATERAL_DAMPING:
         out[k] = damp[k](pts).reshape(m.shape)
     return out
 
 
-def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *, roll_hold=None,
-                 yaw_damper=None, yaw_damper_gain_deg_per_deg_s=None, elevator_deg=0.0,
-                 deflection_step_deg=DEFLECTION_STEP_DEG, beta_step_deg=BETA_STEP_DEG, sas=None,
-                 aero="tables") -> LateralModel:
+def linear_model(
+    vehicle,
+    mach,
+    altitude_m,
+    alpha_deg=0.0,
+    assumptions="full",
+    *,
+    roll_hold=None,
+    yaw_damper=None,
+    yaw_damper_gain_deg_per_deg_s=None,
+    elevator_deg=0.0,
+    deflection_step_deg=DEFLECTION_STEP_DEG,
+    beta_step_deg=BETA_STEP_DEG,
+    sas=None,
+    aero="tables",
+) -> LateralModel:
     """The 4-state linear periodic lateral model of ``vehicle`` (module docstring).
 
     Parameters
@@ -475,14 +503,17 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
         if roll_hold or yaw_damper or yaw_damper_gain_deg_per_deg_s is not None:
             raise InputError("assumptions='paper' has no SAS (the paper's model): roll_hold/yaw_damper cannot be set")
         if np.any(elev != 0.0):
-            raise InputError("assumptions='paper' uses the zero-deflection analytic derivatives of "
-                             "fluctuation.mathieu_coefficients: elevator_deg applies to 'full'")
+            raise InputError(
+                "assumptions='paper' uses the zero-deflection analytic derivatives of "
+                "fluctuation.mathieu_coefficients: elevator_deg applies to 'full'"
+            )
         rh = yd = False
     else:
         rh = bool(sas["roll_hold_enabled"]) if roll_hold is None else bool(roll_hold)
         if yaw_damper_gain_deg_per_deg_s is not None:
-            sas["yaw_damper_kr_deg_per_deg_s"] = float(check_finite("yaw_damper_gain_deg_per_deg_s",
-                                                                    yaw_damper_gain_deg_per_deg_s))
+            sas["yaw_damper_kr_deg_per_deg_s"] = float(
+                check_finite("yaw_damper_gain_deg_per_deg_s", yaw_damper_gain_deg_per_deg_s)
+            )
             yd = True if yaw_damper is None else bool(yaw_damper)
         else:
             yd = bool(sas["yaw_damper_enabled"]) if yaw_damper is None else bool(yaw_damper)
@@ -496,9 +527,20 @@ def linear_model(vehicle, mach, altitude_m, alpha_deg=0.0, assumptions="full", *
         else:
             ad = _aero_derivatives(vehicle, m_b, al_b, h_b, step, elev, beta_step_deg)
         A0, A1, B_r, deriv = _full_matrices(vehicle, mc, ad, m_b, al_b, h_b, sas, rh, yd)
-    return LateralModel(A0=A0, A1=A1, B_rudder=B_r, mach=m_b, altitude_m=h_b, alpha_deg=al_b,
-                        assumptions=assumptions, roll_hold=rh, yaw_damper=yd, sas=sas, coefficients=mc,
-                        derivatives=deriv)
+    return LateralModel(
+        A0=A0,
+        A1=A1,
+        B_rudder=B_r,
+        mach=m_b,
+        altitude_m=h_b,
+        alpha_deg=al_b,
+        assumptions=assumptions,
+        roll_hold=rh,
+        yaw_damper=yd,
+        sas=sas,
+        coefficients=mc,
+        derivatives=deriv,
+    )
 
 
 def _flight_condition(mach, altitude_m, alpha_deg):
@@ -509,8 +551,10 @@ def _flight_condition(mach, altitude_m, alpha_deg):
     for name, arr, (lo, hi) in (("mach", m, MACH_RANGE), ("alpha_deg", al, ALPHA_RANGE_DEG)):
         bad = (arr < lo) | (arr > hi)
         if np.any(bad):
-            raise InputError(f"{name} = {float(arr[bad].ravel()[0])!r} is outside the aero database "
-                             f"envelope [{lo:g}, {hi:g}] of the JSBSim aircraft")
+            raise InputError(
+                f"{name} = {float(arr[bad].ravel()[0])!r} is outside the aero database "
+                f"envelope [{lo:g}, {hi:g}] of the JSBSim aircraft"
+            )
     shape = np.broadcast_shapes(m.shape, al.shape, h.shape)
     return tuple(np.broadcast_to(x, shape) for x in (m, al, h))
 
@@ -541,12 +585,27 @@ def _dimensional_derivatives(vehicle, ad, qbar, V):
     ``ad`` at dynamic pressure ``qbar`` [Pa] and speed ``V`` [m/s]."""
     S, b = float(vehicle.s_ref_m2), float(vehicle.b_ref_m)
     qS, qSb, rate = qbar * S, qbar * S * b, b / (2.0 * V)
-    Y = {"beta": qS * ad["CY_beta"], "p": qS * ad["CY_p"] * rate, "r": qS * ad["CY_r"] * rate,
-         "da": qS * ad["CY_da"], "dr": qS * ad["CY_dr"]}
-    L = {"beta": qbar * S * b * ad["Cl_beta"], "p": qSb * ad["Cl_p"] * rate, "r": qSb * ad["Cl_r"] * rate,
-         "da": qSb * ad["Cl_da"], "dr": qSb * ad["Cl_dr"]}
-    N = {"beta": qbar * S * b * ad["Cn_beta"], "p": qSb * ad["Cn_p"] * rate, "r": qSb * ad["Cn_r"] * rate,
-         "da": qSb * ad["Cn_da"], "dr": qSb * ad["Cn_dr"]}
+    Y = {
+        "beta": qS * ad["CY_beta"],
+        "p": qS * ad["CY_p"] * rate,
+        "r": qS * ad["CY_r"] * rate,
+        "da": qS * ad["CY_da"],
+        "dr": qS * ad["CY_dr"],
+    }
+    L = {
+        "beta": qbar * S * b * ad["Cl_beta"],
+        "p": qSb * ad["Cl_p"] * rate,
+        "r": qSb * ad["Cl_r"] * rate,
+        "da": qSb * ad["Cl_da"],
+        "dr": qSb * ad["Cl_dr"],
+    }
+    N = {
+        "beta": qbar * S * b * ad["Cn_beta"],
+        "p": qSb * ad["Cn_p"] * rate,
+        "r": qSb * ad["Cn_r"] * rate,
+        "da": qSb * ad["Cn_da"],
+        "dr": qSb * ad["Cn_dr"],
+    }
     return Y, L, N
 
 
@@ -597,19 +656,38 @@ def _full_matrices(vehicle, mc, ad, mach, alpha_deg, altitude_m, sas, roll_hold,
     A0[..., _IPHI, _IP] = 1.0
     A0[..., _IPHI, _IR] = np.tan(alpha0)
     # control inputs: d x'/d(channel) [per rad]
-    B_a = np.stack([Y["da"] / mV, jpp * L["da"] + jpr * N["da"], jpr * L["da"] + jrr * N["da"],
-                    np.zeros(shape)], axis=-1)
-    B_r = np.stack([Y["dr"] / mV, jpp * L["dr"] + jpr * N["dr"], jpr * L["dr"] + jrr * N["dr"],
-                    np.zeros(shape)], axis=-1)
+    B_a = np.stack(
+        [Y["da"] / mV, jpp * L["da"] + jpr * N["da"], jpr * L["da"] + jrr * N["da"], np.zeros(shape)], axis=-1
+    )
+    B_r = np.stack(
+        [Y["dr"] / mV, jpp * L["dr"] + jpr * N["dr"], jpr * L["dr"] + jrr * N["dr"], np.zeros(shape)], axis=-1
+    )
     sched = schedule_factor(sas, qbar)
     K_a, K_r = _sas_rows(sas, sched, shape, roll_hold, yaw_damper)
     A0 += B_a[..., :, None] * K_a[..., None, :] + B_r[..., :, None] * K_r[..., None, :]
     A1[..., _IP, _IB] = jpp * Lf + jpr * Nf
     A1[..., _IR, _IB] = jpr * Lf + jrr * Nf
-    deriv = {"N_beta0": N["beta"], "L_beta0": L["beta"], "N_betaf": Nf, "L_betaf": Lf, "Ix": ix, "Iz": iz,
-             "Ixz": ixz, "mass_kg": mass, "V_m_s": V, "qbar_Pa": qbar, "g_m_s2": g,
-             "Y": Y, "L": L, "N": N, "B_aileron": B_a, "aero": ad, "schedule_factor": sched,
-             "K_aileron": K_a, "K_rudder": K_r}
+    deriv = {
+        "N_beta0": N["beta"],
+        "L_beta0": L["beta"],
+        "N_betaf": Nf,
+        "L_betaf": Lf,
+        "Ix": ix,
+        "Iz": iz,
+        "Ixz": ixz,
+        "mass_kg": mass,
+        "V_m_s": V,
+        "qbar_Pa": qbar,
+        "g_m_s2": g,
+        "Y": Y,
+        "L": L,
+        "N": N,
+        "B_aileron": B_a,
+        "aero": ad,
+        "schedule_factor": sched,
+        "K_aileron": K_a,
+        "K_rudder": K_r,
+    }
     return A0, A1, B_r, deriv
 
 
@@ -632,8 +710,9 @@ class YawDamperResult:
     k_sweep: np.ndarray
 
 
-def required_yaw_damper_gain(model: LateralModel, freq_hz, scale=1.0, k_target=0.0, gain_max=10.0,
-                             n_sweep=24, rtol=1e-3) -> YawDamperResult:
+def required_yaw_damper_gain(
+    model: LateralModel, freq_hz, scale=1.0, k_target=0.0, gain_max=10.0, n_sweep=24, rtol=1e-3
+) -> YawDamperResult:
     """Smallest kr >= 0 with k(kr) <= ``k_target`` [log10/s] for a single-condition ``model``.
 
     A vectorised sweep of ``n_sweep`` gains (0 and a geometric series from gain_max 1e-5 to
@@ -673,8 +752,15 @@ def required_yaw_damper_gain(model: LateralModel, freq_hz, scale=1.0, k_target=0
 
 
 def _squeeze(model):
-    return replace(model, A0=model.A0[0], A1=model.A1[0], B_rudder=model.B_rudder[0], mach=model.mach[0],
-                   altitude_m=model.altitude_m[0], alpha_deg=model.alpha_deg[0])
+    return replace(
+        model,
+        A0=model.A0[0],
+        A1=model.A1[0],
+        B_rudder=model.B_rudder[0],
+        mach=model.mach[0],
+        altitude_m=model.altitude_m[0],
+        alpha_deg=model.alpha_deg[0],
+    )
 
 
 # ----------------------------------------------------------------------------------- maps
@@ -692,8 +778,18 @@ MAP_DEFAULTS = {
 K_NEUTRAL = 1e-6
 
 
-def stability_maps(vehicle, freqs_hz, *, altitudes_m=None, scales=None, machs=None, mach=None, map_scale=None,
-                   alpha_deg=None, **model_kw):
+def stability_maps(
+    vehicle,
+    freqs_hz,
+    *,
+    altitudes_m=None,
+    scales=None,
+    machs=None,
+    mach=None,
+    map_scale=None,
+    alpha_deg=None,
+    **model_kw,
+):
     """k of the full lateral model beside the paper's 1-DOF k, on two maps per frequency.
 
     * map "altitude-scale": over ``altitudes_m`` x ``scales`` (the p_rms multiplier) at Mach ``mach``;
@@ -709,8 +805,14 @@ def stability_maps(vehicle, freqs_hz, *, altitudes_m=None, scales=None, machs=No
     model is unstable, k > :data:`K_NEUTRAL`, and the other is not).
     """
     d = dict(MAP_DEFAULTS)
-    for key, val in (("altitudes_m", altitudes_m), ("scales", scales), ("machs", machs), ("mach", mach),
-                     ("map_scale", map_scale), ("alpha_deg", alpha_deg)):
+    for key, val in (
+        ("altitudes_m", altitudes_m),
+        ("scales", scales),
+        ("machs", machs),
+        ("mach", mach),
+        ("map_scale", map_scale),
+        ("alpha_deg", alpha_deg),
+    ):
         if val is not None:
             d[key] = val
     freqs = [check_freq(f) for f in np.atleast_1d(check_finite("freq_hz", freqs_hz))]
@@ -723,11 +825,11 @@ def stability_maps(vehicle, freqs_hz, *, altitudes_m=None, scales=None, machs=No
     m0 = float(check_finite("mach", d["mach"]))
     s_ma = float(check_finite("map_scale", d["map_scale"]))
     al = float(check_finite("alpha_deg", d["alpha_deg"]))
-    mod_as = linear_model(vehicle, m0, alts, al, "full", **model_kw)            # (altitude,)
+    mod_as = linear_model(vehicle, m0, alts, al, "full", **model_kw)  # (altitude,)
     mod_ma = linear_model(vehicle, ms[:, None], alts[None, :], al, "full", **model_kw)  # (mach, altitude)
     kf_as, kp_as, kf_ma, kp_ma = [], [], [], []
     for f in freqs:
-        kf_as.append(np.asarray(mod_as.growth_rate(f, scs[:, None])).T)          # (altitude, scale)
+        kf_as.append(np.asarray(mod_as.growth_rate(f, scs[:, None])).T)  # (altitude, scale)
         kp_as.append(np.asarray(mod_as.paper_growth_rate(f, scs[:, None])).T)
         kf_ma.append(np.asarray(mod_ma.growth_rate(f, s_ma)))
         kp_ma.append(np.asarray(mod_ma.paper_growth_rate(f, s_ma)))
@@ -735,12 +837,36 @@ def stability_maps(vehicle, freqs_hz, *, altitudes_m=None, scales=None, machs=No
     unit = {"units": "log10/s"}
     ds = xr.Dataset(
         {
-            "k_full_as": (("freq", "altitude", "scale"), kf_as, {**unit, "long_name": "k of the 4-state lateral model (full physics, SAS)"}),
-            "k_paper_as": (("freq", "altitude", "scale"), kp_as, {**unit, "long_name": "k of the paper's 1-DOF Mathieu equation"}),
-            "k_full_ma": (("freq", "mach", "altitude"), kf_ma, {**unit, "long_name": "k of the 4-state lateral model (full physics, SAS)"}),
-            "k_paper_ma": (("freq", "mach", "altitude"), kp_ma, {**unit, "long_name": "k of the paper's 1-DOF Mathieu equation"}),
-            "a_ma": (("mach", "altitude"), np.asarray(mod_ma.coefficients.a), {"units": "1/s^2", "long_name": "paper's a"}),
-            "b_ma": (("mach", "altitude"), np.asarray(mod_ma.coefficients.b), {"units": "1/s^2", "long_name": "paper's b (scale 1)"}),
+            "k_full_as": (
+                ("freq", "altitude", "scale"),
+                kf_as,
+                {**unit, "long_name": "k of the 4-state lateral model (full physics, SAS)"},
+            ),
+            "k_paper_as": (
+                ("freq", "altitude", "scale"),
+                kp_as,
+                {**unit, "long_name": "k of the paper's 1-DOF Mathieu equation"},
+            ),
+            "k_full_ma": (
+                ("freq", "mach", "altitude"),
+                kf_ma,
+                {**unit, "long_name": "k of the 4-state lateral model (full physics, SAS)"},
+            ),
+            "k_paper_ma": (
+                ("freq", "mach", "altitude"),
+                kp_ma,
+                {**unit, "long_name": "k of the paper's 1-DOF Mathieu equation"},
+            ),
+            "a_ma": (
+                ("mach", "altitude"),
+                np.asarray(mod_ma.coefficients.a),
+                {"units": "1/s^2", "long_name": "paper's a"},
+            ),
+            "b_ma": (
+                ("mach", "altitude"),
+                np.asarray(mod_ma.coefficients.b),
+                {"units": "1/s^2", "long_name": "paper's b (scale 1)"},
+            ),
         },
         coords={
             "freq": ("freq", np.array(freqs), {"units": "Hz"}),
@@ -748,12 +874,20 @@ def stability_maps(vehicle, freqs_hz, *, altitudes_m=None, scales=None, machs=No
             "scale": ("scale", scs, {"units": "1", "long_name": "p_rms scale factor (b -> scale b)"}),
             "mach": ("mach", ms, {"units": "1"}),
         },
-        attrs={"vehicle": getattr(vehicle, "name", str(vehicle)), "mach_altitude_scale_map_mach": m0,
-               "mach_altitude_map_scale": s_ma, "alpha_deg": al, "k_neutral_log10_per_s": K_NEUTRAL,
-               "roll_hold": int(mod_as.roll_hold), "yaw_damper": int(mod_as.yaw_damper),
-               "yaw_damper_kr_deg_per_deg_s": float(mod_as.sas["yaw_damper_kr_deg_per_deg_s"]) if mod_as.yaw_damper else 0.0,
-               "roll_hold_kphi_deg_per_deg": float(mod_as.sas["roll_hold_kphi_deg_per_deg"]),
-               "roll_hold_kp_deg_per_deg_s": float(mod_as.sas["roll_hold_kp_deg_per_deg_s"])},
+        attrs={
+            "vehicle": getattr(vehicle, "name", str(vehicle)),
+            "mach_altitude_scale_map_mach": m0,
+            "mach_altitude_map_scale": s_ma,
+            "alpha_deg": al,
+            "k_neutral_log10_per_s": K_NEUTRAL,
+            "roll_hold": int(mod_as.roll_hold),
+            "yaw_damper": int(mod_as.yaw_damper),
+            "yaw_damper_kr_deg_per_deg_s": float(mod_as.sas["yaw_damper_kr_deg_per_deg_s"])
+            if mod_as.yaw_damper
+            else 0.0,
+            "roll_hold_kphi_deg_per_deg": float(mod_as.sas["roll_hold_kphi_deg_per_deg"]),
+            "roll_hold_kp_deg_per_deg_s": float(mod_as.sas["roll_hold_kp_deg_per_deg_s"]),
+        },
     )
     for tag in ("as", "ma"):
         ds[f"disagree_{tag}"] = (ds[f"k_full_{tag}"] > K_NEUTRAL) != (ds[f"k_paper_{tag}"] > K_NEUTRAL)
@@ -767,15 +901,34 @@ def maps_table(ds):
     parts = []
     for tag, name in (("as", "altitude-scale"), ("ma", "mach-altitude")):
         df = ds[[f"k_full_{tag}", f"k_paper_{tag}", f"disagree_{tag}"]].to_dataframe().reset_index()
-        df = df.rename(columns={f"k_full_{tag}": "k_full_log10_per_s", f"k_paper_{tag}": "k_paper_log10_per_s",
-                                f"disagree_{tag}": "disagree", "freq": "freq_hz", "altitude": "altitude_m"})
+        df = df.rename(
+            columns={
+                f"k_full_{tag}": "k_full_log10_per_s",
+                f"k_paper_{tag}": "k_paper_log10_per_s",
+                f"disagree_{tag}": "disagree",
+                "freq": "freq_hz",
+                "altitude": "altitude_m",
+            }
+        )
         if tag == "as":
             df["mach"] = ds.attrs["mach_altitude_scale_map_mach"]
         else:
             df["scale"] = ds.attrs["mach_altitude_map_scale"]
         df["map"] = name
-        parts.append(df[["map", "freq_hz", "mach", "altitude_m", "scale", "k_full_log10_per_s",
-                         "k_paper_log10_per_s", "disagree"]])
+        parts.append(
+            df[
+                [
+                    "map",
+                    "freq_hz",
+                    "mach",
+                    "altitude_m",
+                    "scale",
+                    "k_full_log10_per_s",
+                    "k_paper_log10_per_s",
+                    "disagree",
+                ]
+            ]
+        )
     return pd.concat(parts, ignore_index=True)
 
 
@@ -795,21 +948,49 @@ def yaw_damper_study(vehicle, maps, gain_max=10.0, **model_kw):
         sub = maps.sel(freq=f)
         cands = []
         i = np.unravel_index(int(np.argmax(sub["k_full_as"].values)), sub["k_full_as"].shape)
-        cands.append((float(sub["k_full_as"].values[i]), float(maps.attrs["mach_altitude_scale_map_mach"]),
-                      float(sub["altitude"].values[i[0]]), float(sub["scale"].values[i[1]])))
+        cands.append(
+            (
+                float(sub["k_full_as"].values[i]),
+                float(maps.attrs["mach_altitude_scale_map_mach"]),
+                float(sub["altitude"].values[i[0]]),
+                float(sub["scale"].values[i[1]]),
+            )
+        )
         j = np.unravel_index(int(np.argmax(sub["k_full_ma"].values)), sub["k_full_ma"].shape)
-        cands.append((float(sub["k_full_ma"].values[j]), float(sub["mach"].values[j[0]]),
-                      float(sub["altitude"].values[j[1]]), float(maps.attrs["mach_altitude_map_scale"])))
+        cands.append(
+            (
+                float(sub["k_full_ma"].values[j]),
+                float(sub["mach"].values[j[0]]),
+                float(sub["altitude"].values[j[1]]),
+                float(maps.attrs["mach_altitude_map_scale"]),
+            )
+        )
         k0, m, h, s = max(cands)
         model = linear_model(vehicle, m, h, al, "full", **model_kw)
         res = required_yaw_damper_gain(model, float(f), s, gain_max=gain_max)
         k_map = float("nan")
         if np.isfinite(res.gain):
-            mod = linear_model(vehicle, float(maps.attrs["mach_altitude_scale_map_mach"]), maps["altitude"].values,
-                               al, "full", **{**model_kw, "yaw_damper_gain_deg_per_deg_s": res.gain})
+            mod = linear_model(
+                vehicle,
+                float(maps.attrs["mach_altitude_scale_map_mach"]),
+                maps["altitude"].values,
+                al,
+                "full",
+                **{**model_kw, "yaw_damper_gain_deg_per_deg_s": res.gain},
+            )
             k_map = float(np.max(mod.growth_rate(float(f), maps["scale"].values[:, None])))
-        rows.append({"freq_hz": float(f), "mach": m, "altitude_m": h, "scale": s, "k_without": res.k_without,
-                     "gain_deg_per_deg_s": res.gain, "k_with": res.k_with, "k_map_max_with_gain": k_map})
+        rows.append(
+            {
+                "freq_hz": float(f),
+                "mach": m,
+                "altitude_m": h,
+                "scale": s,
+                "k_without": res.k_without,
+                "gain_deg_per_deg_s": res.gain,
+                "k_with": res.k_with,
+                "k_map_max_with_gain": k_map,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -821,8 +1002,9 @@ MECHANISM_MAP_DEFAULTS = {
 }
 
 
-def mechanism_map(vehicle, machs=None, altitudes_m=None, *, alpha_deg=0.0, trim=True, freq_hz=None, scale=1.0,
-                  **model_kw):
+def mechanism_map(
+    vehicle, machs=None, altitudes_m=None, *, alpha_deg=0.0, trim=True, freq_hz=None, scale=1.0, **model_kw
+):
     """The mechanism of the 4-state lateral model ("full") over Mach x altitude.
 
     At each (Mach, altitude) the model is built at the vertical-plane trim of the aircraft's
@@ -844,8 +1026,9 @@ def mechanism_map(vehicle, machs=None, altitudes_m=None, *, alpha_deg=0.0, trim=
     if isinstance(vehicle, (str, bytes)) or hasattr(vehicle, "__fspath__"):
         vehicle = load_vehicle(vehicle)
     ms = np.atleast_1d(check_finite("machs", MECHANISM_MAP_DEFAULTS["machs"] if machs is None else machs)).astype(float)
-    hs = np.atleast_1d(check_finite("altitudes_m", MECHANISM_MAP_DEFAULTS["altitudes_m"]
-                                    if altitudes_m is None else altitudes_m)).astype(float)
+    hs = np.atleast_1d(
+        check_finite("altitudes_m", MECHANISM_MAP_DEFAULTS["altitudes_m"] if altitudes_m is None else altitudes_m)
+    ).astype(float)
     for name, arr in (("machs", ms), ("altitudes_m", hs)):
         if arr.ndim != 1 or arr.size == 0:
             raise InputError(f"{name} must be a non-empty 1-D list, got shape {arr.shape}")
@@ -873,22 +1056,40 @@ def mechanism_map(vehicle, machs=None, altitudes_m=None, *, alpha_deg=0.0, trim=
         {
             "mechanism": (("mach", "altitude"), mech.astype(str), {"long_name": "mechanism of the lateral model"}),
             "mechanism_code": (("mach", "altitude"), code, {"long_name": "index into attrs['mechanisms']"}),
-            "k_unforced": (("mach", "altitude"), k_unforced, {**unit, "long_name": "largest Re(eigenvalue)/ln 10, unforced"}),
+            "k_unforced": (
+                ("mach", "altitude"),
+                k_unforced,
+                {**unit, "long_name": "largest Re(eigenvalue)/ln 10, unforced"},
+            ),
             "k_forced": (("mach", "altitude"), k_forced, {**unit, "long_name": "Floquet k with the fluctuation"}),
             "alpha_deg": (("mach", "altitude"), alpha, {"units": "deg", "long_name": "angle of attack of the model"}),
             "elevator_deg": (("mach", "altitude"), elev, {"units": "deg", "long_name": "elevator of the model"}),
-            "trimmed": (("mach", "altitude"), trimmed, {"long_name": "at the tables' vertical trim (else alpha_deg, elevator 0)"}),
+            "trimmed": (
+                ("mach", "altitude"),
+                trimmed,
+                {"long_name": "at the tables' vertical trim (else alpha_deg, elevator 0)"},
+            ),
         },
         coords={"mach": ("mach", ms, {"units": "1"}), "altitude": ("altitude", hs, {"units": "m"})},
-        attrs={"vehicle": getattr(vehicle, "name", str(vehicle)), "mechanisms": list(MECHANISMS),
-               "freq_hz": float("nan") if f is None else float(f), "scale": sc, "alpha_untrimmed_deg": al0,
-               "trim": int(bool(trim)), "roll_hold": int(model.roll_hold), "yaw_damper": int(model.yaw_damper)},
+        attrs={
+            "vehicle": getattr(vehicle, "name", str(vehicle)),
+            "mechanisms": list(MECHANISMS),
+            "freq_hz": float("nan") if f is None else float(f),
+            "scale": sc,
+            "alpha_untrimmed_deg": al0,
+            "trim": int(bool(trim)),
+            "roll_hold": int(model.roll_hold),
+            "yaw_damper": int(model.yaw_damper),
+        },
     )
 
 
 def mechanism_table(ds):
     """:func:`mechanism_map` as a long ``pandas.DataFrame`` (for CSV): ``mach, altitude_m,
     trimmed, alpha_deg, elevator_deg, mechanism, k_unforced_log10_per_s, k_forced_log10_per_s``."""
-    df = ds[["trimmed", "alpha_deg", "elevator_deg", "mechanism", "k_unforced", "k_forced"]].to_dataframe().reset_index()
-    return df.rename(columns={"altitude": "altitude_m", "k_unforced": "k_unforced_log10_per_s",
-                              "k_forced": "k_forced_log10_per_s"})
+    df = (
+        ds[["trimmed", "alpha_deg", "elevator_deg", "mechanism", "k_unforced", "k_forced"]].to_dataframe().reset_index()
+    )
+    return df.rename(
+        columns={"altitude": "altitude_m", "k_unforced": "k_unforced_log10_per_s", "k_forced": "k_forced_log10_per_s"}
+    )

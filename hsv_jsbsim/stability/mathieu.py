@@ -45,10 +45,20 @@ LN10 = np.log(10.0)
 METHODS = ("floquet", "magnus", "paper")
 
 __all__ = [
-    "growth_rate", "stability_chart", "transition_curves", "lyapunov_broadband",
-    "asymptotic_lyapunov", "floquet_growth_rate", "multi_frequency_growth_rate",
-    "monodromy_matrix", "spectral_density", "LyapunovEstimate", "MultiFrequencyResult",
-    "mathieu_parameters", "onset_scale", "OnsetScale",
+    "growth_rate",
+    "stability_chart",
+    "transition_curves",
+    "lyapunov_broadband",
+    "asymptotic_lyapunov",
+    "floquet_growth_rate",
+    "multi_frequency_growth_rate",
+    "monodromy_matrix",
+    "spectral_density",
+    "LyapunovEstimate",
+    "MultiFrequencyResult",
+    "mathieu_parameters",
+    "onset_scale",
+    "OnsetScale",
 ]
 
 LyapunovEstimate = _bb.LyapunovEstimate
@@ -117,8 +127,13 @@ def _magnus_monodromy(a, b, f, c, n_steps=None):
         out = np.empty(shape + (2, 2))
         for fv in np.unique(f_b):
             sel = f_b == fv
-            out[sel] = _magnus_monodromy(np.broadcast_to(a, shape)[sel], np.broadcast_to(b, shape)[sel],
-                                         np.asarray(fv), np.broadcast_to(c, shape)[sel], n_steps)
+            out[sel] = _magnus_monodromy(
+                np.broadcast_to(a, shape)[sel],
+                np.broadcast_to(b, shape)[sel],
+                np.asarray(fv),
+                np.broadcast_to(c, shape)[sel],
+                n_steps,
+            )
         return out
     fv = float(f.ravel()[0])
     T = 1.0 / fv
@@ -237,8 +252,7 @@ class OnsetScale:
     scan_step: float
 
 
-def onset_scale(a, b, freq_hz, damping=0.0, *, scale_max=200.0, scan_step=0.25, k_neutral=1e-6,
-                rtol=1e-9):
+def onset_scale(a, b, freq_hz, damping=0.0, *, scale_max=200.0, scan_step=0.25, k_neutral=1e-6, rtol=1e-9):
     """Smallest fluctuation scale s that makes beta'' + c beta' + (a + s b sin wt) beta = 0 unstable.
 
     The exact Floquet k (:func:`growth_rate`, Hill determinant) is scanned over s = 0,
@@ -277,8 +291,12 @@ def onset_scale(a, b, freq_hz, damping=0.0, *, scale_max=200.0, scan_step=0.25, 
         lo = np.where(todo & ~up, mid, lo)
     k_on = np.where(found, np.asarray(growth_rate(a, np.where(found, hi, 0.0) * b, f, damping=c)), np.nan)
     scale = np.where(at_zero, 0.0, hi)
-    return OnsetScale(scale=_to_result(scale), bracket=(_to_result(lo), _to_result(hi)),
-                      k_at_onset=_to_result(k_on), scan_step=float(scan_step))
+    return OnsetScale(
+        scale=_to_result(scale),
+        bracket=(_to_result(lo), _to_result(hi)),
+        k_at_onset=_to_result(k_on),
+        scan_step=float(scan_step),
+    )
 
 
 def stability_chart(a, b, freq_hz, damping=0.0, method="floquet", **kwargs):
@@ -295,12 +313,14 @@ def stability_chart(a, b, freq_hz, damping=0.0, method="floquet", **kwargs):
     k = growth_rate(a[None, :], b[:, None], f, c, method=method, **kwargs)
     k = np.broadcast_to(k, (b.size, a.size))
     return xr.DataArray(
-        np.array(k), dims=("b", "a"),
-        coords={"b": ("b", b, {"units": "1/s^2", "long_name": "fluctuating stiffness b"}),
-                "a": ("a", a, {"units": "1/s^2", "long_name": "stationary stiffness a"})},
+        np.array(k),
+        dims=("b", "a"),
+        coords={
+            "b": ("b", b, {"units": "1/s^2", "long_name": "fluctuating stiffness b"}),
+            "a": ("a", a, {"units": "1/s^2", "long_name": "stationary stiffness a"}),
+        },
         name="k",
-        attrs={"units": "log10/s", "long_name": "growth rate k", "freq_hz": f, "damping_per_s": c,
-               "method": method},
+        attrs={"units": "log10/s", "long_name": "growth rate k", "freq_hz": f, "damping_per_s": c, "method": method},
     )
 
 
@@ -330,11 +350,17 @@ def transition_curves(freq_hz, b, orders=6):
         ords += [n, n]
         rows += [b_n[n - 1], a_n[n]]
     return xr.DataArray(
-        (w**2 / 4.0) * np.array(rows), dims=("curve", "b"),
-        coords={"curve": names, "kind": ("curve", kinds), "order": ("curve", ords),
-                "b": ("b", b, {"units": "1/s^2"}), "q": ("b", q, {"units": "1"})},
-        name="a", attrs={"units": "1/s^2", "freq_hz": f,
-                         "long_name": "stationary stiffness a on the transition curve"},
+        (w**2 / 4.0) * np.array(rows),
+        dims=("curve", "b"),
+        coords={
+            "curve": names,
+            "kind": ("curve", kinds),
+            "order": ("curve", ords),
+            "b": ("b", b, {"units": "1/s^2"}),
+            "q": ("b", q, {"units": "1"}),
+        },
+        name="a",
+        attrs={"units": "1/s^2", "freq_hz": f, "long_name": "stationary stiffness a on the transition curve"},
     )
 
 
@@ -419,8 +445,9 @@ def common_period_s(freqs_hz, max_denominator=1000, rtol=1e-9):
     return float(Fraction(den, num))
 
 
-def multi_frequency_growth_rate(a, amplitudes, freqs_hz, phases_rad=None, damping=0.0,
-                                max_common_periods=200, duration_s=None):
+def multi_frequency_growth_rate(
+    a, amplitudes, freqs_hz, phases_rad=None, damping=0.0, max_common_periods=200, duration_s=None
+):
     """Growth rate [log10/s] of beta'' + c beta' + (a + sum_j b_j sin(2 pi f_j t + phi_j)) beta = 0.
 
     ``amplitudes`` (1/s^2) and ``freqs_hz`` are sequences of equal length (amplitudes may be arrays
@@ -436,7 +463,9 @@ def multi_frequency_growth_rate(a, amplitudes, freqs_hz, phases_rad=None, dampin
     amps = [check_finite(f"amplitudes[{j}]", x) for j, x in enumerate(amplitudes)]
     if len(amps) != len(freqs):
         raise InputError(f"amplitudes ({len(amps)}) and freqs_hz ({len(freqs)}) must have equal length")
-    phases = [0.0] * len(freqs) if phases_rad is None else [float(x) for x in check_finite("phases_rad", phases_rad).ravel()]
+    phases = (
+        [0.0] * len(freqs) if phases_rad is None else [float(x) for x in check_finite("phases_rad", phases_rad).ravel()]
+    )
     if len(phases) != len(freqs):
         raise InputError(f"phases_rad ({len(phases)}) and freqs_hz ({len(freqs)}) must have equal length")
     omegas = [2.0 * np.pi * f for f in freqs]

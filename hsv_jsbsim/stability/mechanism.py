@@ -119,8 +119,11 @@ def linear_mechanism(eigenvalues, k_forced_log10_per_s, k_neutral_log10_per_s=K_
     static = np.any(growing & real, axis=-1)
     dynamic = np.any(growing & ~real, axis=-1)
     static, dynamic, k_forced = np.broadcast_arrays(static, dynamic, k_forced)
-    out = np.select([static, dynamic, k_forced > tol],
-                    ["static_divergence", "dynamic_instability", "parametric_resonance"], "stable")
+    out = np.select(
+        [static, dynamic, k_forced > tol],
+        ["static_divergence", "dynamic_instability", "parametric_resonance"],
+        "stable",
+    )
     return out[()] if out.ndim == 0 else out
 
 

@@ -20,8 +20,14 @@ import math
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.units import DEG_PER_RAD
 
-__all__ = ["SAS_DEFAULTS", "PITCH_SAS_OMEGA_RAD_S", "PITCH_SAS_ZETA", "sas_values", "pitch_sas_gains",
-           "pitch_sas_gains_deg"]
+__all__ = [
+    "SAS_DEFAULTS",
+    "PITCH_SAS_OMEGA_RAD_S",
+    "PITCH_SAS_ZETA",
+    "sas_values",
+    "pitch_sas_gains",
+    "pitch_sas_gains_deg",
+]
 
 #: SAS values used when the vehicle file gives none (roll hold on, the other loops off, no
 #: gain schedule); the keys are every setting a vehicle's ``sas`` table may hold.
@@ -60,8 +66,9 @@ def sas_values(vehicle, overrides=None) -> dict[str, float]:
     return values
 
 
-def pitch_sas_gains(z_alpha_per_s, m_alpha_per_s2, m_q_per_s, m_delta_per_s2_deg,
-                    omega_rad_s=PITCH_SAS_OMEGA_RAD_S, zeta=PITCH_SAS_ZETA) -> dict[str, float]:
+def pitch_sas_gains(
+    z_alpha_per_s, m_alpha_per_s2, m_q_per_s, m_delta_per_s2_deg, omega_rad_s=PITCH_SAS_OMEGA_RAD_S, zeta=PITCH_SAS_ZETA
+) -> dict[str, float]:
     """Gains of the pitch SAS ``elevator = k_alpha alpha + k_q q`` (perturbations) that place the
     short-period roots at ``s^2 + 2 zeta omega s + omega^2``.
 
@@ -84,17 +91,21 @@ def pitch_sas_gains(z_alpha_per_s, m_alpha_per_s2, m_q_per_s, m_delta_per_s2_deg
     """
     m_e = float(m_delta_per_s2_deg)
     if not (math.isfinite(m_e) and abs(m_e) > 0.0):
-        raise InputError(f"the elevator has no pitch authority (M_delta = {m_e!r} rad/s^2 per deg): "
-                         "no pitch SAS possible")
+        raise InputError(
+            f"the elevator has no pitch authority (M_delta = {m_e!r} rad/s^2 per deg): no pitch SAS possible"
+        )
     z_a = float(z_alpha_per_s)
-    mq_total = z_a - 2.0 * zeta * omega_rad_s        # required M_q + M_delta k_q [1/s]
-    ma_total = -omega_rad_s**2 - mq_total * z_a     # required M_alpha + M_delta k_alpha [1/s^2]
-    return {"k_alpha_deg_per_rad": (ma_total - float(m_alpha_per_s2)) / m_e,
-            "k_q_deg_per_rad_s": (mq_total - float(m_q_per_s)) / m_e}
+    mq_total = z_a - 2.0 * zeta * omega_rad_s  # required M_q + M_delta k_q [1/s]
+    ma_total = -(omega_rad_s**2) - mq_total * z_a  # required M_alpha + M_delta k_alpha [1/s^2]
+    return {
+        "k_alpha_deg_per_rad": (ma_total - float(m_alpha_per_s2)) / m_e,
+        "k_q_deg_per_rad_s": (mq_total - float(m_q_per_s)) / m_e,
+    }
 
 
-def pitch_sas_gains_deg(z_alpha_per_s, m_alpha_per_s2, m_q_per_s, m_delta_per_s2_deg,
-                        omega_rad_s=PITCH_SAS_OMEGA_RAD_S, zeta=PITCH_SAS_ZETA) -> tuple[float, float]:
+def pitch_sas_gains_deg(
+    z_alpha_per_s, m_alpha_per_s2, m_q_per_s, m_delta_per_s2_deg, omega_rad_s=PITCH_SAS_OMEGA_RAD_S, zeta=PITCH_SAS_ZETA
+) -> tuple[float, float]:
     """:func:`pitch_sas_gains` as (k_alpha [deg/deg], k_q [deg per deg/s]), the aircraft FCS's units."""
     g = pitch_sas_gains(z_alpha_per_s, m_alpha_per_s2, m_q_per_s, m_delta_per_s2_deg, omega_rad_s, zeta)
     return g["k_alpha_deg_per_rad"] / DEG_PER_RAD, g["k_q_deg_per_rad_s"] / DEG_PER_RAD

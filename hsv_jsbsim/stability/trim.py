@@ -40,7 +40,9 @@ class StaticAero:
         grid3 = (ax["mach"], ax["alpha"], ax["beta"])
         self._body = {c: RegularGridInterpolator(grid3, body[c]) for c in BODY_COEFFICIENTS}
         self._surf = {
-            s.name: {c: RegularGridInterpolator(grid3 + (ax["deflection"],), surfaces[s.name][c]) for c in BODY_COEFFICIENTS}
+            s.name: {
+                c: RegularGridInterpolator(grid3 + (ax["deflection"],), surfaces[s.name][c]) for c in BODY_COEFFICIENTS
+            }
             for s in vehicle.control_surfaces
         }
         self._limits = {c: channel_limits(vehicle, c) for c in CHANNELS}
@@ -147,7 +149,9 @@ def vertical_trim_grid(vehicle, components, altitude_m, mach, aero=None):
         return np.stack([cl - need[idx], c["Cm"]], axis=-1)
 
     def converged(rv, idx):
-        return (np.abs(rv[:, 0]) <= TRIM_CL_RTOL * np.maximum(1.0, np.abs(need[idx]))) & (np.abs(rv[:, 1]) <= TRIM_CM_TOL)
+        return (np.abs(rv[:, 0]) <= TRIM_CL_RTOL * np.maximum(1.0, np.abs(need[idx]))) & (
+            np.abs(rv[:, 1]) <= TRIM_CM_TOL
+        )
 
     r = residual(x, np.arange(len(x)))
     active = np.flatnonzero(~converged(r, np.arange(len(x))))
@@ -164,8 +168,13 @@ def vertical_trim_grid(vehicle, components, altitude_m, mach, aero=None):
             det = ja[:, 0] * je[:, 1] - je[:, 0] * ja[:, 1]
             ok = np.abs(det) > 1e-300
             det = np.where(ok, det, 1.0)
-            step = np.stack([(-ra[:, 0] * je[:, 1] + je[:, 0] * ra[:, 1]) / det,
-                             (-ja[:, 0] * ra[:, 1] + ja[:, 1] * ra[:, 0]) / det], axis=-1)
+            step = np.stack(
+                [
+                    (-ra[:, 0] * je[:, 1] + je[:, 0] * ra[:, 1]) / det,
+                    (-ja[:, 0] * ra[:, 1] + ja[:, 1] * ra[:, 0]) / det,
+                ],
+                axis=-1,
+            )
             step[~ok] = 0.0
         t = np.ones(len(xa))
         trial, r_trial = xa, ra
@@ -186,8 +195,9 @@ def vertical_trim_grid(vehicle, components, altitude_m, mach, aero=None):
         moved = better & (np.abs(trial - xa).max(axis=-1) > 1e-13)
         active = active[moved & ~converged(r_trial, active)]
     cost = np.einsum("ij,ij->i", r, r).reshape(n, len(starts))
-    ok = ((np.abs(r[:, 0]) <= TRIM_CL_RTOL * np.maximum(1.0, np.abs(need)))
-          & (np.abs(r[:, 1]) <= TRIM_CM_TOL)).reshape(n, len(starts))
+    ok = ((np.abs(r[:, 0]) <= TRIM_CL_RTOL * np.maximum(1.0, np.abs(need))) & (np.abs(r[:, 1]) <= TRIM_CM_TOL)).reshape(
+        n, len(starts)
+    )
     best = np.argmin(np.where(ok, cost, np.inf + cost), axis=1)
     pick = np.arange(n) * len(starts) + best
     trimmed = ok[np.arange(n), best]
@@ -236,8 +246,9 @@ def vertical_trim(vehicle, components, altitude_m: float, mach: float) -> tuple[
     return float(alpha), float(elevator)
 
 
-def short_period_derivatives(vehicle, components, altitude_m: float, mach: float, alpha_deg: float,
-                             elevator_deg: float) -> dict[str, float]:
+def short_period_derivatives(
+    vehicle, components, altitude_m: float, mach: float, alpha_deg: float, elevator_deg: float
+) -> dict[str, float]:
     """The short-period derivatives of :func:`hsv_jsbsim.stability.sas.pitch_sas_gains` from the
     aircraft's own tables at (altitude_m, mach, alpha_deg, elevator_deg, beta 0).
 
@@ -265,11 +276,18 @@ def short_period_derivatives(vehicle, components, altitude_m: float, mach: float
 
     cl_alpha = (cl(up, alpha_deg + da) - cl(dn, alpha_deg - da)) / math.radians(2 * da)
     cm_alpha = float(up["Cm"] - dn["Cm"]) / math.radians(2 * da)
-    cm_e = float(aero(mach, alpha_deg, 0.0, elevator=elevator_deg + de)["Cm"]
-                 - aero(mach, alpha_deg, 0.0, elevator=elevator_deg - de)["Cm"]) / (2 * de)  # per deg
-    pt = [[np.clip(mach, axes["mach"][0], axes["mach"][-1]), np.clip(alpha_deg, axes["alpha"][0], axes["alpha"][-1]), 0.0]]
-    cm_q = float(RegularGridInterpolator((axes["mach"], axes["alpha"], axes["beta"]),
-                                         check_components(vehicle, components)[3]["Cm_q"])(pt)[0])
+    cm_e = float(
+        aero(mach, alpha_deg, 0.0, elevator=elevator_deg + de)["Cm"]
+        - aero(mach, alpha_deg, 0.0, elevator=elevator_deg - de)["Cm"]
+    ) / (2 * de)  # per deg
+    pt = [
+        [np.clip(mach, axes["mach"][0], axes["mach"][-1]), np.clip(alpha_deg, axes["alpha"][0], axes["alpha"][-1]), 0.0]
+    ]
+    cm_q = float(
+        RegularGridInterpolator(
+            (axes["mach"], axes["alpha"], axes["beta"]), check_components(vehicle, components)[3]["Cm_q"]
+        )(pt)[0]
+    )
     z_a = qbar * vehicle.s_ref_m2 * cl_alpha / (mp.mass * v)
     m_a = qsc * cm_alpha / iyy
     m_q = qsc * cm_q * vehicle.c_ref_m / (2 * v) / iyy
@@ -304,4 +322,3 @@ def pitch_trim_elevator(vehicle, components, mach: float, alpha_deg: float) -> f
     if c[i] == 0.0:
         return float(e[i])
     return float(brentq(cm, e[i], e[i + 1], xtol=1e-12, rtol=1e-14))
-

@@ -94,9 +94,17 @@ def fin_parameters(surface: ControlSurface, tol_m: float = 1e-9) -> FinParameter
     cant = math.degrees(math.atan2(d[1], d[2]))
     sweep = math.degrees(math.atan2(-d[0], span))
     hinge = float((le[0] - surface.hinge_point_m[0]) / root_chord)
-    p = FinParameters(x_m=float(le[0]), y_m=float(le[1]), z_m=float(le[2]), cant_deg=cant, span_m=span,
-                      root_chord_m=root_chord, tip_chord_m=float(tip_le[0] - tip_te[0]), le_sweep_deg=sweep,
-                      hinge_chord_fraction=hinge)
+    p = FinParameters(
+        x_m=float(le[0]),
+        y_m=float(le[1]),
+        z_m=float(le[2]),
+        cant_deg=cant,
+        span_m=span,
+        root_chord_m=root_chord,
+        tip_chord_m=float(tip_le[0] - tip_te[0]),
+        le_sweep_deg=sweep,
+        hinge_chord_fraction=hinge,
+    )
     try:
         rebuilt = build_fin(surface, p)
     except InputError:
@@ -111,10 +119,17 @@ def fin_parameters(surface: ControlSurface, tol_m: float = 1e-9) -> FinParameter
 def build_fin(template: ControlSurface, params: FinParameters) -> ControlSurface:
     """A fin with ``params`` and the name, channels and deflection limits of ``template``."""
     return ControlSurface.fin(
-        template.name, root_leading_edge_m=[params.x_m, params.y_m, params.z_m], root_chord_m=params.root_chord_m,
-        tip_chord_m=params.tip_chord_m, span_m=params.span_m, le_sweep_deg=params.le_sweep_deg,
-        cant_deg=params.cant_deg, hinge_chord_fraction=params.hinge_chord_fraction,
-        deflection_limits_deg=template.deflection_limits_deg, channels=template.channels)
+        template.name,
+        root_leading_edge_m=[params.x_m, params.y_m, params.z_m],
+        root_chord_m=params.root_chord_m,
+        tip_chord_m=params.tip_chord_m,
+        span_m=params.span_m,
+        le_sweep_deg=params.le_sweep_deg,
+        cant_deg=params.cant_deg,
+        hinge_chord_fraction=params.hinge_chord_fraction,
+        deflection_limits_deg=template.deflection_limits_deg,
+        channels=template.channels,
+    )
 
 
 def mirror_parameters(params: FinParameters) -> FinParameters:
@@ -146,8 +161,10 @@ def surface_plane_z_m(vehicle: Vehicle, name: str, x_m, y_m):
     n = np.asarray(vehicle.facets.normals)[mask][0]
     p0 = np.asarray(vehicle.facets.centroids_m)[mask][0]
     if abs(n[2]) < 1e-6:
-        raise InputError(f"body surface {name!r} is edge-on in z (normal {np.round(n, 4).tolist()}): a fin root "
-                         "cannot be placed on it by (x, y)")
+        raise InputError(
+            f"body surface {name!r} is edge-on in z (normal {np.round(n, 4).tolist()}): a fin root "
+            "cannot be placed on it by (x, y)"
+        )
     x, y = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float)
     return p0[2] - (n[0] * (x - p0[0]) + n[1] * (y - p0[1])) / n[2]
 
@@ -174,8 +191,11 @@ def _convex_hull_2d(points) -> np.ndarray:
     def half(seq):
         out = []
         for p in seq:
-            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
-                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+            while (
+                len(out) >= 2
+                and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1]) - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0]))
+                <= 0
+            ):
                 out.pop()
             out.append(p)
         return out
@@ -220,20 +240,31 @@ def _surface_toml(surface: ControlSurface, comment: str = "") -> list[str]:
     lines.append(f'name = "{surface.name}"')
     p = fin_parameters(surface)
     if p is not None:
-        lines += ['shape = "fin"', f"root_leading_edge_m = {_vec([p.x_m, p.y_m, p.z_m])}",
-                  f"root_chord_m = {_num(p.root_chord_m)}", f"tip_chord_m = {_num(p.tip_chord_m)}",
-                  f"span_m = {_num(p.span_m)}", f"le_sweep_deg = {_num(p.le_sweep_deg)}",
-                  f"cant_deg = {_num(p.cant_deg)}", f"hinge_chord_fraction = {_num(p.hinge_chord_fraction)}"]
+        lines += [
+            'shape = "fin"',
+            f"root_leading_edge_m = {_vec([p.x_m, p.y_m, p.z_m])}",
+            f"root_chord_m = {_num(p.root_chord_m)}",
+            f"tip_chord_m = {_num(p.tip_chord_m)}",
+            f"span_m = {_num(p.span_m)}",
+            f"le_sweep_deg = {_num(p.le_sweep_deg)}",
+            f"cant_deg = {_num(p.cant_deg)}",
+            f"hinge_chord_fraction = {_num(p.hinge_chord_fraction)}",
+        ]
     else:
-        lines += ['shape = "polygon"', "vertices_m = [" + ", ".join(_vec(v) for v in surface.vertices_m) + "]",
-                  f"hinge_point_m = {_vec(surface.hinge_point_m)}", f"hinge_axis = {_vec(surface.hinge_axis)}"]
+        lines += [
+            'shape = "polygon"',
+            "vertices_m = [" + ", ".join(_vec(v) for v in surface.vertices_m) + "]",
+            f"hinge_point_m = {_vec(surface.hinge_point_m)}",
+            f"hinge_axis = {_vec(surface.hinge_axis)}",
+        ]
     lines.append(f"deflection_limits_deg = {_vec(surface.deflection_limits_deg)}")
     lines.append("channels = { " + ", ".join(f"{k} = {_num(g)}" for k, g in surface.channels.items()) + " }")
     return lines
 
 
-def vehicle_toml_text(base_vehicle_path, out_path, name: str, description: str, surfaces, header: str = "",
-                      comments: dict | None = None) -> str:
+def vehicle_toml_text(
+    base_vehicle_path, out_path, name: str, description: str, surfaces, header: str = "", comments: dict | None = None
+) -> str:
     """The text of a vehicle file that ``extends`` ``base_vehicle_path`` (written relative to
     ``out_path``'s folder) and replaces its ``control_surface`` list by ``surfaces`` (fins as
     ``shape = "fin"``, others as polygons).  Everything else (body, reference values, mass

@@ -97,7 +97,7 @@ SAS_KEYS = {
     "aileron_rudder_interconnect_enabled": "1.0 (or true) to engage the aileron-rudder interconnect",
     "aileron_rudder_interconnect_k_deg_per_deg": "rudder [deg] per deg of aileron channel (-Cn_da/Cn_dr: yaw-free roll control)",
     "gain_schedule_qbar_ref_Pa": "dynamic pressure [Pa] at which the lateral feedback gains apply as given; they are "
-                                 "multiplied by min(qbar_ref/qbar, max factor) (0: no schedule)",
+    "multiplied by min(qbar_ref/qbar, max factor) (0: no schedule)",
     "gain_schedule_max_factor": "largest gain-schedule factor qbar_ref/qbar [1]",
 }
 
@@ -263,7 +263,9 @@ class ControlSurface:
         where = f"control surface {self.name!r}"
         verts = check_finite(f"{where} vertices_m", self.vertices_m)
         if verts.ndim != 2 or verts.shape[1] != 3 or verts.shape[0] < 3:
-            raise InputError(f"{where}: vertices_m must be a list of at least 3 points [x, y, z], got shape {verts.shape}")
+            raise InputError(
+                f"{where}: vertices_m must be a list of at least 3 points [x, y, z], got shape {verts.shape}"
+            )
         hp = check_finite(f"{where} hinge_point_m", self.hinge_point_m)
         ax = check_finite(f"{where} hinge_axis", self.hinge_axis)
         if hp.shape != (3,) or ax.shape != (3,):
@@ -279,7 +281,9 @@ class ControlSurface:
         if offplane > 1e-6 * size:
             raise InputError(f"{where}: vertices are not coplanar (a vertex is {offplane:.3g} m off the plate's plane)")
         if abs(float(ax @ normal)) > 1e-6:
-            raise InputError(f"{where}: hinge_axis {ax.tolist()} is not in the plate's plane (normal {normal.round(6).tolist()})")
+            raise InputError(
+                f"{where}: hinge_axis {ax.tolist()} is not in the plate's plane (normal {normal.round(6).tolist()})"
+            )
         if abs(float((hp - centroid) @ normal)) > 1e-6 * size:
             raise InputError(f"{where}: hinge_point_m is not in the plate's plane")
         lo, hi = (float(x) for x in check_finite(f"{where} deflection_limits_deg", self.deflection_limits_deg))
@@ -345,8 +349,20 @@ class ControlSurface:
         return normals, centroids, self.area_m2
 
     @classmethod
-    def fin(cls, name, *, root_leading_edge_m, root_chord_m, tip_chord_m, span_m, le_sweep_deg=0.0,
-            cant_deg=0.0, hinge_chord_fraction=0.5, deflection_limits_deg=(-20.0, 20.0), channels=None):
+    def fin(
+        cls,
+        name,
+        *,
+        root_leading_edge_m,
+        root_chord_m,
+        tip_chord_m,
+        span_m,
+        le_sweep_deg=0.0,
+        cant_deg=0.0,
+        hinge_chord_fraction=0.5,
+        deflection_limits_deg=(-20.0, 20.0),
+        channels=None,
+    ):
         """A trapezoidal all-moving fin hanging below the body (an under-body "rudder").
 
         root_leading_edge_m: (3,) root leading-edge point [m]; root_chord_m, tip_chord_m [m]
@@ -367,7 +383,9 @@ class ControlSurface:
         if not (isinstance(tip_chord_m, (int, float)) and math.isfinite(tip_chord_m) and tip_chord_m >= 0):
             raise InputError(f"control surface {name!r}: tip_chord_m must be >= 0, got {tip_chord_m!r}")
         if not (isinstance(hinge_chord_fraction, (int, float)) and 0.0 <= hinge_chord_fraction <= 1.0):
-            raise InputError(f"control surface {name!r}: hinge_chord_fraction must be in [0, 1], got {hinge_chord_fraction!r}")
+            raise InputError(
+                f"control surface {name!r}: hinge_chord_fraction must be in [0, 1], got {hinge_chord_fraction!r}"
+            )
         for key, val in (("le_sweep_deg", le_sweep_deg), ("cant_deg", cant_deg)):
             if not (isinstance(val, (int, float)) and math.isfinite(val) and -89.0 < val < 89.0):
                 raise InputError(f"control surface {name!r}: {key} must be a number in (-89, 89), got {val!r}")
@@ -379,8 +397,14 @@ class ControlSurface:
         if tip_chord_m == 0:
             verts = [verts[0], verts[1], verts[3]]
         hinge_point = le - hinge_chord_fraction * root_chord_m * xhat
-        return cls(name=name, vertices_m=np.array(verts), hinge_point_m=hinge_point, hinge_axis=s,
-                   deflection_limits_deg=tuple(deflection_limits_deg), channels=dict(channels or {}))
+        return cls(
+            name=name,
+            vertices_m=np.array(verts),
+            hinge_point_m=hinge_point,
+            hinge_axis=s,
+            deflection_limits_deg=tuple(deflection_limits_deg),
+            channels=dict(channels or {}),
+        )
 
 
 # --------------------------------------------------------------------------------------
@@ -509,9 +533,26 @@ class Vehicle:
     it came from, or None); description.
     """
 
-    def __init__(self, name, vertices_m, faces, *, face_names=None, control_surfaces=(), density_kg_m3=2000.0,
-                 s_ref_m2=None, b_ref_m=None, c_ref_m=None, sas=None, mass_kg=None, cg_m=None,
-                 inertia_kg_m2=None, allow_unphysical=False, source=None, description=""):
+    def __init__(
+        self,
+        name,
+        vertices_m,
+        faces,
+        *,
+        face_names=None,
+        control_surfaces=(),
+        density_kg_m3=2000.0,
+        s_ref_m2=None,
+        b_ref_m=None,
+        c_ref_m=None,
+        sas=None,
+        mass_kg=None,
+        cg_m=None,
+        inertia_kg_m2=None,
+        allow_unphysical=False,
+        source=None,
+        description="",
+    ):
         if not isinstance(name, str) or not name:
             raise InputError(f"vehicle name must be a non-empty string, got {name!r}")
         self.name = name
@@ -593,7 +634,9 @@ class Vehicle:
         for c in self.control_surfaces:
             if c.name == name:
                 return c
-        raise InputError(f"vehicle {self.name!r} has no control surface {name!r}; it has {[c.name for c in self.control_surfaces]}")
+        raise InputError(
+            f"vehicle {self.name!r} has no control surface {name!r}; it has {[c.name for c in self.control_surfaces]}"
+        )
 
     # -- mass properties ----------------------------------------------------------------
 
@@ -656,8 +699,17 @@ class Vehicle:
             groups = []
         for k, g in enumerate(groups):
             labels[np.asarray(g)] = f"S{k}"
-        return cls(name, np.asarray(mesh.vertices), faces, face_names=labels.astype(str), density_kg_m3=density,
-                   s_ref_m2=s_ref, b_ref_m=b_ref, c_ref_m=c_ref, source=source)
+        return cls(
+            name,
+            np.asarray(mesh.vertices),
+            faces,
+            face_names=labels.astype(str),
+            density_kg_m3=density,
+            s_ref_m2=s_ref,
+            b_ref_m=b_ref,
+            c_ref_m=c_ref,
+            source=source,
+        )
 
     @classmethod
     def from_toml(cls, path) -> "Vehicle":
@@ -745,16 +797,35 @@ class Vehicle:
             st.finish()
         top.finish()
         try:
-            return cls(name, verts, np.array(faces, dtype=np.int64), face_names=face_names,
-                       control_surfaces=surfaces, density_kg_m3=density, s_ref_m2=s_ref, b_ref_m=b_ref,
-                       c_ref_m=c_ref, sas=sas, allow_unphysical=allow, source=str(path),
-                       description=description, **overrides)
+            return cls(
+                name,
+                verts,
+                np.array(faces, dtype=np.int64),
+                face_names=face_names,
+                control_surfaces=surfaces,
+                density_kg_m3=density,
+                s_ref_m2=s_ref,
+                b_ref_m=b_ref,
+                c_ref_m=c_ref,
+                sas=sas,
+                allow_unphysical=allow,
+                source=str(path),
+                description=description,
+                **overrides,
+            )
         except InputError as exc:
             raise InputError(f"{path}: {exc}") from None
 
 
-_FIN_KEYS = ("root_leading_edge_m", "root_chord_m", "tip_chord_m", "span_m", "le_sweep_deg", "cant_deg",
-             "hinge_chord_fraction")
+_FIN_KEYS = (
+    "root_leading_edge_m",
+    "root_chord_m",
+    "tip_chord_m",
+    "span_m",
+    "le_sweep_deg",
+    "cant_deg",
+    "hinge_chord_fraction",
+)
 
 
 def _control_surface_from_table(t: _Table) -> ControlSurface:
@@ -785,11 +856,17 @@ def _control_surface_from_table(t: _Table) -> ControlSurface:
         ax = t.vector("hinge_axis")
         t.finish()
         try:
-            return ControlSurface(name=name, vertices_m=np.array(verts, dtype=float), hinge_point_m=hp, hinge_axis=ax,
-                                  deflection_limits_deg=tuple(limits), channels=channels)
+            return ControlSurface(
+                name=name,
+                vertices_m=np.array(verts, dtype=float),
+                hinge_point_m=hp,
+                hinge_axis=ax,
+                deflection_limits_deg=tuple(limits),
+                channels=channels,
+            )
         except InputError as exc:
             raise InputError(f"{t.source}: {t.where}: {exc}") from None
-    raise InputError(f"{t.source}: {t.key('shape')} must be \"fin\" or \"polygon\", got {shape!r}")
+    raise InputError(f'{t.source}: {t.key("shape")} must be "fin" or "polygon", got {shape!r}')
 
 
 # --------------------------------------------------------------------------------------

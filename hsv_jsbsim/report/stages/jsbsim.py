@@ -33,12 +33,24 @@ def _jsbsim_cases(a: float, b: float):
         cases.append((f"sine {f:g} Hz, scale 1", {"model": "sine", "freq_hz": f, "scale": 1.0}, dt, 1.0))
     s = tongue_scale(a, b, 1.0)
     if s is not None:  # a growing case starts small, so that beta stays in the linear range
-        cases.append((f"sine 1 Hz, scale {s:g} (largest 1-DOF k)", {"model": "sine", "freq_hz": 1.0, "scale": s},
-                      0.001, GROWING_BETA0_DEG))
+        cases.append(
+            (
+                f"sine 1 Hz, scale {s:g} (largest 1-DOF k)",
+                {"model": "sine", "freq_hz": 1.0, "scale": s},
+                0.001,
+                GROWING_BETA0_DEG,
+            )
+        )
     cases.append(("broadband, scale 1", {"model": "broadband", "scale": 1.0}, 0.001, 1.0))
     # the sine at equal rms with the broadband process (peak = sqrt(2) p_rms, prms.signals)
-    cases.append(("sine 1 Hz, scale 1, equal rms", {"model": "sine", "freq_hz": 1.0, "scale": 1.0, "amplitude": "rms"},
-                  0.001, 1.0))
+    cases.append(
+        (
+            "sine 1 Hz, scale 1, equal rms",
+            {"model": "sine", "freq_hz": 1.0, "scale": 1.0, "amplitude": "rms"},
+            0.001,
+            1.0,
+        )
+    )
     return cases
 
 
@@ -50,17 +62,21 @@ def _equal_rms_note(frame) -> str:
         k = dict(zip(sub["case"], sub["k_jsbsim"]))
         bb, peak, rms = k.get("broadband, scale 1"), k.get("sine 1 Hz, scale 1"), k.get("sine 1 Hz, scale 1, equal rms")
         if bb is not None and rms is not None:
-            parts.append(f"under {asm!r}: sine (peak = p_rms) {peak:.4g}, sine at equal rms {rms:.4g}, "
-                         f"broadband {bb:.4g} log10/s")
+            parts.append(
+                f"under {asm!r}: sine (peak = p_rms) {peak:.4g}, sine at equal rms {rms:.4g}, "
+                f"broadband {bb:.4g} log10/s"
+            )
     if not parts:
         return ""
-    return ("\nFluctuation convention: the sine model's amplitude is by default its peak, p_rms (the paper's "
-            "reading), so its rms is p_rms/sqrt(2) while the broadband process's rms is p_rms. The runs at equal "
-            "rms (sine peak = sqrt(2) p_rms): " + "; ".join(parts) + ".\n")
+    return (
+        "\nFluctuation convention: the sine model's amplitude is by default its peak, p_rms (the paper's "
+        "reading), so its rms is p_rms/sqrt(2) while the broadband process's rms is p_rms. The runs at equal "
+        "rms (sine peak = sqrt(2) p_rms): " + "; ".join(parts) + ".\n"
+    )
 
 
 def _within(difference: float, tol: float) -> str:
-    """"within" or "beyond" as ``difference`` <= ``tol`` (both log10/s)."""
+    """ "within" or "beyond" as ``difference`` <= ``tol`` (both log10/s)."""
     return "within" if difference <= tol else "beyond"
 
 
@@ -73,12 +89,16 @@ def _coincide_note(frame, tol: float) -> str:
         med = np.nanmedian(k) if np.isfinite(k).any() else np.nan
         close = sub[np.abs(k - med) <= tol]
         if len(close) > 1:
-            parts.append(f"under {asm!r} {len(close)} of {len(sub)} runs have k within {tol:g} log10/s of their "
-                         f"median {med:.4g} log10/s ({', '.join(close['case'])})")
+            parts.append(
+                f"under {asm!r} {len(close)} of {len(sub)} runs have k within {tol:g} log10/s of their "
+                f"median {med:.4g} log10/s ({', '.join(close['case'])})"
+            )
     if not parts:
         return ""
-    return ("\nIn the figure the curves of runs with nearly equal k lie on top of each other; line styles and "
-            "staggered markers tell them apart: " + "; ".join(parts) + ".\n")
+    return (
+        "\nIn the figure the curves of runs with nearly equal k lie on top of each other; line styles and "
+        "staggered markers tell them apart: " + "; ".join(parts) + ".\n"
+    )
 
 
 def jsbsim_growth(df) -> dict:
@@ -88,10 +108,14 @@ def jsbsim_growth(df) -> dict:
     at = df.attrs
     lo, hi = at.get("k_ci_log10_per_s") or (np.nan, np.nan)
     window = at.get("k_window_s")
-    return dict(k_jsbsim=float(at.get("k_log10_per_s", np.nan)), k_ci_low=float(lo), k_ci_high=float(hi),
-                k_verdict=at.get("k_verdict") or verdict(None),
-                k_window_s=f"{window[0]:.3g}-{window[1]:.3g}" if window else "",
-                k_reason=at.get("k_reason", ""))
+    return dict(
+        k_jsbsim=float(at.get("k_log10_per_s", np.nan)),
+        k_ci_low=float(lo),
+        k_ci_high=float(hi),
+        k_verdict=at.get("k_verdict") or verdict(None),
+        k_window_s=f"{window[0]:.3g}-{window[1]:.3g}" if window else "",
+        k_reason=at.get("k_reason", ""),
+    )
 
 
 def _beta_figure(histories, frame, path):
@@ -106,9 +130,17 @@ def _beta_figure(histories, frame, path):
         runs = [(label, df) for (label, asm), df in histories.items() if asm == assumptions]
         for i, (label, df) in enumerate(runs):
             every = max(len(df) // 12, 1)
-            ax.semilogy(df["time_s"], np.abs(df["beta_deg"]), ls=styles[i % len(styles)], lw=1.2,
-                        marker=markers[i % len(markers)], ms=5, mfc="none",
-                        markevery=(int(i * every / max(len(runs), 1)), every), label=label)
+            ax.semilogy(
+                df["time_s"],
+                np.abs(df["beta_deg"]),
+                ls=styles[i % len(styles)],
+                lw=1.2,
+                marker=markers[i % len(markers)],
+                ms=5,
+                mfc="none",
+                markevery=(int(i * every / max(len(runs), 1)), every),
+                label=label,
+            )
         k = frame.loc[frame.assumptions == assumptions, "k_jsbsim"].to_numpy(dtype=float)
         k = k[np.isfinite(k)]
         spread = f"; k from {k.min():.4g} to {k.max():.4g} log10/s" if k.size else ""
@@ -132,28 +164,62 @@ def stage_jsbsim(ctx: Context) -> Section:
     rows, histories = [], {}
     for label, fl, dt, beta0 in _jsbsim_cases(a, b):
         for assumptions in ("paper", "full"):
-            df = simulate(ctx.vehicle, alt, mach, alpha_deg=0.0, beta0_deg=beta0, duration_s=duration, dt_s=dt,
-                          fluctuation=fl, seed=1, assumptions=assumptions)
-            pred = predicted_growth(ctx.vehicle, alt, mach, 0.0, fluctuation=fl, assumptions=assumptions,
-                                    tau_s=df.attrs.get("tau_s"), alpha_trim_deg=df.attrs.get("alpha_trim_deg"),
-                                    elevator_trim_deg=df.attrs.get("elevator_trim_deg"))
+            df = simulate(
+                ctx.vehicle,
+                alt,
+                mach,
+                alpha_deg=0.0,
+                beta0_deg=beta0,
+                duration_s=duration,
+                dt_s=dt,
+                fluctuation=fl,
+                seed=1,
+                assumptions=assumptions,
+            )
+            pred = predicted_growth(
+                ctx.vehicle,
+                alt,
+                mach,
+                0.0,
+                fluctuation=fl,
+                assumptions=assumptions,
+                tau_s=df.attrs.get("tau_s"),
+                alpha_trim_deg=df.attrs.get("alpha_trim_deg"),
+                elevator_trim_deg=df.attrs.get("elevator_trim_deg"),
+            )
             at = df.attrs
-            rows.append(dict(
-                case=label, assumptions=assumptions, **jsbsim_growth(df),
-                k_mathieu=np.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"]),
-                k_lateral=np.nan if pred["k_lateral"] is None else float(pred["k_lateral"]),
-                max_abs_beta_deg=float(np.nanmax(np.abs(df["beta_deg"].to_numpy()))),
-                diverged=bool(at.get("diverged", False)),
-                altitude_drift_m=float(at.get("altitude_drift_m", np.nan)),
-                mach_drift=float(at.get("mach_drift", np.nan)),
-            ))
+            rows.append(
+                dict(
+                    case=label,
+                    assumptions=assumptions,
+                    **jsbsim_growth(df),
+                    k_mathieu=np.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"]),
+                    k_lateral=np.nan if pred["k_lateral"] is None else float(pred["k_lateral"]),
+                    max_abs_beta_deg=float(np.nanmax(np.abs(df["beta_deg"].to_numpy()))),
+                    diverged=bool(at.get("diverged", False)),
+                    altitude_drift_m=float(at.get("altitude_drift_m", np.nan)),
+                    mach_drift=float(at.get("mach_drift", np.nan)),
+                )
+            )
             histories[(label, assumptions)] = df
     frame = pd.DataFrame(rows)
     tpath = ctx.table("jsbsim_runs", frame)
     fpath = ctx.figure_path("jsbsim_beta")
     _beta_figure(histories, frame, fpath)
-    shown = frame[["case", "assumptions", "k_jsbsim", "k_ci_low", "k_ci_high", "k_verdict", "k_mathieu",
-                   "k_lateral", "max_abs_beta_deg", "diverged"]]
+    shown = frame[
+        [
+            "case",
+            "assumptions",
+            "k_jsbsim",
+            "k_ci_low",
+            "k_ci_high",
+            "k_verdict",
+            "k_mathieu",
+            "k_lateral",
+            "max_abs_beta_deg",
+            "diverged",
+        ]
+    ]
     errors = jsbsim_errors(frame)
     tol = threshold("k_agreement")
     err_paper, err_full = errors["err_paper"], errors["err_full"]
@@ -173,13 +239,12 @@ altitude and Mach drift of each run.
 Under the paper's assumptions (constant alpha, Ixz = 0, no damping derivatives, no side force,
 no gravity term, drag cancelled) the largest |k_jsbsim - k_mathieu| is {err_paper:.2g} log10/s,
 {_within(err_paper, tol)} the agreement threshold of {tol:g} log10/s. Under full physics (side force,
-damping derivatives, Ixz, the roll hold) the largest |k_jsbsim - k_mathieu| is {errors['err_1dof']:.3g}
-log10/s ({_within(errors['err_1dof'], tol)} it) and the largest |k_jsbsim - k_lateral| against the
+damping derivatives, Ixz, the roll hold) the largest |k_jsbsim - k_mathieu| is {errors["err_1dof"]:.3g}
+log10/s ({_within(errors["err_1dof"], tol)} it) and the largest |k_jsbsim - k_lateral| against the
 4-state lateral model {err_full:.2g} log10/s ({_within(err_full, tol)} it).
 """
     text += _coincide_note(frame, tol)
     text += _equal_rms_note(frame)
     numbers = {"max_err_paper": float(err_paper), "max_err_full": float(err_full)}
     ctx.results["jsbsim"] = frame
-    return Section(TITLE, text, figures=[fpath], tables={"jsbsim_runs": tpath},
-                   numbers=numbers)
+    return Section(TITLE, text, figures=[fpath], tables={"jsbsim_runs": tpath}, numbers=numbers)

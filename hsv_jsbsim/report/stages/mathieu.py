@@ -38,23 +38,52 @@ def stage_mathieu(ctx: Context) -> Section:
         for f in freqs:
             k = float(mathieu.growth_rate(a, b, f))
             onset = mathieu.onset_scale(a, b, f, k_neutral=kn, scale_max=threshold("onset_scale_max")).scale
-            rows.append((label, a, b, f, k, float(mathieu.growth_rate(a, b, f, method="paper")), bool(k > kn),
-                         float(np.sqrt(a) / (np.pi * f)) if a > 0 else float("nan"), float(onset)))
+            rows.append(
+                (
+                    label,
+                    a,
+                    b,
+                    f,
+                    k,
+                    float(mathieu.growth_rate(a, b, f, method="paper")),
+                    bool(k > kn),
+                    float(np.sqrt(a) / (np.pi * f)) if a > 0 else float("nan"),
+                    float(onset),
+                )
+            )
     # the paper's definition over a chart: how often does it call a truly stable point unstable?
     m = 80 if ctx.quick else 200
     false_unstable = paper_k_false_unstable_fraction(m, 1.0)
-    frame = pd.DataFrame(rows, columns=["point", "a_per_s2", "b_per_s2", "freq_hz", "k_floquet_log10_s",
-                                        "k_paper_log10_s", "inside_tongue", "tongue_number", "onset_scale"])
+    frame = pd.DataFrame(
+        rows,
+        columns=[
+            "point",
+            "a_per_s2",
+            "b_per_s2",
+            "freq_hz",
+            "k_floquet_log10_s",
+            "k_paper_log10_s",
+            "inside_tongue",
+            "tongue_number",
+            "onset_scale",
+        ],
+    )
     inside = frame[frame["inside_tongue"]]
-    inside_words = ("none of them" if inside.empty else
-                    ", ".join(f"{r.point} at {r.freq_hz:g} Hz (k = {r.k_floquet_log10_s:.3g})" for r in inside.itertuples()))
+    inside_words = (
+        "none of them"
+        if inside.empty
+        else ", ".join(f"{r.point} at {r.freq_hz:g} Hz (k = {r.k_floquet_log10_s:.3g})" for r in inside.itertuples())
+    )
     onsets = frame["onset_scale"].to_numpy(dtype=float)
-    onset_words = (f"the smallest is {np.nanmin(onsets):.4g}" if np.isfinite(onsets).any() else
-                   f"none is found up to {threshold('onset_scale_max'):g}")
+    onset_words = (
+        f"the smallest is {np.nanmin(onsets):.4g}"
+        if np.isfinite(onsets).any()
+        else f"none is found up to {threshold('onset_scale_max'):g}"
+    )
     tpath = ctx.table("figure4_operating_points", frame)
     text = f"""
 The exact Floquet growth rate k [log10/s] of beta'' = -[a + b sin(2 pi f t)] beta as colour, with
-the exact transition curves (Hill matrices) over it, at {', '.join(f'{f:g}' for f in freqs[:-1])} and {freqs[-1]:g} Hz, each with an enlarged
+the exact transition curves (Hill matrices) over it, at {", ".join(f"{f:g}" for f in freqs[:-1])} and {freqs[-1]:g} Hz, each with an enlarged
 panel; the default vehicle's operating points (a, b) at 20 and 50 km, Mach 10, are marked.
 
 {markdown_table(frame, "{:.4g}")}

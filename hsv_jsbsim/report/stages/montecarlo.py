@@ -53,9 +53,14 @@ def computed_mechanisms(vehicle, df: pd.DataFrame, k_neutral: float) -> pd.DataF
         sine = str(getattr(r, "fluctuation", "")) == "sine"
         k_forced = float(model.growth_rate(float(r.freq_hz), float(r.prms_scale))) if sine else 0.0
         lin = str(linear_mechanism(lam, k_forced, k_neutral))
-        rows.append(dict(run_id=r.run_id, mechanism_linear=lin,
-                         k_unforced_log10_per_s=float(np.max(lam.real) / np.log(10.0)),
-                         mechanism=run_mechanism(lin, departed=bool(r.diverged))))
+        rows.append(
+            dict(
+                run_id=r.run_id,
+                mechanism_linear=lin,
+                k_unforced_log10_per_s=float(np.max(lam.real) / np.log(10.0)),
+                mechanism=run_mechanism(lin, departed=bool(r.diverged)),
+            )
+        )
     return pd.DataFrame(rows)
 
 
@@ -91,14 +96,31 @@ def stage_montecarlo(ctx: Context) -> Section:
     if "mechanism" in df.columns:
         source = "the `mechanism` column of the Monte Carlo results"
     else:
-        source = ("computed here from each run's stored inputs (4-state lateral model at its Mach, altitude and "
-                  "trim alpha; elevator 0 and no surface-saturation flag, since the results store neither)")
+        source = (
+            "computed here from each run's stored inputs (4-state lateral model at its Mach, altitude and "
+            "trim alpha; elevator 0 and no surface-saturation flag, since the results store neither)"
+        )
         df = df.merge(computed_mechanisms(ctx.vehicle, df, kn), on="run_id", how="left")
     df["mechanism_1dof"] = mechanism_1dof(ctx.vehicle, df, kn)
     paths = summarize(out, ctx.out_dir / "montecarlo_summary")
     figures = [p for p in paths if p.suffix == ".png"]
-    cols = [c for c in ("run_id", "altitude_m", "mach", "k_jsbsim", "k_mathieu", "k_lateral", "max_abs_beta_deg",
-                        "diverged", "mechanism", "mechanism_1dof", "error") if c in df.columns]
+    cols = [
+        c
+        for c in (
+            "run_id",
+            "altitude_m",
+            "mach",
+            "k_jsbsim",
+            "k_mathieu",
+            "k_lateral",
+            "max_abs_beta_deg",
+            "diverged",
+            "mechanism",
+            "mechanism_1dof",
+            "error",
+        )
+        if c in df.columns
+    ]
     table = df[cols].sort_values("run_id")
     tpath = ctx.table("montecarlo_runs", table)
     n_fail = int(table["error"].fillna("").astype(bool).sum()) if "error" in table else 0
@@ -112,33 +134,47 @@ their error). `hsv mc summarize` made the figures.
     tol = threshold("k_agreement")
     dk = np.abs(table["k_jsbsim"].to_numpy(dtype=float) - table["k_lateral"].to_numpy(dtype=float))
     mech = table["mechanism"].fillna("unknown").astype(str)
-    flagged = table[(mech != "stable").to_numpy() | table["diverged"].astype(bool).to_numpy()
-                    | (table["mechanism_1dof"].astype(str) != "stable").to_numpy()
-                    | (table["k_jsbsim"].to_numpy(dtype=float) > kn) | ~(dk <= tol)]
+    flagged = table[
+        (mech != "stable").to_numpy()
+        | table["diverged"].astype(bool).to_numpy()
+        | (table["mechanism_1dof"].astype(str) != "stable").to_numpy()
+        | (table["k_jsbsim"].to_numpy(dtype=float) > kn)
+        | ~(dk <= tol)
+    ]
     counts = ", ".join(f"{n} {name}" for name, n in mech.value_counts().sort_index().items())
-    counts_1dof = ", ".join(f"{n} {name}" for name, n in table["mechanism_1dof"].value_counts().sort_index().items()
-                            if name)
-    text += (f"\nMechanism of each run ({source}): {counts}. Mechanism of the 1-DOF prediction "
-             f"(`mechanism_1dof`: the paper's a at the run's condition and k_mathieu): {counts_1dof}.\n")
+    counts_1dof = ", ".join(
+        f"{n} {name}" for name, n in table["mechanism_1dof"].value_counts().sort_index().items() if name
+    )
+    text += (
+        f"\nMechanism of each run ({source}): {counts}. Mechanism of the 1-DOF prediction "
+        f"(`mechanism_1dof`: the paper's a at the run's condition and k_mathieu): {counts_1dof}.\n"
+    )
     if len(flagged):
         trim = df.set_index("run_id")["alpha_trim_deg"] if "alpha_trim_deg" in df else None
         lines = []
         for r in flagged.itertuples():
             d = abs(float(r.k_jsbsim) - float(r.k_lateral))
-            lines.append(f"- run {int(r.run_id)} ({r.altitude_m / 1000:g} km, Mach {r.mach:g}"
-                         + (f", trim alpha {trim[r.run_id]:.3g} deg" if trim is not None else "")
-                         + f"): k_jsbsim {r.k_jsbsim:.3g}, k_lateral {r.k_lateral:.3g} log10/s (difference "
-                         + (f"{d:.3g}, {'within' if d <= tol else 'beyond'} the agreement threshold {tol:g})"
-                            if np.isfinite(d) else "not computed)")
-                         + f"; diverged: {bool(r.diverged)}; mechanism `{r.mechanism}`: "
-                         + MECHANISM_MEANING.get(str(r.mechanism), "no computed flag")
-                         + (f"; 1-DOF prediction k_mathieu {r.k_mathieu:.3g}: `{r.mechanism_1dof}`"
-                            if r.mechanism_1dof else ""))
-        text += ("\nEvery run that is not `stable` (in the 6-DOF run or in its 1-DOF prediction), diverged, grew, "
-                 "or where JSBSim and the linear lateral model differ beyond the threshold, with its computed flags:\n\n" + "\n".join(lines) + "\n")
+            lines.append(
+                f"- run {int(r.run_id)} ({r.altitude_m / 1000:g} km, Mach {r.mach:g}"
+                + (f", trim alpha {trim[r.run_id]:.3g} deg" if trim is not None else "")
+                + f"): k_jsbsim {r.k_jsbsim:.3g}, k_lateral {r.k_lateral:.3g} log10/s (difference "
+                + (
+                    f"{d:.3g}, {'within' if d <= tol else 'beyond'} the agreement threshold {tol:g})"
+                    if np.isfinite(d)
+                    else "not computed)"
+                )
+                + f"; diverged: {bool(r.diverged)}; mechanism `{r.mechanism}`: "
+                + MECHANISM_MEANING.get(str(r.mechanism), "no computed flag")
+                + (f"; 1-DOF prediction k_mathieu {r.k_mathieu:.3g}: `{r.mechanism_1dof}`" if r.mechanism_1dof else "")
+            )
+        text += (
+            "\nEvery run that is not `stable` (in the 6-DOF run or in its 1-DOF prediction), diverged, grew, "
+            "or where JSBSim and the linear lateral model differ beyond the threshold, with its computed flags:\n\n"
+            + "\n".join(lines)
+            + "\n"
+        )
     k = table["k_jsbsim"].to_numpy(dtype=float)
     numbers = {"n_runs": float(len(table)), "n_failed": float(n_fail)}
     if np.isfinite(k).any():
         numbers["k_max"] = float(np.nanmax(k))
-    return Section(TITLE, text, figures=figures, tables={"montecarlo": tpath},
-                   numbers=numbers)
+    return Section(TITLE, text, figures=figures, tables={"montecarlo": tpath}, numbers=numbers)

@@ -38,16 +38,25 @@ def stage_prms(ctx: Context) -> Section:
     tpath = ctx.table("figure3_prms", frame)
     spread = altitude_spread(frame)
     tol = threshold("altitude_spread_max")
-    walls = spl_by_wall_model(ctx.vehicle, paper.peak_mach, paper.peak_altitude_m, surfaces=paper.figure3_surfaces,
-                              wall_temperatures_K=WALL_TEMPERATURES_K)
-    wall_frame = pd.DataFrame({"wall model of Laganelli's F": list(walls),
-                               "SPL_dB": list(walls.values()),
-                               "minus_paper_dB": [x - paper.peak_spl_db for x in walls.values()]})
+    walls = spl_by_wall_model(
+        ctx.vehicle,
+        paper.peak_mach,
+        paper.peak_altitude_m,
+        surfaces=paper.figure3_surfaces,
+        wall_temperatures_K=WALL_TEMPERATURES_K,
+    )
+    wall_frame = pd.DataFrame(
+        {
+            "wall model of Laganelli's F": list(walls),
+            "SPL_dB": list(walls.values()),
+            "minus_paper_dB": [x - paper.peak_spl_db for x in walls.values()],
+        }
+    )
     wpath = ctx.table("spl_by_wall_model", wall_frame)
     text = f"""
-p_rms from the paper's Eq. 1 on the two lateral faces {' and '.join(paper.figure3_surfaces)} at alpha 0, beta 0, against
+p_rms from the paper's Eq. 1 on the two lateral faces {" and ".join(paper.figure3_surfaces)} at alpha 0, beta 0, against
 freestream dynamic pressure, for several Mach numbers and altitudes. The largest relative spread
-of p_rms/q over altitude at fixed Mach and surface is {spread:.1e}, {'within' if spread <= tol else 'beyond'}
+of p_rms/q over altitude at fixed Mach and surface is {spread:.1e}, {"within" if spread <= tol else "beyond"}
 the threshold {tol:g} for "independent of altitude" (the paper's observation; conclusion 5). Peak sound pressure level over the envelope: ours {env.peak_db:.1f} dB at Mach
 {env.peak_mach:g}, {env.peak_altitude_m / 1000:g} km ({env.peak_surface}); at the paper's point (Mach {paper.peak_mach:g},
 {paper.peak_altitude_m / 1000:g} km) ours is {at_paper:.1f} dB against the paper's about {paper.peak_spl_db:g} dB.
@@ -58,6 +67,15 @@ adiabatic wall; given wall temperatures), the lateral faces' level is:
 
 {markdown_table(wall_frame, floatfmt="{:.1f}")}
 """
-    return Section(TITLE, text, figures=[path], tables={"figure3": tpath, "spl_by_wall_model": wpath},
-                   numbers={"peak_db": env.peak_db, "at_paper_db": at_paper, "altitude_spread": float(spread),
-                            "spl_by_wall_model_db": walls})
+    return Section(
+        TITLE,
+        text,
+        figures=[path],
+        tables={"figure3": tpath, "spl_by_wall_model": wpath},
+        numbers={
+            "peak_db": env.peak_db,
+            "at_paper_db": at_paper,
+            "altitude_spread": float(spread),
+            "spl_by_wall_model_db": walls,
+        },
+    )

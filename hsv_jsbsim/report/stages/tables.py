@@ -31,10 +31,25 @@ def stage_tables(ctx: Context) -> Section:
             side[f"paper_{col}"] = [np.nan if r is None else float(r[col]) for r in theirs]
         name = f"table{i + 1}_{alt / 1000:g}km"
         tables[name] = ctx.table(name, side)
-        show = side[["beta_deg", "Cy", "paper_Cy", "Cl", "paper_Cl", "Cn", "paper_Cn", "L_Nm", "paper_L_Nm",
-                     "N_Nm", "paper_N_Nm"]]
-        parts.append(f"**Table {i + 1}: {alt / 1000:g} km, Mach {mach:g}, alpha {paper.alpha_deg:g}** (ours and the "
-                     f"paper's, JSBSim signs; `{name}.csv` has every column)\n\n" + markdown_table(show, "{:.4g}"))
+        show = side[
+            [
+                "beta_deg",
+                "Cy",
+                "paper_Cy",
+                "Cl",
+                "paper_Cl",
+                "Cn",
+                "paper_Cn",
+                "L_Nm",
+                "paper_L_Nm",
+                "N_Nm",
+                "paper_N_Nm",
+            ]
+        ]
+        parts.append(
+            f"**Table {i + 1}: {alt / 1000:g} km, Mach {mach:g}, alpha {paper.alpha_deg:g}** (ours and the "
+            f"paper's, JSBSim signs; `{name}.csv` has every column)\n\n" + markdown_table(show, "{:.4g}")
+        )
         ref = paper_ref[float(alt)]
         numbers[f"N_beta_deg_{alt:g}"] = float(mc.N_beta0[i] * rad)
         numbers[f"L_beta_deg_{alt:g}"] = float(mc.L_beta0[i] * rad)
@@ -42,7 +57,8 @@ def stage_tables(ctx: Context) -> Section:
             f"At {alt / 1000:g} km: N_beta = {mc.N_beta0[i] * rad:.2f} N m/deg (paper {ref['N_beta_Nm_per_deg']:.2f}), "
             f"L_beta = {mc.L_beta0[i] * rad:.2f} N m/deg (paper {ref['L_beta_Nm_per_deg']:.2f}); "
             f"a = {mc.a[i]:.4g} 1/s^2 (paper's N_beta/I_z: {ref['a_per_s2']:.4g}), b = {mc.b[i]:.4g} 1/s^2, "
-            f"natural frequency sqrt(a)/2pi = {mc.natural_frequency_hz[i]:.3f} Hz.")
+            f"natural frequency sqrt(a)/2pi = {mc.natural_frequency_hz[i]:.3f} Hz."
+        )
     q = mc.qbar_Pa
     r20, r50 = paper_ref[altitudes[0]], paper_ref[altitudes[1]]
     paper_ratio = r20["N_beta_Nm_per_deg"] / r50["N_beta_Nm_per_deg"]

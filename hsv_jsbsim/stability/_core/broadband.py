@@ -40,7 +40,7 @@ from hsv_jsbsim.stability._core.floquet import _cos_sinc, chain_product
 LN10 = np.log(10.0)
 MODELS = ("ou", "band-limited-white")
 _BATCH_ELEMENTS = 2_000_000  # floats of noise held at once (paths x steps)
-_CHUNK_ELEMENTS = 400_000    # points x paths x steps of step matrices formed at once
+_CHUNK_ELEMENTS = 400_000  # points x paths x steps of step matrices formed at once
 
 
 def normalize_spectrum(spectrum):
@@ -113,8 +113,16 @@ def default_dt(a, b, spectrum, damping=0.0):
     (tau_s / 20 for OU; 1 / (8 f_max) for band-limited white)."""
     spec = normalize_spectrum(spectrum)
     sigma = np.sqrt(spec["variance"])
-    rate = float(np.sqrt(np.max(np.abs(np.asarray(a, float)) + 3.0 * sigma * np.abs(np.asarray(b, float))
-                                + 0.25 * np.asarray(damping, float) ** 2, initial=0.0)))
+    rate = float(
+        np.sqrt(
+            np.max(
+                np.abs(np.asarray(a, float))
+                + 3.0 * sigma * np.abs(np.asarray(b, float))
+                + 0.25 * np.asarray(damping, float) ** 2,
+                initial=0.0,
+            )
+        )
+    )
     dt = 0.025 / max(rate, 1e-12)
     if spec["model"] == "ou":
         dt = min(dt, spec["tau_s"] / 20.0)
@@ -175,8 +183,7 @@ class LyapunovEstimate:
     k_paths: np.ndarray = None
 
 
-def lyapunov_estimate(a, b, spectrum, duration_s, n_paths, seed=None, damping=0.0, dt_s=None,
-                      burn_in_fraction=0.1):
+def lyapunov_estimate(a, b, spectrum, duration_s, n_paths, seed=None, damping=0.0, dt_s=None, burn_in_fraction=0.1):
     """Monte Carlo top Lyapunov exponent of beta'' + c beta' + (a + b xi(t)) beta = 0.
 
     Each path integrates the state (beta, beta') with exact 2 x 2 step propagators for xi held
@@ -247,18 +254,24 @@ def lyapunov_estimate(a, b, spectrum, duration_s, n_paths, seed=None, damping=0.
                     log_norm += np.log(nrm)
                 else:  # burn-in ends inside this chunk: restart the count at its end
                     log_norm[:] = 0.0
-        logs[:, p0:p0 + pb] = log_norm
+        logs[:, p0 : p0 + pb] = log_norm
     t_eff = dt_s * (n_steps - _first_counted(n_burn, chunk))
     lam_paths = logs / t_eff - 0.5 * np.broadcast_to(c, shape).ravel()[:, None]
     lam = lam_paths.mean(axis=-1)
     se = lam_paths.std(axis=-1, ddof=1) / np.sqrt(n_paths)
     out_shape = shape
     return LyapunovEstimate(
-        k=(lam / LN10).reshape(out_shape), stderr=(se / LN10).reshape(out_shape),
-        lambda_per_s=lam.reshape(out_shape), stderr_per_s=se.reshape(out_shape),
-        n_paths=n_paths, duration_s=duration_s, dt_s=dt_s,
-        burn_in_s=dt_s * _first_counted(n_burn, chunk), spectrum=spec,
-        k_paths=(lam_paths / LN10).reshape(out_shape + (n_paths,)))
+        k=(lam / LN10).reshape(out_shape),
+        stderr=(se / LN10).reshape(out_shape),
+        lambda_per_s=lam.reshape(out_shape),
+        stderr_per_s=se.reshape(out_shape),
+        n_paths=n_paths,
+        duration_s=duration_s,
+        dt_s=dt_s,
+        burn_in_s=dt_s * _first_counted(n_burn, chunk),
+        spectrum=spec,
+        k_paths=(lam_paths / LN10).reshape(out_shape + (n_paths,)),
+    )
 
 
 def _first_counted(n_burn, chunk):

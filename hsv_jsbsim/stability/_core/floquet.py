@@ -179,8 +179,7 @@ def linear_monodromy(A0, A1, omega_rad_s, n_steps):
         s2 = np.sin(omega_rad_s * (k + _G2) * h)
         alpha = (0.5 * h * (s1 + s2))[:, None, None]
         gamma = (_C4 * h * h * (s2 - s1))[:, None, None]
-        omega = (h * A0[..., None, :, :] + alpha * A1[..., None, :, :]
-                 + gamma * comm[..., None, :, :])
+        omega = h * A0[..., None, :, :] + alpha * A1[..., None, :, :] + gamma * comm[..., None, :, :]
         E = expm_batched(omega)
         M, log_scale = _accumulate(M, log_scale, chain_product(E))
     return M, log_scale

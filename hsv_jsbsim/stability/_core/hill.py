@@ -145,11 +145,11 @@ def _hill_matrices(q, size, kind):
     """Batched symmetric tridiagonal Hill matrices (..., size, size) for one family (A&S 20.2)."""
     q = np.asarray(q, dtype=float)
     j = np.arange(size)
-    if kind == "a_even":      # ce_{2r}: cos(2jz), j >= 0
+    if kind == "a_even":  # ce_{2r}: cos(2jz), j >= 0
         diag = (2.0 * j) ** 2
     elif kind in ("a_odd", "b_odd"):  # ce_{2r+1}, se_{2r+1}: cos/sin((2j+1)z)
         diag = (2.0 * j + 1.0) ** 2
-    elif kind == "b_even":    # se_{2r+2}: sin((2j+2)z)
+    elif kind == "b_even":  # se_{2r+2}: sin((2j+2)z)
         diag = (2.0 * j + 2.0) ** 2
     else:  # pragma: no cover - internal
         raise ValueError(kind)
@@ -178,8 +178,10 @@ def characteristic_values(q, orders):
     orders = int(orders)
     qmax = float(np.max(np.abs(q), initial=0.0))
     size = orders // 2 + 12 + int(np.ceil(3.0 * np.sqrt(qmax)))
-    ev = {kind: np.moveaxis(np.linalg.eigvalsh(_hill_matrices(q, size, kind)), -1, 0)
-          for kind in ("a_even", "a_odd", "b_odd", "b_even")}
+    ev = {
+        kind: np.moveaxis(np.linalg.eigvalsh(_hill_matrices(q, size, kind)), -1, 0)
+        for kind in ("a_even", "a_odd", "b_odd", "b_even")
+    }
     a_n = np.empty((orders + 1,) + q.shape)
     b_n = np.empty((orders,) + q.shape)
     for n in range(orders + 1):
