@@ -22,7 +22,9 @@ RAD = math.pi / 180.0
 
 @pytest.fixture(scope="module")
 def vehicle():
-    return default_vehicle()
+    """The 0.2 vehicle (preset htv2_like_low_fins): the fit's starting point, whose yaw fins the
+    default's were fitted from (data/vehicles/targets/paper_tables.toml)."""
+    return load_vehicle("htv2_like_low_fins")
 
 
 # --------------------------------------------------------------------------------------
@@ -202,7 +204,7 @@ def test_paper_targets_file_holds_the_papers_numbers():
 
 def _small_targets(tmp_path, value_n=500.0, extra=""):
     path = tmp_path / "targets.toml"
-    base = data_path("vehicles", "htv2_like.toml").as_posix()
+    base = data_path("vehicles", "htv2_like_low_fins.toml").as_posix()
     path.write_text(f'''base_vehicle = "{base}"
 name = "fitted_test"
 {extra}
@@ -268,6 +270,23 @@ def test_paper_tables_fit_meets_the_paper_within_the_overhang_limit():
     p = res.parameters[YAW]
     assert p.cant_deg < -20.0  # leaning inboard, like the independent check's fins
     assert 0.3 < p.span_m < 0.45 and 1.4 < p.root_chord_m < 1.8
+    # the default vehicle's yaw fins are this fit (rounded to 0.01 mm and 0.001 deg in its file)
+    q = fingeo.fin_parameters(default_vehicle().control_surface(YAW))
+    for key in ("y_m", "z_m", "cant_deg", "span_m", "root_chord_m", "tip_chord_m", "le_sweep_deg"):
+        assert getattr(q, key) == pytest.approx(getattr(p, key), abs=2e-3), key
+
+
+def test_default_vehicle_matches_the_papers_tables_within_5_percent():
+    """Issue 14 item 2: the default's L_beta and N_beta at 20 and 50 km (Mach 10, alpha 0) within
+    5 % of the paper's (the text after Table 2), by the facet-flow model (`hsv aero mathieu`)."""
+    from hsv_jsbsim.report.paper import paper_numbers
+
+    pn = paper_numbers()
+    v = default_vehicle()
+    for h, n, l in zip(pn.altitudes_m, pn.N_beta_Nm_per_deg, pn.L_beta_Nm_per_deg):
+        mc = mathieu_coefficients(v, 10.0, h)
+        assert float(mc.N_beta0) * RAD == pytest.approx(n, rel=0.05), h
+        assert float(mc.L_beta0) * RAD == pytest.approx(l, rel=0.05), h
 
 
 @pytest.mark.slow

@@ -257,14 +257,17 @@ def test_default_vehicle_shape_is_the_papers():
     np.testing.assert_allclose(nl * [1, -1, 1], nr, atol=1e-12)
     # outward normals: sum of area-weighted normals of a closed body is zero
     np.testing.assert_allclose((f.areas_m2[:, None] * f.normals).sum(axis=0), 0.0, atol=1e-12)
-    # four massless rudders below the body
+    # four massless rudders, none inside the body: every fin point on or below the plane of the
+    # lower surface ABC (its outward normal points down)
     assert len(v.control_surfaces) == 4
-    zmax_body = v.vertices_m[:, 2].max()
+    n_abc = f.normals[f.surface_mask("ABC")][0]
+    assert n_abc[2] > 0.99
     for c in v.control_surfaces:
-        assert c.vertices_m[:, 2].min() >= zmax_body - 1e-9
+        assert np.all((c.vertices_m - v.vertices_m[0]) @ n_abc >= -1e-9), c.name
     assert v.s_ref_m2 > 0 and v.b_ref_m > 0 and v.c_ref_m > 0
-    for key in ("roll_hold_kphi_deg_per_deg", "roll_hold_kp_deg_per_deg_s", "yaw_damper_kr_deg_per_deg_s"):
-        assert key in v.sas
+    # the scheduled SAS (issue 14): LQR lateral law and scheduled pitch gains, the 0.2 loops off
+    assert v.sas["lqr_schedule_enabled"] == 1.0 and v.sas["pitch_schedule_enabled"] == 1.0
+    assert v.sas["roll_hold_enabled"] == 0.0
 
 
 def test_paper_preset_needs_allow_unphysical_and_warns(tmp_path):

@@ -21,7 +21,7 @@ from hsv_jsbsim.jsbsim import aircraft as jm
 from hsv_jsbsim.jsbsim.fdm import set_initial_conditions
 from hsv_jsbsim.cli import main as hsv_main
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.vehicle.geometry import Vehicle, default_vehicle
+from hsv_jsbsim.vehicle.geometry import load_vehicle, Vehicle, default_vehicle
 
 jsbsim.FGJSBBase().debug_lvl = 0
 
@@ -59,8 +59,32 @@ def fdm(root, vehicle):
     return jm.load_aircraft(root, vehicle.name)
 
 
+@pytest.fixture(scope="module")
+def low_fins():
+    """The 0.2 vehicle (preset htv2_like_low_fins): it flies the hand-tuned lateral laws (roll hold,
+    yaw damper, sideslip feedback, interconnect, 1/qbar schedule) whose JSBSim implementation the
+    SAS tests below check; the default flies the scheduled LQR (test_lqr_law_is_the_schedules)."""
+    return load_vehicle("htv2_like_low_fins")
+
+
+@pytest.fixture(scope="module")
+def low_fins_fdm(tmp_path_factory, low_fins):
+    root = tmp_path_factory.mktemp("jsbsim_low_fins")
+    jm.write_aircraft(low_fins, aerodb.build_components(low_fins, altitude_m=20000.0, **SMALL_GRID), root)
+    return jm.load_aircraft(root, low_fins.name)
+
+
 def set_state(
-    fdm, mach, alpha_deg, beta_deg, altitude_m=20000.0, channels=None, rates=(0.0, 0.0, 0.0), phi_deg=0.0, sas=False
+    fdm,
+    mach,
+    alpha_deg,
+    beta_deg,
+    altitude_m=20000.0,
+    channels=None,
+    rates=(0.0, 0.0, 0.0),
+    phi_deg=0.0,
+    sas=False,
+    lqr=False,
 ):
     """Controls, switches and injection zeroed, then the initial conditions through the package's
     one writer (:func:`hsv_jsbsim.jsbsim.fdm.set_initial_conditions`, JSBSim's order)."""
@@ -73,6 +97,9 @@ def set_state(
         "aileron_rudder_interconnect_enabled",
     ):
         fdm[jm.SAS_PROPS[key]] = 1.0 if sas else 0.0
+    for key in ("lqr_schedule_enabled", "pitch_schedule_enabled"):  # the scheduled laws, where the aircraft has them
+        if fdm.get_property_manager().hasNode(jm.SAS_PROPS[key]):
+            fdm[jm.SAS_PROPS[key]] = 1.0 if lqr else 0.0
     for c in jm.CHANNELS:
         fdm[jm.CHANNEL_CMD_PROPS[c]] = float((channels or {}).get(c, 0.0))
     p, q, r = rates
@@ -288,7 +315,8 @@ def set_state_keep(fdm):
     assert fdm.run_ic()
 
 
-def test_channel_mixing_limits_and_sas_laws(fdm, vehicle):
+def test_channel_mixing_limits_and_sas_laws(low_fins_fdm, low_fins):
+    fdm, vehicle = low_fins_fdm, low_fins
     sas = vehicle.sas
     set_state(fdm, 10.0, 0.0, 0.0, channels={"elevator": 4.0, "aileron": 3.0, "rudder": 40.0})
     for s in vehicle.control_surfaces:
@@ -335,8 +363,9 @@ def test_channel_mixing_limits_and_sas_laws(fdm, vehicle):
         fdm[jm.SAS_YAW_DAMPER_GAIN_PROP] = sas["yaw_damper_kr_deg_per_deg_s"]
 
 
-def test_sas_signs_oppose_the_motion(fdm, vehicle):
+def test_sas_signs_oppose_the_motion(low_fins_fdm, low_fins):
     """The roll hold's aileron rolls the vehicle back; the yaw damper's rudder opposes r (database signs)."""
+    fdm, vehicle = low_fins_fdm, low_fins
     set_state(fdm, 10.0, 0.0, 0.0, phi_deg=0.5, sas=True)  # aileron -2.5 deg: the linear range
     assert fdm[jm.COEFFICIENT_PROPS["Cl"]] < 0.0  # phi > 0 (right wing down) -> rolling moment to the left
     fdm[jm.SAS_YAW_DAMPER_GAIN_PROP] = 1.0
@@ -368,6 +397,42 @@ def test_sas_signs_oppose_the_motion(fdm, vehicle):
         assert abs(cn[1.0]) < 0.1 * abs(cn[0.0])
     finally:
         fdm[jm.SAS_YAW_DAMPER_GAIN_PROP] = vehicle.sas["yaw_damper_kr_deg_per_deg_s"]
+
+
+def test_lqr_law_is_the_schedules(fdm, vehicle):
+    """JSBSim reading the scheduled law we wrote: at states off every breakpoint, the aircraft's
+    aileron and rudder SAS equal -K x with K = scheduled_gains (bilinear in Mach and log10 qbar,
+    the hsv_jsbsim.stability.schedule evaluation), and the pitch SAS G (alpha - cmd) + G_q q."""
+    from hsv_jsbsim.stability.schedule import schedule_for, scheduled_gains
+
+    sch = schedule_for(vehicle)
+    for mach, alt, beta, rates, phi in (
+        (10.0, 20000.0, 0.3, (0.02, 0.003, 0.01), 3.0),
+        (7.3, 43000.0, -0.7, (-0.01, 0.0, 0.02), -1.5),
+        (21.7, 31000.0, 0.2, (0.0, -0.002, -0.01), 0.4),
+    ):
+        set_state(fdm, mach, 2.0, beta, altitude_m=alt, rates=rates, phi_deg=phi, lqr=True)
+        fdm[jm.PITCH_SAS_PROPS["enabled"]] = 1.0
+        fdm[jm.PITCH_SAS_PROPS["alpha_command_deg"]] = 1.0
+        for k in ("kalpha_deg_per_deg", "kq_deg_per_deg_s"):
+            fdm[jm.PITCH_SAS_PROPS[k]] = 0.0
+        assert fdm.run_ic()
+        qbar = fdm["aero/qbar-psf"] * 4.4482216152605 / 0.3048**2
+        g = scheduled_gains(sch, fdm["velocities/mach"], qbar)
+        x = np.array(
+            [
+                math.degrees(fdm[jm.SAS_BETA_PROP]),
+                math.degrees(fdm["velocities/p-rad_sec"]),
+                math.degrees(fdm["velocities/r-rad_sec"]),
+                fdm["attitude/phi-deg"] - vehicle.sas.get("roll_hold_phi_command_deg", 0.0),
+            ]
+        )
+        u = -g["lateral"] @ x
+        assert fdm[jm.CHANNEL_SAS_PROPS["aileron"]] == pytest.approx(u[0], rel=1e-9, abs=1e-12), (mach, alt)
+        assert fdm[jm.CHANNEL_SAS_PROPS["rudder"]] == pytest.approx(u[1], rel=1e-9, abs=1e-12), (mach, alt)
+        e = g["pitch_alpha"] * (fdm["aero/alpha-deg"] - 1.0) + g["pitch_q"] * math.degrees(fdm["velocities/q-rad_sec"])
+        assert fdm[jm.CHANNEL_SAS_PROPS["elevator"]] == pytest.approx(float(e), rel=1e-9, abs=1e-12), (mach, alt)
+    fdm[jm.PITCH_SAS_PROPS["enabled"]] = 0.0
 
 
 def test_bad_input(tmp_path, vehicle, components):
@@ -461,7 +526,9 @@ def test_committed_scripts_run_in_plain_jsbsim(repo_root, vehicle, script):
     t = f["simulation/sim-time-sec"]
     assert math.isfinite(f["aero/beta-deg"]) and math.isfinite(f["position/h-sl-meters"])
     assert f["simulation/integrator/rate/rotational"] == 3  # Adams-Bashforth 2
-    assert f[jm.SAS_ROLL_HOLD_ON_PROP] == 1.0 and f[jm.PITCH_SAS_PROPS["enabled"]] == 1.0
+    # the default vehicle flies the scheduled LQR lateral law and the scheduled pitch gains
+    assert f[jm.SAS_PROPS["lqr_schedule_enabled"]] == 1.0 and f[jm.SAS_PROPS["pitch_schedule_enabled"]] == 1.0
+    assert f[jm.SAS_ROLL_HOLD_ON_PROP] == 0.0 and f[jm.PITCH_SAS_PROPS["enabled"]] == 1.0
     assert beta_max < 5.0 and phi_max < 10.0  # no roll-over, no divergence
     if script.startswith("glide"):
         assert h0 == pytest.approx(50000.0, abs=1.0)

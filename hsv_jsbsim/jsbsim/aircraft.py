@@ -73,8 +73,9 @@ from hsv_jsbsim import __version__
 from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
 from hsv_jsbsim.aero.components import DEFAULT_GRID, build_default_components, channel_limits, check_components
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table_function
+from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table, table_function
 from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
+from hsv_jsbsim.stability.schedule import schedule_for
 from hsv_jsbsim.names import DAMPING_DERIVATIVES as NAMES_DAMPING
 from hsv_jsbsim.stability.sas import (
     PITCH_SAS_OMEGA_RAD_S,
@@ -201,7 +202,18 @@ SAS_PROPS = {
     "aileron_rudder_interconnect_k_deg_per_deg": "hsv/sas/ari-k-deg_deg",
     "gain_schedule_qbar_ref_Pa": "hsv/sas/schedule-qbar-ref-Pa",
     "gain_schedule_max_factor": "hsv/sas/schedule-max-factor",
+    "lqr_schedule_enabled": "hsv/sas/lqr-on",
+    "pitch_schedule_enabled": "hsv/sas/pitch-schedule-on",
 }
+#: The scheduled laws (hsv_jsbsim.stability.schedule): log10 of qbar [log10 Pa] (the tables'
+#: column variable), the gain factor qbar_ref / max(qbar, qbar_min) and each normalised gain
+#: ``hsv/sas/lqr-g-<channel>-<state>`` (lateral) and ``hsv/sas/pitch-g-alpha|q`` (pitch).
+SAS_LOG10_QBAR_PROP = "hsv/sas/log10-qbar-Pa"
+SAS_LQR_SCALE_PROP = "hsv/sas/lqr-scale"
+SAS_LQR_GAIN_PROPS = {
+    (c, x): f"hsv/sas/lqr-g-{c}-{x}" for c in ("aileron", "rudder") for x in ("beta", "p", "r", "phi")
+}
+SAS_PITCH_GAIN_PROPS = {"alpha": "hsv/sas/pitch-g-alpha", "q": "hsv/sas/pitch-g-q"}
 #: The gain-schedule factor the lateral loops use (read-only FCS output):
 #: ``min(qbar_ref / qbar, max_factor)``, or 1 when ``gain_schedule_qbar_ref_Pa`` is 0.
 SAS_SCHEDULE_FACTOR_PROP = "hsv/sas/schedule-factor"
@@ -386,7 +398,7 @@ def _v(value) -> str:
     return f"<value>{fmt(value)}</value>"
 
 
-def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> str:
+def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float], schedule=None) -> str:
     L = ['  <flight_control name="hsv_fcs">']
     L.append("    <!-- switches and injection inputs (declared here so that the aerodynamics and")
     L.append("         external reactions can read them); all SI, all writable at run time -->")
@@ -467,7 +479,29 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
         + "</product>"
         + "</difference></product>"
     )
-    L.append("      <!-- roll-attitude hold: on * sched * (kphi (phi_cmd - phi) - kp p), degrees -->")
+    lqr_terms = {"aileron": "", "rudder": ""}
+    if schedule is not None:
+        L.extend(_schedule_functions(schedule, 6))
+        state_expr = {
+            "beta": "<product>" + _p(SAS_BETA_PROP) + r2d + "</product>",
+            "p": "<product>" + _p("velocities/p-rad_sec") + r2d + "</product>",
+            "r": "<product>" + _p("velocities/r-rad_sec") + r2d + "</product>",
+            "phi": "<difference><product>" + _p("attitude/phi-rad") + r2d + "</product>"
+            + _p(S["roll_hold_phi_command_deg"]) + "</difference>",
+        }  # fmt: skip
+        for c in lqr_terms:
+            fb = "".join(
+                "<product>" + _p(SAS_LQR_GAIN_PROPS[(c, x)]) + state_expr[x] + "</product>" for x in state_expr
+            )
+            lqr_terms[c] = (
+                "<product>" + _v(-1.0) + _p(S["lqr_schedule_enabled"]) + _p(SAS_LQR_SCALE_PROP)
+                + "<sum>" + fb + "</sum></product>"
+            )  # fmt: skip
+        roll_expr = "<sum>" + roll_expr + lqr_terms["aileron"] + "</sum>"
+        L.append("      <!-- aileron SAS, degrees: roll-attitude hold on * sched * (kphi (phi_cmd - phi) - kp p)")
+        L.append("           - lqr_on * s * (G_beta beta + G_p p + G_r r + G_phi (phi - phi_cmd)) (scheduled LQR) -->")
+    else:
+        L.append("      <!-- roll-attitude hold: on * sched * (kphi (phi_cmd - phi) - kp p), degrees -->")
     L.append(_fcs_function(CHANNEL_SAS_PROPS["aileron"], roll_expr, 6))
     yaw_expr = (
         "<sum>"
@@ -493,12 +527,20 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
         + _p(CHANNEL_CMD_PROPS["aileron"])
         + _p(CHANNEL_SAS_PROPS["aileron"])
         + "</sum></product>"
+        + lqr_terms["rudder"]
         + "</sum>"
     )
     L.append(
         "      <!-- rudder SAS, degrees: yaw damper on * sched * kr r, sideslip feedback - on * sched * kbeta beta,"
     )
-    L.append("           aileron-rudder interconnect on * k_ari * (aileron command + aileron SAS) -->")
+    L.append(
+        "           aileron-rudder interconnect on * k_ari * (aileron command + aileron SAS)"
+        + (
+            " - lqr_on * s * (G_beta beta + G_p p + G_r r + G_phi (phi - phi_cmd)) -->"
+            if schedule is not None
+            else " -->"
+        )
+    )
     L.append(_fcs_function(CHANNEL_SAS_PROPS["rudder"], yaw_expr, 6))
     L.append("    </channel>")
     P = PITCH_SAS_PROPS
@@ -530,10 +572,39 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
         + "</quotient>"
         + _v(0.5)
         + "</pow></product>"
+        + (
+            "<product>"
+            + _p(SAS_PROPS["pitch_schedule_enabled"])
+            + _p(SAS_LQR_SCALE_PROP)
+            + "<sum>"
+            + "<product>"
+            + _p(SAS_PITCH_GAIN_PROPS["alpha"])
+            + "<difference><product>"
+            + _p("aero/alpha-rad")
+            + r2d
+            + "</product>"
+            + _p(P["alpha_command_deg"])
+            + "</difference></product>"
+            + "<product>"
+            + _p(SAS_PITCH_GAIN_PROPS["q"])
+            + _p("velocities/q-rad_sec")
+            + r2d
+            + "</product>"
+            + "</sum></product>"
+            if schedule is not None
+            else ""
+        )  # fmt: skip
         + "</sum></product>"
     )
     L.append('    <channel name="pitch_sas">')
-    L.append("      <!-- alpha hold: on * (kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref / qbar) q), degrees -->")
+    L.append(
+        "      <!-- alpha hold: on * (kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref / qbar) q"
+        + (
+            " + sched_on * s * (G_alpha (alpha - alpha_cmd) + G_q q)), degrees -->"
+            if schedule is not None
+            else "), degrees -->"
+        )
+    )
     L.append(_fcs_function(CHANNEL_SAS_PROPS["elevator"], pitch_expr, 6))
     L.append("    </channel>")
 
@@ -565,6 +636,36 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
     L.append("    </channel>")
     L.append("  </flight_control>")
     return "\n".join(L)
+
+
+def _schedule_functions(schedule, indent: int) -> list[str]:
+    """FCS functions of the scheduled laws (:mod:`hsv_jsbsim.stability.schedule`): log10 qbar,
+    the gain factor s = qbar_ref / max(qbar, qbar_min) and one table over (Mach, log10 qbar) per
+    normalised gain (bilinear, ends held: the same interpolation as
+    :func:`hsv_jsbsim.stability.schedule.scheduled_gains`)."""
+    pad = " " * indent
+    qbar_pa = "<product>" + _p("aero/qbar-psf") + _v(LBF_N / FT_M**2) + "</product>"
+    lq = np.asarray(schedule["log10_qbar"].values, dtype=float)
+    ms = np.asarray(schedule["mach"].values, dtype=float)
+    qmin = 10.0 ** float(lq[0])
+    out = [
+        f"{pad}<!-- scheduled SAS ({schedule.attrs.get('method', '')}); designed by hsv_jsbsim.stability.schedule -->"
+    ]
+    out.append(_fcs_function(SAS_LOG10_QBAR_PROP, "<log10><max>" + qbar_pa + _v(qmin) + "</max></log10>", indent))
+    scale = "<quotient>" + _v(float(schedule.attrs["qbar_ref_Pa"])) + "<max>" + qbar_pa + _v(qmin) + "</max></quotient>"
+    out.append(_fcs_function(SAS_LQR_SCALE_PROP, scale, indent))
+    look = ("velocities/mach", SAS_LOG10_QBAR_PROP)
+    tables = {prop: schedule["gain_lateral_normalised"].sel(channel=c, state=x).values
+              for (c, x), prop in SAS_LQR_GAIN_PROPS.items()}  # fmt: skip
+    tables[SAS_PITCH_GAIN_PROPS["alpha"]] = schedule["gain_pitch_alpha_normalised"].values
+    tables[SAS_PITCH_GAIN_PROPS["q"]] = schedule["gain_pitch_q_normalised"].values
+    for prop, data in tables.items():
+        out.append(f'{pad}<fcs_function name="{prop}">')
+        out.append(f"{pad}  <function>")
+        out.append(table(look, (ms, lq), np.asarray(data, dtype=float), indent + 4))
+        out.append(f"{pad}  </function>")
+        out.append(f"{pad}</fcs_function>")
+    return out
 
 
 def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
@@ -665,6 +766,8 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
     axes, body, surfaces, damping = check_components(vehicle, components)
     sas = sas_values(vehicle)
     pitch = _default_pitch_sas(vehicle, components)
+    scheduled = bool(sas["lqr_schedule_enabled"]) or bool(sas["pitch_schedule_enabled"])
+    schedule = schedule_for(vehicle) if scheduled else None  # designed on the vehicle's default tables
     mp = vehicle.mass_properties()
     cg_s = body_to_structural(mp.cg)
     grid = (
@@ -689,7 +792,7 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
         _mass_balance(mp, cg_s, ixz_zero),
         _ground_reactions(vehicle, mp.mass),
         "  <propulsion/>",
-        _flight_control(vehicle, sas, pitch),
+        _flight_control(vehicle, sas, pitch, schedule),
         _aerodynamics(vehicle, axes, body, surfaces, damping),
         _external_reactions(cg_s),
         "</fdm_config>",
@@ -823,7 +926,8 @@ PITCH_SAS_REFERENCE = (20000.0, 10.0)
 
 
 def _default_pitch_sas(vehicle, components) -> dict[str, float]:
-    """Default pitch-SAS settings: off, gains designed at the 20 km, Mach 10 trim (alpha 0 if none)."""
+    """Default pitch-SAS settings: off, gains designed at the 20 km, Mach 10 trim (alpha 0 if none);
+    zero gains when the vehicle flies the scheduled pitch gains (``pitch_schedule_enabled``)."""
     alt, mach = PITCH_SAS_REFERENCE
     values = {
         "enabled": 0.0,
@@ -832,8 +936,8 @@ def _default_pitch_sas(vehicle, components) -> dict[str, float]:
         "kq_deg_per_deg_s": 0.0,
         "qbar_ref_Pa": float(dynamic_pressure_Pa(alt, mach)),
     }
-    if channel_limits(vehicle, "elevator") is None:
-        return values
+    if channel_limits(vehicle, "elevator") is None or bool(sas_values(vehicle)["pitch_schedule_enabled"]):
+        return values  # no elevator, or the scheduled pitch gains replace these (hsv_jsbsim.stability.schedule)
     try:
         alpha, elevator = vertical_trim(vehicle, components, alt, mach)
     except InputError:

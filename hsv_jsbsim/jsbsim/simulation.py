@@ -445,6 +445,8 @@ def _set_up_paper(fdm, altitude_m, mach, alpha_deg, beta0_deg, dt_s, paper_roll)
         "yaw_damper_enabled",
         "sideslip_feedback_enabled",
         "aileron_rudder_interconnect_enabled",
+        "lqr_schedule_enabled",
+        "pitch_schedule_enabled",
     ):
         prop = SAS_PROPS.get(key)
         if prop is not None and pm.hasNode(prop):
@@ -577,6 +579,8 @@ def engage_fcs_pitch_hold(fdm, trim, q0_rad_s, gains) -> None:
     + kq sqrt(qbar_ref/qbar) q [deg], the command offset so that the initial pitch rate
     ``q0_rad_s`` (the turn of the local horizontal) needs no elevator change."""
     fdm[PITCH_SAS_PROPS["enabled"]] = 1.0
+    if fdm.get_property_manager().hasNode(SAS_PROPS["pitch_schedule_enabled"]):
+        fdm[SAS_PROPS["pitch_schedule_enabled"]] = 0.0  # this trim's gains, not the aircraft's schedule
     fdm[PITCH_SAS_PROPS["alpha_command_deg"]] = trim["alpha_trim_deg"]
     fdm[PITCH_SAS_PROPS["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / DEG_PER_RAD
     fdm[PITCH_SAS_PROPS["kq_deg_per_deg_s"]] = gains["k_q_deg_per_rad_s"] / DEG_PER_RAD

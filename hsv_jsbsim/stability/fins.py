@@ -404,7 +404,7 @@ class _Problem:
                 continue
             q = p.with_values(**vals[name])
             if name in self.root_on:
-                q = q.with_values(z_m=float(fingeo.surface_plane_z_m(self.vehicle, self.root_on[name], q.x_m, q.y_m)))
+                q = q.with_values(z_m=fingeo.root_contact_z_m(self.vehicle, self.root_on[name], q))
             out[name] = q
         for follower, leader in self.mirror.items():
             hinge = self.params0[follower].hinge_chord_fraction
@@ -537,8 +537,10 @@ def fit_fins(
         ``{follower: leader}``: the follower is kept the mirror image of the leader (y and cant
         negated); it takes no bounds of its own.
     root_on : mapping fin name -> body surface name, optional
-        Keep that fin's root leading edge on the plane of the named body surface (z from x, y);
-        its x, y bounds must keep the root on the surface.
+        Keep that fin's root chord on the plane of the named body surface
+        (:func:`hsv_jsbsim.vehicle.fins.root_contact_z_m`: the horizontal root chord touches
+        the plane where it is deepest under the body and is nowhere inside it); its x, y bounds
+        must keep the root leading edge on the surface.
     max_overhang_m : float, optional
         Largest distance [m] any control surface's trailing edge may reach behind the base.
     x0 : mapping {(fin, parameter): value}, optional

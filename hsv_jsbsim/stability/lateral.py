@@ -89,6 +89,9 @@ __all__ = [
     "MECHANISM_MAP_DEFAULTS",
     "mechanism_map",
     "mechanism_table",
+    "surface_demand",
+    "classify_conditions",
+    "SATURATION_BETA0_DEG",
     "K_NEUTRAL",
     "LateralModel",
     "DampedMathieu",
@@ -609,11 +612,15 @@ def _dimensional_derivatives(vehicle, ad, qbar, V):
     return Y, L, N
 
 
-def _sas_rows(sas, sched, shape, roll_hold, yaw_damper):
+def _sas_rows(sas, sched, shape, roll_hold, yaw_damper, lqr=None):
     """The lateral SAS as gain rows on the state [deg/deg = rad/rad]: aileron = K_a x, rudder =
-    K_r x (the interconnect included), with the gain-schedule factor ``sched``."""
+    K_r x (the interconnect included), with the gain-schedule factor ``sched`` and, when given,
+    the scheduled LQR gains ``lqr`` (..., 2, 4) (u = -lqr x, :mod:`hsv_jsbsim.stability.schedule`)."""
     K_a = np.zeros(shape + (4,))
     K_r = np.zeros(shape + (4,))
+    if lqr is not None:
+        K_a -= lqr[..., 0, :]
+        K_r -= lqr[..., 1, :]
     if roll_hold:  # da = sched (kphi (phi_cmd - phi) - kp p)  (perturbation about phi_cmd)
         K_a[..., _IPHI] = -sched * sas["roll_hold_kphi_deg_per_deg"]
         K_a[..., _IP] = -sched * sas["roll_hold_kp_deg_per_deg_s"]
@@ -663,7 +670,12 @@ def _full_matrices(vehicle, mc, ad, mach, alpha_deg, altitude_m, sas, roll_hold,
         [Y["dr"] / mV, jpp * L["dr"] + jpr * N["dr"], jpr * L["dr"] + jrr * N["dr"], np.zeros(shape)], axis=-1
     )
     sched = schedule_factor(sas, qbar)
-    K_a, K_r = _sas_rows(sas, sched, shape, roll_hold, yaw_damper)
+    lqr = None
+    if bool(sas.get("lqr_schedule_enabled", 0.0)):
+        from hsv_jsbsim.stability.schedule import schedule_for, scheduled_gains  # the design uses this module
+
+        lqr = scheduled_gains(schedule_for(vehicle, sas), mach, qbar)["lateral"]
+    K_a, K_r = _sas_rows(sas, sched, shape, roll_hold, yaw_damper, lqr)
     A0 += B_a[..., :, None] * K_a[..., None, :] + B_r[..., :, None] * K_r[..., None, :]
     A1[..., _IP, _IB] = jpp * Lf + jpr * Nf
     A1[..., _IR, _IB] = jpr * Lf + jrr * Nf
@@ -1002,8 +1014,97 @@ MECHANISM_MAP_DEFAULTS = {
 }
 
 
+#: Initial sideslip [deg] of the saturation test of :func:`mechanism_map`: the closed-loop
+#: response to it must stay inside every surface's limits.  1 deg is the size of the Monte Carlo
+#: studies' largest initial sideslip and about 4 times the sideslip the scripts' yaw kick makes.
+SATURATION_BETA0_DEG = 1.0
+#: Horizon [s] and samples of that response (log-spaced from 1 ms, so fast roots are resolved).
+SATURATION_HORIZON_S = 20.0
+SATURATION_SAMPLES = 600
+
+
+def surface_demand(vehicle, model: LateralModel, elevator_deg=0.0, beta0_deg=SATURATION_BETA0_DEG):
+    """Peak deflection of every control surface over the closed-loop linear response to an initial
+    sideslip ``beta0_deg`` [deg], as a fraction of the limit on its side (> 1: the surface hits a
+    stop), over the model's condition shape: an array (..., n_surfaces) in the order of
+    ``vehicle.control_surfaces``.
+
+    The unforced model x' = A0 x (A0 holds the SAS) from x0 = (beta0, 0, 0, 0) is solved by
+    eigen-decomposition at :data:`SATURATION_SAMPLES` log-spaced times up to
+    :data:`SATURATION_HORIZON_S`; the channels are the SAS rows ``K_aileron``, ``K_rudder`` times
+    x(t) (the interconnect included), on top of the trim: elevator channel ``elevator_deg``
+    [deg] (broadcast to the condition shape), aileron and rudder 0; each surface deflects by its
+    mixing gains times the channels.  A growing (unstable) response is evaluated the same way,
+    but there the instability, not the saturation, is the mechanism.
+    """
+    A = np.asarray(model.A0, dtype=float)
+    K_a = np.asarray(model.derivatives.get("K_aileron", np.zeros(A.shape[:-1])), dtype=float)
+    K_r = np.asarray(model.derivatives.get("K_rudder", np.zeros(A.shape[:-1])), dtype=float)
+    w, V = np.linalg.eig(A)
+    x0 = np.zeros(A.shape[:-1])
+    x0[..., _IB] = np.radians(float(beta0_deg))
+    c = np.linalg.solve(V, x0[..., None].astype(complex))[..., 0]  # (..., 4)
+    t = np.r_[0.0, np.geomspace(1e-3, SATURATION_HORIZON_S, SATURATION_SAMPLES - 1)]
+    modes = c[..., None, :] * np.exp(w[..., None, :] * t[:, None])  # (..., nt, 4)
+    X = np.real(np.einsum("...ij,...tj->...ti", V, modes))  # (..., nt, 4) [rad]
+    u = {
+        "aileron": np.degrees(np.einsum("...ti,...i->...t", X, K_a)),
+        "rudder": np.degrees(np.einsum("...ti,...i->...t", X, K_r)),
+    }
+    elev = np.broadcast_to(np.asarray(elevator_deg, dtype=float), A.shape[:-2])[..., None]
+    out = []
+    for surf in vehicle.control_surfaces:
+        delta = np.zeros(u["aileron"].shape)
+        for chan, gain in surf.channels.items():
+            g = float(gain)
+            if chan == "elevator":
+                delta = delta + g * elev
+            elif chan in u:
+                delta = delta + g * u[chan]
+        lo, hi = (float(x) for x in surf.deflection_limits_deg)
+        frac = np.maximum(np.where(delta > 0, delta / hi if hi > 0 else np.inf, 0.0),
+                          np.where(delta < 0, delta / lo if lo < 0 else np.inf, 0.0))  # fmt: skip
+        out.append(frac.max(axis=-1))
+    return np.stack(out, axis=-1)
+
+
+def classify_conditions(
+    vehicle, mach, altitude_m, alpha_deg, elevator_deg, *, freq_hz=None, scale=1.0,
+    saturation_beta0_deg=SATURATION_BETA0_DEG, **model_kw,
+):  # fmt: skip
+    """The mechanism of the "full" lateral model at given conditions (arrays broadcast; the core
+    of :func:`mechanism_map`, also used at a JSBSim run's own trim by
+    :func:`hsv_jsbsim.jsbsim.spotcheck.spot_check_map`).  Returns ``(mechanism, k_unforced,
+    k_forced, surface_demand)``: mechanism names (object array; ``control_saturation`` where the
+    model is stable but the response to ``saturation_beta0_deg`` [deg] of sideslip drives a
+    surface past its limit), the unforced k [log10/s], the forced Floquet k [log10/s] (NaN
+    without ``freq_hz`` [Hz]) and the largest surface demand [1] (inf where the closed loop has
+    a root in the right half-plane: the response grows without bound)."""
+    M, H, A, E = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (mach, altitude_m, alpha_deg, elevator_deg)))
+    model = linear_model(vehicle, M, H, A, "full", elevator_deg=E, **model_kw)
+    lam = np.asarray(model.eigenvalues())
+    k_unforced = lam.real.max(axis=-1) / np.log(10.0)
+    k_forced = (
+        np.asarray(model.growth_rate(freq_hz, scale), dtype=float) if freq_hz is not None else np.full(M.shape, np.nan)
+    )
+    mech = np.asarray(linear_mechanism(lam, np.nan_to_num(k_forced, nan=0.0)), dtype=object)
+    demand = surface_demand(vehicle, model, E, saturation_beta0_deg).max(axis=-1)
+    demand = np.where(lam.real.max(axis=-1) > 0, np.inf, demand)
+    mech = np.where((mech == "stable") & (demand > 1.0), "control_saturation", mech).astype(object)
+    return mech, k_unforced, k_forced, demand
+
+
 def mechanism_map(
-    vehicle, machs=None, altitudes_m=None, *, alpha_deg=0.0, trim=True, freq_hz=None, scale=1.0, **model_kw
+    vehicle,
+    machs=None,
+    altitudes_m=None,
+    *,
+    alpha_deg=0.0,
+    trim=True,
+    freq_hz=None,
+    scale=1.0,
+    saturation_beta0_deg=SATURATION_BETA0_DEG,
+    **model_kw,
 ):
     """The mechanism of the 4-state lateral model ("full") over Mach x altitude.
 
@@ -1014,13 +1115,17 @@ def mechanism_map(
     ``static_divergence`` or ``dynamic_instability``: where the vehicle is unstable with no
     fluctuation at all); with ``freq_hz`` [Hz] and ``scale`` (the p_rms multiplier) the forced
     Floquet k is added and ``parametric_resonance`` can appear
-    (:func:`hsv_jsbsim.stability.mechanism.linear_mechanism`).  ``model_kw`` goes to
+    (:func:`hsv_jsbsim.stability.mechanism.linear_mechanism`).  A condition the linear model
+    finds stable is ``control_saturation`` when the closed-loop response to an initial sideslip
+    of ``saturation_beta0_deg`` [deg] drives a surface past its limit (:func:`surface_demand`:
+    with the trim elevator, the pitch fins' aileron share is what is left of their travel).
+    ``model_kw`` goes to
     :func:`linear_model` (e.g. ``roll_hold=False``).  Defaults :data:`MECHANISM_MAP_DEFAULTS`.
 
     Returns an ``xarray.Dataset`` over (mach, altitude): ``mechanism`` (str), ``mechanism_code``
     (index into ``attrs["mechanisms"]``, :data:`hsv_jsbsim.stability.mechanism.MECHANISMS`),
     ``k_unforced`` [log10/s] (largest Re of the eigenvalues / ln 10), ``k_forced`` [log10/s]
-    (NaN without ``freq_hz``), ``alpha_deg``, ``elevator_deg`` and ``trimmed`` (bool).
+    (NaN without ``freq_hz``), ``surface_demand`` [1], ``alpha_deg``, ``elevator_deg`` and ``trimmed`` (bool).
     The trims are solved one point at a time (about 3 s each on the default vehicle).
     """
     if isinstance(vehicle, (str, bytes)) or hasattr(vehicle, "__fspath__"):
@@ -1045,11 +1150,10 @@ def mechanism_map(
         trimmed = np.isfinite(a_t)
         alpha = np.where(trimmed, a_t, alpha)
         elev = np.where(trimmed, e_t, elev)
-    model = linear_model(vehicle, M, H, alpha, "full", elevator_deg=elev, **model_kw)
-    lam = np.asarray(model.eigenvalues())
-    k_unforced = lam.real.max(axis=-1) / np.log(10.0)
-    k_forced = np.asarray(model.growth_rate(f, sc), dtype=float) if f is not None else np.full(M.shape, np.nan)
-    mech = np.asarray(linear_mechanism(lam, np.nan_to_num(k_forced, nan=0.0)), dtype=object)
+    sas = sas_values(vehicle, model_kw.get("sas"))
+    mech, k_unforced, k_forced, demand = classify_conditions(
+        vehicle, M, H, alpha, elev, freq_hz=f, scale=sc, saturation_beta0_deg=saturation_beta0_deg, **model_kw
+    )
     code = np.vectorize(MECHANISMS.index, otypes=[int])(mech)
     unit = {"units": "log10/s"}
     return xr.Dataset(
@@ -1062,6 +1166,14 @@ def mechanism_map(
                 {**unit, "long_name": "largest Re(eigenvalue)/ln 10, unforced"},
             ),
             "k_forced": (("mach", "altitude"), k_forced, {**unit, "long_name": "Floquet k with the fluctuation"}),
+            "surface_demand": (
+                ("mach", "altitude"),
+                demand,
+                {
+                    "units": "1",
+                    "long_name": f"largest surface deflection / its limit after a {saturation_beta0_deg:g} deg sideslip",
+                },
+            ),
             "alpha_deg": (("mach", "altitude"), alpha, {"units": "deg", "long_name": "angle of attack of the model"}),
             "elevator_deg": (("mach", "altitude"), elev, {"units": "deg", "long_name": "elevator of the model"}),
             "trimmed": (
@@ -1072,24 +1184,30 @@ def mechanism_map(
         },
         coords={"mach": ("mach", ms, {"units": "1"}), "altitude": ("altitude", hs, {"units": "m"})},
         attrs={
+            "saturation_beta0_deg": float(saturation_beta0_deg),
             "vehicle": getattr(vehicle, "name", str(vehicle)),
             "mechanisms": list(MECHANISMS),
             "freq_hz": float("nan") if f is None else float(f),
             "scale": sc,
             "alpha_untrimmed_deg": al0,
             "trim": int(bool(trim)),
-            "roll_hold": int(model.roll_hold),
-            "yaw_damper": int(model.yaw_damper),
+            "roll_hold": int(
+                bool(sas["roll_hold_enabled"]) if model_kw.get("roll_hold") is None else model_kw["roll_hold"]
+            ),
+            "yaw_damper": int(
+                bool(sas["yaw_damper_enabled"]) if model_kw.get("yaw_damper") is None else model_kw["yaw_damper"]
+            ),
+            "lqr_schedule": int(bool(sas["lqr_schedule_enabled"])),
         },
     )
 
 
 def mechanism_table(ds):
     """:func:`mechanism_map` as a long ``pandas.DataFrame`` (for CSV): ``mach, altitude_m,
-    trimmed, alpha_deg, elevator_deg, mechanism, k_unforced_log10_per_s, k_forced_log10_per_s``."""
-    df = (
-        ds[["trimmed", "alpha_deg", "elevator_deg", "mechanism", "k_unforced", "k_forced"]].to_dataframe().reset_index()
-    )
+    trimmed, alpha_deg, elevator_deg, mechanism, k_unforced_log10_per_s, k_forced_log10_per_s,
+    surface_demand``."""
+    cols = ["trimmed", "alpha_deg", "elevator_deg", "mechanism", "k_unforced", "k_forced", "surface_demand"]
+    df = ds[[c for c in cols if c in ds]].to_dataframe().reset_index()
     return df.rename(
         columns={"altitude": "altitude_m", "k_unforced": "k_unforced_log10_per_s", "k_forced": "k_forced_log10_per_s"}
     )

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.units import DEG_PER_RAD
 
@@ -44,6 +46,16 @@ SAS_DEFAULTS = {
     "aileron_rudder_interconnect_k_deg_per_deg": 0.0,
     "gain_schedule_qbar_ref_Pa": 0.0,
     "gain_schedule_max_factor": 100.0,
+    # the scheduled LQR lateral law and the scheduled pitch gains (hsv_jsbsim.stability.schedule)
+    "lqr_schedule_enabled": 0.0,
+    "lqr_beta_max_deg": 1.0,
+    "lqr_p_max_deg_s": 10.0,
+    "lqr_r_max_deg_s": 5.0,
+    "lqr_phi_max_deg": 5.0,
+    "lqr_aileron_max_deg": 10.0,
+    "lqr_rudder_max_deg": 10.0,
+    "lqr_omega_max_rad_s": 50.0,
+    "pitch_schedule_enabled": 0.0,
 }
 
 #: Short-period roots the pitch SAS places: natural frequency [rad/s] and damping ratio.
@@ -86,20 +98,23 @@ def pitch_sas_gains(
     ``M_q' = Z_alpha - 2 zeta omega`` and ``M_alpha' = -omega^2 - Z_alpha M_q'``.
 
     Returns ``{"k_alpha_deg_per_rad", "k_q_deg_per_rad_s"}`` [deg of elevator per rad of alpha,
-    per rad/s of q] (divide by :data:`hsv_jsbsim.units.DEG_PER_RAD` for deg/deg).  Raises
+    per rad/s of q; arrays for array input] (divide by :data:`hsv_jsbsim.units.DEG_PER_RAD` for deg/deg).  Raises
     InputError when the elevator has no pitch authority.
     """
-    m_e = float(m_delta_per_s2_deg)
-    if not (math.isfinite(m_e) and abs(m_e) > 0.0):
+    m_e = np.asarray(m_delta_per_s2_deg, dtype=float)
+    if not np.all(np.isfinite(m_e) & (np.abs(m_e) > 0.0)):
+        bad = m_e[~(np.isfinite(m_e) & (np.abs(m_e) > 0.0))].ravel()[0] if m_e.ndim else m_e
         raise InputError(
-            f"the elevator has no pitch authority (M_delta = {m_e!r} rad/s^2 per deg): no pitch SAS possible"
+            f"the elevator has no pitch authority (M_delta = {float(bad)!r} rad/s^2 per deg): no pitch SAS possible"
         )
-    z_a = float(z_alpha_per_s)
+    z_a = np.asarray(z_alpha_per_s, dtype=float)
     mq_total = z_a - 2.0 * zeta * omega_rad_s  # required M_q + M_delta k_q [1/s]
     ma_total = -(omega_rad_s**2) - mq_total * z_a  # required M_alpha + M_delta k_alpha [1/s^2]
+    k_a = (ma_total - np.asarray(m_alpha_per_s2, dtype=float)) / m_e
+    k_q = (mq_total - np.asarray(m_q_per_s, dtype=float)) / m_e
     return {
-        "k_alpha_deg_per_rad": (ma_total - float(m_alpha_per_s2)) / m_e,
-        "k_q_deg_per_rad_s": (mq_total - float(m_q_per_s)) / m_e,
+        "k_alpha_deg_per_rad": float(k_a) if k_a.ndim == 0 else k_a,
+        "k_q_deg_per_rad_s": float(k_q) if k_q.ndim == 0 else k_q,
     }
 
 

@@ -257,12 +257,18 @@ def short_period_derivatives(
     deg]; CL_alpha, Cm_alpha, Cm_elevator by central differences of :class:`StaticAero`, Cm_q
     interpolated in its table.  Keys ``z_alpha_per_s, m_alpha_per_s2, m_q_per_s,
     m_delta_per_s2_deg``.
+
+    Every argument may be an array (they broadcast); the values are then arrays of the broadcast
+    shape (floats for scalar input).
     """
     aero = StaticAero(vehicle, components)
     axes = aero.axes
+    altitude_m, mach, alpha_deg, elevator_deg = np.broadcast_arrays(
+        *(np.asarray(x, dtype=float) for x in (altitude_m, mach, alpha_deg, elevator_deg))
+    )
     atm = atmosphere(altitude_m)
-    v = float(mach) * float(atm.speed_of_sound_m_s)
-    qbar = 0.5 * float(atm.density_kg_m3) * v * v
+    v = mach * np.asarray(atm.speed_of_sound_m_s, dtype=float)
+    qbar = 0.5 * np.asarray(atm.density_kg_m3, dtype=float) * v * v
     mp = vehicle.mass_properties()
     iyy = float(mp.inertia[1, 1])
     qsc = qbar * vehicle.s_ref_m2 * vehicle.c_ref_m
@@ -271,28 +277,35 @@ def short_period_derivatives(
     dn = aero(mach, alpha_deg - da, 0.0, elevator=elevator_deg)
 
     def cl(c, a_deg):
-        a = math.radians(a_deg)
-        return float(c["CX"]) * math.sin(a) - float(c["CZ"]) * math.cos(a)
+        a = np.radians(a_deg)
+        return np.asarray(c["CX"]) * np.sin(a) - np.asarray(c["CZ"]) * np.cos(a)
 
-    cl_alpha = (cl(up, alpha_deg + da) - cl(dn, alpha_deg - da)) / math.radians(2 * da)
-    cm_alpha = float(up["Cm"] - dn["Cm"]) / math.radians(2 * da)
-    cm_e = float(
+    cl_alpha = (cl(up, alpha_deg + da) - cl(dn, alpha_deg - da)) / np.radians(2 * da)
+    cm_alpha = np.asarray(up["Cm"] - dn["Cm"]) / np.radians(2 * da)
+    cm_e = np.asarray(
         aero(mach, alpha_deg, 0.0, elevator=elevator_deg + de)["Cm"]
         - aero(mach, alpha_deg, 0.0, elevator=elevator_deg - de)["Cm"]
     ) / (2 * de)  # per deg
-    pt = [
-        [np.clip(mach, axes["mach"][0], axes["mach"][-1]), np.clip(alpha_deg, axes["alpha"][0], axes["alpha"][-1]), 0.0]
-    ]
-    cm_q = float(
+    pts = np.stack(
+        [
+            np.clip(mach, axes["mach"][0], axes["mach"][-1]).ravel(),
+            np.clip(alpha_deg, axes["alpha"][0], axes["alpha"][-1]).ravel(),
+            np.zeros(mach.size),
+        ],
+        axis=-1,
+    )
+    cm_q = (
         RegularGridInterpolator(
             (axes["mach"], axes["alpha"], axes["beta"]), check_components(vehicle, components)[3]["Cm_q"]
-        )(pt)[0]
-    )
-    z_a = qbar * vehicle.s_ref_m2 * cl_alpha / (mp.mass * v)
-    m_a = qsc * cm_alpha / iyy
-    m_q = qsc * cm_q * vehicle.c_ref_m / (2 * v) / iyy
-    m_e = qsc * cm_e / iyy  # rad/s^2 per deg of elevator
-    return {"z_alpha_per_s": z_a, "m_alpha_per_s2": m_a, "m_q_per_s": m_q, "m_delta_per_s2_deg": m_e}
+        )(pts)
+    ).reshape(mach.shape)
+    out = {
+        "z_alpha_per_s": qbar * vehicle.s_ref_m2 * cl_alpha / (mp.mass * v),
+        "m_alpha_per_s2": qsc * cm_alpha / iyy,
+        "m_q_per_s": qsc * cm_q * vehicle.c_ref_m / (2 * v) / iyy,
+        "m_delta_per_s2_deg": qsc * cm_e / iyy,  # rad/s^2 per deg of elevator
+    }
+    return {k: (float(x) if np.ndim(x) == 0 else np.asarray(x)) for k, x in out.items()}
 
 
 def pitch_trim_elevator(vehicle, components, mach: float, alpha_deg: float) -> float:

@@ -39,6 +39,7 @@ __all__ = [
     "base_x_m",
     "overhang_m",
     "surface_plane_z_m",
+    "root_contact_z_m",
     "on_planform",
     "with_control_surfaces",
     "vehicle_toml_text",
@@ -167,6 +168,19 @@ def surface_plane_z_m(vehicle: Vehicle, name: str, x_m, y_m):
         )
     x, y = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float)
     return p0[2] - (n[0] * (x - p0[0]) + n[1] * (y - p0[1])) / n[2]
+
+
+def root_contact_z_m(vehicle: Vehicle, name: str, params) -> float:
+    """z [m] that puts the root chord of a fin with parameters ``params`` (a
+    :class:`FinParameters`: leading edge x, y, root chord along -x) against the plane of body
+    surface ``name`` without entering the body: the largest plane z over the part of the chord
+    under the body (from the leading edge to the trailing edge or the base, whichever comes
+    first).  On a surface that slopes down towards the base (the HTV-2-like lower surface) that
+    is the plane's z at the base or the trailing edge; the leading edge then hangs just below."""
+    x_le = float(params.x_m)
+    x_aft = max(x_le - float(params.root_chord_m), base_x_m(vehicle))
+    z = surface_plane_z_m(vehicle, name, np.array([x_le, min(x_aft, x_le)]), float(params.y_m))
+    return float(np.max(z))
 
 
 def on_planform(vehicle: Vehicle, x_m, y_m, surface: str | None = None, tol_m: float = 1e-9):

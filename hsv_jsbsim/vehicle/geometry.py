@@ -99,6 +99,17 @@ SAS_KEYS = {
     "gain_schedule_qbar_ref_Pa": "dynamic pressure [Pa] at which the lateral feedback gains apply as given; they are "
     "multiplied by min(qbar_ref/qbar, max factor) (0: no schedule)",
     "gain_schedule_max_factor": "largest gain-schedule factor qbar_ref/qbar [1]",
+    "lqr_schedule_enabled": "1.0 (or true) to engage the scheduled LQR lateral law over Mach x qbar "
+    "(hsv_jsbsim.stability.schedule; designed from the vehicle itself)",
+    "lqr_beta_max_deg": "Bryson bound of the LQR on sideslip [deg]",
+    "lqr_p_max_deg_s": "Bryson bound of the LQR on roll rate [deg/s]",
+    "lqr_r_max_deg_s": "Bryson bound of the LQR on yaw rate [deg/s]",
+    "lqr_phi_max_deg": "Bryson bound of the LQR on roll angle [deg]",
+    "lqr_aileron_max_deg": "Bryson bound of the LQR on the aileron channel [deg]",
+    "lqr_rudder_max_deg": "Bryson bound of the LQR on the rudder channel [deg]",
+    "lqr_omega_max_rad_s": "fastest closed-loop lateral root the LQR design allows [1/s]",
+    "pitch_schedule_enabled": "1.0 (or true) to fly the pitch SAS with the gains scheduled over Mach x qbar "
+    "(short-period pole placement at each breakpoint's trim)",
 }
 
 
