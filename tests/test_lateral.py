@@ -17,16 +17,28 @@ from hsv_jsbsim.stability import lateral
 
 from hsv_jsbsim.stability import mathieu
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.vehicle.geometry import default_vehicle
+from hsv_jsbsim.vehicle.geometry import default_vehicle, load_vehicle
 
 IB, IP, IR, IPHI = range(4)
 #: the rudder-channel loops other than the yaw damper switched off (sas override)
-NO_RUDDER_SAS = {"sideslip_feedback_enabled": 0.0, "aileron_rudder_interconnect_enabled": 0.0}
+NO_RUDDER_SAS = {
+    "sideslip_feedback_enabled": 0.0,
+    "aileron_rudder_interconnect_enabled": 0.0,
+    "lqr_schedule_enabled": 0.0,
+}
 
 
 @pytest.fixture(scope="module")
 def vehicle():
     return default_vehicle()
+
+
+@pytest.fixture(scope="module")
+def low_fins():
+    """The 0.2 vehicle (preset htv2_like_low_fins, hand-tuned lateral loops): the yaw-damper and
+    static-divergence physics below need its roll hold alone (LCDP < 0) and its Mach-20 divergence,
+    which the default's scheduled LQR removes."""
+    return load_vehicle("htv2_like_low_fins")
 
 
 @pytest.fixture(scope="module")
@@ -204,7 +216,8 @@ def test_with_yaw_damper_equals_builder(vehicle, full20):
     np.testing.assert_allclose(sweep.A0[1], direct.A0, rtol=1e-12, atol=1e-9)
 
 
-def test_required_yaw_damper_gain_is_the_smallest(vehicle):
+def test_required_yaw_damper_gain_is_the_smallest(low_fins):
+    vehicle = low_fins
     # the roll hold alone (LCDP < 0: divergent without a strong yaw damper)
     full20 = lateral.linear_model(vehicle, 10.0, 20000.0, 0.0, sas=NO_RUDDER_SAS)
     res = lateral.required_yaw_damper_gain(full20, 1.0, 1.0, gain_max=10.0, rtol=1e-3)
@@ -401,25 +414,27 @@ def test_jsbsim_full_equals_lateral_model(jsbsim_chain, freq_hz, which):
 def test_jsbsim_a0_matches_lateral_model(vehicle, jsbsim_chain):
     """The aircraft's own A0 (JSBSim finite differences at the trim, every SAS loop on) and the
     lateral model's A0 from the tables' slopes agree entry by entry within 0.1 % (entries above
-    1e-3; the gravity entry g/V, 0.017 1/s, within 1 %: the model neglects the curved path)."""
+    1e-3; the gravity entry, g/V plus the SAS's side force, within 2e-4 1/s: the model neglects
+    the curved path)."""
     lin = jsbsim_chain["_model"]
     lin_j = linearization.jsbsim_linearization(vehicle, MACH, ALT_M)
     big = np.abs(lin.A0) > 1e-3
     big[IB, IPHI] = False
     np.testing.assert_allclose(lin_j.A0[big], lin.A0[big], rtol=1e-3)
-    assert lin_j.A0[IB, IPHI] == pytest.approx(lin.A0[IB, IPHI], rel=0.01)
+    # the curved level path the model neglects: (g - V^2/r) vs g, about 1.6e-4 1/s at Mach 10, 30 km
+    assert lin_j.A0[IB, IPHI] == pytest.approx(lin.A0[IB, IPHI], abs=2e-4)
     np.testing.assert_allclose(lin_j.A0[~big], lin.A0[~big], atol=2e-4)
 
 
-def test_yaw_damper_gain_confirmed_in_jsbsim(vehicle):
+def test_yaw_damper_gain_confirmed_in_jsbsim(low_fins):
     """With the roll hold alone (no interconnect, no sideslip feedback) the vehicle departs
     (LCDP < 0); the yaw-damper gain the lateral model says brings k to 0 at 1 Hz, scale 1, flown
     at 1.25 times in JSBSim, decays at the model's rate within 0.003 log10/s."""
     pytest.importorskip("jsbsim")
     import copy
 
-    plain = copy.copy(vehicle)
-    plain.sas = dict(vehicle.sas, sideslip_feedback_enabled=0.0, aileron_rudder_interconnect_enabled=0.0)
+    plain = copy.copy(low_fins)
+    plain.sas = dict(low_fins.sas, sideslip_feedback_enabled=0.0, aileron_rudder_interconnect_enabled=0.0)
     lin = lateral.linear_model(plain, MACH, ALT_M, 1.0, elevator_deg=2.3)
     res = lateral.required_yaw_damper_gain(lin, 1.0, 1.0, gain_max=100.0)
     assert res.k_without > 1.0 and np.isfinite(res.gain)
@@ -431,13 +446,14 @@ def test_yaw_damper_gain_confirmed_in_jsbsim(vehicle):
 
 
 # ----------------------------------------------------------------------------- mechanism map
-def test_mechanism_map_categories_are_linear_mechanism_pointwise(vehicle, tmp_path):
+def test_mechanism_map_categories_are_linear_mechanism_pointwise(low_fins, tmp_path):
     """Each cell of the (vectorised) map is linear_mechanism of the model built at that point
     alone; Mach 20 at 20 km (alpha 0) has a real root in the right half-plane (a static
     divergence the fluctuation has nothing to do with), Mach 10 is stable."""
     from hsv_jsbsim.plots.mechanism import save_mechanism_figure
     from hsv_jsbsim.stability.mechanism import MECHANISMS, linear_mechanism
 
+    vehicle = low_fins
     ms, hs = [10.0, 20.0], [20000.0, 40000.0]
     ds = lateral.mechanism_map(vehicle, ms, hs, trim=False, freq_hz=1.0, scale=5.0)
     for i, m in enumerate(ms):
@@ -445,10 +461,13 @@ def test_mechanism_map_categories_are_linear_mechanism_pointwise(vehicle, tmp_pa
             mod = lateral.linear_model(vehicle, m, h, 0.0, "full")
             lam = mod.eigenvalues()
             want = linear_mechanism(lam, float(mod.growth_rate(1.0, 5.0)))
+            demand = float(lateral.surface_demand(vehicle, mod, 0.0).max())
+            if want == "stable" and demand > 1.0:  # the response to 1 deg of sideslip hits a stop
+                want = "control_saturation"
             assert ds["mechanism"].values[i, j] == want
             assert MECHANISMS[int(ds["mechanism_code"].values[i, j])] == want
             assert float(ds["k_unforced"].values[i, j]) == pytest.approx(np.max(lam.real) / np.log(10.0), rel=1e-9)
-    assert ds["mechanism"].values[0, 0] == "stable"
+    assert ds["mechanism"].values[0, 0] in ("stable", "control_saturation")
     lam = lateral.linear_model(vehicle, 20.0, 20000.0, 0.0, "full").eigenvalues()
     top = lam[np.argmax(lam.real)]
     assert top.real > 0 and top.imag == 0.0

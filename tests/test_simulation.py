@@ -380,7 +380,7 @@ def test_predicted_growth_uses_the_runs_trim(vehicle):
     pred = predicted_growth(
         vehicle, ALT, MACH, 0.0, fl, alpha_trim_deg=at["alpha_trim_deg"], elevator_trim_deg=at["elevator_trim_deg"]
     )
-    assert k_run < -1.0
+    assert k_run < -0.5  # the scheduled LQR's slowest root, about -2 1/s
     assert pred["k_lateral"] == pytest.approx(k_run, rel=0.005)
     assert pred["lateral_alpha_deg"] == at["alpha_trim_deg"]
     assert "run's trim" in pred["lateral_note"]

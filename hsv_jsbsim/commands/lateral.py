@@ -36,6 +36,7 @@ from hsv_jsbsim.commands._common import (
     plain,
     progress_callback,
 )
+from hsv_jsbsim.errors import InputError
 
 _vehicle = load_vehicle
 
@@ -138,6 +139,40 @@ def _chart(args):
     return 0
 
 
+#: SAS overrides of ``hsv lateral mechanism --no-sas``: every lateral loop off.
+BARE_AIRFRAME_SAS = {
+    "sideslip_feedback_enabled": 0.0,
+    "aileron_rudder_interconnect_enabled": 0.0,
+    "lqr_schedule_enabled": 0.0,
+}
+
+
+def _schedule(args):
+    from pathlib import Path
+
+    from hsv_jsbsim.io.files import atomic_output
+    from hsv_jsbsim.stability.schedule import design_schedule, schedule_summary
+
+    check_output_dir(args.out)
+    ds = design_schedule(_vehicle(args))
+    out = Path(args.out)
+    nc = out / "sas_schedule.nc"
+    with atomic_output(nc) as tmp:
+        ds.assign(trimmed=ds["trimmed"].astype("i1"), in_atmosphere=ds["in_atmosphere"].astype("i1")).to_netcdf(tmp)
+    flat = ds.drop_vars(["gain_lateral", "gain_lateral_normalised", "channel", "state"]).to_dataframe().reset_index()
+    for c in ds["channel"].values:
+        for x in ds["state"].values:
+            flat[f"G_{c}_{x}"] = ds["gain_lateral_normalised"].sel(channel=c, state=x).values.ravel()
+    flat["qbar_Pa"] = 10.0 ** flat["log10_qbar"]
+    csv = out / "sas_schedule.csv"
+    with atomic_output(csv) as tmp:
+        flat.to_csv(tmp, index=False, float_format="%.10g")
+    print(schedule_summary(ds))
+    print(nc)
+    print(csv)
+    return 0
+
+
 def _mechanism(args):
     from pathlib import Path
 
@@ -145,15 +180,22 @@ def _mechanism(args):
     from hsv_jsbsim.stability import lateral
 
     check_output_dir(args.out)
+    if args.jsbsim_check < 0:
+        raise InputError(f"--jsbsim-check must be >= 0 runs per region, got {args.jsbsim_check}")
+    veh = _vehicle(args)
+    kw = _model_kw(args)
+    if args.no_sas:
+        kw.update(roll_hold=False, yaw_damper=False, sas=dict(BARE_AIRFRAME_SAS))
     ds = lateral.mechanism_map(
-        _vehicle(args),
+        veh,
         np.linspace(args.mach_min, args.mach_max, args.n_mach),
         np.linspace(args.alt_min, args.alt_max, args.n_alt),
         alpha_deg=args.alpha,
         trim=not args.no_trim,
         freq_hz=args.freq,
         scale=args.scale,
-        **_model_kw(args),
+        saturation_beta0_deg=args.beta0,
+        **kw,
     )
     csv = Path(args.out) / "mechanism_map.csv"
     lateral.mechanism_table(ds).to_csv(csv, index=False, float_format="%.10g")
@@ -171,8 +213,29 @@ def _mechanism(args):
                 )
             )
             print(f"no vertical trim at {n} points (model at alpha {args.alpha:g} deg, elevator 0): {where}")
+        tr = ds["trimmed"].values
+        share = float(np.mean(ds["mechanism"].values[tr] == "stable")) if tr.any() else float("nan")
+        print(f"flyable (stable, no surface at a stop after {args.beta0:g} deg of sideslip): "
+              f"{100 * share:.0f} % of the {int(tr.sum())} trimmed points")  # fmt: skip
     print(csv)
     print(png)
+    if args.jsbsim_check:
+        if args.freq is not None or args.no_sas:
+            raise InputError(
+                "--jsbsim-check flies the aircraft with its own SAS and no fluctuation: drop --freq/--no-sas"
+            )
+        from hsv_jsbsim.jsbsim.spotcheck import pick_spot_points, spot_check_map
+
+        n_runs = len(pick_spot_points(ds, args.jsbsim_check))
+        with progress_callback("JSBSim spot checks", unit="run", enabled=not args.quiet, total=n_runs) as update:
+            chk = spot_check_map(veh, ds, per_region=args.jsbsim_check, progress=update)
+        out = Path(args.out) / "mechanism_jsbsim_check.csv"
+        chk.to_csv(out, index=False, float_format="%.10g")
+        for r in chk.itertuples():
+            print(f"  JSBSim Mach {r.mach:g} {r.altitude_m / 1000:g} km: predicted {r.predicted} "
+                  f"(map: {r.predicted_map}), observed {r.observed}: {'agree' if r.agree else 'DISAGREE'}")  # fmt: skip
+        print(f"JSBSim agrees with the linear model at {int(chk['agree'].sum())} of {len(chk)} points")
+        print(out)
     return 0
 
 
@@ -352,8 +415,30 @@ def register(subparsers):
     _add_altitude_range(pm)
     pm.add_argument("--n-alt", type=int, default=9, help="number of altitude points [-] (default 9)")
     _add_sas(pm)
+    pm.add_argument(
+        "--no-sas", action="store_true", help="the bare airframe: every lateral loop off (the scheduled LQR too)"
+    )
+    pm.add_argument(
+        "--beta0",
+        type=float,
+        default=1.0,
+        metavar="DEG",
+        help="initial sideslip [deg] of the saturation test (default 1)",
+    )
+    pm.add_argument(
+        "--jsbsim-check",
+        type=int,
+        default=0,
+        metavar="N",
+        help="fly JSBSim (no fluctuation, the aircraft's SAS) at N trimmed points of each region [-] (default 0)",
+    )
+    add_quiet(pm)
     add_out(pm, "output directory", default="mechanism_map")
     pm.set_defaults(func=_mechanism)
+    ps = sub.add_parser("schedule", help="the scheduled SAS gains of a vehicle over Mach x qbar (NetCDF + CSV)")
+    _add_common(ps)
+    add_out(ps, "output directory", default="sas_schedule")
+    ps.set_defaults(func=_schedule)
     py = sub.add_parser("yaw-damper", help="yaw-damper gain that stabilises the maps' worst case per frequency")
     _add_common(py)
     _add_maps(py)

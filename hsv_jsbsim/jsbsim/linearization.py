@@ -30,9 +30,12 @@ from hsv_jsbsim.stability.lateral import check_freq
 __all__ = ["JSBSIM_FD_STEPS", "jsbsim_linearization", "yaw_damper_jsbsim_check"]
 
 #: Perturbations of the JSBSim finite-difference linearisation (beta [deg], p [rad/s],
-#: r [rad/s], phi [deg]): small enough for the tables' first segment (1 deg in beta), large
-#: enough against rounding (the state derivatives are ~1e-12 at trim).
-JSBSIM_FD_STEPS = (0.01, 1e-4, 1e-4, 0.01)
+#: r [rad/s], phi [deg]): small enough for the tables' first segment (0.25 deg in beta) and
+#: for the deflection the SAS answers with (the scheduled LQR moves the surfaces by up to ~9 deg
+#: per deg of beta: a 0.01 deg step put the beta column off by 0.28 % through the tables'
+#: beta x deflection cross terms, 0.001 deg by 7e-6), large enough against rounding (the state
+#: derivatives are ~1e-12 at trim).
+JSBSIM_FD_STEPS = (0.001, 1e-4, 1e-4, 0.01)
 
 
 def jsbsim_linearization(

@@ -94,8 +94,16 @@ def mechanism_figure(ds):
         if ds.attrs.get("trim", 1)
         else f"at alpha {ds.attrs.get('alpha_untrimmed_deg', 0.0):g} deg"
     )
+    sas = "scheduled LQR lateral SAS" if ds.attrs.get("lqr_schedule", 0) else "the vehicle's fixed-gain lateral SAS"
+    if not ds.attrs.get("roll_hold", 1) and not ds.attrs.get("lqr_schedule", 0):
+        sas = "no roll hold"
+    sat = (
+        f"; control saturation: a surface at its stop after {float(ds.attrs['saturation_beta0_deg']):g} deg of sideslip"
+        if "saturation_beta0_deg" in ds.attrs
+        else ""
+    )
     ax.set_title(
-        f"{ds.attrs.get('vehicle', '')}: mechanism of the 4-state lateral model\n{forcing}, {trim}\n"
+        f"{ds.attrs.get('vehicle', '')}: mechanism of the 4-state lateral model, {sas}\n{forcing}, {trim}{sat}\n"
         "numbers: unforced k [log10/s] (largest Re of the eigenvalues / ln 10)",
         fontsize=10,
         loc="left",
