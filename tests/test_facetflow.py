@@ -226,10 +226,10 @@ def test_leeward_expansion_to_vacuum_and_base_pressure(vehicle):
 # derivatives
 
 
-# The 0.3 default vehicle's analytic CZ_beta differs from the central difference by 2.5e-8
+# The 0.2 default vehicle's analytic CZ_beta differs from the central difference by 2.5e-8
 # (6e-5 relative) at Mach 15, alpha 14 deg, beta -4 deg, independent of the step (1e-5..1e-7): a
 # small inexactness of the analytic beta-derivative with the fitted yaw fins, not yet traced
-# (noted on issue 14).  The 0.2 fins pass at the tight tolerance.
+# (noted on issue 14).  The 0.1 fins pass at the tight tolerance.
 @pytest.mark.parametrize("name, atol_rel", [("htv2_like_low_fins", 1e-8), ("htv2_like", 1e-7)])
 def test_alpha_beta_derivatives_match_central_differences(name, atol_rel):
     vehicle = load_vehicle(name)

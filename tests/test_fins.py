@@ -22,7 +22,7 @@ RAD = math.pi / 180.0
 
 @pytest.fixture(scope="module")
 def vehicle():
-    """The 0.2 vehicle (preset htv2_like_low_fins): the fit's starting point, whose yaw fins the
+    """The 0.1 vehicle (preset htv2_like_low_fins): the fit's starting point, whose yaw fins the
     default's were fitted from (data/vehicles/targets/paper_tables.toml)."""
     return load_vehicle("htv2_like_low_fins")
 

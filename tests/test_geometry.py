@@ -257,15 +257,25 @@ def test_default_vehicle_shape_is_the_papers():
     np.testing.assert_allclose(nl * [1, -1, 1], nr, atol=1e-12)
     # outward normals: sum of area-weighted normals of a closed body is zero
     np.testing.assert_allclose((f.areas_m2[:, None] * f.normals).sum(axis=0), 0.0, atol=1e-12)
-    # four massless rudders, none inside the body: every fin point on or below the plane of the
-    # lower surface ABC (its outward normal points down)
+    # four massless rudders, none inside the body: the part of each (convex, flat) fin ahead of
+    # the base plane x = x_base lies on or below the plane of the lower surface ABC (its outward
+    # normal points down); clipping a convex polygon by x >= x_base keeps it convex, so checking
+    # the clipped polygon's vertices (the original ones ahead of the base and the edges' crossings
+    # of the base plane) checks every point of it
     assert len(v.control_surfaces) == 4
     n_abc = f.normals[f.surface_mask("ABC")][0]
     assert n_abc[2] > 0.99
+    x_base = v.vertices_m[:, 0].min()
     for c in v.control_surfaces:
-        assert np.all((c.vertices_m - v.vertices_m[0]) @ n_abc >= -1e-9), c.name
+        P = np.asarray(c.vertices_m)
+        pts = [p for p in P if p[0] >= x_base]
+        for a, b in zip(P, np.roll(P, -1, axis=0)):
+            if (a[0] - x_base) * (b[0] - x_base) < 0:
+                pts.append(a + (x_base - a[0]) / (b[0] - a[0]) * (b - a))
+        assert pts, c.name
+        assert np.all((np.array(pts) - v.vertices_m[0]) @ n_abc >= -1e-9), c.name
     assert v.s_ref_m2 > 0 and v.b_ref_m > 0 and v.c_ref_m > 0
-    # the scheduled SAS (issue 14): LQR lateral law and scheduled pitch gains, the 0.2 loops off
+    # the scheduled SAS (issue 14): LQR lateral law and scheduled pitch gains, the 0.1 loops off
     assert v.sas["lqr_schedule_enabled"] == 1.0 and v.sas["pitch_schedule_enabled"] == 1.0
     assert v.sas["roll_hold_enabled"] == 0.0
 

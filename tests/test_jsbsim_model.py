@@ -61,7 +61,7 @@ def fdm(root, vehicle):
 
 @pytest.fixture(scope="module")
 def low_fins():
-    """The 0.2 vehicle (preset htv2_like_low_fins): it flies the hand-tuned lateral laws (roll hold,
+    """The 0.1 vehicle (preset htv2_like_low_fins): it flies the hand-tuned lateral laws (roll hold,
     yaw damper, sideslip feedback, interconnect, 1/qbar schedule) whose JSBSim implementation the
     SAS tests below check; the default flies the scheduled LQR (test_lqr_law_is_the_schedules)."""
     return load_vehicle("htv2_like_low_fins")

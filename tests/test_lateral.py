@@ -35,7 +35,7 @@ def vehicle():
 
 @pytest.fixture(scope="module")
 def low_fins():
-    """The 0.2 vehicle (preset htv2_like_low_fins, hand-tuned lateral loops): the yaw-damper and
+    """The 0.1 vehicle (preset htv2_like_low_fins, hand-tuned lateral loops): the yaw-damper and
     static-divergence physics below need its roll hold alone (LCDP < 0) and its Mach-20 divergence,
     which the default's scheduled LQR removes."""
     return load_vehicle("htv2_like_low_fins")

@@ -139,7 +139,7 @@ def test_surface_demand_is_the_peak_of_the_closed_loop_response(vehicle):
 
 def test_mechanism_map_with_the_schedule_is_stable_where_the_low_fins_were_not(vehicle):
     """The default vehicle with its scheduled SAS is stable at every trimmed cell of the study
-    envelope (Mach 5-25, 20-60 km); the 0.2 vehicle with its hand-tuned loops is not (static
+    envelope (Mach 5-25, 20-60 km); the 0.1 vehicle with its hand-tuned loops is not (static
     divergence at Mach 20-25 low down, the surfaces at their stops high up)."""
     machs, alts = [5.0, 8.0, 12.0, 20.0, 25.0], [20_000.0, 35_000.0, 50_000.0]
     new = lateral.mechanism_map(vehicle, machs, alts)

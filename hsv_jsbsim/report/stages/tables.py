@@ -53,9 +53,14 @@ def stage_tables(ctx: Context) -> Section:
         ref = paper_ref[float(alt)]
         numbers[f"N_beta_deg_{alt:g}"] = float(mc.N_beta0[i] * rad)
         numbers[f"L_beta_deg_{alt:g}"] = float(mc.L_beta0[i] * rad)
+        n_pct = 100.0 * (mc.N_beta0[i] * rad / ref["N_beta_Nm_per_deg"] - 1.0)
+        l_pct = 100.0 * (mc.L_beta0[i] * rad / ref["L_beta_Nm_per_deg"] - 1.0)
+        numbers[f"N_beta_error_pct_{alt:g}"] = float(n_pct)
+        numbers[f"L_beta_error_pct_{alt:g}"] = float(l_pct)
         parts.append(
-            f"At {alt / 1000:g} km: N_beta = {mc.N_beta0[i] * rad:.2f} N m/deg (paper {ref['N_beta_Nm_per_deg']:.2f}), "
-            f"L_beta = {mc.L_beta0[i] * rad:.2f} N m/deg (paper {ref['L_beta_Nm_per_deg']:.2f}); "
+            f"At {alt / 1000:g} km: N_beta = {mc.N_beta0[i] * rad:.2f} N m/deg (paper {ref['N_beta_Nm_per_deg']:.2f}, "
+            f"{n_pct:+.1f} %), L_beta = {mc.L_beta0[i] * rad:.2f} N m/deg (paper {ref['L_beta_Nm_per_deg']:.2f}, "
+            f"{l_pct:+.1f} %); "
             f"a = {mc.a[i]:.4g} 1/s^2 (paper's N_beta/I_z: {ref['a_per_s2']:.4g}), b = {mc.b[i]:.4g} 1/s^2, "
             f"natural frequency sqrt(a)/2pi = {mc.natural_frequency_hz[i]:.3f} Hz."
         )
