@@ -395,23 +395,36 @@ def test_jsbsim_shaped_decay_onto_a_creeping_floor():
 @pytest.mark.slow
 def test_real_jsbsim_records():
     """The default simulate record at 20 km, Mach 10 and the yaw-kick script: k within 3 % of
-    the 4-state lateral model's -1.42 log10/s, decaying, without a window."""
+    the 4-state lateral model's at the run's trim (-0.868 log10/s: the scheduled SAS's slowest
+    root), decaying, without a window.  The record is overdamped (four real roots): it decays at
+    -2.7 log10/s for the first 1.5 s (the fast roots), then at the slowest root's rate; a window
+    that kept the transient gave -1.12."""
     pytest.importorskip("jsbsim")
     from pathlib import Path
 
     from hsv_jsbsim.jsbsim.simulation import run_script, simulate
+    from hsv_jsbsim.stability.lateral import linear_model
     from hsv_jsbsim.vehicle.geometry import default_vehicle
 
     root = Path(__file__).resolve().parents[1]
-    records = [
-        simulate(default_vehicle(), 20000.0, 10.0),
-        run_script(root / "scripts" / "htv2_like_20km_mach10_yaw_kick.xml", root_dir=root),
-    ]
-    for df in records:
+    first = simulate(default_vehicle(), 20000.0, 10.0)
+    at = first.attrs
+    k_lat = float(
+        linear_model(
+            default_vehicle(), 10.0, 20000.0, at["alpha_trim_deg"], elevator_deg=at["elevator_trim_deg"]
+        ).growth_rate(1.0, 0.0)
+    )
+    assert k_lat == pytest.approx(-0.868, abs=0.005)
+    records = [first, run_script(root / "scripts" / "htv2_like_20km_mach10_yaw_kick.xml", root_dir=root)]
+    for n, df in enumerate(records):
         est = _quiet(estimate_growth, df["time_s"].to_numpy(), df["beta_deg"].to_numpy())
         print(f"JSBSim record: k {est.k_log10_per_s:.4f} {est.k_ci_log10_per_s}, {est.verdict}: {est.reason}")
-        assert est.k_log10_per_s == pytest.approx(-1.42, rel=0.03)
         assert est.verdict == "decaying"
+        if n == 0:  # 1 deg of sideslip at the run's own trim: 7 decades above the floor
+            assert est.k_log10_per_s == pytest.approx(k_lat, rel=0.03)
+        else:  # the script's kick: 5 decades above the offset its trim leaves; the interval says so
+            lo, hi = est.k_ci_log10_per_s
+            assert lo <= k_lat <= hi and est.k_log10_per_s == pytest.approx(k_lat, rel=0.1)
 
 
 @pytest.mark.parametrize("freq_hz, dt_s", [(1.0, 0.01), (10.0, 0.002)])

@@ -122,19 +122,26 @@ def test_unbounded_or_decaying_records_are_not_bounded(k):
 @pytest.mark.slow
 @pytest.mark.parametrize("altitude_m", [25000.0, 30000.0, 35000.0])
 def test_25_to_35_km_the_one_dof_form_diverges_statically(altitude_m):
-    """At the tables' vertical trim (Mach 8), the -alpha0 L_beta/Ix term makes the 1-DOF a < 0:
-    its k is the real root sqrt(-a) (closed form of beta'' = -a beta, b = 0 here) and the
-    mechanism is a static divergence; the 4-state model with the roll hold is stable."""
+    """The 0.1 vehicle (preset htv2_like_low_fins, L_beta 2.9 times the paper's): at the tables'
+    vertical trim (Mach 8) the -alpha0 L_beta/Ix term makes the 1-DOF a < 0: its k is the real
+    root sqrt(-a) (closed form of beta'' = -a beta, b = 0 here) and the mechanism is a static
+    divergence; the 4-state model with the roll hold is stable.  The default's fitted fins keep
+    a > 0 there, and its scheduled SAS keeps the 4-state model stable."""
     from hsv_jsbsim.aero.components import build_default_components
     from hsv_jsbsim.jsbsim.predictions import predicted_growth
     from hsv_jsbsim.stability.trim import vertical_trim
     from hsv_jsbsim.vehicle.geometry import load_vehicle
 
-    v = load_vehicle("htv2_like")
+    v = load_vehicle("htv2_like_low_fins")
     alpha, _ = vertical_trim(v, build_default_components(v), altitude_m, 8.0)
     pred = predicted_growth(v, altitude_m, 8.0, alpha_deg=alpha)  # unforced: b = 0
     a = pred["a_per_s2"]
     assert a < 0
     assert pred["k_mathieu"] == pytest.approx(math.sqrt(-a) / math.log(10.0), rel=1e-6)
     assert pred["mechanism_paper"] == "static_divergence"
+    assert pred["mechanism_linear"] == "stable" and pred["k_lateral_unforced"] < 0
+    d = load_vehicle("htv2_like")
+    alpha, _ = vertical_trim(d, build_default_components(d), altitude_m, 8.0)
+    pred = predicted_growth(d, altitude_m, 8.0, alpha_deg=alpha)
+    assert pred["a_per_s2"] > 0 and pred["mechanism_paper"] != "static_divergence"
     assert pred["mechanism_linear"] == "stable" and pred["k_lateral_unforced"] < 0

@@ -886,7 +886,9 @@ def test_a_real_row_carries_the_mechanism_and_the_interval_of_k():
     lo, hi = row["k_jsbsim_ci_lo"], row["k_jsbsim_ci_hi"]
     assert lo <= row["k_jsbsim"] <= hi and row["k_jsbsim_verdict"] in VERDICTS
     a = float(mathieu_coefficients(load_vehicle("htv2_like"), 8.0, 30000.0, row["alpha_trim_deg"]).a)
-    assert a < 0 and row["mechanism_paper"] == paper_mechanism(a, row["k_mathieu"]) == "static_divergence"
+    # the default's fitted fins keep the 1-DOF a > 0 at the trim alpha here (the 0.1 fins made it
+    # negative: tests/test_mechanism.py); the row's paper mechanism is the one of its a and k
+    assert a > 0 and row["mechanism_paper"] == paper_mechanism(a, row["k_mathieu"]) != "static_divergence"
     assert row["mechanism_linear"] == "stable" and row["k_lateral_unforced"] < 0
     assert row["mechanism"] in MECHANISMS
     assert row["mechanism"] == run_mechanism(

@@ -65,9 +65,13 @@ def _k(args):
     )
     print(f"  paper's a = {float(m.coefficients.a):.6g} 1/s^2, b = {float(m.coefficients.b):.6g} 1/s^2 (scale 1)")
     print("  eigenvalues of A0 [1/s]: " + ", ".join(f"{complex(e):.4g}" for e in ev))
-    print(
-        f"  nearest damped Mathieu: a = {float(dm.a):.6g} 1/s^2, b = {float(dm.b):.6g} 1/s^2, c = {float(dm.damping):.6g} 1/s"
-    )
+    if np.isfinite(float(dm.a)):
+        print(
+            f"  nearest damped Mathieu: a = {float(dm.a):.6g} 1/s^2, b = {float(dm.b):.6g} 1/s^2, "
+            f"c = {float(dm.damping):.6g} 1/s"
+        )
+    else:
+        print("  nearest damped Mathieu: none (every root of A0 is real: no oscillation to compare)")
     print(f"  paper's 1-DOF k = {kp:.6g} log10/s")
     print("  lateral-model k [log10/s]:")
     print(f"{k:.10g}")

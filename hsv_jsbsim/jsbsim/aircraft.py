@@ -1014,10 +1014,12 @@ def _script_xml(
     return "\n".join(L)
 
 
-#: Rudder command [deg] of the scripts' yaw kick: small enough that the roll hold, which needs
-#: about 10 deg of aileron per deg of sideslip to cancel Cl_beta with the interconnect's blended
-#: roll control, stays inside the aileron's limits (a 2 deg kick drives beta to ~2.6 deg: saturation).
-YAW_KICK_DEG = 0.2
+#: Rudder command [deg] of the scripts' yaw kick: the default vehicle's scheduled SAS answers
+#: with about 1 deg of sideslip (the size of the mechanism map's saturation test) and no surface
+#: at a stop; the decay then spans 5 decades above the steady lateral offset (~4e-6 deg) the
+#: script's trim leaves, enough for a decaying verdict (a 0.2 deg kick left 4 decades and an
+#: interval straddling 0).
+YAW_KICK_DEG = 2.0
 #: Angle of attack [deg] the glide script and the 50 km script hold.
 GLIDE_ALPHA_DEG = 5.0
 #: The glide holds :data:`GLIDE_ALPHA_DEG` (it skips between 25 and 45 km) until it first passes

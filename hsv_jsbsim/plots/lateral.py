@@ -95,6 +95,11 @@ def maps_figure(ds, freq_hz):
         f"kp {ds.attrs['roll_hold_kp_deg_per_deg_s']:g}), yaw damper "
         + (f"kr {ds.attrs['yaw_damper_kr_deg_per_deg_s']:g}" if ds.attrs["yaw_damper"] else "off")
     )
+    if ds.attrs.get("lqr_schedule", 0):
+        extra = [f"yaw damper +kr {ds.attrs['yaw_damper_kr_deg_per_deg_s']:g}"] if ds.attrs["yaw_damper"] else []
+        if ds.attrs["roll_hold"]:
+            extra.insert(0, "roll hold")
+        sas = "scheduled LQR lateral SAS" + (" + " + ", ".join(extra) if extra else "")
     fig.suptitle(
         f"{ds.attrs['vehicle']}: lateral stability at {freq_hz:g} Hz, alpha {ds.attrs['alpha_deg']:g} deg; {sas}",
         fontsize=11,

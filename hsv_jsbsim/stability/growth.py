@@ -133,6 +133,13 @@ COND_MAX = 100.0
 AGREE_REL = 1e-3
 AGREE_ABS_LOG10_PER_S = 1e-4
 
+#: An earlier piece of a decaying envelope whose decay is faster than the last piece's by more
+#: than this fraction is an initial transient (:func:`_window_pieces`): the overdamped records of
+#: a full-state regulator decay first at the fast roots' rates (e.g. -2.7 log10/s over 1.5 s) and
+#: then at the slowest one's (-0.87), and the 3-standard-error merge of a 3-block piece had
+#: joined the two (k -1.12, 29 % off).
+TRANSIENT_DECAY_FACTOR = 0.5
+
 METHODS = ("auto", "stroboscopic", "norm", "paper")
 VERDICTS = ("growing", "decaying", "neutral", "undetermined")
 
@@ -898,7 +905,11 @@ def _window_pieces(t, y, ts, te, env, x, block_s, peak):
         s_prev, se_prev = info[first - 1][0], info[first - 1][3]
         tol = SLOPE_AGREE_REL * abs(s_last) + K_NEUTRAL_LOG10_PER_S + 3.0 * np.hypot(se_prev, se_last)
         opposite = s_prev * s_last < 0.0 and abs(info[first - 1][2]) > FLAT_DECADES  # a kick
-        if abs(s_prev - s_last) > tol or opposite:
+        # a decay that was faster before is the transient of faster modes (a sum of decaying
+        # modes decays at the slowest one's rate once the others have died), however short and
+        # uncertain that earlier piece: never part of the window
+        faster_decay = s_last < 0.0 and s_prev < (1.0 + TRANSIENT_DECAY_FACTOR) * s_last
+        if abs(s_prev - s_last) > tol or opposite or faster_decay:
             break
         first -= 1
     i0, i1 = segs[first][0], segs[k][1]

@@ -899,6 +899,7 @@ def stability_maps(
             else 0.0,
             "roll_hold_kphi_deg_per_deg": float(mod_as.sas["roll_hold_kphi_deg_per_deg"]),
             "roll_hold_kp_deg_per_deg_s": float(mod_as.sas["roll_hold_kp_deg_per_deg_s"]),
+            "lqr_schedule": int(bool(mod_as.sas["lqr_schedule_enabled"])),
         },
     )
     for tag in ("as", "ma"):
