@@ -21,7 +21,6 @@ kept.  The 60 s runs are timed in wall time.  Usage::
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
 import time
 

@@ -96,14 +96,14 @@ def main():
     rng = np.random.default_rng(20240401)
     ia = rng.integers(0, a.size, 240)
     ib = rng.integers(0, b.size, 240)
-    k_ref = np.array([k_solve_ivp(a[i], b[j]) for i, j in zip(ia, ib)])
+    k_ref = np.array([k_solve_ivp(a[i], b[j]) for i, j in zip(ia, ib, strict=True)])
     k_ours = chart.values[ib, ia]
     err = np.abs(k_ours - k_ref)
     print(f"max |k error| vs solve_ivp (DOP853 rtol 1e-12) on {ia.size} points: {err.max():.3e} log10/s")
 
     n_paper = 100
     t0 = time.perf_counter()
-    for i, j in zip(ia[:n_paper], ib[:n_paper]):
+    for i, j in zip(ia[:n_paper], ib[:n_paper], strict=True):
         k_paper_point(a[i], b[j])
     t_paper = (time.perf_counter() - t0) / n_paper
     ratio = t_paper / (t_chart / n_pts)

@@ -55,7 +55,7 @@ _API = {
     "fit_fins": ("hsv_jsbsim.stability.fins", "fit_fins"),
 }
 
-__all__ = ["__version__", *_API]
+__all__ = ["__version__", *_API]  # noqa: PLE0604  (_API is a dict of names: its keys are strings)
 
 
 def __getattr__(name: str):

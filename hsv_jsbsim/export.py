@@ -5,9 +5,7 @@ the format writers and readers in :mod:`hsv_jsbsim.io.export`, the vehicle-level
 import warnings
 
 from hsv_jsbsim._deprecated import REMOVED_IN
-from hsv_jsbsim.io.export import *  # noqa: F401,F403
-from hsv_jsbsim.io.export import __all__ as _io_all
-from hsv_jsbsim.aero.export import *  # noqa: F401,F403  (vehicle-level names win: write_daveml, export)
+from hsv_jsbsim.aero.export import *  # noqa: F403  (vehicle-level names win: write_daveml, export)
 from hsv_jsbsim.aero.export import __all__ as _aero_all
 from hsv_jsbsim.io.daveml import (  # noqa: F401  (the 0.1 module re-exported these too)
     StaticShot,
@@ -16,12 +14,14 @@ from hsv_jsbsim.io.daveml import (  # noqa: F401  (the 0.1 module re-exported th
     squeeze_singletons,
     table_dims,
 )
+from hsv_jsbsim.io.export import *  # noqa: F403
+from hsv_jsbsim.io.export import __all__ as _io_all
 from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS, COEFFICIENTS  # noqa: F401
 from hsv_jsbsim.names import DAMPING_NAMES as DAMPING  # noqa: F401
 
 BASE_DIMS = ("mach", "alpha", "beta")
 
-__all__ = sorted(set(_io_all) | set(_aero_all))
+__all__ = sorted(set(_io_all) | set(_aero_all))  # noqa: PLE0605  (sorted() returns a list)
 
 warnings.warn(
     f"hsv_jsbsim.export is deprecated and will be removed in hsv_jsbsim {REMOVED_IN}; import "

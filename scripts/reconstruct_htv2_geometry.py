@@ -52,13 +52,13 @@ def main():
         options={"ftol": 1e-15, "maxiter": 1000},
     )
     L, s, h, zb = res.x
-    mass, inertia = tetra_inertia(vertices(res.x))
+    mass, _ = tetra_inertia(vertices(res.x))
     print(
         f"solution: L = {L:.6f} m, s = {s:.6f} m, h = {h:.6f} m, zB = {zb:.6f} m, "
         f"mass = {mass:.3f} kg, max |residual| = {np.abs(residual(res.x)).max():.1e}"
     )
     rounded = np.round(vertices(res.x), 5)
-    for name, p in zip("ABCD", rounded):
+    for name, p in zip("ABCD", rounded, strict=True):
         print(f"  {name} = [{p[0]:.5f}, {p[1]:.5f}, {p[2]:.5f}]")
     mesh = trimesh.Trimesh(rounded, [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], process=False)
     mesh.density = DENSITY

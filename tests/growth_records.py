@@ -4,13 +4,16 @@ solve_ivp (DOP853) at tight tolerance: an algorithm independent of the package's
 beta'' + c beta' + (a + b sin(2 pi f t)) beta = 0, a and b [1/s^2], c [1/s], f [Hz].
 """
 
+import math
+
 import numpy as np
 from scipy.integrate import solve_ivp
 
 RTOL, ATOL = 1e-10, 1e-14
+BETA0_RAD = math.radians(1.0)  # the records' initial sideslip
 
 
-def mathieu_history(a, b, freq_hz, duration_s, dt_s=1e-3, damping=0.0, x0=(np.radians(1.0), 0.0)):
+def mathieu_history(a, b, freq_hz, duration_s, dt_s=1e-3, damping=0.0, x0=(BETA0_RAD, 0.0)):
     """(t [s], beta) sampled every dt_s, as a flight record would be."""
     w = 2.0 * np.pi * freq_hz
 

@@ -16,14 +16,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from facetflow_fd import rate_central_difference
 from hsv_jsbsim import cli
-
 from hsv_jsbsim.aero import database as aerodb
 from hsv_jsbsim.aero import facetflow as ff
-from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.vehicle.geometry import default_vehicle
-from facetflow_fd import rate_central_difference
 
 TEX = Path(__file__).resolve().parents[2] / "shared" / "seed" / "wei_huang_mathieu_hsv.tex"
 
@@ -264,7 +263,7 @@ def test_cli_table_text_shows_the_paper_and_mathieu():
 
 def test_cli_build_and_bad_input(tmp_path):
     out_file = tmp_path / "db.nc"
-    code, out, err = _run(
+    code, _out, err = _run(
         [
             "aero",
             "build",

@@ -44,5 +44,5 @@ def test_surface_at_zero_deflection_is_symmetric_pair(vehicle):
 
 
 def test_deflection_outside_limits_raises(vehicle):
-    with pytest.raises(InputError, match="deflection_deg = 30.0"):
+    with pytest.raises(InputError, match=r"deflection_deg = 30\.0"):
         aerodb.build_components(vehicle, [10.0], [0.0], [0.0], [0.0, 30.0])

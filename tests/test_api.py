@@ -28,12 +28,29 @@ def test_public_names_resolve_lazily_to_documented_objects():
 
 
 def test_issue_named_api_is_present():
-    required = (
-        "Vehicle MassProperties load_vehicle default_vehicle atmosphere build_database "
-        "mathieu_coefficients mathieu_growth_rate stability_chart transition_curves linear_model "
-        "estimate_growth simulate run_script write_aircraft load_study run_study load_results "
-        "read_daveml reproduce InputError"
-    ).split()
+    required = [
+        "Vehicle",
+        "MassProperties",
+        "load_vehicle",
+        "default_vehicle",
+        "atmosphere",
+        "build_database",
+        "mathieu_coefficients",
+        "mathieu_growth_rate",
+        "stability_chart",
+        "transition_curves",
+        "linear_model",
+        "estimate_growth",
+        "simulate",
+        "run_script",
+        "write_aircraft",
+        "load_study",
+        "run_study",
+        "load_results",
+        "read_daveml",
+        "reproduce",
+        "InputError",
+    ]
     assert set(required) <= set(hsv_jsbsim.__all__)
 
 

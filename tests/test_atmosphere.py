@@ -6,7 +6,6 @@ import pytest
 
 from hsv_jsbsim.aero.atmosphere import atmosphere, dynamic_pressure_Pa
 from hsv_jsbsim.errors import InputError
-
 from jsbsim_minimal import write_minimal_aircraft
 
 FT = 0.3048

@@ -242,7 +242,7 @@ def _parsers(parser, path=("hsv",)):
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):
             for name, sub in action.choices.items():
-                yield from _parsers(sub, path + (name,))
+                yield from _parsers(sub, (*path, name))
 
 
 def _visible_actions(parser):

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import os
 import re
 import shlex
 from pathlib import Path
@@ -49,11 +48,17 @@ TOO_SLOW = {
     "hsv reproduce": "hsv reproduce --quick",
     "hsv reproduce --out out_dir --quick --vehicle htv2_like": None,  # already quick
     # the default database grid (21 x 31 x 21 with the rudder axis) takes minutes: a small grid
-    "hsv aero build --out aero.nc --rudder=-20:20:10": "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2 --rudder=-20:20:20",
+    "hsv aero build --out aero.nc --rudder=-20:20:10": (
+        "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2 --rudder=-20:20:20"
+    ),
     # the default maps (41 x 41 and 21 x 41 points at three frequencies, then the gain search on
     # each) take about a minute: the same frequencies on 5-point axes
-    "hsv lateral yaw-damper --freq 1 10 100 --out out_dir": "hsv lateral yaw-damper --freq 1 10 100 --out out_dir --n-alt 5 --n-scale 5 --n-mach 5",
-    "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1": "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1 --n-alt 5 --n-scale 5 --n-mach 5",
+    "hsv lateral yaw-damper --freq 1 10 100 --out out_dir": (
+        "hsv lateral yaw-damper --freq 1 10 100 --out out_dir --n-alt 5 --n-scale 5 --n-mach 5"
+    ),
+    "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1": (
+        "hsv lateral chart --freq 1 10 100 --out out_dir --mach 10 --map-scale 1 --n-alt 5 --n-scale 5 --n-mach 5"
+    ),
     "hsv aero build --out aero.nc": "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2",
 }
 
@@ -86,7 +91,7 @@ _PLACEHOLDER_TOKEN = re.compile(r"\b[A-Z][A-Z0-9_]*(?::[A-Z]+)?\b")
 def _has_arguments(tokens) -> bool:
     """True if ``tokens`` (after ``hsv``) hold more than a path of command and subcommand names."""
     parser = cli.build_parser()
-    for i, tok in enumerate(tokens):
+    for tok in tokens:
         subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
         if subs and tok in subs[0].choices:
             parser = subs[0].choices[tok]

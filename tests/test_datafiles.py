@@ -9,16 +9,12 @@ import numpy as np
 import pytest
 
 from hsv_jsbsim import cli
-
 from hsv_jsbsim.aero import database as aerodb
-
+from hsv_jsbsim.aero import export
+from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io import files as datafiles
 from hsv_jsbsim.io import netcdf, toml
-
-from hsv_jsbsim.aero import export
-
 from hsv_jsbsim.vehicle import geometry
-from hsv_jsbsim.errors import InputError
 
 
 def test_every_shipped_data_path_lies_in_the_data_folder():
@@ -56,7 +52,7 @@ def no_data_folder(tmp_path, monkeypatch):
     ],
 )
 def test_a_missing_data_folder_is_one_clear_error(no_data_folder, call):
-    with pytest.raises(FileNotFoundError, match="data folder .*not_here.* is missing.*pip install -e"):
+    with pytest.raises(FileNotFoundError, match=r"data folder .*not_here.* is missing.*pip install -e"):
         call()
 
 
@@ -81,15 +77,14 @@ def test_read_toml_names_the_file_on_a_syntax_error(tmp_path):
 
 
 def test_output_checks_and_atomic_write(tmp_path):
-    with pytest.raises(InputError, match="output folder .* does not exist"):
+    with pytest.raises(InputError, match=r"output folder .* does not exist"):
         datafiles.check_output_path(tmp_path / "nope" / "x.nc")
     with pytest.raises(InputError, match="is a folder"):
         datafiles.check_output_path(tmp_path)
     target = tmp_path / "x.txt"
-    with pytest.raises(RuntimeError):
-        with datafiles.atomic_output(target) as tmp:
-            tmp.write_text("half")
-            raise RuntimeError("interrupted")
+    with pytest.raises(RuntimeError), datafiles.atomic_output(target) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("interrupted")
     assert list(tmp_path.iterdir()) == []
     with datafiles.atomic_output(target) as tmp:
         tmp.write_text("whole")

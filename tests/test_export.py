@@ -24,14 +24,11 @@ import pytest
 import xarray as xr
 
 from hsv_jsbsim import cli
-
 from hsv_jsbsim.aero import database as aerodb
-
 from hsv_jsbsim.aero import export as vexport
-from hsv_jsbsim.io import export
-
-from hsv_jsbsim.vehicle import geometry
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io import export
+from hsv_jsbsim.vehicle import geometry
 from jsbsim_minimal import write_minimal_aircraft
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -75,7 +72,7 @@ def tables(ds):
 def hand_multilinear(values, breakpoints, point):
     """Textbook multilinear interpolation: sum over the 2^n cell corners of product weights."""
     idx, frac = [], []
-    for bp, x in zip(breakpoints, point):
+    for bp, x in zip(breakpoints, point, strict=True):
         x = min(max(x, bp[0]), bp[-1])
         i = min(max(int(np.searchsorted(bp, x, side="right")) - 1, 0), len(bp) - 2)
         idx.append(i)
@@ -83,9 +80,9 @@ def hand_multilinear(values, breakpoints, point):
     total = 0.0
     for corner in itertools.product((0, 1), repeat=len(breakpoints)):
         w = 1.0
-        for c, f in zip(corner, frac):
+        for c, f in zip(corner, frac, strict=True):
             w *= f if c else 1.0 - f
-        total += w * values[tuple(i + c for i, c in zip(idx, corner))]
+        total += w * values[tuple(i + c for i, c in zip(idx, corner, strict=True))]
     return total
 
 
@@ -128,7 +125,7 @@ def test_csv_is_tidy_long_with_units_in_the_header(db, tmp_path):
     shape = db["CX"].shape
     for k in (0, 1, 5, len(body) - 1):
         i = np.unravel_index(k, shape)
-        row = dict(zip(header, body[k]))
+        row = dict(zip(header, body[k], strict=True))
         assert float(row["mach"]) == db["mach"].values[i[0]]
         assert float(row["rudder_deg"]) == db["rudder"].values[i[3]]
         assert float(row["Cn"]) == db["Cn"].values[i]
@@ -149,7 +146,7 @@ def test_pandas_reads_the_csv_with_no_options_and_its_values_equal_the_netcdf(db
     shape = db["CX"].shape
     exact = int(pd.__version__.split(".")[0]) >= 3  # pandas 2's default float parser may miss by 1 ulp
     with netCDF4.Dataset(nc_path) as nc:
-        for d, col in zip(db["CX"].dims, frame.columns[:4]):
+        for d, col in zip(db["CX"].dims, frame.columns[:4], strict=True):
             grid = np.asarray(nc.variables[d][:])
             expected = grid[np.unravel_index(np.arange(len(frame)), shape)[db["CX"].dims.index(d)]]
             np.testing.assert_array_equal(frame[col].to_numpy(), expected, err_msg=col)
@@ -170,7 +167,8 @@ def test_csvw_sidecar_describes_every_column_in_order(db, tmp_path):
     meta = json.loads(meta_path.read_text())
     assert meta["@context"] == "http://www.w3.org/ns/csvw"
     assert meta["url"] == "aero.csv"
-    header = next(csv.reader(open(path, newline="")))
+    with open(path, newline="") as fh:
+        header = next(csv.reader(fh))
     columns = meta["tableSchema"]["columns"]
     assert [c["name"] for c in columns] == header
     assert meta["tableSchema"]["primaryKey"] == header[:4]
@@ -215,7 +213,7 @@ def test_csv_without_its_sidecar_reads_as_a_grid_over_the_leading_columns(db, tm
     # damping derivatives: over every grid dim, repeated along the rudder
     np.testing.assert_array_equal(back["Cl_p_per_rad"].isel(rudder=2).values, db["Cl_p"].values)
     (tmp_path / "flat.csv").write_text("x,y\n1.0,2.0\n")
-    with pytest.raises(InputError, match="no CSVW metadata.*flat table"):
+    with pytest.raises(InputError, match=r"no CSVW metadata.*flat table"):
         export.read_csv(tmp_path / "flat.csv")
 
 
@@ -605,7 +603,7 @@ def test_jsbsim_section_gives_the_same_coefficients(which, request, tmp_path):
     # grid points: JSBSim returns the database values
     for k in (0, 7, ds["CX"].size // 2, ds["CX"].size - 1):
         i = np.unravel_index(k, ds["CX"].shape)
-        point = {d: float(ds[d].values[j]) for d, j in zip(dims, i)}
+        point = {d: float(ds[d].values[j]) for d, j in zip(dims, i, strict=True)}
         _set(fdm, point)
         for c in statics:
             assert fdm[f"aero/coefficient/{c}"] == pytest.approx(float(ds[c].values[i]), rel=1e-9, abs=1e-12), (
@@ -735,7 +733,7 @@ def test_library_bad_input(db, tmp_path):
         vexport.load_grid(tmp_path / "g2.toml")
     bad = db.copy(deep=True)
     bad["CX"].values[0, 1, 2, 0] = np.nan
-    with pytest.raises(InputError, match="non-finite value at mach=8.0, alpha=0.0, beta=4.0"):
+    with pytest.raises(InputError, match=r"non-finite value at mach=8\.0, alpha=0\.0, beta=4\.0"):
         export.write_jsbsim(bad, tmp_path / "nan.xml")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.toml", "g2.toml"]
 

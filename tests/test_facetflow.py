@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 import trimesh
 
+from facetflow_fd import rate_central_difference
 from hsv_jsbsim.aero import facetflow as ff
 from hsv_jsbsim.aero import gasdynamics as gd
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.vehicle.geometry import ControlSurface, Vehicle, default_vehicle
-from facetflow_fd import rate_central_difference
 
 COEFS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
 
@@ -69,7 +69,7 @@ def _plate_only(mach, alpha_rad, **kw):
     """Coefficients of the plate alone: (plate + tiny body) - (tiny body), exact by additivity."""
     a = ff.evaluate(plate_vehicle(), mach, alpha_rad, 0.0, **kw)
     b = ff.evaluate(plate_vehicle(with_plate=False), mach, alpha_rad, 0.0, **kw)
-    return {k: getattr(a, k) - getattr(b, k) for k in COEFS + ("CL", "CD")}
+    return {k: getattr(a, k) - getattr(b, k) for k in (*COEFS, "CL", "CD")}
 
 
 # ------------------------------------------------------------------------------------------
@@ -237,7 +237,7 @@ def test_alpha_beta_derivatives_match_central_differences(vehicle):
         p = ff.evaluate(vehicle, mach, alpha + da, beta + db, channels_deg=rud)
         m = ff.evaluate(vehicle, mach, alpha - da, beta - db, channels_deg=rud)
         d = res.d_dalpha if which == "alpha" else res.d_dbeta
-        for k in COEFS + ("CL", "CD"):
+        for k in (*COEFS, "CL", "CD"):
             fd = (getattr(p, k) - getattr(m, k)) / (2 * h)
             np.testing.assert_allclose(d[k], fd, rtol=1e-5, atol=1e-8 * max(1.0, np.abs(fd).max()))
 

@@ -82,7 +82,7 @@ def test_lower_surface_plane_by_hand(vehicle):
 def _targets_of(vehicle):
     """The vehicle's own derivatives at four conditions, as equality targets."""
     conds = [(10.0, 20000.0, 0.0), (6.0, 20000.0, 0.0), (15.0, 30000.0, 2.0)]
-    m, h, a = (np.array(x) for x in zip(*conds))
+    m, h, a = (np.array(x) for x in zip(*conds, strict=True))
     mc = mathieu_coefficients(vehicle, m, h, a)
     out = []
     for i in range(len(conds)):
@@ -196,7 +196,7 @@ def test_paper_targets_file_holds_the_papers_numbers():
     from hsv_jsbsim.report.paper import paper_numbers  # the text's numbers
 
     pn = paper_numbers()
-    for h, n, l in zip(pn.altitudes_m, pn.N_beta_Nm_per_deg, pn.L_beta_Nm_per_deg):
+    for h, n, l in zip(pn.altitudes_m, pn.N_beta_Nm_per_deg, pn.L_beta_Nm_per_deg, strict=True):
         assert (by[("N_beta", h)], by[("L_beta", h)]) == (n, l)
 
 

@@ -15,11 +15,10 @@ import numpy as np
 import pytest
 
 from hsv_jsbsim import cli
-
-from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.aero import facetflow as ff
 from hsv_jsbsim.aero.atmosphere import atmosphere
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.vehicle.geometry import default_vehicle
 
 
@@ -159,7 +158,8 @@ def test_cli_prms_plot_refuses_a_missing_output_folder_first(tmp_path):
         code = cli.main(["prms", "plot", "--out", str(tmp_path / "nope" / "fig3.png")])
     assert code == 2 and out.getvalue() == ""
     assert err.getvalue().strip().splitlines() == [
-        f"hsv: error: output folder {str(tmp_path / 'nope')!r} does not exist (for {str(tmp_path / 'nope' / 'fig3.png')!r})"
+        f"hsv: error: output folder {str(tmp_path / 'nope')!r} does not exist "
+        f"(for {str(tmp_path / 'nope' / 'fig3.png')!r})"
     ]
 
 

@@ -31,7 +31,7 @@ def _pygasflow_oblique(mach, theta_rad, gamma):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         out = oblique_shockwave_solver("mu", mach, "theta", np.degrees(theta_rad), gamma=gamma)
-    mu, mnu, md, mnd, beta_deg, theta_deg, pr, dr, tr, tpr = (np.asarray(x, float) for x in out)
+    _mu, _mnu, md, _mnd, beta_deg, _theta_deg, pr, dr, tr, _tpr = (np.asarray(x, float) for x in out)
     return np.radians(beta_deg), md, pr, dr, tr
 
 
@@ -61,7 +61,7 @@ def test_oblique_shock_matches_pygasflow(gamma, n):
     ours = gd.oblique_shock(mach, theta, gamma)
     assert ours.attached.all()
     ref = _pygasflow_oblique(mach, theta, gamma)
-    for name, value, expected in zip(("beta", "mach2", "p", "rho", "T"), ours[:5], ref):
+    for name, value, expected in zip(("beta", "mach2", "p", "rho", "T"), ours[:5], ref, strict=True):
         np.testing.assert_allclose(value, expected, rtol=RTOL_PYGASFLOW, atol=0, err_msg=name)
 
 
@@ -114,7 +114,7 @@ def test_max_deflection():
     assert round(float(np.degrees(gd.max_deflection(2.0))), 2) == 22.97
     assert round(float(np.degrees(gd.max_deflection(1e6))), 2) == 45.58
     # it is the maximum of the independent forward relation theta(beta)
-    for m, t in zip(mach, tmax):
+    for m, t in zip(mach, tmax, strict=True):
         beta = np.linspace(np.arcsin(1.0 / m) + 1e-9, 0.5 * np.pi - 1e-9, 200001)
         theta = _theta_beta_mach(m, beta, 1.4)
         assert np.nanmax(theta) <= t * (1 + 1e-12)
@@ -188,7 +188,9 @@ def test_oblique_shock_properties(mach, frac, gamma):
 )
 def test_normal_shock_naca1135(mach, p, mach2, rho, temp, p0):
     s = gd.normal_shock(mach)
-    for value, table in zip((s.p_ratio, s.mach2, s.rho_ratio, s.T_ratio, s.p0_ratio), (p, mach2, rho, temp, p0)):
+    for value, table in zip(
+        (s.p_ratio, s.mach2, s.rho_ratio, s.T_ratio, s.p0_ratio), (p, mach2, rho, temp, p0), strict=True
+    ):
         assert float(value) == pytest.approx(table, rel=6e-5)
 
 
@@ -199,7 +201,7 @@ def test_normal_shock_matches_pygasflow():
     for gamma in (1.4, 1.2, 5.0 / 3.0):
         _, m2, pr, dr, tr, tpr = normal_shockwave_solver("mu", mach, gamma=gamma)
         ours = gd.normal_shock(mach, gamma)
-        for value, expected in zip(ours, (m2, pr, dr, tr, tpr)):
+        for value, expected in zip(ours, (m2, pr, dr, tr, tpr), strict=True):
             np.testing.assert_allclose(value, expected, rtol=1e-12)
 
 
@@ -257,8 +259,7 @@ def test_inverse_prandtl_meyer_matches_pygasflow():
 
 
 def test_expansion_matches_isentropic_relations():
-    from pygasflow.isentropic import m_from_prandtl_meyer_angle, pressure_ratio, density_ratio
-    from pygasflow.isentropic import temperature_ratio
+    from pygasflow.isentropic import density_ratio, m_from_prandtl_meyer_angle, pressure_ratio, temperature_ratio
 
     rng = np.random.default_rng(6)
     mach = rng.uniform(1.05, 8.0, 200)

@@ -88,9 +88,9 @@ def outward_tetra_faces(v):
     return np.array(faces)
 
 
-def box_vehicle(extents, rotation=np.eye(3), translation=(0, 0, 0), density=1000.0):
+def box_vehicle(extents, rotation=None, translation=(0, 0, 0), density=1000.0):
     tf = np.eye(4)
-    tf[:3, :3] = rotation
+    tf[:3, :3] = np.eye(3) if rotation is None else rotation
     tf[:3, 3] = translation
     mesh = trimesh.creation.box(extents=extents, transform=tf)
     return Vehicle.from_mesh(mesh, density=density)
@@ -115,7 +115,7 @@ def test_tonon_transcription_regular_tetrahedron():
     """The transcribed formulas give m a^2 / 20 about every centroidal axis for a regular one."""
     a = 1.7
     v = a / np.sqrt(8.0) * np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
-    m, g, inertia = tonon_tetrahedron(v, 3.0)
+    m, _, inertia = tonon_tetrahedron(v, 3.0)
     assert m == pytest.approx(3.0 * a**3 / (6 * np.sqrt(2)), rel=1e-12)
     assert_tensor_close(inertia, m * a * a / 20 * np.eye(3), rel=1e-12)
 
@@ -124,7 +124,7 @@ def test_tonon_transcription_products():
     """Unit corner tetrahedron: int x y dV about the origin is 1/120, so about the centroid
     (1/4, 1/4, 1/4) it is 1/120 - (1/6)(1/16) = -1/480 (and the same for x z, y z)."""
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
-    m, g, inertia = tonon_tetrahedron(v, 1.0)
+    _, _, inertia = tonon_tetrahedron(v, 1.0)
     off = inertia[~np.eye(3, dtype=bool)]
     np.testing.assert_allclose(off, 1.0 / 480.0, rtol=1e-12)  # minus (-1/480)
     # int x^2 dV about the origin is 1/60: Ixx = 2 (1/60 - (1/6)(1/16)) = 1/80
@@ -172,7 +172,7 @@ def test_random_convex_polyhedra_match_tonon_sum(points, density):
     with np.errstate(invalid="ignore", divide="ignore"):
         try:
             hull = trimesh.convex.convex_hull(pts)
-        except Exception:  # degenerate (coplanar) point sets: qhull refuses
+        except Exception:  # noqa: BLE001 - degenerate (coplanar) point sets: qhull refuses, in its own error types
             assume(False)
         assume(hull.volume > 0.05 and len(hull.faces) >= 4)
     v, f = np.array(hull.vertices), np.array(hull.faces)
@@ -278,7 +278,7 @@ def test_paper_preset_needs_allow_unphysical_and_warns(tmp_path):
     text = text.replace('extends = "htv2_like.toml"', f'extends = "{DEFAULT_TOML.as_posix()}"')
     bad = tmp_path / "paper.toml"
     bad.write_text(text.replace("allow_unphysical = true", "allow_unphysical = false"))
-    with pytest.raises(InputError, match="triangle inequality.*allow_unphysical"):
+    with pytest.raises(InputError, match=r"triangle inequality.*allow_unphysical"):
         Vehicle.from_toml(bad)
 
 
@@ -506,7 +506,7 @@ def test_bad_toml_files(tmp_path):
         Vehicle.from_toml(loop)
     orphan = tmp_path / "orphan.toml"
     orphan.write_text('extends = "missing.toml"\n')
-    with pytest.raises(InputError, match="'extends' names 'missing.toml'"):
+    with pytest.raises(InputError, match=r"'extends' names 'missing\.toml'"):
         Vehicle.from_toml(orphan)
     with pytest.raises(InputError, match="does not exist"):
         Vehicle.from_toml(tmp_path / "none.toml")

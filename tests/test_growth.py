@@ -18,7 +18,6 @@ from growth_records import floquet_k, mathieu_history, nonlinear_mathieu_history
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth, growth_rate
 
-
 # (a [1/s^2], b [1/s^2], f [Hz]): first tongue (a near (pi f)^2), its edge, second tongue
 # (a near (2 pi f)^2), a damped case and a 10 Hz case
 UNSTABLE = [
@@ -155,7 +154,6 @@ def _slow_real_mode_record(f_hz=1.0, duration_s=20.0):
     mode is real and decays slowly (A0: -0.03 1/s real, -4 +- 20j, -60, mixed by a fixed change
     of coordinates), solved by solve_ivp (DOP853, rtol 1e-12); returns (t, beta, exact k) with k
     from the monodromy matrix (independent solve_ivp over one period)."""
-    from scipy.integrate import solve_ivp
 
     D = np.zeros((4, 4))
     D[0, 0] = -0.03

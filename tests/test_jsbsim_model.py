@@ -17,10 +17,10 @@ import pytest
 from scipy.interpolate import RegularGridInterpolator
 
 from hsv_jsbsim.aero import database as aerodb
-from hsv_jsbsim.jsbsim import aircraft as jm
-from hsv_jsbsim.jsbsim.fdm import set_initial_conditions
 from hsv_jsbsim.cli import main as hsv_main
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.jsbsim import aircraft as jm
+from hsv_jsbsim.jsbsim.fdm import set_initial_conditions
 from hsv_jsbsim.vehicle.geometry import Vehicle, default_vehicle
 
 jsbsim.FGJSBBase().debug_lvl = 0
@@ -134,7 +134,7 @@ def _interpolated(components, vehicle, mach, alpha, beta, channels):
         for s in vehicle.control_surfaces:
             d = sum(g * channels.get(ch, 0.0) for ch, g in s.channels.items())
             tab = components[f"surface_{c}"].sel(surface=s.name).transpose("mach", "alpha", "beta", "deflection").values
-            total += RegularGridInterpolator(grid3 + (defl,), tab)(np.append(pt3, d))[0]
+            total += RegularGridInterpolator((*grid3, defl), tab)(np.append(pt3, d))[0]
         out[c] = total
     return out
 
@@ -243,6 +243,7 @@ def test_injected_moments_and_forces_obey_euler_equations(fdm, vehicle):
                 jm.INJECTED_FORCE_Z_PROP,
             ),
             (L, M, N, X, Y, Z),
+            strict=True,
         ):
             fdm[prop] = val
         assert fdm.run_ic()
@@ -269,7 +270,7 @@ def test_all_products_of_inertia_of_an_asymmetric_body(tmp_path):
     assert abs(J[0, 1]) > 1.0 and abs(J[1, 2]) > 1.0 and abs(J[0, 2]) > 1.0
 
     def rates_dot(moment):
-        for prop, val in zip(jm.INJECTED_MOMENT_PROPS.values(), moment):
+        for prop, val in zip(jm.INJECTED_MOMENT_PROPS.values(), moment, strict=True):
             f[prop] = val
         set_state_keep(f)
         return np.array([f[f"accelerations/{x}dot-rad_sec2"] for x in "pqr"])

@@ -12,11 +12,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from hsv_jsbsim.jsbsim import linearization
-from hsv_jsbsim.stability import lateral
-
-from hsv_jsbsim.stability import mathieu
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.jsbsim import linearization
+from hsv_jsbsim.stability import lateral, mathieu
 from hsv_jsbsim.vehicle.geometry import default_vehicle
 
 IB, IP, IR, IPHI = range(4)
@@ -284,9 +282,8 @@ def _jsbsim_k(vehicle, f, s, k_pred, A1_max, assumptions, max_beta_deg=0.25):
     """One JSBSim run and its k (log10/s) over the window the expected k calls for."""
     import warnings
 
-    from hsv_jsbsim.stability import growth
-
     from hsv_jsbsim.jsbsim import simulation
+    from hsv_jsbsim.stability import growth
 
     # the forcing stiffens the system (p' gets s*A1 ~ 1e5 1/s^2 at 10 Hz, full): JSBSim's
     # step-held moment and Adams-Bashforth 2 need h sqrt(s max|A1|) small

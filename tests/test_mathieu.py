@@ -12,10 +12,10 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 from scipy.special import mathieu_a, mathieu_b
 
+from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.stability import mathieu as m
 from hsv_jsbsim.stability._core import hill
 from hsv_jsbsim.stability._core.broadband import autocorrelation, sample_paths
-from hsv_jsbsim.errors import InputError
 
 LN10 = np.log(10.0)
 
@@ -72,7 +72,7 @@ def test_floquet_against_solve_ivp():
         (5e4, 2e4, 100.0),
         (3000.0, 2500.0, 1.0),
     ]
-    a, b, f = (np.array(x) for x in zip(*pts))
+    a, b, f = (np.array(x) for x in zip(*pts, strict=True))
     k_ref = np.array([ivp_k(*p) for p in pts])
     np.testing.assert_allclose(m.growth_rate(a, b, f), k_ref, rtol=0, atol=2e-8)
     np.testing.assert_allclose(m.growth_rate(a, b, f, method="magnus"), k_ref, rtol=0, atol=2e-7)
@@ -138,7 +138,7 @@ def test_tongues_inside_unstable_outside_stable(q):
     w = 2 * np.pi * f
     b = q * w**2 / 2
     cur = m.transition_curves(f, [b], orders=6).isel(b=0)
-    val = {str(n): float(v) for n, v in zip(cur["curve"].values, cur.values)}
+    val = {str(n): float(v) for n, v in zip(cur["curve"].values, cur.values, strict=True)}
     for n in range(1, 6):
         lo, hi = val[f"b{n}"], val[f"a{n}"]
         assert lo < hi
@@ -246,7 +246,7 @@ def test_spectral_density_convention(spec):
     var = spec.get("variance", 1.0)
     if spec["model"] == "ou":
         for w in (0.3, 4.0):
-            val, _ = quad(lambda t: 2 * autocorrelation(spec, t) * np.cos(w * t), 0, np.inf, limit=2000)
+            val, _ = quad(lambda t, w=w: 2 * autocorrelation(spec, t) * np.cos(w * t), 0, np.inf, limit=2000)
             assert m.spectral_density(spec, w) == pytest.approx(val, rel=1e-6)
     if spec["model"] == "band-limited-white":  # sinc transform: check the total and the band edge
         W = 2 * np.pi * spec["f_max_hz"]
@@ -323,8 +323,9 @@ def test_cli_k_prints_number_last(capsys):
 
 
 def test_cli_chart_writes_figure(tmp_path):
-    from hsv_jsbsim.cli import main
     import xarray as xr
+
+    from hsv_jsbsim.cli import main
 
     assert main(["mathieu", "chart", "--freq", "1", "10", "--out", str(tmp_path), "--n", "40"]) == 0
     png = tmp_path / "mathieu_stability.png"
@@ -336,8 +337,9 @@ def test_cli_chart_writes_figure(tmp_path):
 
 
 def test_plot_accepts_operating_points():
-    from hsv_jsbsim.plots.mathieu import stability_figure
     import matplotlib.pyplot as plt
+
+    from hsv_jsbsim.plots.mathieu import stability_figure
 
     fig, charts = stability_figure([1.0], n=20, points=[("20 km", 40.0, 5.0), ("50 km", 0.5, 0.01)])
     ax = fig.axes[0]

@@ -9,6 +9,7 @@ in a ``finally``.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import itertools
 import json
@@ -82,7 +83,7 @@ def test_grid_is_the_full_factorial():
 def test_seeds_come_from_seedsequence_spawn_and_one_run_rebuilds_alone():
     st = parse(study_text("mach = [8.0, 9.0, 10.0, 11.0]"))
     children = np.random.SeedSequence(7).spawn(4)
-    for spec, child in zip(st.specs(), children):
+    for spec, child in zip(st.specs(), children, strict=True):
         w = child.generate_state(2, dtype=np.uint32)
         assert spec["seed"] == ((int(w[0]) << 32) | int(w[1])) & (2**63 - 1)
     assert len({s["seed"] for s in st.specs()}) == 4
@@ -253,7 +254,10 @@ def test_store_parts_are_atomic_and_each_run_is_written_once(tmp_path):
     st = parse(study_text("mach = [8.0, 10.0, 12.0]"))
     store = ResultStore.create(tmp_path / "o", st)
     specs = st.specs()
-    row = lambda s: mc._complete_row(s, {"k_jsbsim": 0.1, "k_mathieu": 0.1, "diverged": False})
+
+    def row(s):
+        return mc._complete_row(s, {"k_jsbsim": 0.1, "k_mathieu": 0.1, "diverged": False})
+
     store.write_rows([row(specs[0]), row(specs[2])])
     with pytest.raises(RuntimeError, match="run 2 is already stored"):
         store.write_rows([row(specs[2])])
@@ -385,10 +389,8 @@ def _stop(proc: subprocess.Popen) -> None:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait(timeout=10)
-    try:
+    with contextlib.suppress(ProcessLookupError, PermissionError):
         os.killpg(proc.pid, signal.SIGKILL)  # its own session (start_new_session=True)
-    except (ProcessLookupError, PermissionError):
-        pass
 
 
 def _group_alive(pgid: int) -> bool:
@@ -449,7 +451,7 @@ class DaskCluster:
         self._logs = []
 
     def _popen(self, args, name):
-        log = open(self.tmp / f"{name}.log", "wb")
+        log = open(self.tmp / f"{name}.log", "wb")  # noqa: SIM115 - closed by __exit__
         self._logs.append(log)
         return subprocess.Popen(
             [sys.executable, "-m", *args],
@@ -573,9 +575,9 @@ def test_a_study_on_an_external_dask_cluster_stores_every_run_once(reference, re
     )
     # the stored numbers are those of the physics modules for each run's own condition:
     # k_mathieu from one vectorised evaluation over all 20 conditions here ...
+    from hsv_jsbsim.jsbsim import simulation
     from hsv_jsbsim.prms import levels as fluctuation
     from hsv_jsbsim.stability import mathieu
-    from hsv_jsbsim.jsbsim import simulation
     from hsv_jsbsim.vehicle.geometry import load_vehicle
 
     v = load_vehicle("htv2_like")
@@ -637,7 +639,7 @@ def test_a_killed_worker_does_not_lose_runs(real_study, reference, tmp_path):
             victim = cluster.workers[0]
             victim.send_signal(signal.SIGKILL)
             victim.wait(timeout=10)
-            stdout, stderr = proc.communicate(timeout=600)
+            _, stderr = proc.communicate(timeout=600)
         finally:
             _stop(proc)
         assert proc.returncode == 0, stderr
@@ -776,7 +778,7 @@ def test_the_envelope_is_the_aircraft_tables_and_distributions_must_stay_inside(
     for disp, message in cases:
         with pytest.raises(InputError, match=message):
             load_study(study_text(disp, study='plan = "random"\nruns = 3'))
-    with pytest.raises(InputError, match="holds 2.5 periods"):
+    with pytest.raises(InputError, match=r"holds 2\.5 periods"):
         load_study(study_text("mach = [8.0]", nominal="freq_hz = 1.25"))
 
 
@@ -817,7 +819,7 @@ def test_time_histories_are_kept_when_asked_one_file_per_run(tmp_path):
 
     files = sorted((tmp_path / "o" / "histories").glob("run-*.parquet"))
     assert [f.name for f in files] == ["run-0000000.parquet", "run-0000001.parquet"]
-    for f, (_, row) in zip(files, df.iterrows()):
+    for f, (_, row) in zip(files, df.iterrows(), strict=True):
         h = pd.read_parquet(f)
         assert {"time_s", "beta_deg", "N_injected_Nm"} <= set(h.columns)
         if not row["diverged"]:
@@ -852,7 +854,7 @@ def test_summary_tables_count_unstable_runs_with_the_wilson_interval_closed_form
     assert t["n"].tolist() == [3, 3] and t["failed"].tolist() == [0, 1]
     assert t["unstable"].tolist() == [3, 0]  # k > 0.002 or diverged; failed never
     z = norm.ppf(0.975)
-    for (_, r), (s, n) in zip(t.iterrows(), [(3, 3), (0, 2)]):
+    for (_, r), (s, n) in zip(t.iterrows(), [(3, 3), (0, 2)], strict=True):
         p = s / n
         centre = (p + z * z / (2 * n)) / (1 + z * z / n)
         half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))

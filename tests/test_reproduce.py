@@ -14,7 +14,7 @@ from hsv_jsbsim.report.paper import paper_numbers
 from hsv_jsbsim.stability.mechanism import MECHANISMS
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_report_html import check_page  # noqa: E402
+from test_report_html import check_page
 
 EXPECTED_TABLES = [
     "mass_properties.csv",

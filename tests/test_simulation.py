@@ -17,17 +17,9 @@ import pytest
 from hsv_jsbsim import earth
 from hsv_jsbsim.aero.atmosphere import EARTH_RADIUS_M, G0
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.jsbsim.aircraft import CHANNEL_CMD_PROPS, PITCH_SAS_PROPS, SAS_PROPS
-from hsv_jsbsim.jsbsim.predictions import predicted_growth, table_mathieu_a
+from hsv_jsbsim.jsbsim.aircraft import SAS_PROPS
 from hsv_jsbsim.jsbsim.fdm import arc_pitch_rate, load, set_initial_conditions, set_integrators
-from hsv_jsbsim.jsbsim.trim import trim_full
-from hsv_jsbsim.stability import growth, mathieu
-from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S as W
-from hsv_jsbsim.stability.sas import PITCH_SAS_ZETA as Z
-from hsv_jsbsim.stability.sas import pitch_sas_gains
-from hsv_jsbsim.units import DEG_PER_RAD, FT_M, PSF_PA
-from hsv_jsbsim.prms.levels import mathieu_coefficients
-from hsv_jsbsim.vehicle.geometry import default_vehicle
+from hsv_jsbsim.jsbsim.predictions import predicted_growth, table_mathieu_a
 from hsv_jsbsim.jsbsim.simulation import (
     COLUMNS,
     aircraft_envelope,
@@ -38,6 +30,14 @@ from hsv_jsbsim.jsbsim.simulation import (
     save_history,
     simulate,
 )
+from hsv_jsbsim.jsbsim.trim import trim_full
+from hsv_jsbsim.prms.levels import mathieu_coefficients
+from hsv_jsbsim.stability import growth, mathieu
+from hsv_jsbsim.stability.sas import PITCH_SAS_OMEGA_RAD_S as W
+from hsv_jsbsim.stability.sas import PITCH_SAS_ZETA as Z
+from hsv_jsbsim.stability.sas import pitch_sas_gains
+from hsv_jsbsim.units import FT_M
+from hsv_jsbsim.vehicle.geometry import default_vehicle
 
 ALT, MACH, FREQ = 20000.0, 10.0, 1.0
 
@@ -131,7 +131,7 @@ def _table_a(vehicle, coeffs):
 def test_paper_mode_reproduces_the_mathieu_growth_rate_in_a_tongue(vehicle, coeffs):
     a_table, beta1 = _table_a(vehicle, coeffs)
     assert a_table == pytest.approx(float(coeffs.a), rel=0.03)
-    a, b = float(coeffs.a), float(coeffs.b)
+    b = float(coeffs.b)
     # the scale into the tongue for the aircraft's a (same criterion as tongue_scale)
     scales = np.arange(0.05, 200.0, 0.05)
     k_all = np.asarray(mathieu.growth_rate(a_table, scales * b, FREQ), dtype=float)
@@ -273,7 +273,8 @@ def test_script_runner(vehicle, tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         bad = scripts / "bad.xml"
         bad.write_text(
-            '<runscript name="x"><use aircraft="no_such_plane" initialize="i"/><run start="0" end="1" dt="0.01"/></runscript>'
+            '<runscript name="x"><use aircraft="no_such_plane" initialize="i"/>'
+            '<run start="0" end="1" dt="0.01"/></runscript>'
         )
         run_script(bad, root_dir=ref.root_dir)
     with pytest.raises(InputError, match="no JSBSim script"):

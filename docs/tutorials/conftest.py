@@ -123,7 +123,7 @@ class TutorialItem(pytest.Item):
                         raise TutorialFailure(f"{self.path.name}, block at line {lineno}:\n{out.getvalue()}")
                 elif lang == "python":
                     code = compile("\n" * (lineno - 1) + body, str(self.path), "exec")
-                    exec(code, globs)  # noqa: S102 - the page's own code, as a reader runs it
+                    exec(code, globs)  # the page's own code, as a reader runs it
                 elif lang == "console":
                     for command, expected in console_commands(body):
                         argv = shlex.split(command)

@@ -37,8 +37,11 @@ import xarray as xr
 from hsv_jsbsim import __version__
 from hsv_jsbsim.aero import facetflow as ff
 from hsv_jsbsim.aero.atmosphere import check_altitude, dynamic_pressure_Pa
+from hsv_jsbsim.aero.laganelli import prms
+from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.io import netcdf
-from hsv_jsbsim.names import (  # noqa: F401  (public here too)
+from hsv_jsbsim.io.reference import PAPER_TABLES_PATH, paper_tables
+from hsv_jsbsim.names import (
     BODY_COEFFICIENTS,
     CHANNELS,
     COEFFICIENTS,
@@ -47,9 +50,6 @@ from hsv_jsbsim.names import (  # noqa: F401  (public here too)
     STABILITY_DERIVATIVES,
 )
 from hsv_jsbsim.units import RAD_PER_DEG
-from hsv_jsbsim.errors import InputError, check_finite
-from hsv_jsbsim.io.reference import PAPER_TABLES_PATH, paper_tables  # noqa: F401  (public here too)
-from hsv_jsbsim.aero.laganelli import prms
 
 __all__ = [
     "COEFFICIENTS",
@@ -168,7 +168,7 @@ def build(
     out, n_detached = _evaluate_grid(
         panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temperature_ratio, progress
     )
-    dims = ("mach", "alpha", "beta") + tuple(channels)
+    dims = ("mach", "alpha", "beta", *channels)
     attrs = {
         "wall_temperature_ratio": float(wall_temperature_ratio),
         "base_cone_deg": ff.BASE_CONE_DEG,
@@ -198,7 +198,7 @@ def _channel_axes(panels, deflections_deg) -> dict[str, np.ndarray]:
         channels[name] = _axis(f"{name} deflection (deg)", values)
     if channels:
         grids = np.meshgrid(*channels.values(), indexing="ij")
-        ff.surface_deflections_deg(panels, dict(zip(channels, grids)), check=True)
+        ff.surface_deflections_deg(panels, dict(zip(channels, grids, strict=True)), check=True)
     return channels
 
 
@@ -214,13 +214,13 @@ def _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temp
     stability and damping derivatives, ``cp`` and ``prms_over_qbar`` per facet) and the count of
     detached (condition, facet) pairs."""
     nm, na, nb = mach.size, alpha_deg.size, beta_deg.size
-    grid_shape = (nm, na, nb) + tuple(v.size for v in channels.values())
+    grid_shape = (nm, na, nb, *(v.size for v in channels.values()))
     nfac = panels.n_facets
     chunk = max(1, _CHUNK_CONDITIONS // int(np.prod(grid_shape[1:])))
     out = {k: np.empty(grid_shape) for k in (*COEFFICIENTS, *STABILITY_DERIVATIVES)}
     out.update({k: np.empty((nm, na, nb)) for k in DAMPING_DERIVATIVES})
-    out["cp"] = np.empty(grid_shape + (nfac,))
-    out["prms_over_qbar"] = np.empty(grid_shape + (nfac,))
+    out["cp"] = np.empty((*grid_shape, nfac))
+    out["prms_over_qbar"] = np.empty((*grid_shape, nfac))
     n_detached = 0
     alpha_rad = np.radians(alpha_deg)
     beta_rad = np.radians(beta_deg)
@@ -292,7 +292,7 @@ def _data_variables(dims, out) -> dict:
             out[name],
             {"units": "1/rad", "long_name": f"d{coef}/d({_RATE_NAMES[idx]}) at zero deflection, linearised facet flow"},
         )
-    fdims = dims + ("facet",)
+    fdims = (*dims, "facet")
     data_vars["cp"] = (fdims, out["cp"], {"units": "1", "long_name": "pressure coefficient (p_e - p_inf)/q_inf"})
     data_vars["prms_over_qbar"] = (
         fdims,

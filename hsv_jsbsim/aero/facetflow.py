@@ -20,10 +20,10 @@ Anderson, *Hypersonic and High-Temperature Gas Dynamics*, 2nd ed., AIAA 2006, ch
   ``Cp = A + B sin^2(theta)``, whose constants make Cp equal to the oblique-shock value at
   theta_max (so the pressure is continuous at the switch) and to Cp_max, the stagnation value
   behind a normal shock (Rayleigh pitot formula), at theta = 90 deg.  This matching is this
-  package's rule (the issue asked for continuity), not a published correlation.  The local Mach number follows isentropically from a stagnation pressure
-  blended in the same way, from the one behind the detachment-point oblique shock at theta_max
-  (so M_e, T_e, rho_e and V_e are continuous at the switch too) to the one behind a normal
-  shock at 90 deg (the stagnation streamline crosses the normal part of the bow shock);
+  package's rule (the issue asked for continuity), not a published correlation.  The local Mach number follows
+  isentropically from a stagnation pressure blended in the same way, from the one behind the detachment-point oblique
+  shock at theta_max (so M_e, T_e, rho_e and V_e are continuous at the switch too) to the one behind a normal shock at
+  90 deg (the stagnation streamline crosses the normal part of the bow shock);
 * leeward (theta <= 0): an isentropic Prandtl-Meyer expansion through |theta| from the freestream
   (NACA 1135 eq. 171); beyond the maximum turning angle the facet is in vacuum (p = 0);
 * base facets (aft-facing: outward normal within :data:`BASE_CONE_DEG` of -x, and leeward):
@@ -71,7 +71,7 @@ import numpy as np
 
 from hsv_jsbsim.aero import gasdynamics as gd
 from hsv_jsbsim.errors import InputError, check_finite
-from hsv_jsbsim.names import CHANNELS, DAMPING_DERIVATIVES  # noqa: F401  (CHANNELS: public here too)
+from hsv_jsbsim.names import CHANNELS, DAMPING_DERIVATIVES
 
 __all__ = [
     "BASE_CONE_DEG",
@@ -596,7 +596,7 @@ class _Plates:
 
 def _plates(panels, deltas_deg) -> _Plates:
     s_n, s_arm = [], []
-    for cs, d in zip(panels.surfaces, deltas_deg):
+    for cs, d in zip(panels.surfaces, deltas_deg, strict=True):
         normals, centroids, _ = cs.faces(np.radians(d))
         s_n.append(np.asarray(normals, dtype=float)[..., 0, :])
         s_arm.append(np.asarray(centroids, dtype=float)[..., 0, :] - panels.cg_m)
@@ -605,7 +605,7 @@ def _plates(panels, deltas_deg) -> _Plates:
 
 def _full(c0, x, tail=(3,)):
     """A small-shape (..., *tail) array broadcast to the conditions, (N, *tail)."""
-    return np.broadcast_to(x, c0["shape"] + tail).reshape((c0["nc"],) + tail)
+    return np.broadcast_to(x, c0["shape"] + tail).reshape((c0["nc"], *tail))
 
 
 @dataclass(frozen=True)
@@ -644,7 +644,7 @@ def _solve_uniform(panels, c0, plates, gamma, derivatives) -> _Solution:
     q_over_p = 0.5 * gamma * m * m  # (N,)
     nk = len(panels.surfaces)
     nb = panels.group_normals.shape[0]
-    sin_t = np.clip(np.concatenate([u @ panels.group_normals.T] + _plate_sines(c0, plates, u), axis=1), -1.0, 1.0)
+    sin_t = np.clip(np.concatenate([u @ panels.group_normals.T, *_plate_sines(c0, plates, u)], axis=1), -1.0, 1.0)
     base = np.concatenate([panels.group_base, np.zeros(2 * nk, dtype=bool)])[None, :]
     m_loc = m[:, None]
     dcp_ds = None
@@ -661,14 +661,14 @@ def _solve_uniform(panels, c0, plates, gamma, derivatives) -> _Solution:
     else:
         flow = local_flow(m_loc, np.arcsin(sin_t), base, gamma)
         cp = (flow.p_ratio - 1.0) / q_over_p[:, None]  # on the freestream q, (N, nb + 2K)
-    s_rxn = [np.cross(a, n1) for a, n1 in zip(plates.arms_m, plates.normals)]
+    s_rxn = [np.cross(a, n1) for a, n1 in zip(plates.arms_m, plates.normals, strict=True)]
 
     def loads(cpx):
         """sum Cp A n and sum Cp A (r x n) over body and plates, (N, 3) each."""
         f = cpx[:, :nb] @ panels.group_an
         mo = cpx[:, :nb] @ panels.group_arn
         for k in range(nk):
-            dcp = ((cpx[:, nb + 2 * k] - cpx[:, nb + 2 * k + 1]) * plates.areas_m2[k]).reshape(shape + (1,))
+            dcp = ((cpx[:, nb + 2 * k] - cpx[:, nb + 2 * k + 1]) * plates.areas_m2[k]).reshape((*shape, 1))
             f = f + (dcp * plates.normals[k]).reshape(nc, 3)
             mo = mo + (dcp * s_rxn[k]).reshape(nc, 3)
         return f, mo
@@ -696,7 +696,9 @@ def _solve_rotating(panels, c0, plates, gamma) -> _Solution:
     e_w = [panels.quad_weights_m2]
     e_base = [panels.base[panels.quad_facet]]
     e_owner = [panels.quad_facet]
-    for k, (cs, d, (bmat, wq, _)) in enumerate(zip(panels.surfaces, c0["deltas_deg"], panels.surface_rules)):
+    for k, (cs, d, (bmat, wq, _)) in enumerate(
+        zip(panels.surfaces, c0["deltas_deg"], panels.surface_rules, strict=True)
+    ):
         verts = np.asarray(cs.deflected_vertices(np.radians(d)), dtype=float)  # (..., k, 3)
         pts = np.einsum("qv,...vi->...qi", bmat, verts) - panels.cg_m
         pts = _full(c0, pts, pts.shape[-2:])
@@ -757,7 +759,7 @@ def _angle_derivatives(panels, c0, plates, sol, c):
     du_db = np.stack([-ca * sb, cb, -sa * sb], axis=-1)
     out = []
     for du in (du_da, du_db):
-        ds_dangle = np.concatenate([du @ panels.group_normals.T] + _plate_sines(c0, plates, du), axis=1)
+        ds_dangle = np.concatenate([du @ panels.group_normals.T, *_plate_sines(c0, plates, du)], axis=1)
         out.append(_coefficients(panels, *sol.loads(sol.dcp_ds * ds_dangle)))
     da, db = out
     # wind-axis coefficients: product rule with the axis rotation
@@ -808,15 +810,15 @@ def _per_facet_state(panels, c0, plates, sol) -> dict:
         axis=1,
     )
     return dict(
-        cp=pick(sol.cp).reshape(shape + (nf,)),
-        rho_ratio=pick(sol.flow.rho_ratio).reshape(shape + (nf,)),
-        velocity_ratio=pick(vel).reshape(shape + (nf,)),
-        mach_e=pick(sol.flow.mach).reshape(shape + (nf,)),
-        theta_rad=pick(np.arcsin(sol.sin_t)).reshape(shape + (nf,)),
-        regime=pick(sol.flow.regime).reshape(shape + (nf,)),
-        areas_m2=np.broadcast_to(areas, shape + (nf,)),
-        normals=normals.reshape(shape + (nf, 3)),
-        arms_m=arms.reshape(shape + (nf, 3)),
+        cp=pick(sol.cp).reshape((*shape, nf)),
+        rho_ratio=pick(sol.flow.rho_ratio).reshape((*shape, nf)),
+        velocity_ratio=pick(vel).reshape((*shape, nf)),
+        mach_e=pick(sol.flow.mach).reshape((*shape, nf)),
+        theta_rad=pick(np.arcsin(sol.sin_t)).reshape((*shape, nf)),
+        regime=pick(sol.flow.regime).reshape((*shape, nf)),
+        areas_m2=np.broadcast_to(areas, (*shape, nf)),
+        normals=normals.reshape((*shape, nf, 3)),
+        arms_m=arms.reshape((*shape, nf, 3)),
     )
 
 
@@ -843,7 +845,7 @@ def damping_derivatives(vehicle, mach, alpha_rad, beta_rad, gamma=_GAMMA, check=
     """
     panels = prepare(vehicle)
     c0 = _setup(panels, mach, alpha_rad, beta_rad, None, None, check)
-    shape, nc, m, u = c0["shape"], c0["nc"], c0["m"], c0["u"]
+    shape, m, u = c0["shape"], c0["m"], c0["u"]
     nk = len(panels.surfaces)
     # elements: body facets, then the two faces of each undeflected plate
     if nk:

@@ -155,7 +155,7 @@ def _blocked(core, *args):
         res = core(*(a if a.ndim == 0 else a[lo:hi] for a in flat))
         if outs is None:
             outs = [np.empty(size, dtype=np.asarray(r).dtype) for r in res]
-        for o, r in zip(outs, res):
+        for o, r in zip(outs, res, strict=True):
             o[lo:hi] = r
     return [_out(o.reshape(shape)) for o in outs]
 

@@ -48,12 +48,10 @@ import time
 from pathlib import Path
 from urllib.parse import urlparse
 
-import pandas as pd
-
 from hsv_jsbsim import __version__
 from hsv_jsbsim.batch import worker
-from hsv_jsbsim.batch.envelope import check_envelope, flight_envelope  # noqa: F401 - 0.1 names
-from hsv_jsbsim.batch.store import ResultStore, code_fingerprint, load_results  # noqa: F401
+from hsv_jsbsim.batch.envelope import check_envelope, flight_envelope
+from hsv_jsbsim.batch.store import ResultStore, code_fingerprint, load_results
 from hsv_jsbsim.batch.study import INPUTS, Study, load_study
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.progress import progress as progress_bar
@@ -113,7 +111,7 @@ def _worker_address() -> str:
         from distributed import get_worker
 
         return get_worker().address
-    except Exception:  # not inside a Dask worker
+    except Exception:  # noqa: BLE001 - not inside a Dask worker (distributed raises ValueError, older releases others)
         return f"pid:{os.getpid()}"
 
 

@@ -260,7 +260,7 @@ class ResultStore:
         return None
 
     @classmethod
-    def create(cls, out_dir, study: Study, resume: bool = False, code: str | None = None) -> "ResultStore":
+    def create(cls, out_dir, study: Study, resume: bool = False, code: str | None = None) -> ResultStore:
         """Open or start the store (see the class docstring); ``code`` is the source
         fingerprint of the workers that will write to it (default this process's)."""
         code = code_fingerprint() if code is None else code
@@ -314,7 +314,7 @@ class ResultStore:
         return store
 
     @classmethod
-    def open(cls, out_dir) -> "ResultStore":
+    def open(cls, out_dir) -> ResultStore:
         root = Path(out_dir)
         path = root / MANIFEST
         if not path.is_file():

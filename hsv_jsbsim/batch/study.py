@@ -43,11 +43,11 @@ Sampling plans: ``"grid"`` (the full factorial of the fixed values, lists and ra
 distributions), ``"lhs"`` (Latin hypercube over every non-fixed input: a range counts as a
 uniform distribution over it, a list as equally likely values) and ``"random"`` (independent
 draws).  Sampled CG offsets are rounded to :data:`CG_RESOLUTION_M` (1 mm), the value flown and
-stored, because each distinct offset needs its own JSBSim aircraft (written once, cached).  Every run has an integer id ``0 .. runs-1`` and a seed derived from the master seed by
-``numpy.random.SeedSequence(seed).spawn(runs)`` (the run's 63-bit seed is the first two 32-bit
-words of its child's state), so a single run can be rebuilt with ``Study.spec(run_id)`` and
-re-run alone with the same numbers.  Under ``"random"`` the inputs of run *i* are drawn from a
-generator seeded by a grandchild of that run's child, so they do not depend on how many runs the
+stored, because each distinct offset needs its own JSBSim aircraft (written once, cached).  Every run has an integer
+id ``0 .. runs-1`` and a seed derived from the master seed by ``numpy.random.SeedSequence(seed).spawn(runs)`` (the
+run's 63-bit seed is the first two 32-bit words of its child's state), so a single run can be rebuilt with
+``Study.spec(run_id)`` and re-run alone with the same numbers.  Under ``"random"`` the inputs of run *i* are drawn
+from a generator seeded by a grandchild of that run's child, so they do not depend on how many runs the
 study has; the Latin hypercube is one joint design drawn from
 ``SeedSequence(seed, spawn_key=(2**31,))``.
 """
@@ -327,7 +327,7 @@ class Study:
         if self.plan == "grid":
             axes = [d for d in self.dispersions.values() if d.kind != "fixed"]
             idx = np.indices([len(d.values) for d in axes]).reshape(len(axes), n) if axes else ()
-            for row, d in zip(idx, axes):
+            for row, d in zip(idx, axes, strict=True):
                 out[d.name] = np.asarray(d.values, dtype=_dtype(d))[row]
         elif self.plan == "lhs":
             axes = [d for d in self.dispersions.values() if d.kind != "fixed"]

@@ -22,15 +22,14 @@ import time
 
 import numpy as np
 
-
 from hsv_jsbsim.commands._common import (
-    plain,
     add_out,
     add_quiet,
     add_vehicle,
     load_vehicle,
     parse_range,
     parse_single,
+    plain,
     progress_callback,
 )
 
@@ -62,7 +61,7 @@ def format_table(df, vehicle, mach, altitude_m, alpha_deg) -> str:
         f"{'beta(deg)':>9} {'':6}{'Cx':>9}{'Cy':>9}{'Cz':>9}{'Cl':>9}{'Cm':>9}{'Cn':>9}{'L(N m)':>13}{'N(N m)':>13}",
     ]
     paper = aerodb.paper_rows(vehicle.name, mach, altitude_m, alpha_deg, df["beta_deg"].to_numpy())
-    for (_, row), prow in zip(df.iterrows(), paper):
+    for (_, row), prow in zip(df.iterrows(), paper, strict=True):
         vals = [row[c] for c in aerodb.TABLE_COLUMNS[1:]]
         lines.append(
             f"{row['beta_deg']:>9g} {'ours':6}"
@@ -86,8 +85,8 @@ def format_table(df, vehicle, mach, altitude_m, alpha_deg) -> str:
 
 def format_mathieu(vehicle, mach, altitudes_m, alpha_deg) -> str:
     """a, b [1/s^2], sqrt(a)/(2 pi) [Hz] and the derivatives behind them, beside the paper's."""
-    from hsv_jsbsim.prms import levels as fluctuation
     from hsv_jsbsim.aero.database import PAPER_VEHICLES
+    from hsv_jsbsim.prms import levels as fluctuation
 
     alts = np.atleast_1d(np.asarray(altitudes_m, dtype=float))
     mc = fluctuation.mathieu_coefficients(vehicle, mach, alts, alpha_deg)
@@ -108,7 +107,8 @@ def format_mathieu(vehicle, mach, altitudes_m, alpha_deg) -> str:
     for i, alt in enumerate(alts):
         lines.append(
             f"{alt:>11g} {'ours':6}{mc.a[i]:12.4f}{mc.b[i]:12.4f}{f[i]:19.4f}"
-            f"{mc.N_beta0[i] * rad:17.4f}{mc.L_beta0[i] * rad:17.4f}{mc.N_betaf[i] * rad:17.4f}{mc.L_betaf[i] * rad:17.4f}"
+            f"{mc.N_beta0[i] * rad:17.4f}{mc.L_beta0[i] * rad:17.4f}"
+            f"{mc.N_betaf[i] * rad:17.4f}{mc.L_betaf[i] * rad:17.4f}"
         )
         p = paper.get(float(alt))
         if p is not None:

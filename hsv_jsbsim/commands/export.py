@@ -11,7 +11,8 @@ def register(subparsers) -> None:
         help="write the aero database as CSV, DAVE-ML, NetCDF, MATLAB .mat or a JSBSim <aerodynamics> section",
         description=(
             "Build the facet-flow aero database of a vehicle on a grid and write its tables for another "
-            "simulator: csv (plain tidy long table with exact doubles, plus a CSVW sidecar <out>-metadata.json), daveml (ANSI/AIAA S-119 DAVE-ML 2.0 with "
+            "simulator: csv (plain tidy long table with exact doubles, plus a CSVW sidecar <out>-metadata.json), "
+            "daveml (ANSI/AIAA S-119 DAVE-ML 2.0 with "
             "check cases), netcdf (CF-1.10, everything), mat (MATLAB/Simulink n-D lookup order), "
             "jsbsim (the <aerodynamics> section alone). The file appears only when complete."
         ),

@@ -130,7 +130,7 @@ def format_report(vehicle) -> str:
     for i in range(len(f)):
         n, c = f.normals[i], f.centroids_m[i]
         lines.append(
-            f"    {i:3d} {str(f.names[i]):8s} {f.areas_m2[i]:9.4f}  ({n[0]:+.4f} {n[1]:+.4f} {n[2]:+.4f})"
+            f"    {i:3d} {f.names[i]!s:8s} {f.areas_m2[i]:9.4f}  ({n[0]:+.4f} {n[1]:+.4f} {n[2]:+.4f})"
             f"  ({c[0]:+.4f} {c[1]:+.4f} {c[2]:+.4f})"
         )
     lines.append(f"    total wetted area {f.areas_m2.sum():.4f} m^2")

@@ -28,8 +28,8 @@ from hsv_jsbsim.commands._common import (
     add_deprecated_km,
     add_out,
     add_quiet,
-    add_verbose,
     add_vehicle,
+    add_verbose,
     check_output_dir,
     jsbsim_console,
     load_vehicle,
@@ -65,7 +65,8 @@ def _k(args):
     print(f"  paper's a = {float(m.coefficients.a):.6g} 1/s^2, b = {float(m.coefficients.b):.6g} 1/s^2 (scale 1)")
     print("  eigenvalues of A0 [1/s]: " + ", ".join(f"{complex(e):.4g}" for e in ev))
     print(
-        f"  nearest damped Mathieu: a = {float(dm.a):.6g} 1/s^2, b = {float(dm.b):.6g} 1/s^2, c = {float(dm.damping):.6g} 1/s"
+        f"  nearest damped Mathieu: a = {float(dm.a):.6g} 1/s^2, b = {float(dm.b):.6g} 1/s^2, "
+        f"c = {float(dm.damping):.6g} 1/s"
     )
     print(f"  paper's 1-DOF k = {kp:.6g} log10/s")
     print("  lateral-model k [log10/s]:")
@@ -118,7 +119,6 @@ def _write_maps(out_dir, ds):
 
 def _chart(args):
     from hsv_jsbsim.plots.lateral import save_maps_figures
-    from hsv_jsbsim.stability import lateral
 
     check_output_dir(args.out)  # before the maps
     ds = _stability_maps(_vehicle(args), args, _maps_kw(args))
@@ -167,7 +167,8 @@ def _mechanism(args):
             where = ", ".join(
                 f"Mach {float(m):g} {float(h) / 1000:g} km"
                 for m, h in zip(
-                    *(ds[c].broadcast_like(ds["trimmed"]).values[~ds["trimmed"].values] for c in ("mach", "altitude"))
+                    *(ds[c].broadcast_like(ds["trimmed"]).values[~ds["trimmed"].values] for c in ("mach", "altitude")),
+                    strict=True,
                 )
             )
             print(f"no vertical trim at {n} points (model at alpha {args.alpha:g} deg, elevator 0): {where}")

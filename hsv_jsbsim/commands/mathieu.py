@@ -10,7 +10,7 @@ chart data as NetCDF.
 
 from __future__ import annotations
 
-from hsv_jsbsim.commands._common import plain, add_out
+from hsv_jsbsim.commands._common import add_out, plain
 
 
 def _k(args):

@@ -114,7 +114,6 @@ def _summarize(args) -> int:
 def _one(args) -> int:
     from hsv_jsbsim.batch.runner import run_one
     from hsv_jsbsim.batch.study import load_study
-
     from hsv_jsbsim.commands._common import jsbsim_console
 
     jsbsim_console(args.verbose)

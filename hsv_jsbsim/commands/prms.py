@@ -13,24 +13,24 @@ from __future__ import annotations
 
 import sys
 
-from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.commands._common import (
-    plain,
     add_out,
     add_vehicle,
     load_vehicle,
     parse_range,
     parse_single,
     parse_surfaces,
+    plain,
 )
+from hsv_jsbsim.errors import InputError
 
 
 def _cmd_plot(args):
     from hsv_jsbsim.aero.atmosphere import check_altitude
+    from hsv_jsbsim.io.files import check_output_path
     from hsv_jsbsim.plots.aero import figure3
     from hsv_jsbsim.report.analyses import figure3_data
     from hsv_jsbsim.report.paper import paper_numbers
-    from hsv_jsbsim.io.files import check_output_path
 
     check_output_path(args.out)  # before the computation
     vehicle = load_vehicle(args)
@@ -52,7 +52,8 @@ def _cmd_plot(args):
     print(
         f"peak SPL on {'/'.join(surfaces)} over Mach {em.min():g}-{em.max():g}, "
         f"{eh.min() / 1e3:g}-{eh.max() / 1e3:g} km (alpha {alpha:g}, beta {beta:g} deg): "
-        f"{env.peak_db:.1f} dB re 20 uPa at Mach {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km on {env.peak_surface}"
+        f"{env.peak_db:.1f} dB re 20 uPa at Mach {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km "
+        f"on {env.peak_surface}"
     )
     print(
         f"at Mach {paper.peak_mach:g}, {paper.peak_altitude_m / 1e3:g} km: ours {at_paper:.1f} dB, "
@@ -85,7 +86,7 @@ def _cmd_spl(args):
     for k, v in spl.items():
         print(f"  {labels.get(k, k):<45s} {v:6.1f} dB")
     print(
-        f"  {'the paper (its peak, Mach %g, %g km)' % (paper.peak_mach, paper.peak_altitude_m / 1e3):<45s} "
+        f"  {f'the paper (its peak, Mach {paper.peak_mach:g}, {paper.peak_altitude_m / 1e3:g} km)':<45s} "
         f"{paper.peak_spl_db:6.1f} dB"
     )
     return 0

@@ -7,8 +7,9 @@ run.csv`` runs a JSBSim script with the injection hook (:func:`~hsv_jsbsim.jsbsi
 both print the run's growth rate k with its 95 % interval, verdict and reason beside the 4-state
 lateral model's unforced and forced k and the 1-DOF Mathieu k
 (:func:`~hsv_jsbsim.jsbsim.predictions.predicted_growth`), and the mechanism of each and of the run
-(:func:`~hsv_jsbsim.jsbsim.predictions.run_mechanism_attrs`, also written into the saved history's attrs).  ``hsv plot run.parquet --out run.png``
-draws beta, p, r, phi and the injected moments (:func:`hsv_jsbsim.plots.simulation.plot_history`).
+(:func:`~hsv_jsbsim.jsbsim.predictions.run_mechanism_attrs`, also written into the saved history's attrs).  ``hsv plot
+run.parquet --out run.png`` draws beta, p, r, phi and the injected moments
+(:func:`hsv_jsbsim.plots.simulation.plot_history`).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from hsv_jsbsim.prms.signals import AMPLITUDES, MODELS
 
 def _add_fluctuation_args(p):
     g = p.add_argument_group("fluctuation (injected moments; see hsv_jsbsim.prms.signals)")
-    g.add_argument("--fluctuation", choices=("none",) + MODELS, default="none", help="fluctuation model (default none)")
+    g.add_argument("--fluctuation", choices=("none", *MODELS), default="none", help="fluctuation model (default none)")
     g.add_argument("--freq", type=float, default=None, metavar="HZ", help="forcing frequency [Hz] (sine models)")
     g.add_argument("--phase", type=float, default=0.0, metavar="RAD", help="phase [rad] (sine models)")
     g.add_argument(
@@ -116,7 +117,7 @@ def _k_jsbsim_line(a):
 def _report(df, pred):
     a = df.attrs
     lines = []
-    status = "diverged at t = %.3f s" % a["diverged_time_s"] if a.get("diverged") else "completed"
+    status = f"diverged at t = {a['diverged_time_s']:.3f} s" if a.get("diverged") else "completed"
     lines.append(f"run: {len(df)} rows to t = {df['time_s'].iloc[-1]:.3f} s, {status}")
     if "altitude_drift_m" in a:
         lines.append(
@@ -261,8 +262,8 @@ def _cmd_simulate(args):
 
 
 def _cmd_run(args):
-    from hsv_jsbsim.vehicle.geometry import available_vehicles, load_vehicle
     from hsv_jsbsim.jsbsim.simulation import run_script, save_history
+    from hsv_jsbsim.vehicle.geometry import available_vehicles, load_vehicle
 
     fl = _fluctuation(args)
     if args.out is not None and not str(args.out).lower().endswith((".csv", ".parquet")):
@@ -307,8 +308,8 @@ def _cmd_run(args):
 
 
 def _cmd_plot(args):
-    from hsv_jsbsim.plots.simulation import plot_history
     from hsv_jsbsim.jsbsim.simulation import load_history
+    from hsv_jsbsim.plots.simulation import plot_history
 
     df = load_history(args.history)
     plot_history(df, args.out)

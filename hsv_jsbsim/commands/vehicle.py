@@ -80,8 +80,9 @@ def _cmd_fit(args):
         csv_path = Path(f"{stem}_tradeoff.csv")
         png_path = Path(f"{stem}_tradeoff.png")
         atomic_write_text(csv_path, table.to_csv(index=False, float_format="%.6g", lineterminator="\n"))
-        from hsv_jsbsim.plots.fins import tradeoff_figure
         import matplotlib.pyplot as plt
+
+        from hsv_jsbsim.plots.fins import tradeoff_figure
 
         fig = tradeoff_figure(table, title=f"{spec.name}: match error against overhang ({Path(args.targets).name})")
         fig.savefig(png_path, dpi=120)

@@ -177,7 +177,7 @@ def squeeze_singletons(ds: xr.Dataset, variables) -> tuple[xr.Dataset, dict[str,
         if ds.sizes[d] == 1
     }
     if held:
-        ds = ds.isel({d: 0 for d in held}, drop=True)
+        ds = ds.isel(dict.fromkeys(held, 0), drop=True)
     return ds, held
 
 
@@ -195,7 +195,7 @@ def check_tables(ds: xr.Dataset, variables, what: str = "DAVE-ML") -> None:
         arr = np.asarray(ds[v].values, dtype=float)
         if not np.all(np.isfinite(arr)):
             idx = np.unravel_index(np.flatnonzero(~np.isfinite(arr))[0], arr.shape)
-            where = ", ".join(f"{d}={float(ds[d].values[i])!r}" for d, i in zip(ds[v].dims, idx))
+            where = ", ".join(f"{d}={float(ds[d].values[i])!r}" for d, i in zip(ds[v].dims, idx, strict=True))
             raise InputError(f"{what}: table {v!r} has a non-finite value at {where}")
 
 
@@ -565,7 +565,8 @@ def read_daveml(path) -> xr.Dataset:
         in_ids = [iv.get("varID") for iv in ivrefs]
         if len(bp_ids) != len(in_ids):
             raise InputError(
-                f"DAVE-ML function {fn.get('name')!r}: {len(in_ids)} inputs but its table has {len(bp_ids)} breakpoint sets"
+                f"DAVE-ML function {fn.get('name')!r}: {len(in_ids)} inputs but its table has "
+                f"{len(bp_ids)} breakpoint sets"
             )
         missing = [b for b in bp_ids if b not in breakpoints]
         if missing:
@@ -576,7 +577,7 @@ def read_daveml(path) -> xr.Dataset:
     # an input used with one set of breakpoint values (under any bpID) names its dim by its varID
     uses: dict[str, set] = {}
     for _, in_ids, _, bps, _ in specs:
-        for i, vals in zip(in_ids, bps):
+        for i, vals in zip(in_ids, bps, strict=True):
             uses.setdefault(i, set()).add(tuple(vals.tolist()))
 
     data_vars = {}
@@ -589,7 +590,7 @@ def read_daveml(path) -> xr.Dataset:
                 f"(the product of the breakpoint counts {shape})"
             )
         dims = []
-        for i, b, vals in zip(in_ids, bp_ids, bps):
+        for i, b, vals in zip(in_ids, bp_ids, bps, strict=True):
             dim = i if len(uses[i]) == 1 else f"{i}__{b}".replace(":", "_").replace(" ", "_")
             dims.append(dim)
             info = variables.get(i, {"name": i, "units": "", "description": i})

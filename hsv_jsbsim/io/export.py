@@ -453,9 +453,8 @@ def write_mat(ds: xr.Dataset, path) -> Path:
         )
         mdict["held"] = {d: v for d, (v, _) in held.items()}
     mdict["README"] = _MAT_README.format(version=__version__, vehicle=ds.attrs.get("vehicle", "?"), held=held_text)
-    with atomic_output(path) as tmp:
-        with open(tmp, "wb") as f:
-            savemat(f, mdict, oned_as="column", long_field_names=True, do_compression=True)
+    with atomic_output(path) as tmp, open(tmp, "wb") as f:
+        savemat(f, mdict, oned_as="column", long_field_names=True, do_compression=True)
     return Path(path)
 
 
@@ -588,7 +587,7 @@ def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None, prefix: 
         lines.append(jsbsim_xml.elem("description", f"{axis} {kind} from {c}_total", 6))
         lines.append("      <product>")
         factors = ["aero/qbar-psf", "metrics/Sw-sqft"] + ([length] if kind == "moment" else [])
-        for p in factors + [f"{prefix}{c}_total"]:
+        for p in [*factors, f"{prefix}{c}_total"]:
             lines.append(jsbsim_xml.elem("property", p, 8))
         lines.append("      </product>")
         lines.append("    </function>")

@@ -18,8 +18,8 @@ finds its files through :func:`data_path`, which raises a clear ``FileNotFoundEr
 the ``hsv`` command) when the folder is not there.
 
 :func:`read_toml` (defined in :mod:`hsv_jsbsim.io.toml`, with the schema checks) is the one TOML
-reader of the vehicle and grid files: a syntax error becomes an InputError naming the file.  :func:`check_output_path` and
-:func:`atomic_output` are the one way the package writes an output file: the folder is checked
+reader of the vehicle and grid files: a syntax error becomes an InputError naming the file.  :func:`check_output_path`
+and :func:`atomic_output` are the one way the package writes an output file: the folder is checked
 first (an InputError naming it), and the file appears only when complete (a temporary name in
 the target folder, renamed into place).
 """
@@ -29,11 +29,11 @@ from __future__ import annotations
 import importlib.resources
 import os
 import uuid
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.io.toml import read_toml  # noqa: F401  (the one TOML reader lives in io.toml)
+from hsv_jsbsim.io.toml import read_toml
 
 __all__ = [
     "DATA_DIR",
@@ -111,22 +111,19 @@ def atomic_output(path):
         yield tmp
         os.replace(tmp, path)
     except BaseException:
-        try:
+        with suppress(FileNotFoundError):
             os.unlink(tmp)
-        except FileNotFoundError:
-            pass
         raise
 
 
 def atomic_write_bytes(path, data: bytes, *, fsync: bool = False) -> Path:
     """Write ``data`` to ``path`` through :func:`atomic_output`; ``fsync=True`` flushes the file
     to the disk before the rename (for stores that must survive a power cut)."""
-    with atomic_output(path) as tmp:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-            if fsync:
-                fh.flush()
-                os.fsync(fh.fileno())
+    with atomic_output(path) as tmp, open(tmp, "wb") as fh:
+        fh.write(data)
+        if fsync:
+            fh.flush()
+            os.fsync(fh.fileno())
     return Path(path)
 
 

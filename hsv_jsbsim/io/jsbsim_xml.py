@@ -83,7 +83,7 @@ def table(lookups, breakpoints, data, indent: int) -> str:
         lines.append(elem("independentVar", prop, indent + 2, lookup=lookup))
     if ndim == 1:
         lines.append(f"{pad}  <tableData>")
-        for b, v in zip(fmt_array(breakpoints[0]), fmt_array(data)):
+        for b, v in zip(fmt_array(breakpoints[0]), fmt_array(data), strict=True):
             lines.append(f"{pad}    {b} {v}")
         lines.append(f"{pad}  </tableData>")
     else:
@@ -100,7 +100,7 @@ def _table_levels(lines, breakpoints, data, indent, breakpoint):
         lines.append(f"{pad}  " + " ".join(fmt_array(breakpoints[1])))
         rows = fmt_array(breakpoints[0])
         values = np.asarray(fmt_array(data), dtype=object).reshape(data.shape)
-        for r, row in zip(rows, values):
+        for r, row in zip(rows, values, strict=True):
             lines.append(f"{pad}  {r} " + " ".join(row))
         lines.append(f"{pad}</tableData>")
         return

@@ -150,9 +150,9 @@ def _encoding(ds: xr.Dataset) -> dict:
     """No ``_FillValue`` on coordinates (CF 2.5.1), nor on data variables that hold no NaN."""
     enc = {}
     for name, var in ds.variables.items():
-        if name in ds.coords or var.dtype.kind not in "fc" or not bool(np.isnan(var.values).any()):
-            if "_FillValue" not in var.encoding:
-                enc[name] = {"_FillValue": None}
+        no_nan = name in ds.coords or var.dtype.kind not in "fc" or not bool(np.isnan(var.values).any())
+        if no_nan and "_FillValue" not in var.encoding:
+            enc[name] = {"_FillValue": None}
     return enc
 
 

@@ -51,7 +51,7 @@ def read_toml_extends(path: Path, _seen=()) -> dict:
             raise InputError(f"{path}: 'extends' makes a cycle through {ppath}")
         if not ppath.is_file():
             raise InputError(f"{path}: key 'extends' names {parent!r}, which is not a file ({ppath})")
-        base = read_toml_extends(ppath, _seen + (path.resolve(),))
+        base = read_toml_extends(ppath, (*_seen, path.resolve()))
         base.update(data)
         data = base
     return data

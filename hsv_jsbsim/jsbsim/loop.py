@@ -408,7 +408,7 @@ def _arrays(cols, n_rec):
     (arrays, whether every row was finite)."""
     out = {}
     extra = tuple((c, None, 1.0) for c in COLUMNS[len(RECORD) + 1 :])
-    for (name, _, fac), col in zip((("time_s", None, 1.0),) + RECORD + extra, cols):
+    for (name, _, fac), col in zip((("time_s", None, 1.0), *RECORD, *extra), cols, strict=True):
         arr = np.array(col[:n_rec], dtype=float)
         out[name] = arr * fac if fac != 1.0 else arr
     finite = np.ones(n_rec, dtype=bool)

@@ -98,7 +98,6 @@ from hsv_jsbsim.io.files import RESOURCE_ROOT
 from hsv_jsbsim.io.jsonsafe import to_jsonable
 from hsv_jsbsim.jsbsim.aircraft import (
     CHANNEL_CMD_PROPS,
-    surface_position_prop,
     INJECTED_FORCE_PROPS,
     INJECTED_MOMENT_PROPS,
     PITCH_SAS_PROPS,
@@ -108,6 +107,7 @@ from hsv_jsbsim.jsbsim.aircraft import (
     SWITCH_DAMPING_PROP,
     SWITCH_SIDE_FORCE_PROP,
     paper_name,
+    surface_position_prop,
     write_aircraft,
 )
 from hsv_jsbsim.jsbsim.fdm import (  # noqa: F401  (re-exported: the FDM helpers' old home)
@@ -120,7 +120,7 @@ from hsv_jsbsim.jsbsim.fdm import (  # noqa: F401  (re-exported: the FDM helpers
     set_initial_conditions,
     set_integrators,
 )
-from hsv_jsbsim.jsbsim.history import (  # noqa: F401  (re-exported)
+from hsv_jsbsim.jsbsim.history import (
     COLUMNS,
     RECORD,
     history,
@@ -789,7 +789,7 @@ def run_script(
     fdm.set_debug_level(0)
     try:
         ok = fdm.load_script(str(p.resolve()))
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - JSBSim's own error types; a user error here
         raise InputError(f"JSBSim could not load script {str(p)!r}: {exc}") from None
     if not ok:
         raise InputError(
@@ -840,7 +840,7 @@ def run_script(
         constant=False,
     )
     attrs.update({k: inj.attrs[k] for k in ("fluctuation", "tau_s") if k in inj.attrs})
-    out, diverged, ended = run_loop(
+    out, diverged, _ended = run_loop(
         fdm,
         n_steps,
         dt,

@@ -32,10 +32,10 @@ def figure3(data, vehicle_name: str):
     grid = fig.add_gridspec(2, n, height_ratios=(1.0, 0.9))
     axes = [fig.add_subplot(grid[0, i]) for i in range(n)] + [fig.add_subplot(grid[1, :])]
     markers = "osd^v<>ph*"
-    for ax, s, p in zip(axes, surfaces, curves.prms_Pa):
+    for ax, s, p in zip(axes[:n], surfaces, curves.prms_Pa, strict=True):
         for i, mval in enumerate(curves.mach):
             ax.plot(curves.qbar_Pa[i] / 1e3, p[i], "-", color=f"C{i}", label=f"M = {mval:g}")
-            for j, h in enumerate(curves.altitude_m):
+            for j in range(len(curves.altitude_m)):
                 ax.plot(curves.qbar_Pa[i, j] / 1e3, p[i, j], markers[j % len(markers)], color=f"C{i}", mfc="none", ms=5)
         for j, h in enumerate(curves.altitude_m):
             ax.plot([], [], markers[j % len(markers)], color="k", mfc="none", label=f"{h / 1e3:g} km")

@@ -3,8 +3,8 @@
 :func:`maps_figure` draws, for one forcing frequency, the two maps of
 :func:`hsv_jsbsim.stability.lateral.stability_maps` (altitude x p_rms scale at one Mach; Mach x altitude at
 one scale) in three columns: k of the full 4-state lateral model, k of the paper's 1-DOF
-Mathieu equation (log10/s, each panel its own colour scale centred on k = 0), and where they disagree on stable/unstable.
-:func:`save_maps_figures` writes one PNG per frequency of maps computed by
+Mathieu equation (log10/s, each panel its own colour scale centred on k = 0), and where they disagree on
+stable/unstable. :func:`save_maps_figures` writes one PNG per frequency of maps computed by
 :func:`hsv_jsbsim.stability.lateral.stability_maps` (``hsv lateral chart`` also writes their
 CSV table and NetCDF Dataset).
 """
@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hsv_jsbsim.stability import lateral
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.stability import lateral
 
 #: Disagreement classes (value, label, colour) of the third column.
 CLASSES = (

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hsv_jsbsim.stability import mathieu
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.stability import mathieu
 
 #: main-panel window of the paper's Figure 4 [1/s^2]
 A_RANGE = (-10.0, 120.0)

@@ -26,17 +26,18 @@ import pandas as pd
 from hsv_jsbsim.batch.store import load_results
 from hsv_jsbsim.batch.summary import (
     DEFAULT_K_THRESHOLD,
+    MAX_LEVELS,  # noqa: F401  (a name hsv_jsbsim.plots_mc (0.1) exposed)
+    N_BINS,  # noqa: F401  (a name hsv_jsbsim.plots_mc (0.1) exposed)
     check_k_threshold,
     classify,
+    dispersion_table,  # noqa: F401  (a name hsv_jsbsim.plots_mc (0.1) exposed)
     is_altitude_mach_grid,
     k_grid,
     sampled_inputs,
+    wilson_interval,  # noqa: F401  (a name hsv_jsbsim.plots_mc (0.1) exposed)
     write_markdown,
     write_tables,
 )
-
-# the statistics' names as hsv_jsbsim.plots_mc (0.1) exposed them
-from hsv_jsbsim.batch.summary import MAX_LEVELS, N_BINS, dispersion_table, wilson_interval  # noqa: F401
 from hsv_jsbsim.errors import InputError
 
 __all__ = ["summarize", "DEFAULT_K_THRESHOLD"]
@@ -114,7 +115,7 @@ def _k_map(ok, plan, sampled, path, plt):
     both = pd.concat([ok["k_jsbsim"], ok["k_mathieu"]])
     norm = _norm(both)
     has_mech = "mechanism" in ok.columns and not averaged
-    for ax, col, title in zip(axes, ("k_jsbsim", "k_mathieu"), ("JSBSim", "1-DOF Mathieu")):
+    for ax, col, title in zip(axes, ("k_jsbsim", "k_mathieu"), ("JSBSim", "1-DOF Mathieu"), strict=True):
         sc = None
         if ok[col].notna().sum() == 0:
             ax.text(0.5, 0.5, f"no {col} values", ha="center", va="center", transform=ax.transAxes)
@@ -222,7 +223,7 @@ def _histograms(ok, path, plt):
 def _unstable_fraction(tables, path, plt):
     n = len(tables)
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.8), squeeze=False, constrained_layout=True)
-    for ax, (name, t) in zip(axes[0], tables.items()):
+    for ax, (name, t) in zip(axes[0], tables.items(), strict=True):
         x = np.arange(len(t))
         f = t["unstable_frac"].to_numpy(float)
         err = np.vstack([f - t["ci95_low"].to_numpy(float), t["ci95_high"].to_numpy(float) - f])

@@ -369,8 +369,8 @@ def correlation_time_s(
             raise InputError(f"no body surface named {s!r}; surfaces are {sorted(set(names[:n_body].tolist()))}")
         k = int(mask.sum())
 
-        def on_surface(values):
-            return np.broadcast_to(values[..., :n_body][..., mask], shape + (k,))
+        def on_surface(values, mask=mask, k=k):
+            return np.broadcast_to(values[..., :n_body][..., mask], (*shape, k))
 
         me = on_surface(res.mach_e)
         if not np.all(np.isfinite(me) & (me > 0)):

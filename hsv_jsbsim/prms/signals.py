@@ -242,7 +242,7 @@ class FluctuationSpec:
         return None
 
     @classmethod
-    def from_dict(cls, d) -> "FluctuationSpec":
+    def from_dict(cls, d) -> FluctuationSpec:
         if isinstance(d, FluctuationSpec):
             return d
         if not isinstance(d, dict):

@@ -296,7 +296,7 @@ def conclusion_numbers(
     onset of instability, searched up to the p_rms scale ``onset_scale_max``)."""
     mc = fluctuation.mathieu_coefficients(vehicle, paper.mach, np.array(paper.altitudes_m), 0.0)
     a20, b20 = float(mc.a[0]), float(mc.b[0])
-    k_nominal = [float(mathieu.growth_rate(a, b, f)) for a, b in zip(mc.a, mc.b) for f in freqs_hz]
+    k_nominal = [float(mathieu.growth_rate(a, b, f)) for a, b in zip(mc.a, mc.b, strict=True) for f in freqs_hz]
     aa, bb = np.meshgrid(np.linspace(0.5, 120, 200), np.linspace(0.5, 120, 200))
     frac = {f: float(np.mean(mathieu.growth_rate(aa, bb, f) > k_neutral)) for f in freqs_hz}
     n = 4 if quick else 6
@@ -326,7 +326,7 @@ def conclusion_numbers(
         k_nominal_max=max(k_nominal),
         onset=onset,
         tongue_scales={f: tongue_scale(a20, b20, f, scale_max=onset_scale_max) for f in freqs_hz},
-        a_over_b_by_altitude={float(h): float(a / b) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b)},
+        a_over_b_by_altitude={float(h): float(a / b) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b, strict=True)},
         k_negative_a=float(mathieu.growth_rate(-10.0, 0.0, 1.0)),
         unstable_fraction=frac,
         first_tongue_a={f: (np.pi * f) ** 2 for f in freqs_hz},

@@ -14,9 +14,9 @@ from __future__ import annotations
 import base64
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import pandas as pd
 from markdown_it import MarkdownIt

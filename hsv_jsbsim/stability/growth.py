@@ -417,7 +417,6 @@ def _map_k(x, period_s):
 def _map_k_gradient(x, period_s):
     """d k / d x (phase, n, 2) of :func:`_map_k`, by central differences; a sample x_n enters
     only the pairs n - 1 and n, so each perturbation updates the normal equations locally."""
-    n_phase, n_samp, _ = x.shape
     h = 1e-6 * np.sqrt(np.mean(x**2, axis=(1, 2)))[:, None, None, None]  # (P, 1, 1, 1)
     nrm = np.linalg.norm(x, axis=-1)  # (P, n)
     nrm = np.where(nrm > 0.0, nrm, 1.0)
@@ -428,7 +427,7 @@ def _map_k_gradient(x, period_s):
     # perturbed samples: (P, n, coordinate c, sign s, 2)
     delta = np.stack([np.eye(2), -np.eye(2)], axis=1)[None, None] * h[..., None]  # (P,1,2,2,2)
     xn = x[:, :, None, None, :] + delta
-    d_aa = np.zeros(xn.shape[:4] + (2, 2))
+    d_aa = np.zeros((*xn.shape[:4], 2, 2))
     d_bb = np.zeros_like(d_aa)
     # pair n - 1 (n >= 1): w_(n-1) = x_n / |x_(n-1)|
     w_new = xn[:, 1:] / nrm[:, :-1, None, None, None]
@@ -450,7 +449,7 @@ def _map_k_gradient(x, period_s):
 #: inf errors scaling with the amplitude (a misfit of the one-period map: modes the 2-D map
 #: leaves out, a nonlinearity), and mixtures of the two.
 ERROR_GAMMAS = (0.5, 1.0, 1.5, 2.0)
-ERROR_WEIGHTS = tuple(10.0 ** np.arange(-4.0, 17.0, 1.0)) + (np.inf,)
+ERROR_WEIGHTS = (*(10.0 ** np.arange(-4.0, 17.0, 1.0)), np.inf)
 
 
 def _error_profile(x, res, rho):
@@ -810,7 +809,7 @@ def _auto_window(t, y, freq_hz):
     if n < 6:
         return t[0], t[-1], "the whole record (too short to look for transients or floors)", None
     peak = env.max()
-    why, bounded = [], None
+    bounded = None
     sat = _bounded_saturation(x, env)
     if sat is not None and not _flat_plateau_at_end(x, env, block_s):
         # the part after i_sat is a bounded (beating) oscillation, not the exponential: look for
@@ -874,7 +873,7 @@ def _window_pieces(t, y, ts, te, env, x, block_s, peak):
     why, floor_end, plateau, floor_start = [], None, None, None
     grew = [d > FLAT_DECADES for _, _, d, _ in info]
     while len(segs) > 1:
-        slope, level, d, _ = info[-1]
+        _, level, d, _ = info[-1]
         if abs(d) < FLAT_DECADES and level < peak - FLOOR_DECADES:
             floor_end = level if floor_end is None else min(floor_end, level)
         elif abs(d) < FLAT_DECADES and level > peak - PLATEAU_DECADES and any(grew[: len(segs) - 1]):
@@ -883,7 +882,7 @@ def _window_pieces(t, y, ts, te, env, x, block_s, peak):
             break
         segs, info = segs[:-1], info[:-1]
     while len(segs) > 1:
-        slope, level, d, _ = info[0]
+        _, level, d, _ = info[0]
         if abs(d) < FLAT_DECADES and level < peak - FLOOR_DECADES:
             floor_start = level
             segs, info = segs[1:], info[1:]
@@ -999,9 +998,11 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
         return replace(
             est,
             reason=_sentence(
-                [f"window {est.window_s[0]:g}-{est.window_s[1]:g} s: {why}"]
-                + notes
-                + ["the paper's end-point ratio has no interval"]
+                [
+                    f"window {est.window_s[0]:g}-{est.window_s[1]:g} s: {why}",
+                    *notes,
+                    "the paper's end-point ratio has no interval",
+                ]
             ),
         )
     chosen = method
@@ -1032,7 +1033,7 @@ def estimate_growth(time_s, beta, freq_hz=None, method="auto", window_s=None) ->
             notes.append(note)
     verdict, vwhy = _verdict(est.k_ci_log10_per_s)
     sat = {} if plateau is None else {"saturated": True, "plateau_amplitude": float(10.0**plateau)}
-    return replace(est, verdict=verdict, reason=_sentence(notes + [vwhy]), **sat)
+    return replace(est, verdict=verdict, reason=_sentence([*notes, vwhy]), **sat)
 
 
 def _half_width(ci):

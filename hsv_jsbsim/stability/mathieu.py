@@ -36,10 +36,10 @@ from math import gcd
 import numpy as np
 import xarray as xr
 
+from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.stability._core import broadband as _bb
 from hsv_jsbsim.stability._core import floquet as _fl
 from hsv_jsbsim.stability._core import hill as _hill
-from hsv_jsbsim.errors import InputError, check_finite
 
 LN10 = np.log(10.0)
 METHODS = ("floquet", "magnus", "paper")
@@ -124,7 +124,7 @@ def _magnus_monodromy(a, b, f, c, n_steps=None):
     shape = np.broadcast_shapes(a.shape, b.shape, f.shape, c.shape)
     if f.size > 1 and np.ptp(f) > 0:  # different periods: one pass per distinct frequency
         f_b = np.broadcast_to(f, shape)
-        out = np.empty(shape + (2, 2))
+        out = np.empty((*shape, 2, 2))
         for fv in np.unique(f_b):
             sel = f_b == fv
             out[sel] = _magnus_monodromy(
@@ -142,7 +142,7 @@ def _magnus_monodromy(a, b, f, c, n_steps=None):
         n_steps = _fl.mathieu_steps(np.abs(a_eff) + 0.0 * c, [b], [2 * np.pi * fv], T)
     M, L = _fl.mathieu_monodromy(a, [b], [2.0 * np.pi * fv], [0.0], T, n_steps, damping=c)
     with np.errstate(over="ignore"):
-        return np.broadcast_to(M * np.exp(L)[..., None, None], shape + (2, 2)).copy()
+        return np.broadcast_to(M * np.exp(L)[..., None, None], (*shape, 2, 2)).copy()
 
 
 def _ln_mu_from_matrix(M, L):

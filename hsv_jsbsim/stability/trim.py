@@ -41,7 +41,7 @@ class StaticAero:
         self._body = {c: RegularGridInterpolator(grid3, body[c]) for c in BODY_COEFFICIENTS}
         self._surf = {
             s.name: {
-                c: RegularGridInterpolator(grid3 + (ax["deflection"],), surfaces[s.name][c]) for c in BODY_COEFFICIENTS
+                c: RegularGridInterpolator((*grid3, ax["deflection"]), surfaces[s.name][c]) for c in BODY_COEFFICIENTS
             }
             for s in vehicle.control_surfaces
         }
@@ -63,7 +63,7 @@ class StaticAero:
             [np.clip(x, ax[k][0], ax[k][-1]).ravel() for x, k in ((m, "mach"), (a, "alpha"), (b, "beta"))], axis=-1
         )
         chans = {}
-        for c, v in zip(CHANNELS, arrays[3:]):
+        for c, v in zip(CHANNELS, arrays[3:], strict=True):
             chans[c] = np.clip(v, *self._limits[c]) if self._limits[c] is not None else v
         out = {c: self._body[c](pts3) for c in BODY_COEFFICIENTS}
         for s in self.vehicle.control_surfaces:
@@ -160,11 +160,11 @@ def vertical_trim_grid(vehicle, components, altitude_m, mach, aero=None):
             break
         xa, ra = x[active], r[active]
         cost = np.einsum("ij,ij->i", ra, ra)
-        ja = (residual(xa + [_FD_STEP_DEG, 0.0], active) - ra) / _FD_STEP_DEG
+        ja = (residual(xa + np.array([_FD_STEP_DEG, 0.0]), active) - ra) / _FD_STEP_DEG
         if fixed_elevator:
             step = np.stack([-ra[:, 0] / np.where(ja[:, 0] != 0, ja[:, 0], np.inf), np.zeros(len(xa))], axis=-1)
         else:
-            je = (residual(xa + [0.0, _FD_STEP_DEG], active) - ra) / _FD_STEP_DEG
+            je = (residual(xa + np.array([0.0, _FD_STEP_DEG]), active) - ra) / _FD_STEP_DEG
             det = ja[:, 0] * je[:, 1] - je[:, 0] * ja[:, 1]
             ok = np.abs(det) > 1e-300
             det = np.where(ok, det, 1.0)

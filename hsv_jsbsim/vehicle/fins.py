@@ -66,7 +66,7 @@ class FinParameters:
     le_sweep_deg: float
     hinge_chord_fraction: float = 0.5
 
-    def with_values(self, **values) -> "FinParameters":
+    def with_values(self, **values) -> FinParameters:
         """A copy with some parameters replaced (names of :data:`FIN_PARAMETERS`)."""
         bad = set(values) - set(FIN_PARAMETERS)
         if bad:
@@ -176,7 +176,7 @@ def on_planform(vehicle: Vehicle, x_m, y_m, surface: str | None = None, tol_m: f
     hull = _convex_hull_2d(pts[:, :2])
     x, y = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float)
     inside = np.ones(np.broadcast(x, y).shape, dtype=bool)
-    for a, b in zip(hull, np.roll(hull, -1, axis=0)):
+    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
         cross = (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0])
         inside &= cross >= -tol_m * max(1.0, float(np.hypot(*(b - a))))
     return inside

@@ -54,11 +54,11 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from hsv_jsbsim.io.files import DATA_DIR, data_path
-from hsv_jsbsim.io.toml import Table, read_toml_extends
-from hsv_jsbsim.names import CHANNELS  # noqa: F401  (control channels a surface may be mixed into; public here too)
 from hsv_jsbsim.errors import InputError, check_finite
-from hsv_jsbsim.io.reference import PAPER_REFERENCE_PATH, paper_mass_properties  # noqa: F401  (public here too)
+from hsv_jsbsim.io.files import DATA_DIR, data_path
+from hsv_jsbsim.io.reference import PAPER_REFERENCE_PATH, paper_mass_properties
+from hsv_jsbsim.io.toml import Table, read_toml_extends
+from hsv_jsbsim.names import CHANNELS
 
 __all__ = [
     "CHANNELS",
@@ -95,7 +95,8 @@ SAS_KEYS = {
     "sideslip_feedback_enabled": "1.0 (or true) to engage the sideslip feedback on the rudder channel",
     "sideslip_feedback_kbeta_deg_per_deg": "rudder [deg] per deg of sideslip beta (subtracted: adds yaw stiffness)",
     "aileron_rudder_interconnect_enabled": "1.0 (or true) to engage the aileron-rudder interconnect",
-    "aileron_rudder_interconnect_k_deg_per_deg": "rudder [deg] per deg of aileron channel (-Cn_da/Cn_dr: yaw-free roll control)",
+    "aileron_rudder_interconnect_k_deg_per_deg": "rudder [deg] per deg of aileron channel "
+    "(-Cn_da/Cn_dr: yaw-free roll control)",
     "gain_schedule_qbar_ref_Pa": "dynamic pressure [Pa] at which the lateral feedback gains apply as given; they are "
     "multiplied by min(qbar_ref/qbar, max factor) (0: no schedule)",
     "gain_schedule_max_factor": "largest gain-schedule factor qbar_ref/qbar [1]",
@@ -206,24 +207,24 @@ class MassProperties:
     source: str = "trimesh"
 
     @property
-    def Ixx(self) -> float:  # noqa: N802 (textbook names)
+    def Ixx(self) -> float:  # the textbook names
         return float(self.inertia[0, 0])
 
     @property
-    def Iyy(self) -> float:  # noqa: N802
+    def Iyy(self) -> float:
         return float(self.inertia[1, 1])
 
     @property
-    def Izz(self) -> float:  # noqa: N802
+    def Izz(self) -> float:
         return float(self.inertia[2, 2])
 
     @property
-    def Ixz(self) -> float:  # noqa: N802
+    def Ixz(self) -> float:
         """Product of inertia +int x z dm [kg m^2] (= -inertia[0, 2])."""
         return float(-self.inertia[0, 2])
 
     @classmethod
-    def from_tensor(cls, mass, cg, inertia, volume_m3, source="trimesh") -> "MassProperties":
+    def from_tensor(cls, mass, cg, inertia, volume_m3, source="trimesh") -> MassProperties:
         inertia = np.asarray(inertia, dtype=float)
         w, v = np.linalg.eigh(0.5 * (inertia + inertia.T))
         return cls(
@@ -438,7 +439,7 @@ def validate_mesh(vertices, faces, what="mesh") -> trimesh.Trimesh:
     if bad.size:
         raise InputError(f"{what}: facet {bad[0]} has zero area (vertices {f[bad[0]].tolist()})")
     key = np.sort(f, axis=1)
-    _, first, inverse, counts = np.unique(key, axis=0, return_index=True, return_inverse=True, return_counts=True)
+    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
     inverse = inverse.ravel()
     dup = np.flatnonzero(counts[inverse] > 1)
     if dup.size:
@@ -667,7 +668,7 @@ class Vehicle:
     # -- constructors -------------------------------------------------------------------
 
     @classmethod
-    def from_mesh(cls, mesh_or_path, density=2000.0, name=None, s_ref=None, b_ref=None, c_ref=None) -> "Vehicle":
+    def from_mesh(cls, mesh_or_path, density=2000.0, name=None, s_ref=None, b_ref=None, c_ref=None) -> Vehicle:
         """A vehicle from any mesh trimesh reads (STL, OBJ, PLY, ...) or a ``trimesh.Trimesh``.
 
         Coordinates must already be body axes in metres.  Coplanar neighbouring triangles are
@@ -685,7 +686,7 @@ class Vehicle:
                 raise InputError(f"mesh file {str(path)!r} does not exist")
             try:
                 mesh = trimesh.load(str(path), force="mesh", process=True)
-            except Exception as exc:  # trimesh raises many kinds
+            except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds
                 raise InputError(f"{path}: trimesh cannot read it as a mesh: {exc}") from None
             if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
                 raise InputError(f"{path}: no triangles found")
@@ -712,7 +713,7 @@ class Vehicle:
         )
 
     @classmethod
-    def from_toml(cls, path) -> "Vehicle":
+    def from_toml(cls, path) -> Vehicle:
         """Read a vehicle file (format in the module docstring); strict about keys and types."""
         path = Path(path)
         if not path.is_file():
@@ -828,7 +829,7 @@ _FIN_KEYS = (
 )
 
 
-def _control_surface_from_table(t: _Table) -> ControlSurface:
+def _control_surface_from_table(t: Table) -> ControlSurface:
     name = t.get("name", str)
     shape = t.get("shape", str)
     limits = t.vector("deflection_limits_deg", 2)

@@ -193,7 +193,7 @@ def conclusions_text(
         )
     # 8. external actuation: the yaw damper on the 4-state lateral model's worst case
     yd = c.yaw_damper
-    gains = ", ".join(f"{g:.4g} at {f:g} Hz" for f, g in zip(yd["freq_hz"], yd["gain_deg_per_deg_s"]))
+    gains = ", ".join(f"{g:.4g} at {f:g} Hz" for f, g in zip(yd["freq_hz"], yd["gain_deg_per_deg_s"], strict=True))
     k_with = float(np.nanmax(yd["k_with"])) if len(yd) else float("nan")
     lines.append(
         "8. *The instability can be controlled with external actuation.* "

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pandas as pd
 
-from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.jsbsim.predictions import predicted_growth
 from hsv_jsbsim.jsbsim.simulation import simulate
@@ -16,7 +13,6 @@ from hsv_jsbsim.report.analyses import jsbsim_errors, tongue_scale
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
 from hsv_jsbsim.report.verdicts import threshold, verdict
-from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth
 
 TITLE = "5. JSBSim runs with injected fluctuation"
 
@@ -59,7 +55,7 @@ def _equal_rms_note(frame) -> str:
     p_rms, so its rms is p_rms/sqrt(2); amplitude "rms" makes it p_rms, the broadband's)."""
     parts = []
     for asm, sub in frame.groupby("assumptions", sort=False):
-        k = dict(zip(sub["case"], sub["k_jsbsim"]))
+        k = dict(zip(sub["case"], sub["k_jsbsim"], strict=True))
         bb, peak, rms = k.get("broadband, scale 1"), k.get("sine 1 Hz, scale 1"), k.get("sine 1 Hz, scale 1, equal rms")
         if bb is not None and rms is not None:
             parts.append(
@@ -126,7 +122,7 @@ def _beta_figure(histories, frame, path):
     styles = ["-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (1, 1))]
     markers = "os^vDx"
     fig, axes = plt.subplots(2, 1, figsize=(10, 8.5), sharex=True, constrained_layout=True)
-    for ax, assumptions in zip(axes, ("paper", "full")):
+    for ax, assumptions in zip(axes, ("paper", "full"), strict=True):
         runs = [(label, df) for (label, asm), df in histories.items() if asm == assumptions]
         for i, (label, df) in enumerate(runs):
             every = max(len(df) // 12, 1)
@@ -225,7 +221,8 @@ def stage_jsbsim(ctx: Context) -> Section:
     err_paper, err_full = errors["err_paper"], errors["err_full"]
     text = f"""
 The generated JSBSim aircraft flown from a trimmed condition at 20 km, Mach 10, alpha 0 with
-beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case), {duration:g} s per run, Adams-Bashforth rotational integrators, the p_rms moments
+beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case), {duration:g} s per run, Adams-Bashforth
+rotational integrators, the p_rms moments
 injected by the per-step Python callback. k [log10/s] from the JSBSim time history by
 `hsv_jsbsim.stability.growth.estimate_growth`, which chooses its own fit window (it skips the
 initial transient and stops where beta reaches a floor or saturates; `jsbsim_runs.csv` has each

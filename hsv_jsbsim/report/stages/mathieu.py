@@ -26,9 +26,9 @@ def stage_mathieu(ctx: Context) -> Section:
     paper = paper_numbers()
     freqs = paper.figure4_freqs_hz
     mc = fluctuation.mathieu_coefficients(ctx.vehicle, paper.mach, np.array(paper.altitudes_m), 0.0)
-    points = [(f"{h / 1000:g} km", float(a), float(b)) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b)]
+    points = [(f"{h / 1000:g} km", float(a), float(b)) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b, strict=True)]
     n = 120 if ctx.quick else 400
-    fig, charts = stability_figure(freqs, n=n, points=points)
+    fig, _charts = stability_figure(freqs, n=n, points=points)
     path = ctx.figure_path("figure4_mathieu")
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -83,7 +83,8 @@ def stage_mathieu(ctx: Context) -> Section:
     tpath = ctx.table("figure4_operating_points", frame)
     text = f"""
 The exact Floquet growth rate k [log10/s] of beta'' = -[a + b sin(2 pi f t)] beta as colour, with
-the exact transition curves (Hill matrices) over it, at {", ".join(f"{f:g}" for f in freqs[:-1])} and {freqs[-1]:g} Hz, each with an enlarged
+the exact transition curves (Hill matrices) over it, at {", ".join(f"{f:g}" for f in freqs[:-1])} and
+{freqs[-1]:g} Hz, each with an enlarged
 panel; the default vehicle's operating points (a, b) at 20 and 50 km, Mach 10, are marked.
 
 {markdown_table(frame, "{:.4g}")}

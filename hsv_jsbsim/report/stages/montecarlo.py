@@ -126,7 +126,8 @@ def stage_montecarlo(ctx: Context) -> Section:
     n_fail = int(table["error"].fillna("").astype(bool).sum()) if "error" in table else 0
     text = f"""
 {len(table)} JSBSim runs over altitude x Mach (study `data/studies/{study_path.name}`: full
-physics, sine at 1 Hz, scale 1) on a local Dask cluster, stored as Parquet parts under `montecarlo/` ({n_fail} failed runs recorded with
+physics, sine at 1 Hz, scale 1) on a local Dask cluster, stored as Parquet parts under `montecarlo/`
+({n_fail} failed runs recorded with
 their error). `hsv mc summarize` made the figures.
 
 {markdown_table(table.drop(columns=[c for c in ("error",) if c in table]), "{:.4g}")}

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-
 import pandas as pd
 
+from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.plots.aero import figure3
 from hsv_jsbsim.prms.levels import spl_by_wall_model
 from hsv_jsbsim.report.analyses import altitude_spread, figure3_data, prms_table
-from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
 from hsv_jsbsim.report.verdicts import threshold
@@ -57,8 +56,9 @@ def stage_prms(ctx: Context) -> Section:
 p_rms from the paper's Eq. 1 on the two lateral faces {" and ".join(paper.figure3_surfaces)} at alpha 0, beta 0, against
 freestream dynamic pressure, for several Mach numbers and altitudes. The largest relative spread
 of p_rms/q over altitude at fixed Mach and surface is {spread:.1e}, {"within" if spread <= tol else "beyond"}
-the threshold {tol:g} for "independent of altitude" (the paper's observation; conclusion 5). Peak sound pressure level over the envelope: ours {env.peak_db:.1f} dB at Mach
-{env.peak_mach:g}, {env.peak_altitude_m / 1000:g} km ({env.peak_surface}); at the paper's point (Mach {paper.peak_mach:g},
+the threshold {tol:g} for "independent of altitude" (the paper's observation; conclusion 5). Peak sound
+pressure level over the envelope: ours {env.peak_db:.1f} dB at Mach {env.peak_mach:g},
+{env.peak_altitude_m / 1000:g} km ({env.peak_surface}); at the paper's point (Mach {paper.peak_mach:g},
 {paper.peak_altitude_m / 1000:g} km) ours is {at_paper:.1f} dB against the paper's about {paper.peak_spl_db:g} dB.
 
 Eq. 1 as printed takes the wall at the edge temperature (Tw/Te = 1). Laganelli's F depends on the

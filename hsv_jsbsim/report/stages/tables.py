@@ -72,7 +72,8 @@ pressure q = gamma p M^2 / 2: ours is {q[0]:.0f} Pa at 20 km and {q[1]:.1f} Pa a
 {100 * (paper_ratio / (q[0] / q[1]) - 1):.0f} % more than the US Standard Atmosphere 1976 gives:
 the paper does not say which atmosphere it used.
 
-**Signs.** The paper's Table 1 has C_n < 0 for beta > 0 yet its text uses N_beta = +{paper.N_beta_Nm_per_deg[0]:g} N m/deg
+**Signs.** The paper's Table 1 has C_n < 0 for beta > 0 yet its text uses
+N_beta = +{paper.N_beta_Nm_per_deg[0]:g} N m/deg
 (stable); its Cy, Cl, Cn, L, N change sign with beta opposite to JSBSim's convention, so each paper
 row above is its row at -beta. Our coefficient magnitudes differ from the paper's mostly through
 the reference values (the paper's Table 1 implies S l of about 6.5-7.1 m^3; ours S_ref b_ref =

@@ -240,7 +240,7 @@ def lyapunov_estimate(a, b, spectrum, duration_s, n_paths, seed=None, damping=0.
             k1 = min(k0 + chunk, n_steps)
             q = a_eff[:, None, None] + b_f[:, None, None] * xi[None, :, k0:k1]  # (npts, pb, K)
             C, S = _cos_sinc(q * dt_s * dt_s)
-            E = np.empty(C.shape + (2, 2))
+            E = np.empty((*C.shape, 2, 2))
             E[..., 0, 0] = C
             E[..., 0, 1] = S * dt_s
             E[..., 1, 0] = -S * dt_s * q
@@ -270,7 +270,7 @@ def lyapunov_estimate(a, b, spectrum, duration_s, n_paths, seed=None, damping=0.
         dt_s=dt_s,
         burn_in_s=dt_s * _first_counted(n_burn, chunk),
         spectrum=spec,
-        k_paths=(lam_paths / LN10).reshape(out_shape + (n_paths,)),
+        k_paths=(lam_paths / LN10).reshape((*out_shape, n_paths)),
     )
 
 

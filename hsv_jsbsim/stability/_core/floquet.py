@@ -58,7 +58,7 @@ def chain_product(E):
     while E.shape[-3] > 1:
         K = E.shape[-3]
         if K % 2:
-            eye = np.broadcast_to(np.eye(E.shape[-1]), E.shape[:-3] + (1,) + E.shape[-2:])
+            eye = np.broadcast_to(np.eye(E.shape[-1]), (*E.shape[:-3], 1, *E.shape[-2:]))
             E = np.concatenate([E, eye], axis=-3)
         E = np.matmul(E[..., 1::2, :, :], E[..., 0::2, :, :])
     return E[..., 0, :, :]
@@ -111,7 +111,7 @@ def mathieu_monodromy(a, amplitudes, omegas_rad_s, phases_rad, period_s, n_steps
     h = float(period_s) / n_steps
     npts = max(int(np.prod(shape)), 1)
     chunk = max(1, min(n_steps, _CHUNK_ELEMENTS // npts))
-    M = np.broadcast_to(np.eye(2), shape + (2, 2)).copy()
+    M = np.broadcast_to(np.eye(2), (*shape, 2, 2)).copy()
     log_scale = np.zeros(shape)
     for k0 in range(0, n_steps, chunk):
         k = np.arange(k0, min(k0 + chunk, n_steps))
@@ -119,7 +119,7 @@ def mathieu_monodromy(a, amplitudes, omegas_rad_s, phases_rad, period_s, n_steps
         t2 = (k + _G2) * h
         q1 = a_e + 0.0 * t1
         q2 = a_e + 0.0 * t2
-        for b, w, ph in zip(bs_e, omegas_rad_s, phases_rad):
+        for b, w, ph in zip(bs_e, omegas_rad_s, phases_rad, strict=True):
             q1 = q1 + b * np.sin(w * t1 + ph)
             q2 = q2 + b * np.sin(w * t2 + ph)
         qbar = 0.5 * (q1 + q2)
@@ -129,7 +129,7 @@ def mathieu_monodromy(a, amplitudes, omegas_rad_s, phases_rad, period_s, n_steps
         decay = np.exp(-ch2)
         C = C * decay
         S = S * decay
-        E = np.empty(C.shape + (2, 2))
+        E = np.empty((*C.shape, 2, 2))
         E[..., 0, 0] = C + S * (D + ch2)
         E[..., 0, 1] = S * h
         E[..., 1, 0] = -S * (h * qbar + 2.0 * ch2 / h * D)
@@ -171,7 +171,7 @@ def linear_monodromy(A0, A1, omega_rad_s, n_steps):
     h = period / n_steps
     npts = max(int(np.prod(lead)), 1) * n * n
     chunk = max(1, min(n_steps, _CHUNK_ELEMENTS // npts))
-    M = np.broadcast_to(np.eye(n), lead + (n, n)).copy()
+    M = np.broadcast_to(np.eye(n), (*lead, n, n)).copy()
     log_scale = np.zeros(lead)
     for k0 in range(0, n_steps, chunk):
         k = np.arange(k0, min(k0 + chunk, n_steps))

@@ -153,9 +153,9 @@ def _hill_matrices(q, size, kind):
         diag = (2.0 * j + 2.0) ** 2
     else:  # pragma: no cover - internal
         raise ValueError(kind)
-    mat = np.zeros(q.shape + (size, size))
+    mat = np.zeros((*q.shape, size, size))
     mat[..., j, j] = diag
-    off = np.broadcast_to(q[..., None], q.shape + (size - 1,)).copy()
+    off = np.broadcast_to(q[..., None], (*q.shape, size - 1)).copy()
     if kind == "a_even":
         off[..., 0] *= np.sqrt(2.0)
     mat[..., j[:-1], j[1:]] = off
@@ -182,8 +182,8 @@ def characteristic_values(q, orders):
         kind: np.moveaxis(np.linalg.eigvalsh(_hill_matrices(q, size, kind)), -1, 0)
         for kind in ("a_even", "a_odd", "b_odd", "b_even")
     }
-    a_n = np.empty((orders + 1,) + q.shape)
-    b_n = np.empty((orders,) + q.shape)
+    a_n = np.empty((orders + 1, *q.shape))
+    b_n = np.empty((orders, *q.shape))
     for n in range(orders + 1):
         a_n[n] = ev["a_even"][n // 2] if n % 2 == 0 else ev["a_odd"][n // 2]
     for n in range(1, orders + 1):
