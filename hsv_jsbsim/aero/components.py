@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +27,7 @@ __all__ = ["DEFAULT_GRID", "build_default_components", "check_components", "chan
 #: lie), alpha -10..20 deg (every 2.5 deg within +-5 deg), beta -10..10 deg (every 1 deg within +-2 deg, where
 #: the lateral runs live), deflection -25..25 deg (every 3 deg near 0, where the SAS works; the
 #: grid is clipped to the range every surface allows and that range's ends are added).
-DEFAULT_GRID = {
+DEFAULT_GRID: dict[str, Any] = {  # the axes' breakpoints (tuples) and the altitude [m]
     "mach": (5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0, 25.0),
     "alpha_deg": (-10.0, -5.0, -2.5, 0.0, 2.5, 5.0, 10.0, 15.0, 20.0),
     "beta_deg": (-10.0, -6.0, -4.0, -2.0, -1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 6.0, 10.0),
@@ -154,9 +155,9 @@ def check_components(vehicle, components):
         return arr
 
     body = {c: get(f"body_{c}", ("mach", "alpha", "beta")) for c in BODY_COEFFICIENTS}
-    surfaces = {}
-    for c in BODY_COEFFICIENTS:
-        arr = get(f"surface_{c}", ("surface", "mach", "alpha", "beta", "deflection")) if db_surfaces else None
+    surfaces: dict[str, dict[str, np.ndarray]] = {}
+    for c in BODY_COEFFICIENTS if db_surfaces else ():
+        arr = get(f"surface_{c}", ("surface", "mach", "alpha", "beta", "deflection"))
         for i, s in enumerate(db_surfaces):
             surfaces.setdefault(s, {})[c] = arr[i]
     damping = {d: get(d, ("mach", "alpha", "beta")) for d in DAMPING_NAMES}

@@ -249,6 +249,7 @@ def _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temp
         out["cp"][sl] = base.cp
         out["prms_over_qbar"][sl] = 2.0 * prms(base.rho_ratio, base.velocity_ratio, base.mach_e, wall_temperature_ratio)
         # stability derivatives (central differences of the facet pressure law, chain rule)
+        assert base.d_dalpha is not None and base.d_dbeta is not None  # derivatives=True
         for name, (coef, angle) in STABILITY_DERIVATIVES.items():
             d = (base.d_dalpha if angle == "alpha" else base.d_dbeta)[coef]
             out[name][sl] = np.broadcast_to(d, out[name][sl].shape)
@@ -510,7 +511,7 @@ def build_components(
             np.array([float(s.channels.get(c, 0.0)) for s in surfaces]),
             {"units": "deg/deg", "long_name": f"surface deflection per degree of {c}"},
         )
-    data_vars = {}
+    data_vars: dict[str, tuple] = {}
     for k in COMPONENT_COEFFICIENTS:
         data_vars[f"body_{k}"] = (
             ("mach", "alpha", "beta"),

@@ -29,7 +29,7 @@ References
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -148,12 +148,15 @@ def _blocked(core, *args):
     scalars for a scalar call)."""
     shape = np.broadcast_shapes(*(a.shape for a in args))
     size = int(np.prod(shape))
-    flat = [np.float64(a.ravel()[0]) if (a.size == 1 and size > 1) else np.broadcast_to(a, shape).ravel() for a in args]
-    outs = None
+    # numpy scalars (size-1 arguments, sliced never: see the ndim test below) or 1-D arrays
+    flat: list[Any] = [
+        np.float64(a.ravel()[0]) if (a.size == 1 and size > 1) else np.broadcast_to(a, shape).ravel() for a in args
+    ]
+    outs: list[np.ndarray] = []
     for lo in range(0, size, _BLOCK) if size else [0]:
         hi = min(lo + _BLOCK, size)
         res = core(*(a if a.ndim == 0 else a[lo:hi] for a in flat))
-        if outs is None:
+        if not outs:
             outs = [np.empty(size, dtype=np.asarray(r).dtype) for r in res]
         for o, r in zip(outs, res, strict=True):
             o[lo:hi] = r

@@ -246,7 +246,7 @@ def _failed_row(exc: BaseException) -> dict:
 
 def _complete_row(spec: dict, out: dict) -> dict:
     """The store row: identity and inputs from the spec (authoritative), outputs from the run."""
-    row = {"run_id": int(spec["run_id"]), "seed": int(spec["seed"])}
+    row: dict[str, object] = {"run_id": int(spec["run_id"]), "seed": int(spec["seed"])}
     for k in INPUTS:
         row[k] = spec[k]
     for k in (
@@ -499,11 +499,9 @@ class _Collector:
         """Write the buffered rows as one part when full, old enough or ``force``."""
         if not self.buffer:
             return
-        if (
-            force
-            or len(self.buffer) >= self.part_rows
-            or time.monotonic() - self.first_buffered >= self.flush_interval_s
-        ):
+        first = self.first_buffered  # set with the first buffered row
+        age_s = 0.0 if first is None else time.monotonic() - first
+        if force or len(self.buffer) >= self.part_rows or age_s >= self.flush_interval_s:
             self.store.write_rows(self.buffer)
             self.buffer, self.first_buffered = [], None
 

@@ -96,7 +96,8 @@ PLANS = ("grid", "lhs", "random")
 DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "truncnorm": ("mean", "std", "low", "high")}
 ASSUMPTIONS = ("full", "paper")
 
-_SCHEMA = {
+#: section -> key -> type of the study file (None: a section with its own checks)
+_SCHEMA: dict[str, dict[str, type] | None] = {
     "study": {"name": str, "description": str, "vehicle": str, "plan": str, "runs": int, "seed": int, "retries": int},
     "simulation": {"duration_s": float, "dt_s": float, "assumptions": str},
     "nominal": {k: (float if t == "float" else str) for k, (t, _) in INPUTS.items()},
@@ -104,7 +105,7 @@ _SCHEMA = {
     "outputs": {"save_histories": bool, "part_rows": int, "flush_interval_s": float},
     "fluctuation": {"amplitude": str},
 }
-_DEFAULTS = {
+_DEFAULTS: dict[str, dict[str, object]] = {
     "study": {"description": "", "vehicle": "htv2_like", "plan": "grid", "retries": 2},
     "simulation": {"duration_s": 20.0, "dt_s": 0.001, "assumptions": "full"},
     "fluctuation": {"amplitude": "peak"},
@@ -332,9 +333,10 @@ class Study:
         elif self.plan == "lhs":
             axes = [d for d in self.dispersions.values() if d.kind != "fixed"]
             rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=LHS_SPAWN_KEY))
-            u = qmc.LatinHypercube(d=max(len(axes), 1), rng=rng).random(n) if axes else None
-            for j, d in enumerate(axes):
-                out[d.name] = d.from_unit(u[:, j])
+            if axes:
+                u = qmc.LatinHypercube(d=len(axes), rng=rng).random(n)
+                for j, d in enumerate(axes):
+                    out[d.name] = d.from_unit(u[:, j])
         else:  # random: run i's inputs from a grandchild of run i's SeedSequence child
             axes = [d for d in self.dispersions.values() if d.kind != "fixed"]
             children = np.random.SeedSequence(self.seed).spawn(n)

@@ -69,7 +69,7 @@ def column(name: str, *, units: str, long_name: str, variable: str, dims=None, d
 
 
 def _note(key: str, value) -> dict:
-    note = {"@type": "schema:PropertyValue", "schema:name": str(key)}
+    note: dict[str, object] = {"@type": "schema:PropertyValue", "schema:name": str(key)}
     if value is None:
         return note
     if isinstance(value, dict):

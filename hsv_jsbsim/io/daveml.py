@@ -162,7 +162,7 @@ def table_dims(ds: xr.Dataset, variables) -> list[str]:
     for v in variables:
         for d in ds[v].dims:
             if d not in dims:
-                dims.append(d)
+                dims.append(str(d))
     return dims
 
 
@@ -263,7 +263,9 @@ def daveml_document(
     creation_date = creation_date or _dt.date.today().isoformat()
     expected = {
         v: multilinear(
-            ds[v].values, [coords[d] for d in ds[v].dims], np.array([[p[d] for d in ds[v].dims] for p in check_points])
+            ds[v].values,
+            [coords[str(d)] for d in ds[v].dims],
+            np.array([[p[str(d)] for d in ds[v].dims] for p in check_points]),
         )
         for v in variables
     }
@@ -580,8 +582,8 @@ def read_daveml(path) -> xr.Dataset:
         for i, vals in zip(in_ids, bps, strict=True):
             uses.setdefault(i, set()).add(tuple(vals.tolist()))
 
-    data_vars = {}
-    coords = {}
+    data_vars: dict[str, tuple] = {}
+    coords: dict[str, tuple] = {}
     for out_id, in_ids, bp_ids, bps, data in specs:
         shape = tuple(len(b) for b in bps)
         if data.size != int(np.prod(shape)):
@@ -609,7 +611,7 @@ def read_daveml(path) -> xr.Dataset:
         )
     not_read += [v for v, info in variables.items() if info["calculation"]]
     header = _child(root, "fileHeader")
-    attrs = {"daveml_file": str(path)}
+    attrs: dict[str, object] = {"daveml_file": str(path)}
     if header is not None:
         attrs["daveml_header_name"] = header.get("name", "")
         desc = _child(header, "description")
@@ -627,11 +629,15 @@ def read_daveml_checkcases(path) -> list[StaticShot]:
     that, that ``varID``), as consumers do; ``signalUnits`` must equal the variable's units.
     """
     root = _parse(path)
-    by_name, units = {}, {}
+    by_name: dict[str, str] = {}
+    units: dict[str, str] = {}
     for vd in _children(root, "variableDef"):
-        by_name.setdefault(vd.get("name"), vd.get("varID"))
-        units[vd.get("varID")] = vd.get("units", "")
-    shots = []
+        var_id = vd.get("varID")
+        if var_id is None:  # required by the DTD
+            raise InputError(f"{path}: a variableDef has no varID")
+        by_name.setdefault(vd.get("name", var_id), var_id)
+        units[var_id] = vd.get("units", "")
+    shots: list[StaticShot] = []
     check = _child(root, "checkData")
     if check is None:
         return shots
@@ -686,14 +692,14 @@ def evaluate_tables(tables: xr.Dataset, inputs: dict[str, float]) -> dict[str, f
     Multilinear interpolation, inputs clamped to the breakpoint range (DAVE-ML ``extrapolate``
     default "neither").
     """
-    out = {}
+    out: dict[str, float] = {}
     for v in tables.data_vars:
-        dims = list(tables[v].dims)
+        dims = [str(d) for d in tables[v].dims]
         missing = [d.split("__")[0] for d in dims if d.split("__")[0] not in inputs]
         if missing:
             raise InputError(f"evaluating {v!r} needs input(s) {missing}")
         point = np.array([[inputs[d.split("__")[0]] for d in dims]])
-        out[v] = float(multilinear(tables[v].values, [tables[d].values for d in dims], point)[0])
+        out[str(v)] = float(multilinear(tables[v].values, [tables[d].values for d in dims], point)[0])
     return out
 
 

@@ -33,6 +33,7 @@ NetCDF/MATLAB attributes).
 from __future__ import annotations
 
 import json
+from collections.abc import Hashable
 from pathlib import Path
 
 import numpy as np
@@ -123,18 +124,19 @@ _LONG_NAMES = {
 
 def table_variables(ds: xr.Dataset) -> list[str]:
     """The data variables written as tables: all without a ``facet`` dim, coefficients first."""
-    names = [v for v in ds.data_vars if "facet" not in ds[v].dims and ds[v].ndim > 0]
+    names = [str(v) for v in ds.data_vars if "facet" not in ds[v].dims and ds[v].ndim > 0]
     if not names:
         raise InputError("the aero database has no gridded tables (no data variable without a 'facet' dim)")
     first = [v for v in COEFFICIENTS if v in names]
     return first + [v for v in names if v not in first]
 
 
-def _units(ds: xr.Dataset, name: str) -> str:
+def _units(ds: xr.Dataset, name: Hashable) -> str:
     """The units of a variable or coordinate: its ``units`` attribute, else inferred from the schema."""
     units = ds[name].attrs.get("units")
     if units is not None:
         return str(units)
+    name = str(name)
     if name == "mach" or name in COEFFICIENTS:
         return "1"
     if name in ("alpha", "beta") or name in CHANNELS:
@@ -146,8 +148,8 @@ def _units(ds: xr.Dataset, name: str) -> str:
     return "1"
 
 
-def _long_name(ds: xr.Dataset, name: str) -> str:
-    return str(ds[name].attrs.get("long_name", _LONG_NAMES.get(name, name)))
+def _long_name(ds: xr.Dataset, name: Hashable) -> str:
+    return str(ds[name].attrs.get("long_name", _LONG_NAMES.get(str(name), name)))
 
 
 def _column_name(ds: xr.Dataset, dim: str) -> str:
@@ -433,10 +435,10 @@ def write_mat(ds: xr.Dataset, path) -> Path:
     clash = [v for v in variables if v in columns.values()]
     if clash:
         raise InputError(f"MATLAB export: table name(s) {clash} clash with breakpoint vector names")
-    mdict = {columns[d]: np.asarray(ds[d].values, dtype=float) for d in dims}
+    mdict: dict[str, object] = {columns[d]: np.asarray(ds[d].values, dtype=float) for d in dims}
     for v in variables:
         mdict[v] = np.asarray(ds[v].values, dtype=float)
-    mdict["breakpoints"] = {v: ",".join(columns[d] for d in ds[v].dims) for v in variables}
+    mdict["breakpoints"] = {v: ",".join(columns[str(d)] for d in ds[v].dims) for v in variables}
     mdict["units"] = {**{columns[d]: _units(ds, d) for d in dims}, **{v: _units(ds, v) for v in variables}}
     mdict["long_names"] = {**{columns[d]: _long_name(ds, d) for d in dims}, **{v: _long_name(ds, v) for v in variables}}
     attrs = {}
@@ -586,7 +588,7 @@ def jsbsim_aerodynamics(ds: xr.Dataset, properties: dict | None = None, prefix: 
         lines.append(f'    <function name="aero/{kind}/{axis}_hsv">')
         lines.append(jsbsim_xml.elem("description", f"{axis} {kind} from {c}_total", 6))
         lines.append("      <product>")
-        factors = ["aero/qbar-psf", "metrics/Sw-sqft"] + ([length] if kind == "moment" else [])
+        factors = ["aero/qbar-psf", "metrics/Sw-sqft"] + ([length] if kind == "moment" and length else [])
         for p in [*factors, f"{prefix}{c}_total"]:
             lines.append(jsbsim_xml.elem("property", p, 8))
         lines.append("      </product>")

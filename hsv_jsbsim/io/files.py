@@ -63,7 +63,10 @@ def _installed_data_dir() -> Path:
 
     Wheels install as real files, so the resource is a real folder (JSBSim needs a directory
     path, not a traversable)."""
-    return Path(os.fspath(importlib.resources.files("hsv_jsbsim") / "_data"))
+    data = importlib.resources.files("hsv_jsbsim") / "_data"
+    if not isinstance(data, os.PathLike):  # a zipped install: no real folder to hand JSBSim
+        raise FileNotFoundError(f"hsv_jsbsim's data {data!r} is not a folder on disk (install the wheel unzipped)")
+    return Path(data)
 
 
 #: The ``data/`` folder: ``<clone>/data`` from a clone, ``hsv_jsbsim/_data`` from a wheel.

@@ -10,6 +10,7 @@ gives a bar that prints nothing but still counts.
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 from tqdm import tqdm
 
@@ -39,6 +40,8 @@ class _NoBareNewline:
 class _LineBar(tqdm):
     """tqdm that writes one plain line per refresh (no carriage returns) for non-terminals,
     and a final line with the final counts when closed."""
+
+    fp: Any  # the output stream (tqdm sets it)
 
     def __init__(self, *args, **kwargs):
         if kwargs.get("total") is not None:

@@ -863,7 +863,7 @@ SCRIPT_INTEGRATORS = {
 SCRIPT_BETA_LIMIT_DEG = 30.0
 
 
-def _event(name: str, condition: str, sets: dict, indent: int = 4, logic: str | None = None) -> str:
+def _event(name: str, condition: str | list[str], sets: dict, indent: int = 4, logic: str | None = None) -> str:
     pad = " " * indent
     lines = [condition] if isinstance(condition, str) else list(condition)
     if len(lines) == 1:

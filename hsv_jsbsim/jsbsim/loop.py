@@ -62,9 +62,9 @@ class CoefficientSchedule:
     def __init__(self, vehicle, alpha_deg):
         self.vehicle = vehicle
         self.alpha_deg = alpha_deg
-        self.grid = None
+        self.grid: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def _build(self, mach, alt):
+    def _build(self, mach, alt) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         ms = mach * np.array([1 - self.DM, 1.0, 1 + self.DM])
         hs = np.clip(alt + np.array([-self.DH, 0.0, self.DH]), 0.0, MAX_ALTITUDE_M)
         if hs[0] == hs[1]:
@@ -75,14 +75,14 @@ class CoefficientSchedule:
             hs[0] = hs[1] - self.DH
         mc = mathieu_coefficients(self.vehicle, ms[:, None], hs[None, :], self.alpha_deg)
         self.grid = (ms, hs, np.asarray(mc.N_betaf, float), np.asarray(mc.L_betaf, float))
+        return self.grid
 
     def at(self, mach, alt):
         """(N_betaf, L_betaf) [N m/rad] at Mach ``mach`` and altitude ``alt`` [m]."""
-        if self.grid is None or not (
-            self.grid[0][0] <= mach <= self.grid[0][-1] and self.grid[1][0] <= alt <= self.grid[1][-1]
-        ):
-            self._build(mach, alt)
-        ms, hs, nf, lf = self.grid
+        grid = self.grid
+        if grid is None or not (grid[0][0] <= mach <= grid[0][-1] and grid[1][0] <= alt <= grid[1][-1]):
+            grid = self._build(mach, alt)
+        ms, hs, nf, lf = grid
         i = min(max(int(np.searchsorted(ms, mach) - 1), 0), 1)
         j = min(max(int(np.searchsorted(hs, alt) - 1), 0), 1)
         u = (mach - ms[i]) / (ms[i + 1] - ms[i])
@@ -286,7 +286,6 @@ def run_loop(
     alpha0 = g_alpha()  # the limit applies to the departure from the initial alpha
     inject = g is not None
     comp = None if paper is None else paper_compensation(fdm, paper, node, g_phi, g_theta, g_psi, g_alpha, set_L, set_N)
-    compensate = comp is not None
     pitch = pitch_sas is not None
     if pitch:
         elev = CHANNEL_CMD_PROPS["elevator"]
@@ -339,21 +338,21 @@ def run_loop(
         b = g_beta()
         if not (-lim < b < lim):  # also catches NaN
             diverged = True
-            if compensate:  # the crossing state, no compensation applied
+            if comp is not None:  # the crossing state, no compensation applied
                 if i < len(c_t):
                     record(i, n, b, 0.0, 0.0)
                     i += 1
                 break
         if not inject:
             Ni = Li = 0.0
-        elif compensate:  # the order of the products of the paper's loop before issue 12
+        elif comp is not None:  # the order of the products of the paper's loop before issue 12
             gn = g[n]
             Ni, Li = (cN * gn * b, cL * gn * b) if parametric else (cN * gn, cL * gn)
         else:
             gb = g[n] * b if parametric else g[n]
             Ni = cN * gb
             Li = cL * gb
-        if compensate:
+        if comp is not None:
             Li = comp(n, Li, Ni)
         elif inject:
             set_N(Ni)
@@ -375,7 +374,7 @@ def run_loop(
             b = g_beta()
             if not (-lim < b < lim):
                 break
-            if compensate:
+            if comp is not None:
                 if inject:
                     gm = g[m]
                     comp(m, cL * gm * b, cN * gm * b) if parametric else comp(m, cL * gm, cN * gm)

@@ -298,7 +298,10 @@ def aircraft_envelope(xml_path) -> dict | None:
         return None
     block = m.group(1)
     betas = [float(x) for x in re.findall(r'<tableData breakPoint="([^"]+)"', block)]
-    first = re.search(r"<tableData[^>]*>(.*?)</tableData>", block, re.S).group(1).strip().splitlines()
+    table = re.search(r"<tableData[^>]*>(.*?)</tableData>", block, re.S)
+    if table is None:
+        return None
+    first = table.group(1).strip().splitlines()
     alphas = [float(x) for x in first[0].split()]
     machs = [float(line.split()[0]) for line in first[1:] if line.strip()]
     return {
@@ -540,8 +543,8 @@ def _injection(spec, vehicle, n_steps, dt_s, seed, mach, altitude_m, alpha_deg, 
     if constant:
         const = (fixed_n if fixed_n is not None else amp * nb0, fixed_l if fixed_l is not None else amp * lb0)
 
-        def coeff_fn(m, h, _c=const):
-            return _c
+        def coeff_fn(m, h):
+            return const
     else:
 
         def coeff_fn(m, h):

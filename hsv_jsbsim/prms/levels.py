@@ -45,6 +45,7 @@ sign of the steady N_beta.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -162,6 +163,7 @@ def facet_prms(
         te = edge_temperature_K(m[..., None], t_inf[..., None], res.velocity_ratio, res.mach_e, gamma)
     tw = wall_temperature_ratio_of(res.mach_e, wall_temperature_ratio, wall, wall_temperature_K, te, gamma)
     ratio = 2.0 * prms(res.rho_ratio, res.velocity_ratio, res.mach_e, tw)
+    assert res.areas_m2 is not None and res.normals is not None and res.arms_m is not None  # per_facet=True
     return FacetPrms(
         prms_Pa=ratio * qbar[..., None],
         prms_over_qbar=ratio,
@@ -235,7 +237,7 @@ def mathieu_coefficients(
     mach_arr, alpha_rad, _ = facetflow.check_conditions(mach, np.radians(check_finite("alpha_deg", alpha_deg)), 0.0)
     panels = facetflow.prepare(vehicle)
     h = float(beta_step_rad)
-    beta = np.array([h, -h]).reshape((2,) + (1,) * np.ndim(np.broadcast(mach_arr, alpha_rad, altitude_m)))
+    beta = np.array([h, -h]).reshape((2,) + (1,) * np.broadcast(mach_arr, alpha_rad, altitude_m).ndim)
     fp = facet_prms(
         panels,
         mach_arr,
@@ -405,7 +407,7 @@ def spl_by_wall_model(
 
     Eq. 1 as printed (``"paper"``, Tw/Te = 1) gives about 154 dB there on the default vehicle; the
     recovery-temperature wall (``"adiabatic"``) about 143 dB."""
-    walls = [("paper", {"wall": "paper"}), ("adiabatic", {"wall": "adiabatic"})]
+    walls: list[tuple[str, dict[str, Any]]] = [("paper", {"wall": "paper"}), ("adiabatic", {"wall": "adiabatic"})]
     walls += [(f"T_w = {float(t):g} K", {"wall_temperature_K": float(t)}) for t in wall_temperatures_K]
     out = {}
     for label, kw in walls:

@@ -14,15 +14,19 @@ from __future__ import annotations
 import base64
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 from markdown_it import MarkdownIt
 
 from hsv_jsbsim import __version__
 from hsv_jsbsim.io.markdown import markdown_table  # re-exported for callers of the 0.1 report module
+
+if TYPE_CHECKING:
+    from hsv_jsbsim.vehicle.geometry import Vehicle
 
 __all__ = ["Context", "Section", "markdown_table", "markdown_to_html", "run_stages", "write_report"]
 
@@ -35,7 +39,7 @@ class Section:
     markdown: str
     figures: list[Path] = field(default_factory=list)
     tables: dict[str, Path] = field(default_factory=dict)
-    numbers: dict[str, float] = field(default_factory=dict)
+    numbers: dict[str, Any] = field(default_factory=dict)  # the numbers behind the text (JSON)
 
 
 @dataclass
@@ -44,7 +48,7 @@ class Context:
 
     out_dir: Path
     quick: bool
-    vehicle: object
+    vehicle: Vehicle
     results: dict = field(default_factory=dict)
 
     def table(self, name: str, frame: pd.DataFrame) -> Path:
@@ -60,7 +64,7 @@ def _progress(i: int, n: int, title: str, status: str, seconds: float) -> None:
     print(f"[{i}/{n}] {title}: {status} ({seconds:.1f} s)", file=sys.stderr, flush=True)
 
 
-def run_stages(ctx: Context, stages: list[tuple[str, Callable[[Context], Section]]]) -> list[Section]:
+def run_stages(ctx: Context, stages: Sequence[tuple[str, Callable[[Context], Section]]]) -> list[Section]:
     """Run ``stages`` in order with a progress line each on stderr (title, time taken)."""
     sections = []
     for i, (title, fn) in enumerate(stages, start=1):

@@ -160,10 +160,10 @@ class Target:
         bits = [self.quantity]
         for name, arr, unit in (
             ("M", self.mach, ""),
-            ("h", self.altitude_m / 1000.0, " km"),
+            ("h", np.asarray(self.altitude_m) / 1000.0, " km"),
             ("alpha", self.alpha_deg, " deg"),
         ):
-            u = np.unique(arr)
+            u = np.unique(np.asarray(arr))
             bits.append(f"{name} {u[0]:g}{unit}" if u.size == 1 else f"{name} {u.min():g}..{u.max():g}{unit}")
         return " ".join(bits)
 
@@ -173,9 +173,9 @@ class Target:
 
     @property
     def goal(self) -> float:
-        return float(
-            self.value if self.value is not None else (self.minimum if self.minimum is not None else self.maximum)
-        )
+        goal = self.value if self.value is not None else (self.minimum if self.minimum is not None else self.maximum)
+        assert goal is not None  # exactly one is given (__post_init__)
+        return float(goal)
 
     @property
     def residual_scale(self) -> float:
@@ -201,6 +201,7 @@ class Target:
         tol = 0.05 * self.residual_scale if self.tolerance is None else float(self.tolerance)
         if self.minimum is not None:
             return q >= self.minimum - tol
+        assert self.maximum is not None  # exactly one is given (__post_init__)
         return q <= self.maximum + tol
 
 
@@ -210,7 +211,9 @@ class Target:
 
 def _stack_conditions(targets):
     """Concatenated conditions of the lateral and the Cm_alpha targets, and each target's slice."""
-    lat, lon, where = [[], [], []], [[], [], []], []
+    lat: list[list] = [[], [], []]
+    lon: list[list] = [[], [], []]
+    where: list[tuple[bool, slice]] = []
     for t in targets:
         bucket = lon if t.quantity == "Cm_alpha" else lat
         start = sum(len(x) for x in bucket[0])
@@ -227,7 +230,7 @@ def derivatives(vehicle, targets) -> list[np.ndarray]:
     Cm_alpha targets."""
     targets = list(targets)
     lat, lon, where = _stack_conditions(targets)
-    values = {}
+    values: dict[str, np.ndarray] = {}
     if lat[0].size:
         mc = mathieu_coefficients(vehicle, lat[0], lat[1], lat[2])
         values.update(
@@ -238,6 +241,7 @@ def derivatives(vehicle, targets) -> list[np.ndarray]:
         )
     if lon[0].size:
         res = facetflow.evaluate(vehicle, lon[0], np.radians(lon[2]), 0.0, derivatives=True)
+        assert res.d_dalpha is not None  # derivatives=True
         values["Cm_alpha"] = np.asarray(res.d_dalpha["Cm"])
     return [values[t.quantity][sl] for t, (_, sl) in zip(targets, where)]
 
@@ -395,7 +399,7 @@ class _Problem:
     # -- parameters <-> vehicle ------------------------------------------------------------
 
     def fin_params(self, theta) -> dict:
-        vals = {name: {} for name in self.params0}
+        vals: dict[str, dict] = {name: {} for name in self.params0}
         for f, x in zip(self.free, theta):
             vals[f.fin][f.param] = x
         out = {}
@@ -599,6 +603,7 @@ def fit_fins(
         nfev += int(sol.nfev)
         if best is None or sol.cost < best.cost - 1e-15:
             best = sol
+    assert best is not None  # the first start always runs
     theta = problem.lo + best.x * scale
     fitted, params = problem.candidate(theta)
     qs = derivatives(fitted, targets)

@@ -172,7 +172,7 @@ class LateralModel:
     roll_hold: bool
     yaw_damper: bool
     sas: dict
-    coefficients: object
+    coefficients: fluctuation.MathieuCoefficients
     derivatives: dict = field(repr=False)
 
     @property
@@ -363,7 +363,7 @@ def _aero_derivatives(vehicle, mach, alpha_deg, altitude_m, step_deg, elevator_d
     h_rad = np.radians(h)
     for chan, tag in (("aileron", "da"), ("rudder", "dr")):
         other = "rudder" if chan == "aileron" else "aileron"
-        sl = ds.isel(beta=i0, **{other: 1})
+        sl = ds.isel({"beta": i0, other: 1})
         for c in ("CY", "Cl", "Cn"):
             v = sl[c].transpose("mach", "alpha", chan).values
             out[f"{c}_{tag}"] = pick((v[..., 2] - v[..., 0]) / (2.0 * h_rad))
@@ -833,7 +833,7 @@ def stability_maps(
         kp_as.append(np.asarray(mod_as.paper_growth_rate(f, scs[:, None])).T)
         kf_ma.append(np.asarray(mod_ma.growth_rate(f, s_ma)))
         kp_ma.append(np.asarray(mod_ma.paper_growth_rate(f, s_ma)))
-    kf_as, kp_as, kf_ma, kp_ma = (np.stack(x) for x in (kf_as, kp_as, kf_ma, kp_ma))
+    kf_as, kp_as, kf_ma, kp_ma = (np.stack(x) for x in (kf_as, kp_as, kf_ma, kp_ma))  # type: ignore[assignment]
     unit = {"units": "log10/s"}
     ds = xr.Dataset(
         {

@@ -189,7 +189,7 @@ def _convex_hull_2d(points) -> np.ndarray:
         raise InputError("a planform needs at least 3 distinct points in x-y")
 
     def half(seq):
-        out = []
+        out: list[tuple[float, ...]] = []
         for p in seq:
             while (
                 len(out) >= 2

@@ -534,6 +534,11 @@ class Vehicle:
     it came from, or None); description.
     """
 
+    # set by __init__ (checked > 0, defaults from the planform)
+    s_ref_m2: float  #: aerodynamic reference area [m^2]
+    b_ref_m: float  #: reference span [m]
+    c_ref_m: float  #: reference chord [m]
+
     def __init__(
         self,
         name,
@@ -685,11 +690,12 @@ class Vehicle:
             if not path.is_file():
                 raise InputError(f"mesh file {str(path)!r} does not exist")
             try:
-                mesh = trimesh.load(str(path), force="mesh", process=True)
+                loaded = trimesh.load(str(path), force="mesh", process=True)
             except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds
                 raise InputError(f"{path}: trimesh cannot read it as a mesh: {exc}") from None
-            if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+            if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
                 raise InputError(f"{path}: no triangles found")
+            mesh = loaded
             name = name or path.stem
             source = str(path)
         faces = np.asarray(mesh.faces)
@@ -769,7 +775,7 @@ class Vehicle:
             surfaces.append(_control_surface_from_table(Table(item, f"control_surface[{i}]", str(path))))
 
         mp = top.sub("mass_properties", None)
-        overrides = {"mass_kg": None, "cg_m": None, "inertia_kg_m2": None}
+        overrides: dict[str, object] = {"mass_kg": None, "cg_m": None, "inertia_kg_m2": None}
         allow = False
         if mp is not None:
             overrides["mass_kg"] = mp.get("mass_kg", float, None, positive=True)

@@ -48,7 +48,7 @@ def conclusion_verdicts(c: ConclusionNumbers, prms_numbers: dict, mathieu_number
     computed, from the numbers and the thresholds of ``verdict_thresholds.toml``.  Conclusion 4
     ("about an order of magnitude") has no verdict: the report shows a/b and the claim."""
     kn = threshold("k_neutral")
-    out = {
+    out: dict[str, bool | None] = {
         "1_paper_level": c.k_nominal_max > kn,
         "1_any_scale": any(_finite(o.scale) for o in c.onset.values()),
         "2": c.k_negative_a > kn,

@@ -24,7 +24,7 @@ GROWING_BETA0_DEG = 1e-6
 
 def _jsbsim_cases(a: float, b: float):
     """The JSBSim cases of stage 5: (label, fluctuation dict or None, dt_s, beta0_deg)."""
-    cases = [("no fluctuation", None, 0.001, 1.0)]
+    cases: list[tuple[str, dict | None, float, float]] = [("no fluctuation", None, 0.001, 1.0)]
     for f, dt in ((1.0, 0.001), (10.0, 0.001), (100.0, 0.00025)):
         cases.append((f"sine {f:g} Hz, scale 1", {"model": "sine", "freq_hz": f, "scale": 1.0}, dt, 1.0))
     s = tongue_scale(a, b, 1.0)
@@ -217,6 +217,7 @@ def stage_jsbsim(ctx: Context) -> Section:
         ]
     ]
     errors = jsbsim_errors(frame)
+    assert errors is not None  # frame is a table
     tol = threshold("k_agreement")
     err_paper, err_full = errors["err_paper"], errors["err_full"]
     text = f"""

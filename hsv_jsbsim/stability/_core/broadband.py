@@ -180,7 +180,7 @@ class LyapunovEstimate:
     dt_s: float
     burn_in_s: float
     spectrum: dict = field(default_factory=dict)
-    k_paths: np.ndarray = None
+    k_paths: np.ndarray | None = None
 
 
 def lyapunov_estimate(a, b, spectrum, duration_s, n_paths, seed=None, damping=0.0, dt_s=None, burn_in_fraction=0.1):

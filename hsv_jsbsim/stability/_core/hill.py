@@ -86,7 +86,7 @@ def monodromy_log_trace(A, q, N=None):
     h_hi = np.broadcast_to(np.exp(_tail_log(A, q2, N + 2)), shape).copy()  # h_{n+2}
     h_lo = np.broadcast_to(np.exp(_tail_log(A, q2, N + 1)), shape).copy()  # h_{n+1}
     tmp = np.empty(shape)
-    log_scale = 0.0
+    log_scale: float | np.ndarray = 0.0
     # growth bound: h1^2 ~ |tr M| <= exp(pi sqrt(|A| + 2|q|)), so log|h| <= pi/2 sqrt(|A| + 2|q|)
     bound = np.pi / 2.0 * np.sqrt(np.abs(A) + 2.0 * np.sqrt(q2))
     need_rescale = float(np.max(bound, initial=0.0)) > _RESCALE_LOG
