@@ -46,7 +46,7 @@ PLACEHOLDERS = {
 TOO_SLOW = {
     # the full reproduction takes about a minute; --quick runs the same stages on coarse grids
     "hsv reproduce": "hsv reproduce --quick",
-    "hsv reproduce --out out_dir --quick --vehicle htv2_like": None,  # already quick
+    "hsv reproduce --out out_dir --quick --vehicle htv2_like --quiet": None,  # already quick
     # the default database grid (21 x 31 x 21 with the rudder axis) takes minutes: a small grid
     "hsv aero build --out aero.nc --rudder=-20:20:10": (
         "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2 --rudder=-20:20:20"
@@ -215,6 +215,9 @@ def test_examples_are_found():
     assert {"README.md", "lateral.py", "simulate.py", "mathieu.py", "aero.py"} <= wheres
     assert "hsv run scripts/htv2_like_20km_mach10_yaw_kick.xml --fluctuation sine --freq 1 --out kick.csv" in EXAMPLES
     assert not [c for c in EXAMPLES if "htv2_20km_yaw_kick" in c]
+    # the --quiet of the commands with progress on long work runs in a documented example
+    for command in ("hsv reproduce", "hsv mathieu chart"):
+        assert [c for c in EXAMPLES if c.startswith(command) and "--quiet" in c], command
 
 
 def test_runnable_rule():

@@ -85,6 +85,15 @@ def test_every_stage_ran(report_dir):
 
 
 @pytest.mark.slow
+def test_the_long_stages_show_their_steps(report_dir):
+    """Stages 4-6 draw their steps with hsv_jsbsim.io.progress (a plain line per update here:
+    stderr is a pipe), up to the full count; stdout held only the report's path (the fixture)."""
+    _, stderr = report_dir
+    for desc in (r"4\. Mathieu charts", r"5\. JSBSim runs", r"hsv mc run"):
+        assert re.search(rf"^{desc}: 100% (\d+)/\1 ", stderr, re.M), f"no final progress line for {desc}"
+
+
+@pytest.mark.slow
 def test_tables_and_figures_exist(report_dir):
     out, _ = report_dir
     for name in EXPECTED_TABLES + EXPECTED_FIGURES:

@@ -94,9 +94,9 @@ def add_out(parser, what: str, *, required: bool = False, default=None, type=str
     parser.add_argument("--out", required=required, default=default, type=type, help=f"{what}{extra}")
 
 
-def add_quiet(parser) -> None:
+def add_quiet(parser, help_text: str = "no progress bar on stderr") -> None:
     """``--quiet``: no progress on stderr."""
-    parser.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    parser.add_argument("--quiet", action="store_true", help=help_text)
 
 
 def add_verbose(parser) -> None:
@@ -191,18 +191,9 @@ def check_output_dir(path, option: str = "--out") -> None:
 
 @contextmanager
 def progress_callback(desc: str, unit: str = "it", enabled: bool = True, total: int | None = None):
-    """A ``callback(done, total)`` for library functions that report progress that way (e.g.
-    :func:`hsv_jsbsim.aero.database.build`), drawing :func:`hsv_jsbsim.io.progress.progress`
-    on stderr; ``enabled=False`` (``--quiet``) draws nothing."""
-    from hsv_jsbsim.io.progress import progress
+    """:func:`hsv_jsbsim.io.progress.progress_callback` (imported when used: tqdm stays out of
+    ``hsv --help``)."""
+    from hsv_jsbsim.io.progress import progress_callback as callback
 
-    with progress(total=total, desc=desc, unit=unit, enabled=enabled) as bar:
-
-        def update(done: int, total: int) -> None:
-            if bar.total != total:
-                bar.total = total
-            bar.update(done - bar.n)
-            if done >= total:
-                bar.refresh()  # the final count even when the last update fell inside min_interval_s
-
+    with callback(desc, unit=unit, enabled=enabled, total=total) as update:
         yield update

@@ -1,16 +1,17 @@
 """``hsv mathieu``: Floquet growth rate of the lateral Mathieu equation and the stability chart.
 
     hsv mathieu k --a 40 --b 30 --freq 1 [--damping 0.5] [--method floquet|magnus|paper]
-    hsv mathieu chart --freq 1 10 100 --out DIR [--damping C] [--n 400]
+    hsv mathieu chart --freq 1 10 100 --out DIR [--damping C] [--n 400] [--quiet]
 
 ``k`` prints a description line and then the growth rate [log10/s] alone on the last line.
 ``chart`` writes the paper's Figure 4 with the exact k (``DIR/mathieu_stability.png``) and the
-chart data as NetCDF.
+chart data as NetCDF, printing the written paths on stdout and its progress (one step per
+panel, two panels per frequency) on stderr (``--quiet``: none).
 """
 
 from __future__ import annotations
 
-from hsv_jsbsim.commands._common import add_out, plain
+from hsv_jsbsim.commands._common import add_out, add_quiet, plain, progress_callback
 
 
 def _k(args):
@@ -28,7 +29,11 @@ def _k(args):
 def _chart(args):
     from hsv_jsbsim.plots.mathieu import save_stability_figure
 
-    written = save_stability_figure(args.out, freqs_hz=args.freq, damping=args.damping, n=args.n, orders=args.orders)
+    n_panels = 2 * len(args.freq)
+    with progress_callback("hsv mathieu chart", unit="panel", enabled=not args.quiet, total=n_panels) as update:
+        written = save_stability_figure(
+            args.out, freqs_hz=args.freq, damping=args.damping, n=args.n, orders=args.orders, progress=update
+        )
     for path in written:
         print(path)
     return 0
@@ -54,7 +59,13 @@ def register(subparsers):
     )
     pk.add_argument("--periods", type=int, default=10, help="horizon in periods for --method paper")
     pk.set_defaults(func=_k)
-    pc = sub.add_parser("chart", help="the paper's Figure 4 with exact k and transition curves")
+    pc = sub.add_parser(
+        "chart",
+        help="the paper's Figure 4 with exact k and transition curves",
+        description="The paper's Figure 4 with the exact Floquet k [log10/s] and the transition curves: "
+        "mathieu_stability.png and one NetCDF file per panel in the output directory, the written paths on "
+        "stdout, progress (one step per panel, two panels per frequency) on stderr.",
+    )
     pc.add_argument(
         "--freq", type=float, nargs="+", default=[1.0, 10.0, 100.0], help="forcing frequencies [Hz] (default 1 10 100)"
     )
@@ -62,5 +73,6 @@ def register(subparsers):
     pc.add_argument("--damping", type=float, default=0.0, help="damping c [1/s] (default 0)")
     pc.add_argument("--n", type=int, default=400, help="grid points per axis per panel (default 400)")
     pc.add_argument("--orders", type=int, default=6, help="highest transition-curve order (default 6)")
+    add_quiet(pc)
     pc.set_defaults(func=_chart)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])

@@ -1,22 +1,36 @@
-"""``hsv reproduce [--out DIR] [--quick] [--vehicle V]``: the paper end to end (see
-:mod:`hsv_jsbsim.report.reproduce`)."""
+"""``hsv reproduce [--out DIR] [--quick] [--vehicle V] [--quiet]``: the paper end to end (see
+:mod:`hsv_jsbsim.report.reproduce`).  Progress on stderr: a line as each stage starts and ends,
+and a bar for the long stages' steps (``--quiet``: none); the report's path on stdout."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from hsv_jsbsim.commands._common import add_out, add_vehicle, add_verbose, check_output_dir, jsbsim_console
+from hsv_jsbsim.commands._common import (
+    add_out,
+    add_quiet,
+    add_vehicle,
+    add_verbose,
+    check_output_dir,
+    jsbsim_console,
+)
 
 
 def register(sub):
     p = sub.add_parser(
         "reproduce",
         help="redo Wei & Huang end to end; write report.md/report.html with the paper's results beside ours",
+        description="Redo Wei & Huang end to end into the output folder: report.md, a self-contained "
+        "report.html, the figures (PNG) and the CSVs behind every table, with the paper's results beside "
+        "ours; the report's path on stdout. On stderr, a line as each of the 7 stages starts and ends "
+        "(with its time [s]) and a progress bar over the steps of the long ones (the Figure 4 charts, "
+        "the JSBSim runs, the Monte Carlo runs).",
     )
     add_out(p, "output folder", default="reproduce_out", type=Path)
     p.add_argument("--quick", action="store_true", help="coarser grids and fewer runs, same stages (< 60 s)")
     add_vehicle(p)
     add_verbose(p)
+    add_quiet(p, help_text="no progress on stderr (neither the stage lines nor the bars)")
     p.set_defaults(func=run)
 
 
@@ -25,6 +39,6 @@ def run(args):
 
     check_output_dir(args.out)
     jsbsim_console(args.verbose)
-    path = reproduce(args.out, quick=args.quick, vehicle=args.vehicle)
+    path = reproduce(args.out, quick=args.quick, vehicle=args.vehicle, progress=not args.quiet)
     print(path)
     return 0

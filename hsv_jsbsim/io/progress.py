@@ -5,16 +5,23 @@ is not a terminal (a pipe, a log file, CI) it prints a plain line per update ins
 every ``min_interval_s`` seconds, so piped output shows every step rather than only the first
 and last (``docs/cli.md``).  ``enabled=False`` (the commands' ``--quiet`` / ``--no-progress``)
 gives a bar that prints nothing but still counts.
+
+:func:`progress_callback` wraps a bar as the ``callback(done, total)`` that library functions
+report to (:func:`hsv_jsbsim.aero.database.build`, :func:`hsv_jsbsim.plots.mathieu.stability_figure`);
+:func:`note` writes one status line (a stage starting or done) without breaking a bar that is
+drawing.  Progress goes to stderr only, never into a result on stdout or an output file.
 """
 
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 from tqdm import tqdm
 
-__all__ = ["progress"]
+__all__ = ["progress", "progress_callback", "note"]
 
 
 #: The line form's format: the counts, rate and times without the bar graphics.
@@ -47,6 +54,7 @@ class _LineBar(tqdm):
         if kwargs.get("total") is not None:
             kwargs.setdefault("bar_format", LINE_FORMAT)
         kwargs["dynamic_ncols"] = False
+        self._shown_n = -1  # the count of the line last printed (tqdm prints one in __init__)
         super().__init__(*args, **kwargs)
 
     def display(self, msg=None, pos=None):
@@ -54,13 +62,15 @@ class _LineBar(tqdm):
         if text.strip():
             self.fp.write(text + "\n")
             self.fp.flush()
+            self._shown_n = self.n
         return True
 
     def close(self):
         if self.disable:
             return
         real = self.fp
-        self.fp = _NoBareNewline(real, mute=self.last_print_n == self.n)
+        # no second final line when the last one printed (an update or a refresh) had the final count
+        self.fp = _NoBareNewline(real, mute=self._shown_n == self.n)
         try:
             super().close()
         finally:
@@ -91,3 +101,29 @@ def progress(
         mininterval=min_interval_s if not interactive else 0.1,
         **kwargs,
     )
+
+
+@contextmanager
+def progress_callback(
+    desc: str, unit: str = "it", enabled: bool = True, total: int | None = None, *, file=None
+) -> Iterator[Callable[[int, int], None]]:
+    """A ``callback(done, total)`` drawing a :func:`progress` bar (``with progress_callback(...) as
+    update: work(progress=update)``); ``enabled=False`` (``--quiet``) draws nothing."""
+    with progress(total=total, desc=desc, unit=unit, enabled=enabled, file=file) as bar:
+
+        def update(done: int, total: int) -> None:
+            if bar.total != total:
+                bar.total = total
+            bar.update(done - bar.n)
+            if done >= total:
+                bar.refresh()  # the final count even when the last update fell inside min_interval_s
+
+        yield update
+
+
+def note(message: str, enabled: bool = True, file=None) -> None:
+    """One status line on ``file`` (default stderr), through tqdm so that a bar drawing on a
+    terminal is redrawn below it rather than overwritten; nothing when not ``enabled``."""
+    if enabled:
+        tqdm.write(message, file=sys.stderr if file is None else file)
+        (sys.stderr if file is None else file).flush()

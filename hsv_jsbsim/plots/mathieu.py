@@ -67,7 +67,15 @@ def _panel(ax, chart, curves, points, title):
 
 
 def stability_figure(
-    freqs_hz=(1.0, 10.0, 100.0), damping=0.0, n=400, zoom=None, points=None, orders=6, a_range=A_RANGE, b_range=B_RANGE
+    freqs_hz=(1.0, 10.0, 100.0),
+    damping=0.0,
+    n=400,
+    zoom=None,
+    points=None,
+    orders=6,
+    a_range=A_RANGE,
+    b_range=B_RANGE,
+    progress=None,
 ):
     """The paper's Figure 4 with the exact k: one row per frequency, main and enlarged panels.
 
@@ -80,6 +88,8 @@ def stability_figure(
         (default :func:`default_zoom`).
     points : optional list of (label, a, b) operating points [1/s^2], marked on every panel.
     orders : transition curves a_0 .. a_orders, b_1 .. b_orders (solid a_n, dashed b_n).
+    progress : optional ``callback(done, total)``, called after each panel (``total`` = 2 per
+        frequency), e.g. :func:`hsv_jsbsim.io.progress.progress_callback`.
 
     Returns ``(figure, charts)`` with ``charts`` a dict (freq, "main" | "zoom") -> DataArray.
     """
@@ -112,6 +122,8 @@ def stability_figure(
             title = f"({label}) Stability region of {f:g} Hz" if key == "main" else f"({label}) Enlarged, {f:g} Hz"
             mesh = _panel(axes[row, col], chart, curves, points, title)
             fig.colorbar(mesh, ax=axes[row, col], label="k [log$_{10}$/s]")
+            if progress is not None:
+                progress(2 * row + col + 1, 2 * len(freqs))
     fig.suptitle(
         "Floquet growth rate k of $\\beta'' + c\\beta' + (a + b\\,\\sin 2\\pi f t)\\beta = 0$"
         f" (c = {damping:g} 1/s); lines: transition curves (solid a$_n$, dashed b$_n$)",
@@ -122,7 +134,8 @@ def stability_figure(
 
 def save_stability_figure(out_dir, freqs_hz=(1.0, 10.0, 100.0), points=None, **kwargs):
     """Write ``mathieu_stability.png`` and one ``mathieu_chart_<f>hz[_zoom].nc`` per panel into
-    ``out_dir`` (created); returns the list of written paths."""
+    ``out_dir`` (created); returns the list of written paths.  ``kwargs`` go to
+    :func:`stability_figure` (``progress`` among them)."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"--out {out} exists and is not a directory")

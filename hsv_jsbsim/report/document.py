@@ -3,8 +3,11 @@
 The report is a list of stages, one per claim or figure of Wei & Huang's note. Each stage is a
 function ``stage(ctx) -> Section`` that computes with the library modules (no physics here),
 writes its PNGs and CSVs into the output folder and returns Markdown. The stages run in order
-with a progress line each on stderr; :func:`write_report` then writes ``report.md`` and a
-self-contained ``report.html`` (rendered by markdown-it-py with tables, figures embedded).
+with a progress line each on stderr (a stage starting, a stage done and its time), and the long
+stages show their steps as a progress bar (:meth:`Context.steps`, :mod:`hsv_jsbsim.io.progress`);
+``Context.progress = False`` (``hsv reproduce --quiet``) silences both.  :func:`write_report`
+then writes ``report.md`` and a self-contained ``report.html`` (rendered by markdown-it-py with
+tables, figures embedded).
 
 A stage that fails stops the report with its error: nothing is shown that was not computed.
 """
@@ -12,7 +15,6 @@ A stage that fails stops the report with its error: nothing is shown that was no
 from __future__ import annotations
 
 import base64
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -24,6 +26,7 @@ from markdown_it import MarkdownIt
 
 from hsv_jsbsim import __version__
 from hsv_jsbsim.io.markdown import markdown_table  # re-exported for callers of the 0.1 report module
+from hsv_jsbsim.io.progress import note, progress_callback
 
 if TYPE_CHECKING:
     from hsv_jsbsim.vehicle.geometry import Vehicle
@@ -44,12 +47,20 @@ class Section:
 
 @dataclass
 class Context:
-    """What every stage gets: the output folder, the quick flag and shared results."""
+    """What every stage gets: the output folder, the quick flag, shared results and whether to
+    show progress on stderr."""
 
     out_dir: Path
     quick: bool
     vehicle: Vehicle
     results: dict = field(default_factory=dict)
+    progress: bool = True
+
+    def steps(self, desc: str, total: int, unit: str = "step"):
+        """A ``callback(done, total)`` drawing the progress of a long part of a stage on stderr
+        (:func:`hsv_jsbsim.io.progress.progress_callback`; nothing when ``progress`` is False).
+        Use as ``with ctx.steps("JSBSim runs", 14, "run") as update: ... update(i, 14)``."""
+        return progress_callback(desc, unit=unit, enabled=self.progress, total=total)
 
     def table(self, name: str, frame: pd.DataFrame) -> Path:
         path = self.out_dir / f"{name}.csv"
@@ -60,19 +71,16 @@ class Context:
         return self.out_dir / f"{name}.png"
 
 
-def _progress(i: int, n: int, title: str, status: str, seconds: float) -> None:
-    print(f"[{i}/{n}] {title}: {status} ({seconds:.1f} s)", file=sys.stderr, flush=True)
-
-
 def run_stages(ctx: Context, stages: Sequence[tuple[str, Callable[[Context], Section]]]) -> list[Section]:
-    """Run ``stages`` in order with a progress line each on stderr (title, time taken)."""
+    """Run ``stages`` in order with a progress line each on stderr as it starts and when it is
+    done (title, time taken), unless ``ctx.progress`` is False."""
     sections = []
     for i, (title, fn) in enumerate(stages, start=1):
         t0 = time.perf_counter()
-        print(f"[{i}/{len(stages)}] {title} ...", file=sys.stderr, flush=True)
+        note(f"[{i}/{len(stages)}] {title} ...", enabled=ctx.progress)
         section = fn(ctx)
         ctx.results[fn.__name__] = section.numbers
-        _progress(i, len(stages), title, "done", time.perf_counter() - t0)
+        note(f"[{i}/{len(stages)}] {title}: done ({time.perf_counter() - t0:.1f} s)", enabled=ctx.progress)
         sections.append(section)
     return sections
 

@@ -59,12 +59,13 @@ STAGES = [
 ]
 
 
-def reproduce(out_dir="reproduce_out", quick: bool = False, vehicle=None) -> Path:
+def reproduce(out_dir="reproduce_out", quick: bool = False, vehicle=None, *, progress: bool = True) -> Path:
     """Run every stage of the reproduction into ``out_dir`` (created); return the path of
-    ``report.md``.  ``vehicle``: a shipped name or a file (default: the default vehicle)."""
+    ``report.md``.  ``vehicle``: a shipped name or a file (default: the default vehicle).
+    ``progress``: a line per stage and the long stages' progress bars on stderr (False: none)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     v = default_vehicle() if vehicle is None else load_vehicle(vehicle)
-    ctx = Context(out_dir=out, quick=quick, vehicle=v)
+    ctx = Context(out_dir=out, quick=quick, vehicle=v, progress=progress)
     sections = run_stages(ctx, STAGES)
     return write_report(ctx, sections)

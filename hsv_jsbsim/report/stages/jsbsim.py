@@ -157,9 +157,10 @@ def stage_jsbsim(ctx: Context) -> Section:
     mc = fluctuation.mathieu_coefficients(ctx.vehicle, mach, alt, 0.0)
     a, b = float(mc.a), float(mc.b)
     duration = 6.0 if ctx.quick else 20.0
+    runs = [(case, assumptions) for case in _jsbsim_cases(a, b) for assumptions in ("paper", "full")]
     rows, histories = [], {}
-    for label, fl, dt, beta0 in _jsbsim_cases(a, b):
-        for assumptions in ("paper", "full"):
+    with ctx.steps("5. JSBSim runs", len(runs), "run") as update:
+        for i, ((label, fl, dt, beta0), assumptions) in enumerate(runs, start=1):
             df = simulate(
                 ctx.vehicle,
                 alt,
@@ -198,6 +199,7 @@ def stage_jsbsim(ctx: Context) -> Section:
                 )
             )
             histories[(label, assumptions)] = df
+            update(i, len(runs))
     frame = pd.DataFrame(rows)
     tpath = ctx.table("jsbsim_runs", frame)
     fpath = ctx.figure_path("jsbsim_beta")

@@ -18,20 +18,9 @@ from hsv_jsbsim.stability import mathieu
 TITLE = "4. Mathieu stability regions (Figure 4)"
 
 
-def stage_mathieu(ctx: Context) -> Section:
-    """Stage 4: Figure 4 with exact transition curves and the vehicle's operating points; the
-    paper's k beside the Floquet k."""
-    import matplotlib.pyplot as plt
-
-    paper = paper_numbers()
-    freqs = paper.figure4_freqs_hz
-    mc = fluctuation.mathieu_coefficients(ctx.vehicle, paper.mach, np.array(paper.altitudes_m), 0.0)
-    points = [(f"{h / 1000:g} km", float(a), float(b)) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b, strict=True)]
-    n = 120 if ctx.quick else 400
-    fig, _charts = stability_figure(freqs, n=n, points=points)
-    path = ctx.figure_path("figure4_mathieu")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+def _operating_points(points, freqs) -> list[tuple]:
+    """One row per operating point (label, a, b) and frequency: the Floquet and the paper's k,
+    inside a tongue or not, the tongue number sqrt(a)/(pi f) and the onset scale."""
     kn = threshold("k_neutral")
     rows = []
     for label, a, b in points:
@@ -51,9 +40,33 @@ def stage_mathieu(ctx: Context) -> Section:
                     float(onset),
                 )
             )
-    # the paper's definition over a chart: how often does it call a truly stable point unstable?
-    m = 80 if ctx.quick else 200
-    false_unstable = paper_k_false_unstable_fraction(m, 1.0)
+    return rows
+
+
+def stage_mathieu(ctx: Context) -> Section:
+    """Stage 4: Figure 4 with exact transition curves and the vehicle's operating points; the
+    paper's k beside the Floquet k."""
+    import matplotlib.pyplot as plt
+
+    paper = paper_numbers()
+    freqs = paper.figure4_freqs_hz
+    mc = fluctuation.mathieu_coefficients(ctx.vehicle, paper.mach, np.array(paper.altitudes_m), 0.0)
+    points = [(f"{h / 1000:g} km", float(a), float(b)) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b, strict=True)]
+    n = 120 if ctx.quick else 400
+    # steps: the chart's panels, then the operating points, then the paper's k over a chart
+    n_steps = 2 * len(freqs) + 2
+    with ctx.steps("4. Mathieu charts", n_steps, "step") as update:
+        fig, _charts = stability_figure(freqs, n=n, points=points, progress=update)
+        path = ctx.figure_path("figure4_mathieu")
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        rows = _operating_points(points, freqs)
+        update(n_steps - 1, n_steps)
+        # the paper's definition over a chart: how often does it call a truly stable point unstable?
+        m = 80 if ctx.quick else 200
+        false_unstable = paper_k_false_unstable_fraction(m, 1.0)
+        update(n_steps, n_steps)
+    kn = threshold("k_neutral")
     frame = pd.DataFrame(
         rows,
         columns=[

@@ -90,7 +90,7 @@ def stage_montecarlo(ctx: Context) -> Section:
     out = ctx.out_dir / "montecarlo"
     if out.exists():
         shutil.rmtree(out)
-    run_study(study, out, workers=1 if ctx.quick else None, progress=True)
+    run_study(study, out, workers=1 if ctx.quick else None, progress=ctx.progress)
     df = load_results(out)
     kn = threshold("k_neutral")
     if "mechanism" in df.columns:
