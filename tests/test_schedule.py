@@ -54,7 +54,7 @@ def test_bandwidth_limit_is_the_smallest_weight_that_holds_it():
     B = rng.normal(size=(6, 4, 2)) * 50.0  # a lot of authority: the plain LQR is fast
     Q, R = np.eye(4) * 100.0, np.eye(2)
     wmax = 20.0
-    K, rho, lam = sch.bandwidth_limited_lqr(A, B, Q, R, wmax)
+    _K, rho, lam = sch.bandwidth_limited_lqr(A, B, Q, R, wmax)
     assert np.all(np.abs(lam).max(axis=-1) <= wmax * (1 + 1e-9))
     assert np.all(lam.real.max(axis=-1) < 0)
     for i in range(len(A)):
@@ -129,7 +129,10 @@ def test_surface_demand_is_the_peak_of_the_closed_loop_response(vehicle):
     X[0] = x0
     for k in range(1, t.size):
         X[k] = step @ X[k - 1]
-    ch = {"aileron": np.degrees(X @ mod.derivatives["K_aileron"]), "rudder": np.degrees(X @ mod.derivatives["K_rudder"])}
+    ch = {
+        "aileron": np.degrees(X @ mod.derivatives["K_aileron"]),
+        "rudder": np.degrees(X @ mod.derivatives["K_rudder"]),
+    }
     for n, s in enumerate(vehicle.control_surfaces):
         d = sum(g * (e if c == "elevator" else ch[c]) for c, g in s.channels.items())
         lo, hi = s.deflection_limits_deg
@@ -161,7 +164,12 @@ def test_jsbsim_spot_checks_agree_with_the_map():
 
     for name, machs, alts, expect in (
         ("htv2_like", [5.0, 15.0, 25.0], [20_000.0, 60_000.0], {"stable"}),
-        ("htv2_like_low_fins", [5.0, 20.0], [20_000.0, 25_000.0], {"stable", "static_divergence", "control_saturation"}),
+        (
+            "htv2_like_low_fins",
+            [5.0, 20.0],
+            [20_000.0, 25_000.0],
+            {"stable", "static_divergence", "control_saturation"},
+        ),
     ):
         v = load_vehicle(name)
         ds = lateral.mechanism_map(v, machs, alts)

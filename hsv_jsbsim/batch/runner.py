@@ -48,12 +48,10 @@ import time
 from pathlib import Path
 from urllib.parse import urlparse
 
-import pandas as pd
-
 from hsv_jsbsim import __version__
 from hsv_jsbsim.batch import worker
-from hsv_jsbsim.batch.envelope import check_envelope, flight_envelope  # noqa: F401 - 0.1 names
-from hsv_jsbsim.batch.store import ResultStore, code_fingerprint, load_results  # noqa: F401
+from hsv_jsbsim.batch.envelope import check_envelope, flight_envelope
+from hsv_jsbsim.batch.store import ResultStore, code_fingerprint, load_results
 from hsv_jsbsim.batch.study import INPUTS, Study, load_study
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.progress import progress as progress_bar
@@ -113,7 +111,7 @@ def _worker_address() -> str:
         from distributed import get_worker
 
         return get_worker().address
-    except Exception:  # not inside a Dask worker
+    except Exception:  # noqa: BLE001 - not inside a Dask worker (distributed raises ValueError, older releases others)
         return f"pid:{os.getpid()}"
 
 
@@ -248,7 +246,7 @@ def _failed_row(exc: BaseException) -> dict:
 
 def _complete_row(spec: dict, out: dict) -> dict:
     """The store row: identity and inputs from the spec (authoritative), outputs from the run."""
-    row = {"run_id": int(spec["run_id"]), "seed": int(spec["seed"])}
+    row: dict[str, object] = {"run_id": int(spec["run_id"]), "seed": int(spec["seed"])}
     for k in INPUTS:
         row[k] = spec[k]
     for k in (
@@ -501,11 +499,9 @@ class _Collector:
         """Write the buffered rows as one part when full, old enough or ``force``."""
         if not self.buffer:
             return
-        if (
-            force
-            or len(self.buffer) >= self.part_rows
-            or time.monotonic() - self.first_buffered >= self.flush_interval_s
-        ):
+        first = self.first_buffered  # set with the first buffered row
+        age_s = 0.0 if first is None else time.monotonic() - first
+        if force or len(self.buffer) >= self.part_rows or age_s >= self.flush_interval_s:
             self.store.write_rows(self.buffer)
             self.buffer, self.first_buffered = [], None
 

@@ -28,8 +28,8 @@ from hsv_jsbsim.commands._common import (
     add_deprecated_km,
     add_out,
     add_quiet,
-    add_verbose,
     add_vehicle,
+    add_verbose,
     check_output_dir,
     jsbsim_console,
     load_vehicle,
@@ -123,7 +123,6 @@ def _write_maps(out_dir, ds):
 
 def _chart(args):
     from hsv_jsbsim.plots.lateral import save_maps_figures
-    from hsv_jsbsim.stability import lateral
 
     check_output_dir(args.out)  # before the maps
     ds = _stability_maps(_vehicle(args), args, _maps_kw(args))
@@ -213,7 +212,8 @@ def _mechanism(args):
             where = ", ".join(
                 f"Mach {float(m):g} {float(h) / 1000:g} km"
                 for m, h in zip(
-                    *(ds[c].broadcast_like(ds["trimmed"]).values[~ds["trimmed"].values] for c in ("mach", "altitude"))
+                    *(ds[c].broadcast_like(ds["trimmed"]).values[~ds["trimmed"].values] for c in ("mach", "altitude")),
+                    strict=True,
                 )
             )
             print(f"no vertical trim at {n} points (model at alpha {args.alpha:g} deg, elevator 0): {where}")

@@ -75,7 +75,6 @@ from hsv_jsbsim.aero.components import DEFAULT_GRID, build_default_components, c
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table, table_function
 from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
-from hsv_jsbsim.stability.schedule import schedule_for
 from hsv_jsbsim.names import DAMPING_DERIVATIVES as NAMES_DAMPING
 from hsv_jsbsim.stability.sas import (
     PITCH_SAS_OMEGA_RAD_S,
@@ -84,6 +83,7 @@ from hsv_jsbsim.stability.sas import (
     pitch_sas_gains_deg,
     sas_values,
 )
+from hsv_jsbsim.stability.schedule import schedule_for
 from hsv_jsbsim.stability.trim import (
     StaticAero,
     pitch_trim_elevator,
@@ -255,7 +255,7 @@ def surface_position_prop(surface_name: str) -> str:
 
 
 #: JSBSim body axes and the static coefficient on each (:data:`hsv_jsbsim.names.BODY_COEFFICIENTS`).
-AXES = dict(zip(("X", "Y", "Z", "ROLL", "PITCH", "YAW"), BODY_COEFFICIENTS))
+AXES = dict(zip(("X", "Y", "Z", "ROLL", "PITCH", "YAW"), BODY_COEFFICIENTS, strict=True))
 #: Static coefficient properties (body + all surfaces; no damping terms), e.g. ``hsv/aero/CX``.
 COEFFICIENT_PROPS = {c: f"hsv/aero/{c}" for c in AXES.values()}
 #: JSBSim's aerodynamic body rates and reference length of each rate index of
@@ -593,7 +593,7 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float], sch
             + "</sum></product>"
             if schedule is not None
             else ""
-        )  # fmt: skip
+        )
         + "</sum></product>"
     )
     L.append('    <channel name="pitch_sas">')
@@ -626,7 +626,8 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float], sch
         )
         mix = " + ".join(f"{fmt(g)} {c}" for c, g in s.channels.items() if float(g) != 0.0) or "0"
         L.append(
-            f"      <!-- {s.name} = {mix}, within [{fmt(s.deflection_limits_deg[0])}, {fmt(s.deflection_limits_deg[1])}] deg -->"
+            f"      <!-- {s.name} = {mix}, within "
+            f"[{fmt(s.deflection_limits_deg[0])}, {fmt(s.deflection_limits_deg[1])}] deg -->"
         )
         L.append(
             _fcs_function(
@@ -672,7 +673,8 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
     L = ["  <aerodynamics>"]
     L.append("    <!-- static coefficients (body axes, JSBSim signs, moments about the CG):")
     L.append(
-        "         body table over (Mach, alpha, beta) + each surface's table over (Mach, alpha, beta, own deflection) -->"
+        "         body table over (Mach, alpha, beta) + each surface's table over (Mach, alpha, beta,"
+        " own deflection) -->"
     )
     bp3 = (axes["mach"], axes["alpha"], axes["beta"])
     look3 = (_LOOKUP_MACH, _LOOKUP_ALPHA, _LOOKUP_BETA)
@@ -682,8 +684,8 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
             L.append(
                 table_function(
                     f"hsv/aero/{c}-{s.name}",
-                    look3 + (surface_position_prop(s.name),),
-                    bp3 + (axes["deflection"],),
+                    (*look3, surface_position_prop(s.name)),
+                    (*bp3, axes["deflection"]),
                     surfaces[s.name][c],
                     4,
                     description=f"{c} of control surface {s.name} alone at its own deflection",
@@ -706,14 +708,16 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
         side = _p(SWITCH_SIDE_FORCE_PROP) if axis == "Y" else ""
         L.append(f'      <function name="hsv/aero/force/{axis}-static">')
         L.append(
-            f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {c} [{unit}]</description>"
+            f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {c} "
+            f"[{unit}]</description>"
         )
         L.append(f"        <product>{qs}{length}{side}{_p(COEFFICIENT_PROPS[c])}</product>")
         L.append("      </function>")
         for d, rate, ref in DAMPING_DERIVATIVES[axis]:
             L.append(f'      <function name="hsv/aero/force/{axis}-{d}">')
             L.append(
-                f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {d} x {'p' if 'p-aero' in rate else 'q' if 'q-aero' in rate else 'r'} {ref}/2V [{unit}]</description>"
+                f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {d} x "
+                f"{'p' if 'p-aero' in rate else 'q' if 'q-aero' in rate else 'r'} {ref}/2V [{unit}]</description>"
             )
             L.append(
                 f"        <product>{qs}{length}{side}{_p(SWITCH_DAMPING_PROP)}{_p('hsv/aero/' + d)}"
@@ -772,7 +776,8 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
     cg_s = body_to_structural(mp.cg)
     grid = (
         f"Mach {', '.join(fmt(x) for x in axes['mach'])}; alpha {', '.join(fmt(x) for x in axes['alpha'])} deg; "
-        f"beta {', '.join(fmt(x) for x in axes['beta'])} deg; deflection {', '.join(fmt(x) for x in axes['deflection'])} deg"
+        f"beta {', '.join(fmt(x) for x in axes['beta'])} deg; "
+        f"deflection {', '.join(fmt(x) for x in axes['deflection'])} deg"
     )
     alt = components.attrs.get("altitude_m")
     header = [
@@ -781,13 +786,15 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
         "  <fileheader>",
         "    <author>hsv_jsbsim (generated by hsv_jsbsim.jsbsim.aircraft.write_aircraft; do not edit)</author>",
         f"    <description>{vehicle.name}{': Ixz = 0 variant for the paper assumptions' if ixz_zero else ''}. "
-        f"Facet-flow aero database{' at altitude ' + fmt(float(alt)) + ' m' if alt is not None else ''}; grid: {grid}</description>",
+        f"Facet-flow aero database{' at altitude ' + fmt(float(alt)) + ' m' if alt is not None else ''}; "
+        f"grid: {grid}</description>",
         f"    <version>hsv_jsbsim {__version__}</version>",
         '    <reference refID="WeiHuang" author="Wei, Huang" title="Lateral stability analysis of hypersonic'
         ' vehicle under pressure fluctuation by solving Mathieu differential equation" date=""/>',
         "  </fileheader>",
     ]
-    parts = header + [
+    parts = [
+        *header,
         _metrics(vehicle, cg_s),
         _mass_balance(mp, cg_s, ixz_zero),
         _ground_reactions(vehicle, mp.mass),
@@ -967,7 +974,7 @@ SCRIPT_INTEGRATORS = {
 SCRIPT_BETA_LIMIT_DEG = 30.0
 
 
-def _event(name: str, condition: str, sets: dict, indent: int = 4, logic: str | None = None) -> str:
+def _event(name: str, condition: str | list[str], sets: dict, indent: int = 4, logic: str | None = None) -> str:
     pad = " " * indent
     lines = [condition] if isinstance(condition, str) else list(condition)
     if len(lines) == 1:
@@ -1101,7 +1108,7 @@ def script_texts(vehicle, components, name: str | None = None) -> dict[str, str]
                 _event(
                     f"below {fmt(GLIDE_SWITCH_ALTITUDE_M)} m: descend at alpha {fmt(GLIDE_LOW_ALPHA_DEG)} deg",
                     f"position/h-sl-meters le {fmt(GLIDE_SWITCH_ALTITUDE_M)}",
-                    {k: v for k, v in controls("glide_below_30km", GLIDE_LOW_ALPHA_DEG, elev_low).items()},
+                    dict(controls("glide_below_30km", GLIDE_LOW_ALPHA_DEG, elev_low)),
                 ),
                 _event("reached 20 km", "position/h-sl-meters le 20000.0", {"simulation/terminate": 1}),
             ],
@@ -1155,7 +1162,7 @@ def load_aircraft(root_dir, name: str, *, debug_level: int = 0):
     fdm.set_debug_level(debug_level)
     try:
         ok = fdm.load_model(name)
-    except Exception as exc:  # JSBSim raises for some malformed XML
+    except Exception as exc:  # noqa: BLE001 - JSBSim raises bare exceptions for some malformed XML
         raise InputError(f"JSBSim could not load aircraft {str(xml)!r}: {exc}") from None
     if not ok:
         raise InputError(f"JSBSim could not load aircraft {str(xml)!r} (load_model returned False)")

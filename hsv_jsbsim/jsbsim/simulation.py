@@ -98,7 +98,6 @@ from hsv_jsbsim.io.files import RESOURCE_ROOT
 from hsv_jsbsim.io.jsonsafe import to_jsonable
 from hsv_jsbsim.jsbsim.aircraft import (
     CHANNEL_CMD_PROPS,
-    surface_position_prop,
     INJECTED_FORCE_PROPS,
     INJECTED_MOMENT_PROPS,
     PITCH_SAS_PROPS,
@@ -108,6 +107,7 @@ from hsv_jsbsim.jsbsim.aircraft import (
     SWITCH_DAMPING_PROP,
     SWITCH_SIDE_FORCE_PROP,
     paper_name,
+    surface_position_prop,
     write_aircraft,
 )
 from hsv_jsbsim.jsbsim.fdm import (  # noqa: F401  (re-exported: the FDM helpers' old home)
@@ -120,7 +120,7 @@ from hsv_jsbsim.jsbsim.fdm import (  # noqa: F401  (re-exported: the FDM helpers
     set_initial_conditions,
     set_integrators,
 )
-from hsv_jsbsim.jsbsim.history import (  # noqa: F401  (re-exported)
+from hsv_jsbsim.jsbsim.history import (
     COLUMNS,
     RECORD,
     history,
@@ -298,7 +298,10 @@ def aircraft_envelope(xml_path) -> dict | None:
         return None
     block = m.group(1)
     betas = [float(x) for x in re.findall(r'<tableData breakPoint="([^"]+)"', block)]
-    first = re.search(r"<tableData[^>]*>(.*?)</tableData>", block, re.S).group(1).strip().splitlines()
+    table = re.search(r"<tableData[^>]*>(.*?)</tableData>", block, re.S)
+    if table is None:
+        return None
+    first = table.group(1).strip().splitlines()
     alphas = [float(x) for x in first[0].split()]
     machs = [float(line.split()[0]) for line in first[1:] if line.strip()]
     return {
@@ -542,8 +545,8 @@ def _injection(spec, vehicle, n_steps, dt_s, seed, mach, altitude_m, alpha_deg, 
     if constant:
         const = (fixed_n if fixed_n is not None else amp * nb0, fixed_l if fixed_l is not None else amp * lb0)
 
-        def coeff_fn(m, h, _c=const):
-            return _c
+        def coeff_fn(m, h):
+            return const
     else:
 
         def coeff_fn(m, h):
@@ -793,7 +796,7 @@ def run_script(
     fdm.set_debug_level(0)
     try:
         ok = fdm.load_script(str(p.resolve()))
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - JSBSim's own error types; a user error here
         raise InputError(f"JSBSim could not load script {str(p)!r}: {exc}") from None
     if not ok:
         raise InputError(
@@ -844,7 +847,7 @@ def run_script(
         constant=False,
     )
     attrs.update({k: inj.attrs[k] for k in ("fluctuation", "tau_s") if k in inj.attrs})
-    out, diverged, ended = run_loop(
+    out, diverged, _ended = run_loop(
         fdm,
         n_steps,
         dt,

@@ -160,10 +160,10 @@ class Target:
         bits = [self.quantity]
         for name, arr, unit in (
             ("M", self.mach, ""),
-            ("h", self.altitude_m / 1000.0, " km"),
+            ("h", np.asarray(self.altitude_m) / 1000.0, " km"),
             ("alpha", self.alpha_deg, " deg"),
         ):
-            u = np.unique(arr)
+            u = np.unique(np.asarray(arr))
             bits.append(f"{name} {u[0]:g}{unit}" if u.size == 1 else f"{name} {u.min():g}..{u.max():g}{unit}")
         return " ".join(bits)
 
@@ -173,9 +173,9 @@ class Target:
 
     @property
     def goal(self) -> float:
-        return float(
-            self.value if self.value is not None else (self.minimum if self.minimum is not None else self.maximum)
-        )
+        goal = self.value if self.value is not None else (self.minimum if self.minimum is not None else self.maximum)
+        assert goal is not None  # exactly one is given (__post_init__)
+        return float(goal)
 
     @property
     def residual_scale(self) -> float:
@@ -201,6 +201,7 @@ class Target:
         tol = 0.05 * self.residual_scale if self.tolerance is None else float(self.tolerance)
         if self.minimum is not None:
             return q >= self.minimum - tol
+        assert self.maximum is not None  # exactly one is given (__post_init__)
         return q <= self.maximum + tol
 
 
@@ -210,11 +211,13 @@ class Target:
 
 def _stack_conditions(targets):
     """Concatenated conditions of the lateral and the Cm_alpha targets, and each target's slice."""
-    lat, lon, where = [[], [], []], [[], [], []], []
+    lat: list[list] = [[], [], []]
+    lon: list[list] = [[], [], []]
+    where: list[tuple[bool, slice]] = []
     for t in targets:
         bucket = lon if t.quantity == "Cm_alpha" else lat
         start = sum(len(x) for x in bucket[0])
-        for store, arr in zip(bucket, (t.mach, t.altitude_m, t.alpha_deg)):
+        for store, arr in zip(bucket, (t.mach, t.altitude_m, t.alpha_deg), strict=True):
             store.append(arr)
         where.append((t.quantity == "Cm_alpha", slice(start, start + t.mach.size)))
     cat = [np.concatenate(b) if b else np.zeros(0) for b in lat], [np.concatenate(b) if b else np.zeros(0) for b in lon]
@@ -227,7 +230,7 @@ def derivatives(vehicle, targets) -> list[np.ndarray]:
     Cm_alpha targets."""
     targets = list(targets)
     lat, lon, where = _stack_conditions(targets)
-    values = {}
+    values: dict[str, np.ndarray] = {}
     if lat[0].size:
         mc = mathieu_coefficients(vehicle, lat[0], lat[1], lat[2])
         values.update(
@@ -238,8 +241,9 @@ def derivatives(vehicle, targets) -> list[np.ndarray]:
         )
     if lon[0].size:
         res = facetflow.evaluate(vehicle, lon[0], np.radians(lon[2]), 0.0, derivatives=True)
+        assert res.d_dalpha is not None  # derivatives=True
         values["Cm_alpha"] = np.asarray(res.d_dalpha["Cm"])
-    return [values[t.quantity][sl] for t, (_, sl) in zip(targets, where)]
+    return [values[t.quantity][sl] for t, (_, sl) in zip(targets, where, strict=True)]
 
 
 # --------------------------------------------------------------------------------------
@@ -299,7 +303,8 @@ class FinFit:
             )
         lines.append("active bounds: " + (", ".join(self.active_bounds) if self.active_bounds else "none"))
         lines.append(
-            f"targets met: {'yes' if self.met else 'NO'}  (cost {self.cost:.4g}, {self.nfev} evaluations; {self.message})"
+            f"targets met: {'yes' if self.met else 'NO'}  "
+            f"(cost {self.cost:.4g}, {self.nfev} evaluations; {self.message})"
         )
         return "\n".join(lines)
 
@@ -338,7 +343,8 @@ class _Problem:
             p = fingeo.fin_parameters(surfaces[name])
             if p is None:
                 raise InputError(
-                    f'bounds: control surface {name!r} is not a trapezoidal fin (shape = "fin"); only fins can be fitted'
+                    f"bounds: control surface {name!r} is not a trapezoidal fin "
+                    '(shape = "fin"); only fins can be fitted'
                 )
             self.params0[name] = p
         for follower, leader in mirror.items():
@@ -348,7 +354,8 @@ class _Problem:
                 )
             if leader in mirror:
                 raise InputError(
-                    f"bounds: mirror chain {follower!r} -> {leader!r} -> {mirror[leader]!r}; mirror a fin that moves itself"
+                    f"bounds: mirror chain {follower!r} -> {leader!r} -> {mirror[leader]!r}; "
+                    "mirror a fin that moves itself"
                 )
             if leader not in bounds:
                 raise InputError(f"bounds: fin {follower!r} mirrors {leader!r}, which has no bounds (nothing moves)")
@@ -395,8 +402,8 @@ class _Problem:
     # -- parameters <-> vehicle ------------------------------------------------------------
 
     def fin_params(self, theta) -> dict:
-        vals = {name: {} for name in self.params0}
-        for f, x in zip(self.free, theta):
+        vals: dict[str, dict] = {name: {} for name in self.params0}
+        for f, x in zip(self.free, theta, strict=True):
             vals[f.fin][f.param] = x
         out = {}
         for name, p in self.params0.items():
@@ -498,7 +505,7 @@ class _Problem:
 
 def _active_bounds(problem, theta, overhang, rtol=1e-4) -> list:
     out = []
-    for f, x in zip(problem.free, theta):
+    for f, x in zip(problem.free, theta, strict=True):
         span = f.hi - f.lo
         if x <= f.lo + rtol * span:
             out.append(f"{f.fin}.{f.param} at lower bound {f.lo:g}")
@@ -564,7 +571,7 @@ def fit_fins(
     def residuals_of(theta):
         cand, _ = problem.candidate(theta)
         qs = derivatives(cand, targets)
-        r = [t.residuals(q) for t, q in zip(targets, qs)]
+        r = [t.residuals(q) for t, q in zip(targets, qs, strict=True)]
         if problem.max_overhang_m is not None:
             oh = max(problem.overhangs(cand).values())
             r.append(np.array([max(0.0, oh - problem.max_overhang_m) / OVERHANG_PENALTY_M]))
@@ -601,11 +608,12 @@ def fit_fins(
         nfev += int(sol.nfev)
         if best is None or sol.cost < best.cost - 1e-15:
             best = sol
+    assert best is not None  # the first start always runs
     theta = problem.lo + best.x * scale
     fitted, params = problem.candidate(theta)
     qs = derivatives(fitted, targets)
     rows = []
-    for t, q in zip(targets, qs):
+    for t, q in zip(targets, qs, strict=True):
         met = t.met(q)
         for i in range(q.size):
             err = 100.0 * (q[i] - t.value) / t.value if t.value is not None else np.nan

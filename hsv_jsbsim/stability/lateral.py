@@ -6,7 +6,8 @@ beta'' = -[a + b sin(w t)] beta, by four simplifications: (1) constant angle of 
 This module keeps what they drop and linearises the 6-DOF rigid-body equations about wings-level
 flight at (Mach, altitude, alpha_0), beta = 0 (the small-disturbance lateral equations of
 Etkin & Reid, *Dynamics of Flight*, 3rd ed., sec. 4.9, written in body rather than stability
-axes and without the beta' = v/V approximation of the kinematics), in body axes (x forward, y right, z down), JSBSim's signs (beta > 0: wind from the right;
+axes and without the beta' = v/V approximation of the kinematics), in body axes (x forward, y right,
+z down), JSBSim's signs (beta > 0: wind from the right;
 L > 0 right wing down; N > 0 nose right), SI units, angles in radians::
 
     beta' = Y/(m V) + p sin(alpha_0) - r cos(alpha_0) + (g cos(theta_0) / V) phi
@@ -175,7 +176,7 @@ class LateralModel:
     roll_hold: bool
     yaw_damper: bool
     sas: dict
-    coefficients: object
+    coefficients: fluctuation.MathieuCoefficients
     derivatives: dict = field(repr=False)
 
     @property
@@ -222,14 +223,14 @@ class LateralModel:
         kr_old = float(self.sas.get("yaw_damper_kr_deg_per_deg_s", 0.0)) if self.yaw_damper else 0.0
         dk = (kr - kr_old) * np.asarray(self.derivatives.get("schedule_factor", 1.0), dtype=float)
         shape = np.broadcast_shapes(np.shape(dk), self.shape)
-        A0 = np.broadcast_to(self.A0, shape + (4, 4)).copy()
-        A0[..., :, _IR] += np.broadcast_to(dk, shape)[..., None] * np.broadcast_to(self.B_rudder, shape + (4,))
+        A0 = np.broadcast_to(self.A0, (*shape, 4, 4)).copy()
+        A0[..., :, _IR] += np.broadcast_to(dk, shape)[..., None] * np.broadcast_to(self.B_rudder, (*shape, 4))
         sas = dict(self.sas)
         sas["yaw_damper_enabled"] = 1.0
         sas["yaw_damper_kr_deg_per_deg_s"] = kr if kr.ndim else float(kr)
-        A1 = np.broadcast_to(self.A1, shape + (4, 4))
+        A1 = np.broadcast_to(self.A1, (*shape, 4, 4))
         return replace(
-            self, A0=A0, A1=A1, B_rudder=np.broadcast_to(self.B_rudder, shape + (4,)), yaw_damper=True, sas=sas
+            self, A0=A0, A1=A1, B_rudder=np.broadcast_to(self.B_rudder, (*shape, 4)), yaw_damper=True, sas=sas
         )
 
     def eigenvalues(self):
@@ -366,7 +367,7 @@ def _aero_derivatives(vehicle, mach, alpha_deg, altitude_m, step_deg, elevator_d
     h_rad = np.radians(h)
     for chan, tag in (("aileron", "da"), ("rudder", "dr")):
         other = "rudder" if chan == "aileron" else "aileron"
-        sl = ds.isel(beta=i0, **{other: 1})
+        sl = ds.isel({"beta": i0, other: 1})
         for c in ("CY", "Cl", "Cn"):
             v = sl[c].transpose("mach", "alpha", chan).values
             out[f"{c}_{tag}"] = pick((v[..., 2] - v[..., 0]) / (2.0 * h_rad))
@@ -569,8 +570,8 @@ def _paper_matrices(mc, alpha_deg):
     ix, iz = float(mc.Ix), float(mc.Iz)
     N0, L0 = np.broadcast_to(mc.N_beta0, shape), np.broadcast_to(mc.L_beta0, shape)
     Nf, Lf = np.broadcast_to(mc.N_betaf, shape), np.broadcast_to(mc.L_betaf, shape)
-    A0 = np.zeros(shape + (4, 4))
-    A1 = np.zeros(shape + (4, 4))
+    A0 = np.zeros((*shape, 4, 4))
+    A1 = np.zeros((*shape, 4, 4))
     A0[..., _IB, _IP] = np.radians(alpha_deg)
     A0[..., _IB, _IR] = -1.0
     A0[..., _IP, _IB] = L0 / ix
@@ -579,7 +580,7 @@ def _paper_matrices(mc, alpha_deg):
     A1[..., _IP, _IB] = Lf / ix
     A1[..., _IR, _IB] = Nf / iz
     deriv = {"N_beta0": N0, "L_beta0": L0, "N_betaf": Nf, "L_betaf": Lf, "Ix": ix, "Iz": iz, "Ixz": 0.0}
-    return A0, A1, np.zeros(shape + (4,)), deriv
+    return A0, A1, np.zeros((*shape, 4)), deriv
 
 
 def _dimensional_derivatives(vehicle, ad, qbar, V):
@@ -616,8 +617,8 @@ def _sas_rows(sas, sched, shape, roll_hold, yaw_damper, lqr=None):
     """The lateral SAS as gain rows on the state [deg/deg = rad/rad]: aileron = K_a x, rudder =
     K_r x (the interconnect included), with the gain-schedule factor ``sched`` and, when given,
     the scheduled LQR gains ``lqr`` (..., 2, 4) (u = -lqr x, :mod:`hsv_jsbsim.stability.schedule`)."""
-    K_a = np.zeros(shape + (4,))
-    K_r = np.zeros(shape + (4,))
+    K_a = np.zeros((*shape, 4))
+    K_r = np.zeros((*shape, 4))
     if lqr is not None:
         K_a -= lqr[..., 0, :]
         K_r -= lqr[..., 1, :]
@@ -651,8 +652,8 @@ def _full_matrices(vehicle, mc, ad, mach, alpha_deg, altitude_m, sas, roll_hold,
     # inverse of [[Ix, -Ixz], [-Ixz, Iz]]
     det = ix * iz - ixz * ixz
     jpp, jpr, jrr = iz / det, ixz / det, ix / det
-    A0 = np.zeros(shape + (4, 4))
-    A1 = np.zeros(shape + (4, 4))
+    A0 = np.zeros((*shape, 4, 4))
+    A1 = np.zeros((*shape, 4, 4))
     for col, key in ((_IB, "beta"), (_IP, "p"), (_IR, "r")):
         A0[..., _IB, col] += Y[key] / mV
         A0[..., _IP, col] += jpp * L[key] + jpr * N[key]
@@ -845,7 +846,7 @@ def stability_maps(
         kp_as.append(np.asarray(mod_as.paper_growth_rate(f, scs[:, None])).T)
         kf_ma.append(np.asarray(mod_ma.growth_rate(f, s_ma)))
         kp_ma.append(np.asarray(mod_ma.paper_growth_rate(f, s_ma)))
-    kf_as, kp_as, kf_ma, kp_ma = (np.stack(x) for x in (kf_as, kp_as, kf_ma, kp_ma))
+    kf_as, kp_as, kf_ma, kp_ma = (np.stack(x) for x in (kf_as, kp_as, kf_ma, kp_ma))  # type: ignore[assignment]
     unit = {"units": "log10/s"}
     ds = xr.Dataset(
         {
@@ -978,7 +979,7 @@ def yaw_damper_study(vehicle, maps, gain_max=10.0, **model_kw):
                 float(maps.attrs["mach_altitude_map_scale"]),
             )
         )
-        k0, m, h, s = max(cands)
+        _k0, m, h, s = max(cands)
         model = linear_model(vehicle, m, h, al, "full", **model_kw)
         res = required_yaw_damper_gain(model, float(f), s, gain_max=gain_max)
         k_map = float("nan")
@@ -1172,7 +1173,8 @@ def mechanism_map(
                 demand,
                 {
                     "units": "1",
-                    "long_name": f"largest surface deflection / its limit after a {saturation_beta0_deg:g} deg sideslip",
+                    "long_name": "largest surface deflection / its limit after a "
+                    f"{saturation_beta0_deg:g} deg sideslip",
                 },
             ),
             "alpha_deg": (("mach", "altitude"), alpha, {"units": "deg", "long_name": "angle of attack of the model"}),

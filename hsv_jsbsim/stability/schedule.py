@@ -141,12 +141,12 @@ def lqr_gains(A, B, Q, R):
     B = np.asarray(B, dtype=float)
     n, m = A.shape[-1], B.shape[-1]
     shape = np.broadcast_shapes(A.shape[:-2], B.shape[:-2], np.shape(Q)[:-2], np.shape(R)[:-2])
-    A = np.broadcast_to(A, shape + (n, n))
-    B = np.broadcast_to(B, shape + (n, m))
-    Q = np.broadcast_to(np.asarray(Q, dtype=float), shape + (n, n))
-    R = np.broadcast_to(np.asarray(R, dtype=float), shape + (m, m))
+    A = np.broadcast_to(A, (*shape, n, n))
+    B = np.broadcast_to(B, (*shape, n, m))
+    Q = np.broadcast_to(np.asarray(Q, dtype=float), (*shape, n, n))
+    R = np.broadcast_to(np.asarray(R, dtype=float), (*shape, m, m))
     Rinv_Bt = np.linalg.solve(R, np.swapaxes(B, -1, -2))
-    H = np.zeros(shape + (2 * n, 2 * n))
+    H = np.zeros((*shape, 2 * n, 2 * n))
     H[..., :n, :n] = A
     H[..., :n, n:] = -B @ Rinv_Bt
     H[..., n:, :n] = -Q
@@ -293,11 +293,11 @@ def design_schedule(vehicle, machs=SCHEDULE_MACHS, log10_qbar=SCHEDULE_LOG10_QBA
     ds = xr.Dataset(
         {
             "gain_lateral_normalised": (
-                dims + ("channel", "state"),
+                (*dims, "channel", "state"),
                 G,
                 {"units": "deg/deg (rates: deg per deg/s)", "long_name": "K qbar / qbar_ref, u = -K x"},
             ),
-            "gain_lateral": (dims + ("channel", "state"), K, {"units": "deg/deg", "long_name": "LQR gain K"}),
+            "gain_lateral": ((*dims, "channel", "state"), K, {"units": "deg/deg", "long_name": "LQR gain K"}),
             "gain_pitch_alpha_normalised": (dims, g_alpha, {"units": "deg/deg", "long_name": "k_alpha qbar/qbar_ref"}),
             "gain_pitch_q_normalised": (dims, g_q, {"units": "deg/(deg/s)", "long_name": "k_q qbar/qbar_ref"}),
             "altitude_m": (dims, H, {"units": "m"}),
@@ -399,7 +399,8 @@ def schedule_summary(schedule: xr.Dataset) -> str:
         f"{schedule.sizes['log10_qbar']} qbar breakpoints ({10 ** schedule['log10_qbar'].values[0]:.4g} to "
         f"{10 ** schedule['log10_qbar'].values[-1]:.4g} Pa)",
         f"  in the atmosphere: {inside.sum()} of {inside.size}; level trim: {tr.sum()}",
-        f"  closed-loop lateral roots (in the atmosphere): slowest Re {np.nanmax(np.where(inside, re, -np.inf)):.3g} 1/s, "
+        "  closed-loop lateral roots (in the atmosphere): "
+        f"slowest Re {np.nanmax(np.where(inside, re, -np.inf)):.3g} 1/s, "
         f"fastest |root| {np.nanmax(np.where(inside, ab, 0)):.3g} 1/s",
     ]
     if math.isfinite(float(np.nanmax(re))) and np.nanmax(np.where(inside, re, -np.inf)) >= 0:

@@ -11,8 +11,10 @@ tables give them (channel mixing, limits and JSBSim's clamping included);
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import RegularGridInterpolator
 from scipy.optimize import brentq, least_squares
 
@@ -41,7 +43,7 @@ class StaticAero:
         self._body = {c: RegularGridInterpolator(grid3, body[c]) for c in BODY_COEFFICIENTS}
         self._surf = {
             s.name: {
-                c: RegularGridInterpolator(grid3 + (ax["deflection"],), surfaces[s.name][c]) for c in BODY_COEFFICIENTS
+                c: RegularGridInterpolator((*grid3, ax["deflection"]), surfaces[s.name][c]) for c in BODY_COEFFICIENTS
             }
             for s in vehicle.control_surfaces
         }
@@ -63,7 +65,7 @@ class StaticAero:
             [np.clip(x, ax[k][0], ax[k][-1]).ravel() for x, k in ((m, "mach"), (a, "alpha"), (b, "beta"))], axis=-1
         )
         chans = {}
-        for c, v in zip(CHANNELS, arrays[3:]):
+        for c, v in zip(CHANNELS, arrays[3:], strict=True):
             chans[c] = np.clip(v, *self._limits[c]) if self._limits[c] is not None else v
         out = {c: self._body[c](pts3) for c in BODY_COEFFICIENTS}
         for s in self.vehicle.control_surfaces:
@@ -160,11 +162,11 @@ def vertical_trim_grid(vehicle, components, altitude_m, mach, aero=None):
             break
         xa, ra = x[active], r[active]
         cost = np.einsum("ij,ij->i", ra, ra)
-        ja = (residual(xa + [_FD_STEP_DEG, 0.0], active) - ra) / _FD_STEP_DEG
+        ja = (residual(xa + np.array([_FD_STEP_DEG, 0.0]), active) - ra) / _FD_STEP_DEG
         if fixed_elevator:
             step = np.stack([-ra[:, 0] / np.where(ja[:, 0] != 0, ja[:, 0], np.inf), np.zeros(len(xa))], axis=-1)
         else:
-            je = (residual(xa + [0.0, _FD_STEP_DEG], active) - ra) / _FD_STEP_DEG
+            je = (residual(xa + np.array([0.0, _FD_STEP_DEG]), active) - ra) / _FD_STEP_DEG
             det = ja[:, 0] * je[:, 1] - je[:, 0] * ja[:, 1]
             ok = np.abs(det) > 1e-300
             det = np.where(ok, det, 1.0)
@@ -247,8 +249,8 @@ def vertical_trim(vehicle, components, altitude_m: float, mach: float) -> tuple[
 
 
 def short_period_derivatives(
-    vehicle, components, altitude_m: float, mach: float, alpha_deg: float, elevator_deg: float
-) -> dict[str, float]:
+    vehicle, components, altitude_m: ArrayLike, mach: ArrayLike, alpha_deg: ArrayLike, elevator_deg: ArrayLike
+) -> dict[str, Any]:
     """The short-period derivatives of :func:`hsv_jsbsim.stability.sas.pitch_sas_gains` from the
     aircraft's own tables at (altitude_m, mach, alpha_deg, elevator_deg, beta 0).
 
@@ -263,42 +265,41 @@ def short_period_derivatives(
     """
     aero = StaticAero(vehicle, components)
     axes = aero.axes
-    altitude_m, mach, alpha_deg, elevator_deg = np.broadcast_arrays(
+    h_b, mach_b, alpha_b, elev_b = np.broadcast_arrays(
         *(np.asarray(x, dtype=float) for x in (altitude_m, mach, alpha_deg, elevator_deg))
     )
-    atm = atmosphere(altitude_m)
-    v = mach * np.asarray(atm.speed_of_sound_m_s, dtype=float)
+    atm = atmosphere(h_b)
+    v = mach_b * np.asarray(atm.speed_of_sound_m_s, dtype=float)
     qbar = 0.5 * np.asarray(atm.density_kg_m3, dtype=float) * v * v
     mp = vehicle.mass_properties()
     iyy = float(mp.inertia[1, 1])
     qsc = qbar * vehicle.s_ref_m2 * vehicle.c_ref_m
     da, de = 0.25, 0.25  # deg
-    up = aero(mach, alpha_deg + da, 0.0, elevator=elevator_deg)
-    dn = aero(mach, alpha_deg - da, 0.0, elevator=elevator_deg)
+    up = aero(mach_b, alpha_b + da, 0.0, elevator=elev_b)
+    dn = aero(mach_b, alpha_b - da, 0.0, elevator=elev_b)
 
     def cl(c, a_deg):
         a = np.radians(a_deg)
         return np.asarray(c["CX"]) * np.sin(a) - np.asarray(c["CZ"]) * np.cos(a)
 
-    cl_alpha = (cl(up, alpha_deg + da) - cl(dn, alpha_deg - da)) / np.radians(2 * da)
+    cl_alpha = (cl(up, alpha_b + da) - cl(dn, alpha_b - da)) / np.radians(2 * da)
     cm_alpha = np.asarray(up["Cm"] - dn["Cm"]) / np.radians(2 * da)
     cm_e = np.asarray(
-        aero(mach, alpha_deg, 0.0, elevator=elevator_deg + de)["Cm"]
-        - aero(mach, alpha_deg, 0.0, elevator=elevator_deg - de)["Cm"]
+        aero(mach_b, alpha_b, 0.0, elevator=elev_b + de)["Cm"] - aero(mach_b, alpha_b, 0.0, elevator=elev_b - de)["Cm"]
     ) / (2 * de)  # per deg
     pts = np.stack(
         [
-            np.clip(mach, axes["mach"][0], axes["mach"][-1]).ravel(),
-            np.clip(alpha_deg, axes["alpha"][0], axes["alpha"][-1]).ravel(),
-            np.zeros(mach.size),
+            np.clip(mach_b, axes["mach_b"][0], axes["mach_b"][-1]).ravel(),
+            np.clip(alpha_b, axes["alpha"][0], axes["alpha"][-1]).ravel(),
+            np.zeros(mach_b.size),
         ],
         axis=-1,
     )
     cm_q = (
         RegularGridInterpolator(
-            (axes["mach"], axes["alpha"], axes["beta"]), check_components(vehicle, components)[3]["Cm_q"]
+            (axes["mach_b"], axes["alpha"], axes["beta"]), check_components(vehicle, components)[3]["Cm_q"]
         )(pts)
-    ).reshape(mach.shape)
+    ).reshape(mach_b.shape)
     out = {
         "z_alpha_per_s": qbar * vehicle.s_ref_m2 * cl_alpha / (mp.mass * v),
         "m_alpha_per_s2": qsc * cm_alpha / iyy,

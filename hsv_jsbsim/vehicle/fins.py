@@ -67,7 +67,7 @@ class FinParameters:
     le_sweep_deg: float
     hinge_chord_fraction: float = 0.5
 
-    def with_values(self, **values) -> "FinParameters":
+    def with_values(self, **values) -> FinParameters:
         """A copy with some parameters replaced (names of :data:`FIN_PARAMETERS`)."""
         bad = set(values) - set(FIN_PARAMETERS)
         if bad:
@@ -190,7 +190,7 @@ def on_planform(vehicle: Vehicle, x_m, y_m, surface: str | None = None, tol_m: f
     hull = _convex_hull_2d(pts[:, :2])
     x, y = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float)
     inside = np.ones(np.broadcast(x, y).shape, dtype=bool)
-    for a, b in zip(hull, np.roll(hull, -1, axis=0)):
+    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
         cross = (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0])
         inside &= cross >= -tol_m * max(1.0, float(np.hypot(*(b - a))))
     return inside
@@ -203,7 +203,7 @@ def _convex_hull_2d(points) -> np.ndarray:
         raise InputError("a planform needs at least 3 distinct points in x-y")
 
     def half(seq):
-        out = []
+        out: list[tuple[float, ...]] = []
         for p in seq:
             while (
                 len(out) >= 2

@@ -48,7 +48,7 @@ def conclusion_verdicts(c: ConclusionNumbers, prms_numbers: dict, mathieu_number
     computed, from the numbers and the thresholds of ``verdict_thresholds.toml``.  Conclusion 4
     ("about an order of magnitude") has no verdict: the report shows a/b and the claim."""
     kn = threshold("k_neutral")
-    out = {
+    out: dict[str, bool | None] = {
         "1_paper_level": c.k_nominal_max > kn,
         "1_any_scale": any(_finite(o.scale) for o in c.onset.values()),
         "2": c.k_negative_a > kn,
@@ -193,7 +193,7 @@ def conclusions_text(
         )
     # 8. external actuation: the yaw damper on the 4-state lateral model's worst case
     yd = c.yaw_damper
-    gains = ", ".join(f"{g:.4g} at {f:g} Hz" for f, g in zip(yd["freq_hz"], yd["gain_deg_per_deg_s"]))
+    gains = ", ".join(f"{g:.4g} at {f:g} Hz" for f, g in zip(yd["freq_hz"], yd["gain_deg_per_deg_s"], strict=True))
     k_with = float(np.nanmax(yd["k_with"])) if len(yd) else float("nan")
     lines.append(
         "8. *The instability can be controlled with external actuation.* "
