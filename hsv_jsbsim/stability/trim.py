@@ -289,7 +289,7 @@ def short_period_derivatives(
     ) / (2 * de)  # per deg
     pts = np.stack(
         [
-            np.clip(mach_b, axes["mach_b"][0], axes["mach_b"][-1]).ravel(),
+            np.clip(mach_b, axes["mach"][0], axes["mach"][-1]).ravel(),
             np.clip(alpha_b, axes["alpha"][0], axes["alpha"][-1]).ravel(),
             np.zeros(mach_b.size),
         ],
@@ -297,7 +297,7 @@ def short_period_derivatives(
     )
     cm_q = (
         RegularGridInterpolator(
-            (axes["mach_b"], axes["alpha"], axes["beta"]), check_components(vehicle, components)[3]["Cm_q"]
+            (axes["mach"], axes["alpha"], axes["beta"]), check_components(vehicle, components)[3]["Cm_q"]
         )(pts)
     ).reshape(mach_b.shape)
     out = {
