@@ -647,7 +647,8 @@ def test_a_killed_worker_does_not_lose_runs(real_study, reference, tmp_path):
     assert (df["error"] == "").all(), df["error"].unique()
     assert 0 < (df["worker"] == killed).sum() < N_REAL  # it worked, then died mid-study
     _assert_same_code(out, reference[0])
-    pd.testing.assert_frame_equal(_comparable(df), _comparable(mc.load_results(reference[0])))
+    # bit for bit (issue 16): the runs a dead worker left were redone elsewhere, after other runs
+    pd.testing.assert_frame_equal(_comparable(df), _comparable(mc.load_results(reference[0])), check_exact=True)
 
 
 @pytest.mark.slow
@@ -688,7 +689,9 @@ def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_s
     ids = _stored_ids(out)
     assert sorted(ids) == list(range(N_REAL))  # each run exactly once
     _assert_same_code(out, reference[0])
-    pd.testing.assert_frame_equal(_comparable(mc.load_results(out)), _comparable(mc.load_results(reference[0])))
+    pd.testing.assert_frame_equal(
+        _comparable(mc.load_results(out)), _comparable(mc.load_results(reference[0])), check_exact=True
+    )
 
 
 @pytest.mark.slow

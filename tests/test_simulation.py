@@ -389,27 +389,6 @@ def test_predicted_growth_uses_the_runs_trim(vehicle):
     assert "vertical trim" in approx["lateral_note"]
 
 
-def test_reused_fdm_flies_like_a_fresh_one():
-    """simulation.FDMPool: a run on an FDM that flew another condition first equals a run on a
-    freshly loaded FDM (the Monte Carlo workers reuse FDMs this way)."""
-    import numpy as np
-
-    from hsv_jsbsim.jsbsim.simulation import FDMPool, simulate
-
-    kw = dict(duration_s=3.0, fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 5.0})
-    fresh = simulate("htv2_like", 25000.0, 8.0, **kw)
-    pool = FDMPool()
-    simulate("htv2_like", 20000.0, 10.0, fdm_pool=pool, **kw)
-    simulate("htv2_like", 20000.0, 10.0, fdm_pool=pool, assumptions="paper", **kw)
-    reused = simulate("htv2_like", 25000.0, 8.0, fdm_pool=pool, **kw)
-    assert list(reused.columns) == list(fresh.columns)
-    for col in fresh.columns:
-        np.testing.assert_allclose(
-            reused[col], fresh[col], rtol=1e-9, atol=1e-9 * np.abs(fresh[col]).max(), err_msg=col
-        )
-    assert reused.attrs["k_log10_per_s"] == pytest.approx(fresh.attrs["k_log10_per_s"], rel=1e-9)
-
-
 # ---------------------------------------------------------------------------------------------
 # the one pitch-SAS design and the one gravity, against independent references
 # ---------------------------------------------------------------------------------------------

@@ -16,8 +16,9 @@ What happens to a run:
   the vehicle, its JSBSim aircraft (resolved, or written once, on the worker's first run of
   that vehicle) and the reduced-model coefficients per condition are kept between runs there
   (one cache per worker thread), and so is the loaded ``FGFDMExec`` of each aircraft
-  (:class:`hsv_jsbsim.jsbsim.simulation.FDMPool`: built in the worker on its first run, reset to its
-  as-loaded state for each later one);
+  (:class:`hsv_jsbsim.jsbsim.fdm.FDMPool`: built in the worker on its first run, reset for each
+  later one so that a run's numbers are bit for bit those of a freshly loaded FDM,
+  :func:`hsv_jsbsim.jsbsim.fdm.reset_state`);
 * an exception in a run makes Dask re-run it, up to the study's ``retries`` (an
   :class:`~hsv_jsbsim.errors.InputError`, a condition the physics refuses such as one the glider
   cannot be trimmed at, is deterministic and recorded at once); a worker that dies
@@ -32,8 +33,9 @@ What happens to a run:
   the error text and the wall time.
 
 ``--resume`` submits only the ids not yet stored, so after a ``kill -9`` at any moment and a
-resume the store holds every run exactly once, with the numbers an uninterrupted study gives
-(each run depends only on its own spec and seed).
+resume the store holds every run exactly once, with the numbers an uninterrupted study gives,
+bit for bit: each run depends only on its own spec and seed, not on the worker, the runs that
+worker flew before, the number of workers or the cluster (``tests/test_determinism.py``).
 """
 
 from __future__ import annotations

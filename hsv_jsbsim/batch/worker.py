@@ -36,8 +36,8 @@ once, in the simulation's cache).
 
 Per worker (``cache``): the vehicles and their resolved aircraft are kept between runs, and
 so are the loaded JSBSim FDMs
-(:class:`hsv_jsbsim.jsbsim.simulation.FDMPool`, one per aircraft, reset to their as-loaded state
-before each run).
+(:class:`hsv_jsbsim.jsbsim.fdm.FDMPool`, one per aircraft, reset before each run so that the
+run is bit for bit the one a freshly loaded FDM flies: :func:`hsv_jsbsim.jsbsim.fdm.reset_state`).
 """
 
 from __future__ import annotations

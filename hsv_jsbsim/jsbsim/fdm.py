@@ -12,6 +12,20 @@ Measured JSBSim behaviour these rely on is in ``docs/jsbsim_facts.md``:
   the local horizontal turns (:func:`arc_pitch_rate`).
 * JSBSim silently creates a property on write, so every property the package reads or writes
   is looked up with :func:`nodes`, which refuses missing ones.
+* **Bitwise reuse**: a run's numbers depend only on its inputs, bit for bit, whether its FDM was
+  loaded for it or flew other runs before (:class:`FDMPool`).  Two pieces of JSBSim state
+  outlive a run: the models' own state (FCS filter and actuator histories, gear contacts, the
+  auxiliary and acceleration outputs of the last frame, integrator choices, the FCS's declared
+  properties), which :func:`reset_state` clears with ``reset_to_initial_conditions`` without
+  running the initial condition, and JSBSim's ``FGInitialCondition``, whose property setters
+  keep the wind, the airspeed direction, the Euler angles and the last-set speed/altitude/latitude
+  kinds they find (the cause of the 1e-13 to 1e-9 differences of issue 16: the round-off wind of
+  the previous run's initial condition survived into the next), which
+  :func:`reset_initial_condition` overwrites from :data:`RESET_IC_FILE` before every
+  :func:`set_initial_conditions`.  The Adams-Bashforth history is not one of them: every
+  ``run_ic`` refills it from the new state (``FGPropagate::InitializeDerivatives``), and JSBSim
+  does not integrate while it runs the initial condition.  ``docs/jsbsim_facts.md`` has the
+  list of what was checked.
 """
 
 from __future__ import annotations
@@ -25,9 +39,12 @@ from hsv_jsbsim.units import FT_M
 __all__ = [
     "ADAMS_BASHFORTH_2",
     "INTEGRATOR_PROPS",
+    "RESET_IC_FILE",
     "FDMPool",
     "load",
     "nodes",
+    "reset_initial_condition",
+    "reset_state",
     "set_integrators",
     "set_initial_conditions",
     "arc_pitch_rate",
@@ -37,6 +54,15 @@ __all__ = [
 #: the rotational integrators (the Adams-Bashforth family removes Euler's growth).
 ADAMS_BASHFORTH_2 = 3
 INTEGRATOR_PROPS = ("simulation/integrator/rate/rotational", "simulation/integrator/position/rotational")
+
+#: The canonical initial condition (a JSBSim version-2 initialisation file shipped with the
+#: package): at rest, level, heading north, on the equator at the WGS84 semimajor axis.
+RESET_IC_FILE = Path(__file__).with_name("reset_ic.xml")
+#: ``FGFDMExec::ResetToInitialConditions`` mode flag: re-initialise the models without running
+#: the initial condition (FGFDMExec.h ``DONT_EXECUTE_RUN_IC``).
+_DONT_EXECUTE_RUN_IC = 0x2
+#: Altitude [ft] of the canonical initial condition (20 km; any value would do).
+_RESET_ALTITUDE_FT = 20000.0 / FT_M
 
 
 def load(ref):
@@ -62,16 +88,14 @@ _RESTORED_BRANCHES = (
 
 class FDMPool:
     """Loaded JSBSim FDMs kept for reuse by later runs in the same process (one idle FDM per
-    aircraft), e.g. inside a Monte Carlo worker: loading an aircraft costs about 0.1 s, a run
-    a few tenths.
+    aircraft), e.g. inside a Monte Carlo worker: loading an aircraft costs about 0.2 s, a run of
+    the smoke study about as much.
 
-    ``FGFDMExec`` cannot be pickled, so a pool lives in the process that uses it. Before reuse an
-    FDM gets back every writable property under :data:`_RESTORED_BRANCHES` as it was right after
-    loading (initial conditions, switches, SAS gains, injected moments, integrator settings), then
-    JSBSim's own ``reset_to_initial_conditions``; a test checks that a reused FDM flies a run like a
-    fresh one to 1e-9 relative (measured: about 1e-11; the rest of JSBSim's state, e.g. the
-    round-off of its initial-condition solution, is not bitwise the same). An FDM whose run
-    raised is dropped, not returned.
+    ``FGFDMExec`` cannot be pickled, so a pool lives in the process that uses it.  Every FDM it
+    hands out, newly loaded or reused, has been through :func:`reset_state`, and so has every FDM
+    :func:`hsv_jsbsim.jsbsim.simulation.simulate` loads without a pool: a run flies bit for bit the
+    same on either, whatever the FDM flew before (``tests/test_determinism.py``).  An FDM whose
+    run raised is dropped, not returned.
     """
 
     def __init__(self):
@@ -83,28 +107,73 @@ class FDMPool:
 
     @staticmethod
     def _snapshot(fdm):
-        names = []
-        for line in fdm.query_property_catalog("").splitlines():
-            line = line.strip()
-            if line.endswith("(RW)") and line.startswith(_RESTORED_BRANCHES):
-                names.append(line[: -len("(RW)")].strip())
-        return {n: fdm[n] for n in names}
+        return snapshot(fdm)
 
     def acquire(self, ref):
-        """An FDM with ``ref``'s aircraft in its as-loaded state, and its snapshot."""
+        """An FDM with ``ref``'s aircraft, reset (:func:`reset_state`), and its snapshot."""
         entry = self._idle.pop(self._key(ref), None)
         if entry is None:
             fdm = load(ref)
-            return fdm, self._snapshot(fdm)
-        fdm, snapshot = entry
-        for name, value in snapshot.items():
-            fdm[name] = value
-        fdm.reset_to_initial_conditions(0)  # the state of the as-loaded initial conditions
-        return fdm, snapshot
+            snap = snapshot(fdm)
+        else:
+            fdm, snap = entry
+        reset_state(fdm, snap)
+        return fdm, snap
 
     def release(self, ref, fdm, snapshot) -> None:
         """Keep ``fdm`` (after a run that finished) for the next run of the same aircraft."""
         self._idle[self._key(ref)] = (fdm, snapshot)
+
+
+def snapshot(fdm) -> dict:
+    """The writable properties under :data:`_RESTORED_BRANCHES` and their values (take it right
+    after loading; :func:`reset_state` writes them back)."""
+    names = []
+    for line in fdm.query_property_catalog("").splitlines():
+        line = line.strip()
+        if line.endswith("(RW)") and line.startswith(_RESTORED_BRANCHES):
+            names.append(line[: -len("(RW)")].strip())
+    return {n: fdm[n] for n in names}
+
+
+def reset_state(fdm, snap: dict | None = None) -> None:
+    """Put a loaded FDM into the one state every run starts from, whatever it flew before.
+
+    1. the properties of ``snap`` (:func:`snapshot` of the as-loaded FDM; None for an FDM that
+       has flown nothing) get their as-loaded values back: switches, SAS gains, injected moments
+       and forces, integrator settings, winds, and any property a run created by writing it;
+    2. ``reset_to_initial_conditions`` without running the initial condition: every JSBSim
+       model's ``InitModel`` (the FCS components' past states and the FCS's declared
+       ``<property>`` values, the gear contacts, the auxiliary and acceleration outputs of the
+       last frame, the atmosphere and winds, the integrators back to JSBSim's defaults), and
+       simulation time 0;
+    3. :func:`reset_initial_condition`.
+
+    Running no initial condition here matters: the first frame of the next ``run_ic`` reads the
+    auxiliary outputs (alpha, qbar, alphadot ...) of the frame before, which step 2 has zeroed.
+    """
+    for name, value in (snap or {}).items():
+        fdm[name] = value
+    fdm.reset_to_initial_conditions(_DONT_EXECUTE_RUN_IC)
+    reset_initial_condition(fdm)
+
+
+def reset_initial_condition(fdm) -> None:
+    """Overwrite JSBSim's initial condition with the canonical one (:data:`RESET_IC_FILE`), so
+    that the initial condition set next depends only on what is set, not on what was there.
+
+    JSBSim's IC property setters are relative: a speed keeps the airspeed direction and the wind
+    they find, alpha and beta keep the airspeed vector, an Euler angle keeps the body velocity,
+    an altitude follows the kind of speed and latitude set last.  Loading the file sets the
+    position, attitude, velocity (zero: no wind), body rates and Earth position angle outright;
+    the writes after it fix the remaining flags (last altitude set: above sea level; last
+    latitude set: geodetic) and put the position on the canonical 20 km point.  About 0.1 ms."""
+    if not fdm.load_ic(str(RESET_IC_FILE), False):
+        raise RuntimeError(f"JSBSim could not load its reset initial condition {RESET_IC_FILE}")
+    fdm["ic/h-sl-ft"] = _RESET_ALTITUDE_FT
+    fdm["ic/lat-geod-deg"] = 0.0
+    fdm["ic/long-gc-deg"] = 0.0
+    fdm["ic/h-sl-ft"] = _RESET_ALTITUDE_FT
 
 
 def nodes(fdm, paths):
@@ -131,7 +200,11 @@ def set_initial_conditions(
     """Set JSBSim's initial conditions and run them (``run_ic``), in JSBSim's order: position
     (latitude 0, longitude 0, ``altitude_m`` [m] above sea level), Mach, alpha and beta [deg],
     heading east (psi 90 deg) and flight-path angle 0, roll angle ``phi_deg`` [deg], body rates
-    p, q, r [rad/s, ECEF-relative].  Raises InputError when JSBSim refuses them."""
+    p, q, r [rad/s, ECEF-relative].  Raises InputError when JSBSim refuses them.
+
+    The result depends only on the arguments (and the loaded aircraft), not on the initial
+    condition set before: :func:`reset_initial_condition` comes first."""
+    reset_initial_condition(fdm)
     fdm["ic/lat-geod-deg"] = 0.0
     fdm["ic/long-gc-deg"] = 0.0
     fdm["ic/h-sl-ft"] = altitude_m / FT_M

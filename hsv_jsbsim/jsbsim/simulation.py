@@ -117,6 +117,7 @@ from hsv_jsbsim.jsbsim.fdm import (  # noqa: F401  (re-exported: the FDM helpers
     arc_pitch_rate,
     load,
     nodes,
+    reset_state,
     set_initial_conditions,
     set_integrators,
 )
@@ -403,12 +404,15 @@ def _check_run(assumptions, duration_s, dt_s, beta_limit_deg, paper_roll, alpha_
 
 
 def _prepare_fdm(ref, dt_s, fdm_pool):
-    """A loaded FDM (fresh or from the pool, with its snapshot) with the run's dt, integrators,
-    every property the run uses checked, and the FCS pitch hold off; (fdm, snapshot, has_fcs_pitch)."""
+    """A loaded FDM (fresh or from the pool, with its snapshot), reset
+    (:func:`hsv_jsbsim.jsbsim.fdm.reset_state`: the same state either way), with the run's dt,
+    integrators, every property the run uses checked, and the FCS pitch hold off;
+    (fdm, snapshot, has_fcs_pitch)."""
     if fdm_pool is not None:
         fdm, snapshot = fdm_pool.acquire(ref)
     else:
         fdm, snapshot = load(ref), None
+        reset_state(fdm)
     fdm.set_dt(float(dt_s))
     set_integrators(fdm)
     nodes(
@@ -637,7 +641,8 @@ def simulate(
     fdm_pool : FDMPool, optional
         Reuse a loaded FDM of this aircraft from the pool (and return it there after the run)
         instead of loading the aircraft again: for many runs in one process (Monte Carlo
-        workers). The results are the same as with a fresh FDM.
+        workers). The results are bit for bit those of a fresh FDM, whatever the pooled one
+        flew before (:func:`hsv_jsbsim.jsbsim.fdm.reset_state`).
     hold_mach : bool
         ``"full"`` only: a constant forward force equal to the trim drag.
     growth_window_s : (float, float), optional
