@@ -25,6 +25,11 @@ What happens to a run:
   (a crash, ``kill -9``) has its tasks rescheduled on the other workers by the Dask scheduler
   (up to ``distributed.scheduler.allowed-failures`` deaths per task, 3 by default); a run that
   still fails is stored with its error text and NaN results, and the batch goes on;
+* a Dask scheduler that dies (or whose connection breaks) ends the study within seconds:
+  :class:`ClusterLost`, one line saying how many runs are stored and the command that resumes
+  (every run whose result had reached this process is stored first; Dask cancels the rest, and
+  they are never stored as failures); so does an external cluster left without a worker for
+  :data:`WORKER_WAIT_S`;
 * the row holds the run id and seed, every input, ``k_jsbsim`` (the growth rate of beta in the
   JSBSim run, :func:`hsv_jsbsim.stability.growth.growth_rate`), ``k_mathieu`` (the 1-DOF Mathieu/Floquet
   prediction for the same condition: :func:`hsv_jsbsim.stability.mathieu.growth_rate` of the a, b of
@@ -47,6 +52,7 @@ import socket
 import sys
 import threading
 import time
+from concurrent.futures import CancelledError
 from pathlib import Path
 from urllib.parse import urlparse
 
@@ -65,6 +71,7 @@ __all__ = [
     "run_study",
     "load_results",
     "check_scheduler",
+    "ClusterLost",
     "StudyOutcome",
     "check_envelope",
     "flight_envelope",
@@ -79,6 +86,56 @@ WORKER_WAIT_S = 60.0
 MAX_REQUEUE = 5
 #: Seconds between two progress lines when stderr is not a terminal (a log file, CI).
 PROGRESS_INTERVAL_S = 10.0
+#: Seconds between two checks that the cluster still has workers, while no run finishes.
+HEALTH_INTERVAL_S = 1.0
+
+
+class ClusterLost(InputError):
+    """The Dask cluster went away in the middle of a study: its scheduler died or the connection
+    to it broke, or it kept no worker for :data:`WORKER_WAIT_S`.  Not a bug, not lost work: what
+    had finished is stored, and the message says how to resume.  (An :class:`InputError`, so that
+    ``hsv`` reports it in one line with exit status 2, like a full disk.)"""
+
+
+class _Gone(Exception):
+    """Raised inside :func:`run_study` when the cluster is gone; ``what`` says how."""
+
+    def __init__(self, what: str):
+        super().__init__(what)
+        self.what = what
+
+
+def _note(stream, text: str) -> None:
+    """One line for the user on ``stream`` (stderr by default), prefixed ``hsv mc run:``."""
+    print(f"hsv mc run: {text}", file=sys.stderr if stream is None else stream, flush=True)
+
+
+class _QuietDask:
+    """Silence the ``distributed`` loggers of this process while a study runs (a lost scheduler
+    makes the client log its reconnection attempts with tracebacks; :class:`ClusterLost` says it
+    in one line), and restore their levels after."""
+
+    def __enter__(self):
+        import distributed  # noqa: F401 - its import configures the levels this overrides
+
+        names = ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]
+        self._levels = {n: logging.getLogger(n).level for n in names}
+        for n in names:
+            logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+        return self
+
+    def __exit__(self, *exc):
+        for n, level in self._levels.items():
+            logging.getLogger(n).setLevel(level)
+
+
+def _connected(client) -> bool:
+    """False once ``client`` has lost its scheduler (reconnecting, closing or closed), after
+    waiting out a reconnection in progress (at most the client's connect timeout)."""
+    deadline = time.monotonic() + SCHEDULER_TIMEOUT_S + 1.0
+    while getattr(client, "status", "running") in ("connecting", "newly-created") and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return getattr(client, "status", "running") == "running"
 
 
 # ============================================================================ per-run work
@@ -307,20 +364,37 @@ def run_study(
     run_fn = run_one if run_fn is None else run_fn
     t_start = time.monotonic()
     cluster = client = store = bar = collector = None
+    gone = None
+    quiet = _QuietDask().__enter__()
     try:
         cluster, client = _connect(scheduler, workers, progress, stream)
-        code = _check_workers(client, run_fn)
-        n_workers = len(client.nthreads())
+        try:
+            code = _check_workers(client, run_fn)
+            n_workers = len(client.nthreads())
+        except (OSError, CancelledError) as exc:  # the scheduler went away while we asked it
+            if _connected(client):
+                raise
+            raise _Gone(f"while checking its workers ({type(exc).__name__})") from None
         t_submit = time.monotonic()
         # the cluster is up and checked: now open (or start) the store, sample, submit
         store = ResultStore.create(out_dir, study, resume=resume, code=code)
+        for text in store.notes:
+            _note(stream, text)
         stored, stored_failed = store.stored_ids(), store.n_failed()
         bar = _progress(study.n_runs, len(stored), stored_failed, stream, enabled=progress)
-        collector = _Collector(store, study.config["outputs"], bar, len(stored), stored_failed)
+        collector = _Collector(store, study.config["outputs"], bar, len(stored), stored_failed, client)
         collector.collect(_submit(client, study, stored, run_fn))
         run_phase_s = time.monotonic() - t_submit
+    except _Gone as exc:
+        gone = exc
     finally:
-        _finish(collector, bar, client, cluster, store)
+        try:
+            _finish(collector, bar, client, cluster, store)
+        finally:
+            if gone is None:  # a lost client logs its cancelled reconnection later still
+                quiet.__exit__(None, None, None)
+    if gone is not None:
+        raise ClusterLost(_lost_message(gone.what, scheduler, study, out_dir, store, collector)) from None
     return StudyOutcome(
         out_dir,
         study.n_runs,
@@ -331,6 +405,19 @@ def run_study(
         n_workers,
         t_submit - t_start,
         run_phase_s,
+    )
+
+
+def _lost_message(what: str, scheduler, study: Study, out_dir, store, collector) -> str:
+    """The one line of :class:`ClusterLost`: what happened, what is stored, how to resume."""
+    where = f"the Dask scheduler {scheduler}" if scheduler else "the local Dask cluster"
+    n_stored = len(store.stored_ids()) if store is not None else 0
+    new = f", {collector.n_done} of them in this session" if collector is not None else ""
+    src = study.source_path or "STUDY.toml"
+    again = f" --scheduler {scheduler}" if scheduler else ""
+    return (
+        f"lost {where} {what}: {n_stored} of {study.n_runs} runs are stored in {out_dir}{new}; "
+        f"start the cluster again, then resume with: hsv mc run {src} --out {out_dir} --resume{again}"
     )
 
 
@@ -355,6 +442,8 @@ def _nothing_left(study: Study, out_dir, resume: bool, progress: bool, stream) -
     """A resumed study whose runs are all stored: show the final progress line, run nothing."""
     store = ResultStore.create(out_dir, study, resume=resume)
     try:
+        for text in store.notes:
+            _note(stream, text)
         n_stored = len(store.stored_ids())
         _close_progress(_progress(study.n_runs, n_stored, store.n_failed(), stream, enabled=progress))
     finally:
@@ -375,8 +464,11 @@ def _connect(scheduler: str | None, workers: int | None, progress: bool, stream)
         try:
             client.wait_for_workers(1, timeout=WORKER_WAIT_S)
         except TimeoutError:
-            client.close()
+            _close_client(client)
             raise InputError(f"scheduler {scheduler} has no workers (waited {WORKER_WAIT_S:g} s)") from None
+        except (OSError, CancelledError) as exc:
+            _close_client(client)
+            raise InputError(f"scheduler {scheduler} went away while waiting for its workers ({exc})") from None
         return None, client
     n = workers or os.cpu_count() or 1
     # every socket on 127.0.0.1, the dashboard on a free port; JSBSIM_DEBUG=0: JSBSim
@@ -438,8 +530,8 @@ class _Collector:
     """Collects finished runs as they complete and writes them to the store in parts of
     ``part_rows`` rows, or sooner after ``flush_interval_s`` seconds."""
 
-    def __init__(self, store: ResultStore, outputs: dict, bar, n_stored: int, n_stored_failed: int):
-        self.store, self.bar = store, bar
+    def __init__(self, store: ResultStore, outputs: dict, bar, n_stored: int, n_stored_failed: int, client=None):
+        self.store, self.bar, self.client = store, bar, client
         self.part_rows, self.flush_interval_s = outputs["part_rows"], outputs["flush_interval_s"]
         self.n_stored = n_stored
         self.n_stored_failed = int(n_stored_failed)
@@ -447,6 +539,29 @@ class _Collector:
         self.buffer: list[dict] = []
         self.first_buffered: float | None = None
         self.requeued: dict[str, int] = {}
+        self._health_t = time.monotonic()
+        self._workerless_since: float | None = None
+
+    def _check_health(self) -> None:
+        """Raise :class:`_Gone` when the client has lost its scheduler, or when the cluster has
+        had no worker for :data:`WORKER_WAIT_S` (checked every :data:`HEALTH_INTERVAL_S`)."""
+        if self.client is None or time.monotonic() - self._health_t < HEALTH_INTERVAL_S:
+            return
+        self._health_t = time.monotonic()
+        if not _connected(self.client):
+            raise _Gone("(the connection to it broke)")
+        try:
+            n = len(self.client.nthreads())
+        except (OSError, CancelledError):
+            if not _connected(self.client):
+                raise _Gone("(the connection to it broke)") from None
+            raise
+        if n:
+            self._workerless_since = None
+        elif self._workerless_since is None:
+            self._workerless_since = time.monotonic()
+        elif time.monotonic() - self._workerless_since > WORKER_WAIT_S:
+            raise _Gone(f"(it has had no worker for {WORKER_WAIT_S:g} s)")
 
     def collect(self, futures: dict) -> None:
         """Wait for every future of ``futures`` (from :func:`_submit`), storing each row."""
@@ -456,6 +571,7 @@ class _Collector:
         while not ac.is_empty():
             batch = ac.next_batch(block=False)
             if not batch:
+                self._check_health()
                 time.sleep(0.05)
             for f in batch:
                 out = self._result(f)
@@ -478,7 +594,11 @@ class _Collector:
         if f.status == "error":
             return _failed_row(f.exception())
         if f.status == "cancelled":
-            return _failed_row(RuntimeError("the run was cancelled by the cluster"))
+            # not the run's doing: the client lost its scheduler (Dask cancels every future),
+            # or the cluster dropped it; never stored as a failure (a resume runs it)
+            if self.client is not None and self.client.status == "running":
+                raise _Gone("(it cancelled a run)")
+            raise _Gone("(the connection to it broke)")
         if f.status != "finished":
             # "lost"/"pending": it finished on a worker that died before its result was
             # fetched, and the scheduler is computing it again: wait for that
@@ -521,9 +641,20 @@ def _finish(collector, bar, client, cluster, store) -> None:
     finally:
         if bar is not None:
             _close_progress(bar)
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-        if store is not None:
-            store.close()
+        try:
+            if client is not None:
+                _close_client(client)
+            if cluster is not None:
+                cluster.close()
+        finally:
+            if store is not None:
+                store.close()
+
+
+def _close_client(client) -> None:
+    """Close the Dask client within :data:`SCHEDULER_TIMEOUT_S` (a lost scheduler would
+    otherwise be waited for); an error closing it is not the study's."""
+    try:
+        client.close(timeout=SCHEDULER_TIMEOUT_S)
+    except Exception:  # noqa: BLE001 - the client of a dead scheduler
+        logging.getLogger(__name__).debug("closing the Dask client failed", exc_info=True)
