@@ -15,6 +15,7 @@ initial-condition setters keep the round-off wind of the initial condition set b
 
 from __future__ import annotations
 
+import contextlib
 import math
 import random
 import signal
@@ -40,10 +41,8 @@ def catalog(fdm) -> dict:
     out = {}
     for line in fdm.query_property_catalog("").splitlines():
         name = line.strip().rsplit(" (", 1)[0]
-        try:
+        with contextlib.suppress(Exception):  # write-only properties
             out[name] = fdm[name]
-        except Exception:  # noqa: BLE001 - write-only properties
-            pass
     return out
 
 

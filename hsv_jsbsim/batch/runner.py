@@ -393,6 +393,7 @@ def run_study(
                 quiet.__exit__(None, None, None)
     if gone is not None:
         raise ClusterLost(_lost_message(gone.what, scheduler, study, out_dir, store, collector)) from None
+    assert collector is not None  # set before any run is submitted; only a lost cluster leaves it unset
     return StudyOutcome(
         out_dir,
         study.n_runs,
@@ -652,5 +653,5 @@ def _close_client(client) -> None:
     otherwise be waited for); an error closing it is not the study's."""
     try:
         client.close(timeout=SCHEDULER_TIMEOUT_S)
-    except Exception:  # noqa: BLE001 - the client of a dead scheduler
+    except Exception:  # the client of a dead scheduler
         logging.getLogger(__name__).debug("closing the Dask client failed", exc_info=True)
