@@ -36,6 +36,11 @@ from hsv_jsbsim.jsbsim.simulation import resolve_aircraft, simulate
 NOT_REPRODUCIBLE = ["wall_time_s", "sim_time_s", "worker"]
 
 
+#: The 0.1 vehicle (preset): its fixed-gain SAS lets some of these runs diverge and two not trim,
+#: which the determinism checks need (every run of the default's scheduled SAS decays).
+VEHICLE = "htv2_like_low_fins"
+
+
 def catalog(fdm) -> dict:
     """Every readable property of ``fdm`` and its value."""
     out = {}
@@ -87,7 +92,7 @@ def test_initial_conditions_do_not_depend_on_what_was_set_before():
     of speed/altitude/latitude set last: set_initial_conditions starts from the canonical IC, so
     after it every property (the IC's own wind, body velocities ... included) is bitwise that of
     an FDM that never had another IC."""
-    ref = resolve_aircraft("htv2_like")
+    ref = resolve_aircraft(VEHICLE)
     clean, dirty = load(ref), load(ref)
     for fdm in (clean, dirty):
         reset_state(fdm)
@@ -120,10 +125,10 @@ def test_initial_conditions_do_not_depend_on_what_was_set_before():
 def test_a_reused_fdm_is_reset_to_the_state_of_a_fresh_one():
     """After a pooled FDM flew a diverging run, its reset and a set of initial conditions leave
     every property as on a freshly loaded FDM, and so do 200 steps after it."""
-    ref = resolve_aircraft("htv2_like")
+    ref = resolve_aircraft(VEHICLE)
     pool = FDMPool()
     d = simulate(
-        "htv2_like",
+        VEHICLE,
         20000.0,
         10.0,
         duration_s=3.0,
@@ -152,10 +157,10 @@ def test_a_run_on_a_pooled_fdm_equals_one_on_a_fresh_fdm_bit_for_bit():
     diverging run first gives the run of a freshly loaded FDM, every column and attr."""
     kw = dict(duration_s=3.0, dt_s=0.002, fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 1.0})
     pool = FDMPool()
-    simulate("htv2_like", 20000.0, 10.0, fdm_pool=pool, **kw)
-    simulate("htv2_like", 30000.0, 6.0, fdm_pool=pool, assumptions="paper", **kw)
+    simulate(VEHICLE, 20000.0, 10.0, fdm_pool=pool, **kw)
+    simulate(VEHICLE, 30000.0, 6.0, fdm_pool=pool, assumptions="paper", **kw)
     simulate(
-        "htv2_like",
+        VEHICLE,
         20000.0,
         10.0,
         fdm_pool=pool,
@@ -163,8 +168,8 @@ def test_a_run_on_a_pooled_fdm_equals_one_on_a_fresh_fdm_bit_for_bit():
     )
     for cond, mode in (((25000.0, 8.0), "full"), ((20000.0, 9.0), "paper")):
         assert_runs_equal(
-            simulate("htv2_like", *cond, assumptions=mode, **kw),
-            simulate("htv2_like", *cond, assumptions=mode, fdm_pool=pool, **kw),
+            simulate(VEHICLE, *cond, assumptions=mode, **kw),
+            simulate(VEHICLE, *cond, assumptions=mode, fdm_pool=pool, **kw),
         )
 
 
@@ -172,9 +177,10 @@ def test_a_run_on_a_pooled_fdm_equals_one_on_a_fresh_fdm_bit_for_bit():
 # Twelve real runs under the full 6-DOF physics (the SAS on, trimmed by JSBSim): stable ones,
 # diverging ones (prms_scale 300), and two the glider cannot be trimmed at (40 km, Mach 6:
 # stored with their error and NaN).  Parts of 2 rows, so that a SIGKILL lands between parts.
-DET_STUDY = """
+DET_STUDY = f"""
 [study]
 name = "determinism"
+vehicle = "{VEHICLE}"
 seed = 16
 plan = "grid"
 retries = 0

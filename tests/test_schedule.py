@@ -88,7 +88,7 @@ def test_design_stabilises_every_breakpoint_within_the_bandwidth(design):
     assert np.all(ab <= design.attrs["lqr_omega_max_rad_s"] * (1 + 1e-6))
     # where the bare airframe diverges (static or dynamic) the law still holds it
     assert np.any(design["max_real_open_per_s"].values[inside] > 0.5)
-    assert np.all(np.isfinite(design["gain_lateral_normalised"].values))
+    assert np.all(np.isfinite(design["gain_lateral_normalised"].values)) and design["stabilisable"].values.all()
 
 
 def test_scheduled_gains_are_the_designs_at_breakpoints_and_interpolate_between(design):

@@ -161,7 +161,8 @@ def _schedule(args):
     out = Path(args.out)
     nc = out / "sas_schedule.nc"
     with atomic_output(nc) as tmp:
-        ds.assign(trimmed=ds["trimmed"].astype("i1"), in_atmosphere=ds["in_atmosphere"].astype("i1")).to_netcdf(tmp)
+        flags = {k: ds[k].astype("i1") for k in ("trimmed", "in_atmosphere", "stabilisable")}
+        ds.assign(flags).to_netcdf(tmp)
     flat = ds.drop_vars(["gain_lateral", "gain_lateral_normalised", "channel", "state"]).to_dataframe().reset_index()
     for c in ds["channel"].values:
         for x in ds["state"].values:

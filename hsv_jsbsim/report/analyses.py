@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from hsv_jsbsim.prms import levels as fluctuation
+from hsv_jsbsim.report.verdicts import threshold
 from hsv_jsbsim.stability import lateral, mathieu
 from hsv_jsbsim.stability.mechanism import linear_mechanism
 
@@ -266,18 +267,41 @@ def jsbsim_errors(frame) -> dict | None:
     k_lateral; paper and full rows in the same case order): the largest |k_jsbsim - k_mathieu|
     under the paper's assumptions (``err_paper``), |k_jsbsim - k_lateral| (``err_full``) and
     |k_jsbsim - k_mathieu| (``err_1dof``) under full physics, and the largest change of k_jsbsim
-    between the two at the same case (``dk_max``) [log10/s]; None if ``frame`` is not a table."""
+    between the two at the same case (``dk_max``) [log10/s]; None if ``frame`` is not a table.
+    ``err_paper`` and ``err_full`` are taken over the runs whose 95 % interval can test agreement
+    (half-width at most the ``k_agreement`` threshold); the others are listed in
+    ``unresolved_paper`` / ``unresolved_full`` as (case, interval low, high, the reference k):
+    a run too short to resolve k neither confirms nor refutes the model."""
     if not isinstance(frame, pd.DataFrame):
         return None
     full = frame[frame.assumptions == "full"]
     paper = frame[frame.assumptions == "paper"]
     dk = np.abs(full.k_jsbsim.to_numpy() - paper.k_jsbsim.to_numpy())
-    return dict(
-        err_paper=float(np.nanmax(np.abs(paper.k_jsbsim - paper.k_mathieu))),
-        err_full=float(np.nanmax(np.abs(full.k_jsbsim - full.k_lateral))),
-        err_1dof=float(np.nanmax(np.abs(full.k_jsbsim - full.k_mathieu))),
-        dk_max=float(np.nanmax(dk)),
-    )
+    tol = threshold("k_agreement")
+
+    def resolved(sub, ref):
+        """The runs whose 95 % interval is narrow enough (half-width <= the agreement threshold)
+        to test agreement with ``ref``; the others, as (case, low, high, reference)."""
+        if "k_ci_low" not in sub:
+            return sub, []
+        half = 0.5 * (sub.k_ci_high - sub.k_ci_low)
+        ok = ~(half > tol)
+        wide = sub[~ok]
+        return sub[ok], [
+            (str(r.case), float(r.k_ci_low), float(r.k_ci_high), float(getattr(r, ref))) for r in wide.itertuples()
+        ]
+
+    full_ok, full_wide = resolved(full, "k_lateral")
+    paper_ok, paper_wide = resolved(paper, "k_mathieu")
+    with np.errstate(all="ignore"):
+        return dict(
+            err_paper=float(np.nanmax(np.abs(paper_ok.k_jsbsim - paper_ok.k_mathieu), initial=0.0)),
+            err_full=float(np.nanmax(np.abs(full_ok.k_jsbsim - full_ok.k_lateral), initial=0.0)),
+            err_1dof=float(np.nanmax(np.abs(full.k_jsbsim - full.k_mathieu))),
+            dk_max=float(np.nanmax(dk)),
+            unresolved_paper=paper_wide,
+            unresolved_full=full_wide,
+        )
 
 
 def conclusion_numbers(

@@ -236,7 +236,8 @@ def design_schedule(vehicle, machs=SCHEDULE_MACHS, log10_qbar=SCHEDULE_LOG10_QBA
     ``gain_lateral`` K (at the breakpoint's qbar), ``gain_pitch_alpha_normalised`` and
     ``gain_pitch_q_normalised`` (the pitch law's G_alpha [deg/deg], G_q [deg per deg/s]),
     ``altitude_m``, ``alpha_deg``, ``elevator_deg``, ``trimmed``, ``in_atmosphere``,
-    ``rho`` (the control-weight factor of the bandwidth limit), ``max_real_closed_per_s`` and
+    ``rho`` (the control-weight factor of the bandwidth limit), ``stabilisable`` (the LQR
+    exists; where it does not, the gains are 0), ``max_real_closed_per_s`` and
     ``max_abs_closed_per_s`` (the closed-loop lateral roots at the design point [1/s]) and
     ``max_real_open_per_s`` (the bare airframe's).
     """
@@ -275,6 +276,11 @@ def design_schedule(vehicle, machs=SCHEDULE_MACHS, log10_qbar=SCHEDULE_LOG10_QBA
     A = np.asarray(model.A0)
     B = np.stack([model.derivatives["B_aileron"], model.B_rudder], axis=-1)
     K, rho, lam = bandwidth_limited_lqr(A, B, Q, R, values["lqr_omega_max_rad_s"])
+    # where (A, B) cannot be stabilised the LQR has no solution: no feedback there (gain 0, the
+    # bare airframe's roots), said by stabilisable = False and max_real_closed_per_s >= 0
+    stabilisable = np.all(np.isfinite(K), axis=(-2, -1))
+    K = np.where(stabilisable[..., None, None], K, 0.0)
+    lam = np.where(stabilisable[..., None], lam, np.linalg.eigvals(A))
     lam_open = np.linalg.eigvals(A)
     norm = qbar / QBAR_REF_PA
     G = K * norm[..., None, None]
@@ -306,6 +312,7 @@ def design_schedule(vehicle, machs=SCHEDULE_MACHS, log10_qbar=SCHEDULE_LOG10_QBA
             "trimmed": (dims, trimmed, {"long_name": "a level trim exists at the breakpoint"}),
             "in_atmosphere": (dims, inside, {"long_name": "the pressure lies in the 0-86 km atmosphere"}),
             "rho": (dims, rho, {"units": "1", "long_name": "control-weight factor of the bandwidth limit"}),
+            "stabilisable": (dims, stabilisable, {"long_name": "the LQR exists (gains 0 where not)"}),
             "max_real_closed_per_s": (dims, lam.real.max(axis=-1), {"units": "1/s"}),
             "max_abs_closed_per_s": (dims, np.abs(lam).max(axis=-1), {"units": "1/s"}),
             "max_real_open_per_s": (dims, lam_open.real.max(axis=-1), {"units": "1/s"}),

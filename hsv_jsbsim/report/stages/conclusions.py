@@ -21,6 +21,25 @@ from hsv_jsbsim.report.verdicts import threshold, verdict
 TITLE = "7. The paper's conclusions, one by one"
 
 
+def _sas_words(vehicle) -> str:
+    """The lateral SAS loops the vehicle's ``[sas]`` engages, in words."""
+    from hsv_jsbsim.stability.sas import sas_values
+
+    v = sas_values(vehicle)
+    loops = [
+        name
+        for key, name in (
+            ("lqr_schedule_enabled", "scheduled LQR lateral law"),
+            ("roll_hold_enabled", "roll hold"),
+            ("aileron_rudder_interconnect_enabled", "aileron-rudder interconnect"),
+            ("sideslip_feedback_enabled", "sideslip feedback"),
+            ("yaw_damper_enabled", "yaw damper"),
+        )
+        if v[key]
+    ]
+    return "its " + ", ".join(loops) if loops else "no lateral SAS"
+
+
 def _v(holds: bool | None) -> str:
     return f"**{verdict(holds)}**"
 
@@ -89,11 +108,17 @@ def _tongue_case(frame) -> dict:
 
 
 def conclusions_text(
-    c: ConclusionNumbers, prms_numbers: dict, mathieu_numbers: dict, paper_peak_db: float, jsbsim_runs=None
+    c: ConclusionNumbers,
+    prms_numbers: dict,
+    mathieu_numbers: dict,
+    paper_peak_db: float,
+    jsbsim_runs=None,
+    sas_words: str = "its lateral SAS",
 ) -> str:
     """The conclusions as Markdown, from the numbers of :func:`conclusion_numbers`, of stages 3
     (``prms_numbers``) and 4 (``mathieu_numbers``; either may be empty) and stage 5's table of
-    runs (``jsbsim_runs``, or None)."""
+    runs (``jsbsim_runs``, or None); ``sas_words`` names the vehicle's lateral SAS
+    (:func:`_sas_words`)."""
     v = conclusion_verdicts(c, prms_numbers, mathieu_numbers, paper_peak_db)
     kn, smax = threshold("k_neutral"), threshold("onset_scale_max")
     lines = []
@@ -197,8 +222,8 @@ def conclusions_text(
     k_with = float(np.nanmax(yd["k_with"])) if len(yd) else float("nan")
     lines.append(
         "8. *The instability can be controlled with external actuation.* "
-        f"{_v(c.yaw_damper_holds)} for the full lateral model (with its roll hold, aileron-rudder interconnect and "
-        f"sideslip feedback), read as: a finite yaw-damper gain brings the worst case of the maps into the neutral "
+        f"{_v(c.yaw_damper_holds)} for the full lateral model (with {sas_words}), read as: a finite "
+        f"yaw-damper gain brings the worst case of the maps into the neutral "
         f"band (k <= {kn:g} log10/s). Over Mach 6-12 its largest k on the maps is {c.worst_design_k:.3g} log10/s "
         f"without any yaw damper; the worst case (Mach {yd['mach'].iloc[0]:g}, {yd['altitude_m'].iloc[0] / 1000:g} km, "
         f"k = {yd['k_without'].iloc[0]:.3g} log10/s, computed mechanism `{c.worst_mechanism}`) needs a yaw-damper "
@@ -222,7 +247,7 @@ def stage_conclusions(ctx: Context) -> Section:
     )
     tpath = ctx.table("yaw_damper_study", c.yaw_damper)
     p3, p4 = ctx.results.get("stage_prms", {}), ctx.results.get("stage_mathieu", {})
-    text = conclusions_text(c, p3, p4, paper.peak_spl_db, jsbsim_runs=runs)
+    text = conclusions_text(c, p3, p4, paper.peak_spl_db, jsbsim_runs=runs, sas_words=_sas_words(ctx.vehicle))
     verdicts = conclusion_verdicts(c, p3, p4, paper.peak_spl_db)
     numbers = {"a_over_b": c.a_over_b, "yaw_damper_gain": float(c.yaw_damper["gain_deg_per_deg_s"].max())}
     for f, o in c.onset.items():

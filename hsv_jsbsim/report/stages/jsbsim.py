@@ -13,6 +13,7 @@ from hsv_jsbsim.report.analyses import jsbsim_errors, tongue_scale
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
 from hsv_jsbsim.report.verdicts import threshold, verdict
+from hsv_jsbsim.stability.lateral import BETA_STEP_DEG
 
 TITLE = "5. JSBSim runs with injected fluctuation"
 
@@ -20,6 +21,11 @@ TITLE = "5. JSBSim runs with injected fluctuation"
 #: Initial sideslip [deg] of the growing (tongue) case: at k ~ 1.2 log10/s it stays below
 #: 0.1 deg over the fit window.
 GROWING_BETA0_DEG = 1e-6
+#: The growing case stops at this |beta| [deg]: the aircraft tables' first beta breakpoint
+#: (:data:`hsv_jsbsim.stability.lateral.BETA_STEP_DEG`).  Beyond it JSBSim interpolates another
+#: beta segment, the linear theory's k no longer applies, and a fit that ran on to the 30 deg
+#: departure limit bent the growth (1.126 against the Mathieu 1.193 log10/s with the fitted fins).
+GROWING_BETA_LIMIT_DEG = BETA_STEP_DEG
 
 
 def _jsbsim_cases(a: float, b: float):
@@ -68,6 +74,24 @@ def _equal_rms_note(frame) -> str:
         "\nFluctuation convention: the sine model's amplitude is by default its peak, p_rms (the paper's "
         "reading), so its rms is p_rms/sqrt(2) while the broadband process's rms is p_rms. The runs at equal "
         "rms (sine peak = sqrt(2) p_rms): " + "; ".join(parts) + ".\n"
+    )
+
+
+def _unresolved_note(errors: dict, tol: float) -> str:
+    """A sentence on the runs whose 95 % interval is wider than the agreement threshold (left out of
+    the largest differences above): whether each interval holds the model's k."""
+    parts = []
+    for asm, key, model in (("paper", "unresolved_paper", "Mathieu"), ("full", "unresolved_full", "lateral-model")):
+        for case, lo, hi, ref in errors.get(key, []):
+            holds = "holds" if lo <= ref <= hi else "does not hold"
+            parts.append(
+                f"{case!r} under {asm!r} (interval [{lo:.3g}, {hi:.3g}], which {holds} the {model} k {ref:.3g})"
+            )
+    if not parts:
+        return ""
+    return (
+        f"Left out of these largest differences because their 95 % interval is wider than {2 * tol:g} log10/s "
+        "(too little of the record carries the exponential to test agreement): " + "; ".join(parts) + ".\n"
     )
 
 
@@ -161,12 +185,14 @@ def stage_jsbsim(ctx: Context) -> Section:
     rows, histories = [], {}
     with ctx.steps("5. JSBSim runs", len(runs), "run") as update:
         for i, ((label, fl, dt, beta0), assumptions) in enumerate(runs, start=1):
+            limit = {"beta_limit_deg": GROWING_BETA_LIMIT_DEG} if beta0 == GROWING_BETA0_DEG else {}
             df = simulate(
                 ctx.vehicle,
                 alt,
                 mach,
                 alpha_deg=0.0,
                 beta0_deg=beta0,
+                **limit,
                 duration_s=duration,
                 dt_s=dt,
                 fluctuation=fl,
@@ -224,8 +250,9 @@ def stage_jsbsim(ctx: Context) -> Section:
     err_paper, err_full = errors["err_paper"], errors["err_full"]
     text = f"""
 The generated JSBSim aircraft flown from a trimmed condition at 20 km, Mach 10, alpha 0 with
-beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case), {duration:g} s per run, Adams-Bashforth
-rotational integrators, the p_rms moments
+beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case, which stops at
+|beta| = {GROWING_BETA_LIMIT_DEG:g} deg, the end of the tables' linear beta range), {duration:g} s per
+run, Adams-Bashforth rotational integrators, the p_rms moments
 injected by the per-step Python callback. k [log10/s] from the JSBSim time history by
 `hsv_jsbsim.stability.growth.estimate_growth`, which chooses its own fit window (it skips the
 initial transient and stops where beta reaches a floor or saturates; `jsbsim_runs.csv` has each
@@ -239,10 +266,10 @@ altitude and Mach drift of each run.
 Under the paper's assumptions (constant alpha, Ixz = 0, no damping derivatives, no side force,
 no gravity term, drag cancelled) the largest |k_jsbsim - k_mathieu| is {err_paper:.2g} log10/s,
 {_within(err_paper, tol)} the agreement threshold of {tol:g} log10/s. Under full physics (side force,
-damping derivatives, Ixz, the roll hold) the largest |k_jsbsim - k_mathieu| is {errors["err_1dof"]:.3g}
+damping derivatives, Ixz, the vehicle's SAS) the largest |k_jsbsim - k_mathieu| is {errors["err_1dof"]:.3g}
 log10/s ({_within(errors["err_1dof"], tol)} it) and the largest |k_jsbsim - k_lateral| against the
 4-state lateral model {err_full:.2g} log10/s ({_within(err_full, tol)} it).
-"""
+{_unresolved_note(errors, tol)}"""
     text += _coincide_note(frame, tol)
     text += _equal_rms_note(frame)
     numbers = {"max_err_paper": float(err_paper), "max_err_full": float(err_full)}
