@@ -293,10 +293,17 @@ def jsbsim_errors(frame) -> dict | None:
 
     full_ok, full_wide = resolved(full, "k_lateral")
     paper_ok, paper_wide = resolved(paper, "k_mathieu")
+
+    def largest(d):
+        """The largest finite |difference|, NaN when no run has one (nothing could be tested)."""
+        d = np.abs(np.asarray(d, dtype=float))
+        d = d[np.isfinite(d)]
+        return float(d.max()) if d.size else float("nan")
+
     with np.errstate(all="ignore"):
         return dict(
-            err_paper=float(np.nanmax(np.abs(paper_ok.k_jsbsim - paper_ok.k_mathieu), initial=0.0)),
-            err_full=float(np.nanmax(np.abs(full_ok.k_jsbsim - full_ok.k_lateral), initial=0.0)),
+            err_paper=largest(paper_ok.k_jsbsim - paper_ok.k_mathieu),
+            err_full=largest(full_ok.k_jsbsim - full_ok.k_lateral),
             err_1dof=float(np.nanmax(np.abs(full.k_jsbsim - full.k_mathieu))),
             dk_max=float(np.nanmax(dk)),
             unresolved_paper=paper_wide,

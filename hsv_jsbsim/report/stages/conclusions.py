@@ -211,10 +211,20 @@ def conclusions_text(
         lines.append(
             f"7. *The 1-DOF Mathieu equation describes the lateral motion.* With full 6-DOF physics the 1-DOF k is off "
             f"JSBSim's by up to {j['err_1dof']:.3g} log10/s against the agreement threshold {tol:g} log10/s: "
-            f"{_v(v['7'])} for the 6-DOF vehicle. Under the paper's own simplifications the largest |k_jsbsim - "
-            f"k_mathieu| is {j['err_paper']:.2g} log10/s; k moves by up to {j['dk_max']:.3g} log10/s between the two "
-            f"JSBSim models at the same condition; the 4-state lateral model (side force, damping derivatives, Ixz, "
-            f"gravity and the SAS) is off the 6-DOF runs by up to {j['err_full']:.2g} log10/s.{full_tongue}"
+            f"{_v(v['7'])} for the 6-DOF vehicle. Under the paper's own simplifications "
+            + (
+                f"the largest |k_jsbsim - k_mathieu| is {j['err_paper']:.2g} log10/s"
+                if _finite(j["err_paper"])
+                else "no run resolves k well enough to compare with the Mathieu k"
+            )
+            + f"; k moves by up to {j['dk_max']:.3g} log10/s between the two JSBSim models at the same condition; "
+            + (
+                "the 4-state lateral model (side force, damping derivatives, Ixz, gravity and the SAS) is off the "
+                f"6-DOF runs by up to {j['err_full']:.2g} log10/s (runs whose interval can test it; stage 5)."
+                if _finite(j["err_full"])
+                else "no full-physics run resolves k well enough to test the 4-state lateral model (stage 5)."
+            )
+            + full_tongue
         )
     # 8. external actuation: the yaw damper on the 4-state lateral model's worst case
     yd = c.yaw_damper

@@ -83,9 +83,12 @@ def _unresolved_note(errors: dict, tol: float) -> str:
     parts = []
     for asm, key, model in (("paper", "unresolved_paper", "Mathieu"), ("full", "unresolved_full", "lateral-model")):
         for case, lo, hi, ref in errors.get(key, []):
-            holds = "holds" if lo <= ref <= hi else "does not hold"
+            if not np.isfinite(ref):
+                parts.append(f"{case!r} under {asm!r} (interval [{lo:.3g}, {hi:.3g}]; no {model} k to compare)")
+                continue
+            inside = "contains" if lo <= ref <= hi else "excludes"
             parts.append(
-                f"{case!r} under {asm!r} (interval [{lo:.3g}, {hi:.3g}], which {holds} the {model} k {ref:.3g})"
+                f"{case!r} under {asm!r} (interval [{lo:.3g}, {hi:.3g}], which {inside} the {model} k {ref:.3g})"
             )
     if not parts:
         return ""
@@ -98,6 +101,13 @@ def _unresolved_note(errors: dict, tol: float) -> str:
 def _within(difference: float, tol: float) -> str:
     """ "within" or "beyond" as ``difference`` <= ``tol`` (both log10/s)."""
     return "within" if difference <= tol else "beyond"
+
+
+def _largest(what: str, difference: float, tol: float, against: str) -> str:
+    """ "the largest <what> is <d> log10/s, within/beyond <against>", or that no run could test it."""
+    if not np.isfinite(difference):
+        return f"no run's 95 % interval is narrow enough to test {what} (see below)"
+    return f"the largest {what} is {difference:.2g} log10/s, {_within(difference, tol)} {against}"
 
 
 def _coincide_note(frame, tol: float) -> str:
@@ -247,7 +257,9 @@ def stage_jsbsim(ctx: Context) -> Section:
     errors = jsbsim_errors(frame)
     assert errors is not None  # frame is a table
     tol = threshold("k_agreement")
-    err_paper, err_full = errors["err_paper"], errors["err_full"]
+    err_paper, err_full, err_1dof = errors["err_paper"], errors["err_full"], errors["err_1dof"]
+    paper_sentence = _largest("|k_jsbsim - k_mathieu|", err_paper, tol, f"the agreement threshold of {tol:g} log10/s")
+    full_sentence = _largest("|k_jsbsim - k_lateral| against the 4-state lateral model", err_full, tol, "it")
     text = f"""
 The generated JSBSim aircraft flown from a trimmed condition at 20 km, Mach 10, alpha 0 with
 beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case, which stops at
@@ -264,14 +276,12 @@ altitude and Mach drift of each run.
 {markdown_table(shown, "{:.4g}")}
 
 Under the paper's assumptions (constant alpha, Ixz = 0, no damping derivatives, no side force,
-no gravity term, drag cancelled) the largest |k_jsbsim - k_mathieu| is {err_paper:.2g} log10/s,
-{_within(err_paper, tol)} the agreement threshold of {tol:g} log10/s. Under full physics (side force,
-damping derivatives, Ixz, the vehicle's SAS) the largest |k_jsbsim - k_mathieu| is {errors["err_1dof"]:.3g}
-log10/s ({_within(errors["err_1dof"], tol)} it) and the largest |k_jsbsim - k_lateral| against the
-4-state lateral model {err_full:.2g} log10/s ({_within(err_full, tol)} it).
+no gravity term, drag cancelled) {paper_sentence}. Under full physics (side force, damping derivatives,
+Ixz, the vehicle's SAS) the largest |k_jsbsim - k_mathieu| is {err_1dof:.3g} log10/s
+({_within(err_1dof, tol)} it) and {full_sentence}.
 {_unresolved_note(errors, tol)}"""
     text += _coincide_note(frame, tol)
     text += _equal_rms_note(frame)
-    numbers = {"max_err_paper": float(err_paper), "max_err_full": float(err_full)}
+    numbers = {k: float(x) for k, x in (("max_err_paper", err_paper), ("max_err_full", err_full)) if np.isfinite(x)}
     ctx.results["jsbsim"] = frame
     return Section(TITLE, text, figures=[fpath], tables={"jsbsim_runs": tpath}, numbers=numbers)
