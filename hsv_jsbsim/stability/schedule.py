@@ -33,10 +33,14 @@ Method (one design per breakpoint of :data:`SCHEDULE_MACHS` x :data:`SCHEDULE_LO
 3. Pitch: the short-period pole placement of :func:`hsv_jsbsim.stability.sas.pitch_sas_gains`
    (omega 3 Hz, zeta 0.7) on the tables' derivatives at the trim.
 
-Tabulation.  Gains fall roughly as 1/qbar, which linear interpolation in log qbar would follow
-badly; the tables hold the normalised gains ``G = K qbar / QBAR_REF_PA`` (nearly constant in
-qbar at a given Mach) and the law multiplies back by ``QBAR_REF_PA / max(qbar, qbar_min)``,
-``qbar_min`` the lowest breakpoint.  Interpolation is bilinear in (Mach, log10 qbar) with the
+Tabulation.  The tables hold the normalised gains ``G = K qbar / QBAR_REF_PA`` and the law
+multiplies back by ``QBAR_REF_PA / max(qbar, qbar_min)``, ``qbar_min`` the lowest breakpoint.
+Where the bandwidth limit holds (high qbar: rho > 1) K falls as 1/qbar and G is constant; at low
+qbar K tends to Bryson's bound ratios (about 9 deg of aileron per deg of sideslip on the default
+vehicle at 316 Pa) and G grows with qbar, by a factor of about 1.8 per quarter-decade
+breakpoint, so that the interpolated gain between two breakpoints is up to about 4 % above
+their log-linear trend; the mechanism map, whose cells fall between the breakpoints, checks the
+loop there.  Interpolation is bilinear in (Mach, log10 qbar) with the
 ends held, exactly what JSBSim's ``<table>`` does; :func:`scheduled_gains` evaluates it for the
 lateral model and :mod:`hsv_jsbsim.jsbsim.aircraft` writes the same tables into the aircraft's
 flight control, so the linear model and the 6-DOF runs fly the same law.
