@@ -11,7 +11,11 @@ Exit status and what the user sees (:func:`main`):
   (a missing file, a permission, a folder where a file was wanted or the other way round, a
   read-only or full disk: :func:`is_user_os_error`), prints one line ``hsv: error: ...`` on
   stderr and exits with 2, no traceback;
-* Ctrl-C prints ``hsv: interrupted`` and exits with 130;
+* Ctrl-C (SIGINT) prints ``hsv: interrupted`` and exits with 130, SIGTERM prints
+  ``hsv: terminated`` and exits with 143 (128 + the signal number, as a shell reports a
+  process killed by it): both unwind the command like an error (a KeyboardInterrupt, so that
+  a batch keeps its finished runs), so no temporary file and no empty output folder it made is
+  left; a second signal while the first is being handled is ignored (the clean-up finishes);
 * a closed output pipe (``hsv ... | head``) exits quietly with 0;
 * anything else (a plain ``ValueError`` from numpy, a ``ZeroDivisionError``, ...) is a bug in
   hsv_jsbsim: its traceback is printed with one line asking to report it, exit status 1.
@@ -22,11 +26,14 @@ from __future__ import annotations
 import argparse
 import errno
 import importlib
+import signal
 import sys
+import threading
 import traceback
 
 from hsv_jsbsim import __version__
-from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.errors import InputError, Terminated
+from hsv_jsbsim.io.files import OutputError, removing_created_dirs_on_failure
 
 #: Where a bug is reported (the line printed under an unexpected traceback).
 ISSUE_TRACKER = "the hsv_jsbsim issue tracker (see README.md)"
@@ -86,7 +93,10 @@ def build_parser() -> argparse.ArgumentParser:
 def is_user_os_error(exc: BaseException) -> bool:
     """True if ``exc`` is an OSError of the user's own file system (:data:`USER_OS_ERRNOS`:
     FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError, a read-only file
-    system, a full disk), which the user fixes, not the program."""
+    system, a full disk; an :class:`~hsv_jsbsim.io.files.OutputError`), which the user fixes,
+    not the program."""
+    if isinstance(exc, OutputError):
+        return True
     if isinstance(exc, (FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError)):
         return True
     return isinstance(exc, OSError) and not isinstance(exc, BrokenPipeError) and exc.errno in USER_OS_ERRNOS
@@ -102,20 +112,60 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(text.split()) or type(exc).__name__
 
 
+class _Signals:
+    """SIGINT and SIGTERM handlers for one :func:`main` call: the first signal raises
+    KeyboardInterrupt (SIGINT) or :class:`~hsv_jsbsim.errors.Terminated` (SIGTERM) in the main
+    thread; later ones are ignored, so that the clean-up it starts (temporary files, the Dask
+    cluster of ``hsv mc run``, the results store) runs to its end."""
+
+    def __init__(self):
+        self.raised = False
+        self.previous = {}
+
+    def _handle(self, signum, frame):
+        if self.raised:
+            return
+        self.raised = True
+        raise Terminated(signum) if signum == signal.SIGTERM else KeyboardInterrupt()
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                if signal.getsignal(sig) is signal.SIG_IGN:  # e.g. started with nohup: leave it
+                    continue
+                self.previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+        return False
+
+
 def main(argv: list[str] | None = None) -> int:
+    with _Signals():
+        try:
+            return _main(argv)
+        except KeyboardInterrupt as exc:
+            if isinstance(exc, Terminated):
+                print("hsv: terminated", file=sys.stderr)
+                return 128 + int(signal.SIGTERM)
+            print("hsv: interrupted", file=sys.stderr)
+            return 128 + int(signal.SIGINT)
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return 2
     try:
-        status = args.func(args)
+        with removing_created_dirs_on_failure():
+            status = args.func(args)
     except InputError as exc:
         print(f"hsv: error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("hsv: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stderr.close()
         return 0

@@ -701,7 +701,7 @@ def test_cli_export_writes_a_valid_round_trip(tmp_path, capsys, vehicle):
     "argv, message",
     [
         (["--format", "xlsx"], "unknown export format 'xlsx'"),
-        (["--format", "csv", "--grid", "subsonic"], "outside the supersonic range"),
+        (["--format", "csv", "--grid", "subsonic"], "outside the facet-flow model's range"),
     ],
 )
 def test_cli_bad_input_is_one_line_and_leaves_nothing(argv, message, tmp_path, capsys):

@@ -20,7 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hsv_jsbsim.errors import InputError, check_finite
+from hsv_jsbsim.aero.validity import ALTITUDE_RANGE_M
+from hsv_jsbsim.aero.validity import check_altitude as _check_altitude
+from hsv_jsbsim.errors import check_finite
 from hsv_jsbsim.units import G0_M_S2
 
 #: Ratio of specific heats of air [-].
@@ -35,8 +37,8 @@ R_AIR = R_UNIVERSAL / MOLAR_MASS_AIR
 G0 = G0_M_S2
 #: Effective Earth radius for geopotential altitude [m] (1976 standard).
 EARTH_RADIUS_M = 6356766.0
-#: Highest geometric altitude covered [m].
-MAX_ALTITUDE_M = 86000.0
+#: Highest geometric altitude covered [m] (:data:`hsv_jsbsim.aero.validity.ALTITUDE_RANGE_M`).
+MAX_ALTITUDE_M = ALTITUDE_RANGE_M[1]
 
 # Layer bases in geopotential metres and lapse rates in K/m (Table 4 of the standard).
 _H_BASE = np.array([0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0])
@@ -88,15 +90,9 @@ def geopotential_altitude_m(altitude_m):
 
 
 def check_altitude(altitude_m, name="altitude_m"):
-    """Return ``altitude_m`` as a float array, raising InputError outside 0-86 km."""
-    z = check_finite(name, altitude_m)
-    bad = (z < 0.0) | (z > MAX_ALTITUDE_M)
-    if np.any(bad):
-        raise InputError(
-            f"{name} = {float(z[bad].ravel()[0])!r} m is outside the US Standard Atmosphere 1976 "
-            f"range 0 to {MAX_ALTITUDE_M:.0f} m"
-        )
-    return z
+    """Return ``altitude_m`` as a float array, raising InputError outside 0-86 km
+    (:func:`hsv_jsbsim.aero.validity.check_altitude`)."""
+    return _check_altitude(altitude_m, name)
 
 
 def atmosphere(altitude_m) -> Atmosphere:

@@ -16,6 +16,7 @@ import numpy as np
 import xarray as xr
 
 from hsv_jsbsim.aero import database as aerodb
+from hsv_jsbsim.aero.validity import check_altitude, check_mach
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io import export as io_export
 from hsv_jsbsim.io.daveml import check_inputs
@@ -57,6 +58,22 @@ class ExportGrid:
     altitude_m: float = 20000.0
     description: str = ""
     source: str = ""
+
+    @property
+    def n_conditions(self) -> int:
+        """Number of grid points (the product of the axes' lengths)."""
+        n = len(self.mach) * len(self.alpha_deg) * len(self.beta_deg)
+        for values in self.deflections_deg.values():
+            n *= len(values)
+        return n
+
+    def min_file_bytes(self, fmt: str) -> int:
+        """A lower bound of the size [bytes] of the export in format ``fmt``: the six body-axis
+        coefficients at every grid point, 8 bytes each in NetCDF, at least 2 characters each in
+        the text formats (CSV, DAVE-ML, JSBSim); 0 for the compressed MATLAB file.  The preflight
+        refuses a folder with less free space than this before the build."""
+        per_value = {"netcdf": 8, "csv": 2, "daveml": 2, "jsbsim": 2}.get(io_export.check_format(fmt), 0)
+        return 6 * per_value * self.n_conditions
 
     def build(self, vehicle) -> xr.Dataset:
         """The aero database of ``vehicle`` on this grid (:func:`hsv_jsbsim.aero.database.build`)."""
@@ -111,18 +128,19 @@ def load_grid(path=None) -> ExportGrid:
 
     Keys: ``mach``, ``alpha_deg``, ``beta_deg`` (lists), optional ``altitude_m``, ``description``
     and a table ``[deflections_deg]`` of channel lists (``elevator``, ``aileron``, ``rudder``).
-    Raises :class:`InputError` for unknown keys, a Mach number at or below 1 (the facet-flow
-    theory is supersonic only), |alpha| or |beta| >= 90 deg, unsorted or non-finite values.
+    Raises :class:`InputError` for unknown keys, a Mach number or altitude outside the models'
+    range (:mod:`hsv_jsbsim.aero.validity`: supersonic up to Mach 30, 0 to 86 km), |alpha| or
+    |beta| >= 90 deg, unsorted or non-finite values.
     """
     path = _grid_path(path)
     where = f"grid {str(path)!r}"
     data = check_table(read_toml(path, where), _GRID_SCHEMA, where, required=("mach", "alpha_deg", "beta_deg"))
     mach = _grid_axis(data["mach"], "mach", where)
-    if mach[0] <= 1.0:
-        raise InputError(
-            f"{where}: mach = {mach[0]!r} is outside the supersonic range (Mach > 1): "
-            "the facet-flow (oblique-shock / Prandtl-Meyer) theory is supersonic only"
-        )
+    try:
+        check_mach(mach)
+        check_altitude(data.get("altitude_m", 20000.0))
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
     angles = {}
     for key in ("alpha_deg", "beta_deg"):
         angles[key] = _grid_axis(data[key], key, where)
@@ -214,8 +232,8 @@ def export_vehicle(vehicle=None, fmt: str = "netcdf", path=None, grid=None) -> t
     fmt = io_export.check_format(fmt)
     if path is None:
         raise InputError("an output path is required")
-    check_output_path(path)
     grid = grid if isinstance(grid, ExportGrid) else load_grid(grid)
+    check_output_path(path, needed_bytes=grid.min_file_bytes(fmt))
     vehicle = geometry.default_vehicle() if vehicle is None else geometry.load_vehicle(vehicle)
     ds = grid.build(vehicle)
     return export(ds, fmt, path, vehicle=vehicle), ds

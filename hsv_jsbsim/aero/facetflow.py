@@ -70,6 +70,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hsv_jsbsim.aero import gasdynamics as gd
+from hsv_jsbsim.aero.validity import ANGLE_LIMIT_DEG, check_mach
 from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.names import CHANNELS, DAMPING_DERIVATIVES  # noqa: F401  (CHANNELS: public here too)
 
@@ -383,17 +384,13 @@ def prepare(vehicle, base_cone_deg=BASE_CONE_DEG) -> Panels:
 
 
 def check_conditions(mach, alpha_rad, beta_rad):
-    """Return float arrays of ``mach``, ``alpha_rad``, ``beta_rad``; InputError for Mach <= 1,
+    """Return float arrays of ``mach``, ``alpha_rad``, ``beta_rad``; InputError for a Mach number
+    outside the model's range (:func:`hsv_jsbsim.aero.validity.check_mach`: 1 < M <= 30),
     |alpha| or |beta| >= 90 deg or a non-finite value (the message names the value in degrees)."""
-    m = check_finite("mach", mach)
-    if np.any(m <= 1.0):
-        raise InputError(
-            f"mach must be > 1 (the facet-flow theory is supersonic only), got {float(m[m <= 1.0].ravel()[0])!r}"
-        )
-    out = [m]
+    out = [check_mach(mach)]
     for name, value in (("alpha", alpha_rad), ("beta", beta_rad)):
         v = check_finite(f"{name}_deg", value)
-        bad = np.abs(v) >= 0.5 * np.pi
+        bad = np.abs(v) >= np.radians(ANGLE_LIMIT_DEG)
         if np.any(bad):
             raise InputError(f"{name}_deg must satisfy |{name}| < 90 deg, got {float(np.degrees(v[bad].ravel()[0]))!r}")
         out.append(v)

@@ -22,6 +22,7 @@ import pandas as pd
 from scipy.stats import binomtest
 
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import atomic_write_text, write_csv
 from hsv_jsbsim.io.markdown import markdown_table
 
 __all__ = [
@@ -180,7 +181,7 @@ def write_tables(df: pd.DataFrame, out: Path) -> tuple[dict[str, pd.DataFrame], 
     written = []
     for name, t in tables.items():
         p = Path(out) / f"table_{name}.csv"
-        t.to_csv(p, index=False)
+        write_csv(t, p)
         written.append(p)
     return tables, written
 
@@ -188,5 +189,5 @@ def write_tables(df: pd.DataFrame, out: Path) -> tuple[dict[str, pd.DataFrame], 
 def write_markdown(df: pd.DataFrame, tables: dict[str, pd.DataFrame], out: Path, k_threshold: float) -> Path:
     """Write :func:`summary_markdown` to ``out/summary.md``; returns its path."""
     p = Path(out) / "summary.md"
-    p.write_text(summary_markdown(df, tables, k_threshold))
+    atomic_write_text(p, summary_markdown(df, tables, k_threshold))
     return p

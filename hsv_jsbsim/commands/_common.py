@@ -174,19 +174,15 @@ def parse_surfaces(text: str, option: str = "--surfaces") -> tuple[str, ...]:
     return surfaces
 
 
-def check_output_dir(path, option: str = "--out") -> None:
-    """Make sure the output folder ``path`` can be written, before a long computation: InputError
-    if it exists and is not a folder or is not writable; created (with its parents) if missing
-    (a failure there is the user's file-system error, one line at the CLI)."""
-    import os
-    from pathlib import Path
+def check_output_dir(path, option: str = "--out", needed_bytes: int | None = None) -> None:
+    """Make sure the output folder ``path`` can be written, before a long computation
+    (:func:`hsv_jsbsim.io.files.check_output_dir`): created (with its parents) if missing, then
+    InputError if it is not a folder, takes no file (read-only, no permission) or has less than
+    ``needed_bytes`` free.  A folder created here is removed again if the command then fails
+    while it is still empty."""
+    from hsv_jsbsim.io.files import check_output_dir as _check
 
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise InputError(f"{option} {p} exists and is not a folder")
-    p.mkdir(parents=True, exist_ok=True)
-    if not os.access(p, os.W_OK):
-        raise InputError(f"{option} {p} is not writable")
+    _check(path, needed_bytes=needed_bytes, option=option)
 
 
 @contextmanager

@@ -170,16 +170,18 @@ def _cmd_table(args):
 
 def _cmd_build(args):
     from hsv_jsbsim.aero import database as aerodb
+    from hsv_jsbsim.aero.validity import check_altitude, check_mach
     from hsv_jsbsim.io.files import check_output_path
 
-    check_output_path(args.out)  # before the (longer) build
-    vehicle = load_vehicle(args)
-    mach = parse_range(args.mach, "--mach")
+    mach = check_mach(parse_range(args.mach, "--mach"), "--mach")
     alpha = parse_range(args.alpha, "--alpha")
     beta = parse_range(args.beta, "--beta")
-    altitude = _single(args.altitude, "--altitude")
+    altitude = float(check_altitude(_single(args.altitude, "--altitude"), "--altitude"))
     channels = _channels(args)
     n = mach.size * alpha.size * beta.size * int(np.prod([v.size for v in channels.values()] or [1]))
+    # before the (longer) build: at least the six body-axis coefficients, float64, per condition
+    check_output_path(args.out, needed_bytes=6 * 8 * n)
+    vehicle = load_vehicle(args)
     t0 = time.perf_counter()
     with progress_callback(
         f"hsv aero build: {n} conditions, Mach", unit="Mach", enabled=not args.quiet, total=mach.size

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hsv_jsbsim.commands._common import add_vehicle, load_vehicle
+from hsv_jsbsim.commands._common import add_vehicle, check_output_dir, load_vehicle
 from hsv_jsbsim.errors import InputError
 
 
@@ -29,6 +29,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from hsv_jsbsim.jsbsim.aircraft import build_aircraft_files, write_files
 
+    check_output_dir(args.root, option="--root")  # before the build
     vehicle = load_vehicle(args)
     try:
         files = build_aircraft_files(vehicle, paper=not args.no_paper, scripts=not args.no_scripts)

@@ -110,9 +110,12 @@ def _write_maps(out_dir, ds):
 
     from hsv_jsbsim.stability import lateral
 
+    from hsv_jsbsim.io.files import atomic_output, write_csv
+
     paths = [Path(out_dir) / "lateral_maps.csv", Path(out_dir) / "lateral_maps.nc"]
-    lateral.maps_table(ds).to_csv(paths[0], index=False, float_format="%.10g")
-    ds.assign({k: ds[k].astype("int8") for k in ("disagree_as", "disagree_ma")}).to_netcdf(paths[1], engine="netcdf4")
+    write_csv(lateral.maps_table(ds), paths[0], float_format="%.10g")
+    with atomic_output(paths[1]) as tmp:
+        ds.assign({k: ds[k].astype("int8") for k in ("disagree_as", "disagree_ma")}).to_netcdf(tmp, engine="netcdf4")
     return paths
 
 
@@ -155,8 +158,10 @@ def _mechanism(args):
         scale=args.scale,
         **_model_kw(args),
     )
+    from hsv_jsbsim.io.files import write_csv
+
     csv = Path(args.out) / "mechanism_map.csv"
-    lateral.mechanism_table(ds).to_csv(csv, index=False, float_format="%.10g")
+    write_csv(lateral.mechanism_table(ds), csv, float_format="%.10g")
     png = save_mechanism_figure(ds, Path(args.out) / "mechanism_map.png")
     mech = ds["mechanism"].values.ravel()
     for name in sorted(set(mech)):
@@ -179,6 +184,8 @@ def _mechanism(args):
 def _yaw_damper(args):
     from hsv_jsbsim.stability import lateral
 
+    if args.out:
+        check_output_dir(args.out)  # before the maps
     veh = _vehicle(args)
     kw = _maps_kw(args)
     model_kw = {k: v for k, v in kw.items() if k in ("roll_hold",)}
@@ -192,10 +199,10 @@ def _yaw_damper(args):
     if args.out:
         from pathlib import Path
 
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        p = out / "yaw_damper_study.csv"
-        df.to_csv(p, index=False, float_format="%.10g")
+        from hsv_jsbsim.io.files import write_csv
+
+        p = Path(args.out) / "yaw_damper_study.csv"
+        write_csv(df, p, float_format="%.10g")
         print(p)
     return 0
 

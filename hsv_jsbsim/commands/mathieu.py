@@ -10,7 +10,7 @@ chart data as NetCDF.
 
 from __future__ import annotations
 
-from hsv_jsbsim.commands._common import plain, add_out
+from hsv_jsbsim.commands._common import add_out, check_output_dir, plain
 
 
 def _k(args):
@@ -28,6 +28,7 @@ def _k(args):
 def _chart(args):
     from hsv_jsbsim.plots.mathieu import save_stability_figure
 
+    check_output_dir(args.out)  # before the charts (removed again if they are refused)
     written = save_stability_figure(args.out, freqs_hz=args.freq, damping=args.damping, n=args.n, orders=args.orders)
     for path in written:
         print(path)

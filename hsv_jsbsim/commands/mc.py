@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import json
 import math
-import signal
 import sys
+from pathlib import Path
 
+from hsv_jsbsim.commands._common import check_output_dir
 from hsv_jsbsim.io.jsonsafe import to_jsonable
 
 
@@ -77,16 +78,18 @@ def register(subparsers) -> None:
     p.set_defaults(func=lambda args: (p.print_help(sys.stderr), 2)[1])
 
 
-def _sigterm(signum, frame):  # pragma: no cover - exercised by hand
-    raise KeyboardInterrupt
-
-
 def _run(args) -> int:
     from hsv_jsbsim.batch.runner import run_study
+    from hsv_jsbsim.batch.study import load_study
 
-    signal.signal(signal.SIGTERM, _sigterm)  # flush finished rows on a polite kill
+    # SIGTERM, like Ctrl-C, keeps every finished run: hsv_jsbsim.cli raises it as a
+    # KeyboardInterrupt (errors.Terminated), which the runner handles.
+    study = load_study(args.study)  # a bad study file is refused before the folder is made
+    # and an unwritable or full folder before Dask starts (room at least for the study's copy
+    # and its manifest, which holds the study again)
+    check_output_dir(args.out, needed_bytes=2 * len(study.source_text.encode()))
     outcome = run_study(
-        args.study,
+        study,
         args.out,
         workers=args.workers,
         scheduler=args.scheduler,
@@ -105,6 +108,8 @@ def _summarize(args) -> int:
     from hsv_jsbsim.plots.montecarlo import summarize
 
     thr = DEFAULT_K_THRESHOLD if args.k_threshold is None else args.k_threshold
+    if Path(args.dir).is_dir():  # (else summarize says the results folder is missing)
+        check_output_dir(args.out if args.out is not None else Path(args.dir) / "summary")
     written = summarize(args.dir, args.out, k_threshold=thr)
     for path in written:
         print(path)

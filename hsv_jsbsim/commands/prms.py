@@ -30,9 +30,9 @@ def _cmd_plot(args):
     from hsv_jsbsim.plots.aero import figure3
     from hsv_jsbsim.report.analyses import figure3_data
     from hsv_jsbsim.report.paper import paper_numbers
-    from hsv_jsbsim.io.files import check_output_path
+    from hsv_jsbsim.io.files import check_figure_path, save_figure
 
-    check_output_path(args.out)  # before the computation
+    check_figure_path(args.out)  # before the computation
     vehicle = load_vehicle(args)
     mach = parse_range(args.mach, "--mach")
     alts = parse_range(args.altitude, "--altitude")
@@ -47,7 +47,7 @@ def _cmd_plot(args):
     data = figure3_data(vehicle, paper, mach, alts, alpha, beta, em, eh, surfaces, wall=args.wall)
     env, at_paper = data.envelope, data.at_paper_db
     fig = figure3(data, vehicle.name)
-    fig.savefig(args.out, dpi=args.dpi)
+    save_figure(fig, args.out, dpi=args.dpi)
     print(f"wrote {args.out}")
     print(
         f"peak SPL on {'/'.join(surfaces)} over Mach {em.min():g}-{em.max():g}, "

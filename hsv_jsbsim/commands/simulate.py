@@ -215,12 +215,50 @@ def _variance(df):
     return 1.0
 
 
+def history_min_bytes(duration_s, dt_s) -> int:
+    """A lower bound of the size [bytes] of a full-length run's time history: one row every
+    :func:`hsv_jsbsim.jsbsim.simulation.default_record_every` steps (fewer than with a forcing
+    frequency or broadband), every column of :data:`~hsv_jsbsim.jsbsim.simulation.COLUMNS` at
+    least 4 bytes (CSV: a digit, a point, a digit and a comma; Parquet: float32 or more).  A run
+    that diverges early writes less; the preflight asks for room for a run that does not."""
+    from hsv_jsbsim.jsbsim.simulation import COLUMNS, default_record_every
+
+    if not (math.isfinite(duration_s) and math.isfinite(dt_s) and duration_s > 0 and dt_s > 0):
+        return 0  # the run's own checks say what is wrong
+    rows = int(duration_s / (dt_s * default_record_every(dt_s))) + 1
+    return 4 * len(COLUMNS) * rows
+
+
+def _check_out(args, duration_s=None):
+    """Preflight of ``--out``: its suffix, its folder (writable, room for the history)."""
+    if args.out is None:
+        return
+    if not str(args.out).lower().endswith((".csv", ".parquet")):
+        raise InputError(f"--out {args.out!r} must end in .csv or .parquet")
+    from hsv_jsbsim.io.files import check_output_path
+
+    need = history_min_bytes(duration_s, args.dt) if duration_s is not None and hasattr(args, "dt") else None
+    check_output_path(args.out, needed_bytes=need)
+
+
+def _save(df, args, command):
+    """Write the history to ``--out``; if the file system refuses (full, read-only, the folder
+    gone), to a rescue file in the system's temporary folder, and say where (exit status 2)."""
+    from hsv_jsbsim.io.files import write_or_rescue
+    from hsv_jsbsim.jsbsim.simulation import save_history
+
+    write_or_rescue(lambda p: save_history(df, p), args.out, label=command, what="the run's time history")
+    print(f"wrote {args.out}")
+
+
 def _cmd_simulate(args):
-    from hsv_jsbsim.jsbsim.simulation import resolve_aircraft, save_history, simulate
+    from hsv_jsbsim.aero.validity import check_altitude, check_mach
+    from hsv_jsbsim.jsbsim.simulation import resolve_aircraft, simulate
 
     fl = _fluctuation(args)
-    if args.out is not None and not str(args.out).lower().endswith((".csv", ".parquet")):
-        raise InputError(f"--out {args.out!r} must end in .csv or .parquet")
+    check_mach(args.mach, "--mach")
+    check_altitude(args.altitude, "--altitude")
+    _check_out(args, args.duration)
     jsbsim_console(args.verbose)
     df = simulate(
         args.vehicle,
@@ -252,21 +290,18 @@ def _cmd_simulate(args):
         attrs=df.attrs,
         df=df,
     )
+    print(_report(df, pred), flush=True)
     if args.out is not None:
-        save_history(df, args.out)
-    print(_report(df, pred))
-    if args.out is not None:
-        print(f"wrote {args.out}")
+        _save(df, args, "simulate")
     return 0
 
 
 def _cmd_run(args):
     from hsv_jsbsim.vehicle.geometry import available_vehicles, load_vehicle
-    from hsv_jsbsim.jsbsim.simulation import run_script, save_history
+    from hsv_jsbsim.jsbsim.simulation import run_script
 
     fl = _fluctuation(args)
-    if args.out is not None and not str(args.out).lower().endswith((".csv", ".parquet")):
-        raise InputError(f"--out {args.out!r} must end in .csv or .parquet")
+    _check_out(args)  # (the script's time step and length are known once it is loaded)
     jsbsim_console(args.verbose)
     df = run_script(
         args.script,
@@ -293,23 +328,24 @@ def _cmd_run(args):
             _variance(df),
             df=df,
         )
-    if args.out is not None:
-        save_history(df, args.out)
     print(_report(df, pred))
     if pred is not None:
         print(
             "(predictions at the script's initial condition, with the vehicle file's SAS gains: a script that"
-            " sets other gains is not what the lateral model describes)"
+            " sets other gains is not what the lateral model describes)",
+            flush=True,
         )
     if args.out is not None:
-        print(f"wrote {args.out}")
+        _save(df, args, "run")
     return 0
 
 
 def _cmd_plot(args):
+    from hsv_jsbsim.io.files import check_figure_path
     from hsv_jsbsim.plots.simulation import plot_history
     from hsv_jsbsim.jsbsim.simulation import load_history
 
+    check_figure_path(args.out)
     df = load_history(args.history)
     plot_history(df, args.out)
     print(f"wrote {args.out}")

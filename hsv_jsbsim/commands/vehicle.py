@@ -31,7 +31,7 @@ def _cmd_fit(args):
     import warnings
     from pathlib import Path
 
-    from hsv_jsbsim.io.files import atomic_write_text, check_output_path
+    from hsv_jsbsim.io.files import atomic_write_text, check_output_path, save_figure
     from hsv_jsbsim.io.markdown import markdown_table
     from hsv_jsbsim.stability import fins
     from hsv_jsbsim.vehicle.fins import vehicle_toml_text
@@ -84,8 +84,10 @@ def _cmd_fit(args):
         import matplotlib.pyplot as plt
 
         fig = tradeoff_figure(table, title=f"{spec.name}: match error against overhang ({Path(args.targets).name})")
-        fig.savefig(png_path, dpi=120)
-        plt.close(fig)
+        try:
+            save_figure(fig, png_path, dpi=120)
+        finally:
+            plt.close(fig)
         report += [
             "",
             "## Trade-off: match error against overhang",

@@ -73,6 +73,7 @@ from hsv_jsbsim import __version__
 from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
 from hsv_jsbsim.aero.components import DEFAULT_GRID, build_default_components, channel_limits, check_components
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import atomic_write_text, make_output_dir
 from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table_function
 from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
 from hsv_jsbsim.names import DAMPING_DERIVATIVES as NAMES_DAMPING
@@ -723,9 +724,7 @@ def _init_xml(altitude_m: float, mach: float, alpha_deg: float) -> str:
 def _write_if_changed(path: Path, text: str) -> None:
     if path.is_file() and path.read_text() == text:
         return
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    atomic_write_text(path, text)
 
 
 def aircraft_files(vehicle, components, *, ixz_zero: bool = False, name: str | None = None) -> dict[str, str]:
@@ -758,7 +757,7 @@ def write_files(files: dict[str, str], root_dir) -> list[Path]:
     paths = []
     for rel, text in files.items():
         path = root / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
+        make_output_dir(path.parent)
         _write_if_changed(path, text)
         paths.append(path)
     return paths

@@ -94,7 +94,7 @@ import pandas as pd
 from hsv_jsbsim.aero.atmosphere import check_altitude
 from hsv_jsbsim.aero.components import vehicle_key
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.io.files import RESOURCE_ROOT
+from hsv_jsbsim.io.files import RESOURCE_ROOT, atomic_write_text, make_output_dir
 from hsv_jsbsim.io.jsonsafe import to_jsonable
 from hsv_jsbsim.jsbsim.aircraft import (
     CHANNEL_CMD_PROPS,
@@ -220,12 +220,10 @@ def _paper_variant_from(ref: AircraftRef) -> AircraftRef:
     key = hashlib.sha1(text.encode()).hexdigest()[:16]
     root = _cache_root() / f"paper-{key}"
     folder = root / "aircraft" / pname
-    folder.mkdir(parents=True, exist_ok=True)
+    make_output_dir(folder)
     target = folder / f"{pname}.xml"
     if not target.is_file() or target.read_text() != new:
-        tmp = target.with_suffix(".xml.tmp")
-        tmp.write_text(new)
-        tmp.replace(target)
+        atomic_write_text(target, new)
     return AircraftRef(root, pname, ref.vehicle)
 
 

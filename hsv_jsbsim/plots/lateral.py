@@ -15,8 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hsv_jsbsim.stability import lateral
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import make_output_dir, save_figure
+from hsv_jsbsim.stability import lateral
 
 #: Disagreement classes (value, label, colour) of the third column.
 CLASSES = (
@@ -113,12 +114,14 @@ def save_maps_figures(out_dir, ds):
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {str(out)!r} exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_dir(out)
     paths = []
     for f in ds["freq"].values:
         fig = maps_figure(ds, float(f))
         p = out / f"lateral_maps_{float(f):g}Hz.png"
-        fig.savefig(p, dpi=130)
-        plt.close(fig)
+        try:
+            save_figure(fig, p, dpi=130)
+        finally:
+            plt.close(fig)
         paths.append(p)
     return paths

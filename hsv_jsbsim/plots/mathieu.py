@@ -12,8 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hsv_jsbsim.stability import mathieu
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import atomic_output, make_output_dir, save_figure
+from hsv_jsbsim.stability import mathieu
 
 #: main-panel window of the paper's Figure 4 [1/s^2]
 A_RANGE = (-10.0, 120.0)
@@ -125,16 +126,19 @@ def save_stability_figure(out_dir, freqs_hz=(1.0, 10.0, 100.0), points=None, **k
     ``out_dir`` (created); returns the list of written paths."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise NotADirectoryError(f"--out {out} exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
-    fig, charts = stability_figure(freqs_hz, points=points, **kwargs)
+        raise InputError(f"--out {str(out)!r} exists and is not a folder")
+    fig, charts = stability_figure(freqs_hz, points=points, **kwargs)  # checks its inputs first
     import matplotlib.pyplot as plt
 
+    make_output_dir(out)
     written = [out / "mathieu_stability.png"]
-    fig.savefig(written[0], dpi=150)
-    plt.close(fig)
+    try:
+        save_figure(fig, written[0], dpi=150)
+    finally:
+        plt.close(fig)
     for (f, key), chart in charts.items():
         path = out / f"mathieu_chart_{f:g}hz{'' if key == 'main' else '_zoom'}.nc"
-        chart.to_netcdf(path)
+        with atomic_output(path) as tmp:
+            chart.to_netcdf(tmp, engine="netcdf4")
         written.append(path)
     return written

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import save_figure
 from hsv_jsbsim.stability.mechanism import MECHANISMS
 
 #: One colour per mechanism (:data:`hsv_jsbsim.stability.mechanism.MECHANISMS`).
@@ -110,7 +111,7 @@ def save_mechanism_figure(ds, path) -> Path:
     p = Path(path)
     fig = mechanism_figure(ds)
     try:
-        fig.savefig(p, dpi=150)
+        save_figure(fig, p, dpi=150)
     finally:
         plt.close(fig)
     return p

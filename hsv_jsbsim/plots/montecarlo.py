@@ -38,6 +38,7 @@ from hsv_jsbsim.batch.summary import (
 # the statistics' names as hsv_jsbsim.plots_mc (0.1) exposed them
 from hsv_jsbsim.batch.summary import MAX_LEVELS, N_BINS, dispersion_table, wilson_interval  # noqa: F401
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import make_output_dir, save_figure
 
 __all__ = ["summarize", "DEFAULT_K_THRESHOLD"]
 
@@ -61,7 +62,7 @@ def summarize(results_dir, out_dir=None, k_threshold: float = DEFAULT_K_THRESHOL
     if df.empty:
         raise InputError(f"results folder {str(results_dir)!r} holds no runs yet")
     out = Path(out_dir) if out_dir is not None else Path(results_dir) / "summary"
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_dir(out)
     df = classify(df, k_threshold)
     tables, written = write_tables(df, out)
 
@@ -173,8 +174,10 @@ def _k_map(ok, plan, sampled, path, plt):
     axes[0].set_ylabel("altitude [km]")
     if others:
         fig.suptitle(f"{'mean over' if averaged else 'sampled over'} {', '.join(others)}", fontsize=9)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -197,8 +200,10 @@ def _k_scatter(ok, path, plt):
     ax.set_ylabel("k from JSBSim [log10/s]")
     ax.legend(fontsize=8)
     ax.set_title("JSBSim against the reduced models")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -214,8 +219,10 @@ def _histograms(ok, path, plt):
             ax.hist(v, bins=min(30, max(5, int(np.sqrt(v.size)) + 1)), color="C0", edgecolor="k", linewidth=0.4)
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -239,6 +246,8 @@ def _unstable_fraction(tables, path, plt):
         ax.set_ylim(-0.05, 1.05)
         ax.set_xlabel(_LABELS.get(name, name))
         ax.set_ylabel("unstable fraction (95 % Wilson CI)")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     return path

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import save_figure
 
 __all__ = ["plot_history"]
 
@@ -75,9 +76,8 @@ def plot_history(df, path=None, title=None):
     if path is None:
         return fig
     p = Path(path)
-    if not p.parent.exists():
+    try:
+        save_figure(fig, p, dpi=120)
+    finally:
         plt.close(fig)
-        raise InputError(f"output folder {str(p.parent)!r} does not exist")
-    fig.savefig(p, dpi=120)
-    plt.close(fig)
     return p

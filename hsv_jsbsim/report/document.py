@@ -22,6 +22,7 @@ import pandas as pd
 from markdown_it import MarkdownIt
 
 from hsv_jsbsim import __version__
+from hsv_jsbsim.io.files import atomic_write_text, write_csv
 from hsv_jsbsim.io.markdown import markdown_table  # re-exported for callers of the 0.1 report module
 
 __all__ = ["Context", "Section", "markdown_table", "markdown_to_html", "run_stages", "write_report"]
@@ -49,7 +50,7 @@ class Context:
 
     def table(self, name: str, frame: pd.DataFrame) -> Path:
         path = self.out_dir / f"{name}.csv"
-        frame.to_csv(path, index=False, float_format="%.10g")
+        write_csv(frame, path, float_format="%.10g")
         return path
 
     def figure_path(self, name: str) -> Path:
@@ -127,10 +128,10 @@ def write_report(ctx: Context, sections: list[Section]) -> Path:
             body += ["Tables: " + ", ".join(f"`{_relative(p, ctx.out_dir)}`" for p in s.tables.values()), ""]
     text = "\n".join(head + body)
     md_path = ctx.out_dir / "report.md"
-    md_path.write_text(text)
+    atomic_write_text(md_path, text)
     page = (
         "<!DOCTYPE html><html><head><meta charset='utf-8'><title>hsv_jsbsim report</title>"
         f"<style>{_STYLE}</style></head><body>\n" + markdown_to_html(text, ctx.out_dir) + "</body></html>\n"
     )
-    (ctx.out_dir / "report.html").write_text(page)
+    atomic_write_text(ctx.out_dir / "report.html", page)
     return md_path

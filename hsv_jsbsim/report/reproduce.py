@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hsv_jsbsim.io.files import make_output_dir
 from hsv_jsbsim.report.analyses import tongue_scale
 from hsv_jsbsim.report.document import Context, Section, run_stages, write_report
 from hsv_jsbsim.report.paper import paper_numbers
@@ -63,7 +64,7 @@ def reproduce(out_dir="reproduce_out", quick: bool = False, vehicle=None) -> Pat
     """Run every stage of the reproduction into ``out_dir`` (created); return the path of
     ``report.md``.  ``vehicle``: a shipped name or a file (default: the default vehicle)."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_dir(out)
     v = default_vehicle() if vehicle is None else load_vehicle(vehicle)
     ctx = Context(out_dir=out, quick=quick, vehicle=v)
     sections = run_stages(ctx, STAGES)

@@ -9,6 +9,7 @@ import pandas as pd
 
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.markdown import markdown_table
+from hsv_jsbsim.io.files import save_figure
 from hsv_jsbsim.jsbsim.predictions import predicted_growth
 from hsv_jsbsim.jsbsim.simulation import simulate
 from hsv_jsbsim.prms import levels as fluctuation
@@ -150,8 +151,10 @@ def _beta_figure(histories, frame, path):
         ax.tick_params(labelsize=10)
         ax.legend(fontsize=9, ncol=2, loc="best", framealpha=0.9)
     axes[-1].set_xlabel("time [s]", fontsize=11)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def stage_jsbsim(ctx: Context) -> Section:

@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from hsv_jsbsim.io.markdown import markdown_table
+from hsv_jsbsim.io.files import save_figure
 from hsv_jsbsim.plots.mathieu import stability_figure
 from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.report.analyses import paper_k_false_unstable_fraction
@@ -30,8 +31,10 @@ def stage_mathieu(ctx: Context) -> Section:
     n = 120 if ctx.quick else 400
     fig, charts = stability_figure(freqs, n=n, points=points)
     path = ctx.figure_path("figure4_mathieu")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     kn = threshold("k_neutral")
     rows = []
     for label, a, b in points:

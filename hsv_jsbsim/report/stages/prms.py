@@ -10,6 +10,7 @@ from hsv_jsbsim.plots.aero import figure3
 from hsv_jsbsim.prms.levels import spl_by_wall_model
 from hsv_jsbsim.report.analyses import altitude_spread, figure3_data, prms_table
 from hsv_jsbsim.io.markdown import markdown_table
+from hsv_jsbsim.io.files import save_figure
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
 from hsv_jsbsim.report.verdicts import threshold
@@ -32,8 +33,10 @@ def stage_prms(ctx: Context) -> Section:
     env, at_paper = data.envelope, data.at_paper_db
     fig = figure3(data, ctx.vehicle.name)
     path = ctx.figure_path("figure3_prms")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     frame = prms_table(data.curves)
     tpath = ctx.table("figure3_prms", frame)
     spread = altitude_spread(frame)
