@@ -387,6 +387,8 @@ def _connect(scheduler: str | None, workers: int | None, progress: bool, stream)
         dashboard_address="127.0.0.1:0",
         silence_logs=logging.CRITICAL,
         env={"JSBSIM_DEBUG": os.environ.get("JSBSIM_DEBUG", "0")},
+        # Ctrl-C reaches the workers too (one process group): they ignore it, this process handles it
+        preload=["hsv_jsbsim.batch.worker_signals"],
     )
     try:
         client = Client(cluster)

@@ -25,6 +25,13 @@ Methods of :func:`growth_rate`:
   many stable points (about 22 % on a 400 x 400 chart).  Kept only to compare with the paper.
 
 The damping identity, det M = exp(-c T), and k(a, -b) = k(a, b) (shift t by T/2) hold for all.
+
+**Range.**  The work of every method grows with the canonical parameters (below) as sqrt|A| and
+sqrt|q| (Hill truncation order, Magnus and RK4 steps per period), so the solvers take
+|A| <= :data:`CANONICAL_LIMIT` and |q| <= :data:`CANONICAL_LIMIT` with A = 4 (a - c^2/4) / w^2,
+q = 2 b / w^2, w = 2 pi f.  At 1 Hz that is |a - c^2/4| <= 9.9e7 1/s^2 and |b| <= 2.0e8 1/s^2
+(the paper's vehicle has a ~ 66 1/s^2); the limits scale with f^2.  Inputs beyond it (or whose
+A, q overflow) are refused with an InputError naming them, rather than computed with overflow.
 """
 
 from __future__ import annotations
@@ -43,6 +50,13 @@ from hsv_jsbsim.errors import InputError, check_finite
 
 LN10 = np.log(10.0)
 METHODS = ("floquet", "magnus", "paper")
+#: Largest |A| and |q| of the canonical form y'' + (A - 2q cos 2z) y = 0 the solvers take
+#: (the module docstring, "Range").
+CANONICAL_LIMIT = 1e7
+#: Most RK4 steps (periods x steps per period) of ``method="paper"``.
+MAX_PAPER_STEPS = 2_000_000
+#: Highest order of :func:`transition_curves`.
+MAX_ORDERS = 100
 
 __all__ = [
     "growth_rate",
@@ -71,6 +85,23 @@ def _check_freq(freq_hz, name="freq_hz"):
     if np.any(f <= 0):
         raise InputError(f"{name} must be positive, got {float(f[f <= 0].ravel()[0])!r}")
     return f
+
+
+def _check_range(a, b, f, c=0.0):
+    """InputError unless the canonical A = 4 (a - c^2/4)/w^2 and q = 2 b/w^2 (w = 2 pi f) of every
+    point are finite with |A|, |q| <= :data:`CANONICAL_LIMIT`."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        a_eff = np.asarray(a, dtype=float) - 0.25 * np.square(np.asarray(c, dtype=float))
+        A, q = mathieu_parameters(a_eff, b, f)
+        bad = ~(np.abs(A) <= CANONICAL_LIMIT) | ~(np.abs(q) <= CANONICAL_LIMIT)
+    if np.any(bad):
+        i = np.unravel_index(int(np.argmax(bad)), bad.shape) if bad.ndim else ()
+        pick = lambda x: float(np.broadcast_to(x, bad.shape)[i])  # noqa: E731
+        raise InputError(
+            f"a = {pick(a):g} 1/s^2, b = {pick(b):g} 1/s^2, damping c = {pick(c):g} 1/s at freq_hz = {pick(f):g} Hz "
+            f"are outside the Mathieu solvers' range: A = 4 (a - c^2/4) / w^2 = {pick(A):.3g} and q = 2 b / w^2 = "
+            f"{pick(q):.3g} (w = 2 pi f) must satisfy |A|, |q| <= {CANONICAL_LIMIT:.0e}"
+        )
 
 
 def _to_result(k):
@@ -174,6 +205,11 @@ def _k_paper(a, b, f, c, n_periods, steps_per_period):
         rate = np.sqrt(np.abs(a_b) + np.abs(b_b) + c_b**2) * T
         steps_per_period = int(np.ceil(max(100.0, 60.0 * float(np.max(rate, initial=0.0)))))
     n = int(n_periods) * int(steps_per_period)
+    if n > MAX_PAPER_STEPS:
+        raise InputError(
+            f"method='paper' with {n_periods} periods of {steps_per_period} RK4 steps needs {n:.3g} steps, more "
+            f"than its limit of {MAX_PAPER_STEPS:.0e}: fewer periods (--periods), or the exact method"
+        )
     h = n_periods * T / n
     w = 2.0 * np.pi * f_b
     y = np.ones(shape)
@@ -222,6 +258,7 @@ def growth_rate(a, b, freq_hz, damping=0.0, method="floquet", n_periods=10, step
     f = _check_freq(freq_hz)
     if method not in METHODS:
         raise InputError(f"method must be one of {METHODS}, got {method!r}")
+    _check_range(a, b, f, c)
     if method == "floquet":
         k = _ln_mu_hill(a - 0.25 * c * c if np.any(c) else a, b, f) * (f / LN10)
         if np.any(c):
@@ -271,6 +308,8 @@ def onset_scale(a, b, freq_hz, damping=0.0, *, scale_max=200.0, scan_step=0.25, 
             raise InputError(f"{name} must be a positive number, got {v!r}")
     if scan_step > scale_max:
         raise InputError(f"scan_step {scan_step!r} must not exceed scale_max {scale_max!r}")
+    with np.errstate(over="ignore"):
+        _check_range(a, scale_max * b, f, c)
     a, b, c, f = np.broadcast_arrays(a, b, c, f)
     grid = np.arange(0.0, scale_max + 0.5 * scan_step, scan_step)
     k = np.asarray(growth_rate(a[..., None], grid * b[..., None], f[..., None], damping=c[..., None]))
@@ -340,6 +379,9 @@ def transition_curves(freq_hz, b, orders=6):
     if int(orders) != orders or orders < 0:
         raise InputError(f"orders must be a non-negative integer, got {orders!r}")
     orders = int(orders)
+    if orders > MAX_ORDERS:
+        raise InputError(f"orders must be at most {MAX_ORDERS}, got {orders!r}")
+    _check_range(0.0, b, f)
     w = 2.0 * np.pi * f
     q = 2.0 * b / w**2
     a_n, b_n = _hill.characteristic_values(q, orders)
@@ -384,9 +426,20 @@ def floquet_growth_rate(A0, A1, freq_hz, steps_per_period=None):
     w = 2.0 * np.pi * f
     if steps_per_period is None:
         steps_per_period = _fl.linear_steps(A0, A1, w)
-    elif int(steps_per_period) != steps_per_period or steps_per_period < 1:
-        raise InputError(f"steps_per_period must be a positive integer, got {steps_per_period!r}")
+    else:
+        try:
+            sp = float(steps_per_period)
+        except (TypeError, ValueError, OverflowError):
+            sp = np.inf  # a number too large for a float: the step limit below refuses it
+        if not (sp >= 1 and (not np.isfinite(sp) or sp == int(sp))):
+            raise InputError(f"steps_per_period must be a positive integer, got {steps_per_period!r}")
+        steps_per_period = _fl.checked_steps(sp, f"x' = (A0 + A1 sin wt) x at {f:g} Hz")
     M, L = _fl.linear_monodromy(A0, A1, w, int(steps_per_period))
+    if not np.all(np.isfinite(M)):
+        raise InputError(
+            f"x' = (A0 + A1 sin wt) x at {f:g} Hz is outside the Floquet solver's range: its monodromy overflowed "
+            f"(largest |entry| of A0 {float(np.max(np.abs(A0))):.3g} 1/s, of A1 {float(np.max(np.abs(A1))):.3g} 1/s)"
+        )
     return _to_result(_ln_mu_from_matrix(M, L) * f / LN10)
 
 

@@ -35,7 +35,7 @@ import scipy.fft
 import scipy.signal
 
 from hsv_jsbsim.errors import InputError, check_finite
-from hsv_jsbsim.stability._core.floquet import _cos_sinc, chain_product
+from hsv_jsbsim.stability._core.floquet import _cos_sinc, chain_product_scaled
 
 LN10 = np.log(10.0)
 MODELS = ("ou", "band-limited-white")
@@ -245,13 +245,13 @@ def lyapunov_estimate(a, b, spectrum, duration_s, n_paths, seed=None, damping=0.
             E[..., 0, 1] = S * dt_s
             E[..., 1, 0] = -S * dt_s * q
             E[..., 1, 1] = C
-            P = chain_product(E)  # (npts, pb, 2, 2)
+            P, P_log = chain_product_scaled(E)  # (npts, pb, 2, 2), (npts, pb)
             v = np.einsum("...ij,...j->...i", P, v)
             nrm = np.hypot(v[..., 0], v[..., 1] / omega_s[:, None])
             v = v / nrm[..., None]
             if k1 > n_burn:
                 if k0 >= n_burn:
-                    log_norm += np.log(nrm)
+                    log_norm += np.log(nrm) + P_log
                 else:  # burn-in ends inside this chunk: restart the count at its end
                     log_norm[:] = 0.0
         logs[:, p0 : p0 + pb] = log_norm

@@ -24,11 +24,28 @@ from __future__ import annotations
 
 import numpy as np
 
+from hsv_jsbsim.errors import InputError
+
 _G1 = 0.5 - np.sqrt(3.0) / 6.0
 _G2 = 0.5 + np.sqrt(3.0) / 6.0
 _C4 = np.sqrt(3.0) / 12.0
 #: elements per chunk of step matrices (memory bound: ~8 arrays of this many floats)
 _CHUNK_ELEMENTS = 1_000_000
+#: Most Magnus-4 steps one monodromy takes (the solvers' range: about a minute of work, and
+#: round-off over more steps would swamp the growth rate); :func:`mathieu_steps` and
+#: :func:`linear_steps` refuse a system that needs more.
+MAX_STEPS = 2_000_000
+
+
+def checked_steps(n: float, what: str) -> int:
+    """``ceil(n)`` as an int; InputError if above :data:`MAX_STEPS` (or not finite)."""
+    if not n <= MAX_STEPS:  # also catches inf and NaN
+        raise InputError(
+            f"{what} needs {n:.3g} Magnus-4 steps, more than the Floquet solver's limit of {MAX_STEPS:.0e}: "
+            "the forcing period is too long (frequency too low) or the stiffness too large for one period "
+            "to be integrated"
+        )
+    return int(np.ceil(n))
 
 
 def expm_batched(X, degree=18, theta=0.5):
@@ -64,12 +81,40 @@ def chain_product(E):
     return E[..., 0, :, :]
 
 
-def _accumulate(M, log_scale, P):
-    """M <- P @ M, renormalised by its largest entry; returns (M, log_scale)."""
+#: Largest (and inverse of the smallest) entry :func:`chain_product_scaled` lets a partial
+#: product reach before it renormalises: the product of two such n x n matrices stays finite.
+_SCALE_LIMIT = 1e150
+
+
+def chain_product_scaled(E):
+    """:func:`chain_product` that cannot overflow or underflow: ``(P, log_scale)`` with the
+    product equal to ``P * exp(log_scale)[..., None, None]``.  Each tree level whose partial
+    products leave [1/:data:`_SCALE_LIMIT`, :data:`_SCALE_LIMIT`] is renormalised by each
+    product's largest entry (a strongly unstable or damped system over a long chunk of steps)."""
+    E = np.asarray(E, dtype=float)
+    logs = np.zeros(E.shape[:-2])
+    while E.shape[-3] > 1:
+        K = E.shape[-3]
+        if K % 2:
+            eye = np.broadcast_to(np.eye(E.shape[-1]), E.shape[:-3] + (1,) + E.shape[-2:])
+            E = np.concatenate([E, eye], axis=-3)
+            logs = np.concatenate([logs, np.zeros(logs.shape[:-1] + (1,))], axis=-1)
+        E = np.matmul(E[..., 1::2, :, :], E[..., 0::2, :, :])
+        logs = logs[..., 1::2] + logs[..., 0::2]
+        s = np.max(np.abs(E), axis=(-2, -1))
+        if np.any((s > _SCALE_LIMIT) | ((s < 1.0 / _SCALE_LIMIT) & (s > 0))):
+            s = np.where((s > 0) & np.isfinite(s), s, 1.0)  # an overflowed step stays inf: callers check
+            E = E / s[..., None, None]
+            logs = logs + np.log(s)
+    return E[..., 0, :, :], logs[..., 0]
+
+
+def _accumulate(M, log_scale, P, P_log=0.0):
+    """M <- P exp(P_log) @ M, renormalised by its largest entry; returns (M, log_scale)."""
     M = np.matmul(P, M)
     s = np.max(np.abs(M), axis=(-2, -1))
     s = np.where((s > 0) & np.isfinite(s), s, 1.0)
-    return M / s[..., None, None], log_scale + np.log(s)
+    return M / s[..., None, None], log_scale + np.log(s) + P_log
 
 
 def _cos_sinc(x):
@@ -134,7 +179,7 @@ def mathieu_monodromy(a, amplitudes, omegas_rad_s, phases_rad, period_s, n_steps
         E[..., 0, 1] = S * h
         E[..., 1, 0] = -S * (h * qbar + 2.0 * ch2 / h * D)
         E[..., 1, 1] = C - S * (D + ch2)
-        M, log_scale = _accumulate(M, log_scale, chain_product(E))
+        M, log_scale = _accumulate(M, log_scale, *chain_product_scaled(E))
     return M, log_scale
 
 
@@ -145,12 +190,14 @@ def mathieu_steps(a, amplitudes, omegas_rad_s, period_s):
     oscillation rate; 40 steps per radian of nu T (plus 64 per forcing period) was calibrated
     against the Hill-determinant trace and a tight-tolerance ``solve_ivp``.
     """
-    amp = np.abs(np.asarray(a, dtype=float))
-    for b in amplitudes:
-        amp = amp + np.abs(np.asarray(b, dtype=float))
-    nu = float(np.sqrt(np.max(amp, initial=0.0)))
-    w = float(max(omegas_rad_s, default=0.0))
-    return int(np.ceil(64.0 * max(1.0, w * period_s / (2.0 * np.pi)) + 40.0 * nu * period_s))
+    with np.errstate(over="ignore", invalid="ignore"):
+        amp = np.abs(np.asarray(a, dtype=float))
+        for b in amplitudes:
+            amp = amp + np.abs(np.asarray(b, dtype=float))
+        nu = float(np.sqrt(np.max(amp, initial=0.0)))
+        w = float(max(omegas_rad_s, default=0.0))
+        n = 64.0 * max(1.0, w * period_s / (2.0 * np.pi)) + 40.0 * nu * period_s
+    return checked_steps(n, f"the Mathieu equation (sqrt(|a| + sum |b|) = {nu:.3g} 1/s over {float(period_s):.3g} s)")
 
 
 def linear_monodromy(A0, A1, omega_rad_s, n_steps):
@@ -165,7 +212,8 @@ def linear_monodromy(A0, A1, omega_rad_s, n_steps):
     A0, A1 = np.broadcast_arrays(A0, A1)
     lead = A0.shape[:-2]
     n = A0.shape[-1]
-    comm = A1 @ A0 - A0 @ A1
+    with np.errstate(over="ignore", invalid="ignore"):
+        comm = A1 @ A0 - A0 @ A1
     period = 2.0 * np.pi / float(omega_rad_s)
     n_steps = int(n_steps)
     h = period / n_steps
@@ -173,6 +221,13 @@ def linear_monodromy(A0, A1, omega_rad_s, n_steps):
     chunk = max(1, min(n_steps, _CHUNK_ELEMENTS // npts))
     M = np.broadcast_to(np.eye(n), lead + (n, n)).copy()
     log_scale = np.zeros(lead)
+    with np.errstate(over="ignore", invalid="ignore"):  # a system beyond range overflows: the caller checks M
+        M, log_scale = _linear_chunks(A0, A1, comm, omega_rad_s, h, n_steps, chunk, M, log_scale)
+    return M, log_scale
+
+
+def _linear_chunks(A0, A1, comm, omega_rad_s, h, n_steps, chunk, M, log_scale):
+    """The chunked step products of :func:`linear_monodromy`."""
     for k0 in range(0, n_steps, chunk):
         k = np.arange(k0, min(k0 + chunk, n_steps))
         s1 = np.sin(omega_rad_s * (k + _G1) * h)
@@ -181,7 +236,7 @@ def linear_monodromy(A0, A1, omega_rad_s, n_steps):
         gamma = (_C4 * h * h * (s2 - s1))[:, None, None]
         omega = h * A0[..., None, :, :] + alpha * A1[..., None, :, :] + gamma * comm[..., None, :, :]
         E = expm_batched(omega)
-        M, log_scale = _accumulate(M, log_scale, chain_product(E))
+        M, log_scale = _accumulate(M, log_scale, *chain_product_scaled(E))
     return M, log_scale
 
 
@@ -191,8 +246,14 @@ def linear_steps(A0, A1, omega_rad_s):
     A0 = np.asarray(A0, dtype=float)
     A1 = np.asarray(A1, dtype=float)
     rho = 0.0
-    for s in (-1.0, -0.5, 0.0, 0.5, 1.0):
-        ev = np.linalg.eigvals(A0 + s * A1)
-        rho = max(rho, float(np.max(np.abs(ev), initial=0.0)))
-    period = 2.0 * np.pi / float(omega_rad_s)
-    return int(np.ceil(16.0 + 40.0 * rho * period))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for s in (-1.0, -0.5, 0.0, 0.5, 1.0):
+            m = A0 + s * A1
+            if not np.all(np.isfinite(m)):
+                rho = np.inf
+                break
+            ev = np.linalg.eigvals(m)
+            rho = max(rho, float(np.max(np.abs(ev), initial=0.0)))
+        period = 2.0 * np.pi / float(omega_rad_s)
+        n = 16.0 + 40.0 * rho * period
+    return checked_steps(n, f"x' = (A0 + A1 sin wt) x (spectral radius {rho:.3g} 1/s over the period {period:.3g} s)")
