@@ -595,6 +595,16 @@ def _set(fdm, point, rates_rad_s=(0.0, 0.0, 0.0)):
     return {d: fdm[export.JSBSIM_PROPERTIES[d]] for d in point}
 
 
+def test_jsbsim_section_of_a_single_point_grid_is_constants(vehicle, tmp_path):
+    """Every dimension held fixed (found by the fuzzer, tests/test_fuzz.py): each coefficient is
+    a constant ``<value>``, which JSBSim loads and returns."""
+    ds = aerodb.build(vehicle, mach=[10.0], alpha_deg=[2.0], beta_deg=[1.0])
+    fdm = _jsbsim_with(ds, tmp_path, name="one_point")
+    _set(fdm, {"mach": 12.0, "alpha": 0.0, "beta": 0.0})  # anywhere: the tables are constants
+    for c in ("CX", "CY", "Cn", "CL"):
+        assert fdm[f"aero/coefficient/{c}"] == pytest.approx(float(ds[c].values.ravel()[0]), rel=1e-9, abs=1e-12)
+
+
 @pytest.mark.parametrize("which", ["db", "db6"])
 def test_jsbsim_section_gives_the_same_coefficients(which, request, tmp_path):
     ds = request.getfixturevalue(which)

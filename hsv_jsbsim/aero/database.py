@@ -93,6 +93,10 @@ _LONG_NAMES = {
 
 # Conditions per evaluation chunk (bounds memory; one progress step per chunk).
 _CHUNK_CONDITIONS = 8192
+#: Most grid conditions (Mach x alpha x beta x deflections) one database holds: the result keeps
+#: a dozen float64 values per facet and condition (about 2 GB at this size; the default grid of
+#: ``hsv aero build --rudder=-20:20:10`` has 68 355).
+MAX_CONDITIONS = 1_000_000
 
 
 def _axis(name, values):
@@ -165,6 +169,12 @@ def build(
         raise InputError(f"gamma must be > 1, got {gamma!r}")
     panels = ff.prepare(vehicle)
     channels = _channel_axes(panels, deflections_deg)
+    n = mach.size * alpha_deg.size * beta_deg.size * int(np.prod([v.size for v in channels.values()] or [1]))
+    if n > MAX_CONDITIONS:
+        raise InputError(
+            f"the grid has {n} conditions (Mach x alpha x beta x deflections), more than the {MAX_CONDITIONS} "
+            "a database holds: use coarser axes"
+        )
     out, n_detached = _evaluate_grid(
         panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temperature_ratio, progress
     )

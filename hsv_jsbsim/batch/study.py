@@ -123,6 +123,9 @@ _NOT_IDENTITY = (
 #: sampled CG offsets are rounded to this lattice [m] (each distinct value is its own aircraft)
 CG_RESOLUTION_M = 0.001
 
+#: Most runs a study has (and values a range expands to): the plan, the seeds and the run
+#: specifications are held in memory.
+MAX_RUNS = 1_000_000
 #: spawn key of the Latin-hypercube generator (run children use keys (0,) .. (runs-1,))
 LHS_SPAWN_KEY = (2**31,)
 
@@ -247,6 +250,8 @@ def _parse_dispersion(name: str, raw) -> Dispersion:
             raise InputError(f"{where}.num must be an integer, got {num!r}")
         if num < 1:
             raise InputError(f"{where}: empty range (num={num})")
+        if num > MAX_RUNS:
+            raise InputError(f"{where}: num = {num} is more than {MAX_RUNS} values")
         if num > 1 and start == stop:
             raise InputError(f"{where}: empty range (start == stop = {start!r} with num={num})")
         values = np.linspace(start, stop, num)
@@ -254,6 +259,8 @@ def _parse_dispersion(name: str, raw) -> Dispersion:
         step = _number(f"{where}.step", raw["step"])
         if step == 0 or (stop - start) / step < 0:
             raise InputError(f"{where}: empty range (start={start!r}, stop={stop!r}, step={step!r})")
+        if not (stop - start) / step < MAX_RUNS:  # (also inf: a span that overflows)
+            raise InputError(f"{where}: the range has more than {MAX_RUNS} values")
         n = int(math.floor((stop - start) / step * (1 + 1e-12))) + 1
         values = start + step * np.arange(n)
     return Dispersion(name, "range", tuple(float(v) for v in values))
@@ -526,14 +533,16 @@ def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> S
                 f"[dispersions] {dists[0]} is a distribution, which a full grid "
                 f'cannot enumerate: use plan = "lhs" or "random", or a list/range'
             )
-        n_grid = int(np.prod([len(d.values) for d in varying])) if varying else 1
+        n_grid = math.prod(len(d.values) for d in varying)  # exact (a Python int)
+        if n_grid > MAX_RUNS:
+            raise InputError(f"[dispersions] the grid has {n_grid} points, more than {MAX_RUNS} runs")
         if "runs" in st and st["runs"] != n_grid:
             raise InputError(f"[study] runs = {st['runs']} but the grid has {n_grid} points (omit runs for a grid)")
         st["runs"] = n_grid
     elif "runs" not in st:
         raise InputError(f"[study] runs is needed for plan = {st['plan']!r}")
-    if st["runs"] < 1:
-        raise InputError(f"[study] runs must be >= 1, got {st['runs']!r}")
+    if not 1 <= st["runs"] <= MAX_RUNS:
+        raise InputError(f"[study] runs must be from 1 to {MAX_RUNS}, got {st['runs']!r}")
 
     # physical checks that do not need the aero database
     check_interval(dispersions["prms_scale"], "prms_scale", 0.0, math.inf)

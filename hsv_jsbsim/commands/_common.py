@@ -33,6 +33,8 @@ __all__ = [
     "jsbsim_console",
     "load_vehicle",
     "check_output_dir",
+    "check_number",
+    "check_count",
     "progress_callback",
 ]
 
@@ -42,9 +44,14 @@ __all__ = [
 DEFAULT_VEHICLE = "htv2_like"
 
 
+#: Most values one range or list option expands to (``--beta=-10:10:1e-9`` would be 2e10).
+MAX_RANGE_VALUES = 10_000
+
+
 def parse_range(text, name="value"):
     """``"a:b:s"`` (inclusive of b), ``"a:b"`` (step 1), ``"a,b,c"`` or ``"a"`` -> 1-D float
-    array; InputError naming ``name`` (the option, e.g. ``"--beta"``) if malformed."""
+    array; InputError naming ``name`` (the option, e.g. ``"--beta"``) if malformed, not finite or
+    longer than :data:`MAX_RANGE_VALUES`."""
     text = str(text).strip()
     try:
         if ":" in text:
@@ -57,11 +64,19 @@ def parse_range(text, name="value"):
                 raise InputError(f"{name} range {text!r} must be finite")
             if step <= 0 or stop < start:
                 raise InputError(f"{name} range {text!r} needs start <= stop and a positive step")
-            n = int(np.floor((stop - start) / step + 1e-9)) + 1
+            with np.errstate(over="ignore"):
+                count = (stop - start) / step
+            if not count < MAX_RANGE_VALUES:  # (inf when the span overflows)
+                raise InputError(f"{name} range {text!r} has more than {MAX_RANGE_VALUES} values")
+            n = int(np.floor(count + 1e-9)) + 1
             return start + step * np.arange(n)
         values = np.array([float(p) for p in text.split(",") if p.strip() != ""], dtype=float)
         if values.size == 0:
             raise InputError(f"{name} needs at least one value, got {text!r}")
+        if values.size > MAX_RANGE_VALUES:
+            raise InputError(f"{name} lists more than {MAX_RANGE_VALUES} values")
+        if not np.all(np.isfinite(values)):
+            raise InputError(f"{name} must be finite, got {text!r}")
         return values
     except InputError:
         raise
@@ -75,6 +90,25 @@ def parse_single(text, name="value") -> float:
     if values.size != 1:
         raise InputError(f"{name} must be a single value, got {text!r}")
     return float(values[0])
+
+
+def check_number(value, option: str, lo: float, hi: float, unit: str = "", *, lo_open: bool = False) -> float:
+    """``float(value)``; InputError naming ``option`` unless it is finite and in [lo, hi]
+    (``lo_open``: (lo, hi])."""
+    v = float(value)
+    ok = np.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi
+    if not ok:
+        u = f" {unit}" if unit else ""
+        low = f"above {lo:g}" if lo_open else f"from {lo:g}"
+        raise InputError(f"{option} = {v!r}{u} is outside the range {low} to {hi:g}{u}")
+    return v
+
+
+def check_count(value, option: str, lo: int, hi: int) -> int:
+    """``int(value)``; InputError naming ``option`` unless it is an integer in [lo, hi]."""
+    if int(value) != value or not lo <= value <= hi:
+        raise InputError(f"{option} must be an integer from {lo} to {hi}, got {value!r}")
+    return int(value)
 
 
 def add_vehicle(parser, help_extra: str = "") -> None:

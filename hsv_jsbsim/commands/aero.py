@@ -106,8 +106,10 @@ def format_mathieu(vehicle, mach, altitudes_m, alpha_deg) -> str:
     ]
     f = mc.natural_frequency_hz
     for i, alt in enumerate(alts):
+        # no natural frequency where a < 0 (statically divergent): "n/a", not a NaN
+        f_text = f"{f[i]:19.4f}" if np.isfinite(f[i]) else f"{'n/a (a<0)':>19}"
         lines.append(
-            f"{alt:>11g} {'ours':6}{mc.a[i]:12.4f}{mc.b[i]:12.4f}{f[i]:19.4f}"
+            f"{alt:>11g} {'ours':6}{mc.a[i]:12.4f}{mc.b[i]:12.4f}{f_text}"
             f"{mc.N_beta0[i] * rad:17.4f}{mc.L_beta0[i] * rad:17.4f}{mc.N_betaf[i] * rad:17.4f}{mc.L_betaf[i] * rad:17.4f}"
         )
         p = paper.get(float(alt))

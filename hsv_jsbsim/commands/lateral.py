@@ -30,6 +30,7 @@ from hsv_jsbsim.commands._common import (
     add_quiet,
     add_verbose,
     add_vehicle,
+    check_count,
     check_output_dir,
     jsbsim_console,
     load_vehicle,
@@ -73,7 +74,19 @@ def _k(args):
     return 0
 
 
+#: Most points along one axis of a map (``--n-alt``, ``--n-scale``, ``--n-mach``).
+MAX_MAP_POINTS = 500
+
+
+def _counts(args):
+    """InputError unless every ``--n-...`` of the command is an integer from 1 to :data:`MAX_MAP_POINTS`."""
+    for name in ("n_alt", "n_scale", "n_mach"):
+        if hasattr(args, name):
+            check_count(getattr(args, name), "--" + name.replace("_", "-"), 1, MAX_MAP_POINTS)
+
+
 def _maps_kw(args):
+    _counts(args)
     return {
         "altitudes_m": np.linspace(args.alt_min, args.alt_max, args.n_alt),
         "scales": np.linspace(0.0, args.scale_max, args.n_scale),
@@ -148,6 +161,7 @@ def _mechanism(args):
     from hsv_jsbsim.stability import lateral
 
     check_output_dir(args.out)
+    _counts(args)
     ds = lateral.mechanism_map(
         _vehicle(args),
         np.linspace(args.mach_min, args.mach_max, args.n_mach),

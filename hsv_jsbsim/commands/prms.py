@@ -15,6 +15,7 @@ import sys
 
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.commands._common import (
+    check_count,
     plain,
     add_out,
     add_vehicle,
@@ -23,6 +24,12 @@ from hsv_jsbsim.commands._common import (
     parse_single,
     parse_surfaces,
 )
+
+
+#: Highest ``--dpi`` (a 10 x 8 inch figure at 1200 dpi is 115 megapixels).
+MAX_DPI = 1200
+#: Most Mach x altitude points of the SPL envelope (the default grid has 41 x 51).
+MAX_ENVELOPE_POINTS = 1_000_000
 
 
 def _cmd_plot(args):
@@ -40,6 +47,12 @@ def _cmd_plot(args):
     eh = parse_range(args.envelope_altitude, "--envelope-altitude")
     for a in (alts, eh):
         check_altitude(a)
+    check_count(args.dpi, "--dpi", 10, MAX_DPI)
+    if em.size * eh.size > MAX_ENVELOPE_POINTS:
+        raise InputError(
+            f"the SPL envelope --envelope-mach x --envelope-altitude has {em.size * eh.size} points, more than "
+            f"{MAX_ENVELOPE_POINTS}"
+        )
     alpha = parse_single(args.alpha, "--alpha")
     beta = parse_single(args.beta, "--beta")
     surfaces = parse_surfaces(args.surfaces)

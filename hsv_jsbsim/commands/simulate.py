@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from hsv_jsbsim.commands._common import add_out, add_vehicle, add_verbose, jsbsim_console, plain
+from hsv_jsbsim.commands._common import add_out, add_vehicle, add_verbose, check_number, jsbsim_console, plain
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.prms.signals import AMPLITUDES, MODELS
 
@@ -229,6 +229,26 @@ def history_min_bytes(duration_s, dt_s) -> int:
     return 4 * len(COLUMNS) * rows
 
 
+#: Longest ``--duration`` [s] (a glide across the atmosphere takes under an hour) and most
+#: JSBSim steps (duration / dt) of one run: its history is held in memory.
+MAX_DURATION_S = 1e4
+MAX_STEPS = 5_000_000
+
+
+def _check_length(duration_s, dt_s=None):
+    """InputError unless the run's length and step count are in range (before JSBSim starts)."""
+    if duration_s is None:
+        return
+    d = check_number(duration_s, "--duration", 0.0, MAX_DURATION_S, "s", lo_open=True)
+    if dt_s is not None:
+        dt = check_number(dt_s, "--dt", 0.0, 0.1, "s", lo_open=True)
+        if d / dt > MAX_STEPS:
+            raise InputError(
+                f"--duration {d:g} s at --dt {dt:g} s is {d / dt:.3g} JSBSim steps, more than {MAX_STEPS:.0e}: "
+                "a shorter run or a larger step"
+            )
+
+
 def _check_out(args, duration_s=None):
     """Preflight of ``--out``: its suffix, its folder (writable, room for the history)."""
     if args.out is None:
@@ -258,6 +278,7 @@ def _cmd_simulate(args):
     fl = _fluctuation(args)
     check_mach(args.mach, "--mach")
     check_altitude(args.altitude, "--altitude")
+    _check_length(args.duration, args.dt)
     _check_out(args, args.duration)
     jsbsim_console(args.verbose)
     df = simulate(
@@ -301,6 +322,7 @@ def _cmd_run(args):
     from hsv_jsbsim.jsbsim.simulation import run_script
 
     fl = _fluctuation(args)
+    _check_length(args.duration)
     _check_out(args)  # (the script's time step and length are known once it is loaded)
     jsbsim_console(args.verbose)
     df = run_script(

@@ -217,6 +217,11 @@ def check_inputs(
     ds, held = squeeze_singletons(ds[list(variables)].assign_attrs(ds.attrs), variables)
     check_tables(ds, variables)
     inputs = table_dims(ds, variables)
+    if not inputs:
+        raise InputError(
+            "a DAVE-ML export needs at least one grid axis with two or more values (a gridded table needs "
+            f"breakpoints); every axis of this grid has one: {', '.join(f'{d} = {v!r}' for d, (v, _) in held.items())}"
+        )
     coords = {d: np.asarray(ds[d].values, dtype=float) for d in inputs}
     if check_points is None:
         check_points = default_check_points(coords, n_check_points)

@@ -142,12 +142,16 @@ def table_function(name: str, lookups, breakpoints, data, indent: int, descripti
     at ``indent + 2``. ``lookups``: the property of each axis, in the order of ``data``'s axes;
     ``breakpoints``: each axis's strictly increasing breakpoints. This is the one writer of a
     tabulated aerodynamic function, used by the export's ``<aerodynamics>`` section (and meant
-    for the aircraft writer's).
+    for the aircraft writer's).  With no axes (``data`` a single value: every grid dimension held
+    fixed) the function is that constant, ``<value>``.
     """
     pad = " " * indent
     lines = [f"{pad}<function{attrs(name=name)}>"]
     if description is not None:
         lines.append(elem("description", description, indent + 2))
-    lines.append(nd_table(lookups, breakpoints, data, indent + 2))
+    if len(lookups) == 0 and np.ndim(data) == 0:
+        lines.append(elem("value", float(data), indent + 2))
+    else:
+        lines.append(nd_table(lookups, breakpoints, data, indent + 2))
     lines.append(f"{pad}</function>")
     return "\n".join(lines)

@@ -19,6 +19,11 @@ from hsv_jsbsim.stability import mathieu
 #: main-panel window of the paper's Figure 4 [1/s^2]
 A_RANGE = (-10.0, 120.0)
 B_RANGE = (0.0, 120.0)
+#: Forcing frequencies [Hz] a chart takes (its windows are in 1/s^2: beyond 1 MHz a panel of the
+#: paper's window is a point of the canonical plane, and the zoom window underflows).
+FREQ_RANGE_HZ = (1e-6, 1e6)
+#: Most grid points per axis of a panel (400 is the paper's figure; 2000^2 points take seconds).
+MAX_N = 2000
 
 
 def default_zoom(freq_hz):
@@ -92,8 +97,13 @@ def stability_figure(
     freqs = [float(f) for f in np.atleast_1d(freqs_hz)]
     if not freqs:
         raise InputError("freqs_hz must name at least one frequency")
-    if int(n) != n or n < 8:
-        raise InputError(f"n must be an integer >= 8, got {n!r}")
+    for f in freqs:
+        if not FREQ_RANGE_HZ[0] <= f <= FREQ_RANGE_HZ[1]:
+            raise InputError(
+                f"freq_hz = {f!r} is outside the range of a stability chart, {FREQ_RANGE_HZ[0]:g} to {FREQ_RANGE_HZ[1]:g} Hz"
+            )
+    if not (np.isfinite(n) and int(n) == n and 8 <= n <= MAX_N):
+        raise InputError(f"n must be an integer from 8 to {MAX_N}, got {n!r}")
     if points is not None:
         for p in points:
             if len(p) != 3:

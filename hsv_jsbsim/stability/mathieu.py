@@ -55,6 +55,8 @@ METHODS = ("floquet", "magnus", "paper")
 CANONICAL_LIMIT = 1e7
 #: Most RK4 steps (periods x steps per period) of ``method="paper"``.
 MAX_PAPER_STEPS = 2_000_000
+#: Highest forcing frequency [Hz] (far above any pressure fluctuation; w^2 stays a float).
+MAX_FREQ_HZ = 1e9
 #: Highest order of :func:`transition_curves`.
 MAX_ORDERS = 100
 
@@ -84,13 +86,15 @@ def _check_freq(freq_hz, name="freq_hz"):
     f = check_finite(name, freq_hz)
     if np.any(f <= 0):
         raise InputError(f"{name} must be positive, got {float(f[f <= 0].ravel()[0])!r}")
+    if np.any(f > MAX_FREQ_HZ):
+        raise InputError(f"{name} = {float(f[f > MAX_FREQ_HZ].ravel()[0])!r} Hz is above the limit {MAX_FREQ_HZ:g} Hz")
     return f
 
 
 def _check_range(a, b, f, c=0.0):
     """InputError unless the canonical A = 4 (a - c^2/4)/w^2 and q = 2 b/w^2 (w = 2 pi f) of every
     point are finite with |A|, |q| <= :data:`CANONICAL_LIMIT`."""
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         a_eff = np.asarray(a, dtype=float) - 0.25 * np.square(np.asarray(c, dtype=float))
         A, q = mathieu_parameters(a_eff, b, f)
         bad = ~(np.abs(A) <= CANONICAL_LIMIT) | ~(np.abs(q) <= CANONICAL_LIMIT)

@@ -30,8 +30,8 @@ Vehicle file format (TOML), see ``data/vehicles/htv2_like.toml`` for a commented
     description = "..."                 # str, optional
     extends = "other.toml"              # optional: start from that file (path relative to this
                                         # one); every top-level key given here replaces it whole
-    density_kg_m3 = 2000.0              # > 0
-    [reference]   s_ref_m2, b_ref_m, c_ref_m      (> 0)
+    density_kg_m3 = 2000.0              # 1e-3 .. 1e5 (DENSITY_RANGE_KG_M3)
+    [reference]   s_ref_m2, b_ref_m, c_ref_m      (> 0, REFERENCE_RANGE)
     [body]        vertices_m = {A = [x, y, z], ...}
                   surfaces   = {ABC = ["A", "C", "B"], ...}   # planar polygons, listed
                                # counter-clockwise seen from outside (outward normal)
@@ -42,6 +42,11 @@ Vehicle file format (TOML), see ``data/vehicles/htv2_like.toml`` for a commented
                   shape = "polygon": vertices_m, hinge_point_m, hinge_axis
     [mass_properties]  (optional) mass_kg, cg_m, inertia_kg_m2, allow_unphysical, source
     [sas]              (optional) gains, see :data:`SAS_KEYS`
+
+Ranges (every vehicle, file or mesh): the body's largest extent within :data:`BODY_SIZE_RANGE_M`
+(1 mm to 10 km), no coordinate beyond :data:`MAX_COORDINATE_M`, the density within
+:data:`DENSITY_RANGE_KG_M3`, the reference values within :data:`REFERENCE_RANGE`: outside them
+areas, volumes and inertias (up to the fifth power of the size) under- or overflow a float.
 """
 
 from __future__ import annotations
@@ -77,6 +82,38 @@ __all__ = [
     "paper_mass_properties",
     "validate_mesh",
 ]
+
+#: Largest extent of a body [m] the package takes (a wind-tunnel model to beyond any vehicle).
+BODY_SIZE_RANGE_M = (1e-3, 1e4)
+#: Largest |coordinate| of a vertex [m].
+MAX_COORDINATE_M = 1e5
+#: Density of the body [kg/m^3] (above any solid: osmium is 22 590).
+DENSITY_RANGE_KG_M3 = (1e-3, 1e5)
+#: Reference values: ``s_ref_m2`` [m^2], ``b_ref_m`` and ``c_ref_m`` [m].
+REFERENCE_RANGE = {"s_ref_m2": (1e-8, 1e10), "b_ref_m": (1e-4, 1e5), "c_ref_m": (1e-4, 1e5)}
+
+
+def check_body_size(vertices, what: str = "body") -> np.ndarray:
+    """``vertices`` as a finite float array; InputError unless the largest extent lies in
+    :data:`BODY_SIZE_RANGE_M` and no coordinate exceeds :data:`MAX_COORDINATE_M`."""
+    v = check_finite(f"{what} vertices", vertices)
+    if v.size == 0:
+        return v
+    big = float(np.max(np.abs(v)))
+    if big > MAX_COORDINATE_M:
+        raise InputError(f"{what}: a vertex coordinate is {big:.3g} m, beyond the limit {MAX_COORDINATE_M:g} m")
+    size = float(np.max(np.ptp(v.reshape(-1, v.shape[-1]), axis=0)))
+    lo, hi = BODY_SIZE_RANGE_M
+    if not lo <= size <= hi:
+        raise InputError(f"{what}: the body is {size:.3g} m across, outside the range {lo:g} to {hi:g} m")
+    return v
+
+
+def _check_in(where: str, key: str, value: float, lo: float, hi: float) -> float:
+    if not lo <= value <= hi:
+        raise InputError(f"{where}: {key} = {value!r} is outside the range {lo:g} to {hi:g}")
+    return value
+
 
 #: Folder of the shipped vehicle files (``<name>.toml``).
 VEHICLES_DIR = DATA_DIR / "vehicles"
@@ -422,6 +459,7 @@ def validate_mesh(vertices, faces, what="mesh") -> trimesh.Trimesh:
     v = check_finite(f"{what} vertices", vertices)
     if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] < 3:
         raise InputError(f"{what}: vertices must be an (n, 3) array, got shape {v.shape}")
+    check_body_size(v, what)
     f = np.asarray(faces)
     if f.ndim != 2 or f.shape[1] != 3 or f.shape[0] < 1:
         raise InputError(f"{what}: faces must be an (m, 3) array of vertex indices, got shape {f.shape}")
@@ -562,7 +600,7 @@ class Vehicle:
         dens = float(check_finite(f"{where} density_kg_m3", density_kg_m3))
         if not dens > 0:
             raise InputError(f"{where}: density_kg_m3 must be > 0, got {dens!r}")
-        self.density_kg_m3 = dens
+        self.density_kg_m3 = _check_in(where, "density_kg_m3", dens, *DENSITY_RANGE_KG_M3)
         self._mesh = validate_mesh(vertices_m, faces, what=f"{where} body")
         self.vertices_m = _readonly(self._mesh.vertices)
         self.faces = _readonly(self._mesh.faces)
@@ -597,7 +635,7 @@ class Vehicle:
             val = defaults[key] if val is None else float(check_finite(f"{where} {key}", val))
             if not val > 0:
                 raise InputError(f"{where}: {key} must be > 0, got {val!r}")
-            setattr(self, key, val)
+            setattr(self, key, _check_in(where, key, val, *REFERENCE_RANGE[key]))
         self.sas = dict(sas or {})
         self._allow_unphysical = bool(allow_unphysical)
         self._override = {"mass_kg": mass_kg, "cg_m": cg_m, "inertia_kg_m2": inertia_kg_m2}
@@ -733,7 +771,7 @@ class Vehicle:
         vnames = list(vtab.data)
         if len(vnames) < 4:
             raise InputError(f"{path}: body.vertices_m needs at least 4 named vertices")
-        verts = np.array([vtab.vector(k) for k in vnames])
+        verts = check_body_size(np.array([vtab.vector(k) for k in vnames]), f"{path}: body")
         vtab.finish()
         index = {k: i for i, k in enumerate(vnames)}
         stab = body.sub("surfaces")
