@@ -91,15 +91,6 @@ class Mounts:
                 subprocess.run(["umount", "-l", str(p)], capture_output=True)
 
 
-@pytest.fixture
-def mounts():
-    m = Mounts()
-    try:
-        yield m
-    finally:
-        m.close()
-
-
 def fill(folder: Path) -> Path:
     """Write a filler file into ``folder`` until its file system is full; returns its path."""
     filler = folder / "filler"

@@ -93,7 +93,8 @@ def check_outcome(argv, status, out, err, *, output_text=True):
     elif status == 2:
         lines = [ln for ln in err.splitlines() if ln.startswith("hsv: error: ")]
         assert len(lines) == 1, f"{cmd}: expected one error line, got\n{err}"
-        assert not any(ln.strip() and not ln.startswith("hsv: ") for ln in err.splitlines()), f"{cmd}: {err}"
+        # beside it only lines of hsv's own (warnings, progress such as "hsv mathieu chart: 50% ...")
+        assert not any(ln.strip() and not ln.startswith("hsv") for ln in err.splitlines()), f"{cmd}: {err}"
     elif output_text:
         bad = _NONFINITE.search(out)
         assert bad is None, f"{cmd}: non-finite number {bad.group(0)!r} in the output\n{out}"
@@ -137,10 +138,10 @@ def opt(name, value) -> str:
 
 @fuzz(150)
 @given(
-    a=numbers(-1e4, 1e4, EDGES + [9.8e7, -9.8e7, 1e8]),
-    b=numbers(-1e4, 1e4, EDGES + [1.9e8, 2.1e8]),
-    freq=numbers(1e-3, 1e3, EDGES + [1e-3, 1e-4, 1e9]),
-    damping=numbers(-100, 100, EDGES + [2e4]),
+    a=numbers(-1e4, 1e4, [*EDGES, 9.8e7, -9.8e7, 1e8]),
+    b=numbers(-1e4, 1e4, [*EDGES, 1.9e8, 2.1e8]),
+    freq=numbers(1e-3, 1e3, [*EDGES, 1e-3, 1e-4, 1e9]),
+    damping=numbers(-100, 100, [*EDGES, 2e4]),
     method=st.sampled_from(["floquet", "magnus"]),
 )
 def test_fuzz_mathieu_k(a, b, freq, damping, method):
@@ -241,7 +242,7 @@ def test_fuzz_lateral_k(mach, altitude, freq, scale, gain):
 def test_fuzz_mathieu_chart(n, freq, damping, orders):
     with tempfile.TemporaryDirectory() as tmp:
         out_dir = Path(tmp) / "chart"
-        argv = ["mathieu", "chart", "--out", out_dir, f"--n={n}", "--freq", *[repr(f) for f in freq]]
+        argv = ["mathieu", "chart", "--quiet", "--out", out_dir, f"--n={n}", "--freq", *[repr(f) for f in freq]]
         argv += [opt("damping", damping), f"--orders={orders}"]
         status, out, err = run_cli(argv)
         check_outcome(argv, status, out, err, output_text=False)
@@ -394,7 +395,7 @@ def vehicle_texts(draw):
     for key in ("s_ref_m2", "b_ref_m", "c_ref_m"):
         v = draw(numbers(0.1, 10.0, [0.0, -1.0, 1e300, 1e-300])) if draw(st.integers(0, 7)) == 7 else 1.0
         lines.append(f"{key} = {_toml_float(v)}")
-    vtext = ", ".join(f"{n} = [{', '.join(_toml_float(c) for c in v)}]" for n, v in zip(names, verts))
+    vtext = ", ".join(f"{n} = [{', '.join(_toml_float(c) for c in v)}]" for n, v in zip(names, verts, strict=True))
     lines += ["[body]", f"vertices_m = {{ {vtext} }}", "[body.surfaces]"]
     lines += [f"S{i} = [{', '.join(repr(x) for x in r)}]" for i, r in enumerate(rings)]
     if draw(st.booleans()):
@@ -458,7 +459,7 @@ def mesh_texts(draw):
     if draw(st.integers(0, 5)) == 5:
         faces = faces[: draw(st.integers(0, len(faces) - 1))]
     if draw(st.integers(0, 7)) == 7:
-        faces = faces + [faces[0]] if faces else [(1, 1, 1)]
+        faces = [*faces, faces[0]] if faces else [(1, 1, 1)]
     lines = [f"v {' '.join(repr(c) for c in v)}" for v in verts] + [f"f {a} {b} {c}" for a, b, c in faces]
     if draw(st.integers(0, 9)) == 9:
         lines.append(draw(st.sampled_from(["f 1 2 99", "v 1 2", "garbage"])))

@@ -14,7 +14,7 @@ from hsv_jsbsim.report.paper import paper_numbers
 from hsv_jsbsim.stability.mechanism import MECHANISMS
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_report_html import check_page  # noqa: E402
+from test_report_html import check_page
 
 EXPECTED_TABLES = [
     "mass_properties.csv",
@@ -82,6 +82,15 @@ def test_every_stage_ran(report_dir):
     for n in range(1, 8):
         assert re.search(rf"^## {n}\. ", text, re.M), f"stage {n} missing from the report"
         assert f"[{n}/7]" in stderr and "done" in stderr, f"no progress line for stage {n}"
+
+
+@pytest.mark.slow
+def test_the_long_stages_show_their_steps(report_dir):
+    """Stages 4-6 draw their steps with hsv_jsbsim.io.progress (a plain line per update here:
+    stderr is a pipe), up to the full count; stdout held only the report's path (the fixture)."""
+    _, stderr = report_dir
+    for desc in (r"4\. Mathieu charts", r"5\. JSBSim runs", r"hsv mc run"):
+        assert re.search(rf"^{desc}: 100% (\d+)/\1 ", stderr, re.M), f"no final progress line for {desc}"
 
 
 @pytest.mark.slow

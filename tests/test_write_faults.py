@@ -28,8 +28,6 @@ from faultfs import (
     assert_one_error_line,
     files_under,
     fill,
-    mounts,  # noqa: F401  (fixture)
-    partial_files,
     run_hsv,
 )
 from hsv_jsbsim.errors import InputError
@@ -254,9 +252,8 @@ def test_atomic_output_names_the_full_disk_behind_a_library_error(mounts, tmp_pa
 
     disk = mounts.tmpfs(tmp_path / "disk", size="16k")
     ds = xr.Dataset({"x": ("n", np.arange(20000.0))})
-    with pytest.raises(files.OutputError) as info:
-        with files.atomic_output(disk / "x.nc") as tmp:
-            ds.to_netcdf(tmp, engine="netcdf4")
+    with pytest.raises(files.OutputError) as info, files.atomic_output(disk / "x.nc") as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
     assert info.value.errno == errno.ENOSPC and "x.nc" in str(info.value)
     assert files_under(disk) == []
 
@@ -264,18 +261,16 @@ def test_atomic_output_names_the_full_disk_behind_a_library_error(mounts, tmp_pa
 def test_a_bug_while_writing_is_not_taken_for_the_file_system(tmp_path):
     """On a healthy disk, an exception inside the write is re-raised as it is (a bug stays a
     traceback at the CLI), and the temporary is gone."""
-    with pytest.raises(ZeroDivisionError):
-        with files.atomic_output(tmp_path / "x.txt") as tmp:
-            tmp.write_text("half")
-            1 / 0  # noqa: B018
+    with pytest.raises(ZeroDivisionError), files.atomic_output(tmp_path / "x.txt") as tmp:
+        tmp.write_text("half")
+        1 / 0  # noqa: B018
     assert list(tmp_path.iterdir()) == []
 
 
 def test_ctrl_c_inside_a_write_removes_the_temporary(tmp_path):
-    with pytest.raises(KeyboardInterrupt):
-        with files.atomic_output(tmp_path / "x.txt") as tmp:
-            tmp.write_text("half")
-            raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt), files.atomic_output(tmp_path / "x.txt") as tmp:
+        tmp.write_text("half")
+        raise KeyboardInterrupt
     assert list(tmp_path.iterdir()) == []
 
 
@@ -303,12 +298,11 @@ def test_preflight_of_output_files_and_folders(tmp_path):
 
 def test_folders_made_for_a_failed_command_are_removed_if_empty(tmp_path):
     kept = tmp_path / "kept"
-    with pytest.raises(InputError):
-        with files.removing_created_dirs_on_failure():
-            files.check_output_dir(tmp_path / "a" / "b")
-            files.make_output_dir(kept)
-            (kept / "finished.csv").write_text("done\n")
-            raise InputError("refused after the folders were made")
+    with pytest.raises(InputError), files.removing_created_dirs_on_failure():
+        files.check_output_dir(tmp_path / "a" / "b")
+        files.make_output_dir(kept)
+        (kept / "finished.csv").write_text("done\n")
+        raise InputError("refused after the folders were made")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["kept"]  # a/b gone, kept holds work
     with files.removing_created_dirs_on_failure():
         files.make_output_dir(tmp_path / "ok")

@@ -43,11 +43,11 @@ Sampling plans: ``"grid"`` (the full factorial of the fixed values, lists and ra
 distributions), ``"lhs"`` (Latin hypercube over every non-fixed input: a range counts as a
 uniform distribution over it, a list as equally likely values) and ``"random"`` (independent
 draws).  Sampled CG offsets are rounded to :data:`CG_RESOLUTION_M` (1 mm), the value flown and
-stored, because each distinct offset needs its own JSBSim aircraft (written once, cached).  Every run has an integer id ``0 .. runs-1`` and a seed derived from the master seed by
-``numpy.random.SeedSequence(seed).spawn(runs)`` (the run's 63-bit seed is the first two 32-bit
-words of its child's state), so a single run can be rebuilt with ``Study.spec(run_id)`` and
-re-run alone with the same numbers.  Under ``"random"`` the inputs of run *i* are drawn from a
-generator seeded by a grandchild of that run's child, so they do not depend on how many runs the
+stored, because each distinct offset needs its own JSBSim aircraft (written once, cached).  Every run has an integer
+id ``0 .. runs-1`` and a seed derived from the master seed by ``numpy.random.SeedSequence(seed).spawn(runs)`` (the
+run's 63-bit seed is the first two 32-bit words of its child's state), so a single run can be rebuilt with
+``Study.spec(run_id)`` and re-run alone with the same numbers.  Under ``"random"`` the inputs of run *i* are drawn
+from a generator seeded by a grandchild of that run's child, so they do not depend on how many runs the
 study has; the Latin hypercube is one joint design drawn from
 ``SeedSequence(seed, spawn_key=(2**31,))``.
 """
@@ -96,7 +96,8 @@ PLANS = ("grid", "lhs", "random")
 DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "truncnorm": ("mean", "std", "low", "high")}
 ASSUMPTIONS = ("full", "paper")
 
-_SCHEMA = {
+#: section -> key -> type of the study file (None: a section with its own checks)
+_SCHEMA: dict[str, dict[str, type] | None] = {
     "study": {"name": str, "description": str, "vehicle": str, "plan": str, "runs": int, "seed": int, "retries": int},
     "simulation": {"duration_s": float, "dt_s": float, "assumptions": str},
     "nominal": {k: (float if t == "float" else str) for k, (t, _) in INPUTS.items()},
@@ -104,7 +105,7 @@ _SCHEMA = {
     "outputs": {"save_histories": bool, "part_rows": int, "flush_interval_s": float},
     "fluctuation": {"amplitude": str},
 }
-_DEFAULTS = {
+_DEFAULTS: dict[str, dict[str, object]] = {
     "study": {"description": "", "vehicle": "htv2_like", "plan": "grid", "retries": 2},
     "simulation": {"duration_s": 20.0, "dt_s": 0.001, "assumptions": "full"},
     "fluctuation": {"amplitude": "peak"},
@@ -334,14 +335,15 @@ class Study:
         if self.plan == "grid":
             axes = [d for d in self.dispersions.values() if d.kind != "fixed"]
             idx = np.indices([len(d.values) for d in axes]).reshape(len(axes), n) if axes else ()
-            for row, d in zip(idx, axes):
+            for row, d in zip(idx, axes, strict=True):
                 out[d.name] = np.asarray(d.values, dtype=_dtype(d))[row]
         elif self.plan == "lhs":
             axes = [d for d in self.dispersions.values() if d.kind != "fixed"]
             rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=LHS_SPAWN_KEY))
-            u = qmc.LatinHypercube(d=max(len(axes), 1), rng=rng).random(n) if axes else None
-            for j, d in enumerate(axes):
-                out[d.name] = d.from_unit(u[:, j])
+            if axes:
+                u = qmc.LatinHypercube(d=len(axes), rng=rng).random(n)
+                for j, d in enumerate(axes):
+                    out[d.name] = d.from_unit(u[:, j])
         else:  # random: run i's inputs from a grandchild of run i's SeedSequence child
             axes = [d for d in self.dispersions.values() if d.kind != "fixed"]
             children = np.random.SeedSequence(self.seed).spawn(n)

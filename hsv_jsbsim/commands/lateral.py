@@ -28,8 +28,8 @@ from hsv_jsbsim.commands._common import (
     add_deprecated_km,
     add_out,
     add_quiet,
-    add_verbose,
     add_vehicle,
+    add_verbose,
     check_count,
     check_output_dir,
     jsbsim_console,
@@ -37,6 +37,7 @@ from hsv_jsbsim.commands._common import (
     plain,
     progress_callback,
 )
+from hsv_jsbsim.errors import InputError
 
 _vehicle = load_vehicle
 
@@ -65,9 +66,13 @@ def _k(args):
     )
     print(f"  paper's a = {float(m.coefficients.a):.6g} 1/s^2, b = {float(m.coefficients.b):.6g} 1/s^2 (scale 1)")
     print("  eigenvalues of A0 [1/s]: " + ", ".join(f"{complex(e):.4g}" for e in ev))
-    print(
-        f"  nearest damped Mathieu: a = {float(dm.a):.6g} 1/s^2, b = {float(dm.b):.6g} 1/s^2, c = {float(dm.damping):.6g} 1/s"
-    )
+    if np.isfinite(float(dm.a)):
+        print(
+            f"  nearest damped Mathieu: a = {float(dm.a):.6g} 1/s^2, b = {float(dm.b):.6g} 1/s^2, "
+            f"c = {float(dm.damping):.6g} 1/s"
+        )
+    else:
+        print("  nearest damped Mathieu: none (every root of A0 is real: no oscillation to compare)")
     print(f"  paper's 1-DOF k = {kp:.6g} log10/s")
     print("  lateral-model k [log10/s]:")
     print(f"{k:.10g}")
@@ -121,9 +126,8 @@ def _write_maps(out_dir, ds):
     """``lateral_maps.csv`` (:func:`lateral.maps_table`) and ``lateral_maps.nc`` of the maps."""
     from pathlib import Path
 
-    from hsv_jsbsim.stability import lateral
-
     from hsv_jsbsim.io.files import atomic_output, write_csv
+    from hsv_jsbsim.stability import lateral
 
     paths = [Path(out_dir) / "lateral_maps.csv", Path(out_dir) / "lateral_maps.nc"]
     write_csv(lateral.maps_table(ds), paths[0], float_format="%.10g")
@@ -134,7 +138,6 @@ def _write_maps(out_dir, ds):
 
 def _chart(args):
     from hsv_jsbsim.plots.lateral import save_maps_figures
-    from hsv_jsbsim.stability import lateral
 
     check_output_dir(args.out)  # before the maps
     ds = _stability_maps(_vehicle(args), args, _maps_kw(args))
@@ -154,6 +157,41 @@ def _chart(args):
     return 0
 
 
+#: SAS overrides of ``hsv lateral mechanism --no-sas``: every lateral loop off.
+BARE_AIRFRAME_SAS = {
+    "sideslip_feedback_enabled": 0.0,
+    "aileron_rudder_interconnect_enabled": 0.0,
+    "lqr_schedule_enabled": 0.0,
+}
+
+
+def _schedule(args):
+    from pathlib import Path
+
+    from hsv_jsbsim.io.files import atomic_output
+    from hsv_jsbsim.stability.schedule import design_schedule, schedule_summary
+
+    check_output_dir(args.out)
+    ds = design_schedule(_vehicle(args))
+    out = Path(args.out)
+    nc = out / "sas_schedule.nc"
+    with atomic_output(nc) as tmp:
+        flags = {k: ds[k].astype("i1") for k in ("trimmed", "in_atmosphere", "stabilisable")}
+        ds.assign(flags).to_netcdf(tmp)
+    flat = ds.drop_vars(["gain_lateral", "gain_lateral_normalised", "channel", "state"]).to_dataframe().reset_index()
+    for c in ds["channel"].values:
+        for x in ds["state"].values:
+            flat[f"G_{c}_{x}"] = ds["gain_lateral_normalised"].sel(channel=c, state=x).values.ravel()
+    flat["qbar_Pa"] = 10.0 ** flat["log10_qbar"]
+    csv = out / "sas_schedule.csv"
+    with atomic_output(csv) as tmp:
+        flat.to_csv(tmp, index=False, float_format="%.10g")
+    print(schedule_summary(ds))
+    print(nc)
+    print(csv)
+    return 0
+
+
 def _mechanism(args):
     from pathlib import Path
 
@@ -161,16 +199,23 @@ def _mechanism(args):
     from hsv_jsbsim.stability import lateral
 
     check_output_dir(args.out)
+    if args.jsbsim_check < 0:
+        raise InputError(f"--jsbsim-check must be >= 0 runs per region, got {args.jsbsim_check}")
+    veh = _vehicle(args)
+    kw = _model_kw(args)
+    if args.no_sas:
+        kw.update(roll_hold=False, yaw_damper=False, sas=dict(BARE_AIRFRAME_SAS))
     _counts(args)
     ds = lateral.mechanism_map(
-        _vehicle(args),
+        veh,
         np.linspace(args.mach_min, args.mach_max, args.n_mach),
         np.linspace(args.alt_min, args.alt_max, args.n_alt),
         alpha_deg=args.alpha,
         trim=not args.no_trim,
         freq_hz=args.freq,
         scale=args.scale,
-        **_model_kw(args),
+        saturation_beta0_deg=args.beta0,
+        **kw,
     )
     from hsv_jsbsim.io.files import write_csv
 
@@ -186,12 +231,34 @@ def _mechanism(args):
             where = ", ".join(
                 f"Mach {float(m):g} {float(h) / 1000:g} km"
                 for m, h in zip(
-                    *(ds[c].broadcast_like(ds["trimmed"]).values[~ds["trimmed"].values] for c in ("mach", "altitude"))
+                    *(ds[c].broadcast_like(ds["trimmed"]).values[~ds["trimmed"].values] for c in ("mach", "altitude")),
+                    strict=True,
                 )
             )
             print(f"no vertical trim at {n} points (model at alpha {args.alpha:g} deg, elevator 0): {where}")
+        tr = ds["trimmed"].values
+        share = float(np.mean(ds["mechanism"].values[tr] == "stable")) if tr.any() else float("nan")
+        print(f"flyable (stable, no surface at a stop after {args.beta0:g} deg of sideslip): "
+              f"{100 * share:.0f} % of the {int(tr.sum())} trimmed points")  # fmt: skip
     print(csv)
     print(png)
+    if args.jsbsim_check:
+        if args.freq is not None or args.no_sas:
+            raise InputError(
+                "--jsbsim-check flies the aircraft with its own SAS and no fluctuation: drop --freq/--no-sas"
+            )
+        from hsv_jsbsim.jsbsim.spotcheck import pick_spot_points, spot_check_map
+
+        n_runs = len(pick_spot_points(ds, args.jsbsim_check))
+        with progress_callback("JSBSim spot checks", unit="run", enabled=not args.quiet, total=n_runs) as update:
+            chk = spot_check_map(veh, ds, per_region=args.jsbsim_check, progress=update)
+        out = Path(args.out) / "mechanism_jsbsim_check.csv"
+        chk.to_csv(out, index=False, float_format="%.10g")
+        for r in chk.itertuples():
+            print(f"  JSBSim Mach {r.mach:g} {r.altitude_m / 1000:g} km: predicted {r.predicted} "
+                  f"(map: {r.predicted_map}), observed {r.observed}: {'agree' if r.agree else 'DISAGREE'}")  # fmt: skip
+        print(f"JSBSim agrees with the linear model at {int(chk['agree'].sum())} of {len(chk)} points")
+        print(out)
     return 0
 
 
@@ -373,8 +440,30 @@ def register(subparsers):
     _add_altitude_range(pm)
     pm.add_argument("--n-alt", type=int, default=9, help="number of altitude points [-] (default 9)")
     _add_sas(pm)
+    pm.add_argument(
+        "--no-sas", action="store_true", help="the bare airframe: every lateral loop off (the scheduled LQR too)"
+    )
+    pm.add_argument(
+        "--beta0",
+        type=float,
+        default=1.0,
+        metavar="DEG",
+        help="initial sideslip [deg] of the saturation test (default 1)",
+    )
+    pm.add_argument(
+        "--jsbsim-check",
+        type=int,
+        default=0,
+        metavar="N",
+        help="fly JSBSim (no fluctuation, the aircraft's SAS) at N trimmed points of each region [-] (default 0)",
+    )
+    add_quiet(pm)
     add_out(pm, "output directory", default="mechanism_map")
     pm.set_defaults(func=_mechanism)
+    ps = sub.add_parser("schedule", help="the scheduled SAS gains of a vehicle over Mach x qbar (NetCDF + CSV)")
+    _add_common(ps)
+    add_out(ps, "output directory", default="sas_schedule")
+    ps.set_defaults(func=_schedule)
     py = sub.add_parser("yaw-damper", help="yaw-damper gain that stabilises the maps' worst case per frequency")
     _add_common(py)
     _add_maps(py)

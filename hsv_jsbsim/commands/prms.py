@@ -13,18 +13,17 @@ from __future__ import annotations
 
 import sys
 
-from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.commands._common import (
-    check_count,
-    plain,
     add_out,
     add_vehicle,
+    check_count,
     load_vehicle,
     parse_range,
     parse_single,
     parse_surfaces,
+    plain,
 )
-
+from hsv_jsbsim.errors import InputError
 
 #: Highest ``--dpi`` (a 10 x 8 inch figure at 1200 dpi is 115 megapixels).
 MAX_DPI = 1200
@@ -34,10 +33,10 @@ MAX_ENVELOPE_POINTS = 1_000_000
 
 def _cmd_plot(args):
     from hsv_jsbsim.aero.atmosphere import check_altitude
+    from hsv_jsbsim.io.files import check_figure_path, save_figure
     from hsv_jsbsim.plots.aero import figure3
     from hsv_jsbsim.report.analyses import figure3_data
     from hsv_jsbsim.report.paper import paper_numbers
-    from hsv_jsbsim.io.files import check_figure_path, save_figure
 
     check_figure_path(args.out)  # before the computation
     vehicle = load_vehicle(args)
@@ -65,7 +64,8 @@ def _cmd_plot(args):
     print(
         f"peak SPL on {'/'.join(surfaces)} over Mach {em.min():g}-{em.max():g}, "
         f"{eh.min() / 1e3:g}-{eh.max() / 1e3:g} km (alpha {alpha:g}, beta {beta:g} deg): "
-        f"{env.peak_db:.1f} dB re 20 uPa at Mach {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km on {env.peak_surface}"
+        f"{env.peak_db:.1f} dB re 20 uPa at Mach {env.peak_mach:g}, {env.peak_altitude_m / 1e3:g} km "
+        f"on {env.peak_surface}"
     )
     print(
         f"at Mach {paper.peak_mach:g}, {paper.peak_altitude_m / 1e3:g} km: ours {at_paper:.1f} dB, "
@@ -98,7 +98,7 @@ def _cmd_spl(args):
     for k, v in spl.items():
         print(f"  {labels.get(k, k):<45s} {v:6.1f} dB")
     print(
-        f"  {'the paper (its peak, Mach %g, %g km)' % (paper.peak_mach, paper.peak_altitude_m / 1e3):<45s} "
+        f"  {f'the paper (its peak, Mach {paper.peak_mach:g}, {paper.peak_altitude_m / 1e3:g} km)':<45s} "
         f"{paper.peak_spl_db:6.1f} dB"
     )
     return 0

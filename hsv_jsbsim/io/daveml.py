@@ -162,7 +162,7 @@ def table_dims(ds: xr.Dataset, variables) -> list[str]:
     for v in variables:
         for d in ds[v].dims:
             if d not in dims:
-                dims.append(d)
+                dims.append(str(d))
     return dims
 
 
@@ -177,7 +177,7 @@ def squeeze_singletons(ds: xr.Dataset, variables) -> tuple[xr.Dataset, dict[str,
         if ds.sizes[d] == 1
     }
     if held:
-        ds = ds.isel({d: 0 for d in held}, drop=True)
+        ds = ds.isel(dict.fromkeys(held, 0), drop=True)
     return ds, held
 
 
@@ -195,7 +195,7 @@ def check_tables(ds: xr.Dataset, variables, what: str = "DAVE-ML") -> None:
         arr = np.asarray(ds[v].values, dtype=float)
         if not np.all(np.isfinite(arr)):
             idx = np.unravel_index(np.flatnonzero(~np.isfinite(arr))[0], arr.shape)
-            where = ", ".join(f"{d}={float(ds[d].values[i])!r}" for d, i in zip(ds[v].dims, idx))
+            where = ", ".join(f"{d}={float(ds[d].values[i])!r}" for d, i in zip(ds[v].dims, idx, strict=True))
             raise InputError(f"{what}: table {v!r} has a non-finite value at {where}")
 
 
@@ -268,7 +268,9 @@ def daveml_document(
     creation_date = creation_date or _dt.date.today().isoformat()
     expected = {
         v: multilinear(
-            ds[v].values, [coords[d] for d in ds[v].dims], np.array([[p[d] for d in ds[v].dims] for p in check_points])
+            ds[v].values,
+            [coords[str(d)] for d in ds[v].dims],
+            np.array([[p[str(d)] for d in ds[v].dims] for p in check_points]),
         )
         for v in variables
     }
@@ -570,7 +572,8 @@ def read_daveml(path) -> xr.Dataset:
         in_ids = [iv.get("varID") for iv in ivrefs]
         if len(bp_ids) != len(in_ids):
             raise InputError(
-                f"DAVE-ML function {fn.get('name')!r}: {len(in_ids)} inputs but its table has {len(bp_ids)} breakpoint sets"
+                f"DAVE-ML function {fn.get('name')!r}: {len(in_ids)} inputs but its table has "
+                f"{len(bp_ids)} breakpoint sets"
             )
         missing = [b for b in bp_ids if b not in breakpoints]
         if missing:
@@ -581,11 +584,11 @@ def read_daveml(path) -> xr.Dataset:
     # an input used with one set of breakpoint values (under any bpID) names its dim by its varID
     uses: dict[str, set] = {}
     for _, in_ids, _, bps, _ in specs:
-        for i, vals in zip(in_ids, bps):
+        for i, vals in zip(in_ids, bps, strict=True):
             uses.setdefault(i, set()).add(tuple(vals.tolist()))
 
-    data_vars = {}
-    coords = {}
+    data_vars: dict[str, tuple] = {}
+    coords: dict[str, tuple] = {}
     for out_id, in_ids, bp_ids, bps, data in specs:
         shape = tuple(len(b) for b in bps)
         if data.size != int(np.prod(shape)):
@@ -594,7 +597,7 @@ def read_daveml(path) -> xr.Dataset:
                 f"(the product of the breakpoint counts {shape})"
             )
         dims = []
-        for i, b, vals in zip(in_ids, bp_ids, bps):
+        for i, b, vals in zip(in_ids, bp_ids, bps, strict=True):
             dim = i if len(uses[i]) == 1 else f"{i}__{b}".replace(":", "_").replace(" ", "_")
             dims.append(dim)
             info = variables.get(i, {"name": i, "units": "", "description": i})
@@ -613,7 +616,7 @@ def read_daveml(path) -> xr.Dataset:
         )
     not_read += [v for v, info in variables.items() if info["calculation"]]
     header = _child(root, "fileHeader")
-    attrs = {"daveml_file": str(path)}
+    attrs: dict[str, object] = {"daveml_file": str(path)}
     if header is not None:
         attrs["daveml_header_name"] = header.get("name", "")
         desc = _child(header, "description")
@@ -631,11 +634,15 @@ def read_daveml_checkcases(path) -> list[StaticShot]:
     that, that ``varID``), as consumers do; ``signalUnits`` must equal the variable's units.
     """
     root = _parse(path)
-    by_name, units = {}, {}
+    by_name: dict[str, str] = {}
+    units: dict[str, str] = {}
     for vd in _children(root, "variableDef"):
-        by_name.setdefault(vd.get("name"), vd.get("varID"))
-        units[vd.get("varID")] = vd.get("units", "")
-    shots = []
+        var_id = vd.get("varID")
+        if var_id is None:  # required by the DTD
+            raise InputError(f"{path}: a variableDef has no varID")
+        by_name.setdefault(vd.get("name", var_id), var_id)
+        units[var_id] = vd.get("units", "")
+    shots: list[StaticShot] = []
     check = _child(root, "checkData")
     if check is None:
         return shots
@@ -690,14 +697,14 @@ def evaluate_tables(tables: xr.Dataset, inputs: dict[str, float]) -> dict[str, f
     Multilinear interpolation, inputs clamped to the breakpoint range (DAVE-ML ``extrapolate``
     default "neither").
     """
-    out = {}
+    out: dict[str, float] = {}
     for v in tables.data_vars:
-        dims = list(tables[v].dims)
+        dims = [str(d) for d in tables[v].dims]
         missing = [d.split("__")[0] for d in dims if d.split("__")[0] not in inputs]
         if missing:
             raise InputError(f"evaluating {v!r} needs input(s) {missing}")
         point = np.array([[inputs[d.split("__")[0]] for d in dims]])
-        out[v] = float(multilinear(tables[v].values, [tables[d].values for d in dims], point)[0])
+        out[str(v)] = float(multilinear(tables[v].values, [tables[d].values for d in dims], point)[0])
     return out
 
 

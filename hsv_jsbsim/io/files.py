@@ -48,11 +48,11 @@ import shutil
 import tempfile
 import time
 import uuid
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.io.toml import read_toml  # noqa: F401  (the one TOML reader lives in io.toml)
+from hsv_jsbsim.io.toml import read_toml
 
 __all__ = [
     "DATA_DIR",
@@ -96,7 +96,10 @@ def _installed_data_dir() -> Path:
 
     Wheels install as real files, so the resource is a real folder (JSBSim needs a directory
     path, not a traversable)."""
-    return Path(os.fspath(importlib.resources.files("hsv_jsbsim") / "_data"))
+    data = importlib.resources.files("hsv_jsbsim") / "_data"
+    if not isinstance(data, os.PathLike):  # a zipped install: no real folder to hand JSBSim
+        raise FileNotFoundError(f"hsv_jsbsim's data {data!r} is not a folder on disk (install the wheel unzipped)")
+    return Path(data)
 
 
 #: The ``data/`` folder: ``<clone>/data`` from a clone, ``hsv_jsbsim/_data`` from a wheel.
@@ -202,10 +205,8 @@ def folder_fault(folder) -> int | None:
     except OSError as exc:
         return exc.errno or errno.EIO
     finally:
-        try:
+        with suppress(OSError):
             os.unlink(name)
-        except OSError:
-            pass
     if free_bytes(folder) < FULL_DISK_BYTES:
         return errno.ENOSPC
     return None
@@ -295,10 +296,8 @@ def removing_created_dirs_on_failure():
         yield created
     except BaseException:
         for d in sorted(set(created), key=lambda p: len(p.parts), reverse=True):
-            try:
+            with suppress(OSError):  # not empty (it holds finished work), or gone
                 d.rmdir()
-            except OSError:  # not empty (it holds finished work), or gone
-                pass
         raise
     finally:
         _created_dirs.remove(created)
@@ -349,10 +348,8 @@ def atomic_output(path):
         os.replace(tmp, path)
     except BaseException as exc:
         failure = _write_failure(exc, path)
-        try:
+        with suppress(OSError):
             os.unlink(tmp)
-        except OSError:
-            pass
         if failure is not None:
             raise failure from exc
         raise
@@ -361,12 +358,11 @@ def atomic_output(path):
 def atomic_write_bytes(path, data: bytes, *, fsync: bool = False) -> Path:
     """Write ``data`` to ``path`` through :func:`atomic_output`; ``fsync=True`` flushes the file
     to the disk before the rename (for stores that must survive a power cut)."""
-    with atomic_output(path) as tmp:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-            if fsync:
-                fh.flush()
-                os.fsync(fh.fileno())
+    with atomic_output(path) as tmp, open(tmp, "wb") as fh:
+        fh.write(data)
+        if fsync:
+            fh.flush()
+            os.fsync(fh.fileno())
     return Path(path)
 
 

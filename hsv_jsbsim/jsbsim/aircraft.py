@@ -74,7 +74,7 @@ from hsv_jsbsim.aero.atmosphere import dynamic_pressure_Pa
 from hsv_jsbsim.aero.components import DEFAULT_GRID, build_default_components, channel_limits, check_components
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import atomic_write_text, make_output_dir
-from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table_function
+from hsv_jsbsim.io.jsbsim_xml import attrs, elem, fmt, location, table, table_function
 from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
 from hsv_jsbsim.names import DAMPING_DERIVATIVES as NAMES_DAMPING
 from hsv_jsbsim.stability.sas import (
@@ -84,6 +84,7 @@ from hsv_jsbsim.stability.sas import (
     pitch_sas_gains_deg,
     sas_values,
 )
+from hsv_jsbsim.stability.schedule import schedule_for
 from hsv_jsbsim.stability.trim import (
     StaticAero,
     pitch_trim_elevator,
@@ -202,7 +203,18 @@ SAS_PROPS = {
     "aileron_rudder_interconnect_k_deg_per_deg": "hsv/sas/ari-k-deg_deg",
     "gain_schedule_qbar_ref_Pa": "hsv/sas/schedule-qbar-ref-Pa",
     "gain_schedule_max_factor": "hsv/sas/schedule-max-factor",
+    "lqr_schedule_enabled": "hsv/sas/lqr-on",
+    "pitch_schedule_enabled": "hsv/sas/pitch-schedule-on",
 }
+#: The scheduled laws (hsv_jsbsim.stability.schedule): log10 of qbar [log10 Pa] (the tables'
+#: column variable), the gain factor qbar_ref / max(qbar, qbar_min) and each normalised gain
+#: ``hsv/sas/lqr-g-<channel>-<state>`` (lateral) and ``hsv/sas/pitch-g-alpha|q`` (pitch).
+SAS_LOG10_QBAR_PROP = "hsv/sas/log10-qbar-Pa"
+SAS_LQR_SCALE_PROP = "hsv/sas/lqr-scale"
+SAS_LQR_GAIN_PROPS = {
+    (c, x): f"hsv/sas/lqr-g-{c}-{x}" for c in ("aileron", "rudder") for x in ("beta", "p", "r", "phi")
+}
+SAS_PITCH_GAIN_PROPS = {"alpha": "hsv/sas/pitch-g-alpha", "q": "hsv/sas/pitch-g-q"}
 #: The gain-schedule factor the lateral loops use (read-only FCS output):
 #: ``min(qbar_ref / qbar, max_factor)``, or 1 when ``gain_schedule_qbar_ref_Pa`` is 0.
 SAS_SCHEDULE_FACTOR_PROP = "hsv/sas/schedule-factor"
@@ -244,7 +256,7 @@ def surface_position_prop(surface_name: str) -> str:
 
 
 #: JSBSim body axes and the static coefficient on each (:data:`hsv_jsbsim.names.BODY_COEFFICIENTS`).
-AXES = dict(zip(("X", "Y", "Z", "ROLL", "PITCH", "YAW"), BODY_COEFFICIENTS))
+AXES = dict(zip(("X", "Y", "Z", "ROLL", "PITCH", "YAW"), BODY_COEFFICIENTS, strict=True))
 #: Static coefficient properties (body + all surfaces; no damping terms), e.g. ``hsv/aero/CX``.
 COEFFICIENT_PROPS = {c: f"hsv/aero/{c}" for c in AXES.values()}
 #: JSBSim's aerodynamic body rates and reference length of each rate index of
@@ -387,7 +399,7 @@ def _v(value) -> str:
     return f"<value>{fmt(value)}</value>"
 
 
-def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> str:
+def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float], schedule=None) -> str:
     L = ['  <flight_control name="hsv_fcs">']
     L.append("    <!-- switches and injection inputs (declared here so that the aerodynamics and")
     L.append("         external reactions can read them); all SI, all writable at run time -->")
@@ -468,7 +480,29 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
         + "</product>"
         + "</difference></product>"
     )
-    L.append("      <!-- roll-attitude hold: on * sched * (kphi (phi_cmd - phi) - kp p), degrees -->")
+    lqr_terms = {"aileron": "", "rudder": ""}
+    if schedule is not None:
+        L.extend(_schedule_functions(schedule, 6))
+        state_expr = {
+            "beta": "<product>" + _p(SAS_BETA_PROP) + r2d + "</product>",
+            "p": "<product>" + _p("velocities/p-rad_sec") + r2d + "</product>",
+            "r": "<product>" + _p("velocities/r-rad_sec") + r2d + "</product>",
+            "phi": "<difference><product>" + _p("attitude/phi-rad") + r2d + "</product>"
+            + _p(S["roll_hold_phi_command_deg"]) + "</difference>",
+        }  # fmt: skip
+        for c in lqr_terms:
+            fb = "".join(
+                "<product>" + _p(SAS_LQR_GAIN_PROPS[(c, x)]) + state_expr[x] + "</product>" for x in state_expr
+            )
+            lqr_terms[c] = (
+                "<product>" + _v(-1.0) + _p(S["lqr_schedule_enabled"]) + _p(SAS_LQR_SCALE_PROP)
+                + "<sum>" + fb + "</sum></product>"
+            )  # fmt: skip
+        roll_expr = "<sum>" + roll_expr + lqr_terms["aileron"] + "</sum>"
+        L.append("      <!-- aileron SAS, degrees: roll-attitude hold on * sched * (kphi (phi_cmd - phi) - kp p)")
+        L.append("           - lqr_on * s * (G_beta beta + G_p p + G_r r + G_phi (phi - phi_cmd)) (scheduled LQR) -->")
+    else:
+        L.append("      <!-- roll-attitude hold: on * sched * (kphi (phi_cmd - phi) - kp p), degrees -->")
     L.append(_fcs_function(CHANNEL_SAS_PROPS["aileron"], roll_expr, 6))
     yaw_expr = (
         "<sum>"
@@ -494,12 +528,20 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
         + _p(CHANNEL_CMD_PROPS["aileron"])
         + _p(CHANNEL_SAS_PROPS["aileron"])
         + "</sum></product>"
+        + lqr_terms["rudder"]
         + "</sum>"
     )
     L.append(
         "      <!-- rudder SAS, degrees: yaw damper on * sched * kr r, sideslip feedback - on * sched * kbeta beta,"
     )
-    L.append("           aileron-rudder interconnect on * k_ari * (aileron command + aileron SAS) -->")
+    L.append(
+        "           aileron-rudder interconnect on * k_ari * (aileron command + aileron SAS)"
+        + (
+            " - lqr_on * s * (G_beta beta + G_p p + G_r r + G_phi (phi - phi_cmd)) -->"
+            if schedule is not None
+            else " -->"
+        )
+    )
     L.append(_fcs_function(CHANNEL_SAS_PROPS["rudder"], yaw_expr, 6))
     L.append("    </channel>")
     P = PITCH_SAS_PROPS
@@ -531,10 +573,39 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
         + "</quotient>"
         + _v(0.5)
         + "</pow></product>"
+        + (
+            "<product>"
+            + _p(SAS_PROPS["pitch_schedule_enabled"])
+            + _p(SAS_LQR_SCALE_PROP)
+            + "<sum>"
+            + "<product>"
+            + _p(SAS_PITCH_GAIN_PROPS["alpha"])
+            + "<difference><product>"
+            + _p("aero/alpha-rad")
+            + r2d
+            + "</product>"
+            + _p(P["alpha_command_deg"])
+            + "</difference></product>"
+            + "<product>"
+            + _p(SAS_PITCH_GAIN_PROPS["q"])
+            + _p("velocities/q-rad_sec")
+            + r2d
+            + "</product>"
+            + "</sum></product>"
+            if schedule is not None
+            else ""
+        )
         + "</sum></product>"
     )
     L.append('    <channel name="pitch_sas">')
-    L.append("      <!-- alpha hold: on * (kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref / qbar) q), degrees -->")
+    L.append(
+        "      <!-- alpha hold: on * (kalpha (alpha - alpha_cmd) + kq sqrt(qbar_ref / qbar) q"
+        + (
+            " + sched_on * s * (G_alpha (alpha - alpha_cmd) + G_q q)), degrees -->"
+            if schedule is not None
+            else "), degrees -->"
+        )
+    )
     L.append(_fcs_function(CHANNEL_SAS_PROPS["elevator"], pitch_expr, 6))
     L.append("    </channel>")
 
@@ -556,7 +627,8 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
         )
         mix = " + ".join(f"{fmt(g)} {c}" for c, g in s.channels.items() if float(g) != 0.0) or "0"
         L.append(
-            f"      <!-- {s.name} = {mix}, within [{fmt(s.deflection_limits_deg[0])}, {fmt(s.deflection_limits_deg[1])}] deg -->"
+            f"      <!-- {s.name} = {mix}, within "
+            f"[{fmt(s.deflection_limits_deg[0])}, {fmt(s.deflection_limits_deg[1])}] deg -->"
         )
         L.append(
             _fcs_function(
@@ -568,11 +640,42 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float]) -> 
     return "\n".join(L)
 
 
+def _schedule_functions(schedule, indent: int) -> list[str]:
+    """FCS functions of the scheduled laws (:mod:`hsv_jsbsim.stability.schedule`): log10 qbar,
+    the gain factor s = qbar_ref / max(qbar, qbar_min) and one table over (Mach, log10 qbar) per
+    normalised gain (bilinear, ends held: the same interpolation as
+    :func:`hsv_jsbsim.stability.schedule.scheduled_gains`)."""
+    pad = " " * indent
+    qbar_pa = "<product>" + _p("aero/qbar-psf") + _v(LBF_N / FT_M**2) + "</product>"
+    lq = np.asarray(schedule["log10_qbar"].values, dtype=float)
+    ms = np.asarray(schedule["mach"].values, dtype=float)
+    qmin = 10.0 ** float(lq[0])
+    out = [
+        f"{pad}<!-- scheduled SAS ({schedule.attrs.get('method', '')}); designed by hsv_jsbsim.stability.schedule -->"
+    ]
+    out.append(_fcs_function(SAS_LOG10_QBAR_PROP, "<log10><max>" + qbar_pa + _v(qmin) + "</max></log10>", indent))
+    scale = "<quotient>" + _v(float(schedule.attrs["qbar_ref_Pa"])) + "<max>" + qbar_pa + _v(qmin) + "</max></quotient>"
+    out.append(_fcs_function(SAS_LQR_SCALE_PROP, scale, indent))
+    look = ("velocities/mach", SAS_LOG10_QBAR_PROP)
+    tables = {prop: schedule["gain_lateral_normalised"].sel(channel=c, state=x).values
+              for (c, x), prop in SAS_LQR_GAIN_PROPS.items()}  # fmt: skip
+    tables[SAS_PITCH_GAIN_PROPS["alpha"]] = schedule["gain_pitch_alpha_normalised"].values
+    tables[SAS_PITCH_GAIN_PROPS["q"]] = schedule["gain_pitch_q_normalised"].values
+    for prop, data in tables.items():
+        out.append(f'{pad}<fcs_function name="{prop}">')
+        out.append(f"{pad}  <function>")
+        out.append(table(look, (ms, lq), np.asarray(data, dtype=float), indent + 4))
+        out.append(f"{pad}  </function>")
+        out.append(f"{pad}</fcs_function>")
+    return out
+
+
 def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
     L = ["  <aerodynamics>"]
     L.append("    <!-- static coefficients (body axes, JSBSim signs, moments about the CG):")
     L.append(
-        "         body table over (Mach, alpha, beta) + each surface's table over (Mach, alpha, beta, own deflection) -->"
+        "         body table over (Mach, alpha, beta) + each surface's table over (Mach, alpha, beta,"
+        " own deflection) -->"
     )
     bp3 = (axes["mach"], axes["alpha"], axes["beta"])
     look3 = (_LOOKUP_MACH, _LOOKUP_ALPHA, _LOOKUP_BETA)
@@ -582,8 +685,8 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
             L.append(
                 table_function(
                     f"hsv/aero/{c}-{s.name}",
-                    look3 + (surface_position_prop(s.name),),
-                    bp3 + (axes["deflection"],),
+                    (*look3, surface_position_prop(s.name)),
+                    (*bp3, axes["deflection"]),
                     surfaces[s.name][c],
                     4,
                     description=f"{c} of control surface {s.name} alone at its own deflection",
@@ -606,14 +709,16 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
         side = _p(SWITCH_SIDE_FORCE_PROP) if axis == "Y" else ""
         L.append(f'      <function name="hsv/aero/force/{axis}-static">')
         L.append(
-            f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {c} [{unit}]</description>"
+            f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {c} "
+            f"[{unit}]</description>"
         )
         L.append(f"        <product>{qs}{length}{side}{_p(COEFFICIENT_PROPS[c])}</product>")
         L.append("      </function>")
         for d, rate, ref in DAMPING_DERIVATIVES[axis]:
             L.append(f'      <function name="hsv/aero/force/{axis}-{d}">')
             L.append(
-                f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {d} x {'p' if 'p-aero' in rate else 'q' if 'q-aero' in rate else 'r'} {ref}/2V [{unit}]</description>"
+                f"        <description>qbar S{' ' + ('b' if axis != 'PITCH' else 'c') if length else ''} {d} x "
+                f"{'p' if 'p-aero' in rate else 'q' if 'q-aero' in rate else 'r'} {ref}/2V [{unit}]</description>"
             )
             L.append(
                 f"        <product>{qs}{length}{side}{_p(SWITCH_DAMPING_PROP)}{_p('hsv/aero/' + d)}"
@@ -666,11 +771,14 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
     axes, body, surfaces, damping = check_components(vehicle, components)
     sas = sas_values(vehicle)
     pitch = _default_pitch_sas(vehicle, components)
+    scheduled = bool(sas["lqr_schedule_enabled"]) or bool(sas["pitch_schedule_enabled"])
+    schedule = schedule_for(vehicle) if scheduled else None  # designed on the vehicle's default tables
     mp = vehicle.mass_properties()
     cg_s = body_to_structural(mp.cg)
     grid = (
         f"Mach {', '.join(fmt(x) for x in axes['mach'])}; alpha {', '.join(fmt(x) for x in axes['alpha'])} deg; "
-        f"beta {', '.join(fmt(x) for x in axes['beta'])} deg; deflection {', '.join(fmt(x) for x in axes['deflection'])} deg"
+        f"beta {', '.join(fmt(x) for x in axes['beta'])} deg; "
+        f"deflection {', '.join(fmt(x) for x in axes['deflection'])} deg"
     )
     alt = components.attrs.get("altitude_m")
     header = [
@@ -679,18 +787,20 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
         "  <fileheader>",
         "    <author>hsv_jsbsim (generated by hsv_jsbsim.jsbsim.aircraft.write_aircraft; do not edit)</author>",
         f"    <description>{vehicle.name}{': Ixz = 0 variant for the paper assumptions' if ixz_zero else ''}. "
-        f"Facet-flow aero database{' at altitude ' + fmt(float(alt)) + ' m' if alt is not None else ''}; grid: {grid}</description>",
+        f"Facet-flow aero database{' at altitude ' + fmt(float(alt)) + ' m' if alt is not None else ''}; "
+        f"grid: {grid}</description>",
         f"    <version>hsv_jsbsim {__version__}</version>",
         '    <reference refID="WeiHuang" author="Wei, Huang" title="Lateral stability analysis of hypersonic'
         ' vehicle under pressure fluctuation by solving Mathieu differential equation" date=""/>',
         "  </fileheader>",
     ]
-    parts = header + [
+    parts = [
+        *header,
         _metrics(vehicle, cg_s),
         _mass_balance(mp, cg_s, ixz_zero),
         _ground_reactions(vehicle, mp.mass),
         "  <propulsion/>",
-        _flight_control(vehicle, sas, pitch),
+        _flight_control(vehicle, sas, pitch, schedule),
         _aerodynamics(vehicle, axes, body, surfaces, damping),
         _external_reactions(cg_s),
         "</fdm_config>",
@@ -822,7 +932,8 @@ PITCH_SAS_REFERENCE = (20000.0, 10.0)
 
 
 def _default_pitch_sas(vehicle, components) -> dict[str, float]:
-    """Default pitch-SAS settings: off, gains designed at the 20 km, Mach 10 trim (alpha 0 if none)."""
+    """Default pitch-SAS settings: off, gains designed at the 20 km, Mach 10 trim (alpha 0 if none);
+    zero gains when the vehicle flies the scheduled pitch gains (``pitch_schedule_enabled``)."""
     alt, mach = PITCH_SAS_REFERENCE
     values = {
         "enabled": 0.0,
@@ -831,8 +942,8 @@ def _default_pitch_sas(vehicle, components) -> dict[str, float]:
         "kq_deg_per_deg_s": 0.0,
         "qbar_ref_Pa": float(dynamic_pressure_Pa(alt, mach)),
     }
-    if channel_limits(vehicle, "elevator") is None:
-        return values
+    if channel_limits(vehicle, "elevator") is None or bool(sas_values(vehicle)["pitch_schedule_enabled"]):
+        return values  # no elevator, or the scheduled pitch gains replace these (hsv_jsbsim.stability.schedule)
     try:
         alpha, elevator = vertical_trim(vehicle, components, alt, mach)
     except InputError:
@@ -862,7 +973,7 @@ SCRIPT_INTEGRATORS = {
 SCRIPT_BETA_LIMIT_DEG = 30.0
 
 
-def _event(name: str, condition: str, sets: dict, indent: int = 4, logic: str | None = None) -> str:
+def _event(name: str, condition: str | list[str], sets: dict, indent: int = 4, logic: str | None = None) -> str:
     pad = " " * indent
     lines = [condition] if isinstance(condition, str) else list(condition)
     if len(lines) == 1:
@@ -909,10 +1020,12 @@ def _script_xml(
     return "\n".join(L)
 
 
-#: Rudder command [deg] of the scripts' yaw kick: small enough that the roll hold, which needs
-#: about 10 deg of aileron per deg of sideslip to cancel Cl_beta with the interconnect's blended
-#: roll control, stays inside the aileron's limits (a 2 deg kick drives beta to ~2.6 deg: saturation).
-YAW_KICK_DEG = 0.2
+#: Rudder command [deg] of the scripts' yaw kick: the default vehicle's scheduled SAS answers
+#: with about 1 deg of sideslip (the size of the mechanism map's saturation test) and no surface
+#: at a stop; the decay then spans 5 decades above the steady lateral offset (~4e-6 deg) the
+#: script's trim leaves, enough for a decaying verdict (a 0.2 deg kick left 4 decades and an
+#: interval straddling 0).
+YAW_KICK_DEG = 2.0
 #: Angle of attack [deg] the glide script and the 50 km script hold.
 GLIDE_ALPHA_DEG = 5.0
 #: The glide holds :data:`GLIDE_ALPHA_DEG` (it skips between 25 and 45 km) until it first passes
@@ -994,7 +1107,7 @@ def script_texts(vehicle, components, name: str | None = None) -> dict[str, str]
                 _event(
                     f"below {fmt(GLIDE_SWITCH_ALTITUDE_M)} m: descend at alpha {fmt(GLIDE_LOW_ALPHA_DEG)} deg",
                     f"position/h-sl-meters le {fmt(GLIDE_SWITCH_ALTITUDE_M)}",
-                    {k: v for k, v in controls("glide_below_30km", GLIDE_LOW_ALPHA_DEG, elev_low).items()},
+                    dict(controls("glide_below_30km", GLIDE_LOW_ALPHA_DEG, elev_low)),
                 ),
                 _event("reached 20 km", "position/h-sl-meters le 20000.0", {"simulation/terminate": 1}),
             ],
@@ -1048,7 +1161,7 @@ def load_aircraft(root_dir, name: str, *, debug_level: int = 0):
     fdm.set_debug_level(debug_level)
     try:
         ok = fdm.load_model(name)
-    except Exception as exc:  # JSBSim raises for some malformed XML
+    except Exception as exc:  # noqa: BLE001 - JSBSim raises bare exceptions for some malformed XML
         raise InputError(f"JSBSim could not load aircraft {str(xml)!r}: {exc}") from None
     if not ok:
         raise InputError(f"JSBSim could not load aircraft {str(xml)!r} (load_model returned False)")

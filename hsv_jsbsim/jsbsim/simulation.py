@@ -98,7 +98,6 @@ from hsv_jsbsim.io.files import RESOURCE_ROOT, atomic_write_text, make_output_di
 from hsv_jsbsim.io.jsonsafe import to_jsonable
 from hsv_jsbsim.jsbsim.aircraft import (
     CHANNEL_CMD_PROPS,
-    surface_position_prop,
     INJECTED_FORCE_PROPS,
     INJECTED_MOMENT_PROPS,
     PITCH_SAS_PROPS,
@@ -108,6 +107,7 @@ from hsv_jsbsim.jsbsim.aircraft import (
     SWITCH_DAMPING_PROP,
     SWITCH_SIDE_FORCE_PROP,
     paper_name,
+    surface_position_prop,
     write_aircraft,
 )
 from hsv_jsbsim.jsbsim.fdm import (  # noqa: F401  (re-exported: the FDM helpers' old home)
@@ -117,10 +117,11 @@ from hsv_jsbsim.jsbsim.fdm import (  # noqa: F401  (re-exported: the FDM helpers
     arc_pitch_rate,
     load,
     nodes,
+    reset_state,
     set_initial_conditions,
     set_integrators,
 )
-from hsv_jsbsim.jsbsim.history import (  # noqa: F401  (re-exported)
+from hsv_jsbsim.jsbsim.history import (
     COLUMNS,
     RECORD,
     history,
@@ -296,7 +297,10 @@ def aircraft_envelope(xml_path) -> dict | None:
         return None
     block = m.group(1)
     betas = [float(x) for x in re.findall(r'<tableData breakPoint="([^"]+)"', block)]
-    first = re.search(r"<tableData[^>]*>(.*?)</tableData>", block, re.S).group(1).strip().splitlines()
+    table = re.search(r"<tableData[^>]*>(.*?)</tableData>", block, re.S)
+    if table is None:
+        return None
+    first = table.group(1).strip().splitlines()
     alphas = [float(x) for x in first[0].split()]
     machs = [float(line.split()[0]) for line in first[1:] if line.strip()]
     return {
@@ -401,12 +405,15 @@ def _check_run(assumptions, duration_s, dt_s, beta_limit_deg, paper_roll, alpha_
 
 
 def _prepare_fdm(ref, dt_s, fdm_pool):
-    """A loaded FDM (fresh or from the pool, with its snapshot) with the run's dt, integrators,
-    every property the run uses checked, and the FCS pitch hold off; (fdm, snapshot, has_fcs_pitch)."""
+    """A loaded FDM (fresh or from the pool, with its snapshot), reset
+    (:func:`hsv_jsbsim.jsbsim.fdm.reset_state`: the same state either way), with the run's dt,
+    integrators, every property the run uses checked, and the FCS pitch hold off;
+    (fdm, snapshot, has_fcs_pitch)."""
     if fdm_pool is not None:
         fdm, snapshot = fdm_pool.acquire(ref)
     else:
         fdm, snapshot = load(ref), None
+        reset_state(fdm)
     fdm.set_dt(float(dt_s))
     set_integrators(fdm)
     nodes(
@@ -443,6 +450,8 @@ def _set_up_paper(fdm, altitude_m, mach, alpha_deg, beta0_deg, dt_s, paper_roll)
         "yaw_damper_enabled",
         "sideslip_feedback_enabled",
         "aileron_rudder_interconnect_enabled",
+        "lqr_schedule_enabled",
+        "pitch_schedule_enabled",
     ):
         prop = SAS_PROPS.get(key)
         if prop is not None and pm.hasNode(prop):
@@ -538,8 +547,8 @@ def _injection(spec, vehicle, n_steps, dt_s, seed, mach, altitude_m, alpha_deg, 
     if constant:
         const = (fixed_n if fixed_n is not None else amp * nb0, fixed_l if fixed_l is not None else amp * lb0)
 
-        def coeff_fn(m, h, _c=const):
-            return _c
+        def coeff_fn(m, h):
+            return const
     else:
 
         def coeff_fn(m, h):
@@ -575,6 +584,8 @@ def engage_fcs_pitch_hold(fdm, trim, q0_rad_s, gains) -> None:
     + kq sqrt(qbar_ref/qbar) q [deg], the command offset so that the initial pitch rate
     ``q0_rad_s`` (the turn of the local horizontal) needs no elevator change."""
     fdm[PITCH_SAS_PROPS["enabled"]] = 1.0
+    if fdm.get_property_manager().hasNode(SAS_PROPS["pitch_schedule_enabled"]):
+        fdm[SAS_PROPS["pitch_schedule_enabled"]] = 0.0  # this trim's gains, not the aircraft's schedule
     fdm[PITCH_SAS_PROPS["alpha_command_deg"]] = trim["alpha_trim_deg"]
     fdm[PITCH_SAS_PROPS["kalpha_deg_per_deg"]] = gains["k_alpha_deg_per_rad"] / DEG_PER_RAD
     fdm[PITCH_SAS_PROPS["kq_deg_per_deg_s"]] = gains["k_q_deg_per_rad_s"] / DEG_PER_RAD
@@ -635,7 +646,8 @@ def simulate(
     fdm_pool : FDMPool, optional
         Reuse a loaded FDM of this aircraft from the pool (and return it there after the run)
         instead of loading the aircraft again: for many runs in one process (Monte Carlo
-        workers). The results are the same as with a fresh FDM.
+        workers). The results are bit for bit those of a fresh FDM, whatever the pooled one
+        flew before (:func:`hsv_jsbsim.jsbsim.fdm.reset_state`).
     hold_mach : bool
         ``"full"`` only: a constant forward force equal to the trim drag.
     growth_window_s : (float, float), optional
@@ -787,7 +799,7 @@ def run_script(
     fdm.set_debug_level(0)
     try:
         ok = fdm.load_script(str(p.resolve()))
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - JSBSim's own error types; a user error here
         raise InputError(f"JSBSim could not load script {str(p)!r}: {exc}") from None
     if not ok:
         raise InputError(
@@ -838,7 +850,7 @@ def run_script(
         constant=False,
     )
     attrs.update({k: inj.attrs[k] for k in ("fluctuation", "tau_s") if k in inj.attrs})
-    out, diverged, ended = run_loop(
+    out, diverged, _ended = run_loop(
         fdm,
         n_steps,
         dt,

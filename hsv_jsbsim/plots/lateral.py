@@ -3,8 +3,8 @@
 :func:`maps_figure` draws, for one forcing frequency, the two maps of
 :func:`hsv_jsbsim.stability.lateral.stability_maps` (altitude x p_rms scale at one Mach; Mach x altitude at
 one scale) in three columns: k of the full 4-state lateral model, k of the paper's 1-DOF
-Mathieu equation (log10/s, each panel its own colour scale centred on k = 0), and where they disagree on stable/unstable.
-:func:`save_maps_figures` writes one PNG per frequency of maps computed by
+Mathieu equation (log10/s, each panel its own colour scale centred on k = 0), and where they disagree on
+stable/unstable. :func:`save_maps_figures` writes one PNG per frequency of maps computed by
 :func:`hsv_jsbsim.stability.lateral.stability_maps` (``hsv lateral chart`` also writes their
 CSV table and NetCDF Dataset).
 """
@@ -96,6 +96,11 @@ def maps_figure(ds, freq_hz):
         f"kp {ds.attrs['roll_hold_kp_deg_per_deg_s']:g}), yaw damper "
         + (f"kr {ds.attrs['yaw_damper_kr_deg_per_deg_s']:g}" if ds.attrs["yaw_damper"] else "off")
     )
+    if ds.attrs.get("lqr_schedule", 0):
+        extra = [f"yaw damper +kr {ds.attrs['yaw_damper_kr_deg_per_deg_s']:g}"] if ds.attrs["yaw_damper"] else []
+        if ds.attrs["roll_hold"]:
+            extra.insert(0, "roll hold")
+        sas = "scheduled LQR lateral SAS" + (" + " + ", ".join(extra) if extra else "")
     fig.suptitle(
         f"{ds.attrs['vehicle']}: lateral stability at {freq_hz:g} Hz, alpha {ds.attrs['alpha_deg']:g} deg; {sas}",
         fontsize=11,

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from hsv_jsbsim.prms import levels as fluctuation
+from hsv_jsbsim.report.verdicts import threshold
 from hsv_jsbsim.stability import lateral, mathieu
 from hsv_jsbsim.stability.mechanism import linear_mechanism
 
@@ -266,18 +267,48 @@ def jsbsim_errors(frame) -> dict | None:
     k_lateral; paper and full rows in the same case order): the largest |k_jsbsim - k_mathieu|
     under the paper's assumptions (``err_paper``), |k_jsbsim - k_lateral| (``err_full``) and
     |k_jsbsim - k_mathieu| (``err_1dof``) under full physics, and the largest change of k_jsbsim
-    between the two at the same case (``dk_max``) [log10/s]; None if ``frame`` is not a table."""
+    between the two at the same case (``dk_max``) [log10/s]; None if ``frame`` is not a table.
+    ``err_paper`` and ``err_full`` are taken over the runs whose 95 % interval can test agreement
+    (half-width at most the ``k_agreement`` threshold); the others are listed in
+    ``unresolved_paper`` / ``unresolved_full`` as (case, interval low, high, the reference k):
+    a run too short to resolve k neither confirms nor refutes the model."""
     if not isinstance(frame, pd.DataFrame):
         return None
     full = frame[frame.assumptions == "full"]
     paper = frame[frame.assumptions == "paper"]
     dk = np.abs(full.k_jsbsim.to_numpy() - paper.k_jsbsim.to_numpy())
-    return dict(
-        err_paper=float(np.nanmax(np.abs(paper.k_jsbsim - paper.k_mathieu))),
-        err_full=float(np.nanmax(np.abs(full.k_jsbsim - full.k_lateral))),
-        err_1dof=float(np.nanmax(np.abs(full.k_jsbsim - full.k_mathieu))),
-        dk_max=float(np.nanmax(dk)),
-    )
+    tol = threshold("k_agreement")
+
+    def resolved(sub, ref):
+        """The runs whose 95 % interval is narrow enough (half-width <= the agreement threshold)
+        to test agreement with ``ref``; the others, as (case, low, high, reference)."""
+        if "k_ci_low" not in sub:
+            return sub, []
+        half = 0.5 * (sub.k_ci_high - sub.k_ci_low)
+        ok = ~(half > tol)
+        wide = sub[~ok]
+        return sub[ok], [
+            (str(r.case), float(r.k_ci_low), float(r.k_ci_high), float(getattr(r, ref))) for r in wide.itertuples()
+        ]
+
+    full_ok, full_wide = resolved(full, "k_lateral")
+    paper_ok, paper_wide = resolved(paper, "k_mathieu")
+
+    def largest(d):
+        """The largest finite |difference|, NaN when no run has one (nothing could be tested)."""
+        d = np.abs(np.asarray(d, dtype=float))
+        d = d[np.isfinite(d)]
+        return float(d.max()) if d.size else float("nan")
+
+    with np.errstate(all="ignore"):
+        return dict(
+            err_paper=largest(paper_ok.k_jsbsim - paper_ok.k_mathieu),
+            err_full=largest(full_ok.k_jsbsim - full_ok.k_lateral),
+            err_1dof=float(np.nanmax(np.abs(full.k_jsbsim - full.k_mathieu))),
+            dk_max=float(np.nanmax(dk)),
+            unresolved_paper=paper_wide,
+            unresolved_full=full_wide,
+        )
 
 
 def conclusion_numbers(
@@ -296,7 +327,7 @@ def conclusion_numbers(
     onset of instability, searched up to the p_rms scale ``onset_scale_max``)."""
     mc = fluctuation.mathieu_coefficients(vehicle, paper.mach, np.array(paper.altitudes_m), 0.0)
     a20, b20 = float(mc.a[0]), float(mc.b[0])
-    k_nominal = [float(mathieu.growth_rate(a, b, f)) for a, b in zip(mc.a, mc.b) for f in freqs_hz]
+    k_nominal = [float(mathieu.growth_rate(a, b, f)) for a, b in zip(mc.a, mc.b, strict=True) for f in freqs_hz]
     aa, bb = np.meshgrid(np.linspace(0.5, 120, 200), np.linspace(0.5, 120, 200))
     frac = {f: float(np.mean(mathieu.growth_rate(aa, bb, f) > k_neutral)) for f in freqs_hz}
     n = 4 if quick else 6
@@ -326,7 +357,7 @@ def conclusion_numbers(
         k_nominal_max=max(k_nominal),
         onset=onset,
         tongue_scales={f: tongue_scale(a20, b20, f, scale_max=onset_scale_max) for f in freqs_hz},
-        a_over_b_by_altitude={float(h): float(a / b) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b)},
+        a_over_b_by_altitude={float(h): float(a / b) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b, strict=True)},
         k_negative_a=float(mathieu.growth_rate(-10.0, 0.0, 1.0)),
         unstable_fraction=frac,
         first_tongue_a={f: (np.pi * f) ** 2 for f in freqs_hz},

@@ -11,8 +11,10 @@ tables give them (channel mixing, limits and JSBSim's clamping included);
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import RegularGridInterpolator
 from scipy.optimize import brentq, least_squares
 
@@ -41,7 +43,7 @@ class StaticAero:
         self._body = {c: RegularGridInterpolator(grid3, body[c]) for c in BODY_COEFFICIENTS}
         self._surf = {
             s.name: {
-                c: RegularGridInterpolator(grid3 + (ax["deflection"],), surfaces[s.name][c]) for c in BODY_COEFFICIENTS
+                c: RegularGridInterpolator((*grid3, ax["deflection"]), surfaces[s.name][c]) for c in BODY_COEFFICIENTS
             }
             for s in vehicle.control_surfaces
         }
@@ -63,7 +65,7 @@ class StaticAero:
             [np.clip(x, ax[k][0], ax[k][-1]).ravel() for x, k in ((m, "mach"), (a, "alpha"), (b, "beta"))], axis=-1
         )
         chans = {}
-        for c, v in zip(CHANNELS, arrays[3:]):
+        for c, v in zip(CHANNELS, arrays[3:], strict=True):
             chans[c] = np.clip(v, *self._limits[c]) if self._limits[c] is not None else v
         out = {c: self._body[c](pts3) for c in BODY_COEFFICIENTS}
         for s in self.vehicle.control_surfaces:
@@ -160,11 +162,11 @@ def vertical_trim_grid(vehicle, components, altitude_m, mach, aero=None):
             break
         xa, ra = x[active], r[active]
         cost = np.einsum("ij,ij->i", ra, ra)
-        ja = (residual(xa + [_FD_STEP_DEG, 0.0], active) - ra) / _FD_STEP_DEG
+        ja = (residual(xa + np.array([_FD_STEP_DEG, 0.0]), active) - ra) / _FD_STEP_DEG
         if fixed_elevator:
             step = np.stack([-ra[:, 0] / np.where(ja[:, 0] != 0, ja[:, 0], np.inf), np.zeros(len(xa))], axis=-1)
         else:
-            je = (residual(xa + [0.0, _FD_STEP_DEG], active) - ra) / _FD_STEP_DEG
+            je = (residual(xa + np.array([0.0, _FD_STEP_DEG]), active) - ra) / _FD_STEP_DEG
             det = ja[:, 0] * je[:, 1] - je[:, 0] * ja[:, 1]
             ok = np.abs(det) > 1e-300
             det = np.where(ok, det, 1.0)
@@ -247,8 +249,8 @@ def vertical_trim(vehicle, components, altitude_m: float, mach: float) -> tuple[
 
 
 def short_period_derivatives(
-    vehicle, components, altitude_m: float, mach: float, alpha_deg: float, elevator_deg: float
-) -> dict[str, float]:
+    vehicle, components, altitude_m: ArrayLike, mach: ArrayLike, alpha_deg: ArrayLike, elevator_deg: ArrayLike
+) -> dict[str, Any]:
     """The short-period derivatives of :func:`hsv_jsbsim.stability.sas.pitch_sas_gains` from the
     aircraft's own tables at (altitude_m, mach, alpha_deg, elevator_deg, beta 0).
 
@@ -257,42 +259,54 @@ def short_period_derivatives(
     deg]; CL_alpha, Cm_alpha, Cm_elevator by central differences of :class:`StaticAero`, Cm_q
     interpolated in its table.  Keys ``z_alpha_per_s, m_alpha_per_s2, m_q_per_s,
     m_delta_per_s2_deg``.
+
+    Every argument may be an array (they broadcast); the values are then arrays of the broadcast
+    shape (floats for scalar input).
     """
     aero = StaticAero(vehicle, components)
     axes = aero.axes
-    atm = atmosphere(altitude_m)
-    v = float(mach) * float(atm.speed_of_sound_m_s)
-    qbar = 0.5 * float(atm.density_kg_m3) * v * v
+    h_b, mach_b, alpha_b, elev_b = np.broadcast_arrays(
+        *(np.asarray(x, dtype=float) for x in (altitude_m, mach, alpha_deg, elevator_deg))
+    )
+    atm = atmosphere(h_b)
+    v = mach_b * np.asarray(atm.speed_of_sound_m_s, dtype=float)
+    qbar = 0.5 * np.asarray(atm.density_kg_m3, dtype=float) * v * v
     mp = vehicle.mass_properties()
     iyy = float(mp.inertia[1, 1])
     qsc = qbar * vehicle.s_ref_m2 * vehicle.c_ref_m
     da, de = 0.25, 0.25  # deg
-    up = aero(mach, alpha_deg + da, 0.0, elevator=elevator_deg)
-    dn = aero(mach, alpha_deg - da, 0.0, elevator=elevator_deg)
+    up = aero(mach_b, alpha_b + da, 0.0, elevator=elev_b)
+    dn = aero(mach_b, alpha_b - da, 0.0, elevator=elev_b)
 
     def cl(c, a_deg):
-        a = math.radians(a_deg)
-        return float(c["CX"]) * math.sin(a) - float(c["CZ"]) * math.cos(a)
+        a = np.radians(a_deg)
+        return np.asarray(c["CX"]) * np.sin(a) - np.asarray(c["CZ"]) * np.cos(a)
 
-    cl_alpha = (cl(up, alpha_deg + da) - cl(dn, alpha_deg - da)) / math.radians(2 * da)
-    cm_alpha = float(up["Cm"] - dn["Cm"]) / math.radians(2 * da)
-    cm_e = float(
-        aero(mach, alpha_deg, 0.0, elevator=elevator_deg + de)["Cm"]
-        - aero(mach, alpha_deg, 0.0, elevator=elevator_deg - de)["Cm"]
+    cl_alpha = (cl(up, alpha_b + da) - cl(dn, alpha_b - da)) / np.radians(2 * da)
+    cm_alpha = np.asarray(up["Cm"] - dn["Cm"]) / np.radians(2 * da)
+    cm_e = np.asarray(
+        aero(mach_b, alpha_b, 0.0, elevator=elev_b + de)["Cm"] - aero(mach_b, alpha_b, 0.0, elevator=elev_b - de)["Cm"]
     ) / (2 * de)  # per deg
-    pt = [
-        [np.clip(mach, axes["mach"][0], axes["mach"][-1]), np.clip(alpha_deg, axes["alpha"][0], axes["alpha"][-1]), 0.0]
-    ]
-    cm_q = float(
+    pts = np.stack(
+        [
+            np.clip(mach_b, axes["mach"][0], axes["mach"][-1]).ravel(),
+            np.clip(alpha_b, axes["alpha"][0], axes["alpha"][-1]).ravel(),
+            np.zeros(mach_b.size),
+        ],
+        axis=-1,
+    )
+    cm_q = (
         RegularGridInterpolator(
             (axes["mach"], axes["alpha"], axes["beta"]), check_components(vehicle, components)[3]["Cm_q"]
-        )(pt)[0]
-    )
-    z_a = qbar * vehicle.s_ref_m2 * cl_alpha / (mp.mass * v)
-    m_a = qsc * cm_alpha / iyy
-    m_q = qsc * cm_q * vehicle.c_ref_m / (2 * v) / iyy
-    m_e = qsc * cm_e / iyy  # rad/s^2 per deg of elevator
-    return {"z_alpha_per_s": z_a, "m_alpha_per_s2": m_a, "m_q_per_s": m_q, "m_delta_per_s2_deg": m_e}
+        )(pts)
+    ).reshape(mach_b.shape)
+    out = {
+        "z_alpha_per_s": qbar * vehicle.s_ref_m2 * cl_alpha / (mp.mass * v),
+        "m_alpha_per_s2": qsc * cm_alpha / iyy,
+        "m_q_per_s": qsc * cm_q * vehicle.c_ref_m / (2 * v) / iyy,
+        "m_delta_per_s2_deg": qsc * cm_e / iyy,  # rad/s^2 per deg of elevator
+    }
+    return {k: (float(x) if np.ndim(x) == 0 else np.asarray(x)) for k, x in out.items()}
 
 
 def pitch_trim_elevator(vehicle, components, mach: float, alpha_deg: float) -> float:

@@ -39,6 +39,7 @@ __all__ = [
     "base_x_m",
     "overhang_m",
     "surface_plane_z_m",
+    "root_contact_z_m",
     "on_planform",
     "with_control_surfaces",
     "vehicle_toml_text",
@@ -66,7 +67,7 @@ class FinParameters:
     le_sweep_deg: float
     hinge_chord_fraction: float = 0.5
 
-    def with_values(self, **values) -> "FinParameters":
+    def with_values(self, **values) -> FinParameters:
         """A copy with some parameters replaced (names of :data:`FIN_PARAMETERS`)."""
         bad = set(values) - set(FIN_PARAMETERS)
         if bad:
@@ -169,6 +170,19 @@ def surface_plane_z_m(vehicle: Vehicle, name: str, x_m, y_m):
     return p0[2] - (n[0] * (x - p0[0]) + n[1] * (y - p0[1])) / n[2]
 
 
+def root_contact_z_m(vehicle: Vehicle, name: str, params) -> float:
+    """z [m] that puts the root chord of a fin with parameters ``params`` (a
+    :class:`FinParameters`: leading edge x, y, root chord along -x) against the plane of body
+    surface ``name`` without entering the body: the largest plane z over the part of the chord
+    under the body (from the leading edge to the trailing edge or the base, whichever comes
+    first).  On a surface that slopes down towards the base (the HTV-2-like lower surface) that
+    is the plane's z at the base or the trailing edge; the leading edge then hangs just below."""
+    x_le = float(params.x_m)
+    x_aft = max(x_le - float(params.root_chord_m), base_x_m(vehicle))
+    z = surface_plane_z_m(vehicle, name, np.array([x_le, min(x_aft, x_le)]), float(params.y_m))
+    return float(np.max(z))
+
+
 def on_planform(vehicle: Vehicle, x_m, y_m, surface: str | None = None, tol_m: float = 1e-9):
     """True where (x_m, y_m) [m] lies inside the x-y projection of body surface ``surface``, or of
     the whole body (the convex hull of its vertices; the shipped bodies are convex) without one."""
@@ -176,7 +190,7 @@ def on_planform(vehicle: Vehicle, x_m, y_m, surface: str | None = None, tol_m: f
     hull = _convex_hull_2d(pts[:, :2])
     x, y = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float)
     inside = np.ones(np.broadcast(x, y).shape, dtype=bool)
-    for a, b in zip(hull, np.roll(hull, -1, axis=0)):
+    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
         cross = (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0])
         inside &= cross >= -tol_m * max(1.0, float(np.hypot(*(b - a))))
     return inside
@@ -189,7 +203,7 @@ def _convex_hull_2d(points) -> np.ndarray:
         raise InputError("a planform needs at least 3 distinct points in x-y")
 
     def half(seq):
-        out = []
+        out: list[tuple[float, ...]] = []
         for p in seq:
             while (
                 len(out) >= 2

@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pandas as pd
 
-from hsv_jsbsim.errors import InputError
-from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.io.files import save_figure
+from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.jsbsim.predictions import predicted_growth
 from hsv_jsbsim.jsbsim.simulation import simulate
 from hsv_jsbsim.prms import levels as fluctuation
@@ -17,7 +14,7 @@ from hsv_jsbsim.report.analyses import jsbsim_errors, tongue_scale
 from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
 from hsv_jsbsim.report.verdicts import threshold, verdict
-from hsv_jsbsim.stability.growth import GrowthWarning, estimate_growth
+from hsv_jsbsim.stability.lateral import BETA_STEP_DEG
 
 TITLE = "5. JSBSim runs with injected fluctuation"
 
@@ -25,11 +22,16 @@ TITLE = "5. JSBSim runs with injected fluctuation"
 #: Initial sideslip [deg] of the growing (tongue) case: at k ~ 1.2 log10/s it stays below
 #: 0.1 deg over the fit window.
 GROWING_BETA0_DEG = 1e-6
+#: The growing case stops at this |beta| [deg]: the aircraft tables' first beta breakpoint
+#: (:data:`hsv_jsbsim.stability.lateral.BETA_STEP_DEG`).  Beyond it JSBSim interpolates another
+#: beta segment, the linear theory's k no longer applies, and a fit that ran on to the 30 deg
+#: departure limit bent the growth (1.126 against the Mathieu 1.193 log10/s with the fitted fins).
+GROWING_BETA_LIMIT_DEG = BETA_STEP_DEG
 
 
 def _jsbsim_cases(a: float, b: float):
     """The JSBSim cases of stage 5: (label, fluctuation dict or None, dt_s, beta0_deg)."""
-    cases = [("no fluctuation", None, 0.001, 1.0)]
+    cases: list[tuple[str, dict | None, float, float]] = [("no fluctuation", None, 0.001, 1.0)]
     for f, dt in ((1.0, 0.001), (10.0, 0.001), (100.0, 0.00025)):
         cases.append((f"sine {f:g} Hz, scale 1", {"model": "sine", "freq_hz": f, "scale": 1.0}, dt, 1.0))
     s = tongue_scale(a, b, 1.0)
@@ -60,7 +62,7 @@ def _equal_rms_note(frame) -> str:
     p_rms, so its rms is p_rms/sqrt(2); amplitude "rms" makes it p_rms, the broadband's)."""
     parts = []
     for asm, sub in frame.groupby("assumptions", sort=False):
-        k = dict(zip(sub["case"], sub["k_jsbsim"]))
+        k = dict(zip(sub["case"], sub["k_jsbsim"], strict=True))
         bb, peak, rms = k.get("broadband, scale 1"), k.get("sine 1 Hz, scale 1"), k.get("sine 1 Hz, scale 1, equal rms")
         if bb is not None and rms is not None:
             parts.append(
@@ -76,9 +78,37 @@ def _equal_rms_note(frame) -> str:
     )
 
 
+def _unresolved_note(errors: dict, tol: float) -> str:
+    """A sentence on the runs whose 95 % interval is wider than the agreement threshold (left out of
+    the largest differences above): whether each interval holds the model's k."""
+    parts = []
+    for asm, key, model in (("paper", "unresolved_paper", "Mathieu"), ("full", "unresolved_full", "lateral-model")):
+        for case, lo, hi, ref in errors.get(key, []):
+            if not np.isfinite(ref):
+                parts.append(f"{case!r} under {asm!r} (interval [{lo:.3g}, {hi:.3g}]; no {model} k to compare)")
+                continue
+            inside = "contains" if lo <= ref <= hi else "excludes"
+            parts.append(
+                f"{case!r} under {asm!r} (interval [{lo:.3g}, {hi:.3g}], which {inside} the {model} k {ref:.3g})"
+            )
+    if not parts:
+        return ""
+    return (
+        f"Left out of these largest differences because their 95 % interval is wider than {2 * tol:g} log10/s "
+        "(too little of the record carries the exponential to test agreement): " + "; ".join(parts) + ".\n"
+    )
+
+
 def _within(difference: float, tol: float) -> str:
     """ "within" or "beyond" as ``difference`` <= ``tol`` (both log10/s)."""
     return "within" if difference <= tol else "beyond"
+
+
+def _largest(what: str, difference: float, tol: float, against: str) -> str:
+    """ "the largest <what> is <d> log10/s, within/beyond <against>", or that no run could test it."""
+    if not np.isfinite(difference):
+        return f"no run's 95 % interval is narrow enough to test {what} (see below)"
+    return f"the largest {what} is {difference:.2g} log10/s, {_within(difference, tol)} {against}"
 
 
 def _coincide_note(frame, tol: float) -> str:
@@ -127,7 +157,7 @@ def _beta_figure(histories, frame, path):
     styles = ["-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (1, 1))]
     markers = "os^vDx"
     fig, axes = plt.subplots(2, 1, figsize=(10, 8.5), sharex=True, constrained_layout=True)
-    for ax, assumptions in zip(axes, ("paper", "full")):
+    for ax, assumptions in zip(axes, ("paper", "full"), strict=True):
         runs = [(label, df) for (label, asm), df in histories.items() if asm == assumptions]
         for i, (label, df) in enumerate(runs):
             every = max(len(df) // 12, 1)
@@ -164,15 +194,18 @@ def stage_jsbsim(ctx: Context) -> Section:
     mc = fluctuation.mathieu_coefficients(ctx.vehicle, mach, alt, 0.0)
     a, b = float(mc.a), float(mc.b)
     duration = 6.0 if ctx.quick else 20.0
+    runs = [(case, assumptions) for case in _jsbsim_cases(a, b) for assumptions in ("paper", "full")]
     rows, histories = [], {}
-    for label, fl, dt, beta0 in _jsbsim_cases(a, b):
-        for assumptions in ("paper", "full"):
+    with ctx.steps("5. JSBSim runs", len(runs), "run") as update:
+        for i, ((label, fl, dt, beta0), assumptions) in enumerate(runs, start=1):
+            limit = {"beta_limit_deg": GROWING_BETA_LIMIT_DEG} if beta0 == GROWING_BETA0_DEG else {}
             df = simulate(
                 ctx.vehicle,
                 alt,
                 mach,
                 alpha_deg=0.0,
                 beta0_deg=beta0,
+                **limit,
                 duration_s=duration,
                 dt_s=dt,
                 fluctuation=fl,
@@ -205,6 +238,7 @@ def stage_jsbsim(ctx: Context) -> Section:
                 )
             )
             histories[(label, assumptions)] = df
+            update(i, len(runs))
     frame = pd.DataFrame(rows)
     tpath = ctx.table("jsbsim_runs", frame)
     fpath = ctx.figure_path("jsbsim_beta")
@@ -224,11 +258,16 @@ def stage_jsbsim(ctx: Context) -> Section:
         ]
     ]
     errors = jsbsim_errors(frame)
+    assert errors is not None  # frame is a table
     tol = threshold("k_agreement")
-    err_paper, err_full = errors["err_paper"], errors["err_full"]
+    err_paper, err_full, err_1dof = errors["err_paper"], errors["err_full"], errors["err_1dof"]
+    paper_sentence = _largest("|k_jsbsim - k_mathieu|", err_paper, tol, f"the agreement threshold of {tol:g} log10/s")
+    full_sentence = _largest("|k_jsbsim - k_lateral| against the 4-state lateral model", err_full, tol, "it")
     text = f"""
 The generated JSBSim aircraft flown from a trimmed condition at 20 km, Mach 10, alpha 0 with
-beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case), {duration:g} s per run, Adams-Bashforth rotational integrators, the p_rms moments
+beta(0) = 1 deg ({GROWING_BETA0_DEG:g} deg for the growing case, which stops at
+|beta| = {GROWING_BETA_LIMIT_DEG:g} deg, the end of the tables' linear beta range), {duration:g} s per
+run, Adams-Bashforth rotational integrators, the p_rms moments
 injected by the per-step Python callback. k [log10/s] from the JSBSim time history by
 `hsv_jsbsim.stability.growth.estimate_growth`, which chooses its own fit window (it skips the
 initial transient and stops where beta reaches a floor or saturates; `jsbsim_runs.csv` has each
@@ -240,14 +279,12 @@ altitude and Mach drift of each run.
 {markdown_table(shown, "{:.4g}")}
 
 Under the paper's assumptions (constant alpha, Ixz = 0, no damping derivatives, no side force,
-no gravity term, drag cancelled) the largest |k_jsbsim - k_mathieu| is {err_paper:.2g} log10/s,
-{_within(err_paper, tol)} the agreement threshold of {tol:g} log10/s. Under full physics (side force,
-damping derivatives, Ixz, the roll hold) the largest |k_jsbsim - k_mathieu| is {errors["err_1dof"]:.3g}
-log10/s ({_within(errors["err_1dof"], tol)} it) and the largest |k_jsbsim - k_lateral| against the
-4-state lateral model {err_full:.2g} log10/s ({_within(err_full, tol)} it).
-"""
+no gravity term, drag cancelled) {paper_sentence}. Under full physics (side force, damping derivatives,
+Ixz, the vehicle's SAS) the largest |k_jsbsim - k_mathieu| is {err_1dof:.3g} log10/s
+({_within(err_1dof, tol)} it) and {full_sentence}.
+{_unresolved_note(errors, tol)}"""
     text += _coincide_note(frame, tol)
     text += _equal_rms_note(frame)
-    numbers = {"max_err_paper": float(err_paper), "max_err_full": float(err_full)}
+    numbers = {k: float(x) for k, x in (("max_err_paper", err_paper), ("max_err_full", err_full)) if np.isfinite(x)}
     ctx.results["jsbsim"] = frame
     return Section(TITLE, text, figures=[fpath], tables={"jsbsim_runs": tpath}, numbers=numbers)

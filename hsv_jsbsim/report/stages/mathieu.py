@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.io.files import save_figure
+from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.plots.mathieu import stability_figure
 from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.report.analyses import paper_k_false_unstable_fraction
@@ -19,22 +19,9 @@ from hsv_jsbsim.stability import mathieu
 TITLE = "4. Mathieu stability regions (Figure 4)"
 
 
-def stage_mathieu(ctx: Context) -> Section:
-    """Stage 4: Figure 4 with exact transition curves and the vehicle's operating points; the
-    paper's k beside the Floquet k."""
-    import matplotlib.pyplot as plt
-
-    paper = paper_numbers()
-    freqs = paper.figure4_freqs_hz
-    mc = fluctuation.mathieu_coefficients(ctx.vehicle, paper.mach, np.array(paper.altitudes_m), 0.0)
-    points = [(f"{h / 1000:g} km", float(a), float(b)) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b)]
-    n = 120 if ctx.quick else 400
-    fig, charts = stability_figure(freqs, n=n, points=points)
-    path = ctx.figure_path("figure4_mathieu")
-    try:
-        save_figure(fig, path, dpi=110)
-    finally:
-        plt.close(fig)
+def _operating_points(points, freqs) -> list[tuple]:
+    """One row per operating point (label, a, b) and frequency: the Floquet and the paper's k,
+    inside a tongue or not, the tongue number sqrt(a)/(pi f) and the onset scale."""
     kn = threshold("k_neutral")
     rows = []
     for label, a, b in points:
@@ -54,9 +41,35 @@ def stage_mathieu(ctx: Context) -> Section:
                     float(onset),
                 )
             )
-    # the paper's definition over a chart: how often does it call a truly stable point unstable?
-    m = 80 if ctx.quick else 200
-    false_unstable = paper_k_false_unstable_fraction(m, 1.0)
+    return rows
+
+
+def stage_mathieu(ctx: Context) -> Section:
+    """Stage 4: Figure 4 with exact transition curves and the vehicle's operating points; the
+    paper's k beside the Floquet k."""
+    import matplotlib.pyplot as plt
+
+    paper = paper_numbers()
+    freqs = paper.figure4_freqs_hz
+    mc = fluctuation.mathieu_coefficients(ctx.vehicle, paper.mach, np.array(paper.altitudes_m), 0.0)
+    points = [(f"{h / 1000:g} km", float(a), float(b)) for h, a, b in zip(paper.altitudes_m, mc.a, mc.b, strict=True)]
+    n = 120 if ctx.quick else 400
+    # steps: the chart's panels, then the operating points, then the paper's k over a chart
+    n_steps = 2 * len(freqs) + 2
+    with ctx.steps("4. Mathieu charts", n_steps, "step") as update:
+        fig, _charts = stability_figure(freqs, n=n, points=points, progress=update)
+        path = ctx.figure_path("figure4_mathieu")
+        try:
+            save_figure(fig, path, dpi=110)
+        finally:
+            plt.close(fig)
+        rows = _operating_points(points, freqs)
+        update(n_steps - 1, n_steps)
+        # the paper's definition over a chart: how often does it call a truly stable point unstable?
+        m = 80 if ctx.quick else 200
+        false_unstable = paper_k_false_unstable_fraction(m, 1.0)
+        update(n_steps, n_steps)
+    kn = threshold("k_neutral")
     frame = pd.DataFrame(
         rows,
         columns=[
@@ -86,7 +99,8 @@ def stage_mathieu(ctx: Context) -> Section:
     tpath = ctx.table("figure4_operating_points", frame)
     text = f"""
 The exact Floquet growth rate k [log10/s] of beta'' = -[a + b sin(2 pi f t)] beta as colour, with
-the exact transition curves (Hill matrices) over it, at {", ".join(f"{f:g}" for f in freqs[:-1])} and {freqs[-1]:g} Hz, each with an enlarged
+the exact transition curves (Hill matrices) over it, at {", ".join(f"{f:g}" for f in freqs[:-1])} and
+{freqs[-1]:g} Hz, each with an enlarged
 panel; the default vehicle's operating points (a, b) at 20 and 50 km, Mach 10, are marked.
 
 {markdown_table(frame, "{:.4g}")}

@@ -53,9 +53,14 @@ def stage_tables(ctx: Context) -> Section:
         ref = paper_ref[float(alt)]
         numbers[f"N_beta_deg_{alt:g}"] = float(mc.N_beta0[i] * rad)
         numbers[f"L_beta_deg_{alt:g}"] = float(mc.L_beta0[i] * rad)
+        n_pct = 100.0 * (mc.N_beta0[i] * rad / ref["N_beta_Nm_per_deg"] - 1.0)
+        l_pct = 100.0 * (mc.L_beta0[i] * rad / ref["L_beta_Nm_per_deg"] - 1.0)
+        numbers[f"N_beta_error_pct_{alt:g}"] = float(n_pct)
+        numbers[f"L_beta_error_pct_{alt:g}"] = float(l_pct)
         parts.append(
-            f"At {alt / 1000:g} km: N_beta = {mc.N_beta0[i] * rad:.2f} N m/deg (paper {ref['N_beta_Nm_per_deg']:.2f}), "
-            f"L_beta = {mc.L_beta0[i] * rad:.2f} N m/deg (paper {ref['L_beta_Nm_per_deg']:.2f}); "
+            f"At {alt / 1000:g} km: N_beta = {mc.N_beta0[i] * rad:.2f} N m/deg (paper {ref['N_beta_Nm_per_deg']:.2f}, "
+            f"{n_pct:+.1f} %), L_beta = {mc.L_beta0[i] * rad:.2f} N m/deg (paper {ref['L_beta_Nm_per_deg']:.2f}, "
+            f"{l_pct:+.1f} %); "
             f"a = {mc.a[i]:.4g} 1/s^2 (paper's N_beta/I_z: {ref['a_per_s2']:.4g}), b = {mc.b[i]:.4g} 1/s^2, "
             f"natural frequency sqrt(a)/2pi = {mc.natural_frequency_hz[i]:.3f} Hz."
         )
@@ -72,7 +77,8 @@ pressure q = gamma p M^2 / 2: ours is {q[0]:.0f} Pa at 20 km and {q[1]:.1f} Pa a
 {100 * (paper_ratio / (q[0] / q[1]) - 1):.0f} % more than the US Standard Atmosphere 1976 gives:
 the paper does not say which atmosphere it used.
 
-**Signs.** The paper's Table 1 has C_n < 0 for beta > 0 yet its text uses N_beta = +{paper.N_beta_Nm_per_deg[0]:g} N m/deg
+**Signs.** The paper's Table 1 has C_n < 0 for beta > 0 yet its text uses
+N_beta = +{paper.N_beta_Nm_per_deg[0]:g} N m/deg
 (stable); its Cy, Cl, Cn, L, N change sign with beta opposite to JSBSim's convention, so each paper
 row above is its row at -beta. Our coefficient magnitudes differ from the paper's mostly through
 the reference values (the paper's Table 1 implies S l of about 6.5-7.1 m^3; ours S_ref b_ref =

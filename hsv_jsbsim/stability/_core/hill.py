@@ -86,7 +86,7 @@ def monodromy_log_trace(A, q, N=None):
     h_hi = np.broadcast_to(np.exp(_tail_log(A, q2, N + 2)), shape).copy()  # h_{n+2}
     h_lo = np.broadcast_to(np.exp(_tail_log(A, q2, N + 1)), shape).copy()  # h_{n+1}
     tmp = np.empty(shape)
-    log_scale = 0.0
+    log_scale: float | np.ndarray = 0.0
     # growth bound: h1^2 ~ |tr M| <= exp(pi sqrt(|A| + 2|q|)), so log|h| <= pi/2 sqrt(|A| + 2|q|)
     bound = np.pi / 2.0 * np.sqrt(np.abs(A) + 2.0 * np.sqrt(q2))
     need_rescale = float(np.max(bound, initial=0.0)) > _RESCALE_LOG
@@ -153,9 +153,9 @@ def _hill_matrices(q, size, kind):
         diag = (2.0 * j + 2.0) ** 2
     else:  # pragma: no cover - internal
         raise ValueError(kind)
-    mat = np.zeros(q.shape + (size, size))
+    mat = np.zeros((*q.shape, size, size))
     mat[..., j, j] = diag
-    off = np.broadcast_to(q[..., None], q.shape + (size - 1,)).copy()
+    off = np.broadcast_to(q[..., None], (*q.shape, size - 1)).copy()
     if kind == "a_even":
         off[..., 0] *= np.sqrt(2.0)
     mat[..., j[:-1], j[1:]] = off
@@ -182,8 +182,8 @@ def characteristic_values(q, orders):
         kind: np.moveaxis(np.linalg.eigvalsh(_hill_matrices(q, size, kind)), -1, 0)
         for kind in ("a_even", "a_odd", "b_odd", "b_even")
     }
-    a_n = np.empty((orders + 1,) + q.shape)
-    b_n = np.empty((orders,) + q.shape)
+    a_n = np.empty((orders + 1, *q.shape))
+    b_n = np.empty((orders, *q.shape))
     for n in range(orders + 1):
         a_n[n] = ev["a_even"][n // 2] if n % 2 == 0 else ev["a_odd"][n // 2]
     for n in range(1, orders + 1):
