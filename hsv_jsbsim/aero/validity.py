@@ -4,23 +4,16 @@ Every command and library entry point that takes a flight condition checks it he
 outside is refused with an :class:`~hsv_jsbsim.errors.InputError` naming the value and the range
 (``hsv`` prints it as one line, exit status 2), before anything is computed.
 
-=============================  ===========================  ===========================================
-input                          range                        why
-=============================  ===========================  ===========================================
-geometric altitude             0 <= h <= 86 000 m           US Standard Atmosphere 1976
-(:func:`check_altitude`)       (:data:`ALTITUDE_RANGE_M`)   (:mod:`hsv_jsbsim.aero.atmosphere`): its
-                                                            seven layers end at 86 km, where the
-                                                            molecular weight stops being constant
-freestream Mach number         1 < M <= 30                  facet flow (:mod:`hsv_jsbsim.aero.facetflow`:
-(:func:`check_mach`)           (:data:`MACH_RANGE`)         oblique shock, Prandtl-Meyer expansion,
-                                                            modified Newtonian): supersonic theory only;
-                                                            Mach 30 is above circular orbital speed
-                                                            everywhere in the atmosphere model (at
-                                                            least 30 x 274 m/s = 8.2 km/s > 7.9 km/s),
-                                                            so no vehicle flying in it goes faster
-angle of attack, sideslip      |alpha|, |beta| < 90 deg     the facet-flow inclination of each face
-                               (:data:`ANGLE_LIMIT_DEG`)    (checked by :func:`facetflow.check_conditions`)
-=============================  ===========================  ===========================================
+* **geometric altitude**, 0 to 86 000 m (:data:`ALTITUDE_RANGE_M`, :func:`check_altitude`): the
+  US Standard Atmosphere 1976 (:mod:`hsv_jsbsim.aero.atmosphere`), whose seven layers end at
+  86 km, where the molecular weight stops being constant;
+* **freestream Mach number**, above 1 and at most 30 (:data:`MACH_RANGE`, :func:`check_mach`): the
+  facet flow (:mod:`hsv_jsbsim.aero.facetflow`: oblique shock, Prandtl-Meyer expansion, modified
+  Newtonian) is a supersonic theory; Mach 30 is above circular orbital speed everywhere in the
+  atmosphere model (at least 30 x 274 m/s = 8.2 km/s > 7.9 km/s), so no vehicle flying in it
+  goes faster;
+* **angle of attack and sideslip**, below 90 deg in size (:data:`ANGLE_LIMIT_DEG`, checked by
+  :func:`hsv_jsbsim.aero.facetflow.check_conditions`): the inclination of each face to the flow.
 
 The gas is perfect with gamma = 1.4 over the whole range, as in Wei & Huang: real-gas effects
 (vibrational excitation from about Mach 6-8, dissociation beyond) are not modelled, and the
