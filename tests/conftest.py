@@ -22,3 +22,16 @@ def repo_root() -> Path:
 @pytest.fixture(scope="session")
 def shared_dir() -> Path:
     return SHARED_DIR
+
+
+@pytest.fixture
+def mounts():
+    """Real tmpfs mounts for the fault tests (:class:`faultfs.Mounts`), unmounted at the end;
+    a test skips, with the reason, where it cannot mount (not root, no capability)."""
+    from faultfs import Mounts
+
+    m = Mounts()
+    try:
+        yield m
+    finally:
+        m.close()

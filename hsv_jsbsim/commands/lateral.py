@@ -30,6 +30,7 @@ from hsv_jsbsim.commands._common import (
     add_quiet,
     add_vehicle,
     add_verbose,
+    check_count,
     check_output_dir,
     jsbsim_console,
     load_vehicle,
@@ -78,7 +79,19 @@ def _k(args):
     return 0
 
 
+#: Most points along one axis of a map (``--n-alt``, ``--n-scale``, ``--n-mach``).
+MAX_MAP_POINTS = 500
+
+
+def _counts(args):
+    """InputError unless every ``--n-...`` of the command is an integer from 1 to :data:`MAX_MAP_POINTS`."""
+    for name in ("n_alt", "n_scale", "n_mach"):
+        if hasattr(args, name):
+            check_count(getattr(args, name), "--" + name.replace("_", "-"), 1, MAX_MAP_POINTS)
+
+
 def _maps_kw(args):
+    _counts(args)
     return {
         "altitudes_m": np.linspace(args.alt_min, args.alt_max, args.n_alt),
         "scales": np.linspace(0.0, args.scale_max, args.n_scale),
@@ -113,11 +126,13 @@ def _write_maps(out_dir, ds):
     """``lateral_maps.csv`` (:func:`lateral.maps_table`) and ``lateral_maps.nc`` of the maps."""
     from pathlib import Path
 
+    from hsv_jsbsim.io.files import atomic_output, write_csv
     from hsv_jsbsim.stability import lateral
 
     paths = [Path(out_dir) / "lateral_maps.csv", Path(out_dir) / "lateral_maps.nc"]
-    lateral.maps_table(ds).to_csv(paths[0], index=False, float_format="%.10g")
-    ds.assign({k: ds[k].astype("int8") for k in ("disagree_as", "disagree_ma")}).to_netcdf(paths[1], engine="netcdf4")
+    write_csv(lateral.maps_table(ds), paths[0], float_format="%.10g")
+    with atomic_output(paths[1]) as tmp:
+        ds.assign({k: ds[k].astype("int8") for k in ("disagree_as", "disagree_ma")}).to_netcdf(tmp, engine="netcdf4")
     return paths
 
 
@@ -190,6 +205,7 @@ def _mechanism(args):
     kw = _model_kw(args)
     if args.no_sas:
         kw.update(roll_hold=False, yaw_damper=False, sas=dict(BARE_AIRFRAME_SAS))
+    _counts(args)
     ds = lateral.mechanism_map(
         veh,
         np.linspace(args.mach_min, args.mach_max, args.n_mach),
@@ -201,8 +217,10 @@ def _mechanism(args):
         saturation_beta0_deg=args.beta0,
         **kw,
     )
+    from hsv_jsbsim.io.files import write_csv
+
     csv = Path(args.out) / "mechanism_map.csv"
-    lateral.mechanism_table(ds).to_csv(csv, index=False, float_format="%.10g")
+    write_csv(lateral.mechanism_table(ds), csv, float_format="%.10g")
     png = save_mechanism_figure(ds, Path(args.out) / "mechanism_map.png")
     mech = ds["mechanism"].values.ravel()
     for name in sorted(set(mech)):
@@ -247,6 +265,8 @@ def _mechanism(args):
 def _yaw_damper(args):
     from hsv_jsbsim.stability import lateral
 
+    if args.out:
+        check_output_dir(args.out)  # before the maps
     veh = _vehicle(args)
     kw = _maps_kw(args)
     model_kw = {k: v for k, v in kw.items() if k in ("roll_hold",)}
@@ -260,10 +280,10 @@ def _yaw_damper(args):
     if args.out:
         from pathlib import Path
 
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        p = out / "yaw_damper_study.csv"
-        df.to_csv(p, index=False, float_format="%.10g")
+        from hsv_jsbsim.io.files import write_csv
+
+        p = Path(args.out) / "yaw_damper_study.csv"
+        write_csv(df, p, float_format="%.10g")
         print(p)
     return 0
 

@@ -11,7 +11,7 @@ panel, two panels per frequency) on stderr (``--quiet``: none).
 
 from __future__ import annotations
 
-from hsv_jsbsim.commands._common import add_out, add_quiet, plain, progress_callback
+from hsv_jsbsim.commands._common import add_out, add_quiet, check_output_dir, plain, progress_callback
 
 
 def _k(args):
@@ -29,6 +29,7 @@ def _k(args):
 def _chart(args):
     from hsv_jsbsim.plots.mathieu import save_stability_figure
 
+    check_output_dir(args.out)  # before the charts (removed again if they are refused)
     n_panels = 2 * len(args.freq)
     with progress_callback("hsv mathieu chart", unit="panel", enabled=not args.quiet, total=n_panels) as update:
         written = save_stability_figure(

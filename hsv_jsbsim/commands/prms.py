@@ -16,6 +16,7 @@ import sys
 from hsv_jsbsim.commands._common import (
     add_out,
     add_vehicle,
+    check_count,
     load_vehicle,
     parse_range,
     parse_single,
@@ -24,15 +25,20 @@ from hsv_jsbsim.commands._common import (
 )
 from hsv_jsbsim.errors import InputError
 
+#: Highest ``--dpi`` (a 10 x 8 inch figure at 1200 dpi is 115 megapixels).
+MAX_DPI = 1200
+#: Most Mach x altitude points of the SPL envelope (the default grid has 41 x 51).
+MAX_ENVELOPE_POINTS = 1_000_000
+
 
 def _cmd_plot(args):
     from hsv_jsbsim.aero.atmosphere import check_altitude
-    from hsv_jsbsim.io.files import check_output_path
+    from hsv_jsbsim.io.files import check_figure_path, save_figure
     from hsv_jsbsim.plots.aero import figure3
     from hsv_jsbsim.report.analyses import figure3_data
     from hsv_jsbsim.report.paper import paper_numbers
 
-    check_output_path(args.out)  # before the computation
+    check_figure_path(args.out)  # before the computation
     vehicle = load_vehicle(args)
     mach = parse_range(args.mach, "--mach")
     alts = parse_range(args.altitude, "--altitude")
@@ -40,6 +46,12 @@ def _cmd_plot(args):
     eh = parse_range(args.envelope_altitude, "--envelope-altitude")
     for a in (alts, eh):
         check_altitude(a)
+    check_count(args.dpi, "--dpi", 10, MAX_DPI)
+    if em.size * eh.size > MAX_ENVELOPE_POINTS:
+        raise InputError(
+            f"the SPL envelope --envelope-mach x --envelope-altitude has {em.size * eh.size} points, more than "
+            f"{MAX_ENVELOPE_POINTS}"
+        )
     alpha = parse_single(args.alpha, "--alpha")
     beta = parse_single(args.beta, "--beta")
     surfaces = parse_surfaces(args.surfaces)
@@ -47,7 +59,7 @@ def _cmd_plot(args):
     data = figure3_data(vehicle, paper, mach, alts, alpha, beta, em, eh, surfaces, wall=args.wall)
     env, at_paper = data.envelope, data.at_paper_db
     fig = figure3(data, vehicle.name)
-    fig.savefig(args.out, dpi=args.dpi)
+    save_figure(fig, args.out, dpi=args.dpi)
     print(f"wrote {args.out}")
     print(
         f"peak SPL on {'/'.join(surfaces)} over Mach {em.min():g}-{em.max():g}, "

@@ -13,11 +13,17 @@ from pathlib import Path
 import numpy as np
 
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import atomic_output, make_output_dir, save_figure
 from hsv_jsbsim.stability import mathieu
 
 #: main-panel window of the paper's Figure 4 [1/s^2]
 A_RANGE = (-10.0, 120.0)
 B_RANGE = (0.0, 120.0)
+#: Forcing frequencies [Hz] a chart takes (its windows are in 1/s^2: beyond 1 MHz a panel of the
+#: paper's window is a point of the canonical plane, and the zoom window underflows).
+FREQ_RANGE_HZ = (1e-6, 1e6)
+#: Most grid points per axis of a panel (400 is the paper's figure; 2000^2 points take seconds).
+MAX_N = 2000
 
 
 def default_zoom(freq_hz):
@@ -101,8 +107,12 @@ def stability_figure(
     freqs = [float(f) for f in np.atleast_1d(freqs_hz)]
     if not freqs:
         raise InputError("freqs_hz must name at least one frequency")
-    if int(n) != n or n < 8:
-        raise InputError(f"n must be an integer >= 8, got {n!r}")
+    for f in freqs:
+        if not FREQ_RANGE_HZ[0] <= f <= FREQ_RANGE_HZ[1]:
+            lo, hi = FREQ_RANGE_HZ
+            raise InputError(f"freq_hz = {f!r} is outside the range of a stability chart, {lo:g} to {hi:g} Hz")
+    if not (np.isfinite(n) and int(n) == n and 8 <= n <= MAX_N):
+        raise InputError(f"n must be an integer from 8 to {MAX_N}, got {n!r}")
     if points is not None:
         for p in points:
             if len(p) != 3:
@@ -138,16 +148,19 @@ def save_stability_figure(out_dir, freqs_hz=(1.0, 10.0, 100.0), points=None, **k
     :func:`stability_figure` (``progress`` among them)."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise NotADirectoryError(f"--out {out} exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
-    fig, charts = stability_figure(freqs_hz, points=points, **kwargs)
+        raise InputError(f"--out {str(out)!r} exists and is not a folder")
+    fig, charts = stability_figure(freqs_hz, points=points, **kwargs)  # checks its inputs first
     import matplotlib.pyplot as plt
 
+    make_output_dir(out)
     written = [out / "mathieu_stability.png"]
-    fig.savefig(written[0], dpi=150)
-    plt.close(fig)
+    try:
+        save_figure(fig, written[0], dpi=150)
+    finally:
+        plt.close(fig)
     for (f, key), chart in charts.items():
         path = out / f"mathieu_chart_{f:g}hz{'' if key == 'main' else '_zoom'}.nc"
-        chart.to_netcdf(path)
+        with atomic_output(path) as tmp:
+            chart.to_netcdf(tmp, engine="netcdf4")
         written.append(path)
     return written

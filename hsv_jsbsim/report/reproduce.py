@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hsv_jsbsim.io.files import make_output_dir
 from hsv_jsbsim.report.analyses import tongue_scale
 from hsv_jsbsim.report.document import Context, Section, run_stages, write_report
 from hsv_jsbsim.report.paper import paper_numbers
@@ -64,7 +65,7 @@ def reproduce(out_dir="reproduce_out", quick: bool = False, vehicle=None, *, pro
     ``report.md``.  ``vehicle``: a shipped name or a file (default: the default vehicle).
     ``progress``: a line per stage and the long stages' progress bars on stderr (False: none)."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_dir(out)
     v = default_vehicle() if vehicle is None else load_vehicle(vehicle)
     ctx = Context(out_dir=out, quick=quick, vehicle=v, progress=progress)
     sections = run_stages(ctx, STAGES)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from hsv_jsbsim.io.files import save_figure
 from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.plots.mathieu import stability_figure
 from hsv_jsbsim.prms import levels as fluctuation
@@ -58,8 +59,10 @@ def stage_mathieu(ctx: Context) -> Section:
     with ctx.steps("4. Mathieu charts", n_steps, "step") as update:
         fig, _charts = stability_figure(freqs, n=n, points=points, progress=update)
         path = ctx.figure_path("figure4_mathieu")
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        try:
+            save_figure(fig, path, dpi=110)
+        finally:
+            plt.close(fig)
         rows = _operating_points(points, freqs)
         update(n_steps - 1, n_steps)
         # the paper's definition over a chart: how often does it call a truly stable point unstable?

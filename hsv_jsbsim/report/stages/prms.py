@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from hsv_jsbsim.io.files import save_figure
 from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.plots.aero import figure3
 from hsv_jsbsim.prms.levels import spl_by_wall_model
@@ -31,8 +32,10 @@ def stage_prms(ctx: Context) -> Section:
     env, at_paper = data.envelope, data.at_paper_db
     fig = figure3(data, ctx.vehicle.name)
     path = ctx.figure_path("figure3_prms")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     frame = prms_table(data.curves)
     tpath = ctx.table("figure3_prms", frame)
     spread = altitude_spread(frame)
