@@ -17,6 +17,7 @@ from __future__ import annotations
 import errno
 import math
 import re
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,7 @@ from faultfs import (
     assert_one_error_line,
     files_under,
     fill,
+    partial_files,
     run_hsv,
 )
 from hsv_jsbsim.errors import InputError
@@ -359,3 +361,50 @@ def test_estimates_are_lower_bounds():
 
     assert history_min_bytes(20.0, 0.001) == 4 * len(COLUMNS) * 2001  # a row every 10 ms
     assert history_min_bytes(math.nan, 0.001) == 0
+
+
+MC_STUDY = """
+[study]
+name = "disk-full"
+vehicle = "htv2_like"
+plan = "grid"
+seed = 16
+retries = 0
+
+[simulation]
+duration_s = 20.0
+dt_s = 0.002
+
+[nominal]
+fluctuation = "sine"
+freq_hz = 1.0
+beta0_deg = 1.0
+
+[dispersions]
+altitude_m = { start = 20000.0, stop = 30000.0, num = 3 }
+mach = [6.0, 8.0, 10.0, 12.0]
+
+[outputs]
+part_rows = 1
+"""
+
+
+@pytest.mark.slow
+def test_mc_run_disk_full_mid_study_keeps_what_is_stored(mounts, tmp_path):
+    """The disk fills after a few parts: one line naming the part, status 2, no partial file;
+    after room is made, ``--resume`` completes the study with every run stored once."""
+    from hsv_jsbsim.batch.store import load_results
+
+    study = tmp_path / "study.toml"
+    study.write_text(MC_STUDY)
+    disk = mounts.tmpfs(tmp_path / "disk", size="48k")  # the manifest, the study and a few parts
+    results = disk / "results"
+    proc = run_hsv("mc", "run", study, "--workers", "2", "--no-progress", "--out", results)
+    assert_one_error_line(proc, "could not write", "No space left on device", "no partial file")
+    assert partial_files(disk) == []
+    kept = sorted(int(i) for i in load_results(results)["run_id"])
+    assert 0 < len(kept) < 12
+    subprocess.run(["mount", "-o", "remount,size=4m", str(disk)], check=True)  # room made
+    done = run_hsv("mc", "run", study, "--workers", "2", "--no-progress", "--resume", "--out", results)
+    assert done.returncode == 0, done.stderr
+    assert sorted(int(i) for i in load_results(results)["run_id"]) == list(range(12))
