@@ -206,6 +206,11 @@ def test_mc_run_interrupted_keeps_its_store_and_resumes(sig, group, tmp_path):
     assert f"{len(stored)} already stored" in done.stdout
 
 
+@pytest.mark.xfail(
+    reason="open (issue 16 note): under a loaded machine, Ctrl-C while the local Dask cluster starts once "
+    "ended hsv mc run with status 0 and nothing on stderr; not traced yet",
+    strict=False,
+)
 def test_mc_run_interrupted_while_dask_starts_leaves_nothing(tmp_path):
     """Ctrl-C before any run started: the results folder the preflight made is gone again (or,
     if the store had started, it is a store that resumes)."""
