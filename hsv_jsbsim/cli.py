@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import errno
 import importlib
+import os
 import signal
 import sys
 import threading
@@ -112,23 +113,52 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(text.split()) or type(exc).__name__
 
 
+#: Delay [s] before a signal that arrived inside an import is delivered again.
+_IMPORT_RETRY_S = 0.05
+
+
+def _in_import(frame) -> bool:
+    """True if ``frame`` (or a caller) is Python's import machinery running a module's code."""
+    while frame is not None:
+        if "importlib._bootstrap" in frame.f_code.co_filename:
+            return True
+        frame = frame.f_back
+    return False
+
+
 class _Signals:
     """SIGINT and SIGTERM handlers for one :func:`main` call: the first signal raises
     KeyboardInterrupt (SIGINT) or :class:`~hsv_jsbsim.errors.Terminated` (SIGTERM) in the main
     thread; later ones are ignored, so that the clean-up it starts (temporary files, the Dask
-    cluster of ``hsv mc run``, the results store) runs to its end."""
+    cluster of ``hsv mc run``, the results store) runs to its end.
+
+    A signal that arrives while a module is being imported is delivered again a moment later,
+    once the import is done: an exception raised inside an import leaves a half-made module
+    behind (a later NameError in scipy), and some libraries catch every exception around their
+    optional imports (trimesh turns it into a placeholder module), which swallowed Ctrl-C."""
 
     def __init__(self):
         self.raised = False
+        self.active = False
         self.previous = {}
+
+    def _again(self, signum):
+        if self.active and not self.raised:
+            os.kill(os.getpid(), signum)
 
     def _handle(self, signum, frame):
         if self.raised:
+            return
+        if _in_import(frame):
+            timer = threading.Timer(_IMPORT_RETRY_S, self._again, (signum,))
+            timer.daemon = True
+            timer.start()
             return
         self.raised = True
         raise Terminated(signum) if signum == signal.SIGTERM else KeyboardInterrupt()
 
     def __enter__(self):
+        self.active = True
         if threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
                 if signal.getsignal(sig) is signal.SIG_IGN:  # e.g. started with nohup: leave it
@@ -137,6 +167,7 @@ class _Signals:
         return self
 
     def __exit__(self, *exc):
+        self.active = False
         for sig, handler in self.previous.items():
             signal.signal(sig, handler)
         return False

@@ -206,6 +206,23 @@ def test_mc_run_interrupted_keeps_its_store_and_resumes(sig, group, tmp_path):
     assert f"{len(stored)} already stored" in done.stdout
 
 
+@pytest.mark.parametrize("cpu_s", [0.4, 0.7, 0.9, 1.0, 1.1, 1.2, 1.4])
+def test_ctrl_c_while_the_libraries_load_is_not_lost(cpu_s, tmp_path):
+    """Ctrl-C in the first second, while Python imports the libraries: some of them catch every
+    exception around their optional imports (trimesh), which swallowed it (the study then ran to
+    the end, status 0), and one raised inside scipy's import left it half made (a NameError,
+    status 1). The signal is delivered again once the import is done: status 130 whenever it
+    lands."""
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY)
+    tmpdir = tmp_path / "tmpdir"
+    tmpdir.mkdir()
+    job = Hsv(["mc", "run", study, "--workers", "2", "--no-progress", "--out", tmp_path / "results"], tmpdir)
+    job.wait_busy(cpu_s=cpu_s)
+    status, _, err = job.signal(signal.SIGINT, True)
+    _assert_clean_exit(status, err, signal.SIGINT)
+
+
 def test_mc_run_interrupted_while_dask_starts_leaves_nothing(tmp_path):
     """Ctrl-C before any run started: the results folder the preflight made is gone again (or,
     if the store had started, it is a store that resumes)."""
