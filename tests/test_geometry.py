@@ -175,6 +175,9 @@ def test_random_convex_polyhedra_match_tonon_sum(points, density):
         except Exception:  # noqa: BLE001 - degenerate (coplanar) point sets: qhull refuses, in its own error types
             assume(False)
         assume(hull.volume > 0.05 and len(hull.faces) >= 4)
+        # qhull can return an open hull for nearly coincident points (found by hypothesis):
+        # the vehicle rightly refuses it, and it is no test of the mass properties
+        assume(hull.is_watertight)
     v, f = np.array(hull.vertices), np.array(hull.faces)
     assume(hull.area_faces.min() > 1e-6)
     apex = v.mean(axis=0)
