@@ -85,7 +85,8 @@ def run_cli(argv: list[str]) -> tuple[int, str, str]:
 def check_outcome(argv, status, out, err, *, output_text=True):
     """0 with finite output, or 2 with exactly one error line; never a traceback."""
     cmd = "hsv " + " ".join(map(str, argv))
-    event(f"hsv {argv[0]} exit {status}")  # the share of accepted and refused cases, in the statistics
+    with contextlib.suppress(Exception):  # (outside a hypothesis test there is nothing to record)
+        event(f"hsv {argv[0]} exit {status}")  # the share of accepted and refused cases, in the statistics
     assert "Traceback" not in err, f"{cmd}: traceback\n{err}"
     assert status in (0, 2), f"{cmd}: exit status {status}\n{err}"
     if status == 2 and err.startswith("usage: "):  # argparse: its usage, then "hsv ...: error: ..."
@@ -608,3 +609,20 @@ def test_fuzz_simulate(mach, altitude, beta0, duration, dt, fluctuation, freq):
             frame = pd.read_csv(path)
             numeric = frame.select_dtypes("number").to_numpy(float)
             assert np.all(np.isfinite(numeric)), "NaN or inf in the written history"
+
+
+def test_one_limit_on_the_length_of_a_run(tmp_path):
+    """``hsv simulate --duration`` and a study's ``duration_s`` share one limit
+    (:mod:`hsv_jsbsim.jsbsim.limits`): a study of 1e9 s runs was accepted, each run then
+    exhausted its worker's memory."""
+    from hsv_jsbsim.batch.study import load_study
+    from hsv_jsbsim.errors import InputError
+    from hsv_jsbsim.jsbsim.limits import MAX_DURATION_S
+
+    too_long = 2 * MAX_DURATION_S
+    status, out, err = run_cli(["simulate", f"--duration={too_long!r}", "--out", tmp_path / "run.csv"])
+    check_outcome(["simulate"], status, out, err)
+    assert status == 2 and f"{MAX_DURATION_S:g} s" in err and not (tmp_path / "run.csv").exists()
+    text = (Path(__file__).resolve().parents[1] / "data" / "studies" / "smoke.toml").read_text()
+    with pytest.raises(InputError, match=f"{MAX_DURATION_S:g} s"):
+        load_study(text.replace("duration_s = 10.0", f"duration_s = {too_long!r}"))

@@ -71,6 +71,7 @@ from hsv_jsbsim.batch.envelope import check_envelope as _check_envelope
 from hsv_jsbsim.batch.envelope import check_interval
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import read_toml
+from hsv_jsbsim.jsbsim.limits import check_run_length
 from hsv_jsbsim.prms.signals import AMPLITUDES
 from hsv_jsbsim.vehicle.geometry import available_vehicles
 
@@ -500,6 +501,7 @@ def parse_study(raw: dict, *, source_text: str = "", source_path: str = "") -> S
         raise InputError(f"[simulation] duration_s must be > 0, got {sim['duration_s']!r}")
     if not 0 < sim["dt_s"] <= 0.05:
         raise InputError(f"[simulation] dt_s must be in (0, 0.05] s, got {sim['dt_s']!r}")
+    check_run_length(sim["duration_s"], sim["dt_s"], what="[simulation] duration_s")
     if sim["duration_s"] < 10 * sim["dt_s"]:
         raise InputError(f"[simulation] duration_s={sim['duration_s']!r} is under ten time steps")
     if out["part_rows"] < 1:

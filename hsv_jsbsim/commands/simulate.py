@@ -230,24 +230,15 @@ def history_min_bytes(duration_s, dt_s) -> int:
     return 4 * len(COLUMNS) * rows
 
 
-#: Longest ``--duration`` [s] (a glide across the atmosphere takes under an hour) and most
-#: JSBSim steps (duration / dt) of one run: its history is held in memory.
-MAX_DURATION_S = 1e4
-MAX_STEPS = 5_000_000
-
-
 def _check_length(duration_s, dt_s=None):
-    """InputError unless the run's length and step count are in range (before JSBSim starts)."""
+    """InputError unless the run's length and step count are in range
+    (:func:`hsv_jsbsim.jsbsim.limits.check_run_length`), before JSBSim starts."""
     if duration_s is None:
         return
-    d = check_number(duration_s, "--duration", 0.0, MAX_DURATION_S, "s", lo_open=True)
-    if dt_s is not None:
-        dt = check_number(dt_s, "--dt", 0.0, 0.1, "s", lo_open=True)
-        if d / dt > MAX_STEPS:
-            raise InputError(
-                f"--duration {d:g} s at --dt {dt:g} s is {d / dt:.3g} JSBSim steps, more than {MAX_STEPS:.0e}: "
-                "a shorter run or a larger step"
-            )
+    from hsv_jsbsim.jsbsim.limits import check_run_length
+
+    dt = None if dt_s is None else check_number(dt_s, "--dt", 0.0, 0.1, "s", lo_open=True)
+    check_run_length(check_number(duration_s, "--duration", 0.0, 1e300, "s", lo_open=True), dt, what="--duration")
 
 
 def _check_out(args, duration_s=None):
