@@ -10,6 +10,7 @@ aircraft's tables imply at small beta.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -89,10 +90,147 @@ def predicted_growth(
     the same equations as the run's trim without the Mach-hold force) is used, and alpha_deg with
     elevator 0 where no trim exists (``lateral_note`` says which).  The k_mathieu stays at
     ``alpha_deg`` (the paper's condition).
+
+    For many runs, :func:`predicted_growth_batch` gives the same dicts, bit for bit, with the
+    coefficients and linear models built once for all of them.
     """
+    out = predicted_growth_batch(
+        vehicle,
+        [altitude_m],
+        [mach],
+        [alpha_deg],
+        [fluctuation],
+        [assumptions],
+        [tau_s],
+        variance,
+        alpha_trim_deg=[alpha_trim_deg],
+        elevator_trim_deg=[elevator_trim_deg],
+    )[0]
+    spec = FluctuationSpec.from_dict(fluctuation) if fluctuation is not None else None
+    if spec is not None and spec.model == "sine" and aircraft_xml is not None:
+        a_tab = table_mathieu_a(vehicle, aircraft_xml, mach, altitude_m, alpha_deg)
+        if a_tab is not None:
+            table = {
+                "a_table_per_s2": a_tab,
+                "k_mathieu_table": float(mathieu.growth_rate(a_tab, spec.peak_scale * out["b_per_s2"], spec.freq_hz)),
+            }
+            keys = list(out)  # the table's k after k_mathieu's note, before the lateral model
+            at = keys.index("lateral_note") + 1
+            out = {k: out[k] for k in keys[:at]} | table | {k: out[k] for k in keys[at:]}
+    return out
+
+
+def _predicted_growth_reference(
+    vehicle,
+    altitude_m,
+    mach,
+    alpha_deg=0.0,
+    fluctuation=None,
+    assumptions="full",
+    tau_s=None,
+    variance=1.0,
+    *,
+    alpha_trim_deg=None,
+    elevator_trim_deg=None,
+) -> dict:
+    """The per-run computation that :func:`predicted_growth` did before 0.3 (scalar calls of
+    ``mathieu_coefficients`` and ``linear_model`` for one run), kept as the reference of
+    :func:`predicted_growth_batch` (``tests/test_predictions_batch.py``: equal to 1e-12; not bit
+    for bit, because numpy evaluates some operations on scalars, e.g. ``x ** y``, with the C
+    library instead of its array loops, 1 ulp apart)."""
     spec = FluctuationSpec.from_dict(fluctuation) if fluctuation is not None else None
     mc = mathieu_coefficients(vehicle, float(mach), float(altitude_m), float(alpha_deg))
-    a, b = float(mc.a), float(mc.b)
+    out = _mathieu_part(float(mc.a), float(mc.b), spec, tau_s, variance)
+    al_lat, elevator, trim_note = _lateral_condition(
+        vehicle, altitude_m, mach, alpha_deg, assumptions, alpha_trim_deg, elevator_trim_deg
+    )
+    kw = {} if elevator is None else {"elevator_deg": elevator}
+    model = lateral.linear_model(
+        vehicle, float(mach), float(altitude_m), alpha_deg=al_lat, assumptions=assumptions, **kw
+    )
+    _lateral_part(out, model, spec, assumptions, al_lat, elevator, trim_note)
+    return out
+
+
+def predicted_growth_batch(
+    vehicle,
+    altitude_m,
+    mach,
+    alpha_deg,
+    fluctuations,
+    assumptions="full",
+    tau_s=None,
+    variance=1.0,
+    *,
+    alpha_trim_deg=None,
+    elevator_trim_deg=None,
+) -> list[dict]:
+    """:func:`predicted_growth` of many runs of one vehicle at once: element ``i`` of the list
+    equals ``predicted_growth(vehicle, altitude_m[i], mach[i], alpha_deg[i], fluctuations[i],
+    assumptions[i], tau_s[i], variance, alpha_trim_deg=alpha_trim_deg[i],
+    elevator_trim_deg=elevator_trim_deg[i])`` bit for bit (``tests/test_predictions_batch.py``).
+
+    ``altitude_m`` [m], ``mach``, ``alpha_deg`` [deg]: sequences of one value per run;
+    ``fluctuations``: one fluctuation dict (or None) per run; ``assumptions``, ``tau_s`` [s],
+    ``alpha_trim_deg`` and ``elevator_trim_deg`` [deg]: one value for all runs or a sequence
+    (None entries as in :func:`predicted_growth`).  No ``aircraft_xml`` (the table a is a
+    database build per run).
+
+    What is built once for all runs: the Mathieu coefficients
+    (:func:`hsv_jsbsim.prms.levels.mathieu_coefficients` over every run's condition, one facet-flow
+    evaluation) and the lateral models (:func:`hsv_jsbsim.stability.lateral.linear_model`, one call
+    per assumptions over every run's trim, and their eigenvalues).  What stays per run: the
+    Floquet growth rates of the 1-DOF equation and of the lateral model, whose kernels choose
+    their truncation order, step count and scaling from the largest system they are given, so
+    that a run's k would otherwise depend on which other runs share the call (about 1e-10
+    log10/s for the lateral k); per run it is the same k whatever the batch, bit for bit (the
+    Monte Carlo determinism of ``tests/test_determinism.py``).  The per-run part costs about 2 ms
+    a run; the coefficients and models, built per run, about 15 ms (paper) to 150 ms (full) a run.
+    A bad condition raises InputError for the batch (run the runs one by one to tell which).
+    """
+    n = len(fluctuations)
+    alt = np.array([float(x) for x in altitude_m], dtype=float)
+    ma = np.array([float(x) for x in mach], dtype=float)
+    al = np.array([float(x) for x in alpha_deg], dtype=float)
+    if not (alt.shape == ma.shape == al.shape == (n,)):
+        raise InputError(
+            f"predicted_growth_batch: altitude_m, mach, alpha_deg and fluctuations need one value per run, "
+            f"got {alt.size}, {ma.size}, {al.size} and {n}"
+        )
+
+    def per_run(x, name):
+        if x is None or isinstance(x, (str, int, float)):
+            return [x] * n
+        x = list(x)
+        if len(x) != n:
+            raise InputError(f"predicted_growth_batch: {name} needs one value per run ({n}), got {len(x)}")
+        return x
+
+    asms, taus = per_run(assumptions, "assumptions"), per_run(tau_s, "tau_s")
+    trims, elevs = per_run(alpha_trim_deg, "alpha_trim_deg"), per_run(elevator_trim_deg, "elevator_trim_deg")
+    if n == 0:
+        return []
+    specs = [FluctuationSpec.from_dict(f) if f is not None else None for f in fluctuations]
+    mc = mathieu_coefficients(vehicle, ma, alt, al)
+    outs = [_mathieu_part(float(mc.a[i]), float(mc.b[i]), specs[i], taus[i], variance) for i in range(n)]
+    conds = [_lateral_condition(vehicle, alt[i], ma[i], al[i], asms[i], trims[i], elevs[i]) for i in range(n)]
+    for asm in dict.fromkeys(asms):  # one linear model per assumptions, over its runs
+        idx = [i for i in range(n) if asms[i] == asm]
+        kw = {}
+        if asm == "full":
+            kw["elevator_deg"] = np.array([0.0 if conds[i][1] is None else conds[i][1] for i in idx])
+        model = lateral.linear_model(
+            vehicle, ma[idx], alt[idx], alpha_deg=np.array([conds[i][0] for i in idx]), assumptions=asm, **kw
+        )
+        lam = np.asarray(model.eigenvalues())
+        for j, i in enumerate(idx):
+            one = replace(model, A0=np.array(model.A0[j]), A1=np.array(model.A1[j]))
+            _lateral_part(outs[i], one, specs[i], asm, conds[i][0], conds[i][1], conds[i][2], lam=lam[j])
+    return outs
+
+
+def _mathieu_part(a: float, b: float, spec, tau_s, variance) -> dict:
+    """The 1-DOF part of :func:`predicted_growth`: a, b [1/s^2], ``k_mathieu`` and its note."""
     out = {"a_per_s2": a, "b_per_s2": b, "k_mathieu": None, "mathieu_note": "", "k_lateral": None, "lateral_note": ""}
     scale = spec.peak_scale if spec is not None else 0.0  # b at the sine's peak (amplitude convention)
     if spec is None or spec.model == "sine-additive":
@@ -101,11 +239,6 @@ def predicted_growth(
     elif spec.model == "sine":
         out["k_mathieu"] = float(mathieu.growth_rate(a, scale * b, spec.freq_hz))
         out["mathieu_note"] = f"scale*b = {scale * b:.6g} 1/s^2, f = {spec.freq_hz:g} Hz"
-        if aircraft_xml is not None:
-            a_tab = table_mathieu_a(vehicle, aircraft_xml, mach, altitude_m, alpha_deg)
-            if a_tab is not None:
-                out["a_table_per_s2"] = a_tab
-                out["k_mathieu_table"] = float(mathieu.growth_rate(a_tab, scale * b, spec.freq_hz))
     elif spec.model == "multi-sine":
         res = mathieu.multi_frequency_growth_rate(
             a, [scale * amp * b for amp in spec.amplitudes], list(spec.freqs_hz), phases_rad=spec.phases_rad
@@ -123,30 +256,39 @@ def predicted_growth(
                 )
             )
             out["mathieu_note"] = f"small-noise Lyapunov exponent, OU tau = {float(tau):.3g} s"
+    return out
+
+
+def _lateral_condition(vehicle, altitude_m, mach, alpha_deg, assumptions, alpha_trim_deg, elevator_trim_deg):
+    """Where :func:`predicted_growth` builds the lateral model: ``(alpha [deg], elevator [deg] or
+    None for the model's default 0, the note's trim clause)``."""
     trim_note = ""
-    kw = {}
+    elevator = None
     al_lat = float(alpha_deg)
     if assumptions == "full":
         if alpha_trim_deg is not None or elevator_trim_deg is not None:
             al_lat = float(alpha_deg if alpha_trim_deg is None else alpha_trim_deg)
-            kw["elevator_deg"] = float(0.0 if elevator_trim_deg is None else elevator_trim_deg)
-            trim_note = f", at the run's trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
+            elevator = float(0.0 if elevator_trim_deg is None else elevator_trim_deg)
+            trim_note = f", at the run's trim alpha {al_lat:.4f} deg, elevator {elevator:.4f} deg"
         else:
             try:
                 comp = build_default_components(vehicle)
-                al_lat, kw["elevator_deg"] = vertical_trim(vehicle, comp, float(altitude_m), float(mach))
-                trim_note = (
-                    f", at the tables' vertical trim alpha {al_lat:.4f} deg, elevator {kw['elevator_deg']:.4f} deg"
-                )
+                al_lat, elevator = vertical_trim(vehicle, comp, float(altitude_m), float(mach))
+                trim_note = f", at the tables' vertical trim alpha {al_lat:.4f} deg, elevator {elevator:.4f} deg"
             except InputError:
                 trim_note = f", untrimmed (no vertical trim): alpha {al_lat:g} deg, elevator 0"
-    model = lateral.linear_model(
-        vehicle, float(mach), float(altitude_m), alpha_deg=al_lat, assumptions=assumptions, **kw
-    )
-    lam = np.asarray(model.eigenvalues())
+    return al_lat, elevator, trim_note
+
+
+def _lateral_part(out: dict, model, spec, assumptions, al_lat, elevator, trim_note, lam=None) -> None:
+    """The lateral part of :func:`predicted_growth`, added to ``out``: the lateral model's k (at one
+    condition), its unforced roots (``lam``: their eigenvalues when already computed) and the
+    mechanisms."""
+    scale = spec.peak_scale if spec is not None else 0.0
+    lam = np.asarray(model.eigenvalues() if lam is None else lam)
     out["k_lateral_unforced"] = float(np.max(lam.real) / math.log(10.0))
     out["lateral_alpha_deg"] = al_lat
-    out["lateral_elevator_deg"] = float(kw.get("elevator_deg", 0.0))
+    out["lateral_elevator_deg"] = float(0.0 if elevator is None else elevator)
     if spec is None or spec.model in ("sine", "sine-additive"):
         f = spec.freq_hz if spec is not None else 1.0
         s = scale if spec is not None and spec.parametric else 0.0
@@ -165,12 +307,12 @@ def predicted_growth(
     out["mechanism_linear_note"] = (
         f"unforced roots of the 4-state lateral model ({assumptions}{trim_note}) and the {forced_note}"
     )
+    a = out["a_per_s2"]
     out["mechanism_paper"] = (
         str(paper_mechanism(a, out["k_mathieu"]))
         if out["k_mathieu"] is not None
         else ("static_divergence" if a < 0 else "undetermined")
     )
-    return out
 
 
 def run_mechanism_attrs(attrs, pred) -> dict:
