@@ -165,6 +165,16 @@ def run_one(spec: dict) -> dict:
     return row
 
 
+def _run_without_predictions(spec: dict) -> dict:
+    """:func:`run_one` without the reduced-model predictions (the Dask task of a study: its
+    client adds them, for all the runs of a part at once, :func:`hsv_jsbsim.batch.worker.predict_rows`);
+    ``wall_time_s`` is then the JSBSim run and its growth fit."""
+    t0 = time.perf_counter()
+    row = worker.evaluate(spec, _worker_cache(), predict=False)
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
 def _worker_address() -> str:
     try:
         from distributed import get_worker
@@ -259,14 +269,27 @@ class StudyOutcome:
     """What :func:`run_study` did: counts, the store folder and times [s]: ``elapsed_s`` in
     all, ``startup_s`` starting or connecting to the cluster (and the workers' imports),
     ``run_phase_s`` from then to the last row written (opening the store, sampling, submitting,
-    running, writing; the rest of ``elapsed_s`` is closing the cluster)."""
+    running, predicting, writing; the rest of ``elapsed_s`` is closing the cluster), and
+    ``predictions_s`` of it spent on the reduced-model predictions in this process (while the
+    workers fly the next runs)."""
 
     def __init__(
-        self, out_dir, n_runs, n_skipped, n_done, n_failed, elapsed_s, n_workers, startup_s=0.0, run_phase_s=0.0
+        self,
+        out_dir,
+        n_runs,
+        n_skipped,
+        n_done,
+        n_failed,
+        elapsed_s,
+        n_workers,
+        startup_s=0.0,
+        run_phase_s=0.0,
+        predictions_s=0.0,
     ):
         self.out_dir, self.n_runs, self.n_skipped = Path(out_dir), n_runs, n_skipped
         self.n_done, self.n_failed, self.elapsed_s = n_done, n_failed, elapsed_s
         self.n_workers, self.startup_s, self.run_phase_s = n_workers, startup_s, run_phase_s
+        self.predictions_s = predictions_s
 
     def __repr__(self):
         return (
@@ -381,7 +404,10 @@ def run_study(
         stored, stored_failed = store.stored_ids(), store.n_failed()
         bar = _progress(study.n_runs, len(stored), stored_failed, stream, enabled=progress)
         collector = _Collector(store, study.config["outputs"], bar, len(stored), stored_failed, client)
-        collector.collect(_submit(client, study, stored, run_fn))
+        futures = _submit(client, study, stored, run_fn)
+        if run_fn is run_one:  # while the first runs fly: the predictions' one-time set-up
+            collector.warm([s for _, s in futures.values()])
+        collector.collect(futures)
         run_phase_s = time.monotonic() - t_submit
     except _Gone as exc:
         gone = exc
@@ -404,6 +430,7 @@ def run_study(
         n_workers,
         t_submit - t_start,
         run_phase_s,
+        collector.predictions_s,
     )
 
 
@@ -514,15 +541,15 @@ def _check_workers(client, run_fn) -> str:
 
 
 def _submit(client, study: Study, stored: set[int], run_fn) -> dict:
-    """Submit every run not yet stored; returns ``{future key: (future, spec)}``."""
+    """Submit every run not yet stored; returns ``{future key: (future, spec)}``.  The real
+    :func:`run_one` runs without its predictions on the workers (the collector adds them)."""
     tag = study.fingerprint()[:12]
+    task = _run_without_predictions if run_fn is run_one else run_fn
     futures = {}
     for s in study.specs():
         if s["run_id"] in stored:
             continue
-        f = client.submit(
-            _run_on_worker, run_fn, s, key=f"hsv-mc-{tag}-{s['run_id']}", retries=study.retries, pure=False
-        )
+        f = client.submit(_run_on_worker, task, s, key=f"hsv-mc-{tag}-{s['run_id']}", retries=study.retries, pure=False)
         futures[f.key] = (f, s)
     return futures
 
@@ -537,8 +564,10 @@ class _Collector:
         self.n_stored = n_stored
         self.n_stored_failed = int(n_stored_failed)
         self.n_done = self.n_failed = 0
-        self.buffer: list[dict] = []
+        self.buffer: list[tuple[dict, dict]] = []  # (spec, run output) until the next part
         self.first_buffered: float | None = None
+        self.cache: dict = {}  # vehicles and models of the predictions, kept between parts
+        self.predictions_s = 0.0  # time spent predicting in this process
         self.requeued: dict[str, int] = {}
         self._health_t = time.monotonic()
         self._workerless_since: float | None = None
@@ -580,11 +609,8 @@ class _Collector:
                     ac.add(f)
                     continue
                 spec = futures.pop(f.key)[1]
-                history = out.pop("history", None)
-                if history is not None:
-                    self.store.write_history(spec["run_id"], history)
                 f.release()
-                self._add(_complete_row(spec, out))
+                self._add(spec, out)
             self.flush(force=False)
             _advance(self.bar, self.n_stored + self.n_done, self.n_stored_failed + self.n_failed)
         self.flush(force=True)
@@ -613,22 +639,56 @@ class _Collector:
                 return None
             return _failed_row(exc)
 
-    def _add(self, row: dict) -> None:
+    def _add(self, spec: dict, out: dict) -> None:
         self.n_done += 1
-        self.n_failed += bool(row["error"])
-        self.buffer.append(row)
+        self.n_failed += bool(out.get("error"))
+        self.buffer.append((spec, out))
         if self.first_buffered is None:
             self.first_buffered = time.monotonic()
 
     def flush(self, force: bool) -> None:
-        """Write the buffered rows as one part when full, old enough or ``force``."""
+        """Write the buffered runs as one part when full, old enough or ``force``: their
+        predictions first (:meth:`_predict`), then each saved history, then the rows."""
         if not self.buffer:
             return
         first = self.first_buffered  # set with the first buffered row
         age_s = 0.0 if first is None else time.monotonic() - first
         if force or len(self.buffer) >= self.part_rows or age_s >= self.flush_interval_s:
-            self.store.write_rows(self.buffer)
+            self._predict()
+            rows = []
+            for spec, out in self.buffer:
+                history = out.pop("history", None)
+                if history is not None:
+                    self.store.write_history(spec["run_id"], history)
+                rows.append(_complete_row(spec, out))
+            self.store.write_rows(rows)
             self.buffer, self.first_buffered = [], None
+
+    def _predict(self) -> None:
+        """The reduced-model predictions of the buffered runs that lack them, all at once
+        (:func:`hsv_jsbsim.batch.worker.predict_rows`); a run whose prediction raised is stored
+        as failed with that error, as if its worker had raised it (an InputError at once; any
+        other error is not the run's to retry here: it would raise again)."""
+        pending = [i for i, (_, out) in enumerate(self.buffer) if worker.PENDING in out]
+        if not pending:
+            return
+        t0 = time.perf_counter()
+        try:
+            errors = worker.predict_rows([self.buffer[i][1] for i in pending], self.cache)
+        finally:
+            self.predictions_s += time.perf_counter() - t0
+        for i, err in zip(pending, errors, strict=True):
+            if err is not None:
+                spec, out = self.buffer[i]
+                self.buffer[i] = (spec, dict(_failed_row(err), worker=out.get("worker", "")))
+                self.n_failed += 1
+
+    def warm(self, specs) -> None:
+        """Build the predictions' caches for the first spec of ``specs`` (the runs are going)."""
+        if specs:
+            t0 = time.perf_counter()
+            worker.warm_predictions(specs[0], self.cache)
+            self.predictions_s += time.perf_counter() - t0
 
 
 def _finish(collector, bar, client, cluster, store) -> None:

@@ -42,6 +42,7 @@ run is bit for bit the one a freshly loaded FDM flies: :func:`hsv_jsbsim.jsbsim.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 import warnings
@@ -50,7 +51,7 @@ import numpy as np
 
 from hsv_jsbsim.batch.envelope import check_aircraft_covers
 from hsv_jsbsim.jsbsim import simulation
-from hsv_jsbsim.jsbsim.predictions import predicted_growth, run_mechanism_attrs
+from hsv_jsbsim.jsbsim.predictions import predicted_growth_batch, run_mechanism_attrs
 from hsv_jsbsim.stability import growth
 from hsv_jsbsim.vehicle.geometry import Vehicle, load_vehicle
 
@@ -117,8 +118,27 @@ def _fluctuation(spec: dict) -> dict | None:
     return out
 
 
-def evaluate(spec: dict, cache: dict) -> dict:
-    """The result row of one run (see :func:`hsv_jsbsim.batch.runner.run_one`)."""
+#: The key of a row from ``evaluate(..., predict=False)`` that holds what its predictions need.
+PENDING = "_predict"
+
+
+def evaluate(spec: dict, cache: dict, *, predict: bool = True) -> dict:
+    """The result row of one run (see :func:`hsv_jsbsim.batch.runner.run_one`).
+
+    ``predict=False``: the JSBSim run only; the row lacks the reduced-model columns and holds
+    under :data:`PENDING` what :func:`predict_rows` needs to add them (a study's client adds them
+    for many runs at once).  ``predict=True`` is that followed by ``predict_rows([row])``, and
+    raises what the predictions raise."""
+    row = _fly(spec, cache)
+    if predict:
+        err = predict_rows([row], cache)[0]
+        if err is not None:
+            raise err
+    return row
+
+
+def _fly(spec: dict, cache: dict) -> dict:
+    """The JSBSim run of ``spec`` and what follows from it alone (the row without predictions)."""
     vehicle = _vehicle(spec["vehicle"], float(spec["cg_offset_m"]), cache)
     ref = _aircraft(vehicle, "full", cache)
     notes = []
@@ -140,26 +160,12 @@ def evaluate(spec: dict, cache: dict) -> dict:
             fdm_pool=_fdm_pool(cache),
         )
         sim_time_s = time.perf_counter() - t0
-        attrs = df.attrs
-        alpha_c = (
-            float(attrs.get("alpha_trim_deg", spec["alpha_deg"]))
-            if spec["assumptions"] == "full"
-            else float(spec["alpha_deg"])
-        )
-        pred = predicted_growth(
-            vehicle,
-            spec["altitude_m"],
-            spec["mach"],
-            alpha_deg=alpha_c,
-            fluctuation=_fluctuation(spec),
-            assumptions=spec["assumptions"],
-            tau_s=attrs.get("tau_s"),
-            alpha_trim_deg=attrs.get("alpha_trim_deg"),
-            elevator_trim_deg=attrs.get("elevator_trim_deg"),
-        )
-        k_m = math.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"])
-        k_l = math.nan if pred["k_lateral"] is None else float(pred["k_lateral"])
-        lat_note = "" if pred["k_lateral"] is not None else f"k_lateral NaN: {pred['lateral_note']}"
+    attrs = df.attrs
+    alpha_c = (
+        float(attrs.get("alpha_trim_deg", spec["alpha_deg"]))
+        if spec["assumptions"] == "full"
+        else float(spec["alpha_deg"])
+    )
     k_jsbsim = float(attrs.get("k_log10_per_s", math.nan))
     ci = list(attrs.get("k_ci_log10_per_s") or [math.nan, math.nan])
     verdict = str(attrs.get("k_verdict") or "undetermined")
@@ -183,32 +189,131 @@ def evaluate(spec: dict, cache: dict) -> dict:
             notes.append(str(attrs["k_note"]))
         if attrs.get("k_too_short"):
             notes.append("k_jsbsim from a record too short to judge")
-    if lat_note:
-        notes.append(lat_note)
-    notes += sorted({f"{w.category.__name__}: {w.message}" for w in caught})
     beta = df["beta_deg"].to_numpy(dtype=float)
-    mech = run_mechanism_attrs(attrs, pred)
-    df.attrs.update(mech)
     row = {
         "k_jsbsim": k_jsbsim,
-        "k_mathieu": k_m,
-        "k_lateral": k_l,
         "k_jsbsim_ci_lo": float(ci[0]),
         "k_jsbsim_ci_hi": float(ci[1]),
         "k_jsbsim_verdict": verdict,
-        "k_lateral_unforced": float(pred["k_lateral_unforced"]),
-        "mechanism": mech["mechanism"],
-        "mechanism_linear": mech["mechanism_linear"],
-        "mechanism_paper": mech["mechanism_paper"],
         "saturated_share": float(attrs.get("saturated_share", math.nan)),
         "saturation_amplitude_deg": float(attrs.get("saturation_amplitude_deg", math.nan)),
-        "resonance_bounded": mech["resonance_bounded"],
         "max_abs_beta_deg": float(np.nanmax(np.abs(beta))) if beta.size else math.nan,
         "diverged": bool(attrs.get("diverged", False)),
         "alpha_trim_deg": alpha_c,
         "sim_time_s": sim_time_s,
-        "note": "; ".join(notes),
+    }
+    row[PENDING] = {
+        "vehicle": spec["vehicle"],
+        "cg_offset_m": float(spec["cg_offset_m"]),
+        "altitude_m": spec["altitude_m"],
+        "mach": spec["mach"],
+        "alpha_deg": alpha_c,
+        "fluctuation": _fluctuation(spec),
+        "assumptions": spec["assumptions"],
+        "tau_s": attrs.get("tau_s"),
+        "alpha_trim_deg": attrs.get("alpha_trim_deg"),
+        "elevator_trim_deg": attrs.get("elevator_trim_deg"),
+        "attrs": {k: attrs.get(k) for k in ("diverged", "saturated_share", "beta_bounded")},
+        "notes": notes,
+        "warnings": {f"{w.category.__name__}: {w.message}" for w in caught},
     }
     if spec.get("save_history"):
         row["history"] = df
     return row
+
+
+def predict_rows(rows: list[dict], cache: dict) -> list[BaseException | None]:
+    """Add the reduced-model predictions to rows of ``evaluate(..., predict=False)``, in place.
+
+    The predictions of all the rows of one vehicle (and CG offset) come from one
+    :func:`hsv_jsbsim.jsbsim.predictions.predicted_growth_batch` call; each row's numbers are
+    those of that row predicted alone, bit for bit (``tests/test_predictions_batch.py``), so a
+    study's rows do not depend on which runs were predicted together.  Adds ``k_mathieu``,
+    ``k_lateral``, ``k_lateral_unforced``, the mechanisms, ``resonance_bounded`` and ``note``
+    (the run's notes, the lateral model's when it has no k, the warnings of the run and of its
+    predictions), updates a saved history's ``attrs`` with the mechanisms, and removes
+    :data:`PENDING`.  Returns, per row, None or the exception its prediction raised (that row is
+    left as it was): when a batch raises or warns, its rows are predicted one by one, so that
+    an error or a warning belongs to its own run.
+    """
+    errors: list[BaseException | None] = [None] * len(rows)
+    groups: dict[tuple, list[int]] = {}
+    for i, row in enumerate(rows):
+        p = row[PENDING]
+        groups.setdefault((p["vehicle"], p["cg_offset_m"]), []).append(i)
+    for (name, cg), idx in groups.items():
+        vehicle = _vehicle(name, cg, cache)
+        preds = None
+        if len(idx) > 1:
+            try:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    preds = _predict(vehicle, [rows[i][PENDING] for i in idx])
+                if caught:
+                    preds = None  # warnings must go to their own runs' notes
+            except Exception:  # noqa: BLE001 - the runs one by one tell whose it is
+                preds = None
+        if preds is not None:
+            for i, pred in zip(idx, preds, strict=True):
+                _apply(rows[i], pred, set())
+            continue
+        for i in idx:
+            try:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    pred = _predict(vehicle, [rows[i][PENDING]])[0]
+            except Exception as exc:  # noqa: BLE001 - returned: the caller records the run's failure
+                errors[i] = exc
+                continue
+            _apply(rows[i], pred, {f"{w.category.__name__}: {w.message}" for w in caught})
+    return errors
+
+
+def _predict(vehicle, pending: list[dict]) -> list[dict]:
+    return predicted_growth_batch(
+        vehicle,
+        [p["altitude_m"] for p in pending],
+        [p["mach"] for p in pending],
+        [p["alpha_deg"] for p in pending],
+        [p["fluctuation"] for p in pending],
+        [p["assumptions"] for p in pending],
+        [p["tau_s"] for p in pending],
+        alpha_trim_deg=[p["alpha_trim_deg"] for p in pending],
+        elevator_trim_deg=[p["elevator_trim_deg"] for p in pending],
+    )
+
+
+def _apply(row: dict, pred: dict, prediction_warnings: set) -> None:
+    """Fill ``row`` from its prediction ``pred`` (see :func:`predict_rows`)."""
+    p = row.pop(PENDING)
+    notes = list(p["notes"])
+    if pred["k_lateral"] is None:
+        notes.append(f"k_lateral NaN: {pred['lateral_note']}")
+    notes += sorted(p["warnings"] | prediction_warnings)
+    mech = run_mechanism_attrs(p["attrs"], pred)
+    if "history" in row:
+        row["history"].attrs.update(mech)
+    row["k_mathieu"] = math.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"])
+    row["k_lateral"] = math.nan if pred["k_lateral"] is None else float(pred["k_lateral"])
+    row["k_lateral_unforced"] = float(pred["k_lateral_unforced"])
+    row["mechanism"] = mech["mechanism"]
+    row["mechanism_linear"] = mech["mechanism_linear"]
+    row["mechanism_paper"] = mech["mechanism_paper"]
+    row["resonance_bounded"] = mech["resonance_bounded"]
+    row["note"] = "; ".join(notes)
+
+
+def warm_predictions(spec: dict, cache: dict) -> None:
+    """Build what the predictions of ``spec``'s runs keep between calls (the vehicle, the aircraft
+    tables' aerodynamics and, for ``"full"``, the SAS gain schedule: seconds, once per process)
+    by predicting its nominal condition; nothing is stored, and an error is left to the runs."""
+    try:
+        vehicle = _vehicle(spec["vehicle"], float(spec["cg_offset_m"]), cache)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            predicted_growth_batch(
+                vehicle, [spec["altitude_m"]], [spec["mach"]], [spec["alpha_deg"]], [_fluctuation(spec)],
+                spec["assumptions"], alpha_trim_deg=[spec["alpha_deg"]], elevator_trim_deg=[0.0],
+            )  # fmt: skip
+    except Exception:
+        logging.getLogger(__name__).debug("warming the predictions failed", exc_info=True)

@@ -313,6 +313,22 @@ def aircraft_envelope(xml_path) -> dict | None:
     }
 
 
+_ENVELOPE_CACHE: dict = {}
+
+
+def _cached_envelope(xml_path) -> dict | None:
+    """:func:`aircraft_envelope`, read once per file version (path, modification time and size):
+    a run checks its condition against it, and reading a 7.6 MB aircraft costs 15 ms a run."""
+    path = Path(xml_path)
+    st = path.stat()
+    key = (str(path), st.st_mtime_ns, st.st_size)
+    if key not in _ENVELOPE_CACHE:
+        if len(_ENVELOPE_CACHE) > 16:
+            _ENVELOPE_CACHE.clear()
+        _ENVELOPE_CACHE[key] = aircraft_envelope(path)
+    return _ENVELOPE_CACHE[key]
+
+
 # ---------------------------------------------------------------------------------------------
 # a run: checks, set-up, trim, injection
 # ---------------------------------------------------------------------------------------------
@@ -367,7 +383,7 @@ def _check_condition(ref, altitude_m, mach, alpha_deg, beta0_deg):
         if not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(float(v)):
             raise InputError(f"{name} must be a finite number, got {v!r}")
     check_altitude(altitude_m)
-    env = aircraft_envelope(ref.xml_path)
+    env = _cached_envelope(ref.xml_path)
     if env is not None:
         for name, v, key in (
             ("mach", mach, "mach"),
