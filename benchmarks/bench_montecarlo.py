@@ -1,4 +1,4 @@
-"""Benchmark of the Monte Carlo batch (issue 7): scaling from 1 to 2 workers, and overhead.
+"""Benchmark of the Monte Carlo batch (issues 7, 17): scaling from 1 to 2 workers, and overhead.
 
 The same 40-run study (altitude x Mach grid, 10 s of simulated flight per run at dt = 1 ms,
 parametric sine at 1 Hz, the paper's assumptions so that no run stops early) runs on a local
@@ -6,15 +6,17 @@ Dask cluster of 1 and of 2 single-threaded worker processes, alternately, ``--re
 each, into fresh folders; the fastest of each is kept (the machine is shared).  Printed:
 
 * ``speedup_2_vs_1``: wall time of the whole ``run_study`` call with 1 worker / with 2 workers
-  (target >= 1.7), and the same for the run phase alone (after the cluster is up, before it is
+  (target >= 1.85), and the same for the run phase alone (after the cluster is up, before it is
   closed: the part that grows with the number of runs);
 * ``machine_ceiling``: the speed-up the machine gives at that moment to two independent
-  CPU-bound pure-Python processes (2.0 on two idle cores), the baseline for the above;
+  CPU-bound pure-Python processes (2.0 on two idle cores), the baseline for the above, and
+  ``efficiency`` = speedup / ceiling; the load average says how busy the machine was;
 * ``overhead_fraction``: with 1 worker, the share of the run phase spent outside the JSBSim runs
-  themselves, 1 - sum(sim_time_s) / run_phase (target < 0.05), split into scheduling, sampling
-  and writing (outside ``run_one``) and the reduced-model predictions (k_mathieu, k_lateral,
-  inside ``run_one`` but not JSBSim); and the same share of the whole call, cluster start-up and
-  shut-down included.
+  themselves, 1 - sum(sim_time_s) / run_phase (target < 0.03), split into the part inside
+  ``run_one`` on the worker (outside ``simulate``) and the part outside it (scheduling, the
+  client's reduced-model predictions of the last part, writing); ``predictions_s`` is all the
+  time the client spent predicting (most of it while the worker flies the next runs); and the
+  same share of the whole call, cluster start-up and shut-down included.
 
 Every number is a ratio of times measured in the same run.  Usage:
 ``python benchmarks/bench_montecarlo.py [--runs 40] [--duration 10] [--repeat 2]``.
@@ -23,6 +25,7 @@ Every number is a ratio of times measured in the same run.  Usage:
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import tempfile
 import time
@@ -90,6 +93,8 @@ def _once(study, out, workers):
         "phase": outcome.run_phase_s,
         "sim": float(df["sim_time_s"].sum()),
         "run_one": float(df["wall_time_s"].sum()),
+        "predictions": float(getattr(outcome, "predictions_s", 0.0)),
+        "load": os.getloadavg()[0],
     }
 
 
@@ -106,39 +111,50 @@ def main(argv=None) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="bench_mc_"))
     best: dict[int, dict] = {}
     try:
-        ceilings = []
+        ceilings, ceiling_loads = [], []
         for rep in range(args.repeat):
             ceilings.append(machine_ceiling())
+            ceiling_loads.append(os.getloadavg()[0])
             for workers in (1, 2):
                 r = _once(study, tmp / f"w{workers}-{rep}", workers)
                 print(
                     f"workers={workers} repeat={rep}: {study.n_runs} runs of {args.duration:g} s: "
                     f"{r['elapsed']:.2f} s in all, start-up {r['startup']:.2f} s, run phase "
                     f"{r['phase']:.2f} s; sum of JSBSim runs {r['sim']:.2f} s, of run_one "
-                    f"{r['run_one']:.2f} s"
+                    f"{r['run_one']:.2f} s, client predictions {r['predictions']:.2f} s; load {r['load']:.2f}"
                 )
                 if workers not in best or r["elapsed"] < best[workers]["elapsed"]:
                     best[workers] = r
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     one, two = best[1], best[2]
-    print(f"speedup_2_vs_1 = {one['elapsed'] / two['elapsed']:.3f}   (whole call; target >= 1.7)")
+    ceiling = max(ceilings)
+    speedup = one["elapsed"] / two["elapsed"]
+    print(
+        f"speedup_2_vs_1 = {speedup:.3f}   (whole call; target >= 1.85; machine_ceiling {ceiling:.3f}, "
+        f"efficiency {speedup / ceiling:.3f})"
+    )
     print(f"speedup_2_vs_1_run_phase = {one['phase'] / two['phase']:.3f}")
     print(
-        f"machine_ceiling = {max(ceilings):.3f}   (two CPU-bound pure-Python processes side by "
-        f"side vs one after the other, same run: the most any 2-worker run could gain now)"
+        f"machine_ceiling = {ceiling:.3f}   (two CPU-bound pure-Python processes side by "
+        f"side vs one after the other, same run: the most any 2-worker run could gain now; "
+        f"load average {min(ceiling_loads):.2f}-{max(ceiling_loads):.2f} on {os.cpu_count()} cores)"
     )
     print(
         f"overhead_fraction = {1 - one['sim'] / one['phase']:.4f}   (1 worker, run phase, outside "
-        f"the JSBSim runs; target < 0.05)"
+        f"the JSBSim runs; target < 0.03)"
     )
     print(
-        f"  of which scheduling, sampling, writing = {1 - one['run_one'] / one['phase']:.4f}, "
-        f"reduced-model predictions = {(one['run_one'] - one['sim']) / one['phase']:.4f}"
+        f"  of which outside run_one (scheduling, the last part's predictions, writing) = "
+        f"{1 - one['run_one'] / one['phase']:.4f}, inside run_one outside simulate = "
+        f"{(one['run_one'] - one['sim']) / one['phase']:.4f}; the client predicted for "
+        f"{one['predictions']:.2f} s in all ({one['predictions'] / one['phase']:.4f} of the run phase, "
+        f"mostly while the worker flew)"
     )
     print(
         f"overhead_fraction_whole_call = {1 - one['sim'] / one['elapsed']:.4f}   (cluster start-up "
-        f"and shut-down included)"
+        f"and shut-down included: start-up {one['startup']:.2f} s, shut-down "
+        f"{one['elapsed'] - one['startup'] - one['phase']:.2f} s)"
     )
     return 0
 

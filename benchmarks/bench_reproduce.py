@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_montecarlo import machine_ceiling  # noqa: E402
+from bench_montecarlo import machine_ceiling
 
 TARGETS_S = {"default": 15.0, "quick": 6.0}
 _DONE = re.compile(r"^\[(\d+)/(\d+)\] (.*): done \(([\d.]+) s\)$", re.M)
@@ -36,7 +36,11 @@ def run_once(mode: str, workers: int | None) -> dict:
     """One ``hsv reproduce`` (``mode`` "quick" or "default") into a fresh folder: its wall time,
     each stage's time [s] and the cluster's start-up line."""
     repo = Path(__file__).resolve().parents[1]
-    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=os.pathsep.join(filter(None, [str(repo), os.environ.get("PYTHONPATH")])))
+    env = dict(
+        os.environ,
+        MPLBACKEND="Agg",
+        PYTHONPATH=os.pathsep.join(filter(None, [str(repo), os.environ.get("PYTHONPATH")])),
+    )
     with tempfile.TemporaryDirectory(prefix="bench_reproduce_") as tmp:
         argv = [sys.executable, "-m", "hsv_jsbsim", "reproduce", "--out", str(Path(tmp) / "out")]
         if mode == "quick":

@@ -50,7 +50,6 @@ import math
 import os
 import socket
 import sys
-import threading
 import time
 from concurrent.futures import CancelledError
 from pathlib import Path
@@ -59,7 +58,8 @@ from urllib.parse import urlparse
 from hsv_jsbsim import __version__
 from hsv_jsbsim.batch import worker
 from hsv_jsbsim.batch.envelope import check_envelope, flight_envelope
-from hsv_jsbsim.batch.store import ResultStore, code_fingerprint, load_results
+from hsv_jsbsim.batch.fingerprint import code_fingerprint
+from hsv_jsbsim.batch.store import ResultStore, load_results
 from hsv_jsbsim.batch.study import INPUTS, Study, load_study
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.progress import progress as progress_bar
@@ -137,15 +137,13 @@ def _connected(client) -> bool:
 
 
 # ============================================================================ per-run work
-_LOCAL = threading.local()
-
-
-def _worker_cache() -> dict:
-    """Objects kept between runs in this worker thread (vehicles, aircraft, predictions)."""
-    cache = getattr(_LOCAL, "cache", None)
-    if cache is None:
-        cache = _LOCAL.cache = {}
-    return cache
+#: What runs in a worker process lives in :mod:`hsv_jsbsim.batch.worker` (a worker imports that
+#: module, not this one); the old private names stay here.
+_worker_cache = worker.worker_cache
+_run_without_predictions = worker.run_without_predictions
+_worker_address = worker.worker_address
+_run_on_worker = worker.run_on_worker
+_worker_info = worker.worker_info
 
 
 def run_one(spec: dict) -> dict:
@@ -158,52 +156,13 @@ def run_one(spec: dict) -> dict:
     with the store's output columns (growth rates in log10/s, ``max_abs_beta_deg``,
     ``diverged``, ``wall_time_s``, ``sim_time_s``) and, when ``save_history``, the time history
     as a DataFrame under ``"history"``.  Any exception propagates (Dask retries the run).
+    (A study's workers run :func:`hsv_jsbsim.batch.worker.run_without_predictions` instead, and
+    its client adds the predictions: the same row, bit for bit.)
     """
     t0 = time.perf_counter()
-    row = worker.evaluate(spec, _worker_cache())
+    row = worker.evaluate(spec, worker.worker_cache())
     row["wall_time_s"] = time.perf_counter() - t0
     return row
-
-
-def _run_without_predictions(spec: dict) -> dict:
-    """:func:`run_one` without the reduced-model predictions (the Dask task of a study: its
-    client adds them, for all the runs of a part at once, :func:`hsv_jsbsim.batch.worker.predict_rows`);
-    ``wall_time_s`` is then the JSBSim run and its growth fit."""
-    t0 = time.perf_counter()
-    row = worker.evaluate(spec, _worker_cache(), predict=False)
-    row["wall_time_s"] = time.perf_counter() - t0
-    return row
-
-
-def _worker_address() -> str:
-    try:
-        from distributed import get_worker
-
-        return get_worker().address
-    except Exception:  # noqa: BLE001 - not inside a Dask worker (distributed raises ValueError, older releases others)
-        return f"pid:{os.getpid()}"
-
-
-def _run_on_worker(run_fn, spec: dict) -> dict:
-    """The Dask task: ``run_fn(spec)`` plus the worker's address.
-
-    An :class:`InputError` (a condition the physics refuses, e.g. one the glider cannot be
-    trimmed at) is deterministic, so it is returned as the run's error at once instead of
-    being retried; any other exception propagates and Dask retries the run.
-    """
-    try:
-        row = run_fn(spec)
-    except InputError as exc:
-        row = _failed_row(exc)
-    row["worker"] = _worker_address()
-    return row
-
-
-def _worker_info() -> dict:
-    """Run on every worker before the study: the package version and source fingerprint.
-    Unpickling this function imports this module, and with it every module a run needs, so
-    a run's wall time is the run's."""
-    return {"version": __version__, "code": code_fingerprint(), "pid": os.getpid()}
 
 
 # ============================================================================ scheduler
@@ -299,31 +258,7 @@ class StudyOutcome:
         )
 
 
-def _failed_row(exc: BaseException) -> dict:
-    text = f"{type(exc).__name__}: {exc}".strip()
-    return {
-        "k_jsbsim": math.nan,
-        "k_mathieu": math.nan,
-        "k_lateral": math.nan,
-        "k_jsbsim_ci_lo": math.nan,
-        "k_jsbsim_ci_hi": math.nan,
-        "k_jsbsim_verdict": "",
-        "k_lateral_unforced": math.nan,
-        "mechanism": "",
-        "mechanism_linear": "",
-        "mechanism_paper": "",
-        "saturated_share": math.nan,
-        "saturation_amplitude_deg": math.nan,
-        "resonance_bounded": None,
-        "max_abs_beta_deg": math.nan,
-        "alpha_trim_deg": math.nan,
-        "diverged": None,
-        "error": text,
-        "note": "",
-        "wall_time_s": math.nan,
-        "sim_time_s": math.nan,
-        "worker": "",
-    }
+_failed_row = worker.failed_row
 
 
 def _complete_row(spec: dict, out: dict) -> dict:
@@ -524,7 +459,7 @@ def _check_workers(client, run_fn) -> str:
     """InputError unless every worker runs this package's version and one source tree;
     returns that source fingerprint (this process's for a replaced ``run_fn``)."""
     try:
-        infos = client.run(_worker_info) if run_fn is run_one else {}
+        infos = client.run(worker.worker_info) if run_fn is run_one else {}
     except ImportError as exc:
         raise InputError(f"a worker of the cluster cannot import hsv_jsbsim: {exc}") from None
     bad = {w: i["version"] for w, i in infos.items() if i["version"] != __version__}
@@ -544,12 +479,14 @@ def _submit(client, study: Study, stored: set[int], run_fn) -> dict:
     """Submit every run not yet stored; returns ``{future key: (future, spec)}``.  The real
     :func:`run_one` runs without its predictions on the workers (the collector adds them)."""
     tag = study.fingerprint()[:12]
-    task = _run_without_predictions if run_fn is run_one else run_fn
+    task = worker.run_without_predictions if run_fn is run_one else run_fn
     futures = {}
     for s in study.specs():
         if s["run_id"] in stored:
             continue
-        f = client.submit(_run_on_worker, task, s, key=f"hsv-mc-{tag}-{s['run_id']}", retries=study.retries, pure=False)
+        f = client.submit(
+            worker.run_on_worker, task, s, key=f"hsv-mc-{tag}-{s['run_id']}", retries=study.retries, pure=False
+        )
         futures[f.key] = (f, s)
     return futures
 

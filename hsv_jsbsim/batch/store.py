@@ -40,7 +40,6 @@ message says so and what to do (it stays readable).
 from __future__ import annotations
 
 import fcntl
-import functools
 import hashlib
 import importlib.util
 import json
@@ -55,6 +54,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from hsv_jsbsim import __version__
+from hsv_jsbsim.batch.fingerprint import code_fingerprint
 from hsv_jsbsim.batch.study import INPUTS, Study
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import atomic_write_bytes
@@ -153,24 +153,12 @@ OUTPUT_COLUMNS: dict[str, tuple[pa.DataType, str]] = {
     ),
     "wall_time_s": (
         pa.float64(),
-        "wall-clock time of the run in the worker [s] (all of run_one: simulation and predictions)",
+        "wall-clock time of the run in the worker [s] (the JSBSim run and its growth fit; a study's "
+        "client adds the predictions)",
     ),
     "sim_time_s": (pa.float64(), "wall-clock time inside the JSBSim run itself [s]"),
     "worker": (pa.string(), "the Dask worker that ran it (address); not reproducible"),
 }
-
-
-@functools.lru_cache(maxsize=1)
-def code_fingerprint() -> str:
-    """SHA-256 (first 16 hex digits) of this package's Python sources, read once per process
-    (near when its modules were imported): two processes with the same fingerprint run the
-    same code, whatever ``__version__`` says."""
-    h = hashlib.sha256()
-    pkg = Path(__file__).resolve().parents[1]
-    for p in sorted(pkg.rglob("*.py")):
-        h.update(str(p.relative_to(pkg)).encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()[:16]
 
 
 def schema() -> pa.Schema:

@@ -44,16 +44,24 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+import threading
 import time
 import warnings
 
 import numpy as np
 
+from hsv_jsbsim import __version__
 from hsv_jsbsim.batch.envelope import check_aircraft_covers
+from hsv_jsbsim.batch.fingerprint import code_fingerprint
+from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.jsbsim import simulation
-from hsv_jsbsim.jsbsim.predictions import predicted_growth_batch, run_mechanism_attrs
 from hsv_jsbsim.stability import growth
 from hsv_jsbsim.vehicle.geometry import Vehicle, load_vehicle
+
+# The predictions (hsv_jsbsim.jsbsim.predictions, and with it scipy.signal, scipy.interpolate,
+# the aero database) are imported where they are used: a study's workers do not predict, and
+# a worker process that imports only what a run needs starts a second sooner.
 
 
 def _vehicle(name: str, cg_offset_m: float, cache: dict):
@@ -270,6 +278,8 @@ def predict_rows(rows: list[dict], cache: dict) -> list[BaseException | None]:
 
 
 def _predict(vehicle, pending: list[dict]) -> list[dict]:
+    from hsv_jsbsim.jsbsim.predictions import predicted_growth_batch
+
     return predicted_growth_batch(
         vehicle,
         [p["altitude_m"] for p in pending],
@@ -285,6 +295,8 @@ def _predict(vehicle, pending: list[dict]) -> list[dict]:
 
 def _apply(row: dict, pred: dict, prediction_warnings: set) -> None:
     """Fill ``row`` from its prediction ``pred`` (see :func:`predict_rows`)."""
+    from hsv_jsbsim.jsbsim.predictions import run_mechanism_attrs
+
     p = row.pop(PENDING)
     notes = list(p["notes"])
     if pred["k_lateral"] is None:
@@ -307,6 +319,8 @@ def warm_predictions(spec: dict, cache: dict) -> None:
     """Build what the predictions of ``spec``'s runs keep between calls (the vehicle, the aircraft
     tables' aerodynamics and, for ``"full"``, the SAS gain schedule: seconds, once per process)
     by predicting its nominal condition; nothing is stored, and an error is left to the runs."""
+    from hsv_jsbsim.jsbsim.predictions import predicted_growth_batch
+
     try:
         vehicle = _vehicle(spec["vehicle"], float(spec["cg_offset_m"]), cache)
         with warnings.catch_warnings():
@@ -317,3 +331,84 @@ def warm_predictions(spec: dict, cache: dict) -> None:
             )  # fmt: skip
     except Exception:
         logging.getLogger(__name__).debug("warming the predictions failed", exc_info=True)
+
+
+# ============================================================================ in a Dask worker
+_LOCAL = threading.local()
+
+
+def worker_cache() -> dict:
+    """Objects kept between runs in this worker thread (vehicles, aircraft, the FDM pool)."""
+    cache = getattr(_LOCAL, "cache", None)
+    if cache is None:
+        cache = _LOCAL.cache = {}
+    return cache
+
+
+def run_without_predictions(spec: dict) -> dict:
+    """:func:`hsv_jsbsim.batch.runner.run_one` without the reduced-model predictions: the Dask
+    task of a study (its client adds them, for all the runs of a part at once,
+    :func:`predict_rows`); ``wall_time_s`` is the JSBSim run and its growth fit."""
+    t0 = time.perf_counter()
+    row = evaluate(spec, worker_cache(), predict=False)
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+def worker_address() -> str:
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except Exception:  # noqa: BLE001 - not inside a Dask worker (distributed raises ValueError, older releases others)
+        return f"pid:{os.getpid()}"
+
+
+def run_on_worker(run_fn, spec: dict) -> dict:
+    """The Dask task: ``run_fn(spec)`` plus the worker's address.
+
+    An :class:`InputError` (a condition the physics refuses, e.g. one the glider cannot be
+    trimmed at) is deterministic, so it is returned as the run's error at once instead of
+    being retried; any other exception propagates and Dask retries the run.
+    """
+    try:
+        row = run_fn(spec)
+    except InputError as exc:
+        row = failed_row(exc)
+    row["worker"] = worker_address()
+    return row
+
+
+def worker_info() -> dict:
+    """Run on every worker before the study: the package version and source fingerprint.
+    Unpickling this function imports this module, and with it every module a run needs, so
+    a run's wall time is the run's."""
+    return {"version": __version__, "code": code_fingerprint(), "pid": os.getpid()}
+
+
+def failed_row(exc: BaseException) -> dict:
+    """The output of a run that failed with ``exc``: NaN results and the error text."""
+    text = f"{type(exc).__name__}: {exc}".strip()
+    return {
+        "k_jsbsim": math.nan,
+        "k_mathieu": math.nan,
+        "k_lateral": math.nan,
+        "k_jsbsim_ci_lo": math.nan,
+        "k_jsbsim_ci_hi": math.nan,
+        "k_jsbsim_verdict": "",
+        "k_lateral_unforced": math.nan,
+        "mechanism": "",
+        "mechanism_linear": "",
+        "mechanism_paper": "",
+        "saturated_share": math.nan,
+        "saturation_amplitude_deg": math.nan,
+        "resonance_bounded": None,
+        "max_abs_beta_deg": math.nan,
+        "alpha_trim_deg": math.nan,
+        "diverged": None,
+        "error": text,
+        "note": "",
+        "wall_time_s": math.nan,
+        "sim_time_s": math.nan,
+        "worker": "",
+    }
