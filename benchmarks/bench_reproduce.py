@@ -29,7 +29,7 @@ from bench_montecarlo import machine_ceiling
 
 TARGETS_S = {"default": 15.0, "quick": 6.0}
 _DONE = re.compile(r"^\[(\d+)/(\d+)\] (.*): done \(([\d.]+) s\)$", re.M)
-_CLUSTER = re.compile(r"^hsv reproduce: local Dask cluster of (\d+) workers? ready in ([\d.]+) s", re.M)
+_CLUSTER = re.compile(r"^hsv reproduce: local Dask cluster of (\d+) workers? ready after ([\d.]+) s", re.M)
 
 
 def run_once(mode: str, workers: int | None) -> dict:

@@ -47,7 +47,6 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import socket
 import sys
 import time
@@ -57,6 +56,7 @@ from urllib.parse import urlparse
 
 from hsv_jsbsim import __version__
 from hsv_jsbsim.batch import worker
+from hsv_jsbsim.batch.cluster import check_workers_option, close_local_cluster, start_local_cluster
 from hsv_jsbsim.batch.envelope import check_envelope, flight_envelope
 from hsv_jsbsim.batch.fingerprint import code_fingerprint
 from hsv_jsbsim.batch.store import ResultStore, load_results
@@ -304,26 +304,34 @@ def run_study(
     progress: bool = True,
     run_fn=None,
     stream=None,
+    client=None,
 ) -> StudyOutcome:
     """Run a study (a :class:`Study` or the path of its TOML file) into ``out_dir``.
 
     ``workers``: the number of single-threaded worker processes of the local cluster (default:
     the number of cores); ``scheduler``: ``tcp://HOST:PORT`` of an existing Dask scheduler to use
-    instead (its workers must import this package); ``resume``: continue a study already in
-    ``out_dir``, running only the ids not yet stored.  ``run_fn`` replaces :func:`run_one` (a
-    picklable top-level callable with the same contract, for tests of the machinery).  Every
-    bad input raises InputError before any run starts.  Returns a :class:`StudyOutcome`.
+    instead (its workers must import this package); ``client``: a connected
+    :class:`distributed.Client` to use instead of either, left open (``hsv reproduce`` shares
+    one cluster between its stages: :class:`hsv_jsbsim.batch.cluster.SharedCluster`);
+    ``resume``: continue a study already in ``out_dir``, running only the ids not yet stored.
+    ``run_fn`` replaces :func:`run_one` (a picklable top-level callable with the same contract,
+    for tests of the machinery).  Every bad input raises InputError before any run starts.
+    Returns a :class:`StudyOutcome`.
     """
+    if client is not None and (workers is not None or scheduler is not None):
+        raise InputError("give a Dask client, or --workers / --scheduler, not both")
     study, done = _prepare(study, out_dir, workers, scheduler, resume)
     if len(done) >= study.n_runs:  # nothing left: no cluster needed
         return _nothing_left(study, out_dir, resume, progress, stream)
     run_fn = run_one if run_fn is None else run_fn
     t_start = time.monotonic()
-    cluster = client = store = bar = collector = None
+    given = client
+    cluster = store = bar = collector = None
     gone = None
     quiet = _QuietDask().__enter__()
     try:
-        cluster, client = _connect(scheduler, workers, progress, stream)
+        if given is None:
+            cluster, client = _connect(scheduler, workers, progress, stream)
         try:
             code = _check_workers(client, run_fn)
             n_workers = len(client.nthreads())
@@ -348,7 +356,7 @@ def run_study(
         gone = exc
     finally:
         try:
-            _finish(collector, bar, client, cluster, store)
+            _finish(collector, bar, None if given is not None else client, cluster, store)
         finally:
             if gone is None:  # a lost client logs its cancelled reconnection later still
                 quiet.__exit__(None, None, None)
@@ -390,8 +398,7 @@ def _prepare(study, out_dir, workers, scheduler, resume) -> tuple[Study, set[int
         study = load_study(study)
     if workers is not None and scheduler is not None:
         raise InputError("give either --workers (local cluster) or --scheduler, not both")
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise InputError(f"--workers must be a positive integer, got {workers!r}")
+    check_workers_option(workers)
     if scheduler is not None:
         check_scheduler(scheduler)
     existing = ResultStore.check(out_dir, study, resume=resume)  # before starting anything
@@ -415,7 +422,7 @@ def _nothing_left(study: Study, out_dir, resume: bool, progress: bool, stream) -
 def _connect(scheduler: str | None, workers: int | None, progress: bool, stream):
     """``(cluster, client)``: a new local cluster of ``workers`` single-threaded processes
     (cluster None when connecting to ``scheduler`` instead)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         try:
@@ -431,25 +438,7 @@ def _connect(scheduler: str | None, workers: int | None, progress: bool, stream)
             _close_client(client)
             raise InputError(f"scheduler {scheduler} went away while waiting for its workers ({exc})") from None
         return None, client
-    n = workers or os.cpu_count() or 1
-    # every socket on 127.0.0.1, the dashboard on a free port; JSBSIM_DEBUG=0: JSBSim
-    # prints its banner at every FGFDMExec construction otherwise, into our stdout
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address="127.0.0.1:0",
-        silence_logs=logging.CRITICAL,
-        env={"JSBSIM_DEBUG": os.environ.get("JSBSIM_DEBUG", "0")},
-        # Ctrl-C reaches the workers too (one process group): they ignore it, this process handles it
-        preload=["hsv_jsbsim.batch.worker_signals"],
-    )
-    try:
-        client = Client(cluster)
-    except BaseException:
-        cluster.close()
-        raise
+    cluster, client = start_local_cluster(workers)
     if progress:
         print(f"Dask dashboard: {client.dashboard_link}", file=sys.stderr if stream is None else stream)
     return cluster, client
@@ -638,10 +627,10 @@ def _finish(collector, bar, client, cluster, store) -> None:
         if bar is not None:
             _close_progress(bar)
         try:
-            if client is not None:
-                _close_client(client)
             if cluster is not None:
-                cluster.close()
+                close_local_cluster(client, cluster, timeout_s=SCHEDULER_TIMEOUT_S)
+            elif client is not None:
+                _close_client(client)
         finally:
             if store is not None:
                 store.close()

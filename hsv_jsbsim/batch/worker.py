@@ -412,3 +412,19 @@ def failed_row(exc: BaseException) -> dict:
         "sim_time_s": math.nan,
         "worker": "",
     }
+
+
+# ============================================================================ one simulate call
+def simulate_task(vehicle, kwargs: dict):
+    """One :func:`hsv_jsbsim.jsbsim.simulation.simulate` of ``vehicle`` with ``kwargs`` in this
+    worker (the Dask task of ``hsv reproduce``'s JSBSim runs): :func:`simulate_pooled` with this
+    worker thread's cache."""
+    return simulate_pooled(vehicle, kwargs, worker_cache())
+
+
+def simulate_pooled(vehicle, kwargs: dict, cache: dict):
+    """``simulate(vehicle, **kwargs)`` with the aircraft resolved once per ``cache`` (per vehicle
+    object) and the FDM from the cache's pool: the same history, bit for bit, as a plain
+    ``simulate(vehicle, **kwargs)`` on a freshly loaded FDM (:mod:`hsv_jsbsim.jsbsim.fdm`)."""
+    ref = _aircraft(vehicle, "full", cache)
+    return simulation.simulate(vehicle, **kwargs, root_dir=ref.root_dir, fdm_pool=_fdm_pool(cache))

@@ -9,6 +9,7 @@ aircraft's tables imply at small beta.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import replace
 
@@ -150,6 +151,16 @@ def _predicted_growth_reference(
     )
     _lateral_part(out, model, spec, assumptions, al_lat, elevator, trim_note)
     return out
+
+
+def warm_up(vehicle, assumptions=("paper", "full")) -> None:
+    """Build what :func:`predicted_growth` keeps between calls for ``vehicle`` (seconds, once per
+    process: the aircraft tables' aerodynamics and, for ``"full"``, the SAS gain schedule of the
+    lateral model, :func:`hsv_jsbsim.stability.schedule.schedule_for`), e.g. while JSBSim runs fly
+    in other processes.  Changes no number; an error is left to the predictions themselves."""
+    for asm in assumptions:
+        with contextlib.suppress(InputError):
+            lateral.linear_model(vehicle, 10.0, 20000.0, 0.0, asm)
 
 
 def predicted_growth_batch(

@@ -30,6 +30,7 @@ from hsv_jsbsim.io.markdown import markdown_table  # re-exported for callers of 
 from hsv_jsbsim.io.progress import note, progress_callback
 
 if TYPE_CHECKING:
+    from hsv_jsbsim.batch.cluster import SharedCluster
     from hsv_jsbsim.vehicle.geometry import Vehicle
 
 __all__ = ["Context", "Section", "markdown_table", "markdown_to_html", "run_stages", "write_report"]
@@ -48,14 +49,17 @@ class Section:
 
 @dataclass
 class Context:
-    """What every stage gets: the output folder, the quick flag, shared results and whether to
-    show progress on stderr."""
+    """What every stage gets: the output folder, the quick flag, shared results, whether to
+    show progress on stderr, and the local Dask cluster that the stages' JSBSim runs share
+    (``cluster``, a :class:`hsv_jsbsim.batch.cluster.SharedCluster`; None: the runs of stage 5
+    fly in this process and stage 6 starts a cluster of its own)."""
 
     out_dir: Path
     quick: bool
     vehicle: Vehicle
     results: dict = field(default_factory=dict)
     progress: bool = True
+    cluster: SharedCluster | None = None
 
     def steps(self, desc: str, total: int, unit: str = "step"):
         """A ``callback(done, total)`` drawing the progress of a long part of a stage on stderr
@@ -72,9 +76,14 @@ class Context:
         return self.out_dir / f"{name}.png"
 
 
-def run_stages(ctx: Context, stages: Sequence[tuple[str, Callable[[Context], Section]]]) -> list[Section]:
+def run_stages(
+    ctx: Context,
+    stages: Sequence[tuple[str, Callable[[Context], Section]]],
+    after_stage: Callable[[Callable[[Context], Section]], None] | None = None,
+) -> list[Section]:
     """Run ``stages`` in order with a progress line each on stderr as it starts and when it is
-    done (title, time taken), unless ``ctx.progress`` is False."""
+    done (title, time taken), unless ``ctx.progress`` is False; ``after_stage(fn)`` is called
+    after each stage function ``fn``."""
     sections = []
     for i, (title, fn) in enumerate(stages, start=1):
         t0 = time.perf_counter()
@@ -83,6 +92,8 @@ def run_stages(ctx: Context, stages: Sequence[tuple[str, Callable[[Context], Sec
         ctx.results[fn.__name__] = section.numbers
         note(f"[{i}/{len(stages)}] {title}: done ({time.perf_counter() - t0:.1f} s)", enabled=ctx.progress)
         sections.append(section)
+        if after_stage is not None:
+            after_stage(fn)
     return sections
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hsv_jsbsim.batch.cluster import SharedCluster, check_workers_option
 from hsv_jsbsim.io.files import make_output_dir
 from hsv_jsbsim.report.analyses import tongue_scale
 from hsv_jsbsim.report.document import Context, Section, run_stages, write_report
@@ -26,6 +27,7 @@ from hsv_jsbsim.vehicle.geometry import default_vehicle, load_vehicle
 
 __all__ = [
     "STAGES",
+    "CLUSTER_STAGES",
     "reproduce",
     "Context",
     "Section",
@@ -60,13 +62,31 @@ STAGES = [
 ]
 
 
-def reproduce(out_dir="reproduce_out", quick: bool = False, vehicle=None, *, progress: bool = True) -> Path:
+#: The stages whose JSBSim runs use the shared local Dask cluster (it closes after the last).
+CLUSTER_STAGES = (stage_jsbsim, stage_montecarlo)
+
+
+def reproduce(
+    out_dir="reproduce_out", quick: bool = False, vehicle=None, *, progress: bool = True, workers: int | None = None
+) -> Path:
     """Run every stage of the reproduction into ``out_dir`` (created); return the path of
     ``report.md``.  ``vehicle``: a shipped name or a file (default: the default vehicle).
-    ``progress``: a line per stage and the long stages' progress bars on stderr (False: none)."""
+    ``progress``: a line per stage and the long stages' progress bars on stderr (False: none).
+    ``workers``: worker processes of the one local Dask cluster that every stage's JSBSim runs
+    share (default: one per core; :class:`hsv_jsbsim.batch.cluster.SharedCluster`): it starts
+    in the background with the first stage, runs stage 5's runs in parallel and stage 6's
+    Monte Carlo, and closes while the last stage computes."""
+    check_workers_option(workers)
     out = Path(out_dir)
     make_output_dir(out)
     v = default_vehicle() if vehicle is None else load_vehicle(vehicle)
-    ctx = Context(out_dir=out, quick=quick, vehicle=v, progress=progress)
-    sections = run_stages(ctx, STAGES)
-    return write_report(ctx, sections)
+    with SharedCluster(workers, progress=progress, label="hsv reproduce") as cluster:
+        ctx = Context(out_dir=out, quick=quick, vehicle=v, progress=progress, cluster=cluster)
+        last = max(i for i, (_, fn) in enumerate(STAGES) if fn in CLUSTER_STAGES)
+
+        def after(fn):
+            if fn is STAGES[last][1]:
+                cluster.close(wait=False)  # while the conclusions compute
+
+        sections = run_stages(ctx, STAGES, after_stage=after)
+        return write_report(ctx, sections)

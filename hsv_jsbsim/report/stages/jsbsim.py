@@ -1,14 +1,19 @@
-"""Stage 5: JSBSim runs at 20 km, Mach 10 under the paper's assumptions and full physics."""
+"""Stage 5: JSBSim runs at 20 km, Mach 10 under the paper's assumptions and full physics.
+
+The 14 runs are independent: they fly in parallel on the worker processes of the cluster that
+the whole ``hsv reproduce`` shares (``ctx.cluster``, :func:`hsv_jsbsim.batch.cluster.simulate_many`),
+or one after another in this process without one; the numbers are the same, bit for bit.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
+from hsv_jsbsim.batch.cluster import simulate_many
 from hsv_jsbsim.io.files import save_figure
 from hsv_jsbsim.io.markdown import markdown_table
-from hsv_jsbsim.jsbsim.predictions import predicted_growth
-from hsv_jsbsim.jsbsim.simulation import simulate
+from hsv_jsbsim.jsbsim.predictions import predicted_growth_batch, warm_up
 from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.report.analyses import jsbsim_errors, tongue_scale
 from hsv_jsbsim.report.document import Context, Section
@@ -187,6 +192,62 @@ def _beta_figure(histories, frame, path):
         plt.close(fig)
 
 
+def _job(alt: float, mach: float, duration_s: float, case, assumptions: str) -> dict:
+    """The ``simulate`` keywords of one stage-5 run (20 km, Mach 10, alpha 0, seed 1)."""
+    _, fl, dt, beta0 = case
+    job = dict(
+        altitude_m=alt,
+        mach=mach,
+        alpha_deg=0.0,
+        beta0_deg=beta0,
+        duration_s=duration_s,
+        dt_s=dt,
+        fluctuation=fl,
+        seed=1,
+        assumptions=assumptions,
+    )
+    if beta0 == GROWING_BETA0_DEG:
+        job["beta_limit_deg"] = GROWING_BETA_LIMIT_DEG
+    return job
+
+
+def _runs_table(vehicle, alt: float, mach: float, runs, dfs) -> tuple[pd.DataFrame, dict]:
+    """The table of stage 5's runs (``runs``: (case, assumptions) pairs; ``dfs`` their
+    histories) with the reduced models' predictions for all of them at once
+    (:func:`predicted_growth_batch`, each the run's own :func:`predicted_growth` bit for bit);
+    and the histories by (label, assumptions)."""
+    n = len(runs)
+    preds = predicted_growth_batch(
+        vehicle,
+        [alt] * n,
+        [mach] * n,
+        [0.0] * n,
+        [case[1] for case, _ in runs],
+        [asm for _, asm in runs],
+        [df.attrs.get("tau_s") for df in dfs],
+        alpha_trim_deg=[df.attrs.get("alpha_trim_deg") for df in dfs],
+        elevator_trim_deg=[df.attrs.get("elevator_trim_deg") for df in dfs],
+    )
+    rows, histories = [], {}
+    for ((label, *_), assumptions), df, pred in zip(runs, dfs, preds, strict=True):
+        at = df.attrs
+        rows.append(
+            dict(
+                case=label,
+                assumptions=assumptions,
+                **jsbsim_growth(df),
+                k_mathieu=np.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"]),
+                k_lateral=np.nan if pred["k_lateral"] is None else float(pred["k_lateral"]),
+                max_abs_beta_deg=float(np.nanmax(np.abs(df["beta_deg"].to_numpy()))),
+                diverged=bool(at.get("diverged", False)),
+                altitude_drift_m=float(at.get("altitude_drift_m", np.nan)),
+                mach_drift=float(at.get("mach_drift", np.nan)),
+            )
+        )
+        histories[(label, assumptions)] = df
+    return pd.DataFrame(rows), histories
+
+
 def stage_jsbsim(ctx: Context) -> Section:
     """Stage 5: JSBSim runs at 20 km, Mach 10 under the paper's assumptions and full physics."""
     paper = paper_numbers()
@@ -195,51 +256,12 @@ def stage_jsbsim(ctx: Context) -> Section:
     a, b = float(mc.a), float(mc.b)
     duration = 6.0 if ctx.quick else 20.0
     runs = [(case, assumptions) for case in _jsbsim_cases(a, b) for assumptions in ("paper", "full")]
-    rows, histories = [], {}
+    jobs = [_job(alt, mach, duration, case, assumptions) for case, assumptions in runs]
     with ctx.steps("5. JSBSim runs", len(runs), "run") as update:
-        for i, ((label, fl, dt, beta0), assumptions) in enumerate(runs, start=1):
-            limit = {"beta_limit_deg": GROWING_BETA_LIMIT_DEG} if beta0 == GROWING_BETA0_DEG else {}
-            df = simulate(
-                ctx.vehicle,
-                alt,
-                mach,
-                alpha_deg=0.0,
-                beta0_deg=beta0,
-                **limit,
-                duration_s=duration,
-                dt_s=dt,
-                fluctuation=fl,
-                seed=1,
-                assumptions=assumptions,
-            )
-            pred = predicted_growth(
-                ctx.vehicle,
-                alt,
-                mach,
-                0.0,
-                fluctuation=fl,
-                assumptions=assumptions,
-                tau_s=df.attrs.get("tau_s"),
-                alpha_trim_deg=df.attrs.get("alpha_trim_deg"),
-                elevator_trim_deg=df.attrs.get("elevator_trim_deg"),
-            )
-            at = df.attrs
-            rows.append(
-                dict(
-                    case=label,
-                    assumptions=assumptions,
-                    **jsbsim_growth(df),
-                    k_mathieu=np.nan if pred["k_mathieu"] is None else float(pred["k_mathieu"]),
-                    k_lateral=np.nan if pred["k_lateral"] is None else float(pred["k_lateral"]),
-                    max_abs_beta_deg=float(np.nanmax(np.abs(df["beta_deg"].to_numpy()))),
-                    diverged=bool(at.get("diverged", False)),
-                    altitude_drift_m=float(at.get("altitude_drift_m", np.nan)),
-                    mach_drift=float(at.get("mach_drift", np.nan)),
-                )
-            )
-            histories[(label, assumptions)] = df
-            update(i, len(runs))
-    frame = pd.DataFrame(rows)
+        # in parallel on the shared cluster's workers; meanwhile this process builds the lateral
+        # model's gain schedule for the predictions (seconds, once)
+        dfs = simulate_many(ctx.vehicle, jobs, ctx.cluster, update=update, while_waiting=lambda: warm_up(ctx.vehicle))
+    frame, histories = _runs_table(ctx.vehicle, alt, mach, runs, dfs)
     tpath = ctx.table("jsbsim_runs", frame)
     fpath = ctx.figure_path("jsbsim_beta")
     _beta_figure(histories, frame, fpath)

@@ -90,7 +90,10 @@ def stage_montecarlo(ctx: Context) -> Section:
     out = ctx.out_dir / "montecarlo"
     if out.exists():
         shutil.rmtree(out)
-    run_study(study, out, workers=1 if ctx.quick else None, progress=ctx.progress)
+    if ctx.cluster is not None:  # the cluster hsv reproduce shares (stage 5's workers)
+        run_study(study, out, client=ctx.cluster.client(), progress=ctx.progress)
+    else:
+        run_study(study, out, workers=1 if ctx.quick else None, progress=ctx.progress)
     df = load_results(out)
     kn = threshold("k_neutral")
     if "mechanism" in df.columns:
