@@ -85,6 +85,16 @@ def test_every_stage_ran(report_dir):
 
 
 @pytest.mark.slow
+def test_one_local_cluster_serves_the_whole_reproduction(report_dir):
+    """Stage 5's runs and stage 6's Monte Carlo share the one cluster started with stage 1 (issue
+    17): one line says it is ready, and the Monte Carlo started none of its own (no dashboard)."""
+    _, stderr = report_dir
+    ready = re.findall(r"^hsv reproduce: local Dask cluster of (\d+) workers? ready after ", stderr, re.M)
+    assert len(ready) == 1, stderr
+    assert "Dask dashboard" not in stderr
+
+
+@pytest.mark.slow
 def test_the_long_stages_show_their_steps(report_dir):
     """Stages 4-6 draw their steps with hsv_jsbsim.io.progress (a plain line per update here:
     stderr is a pipe), up to the full count; stdout held only the report's path (the fixture)."""
