@@ -10,7 +10,8 @@ time of the whole command beside its target: <= 15 s for the default pass, <= 6 
 beside it (the 1-minute load average, and the speed-up two CPU-bound processes get right now,
 2.0 on two idle cores: ``benchmarks/bench_montecarlo.py``'s ``machine_ceiling``).
 
-Usage: ``python benchmarks/bench_reproduce.py [--repeat 1] [--only quick|default] [--workers N]``.
+Usage: ``python benchmarks/bench_reproduce.py [--repeat 1] [--only quick|default] [--workers N]
+[--repo PATH]`` (``--repo``: another source tree to time, e.g. a checkout of the commit before).
 """
 
 from __future__ import annotations
@@ -32,10 +33,9 @@ _DONE = re.compile(r"^\[(\d+)/(\d+)\] (.*): done \(([\d.]+) s\)$", re.M)
 _CLUSTER = re.compile(r"^hsv reproduce: local Dask cluster of (\d+) workers? ready after ([\d.]+) s", re.M)
 
 
-def run_once(mode: str, workers: int | None) -> dict:
-    """One ``hsv reproduce`` (``mode`` "quick" or "default") into a fresh folder: its wall time,
-    each stage's time [s] and the cluster's start-up line."""
-    repo = Path(__file__).resolve().parents[1]
+def run_once(mode: str, workers: int | None, repo: Path) -> dict:
+    """One ``hsv reproduce`` (``mode`` "quick" or "default") of the source tree ``repo`` into a
+    fresh folder: its wall time, each stage's time [s] and the cluster's start-up line."""
     env = dict(
         os.environ,
         MPLBACKEND="Agg",
@@ -48,7 +48,8 @@ def run_once(mode: str, workers: int | None) -> dict:
         if workers is not None:
             argv += ["--workers", str(workers)]
         t0 = time.perf_counter()
-        proc = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=1800)
+        # cwd: ``python -m`` puts the working folder first on the path, so run from the tree
+        proc = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=1800, cwd=repo)
         wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise SystemExit(f"hsv reproduce failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
@@ -62,12 +63,21 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=1, help="runs of each mode (the fastest is shown)")
     ap.add_argument("--only", choices=("quick", "default"), help="one mode only")
     ap.add_argument("--workers", type=int, help="hsv reproduce --workers N (default: the command's)")
+    ap.add_argument(
+        "--repo",
+        type=Path,
+        default=Path(__file__).resolve().parents[1],
+        help="the source tree to run (default: this checkout; another one, e.g. a checkout of an "
+        "earlier commit, gives the before-and-after in the same session)",
+    )
     args = ap.parse_args(argv)
     modes = [args.only] if args.only else ["quick", "default"]
-    print(f"load average (1 min) {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(f"source tree {args.repo}; load average (1 min) {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     ceiling = machine_ceiling()
     for mode in modes:
-        best = min((run_once(mode, args.workers) for _ in range(args.repeat)), key=lambda r: r["wall"])
+        best = min(
+            (run_once(mode, args.workers, args.repo.resolve()) for _ in range(args.repeat)), key=lambda r: r["wall"]
+        )
         print(f"\nhsv reproduce{' --quick' if mode == 'quick' else ''}:")
         for i, title, s in best["stages"]:
             print(f"  stage {i} {title:<48s} {s:6.1f} s")

@@ -13,9 +13,9 @@ and ETA).
 What happens to a run:
 
 * the JSBSim FDM cannot be pickled, so everything JSBSim is built inside the worker process:
-  the vehicle, its JSBSim aircraft (resolved, or written once, on the worker's first run of
-  that vehicle) and the reduced-model coefficients per condition are kept between runs there
-  (one cache per worker thread), and so is the loaded ``FGFDMExec`` of each aircraft
+  the vehicle and its JSBSim aircraft (resolved, or written once, on the worker's first run of
+  that vehicle) are kept between runs there (one cache per worker thread), and so is the
+  loaded ``FGFDMExec`` of each aircraft
   (:class:`hsv_jsbsim.jsbsim.fdm.FDMPool`: built in the worker on its first run, reset for each
   later one so that a run's numbers are bit for bit those of a freshly loaded FDM,
   :func:`hsv_jsbsim.jsbsim.fdm.reset_state`);
@@ -30,6 +30,11 @@ What happens to a run:
   (every run whose result had reached this process is stored first; Dask cancels the rest, and
   they are never stored as failures); so does an external cluster left without a worker for
   :data:`WORKER_WAIT_S`;
+* the workers fly the runs only: this process adds the reduced-model predictions
+  (``k_mathieu``, ``k_lateral``, the mechanisms) to the runs of a part just before it writes
+  the part, for all of them at once (:func:`hsv_jsbsim.batch.worker.predict_rows`; each row bit
+  for bit that run's own), and builds the predictions' one-time set-up while the first runs
+  fly; a prediction that raises stores its run as failed with that error;
 * the row holds the run id and seed, every input, ``k_jsbsim`` (the growth rate of beta in the
   JSBSim run, :func:`hsv_jsbsim.stability.growth.growth_rate`), ``k_mathieu`` (the 1-DOF Mathieu/Floquet
   prediction for the same condition: :func:`hsv_jsbsim.stability.mathieu.growth_rate` of the a, b of

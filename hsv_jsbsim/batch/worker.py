@@ -1,8 +1,14 @@
-"""One Monte Carlo run, inside a worker: the JSBSim run and the reduced-model predictions.
+"""One Monte Carlo run, inside a worker: the JSBSim run; and the reduced-model predictions.
 
 :func:`evaluate` is what :func:`hsv_jsbsim.batch.runner.run_one` does for a run specification.
-It calls the physics modules and implements none of them; both predictions come from
-:func:`hsv_jsbsim.jsbsim.predictions.predicted_growth`, as for ``hsv simulate``:
+It calls the physics modules and implements none of them; the predictions come from
+:func:`hsv_jsbsim.jsbsim.predictions.predicted_growth_batch` (whose batch of one is
+``predicted_growth``, as for ``hsv simulate``).  In a study the two halves run apart: the Dask
+task (:func:`run_on_worker` of :func:`run_without_predictions`) flies the run in a worker
+process, and the study's client adds the predictions for all the runs of a part at once
+(:func:`predict_rows`), each row bit for bit what :func:`evaluate` gives for that run alone.
+A worker process imports this module (not the runner, the store or the predictions: only
+what a run needs).  The row:
 
 * ``k_jsbsim``: :func:`hsv_jsbsim.jsbsim.simulation.simulate` (trimmed start, Adams-Bashforth
   integrators, the fluctuation injected each step) and its growth rate
