@@ -28,7 +28,14 @@ import time
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.progress import note
 
-__all__ = ["start_local_cluster", "close_local_cluster", "SharedCluster", "check_workers_option"]
+__all__ = [
+    "start_local_cluster",
+    "close_local_cluster",
+    "SharedCluster",
+    "check_workers_option",
+    "simulate_many",
+    "Background",
+]
 
 
 def check_workers_option(workers) -> int | None:
@@ -239,7 +246,7 @@ def simulate_many(vehicle, jobs: list[dict], cluster: SharedCluster | None = Non
     shared = client.scatter(vehicle, broadcast=True, hash=False)
     order = sorted(range(n), key=lambda i: -float(jobs[i]["duration_s"]) / float(jobs[i]["dt_s"]))
     futures = {client.submit(worker.simulate_task, shared, jobs[i], pure=False): i for i in order}
-    side = _Beside(while_waiting)  # this process's own work, in a thread: the bar moves meanwhile
+    side = Background(while_waiting)  # this process's own work, in a thread: the bar moves meanwhile
     try:
         out: list = [None] * n
         for f in as_completed(list(futures)):
@@ -258,22 +265,26 @@ def simulate_many(vehicle, jobs: list[dict], cluster: SharedCluster | None = Non
             logging.getLogger(__name__).debug("cancelling the runs left failed", exc_info=True)
 
 
-class _Beside:
-    """``fn()`` in a daemon thread (nothing when ``fn`` is None); :meth:`join` waits for it and
-    raises what it raised.  An interrupted caller does not wait: the process is ending."""
+class Background:
+    """``fn(*args)`` in a daemon thread (nothing when ``fn`` is None); :meth:`join` waits for it
+    and raises what it raised.  An interrupted caller does not wait: the process is ending."""
 
-    def __init__(self, fn):
+    def __init__(self, fn, *args):
         self.error: BaseException | None = None
         self.thread = None
+        self.elapsed_s = 0.0  #: how long ``fn`` took [s]
         if fn is not None:
-            self.thread = threading.Thread(target=self._run, args=(fn,), name="hsv-beside", daemon=True)
+            self.thread = threading.Thread(target=self._run, args=(fn, *args), name="hsv-background", daemon=True)
             self.thread.start()
 
-    def _run(self, fn) -> None:
+    def _run(self, fn, *args) -> None:
+        t0 = time.perf_counter()
         try:
-            fn()
+            fn(*args)
         except BaseException as exc:  # noqa: BLE001 - raised in the caller by join()
             self.error = exc
+        finally:
+            self.elapsed_s = time.perf_counter() - t0
 
     def join(self) -> None:
         if self.thread is not None:

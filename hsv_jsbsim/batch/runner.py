@@ -61,7 +61,7 @@ from urllib.parse import urlparse
 
 from hsv_jsbsim import __version__
 from hsv_jsbsim.batch import worker
-from hsv_jsbsim.batch.cluster import check_workers_option, close_local_cluster, start_local_cluster
+from hsv_jsbsim.batch.cluster import Background, check_workers_option, close_local_cluster, start_local_cluster
 from hsv_jsbsim.batch.envelope import check_envelope, flight_envelope
 from hsv_jsbsim.batch.fingerprint import code_fingerprint
 from hsv_jsbsim.batch.store import ResultStore, load_results
@@ -234,8 +234,8 @@ class StudyOutcome:
     all, ``startup_s`` starting or connecting to the cluster (and the workers' imports),
     ``run_phase_s`` from then to the last row written (opening the store, sampling, submitting,
     running, predicting, writing; the rest of ``elapsed_s`` is closing the cluster), and
-    ``predictions_s`` of it spent on the reduced-model predictions in this process (while the
-    workers fly the next runs)."""
+    ``predictions_s``, the time this process spent on the reduced-model predictions (their
+    one-time set-up while the cluster starts, each part's while the workers fly the next runs)."""
 
     def __init__(
         self,
@@ -333,6 +333,10 @@ def run_study(
     given = client
     cluster = store = bar = collector = None
     gone = None
+    cache: dict = {}  # the predictions' vehicles and models in this process
+    # the predictions' one-time set-up (seconds for "full": the SAS gain schedule) while the
+    # cluster starts, so that parts stream as runs finish from the first one on
+    warm = Background(_warm_predictions, run_fn, study, done, cache)
     quiet = _QuietDask().__enter__()
     try:
         if given is None:
@@ -344,6 +348,7 @@ def run_study(
             if _connected(client):
                 raise
             raise _Gone(f"while checking its workers ({type(exc).__name__})") from None
+        warm.join()
         t_submit = time.monotonic()
         # the cluster is up and checked: now open (or start) the store, sample, submit
         store = ResultStore.create(out_dir, study, resume=resume, code=code)
@@ -351,11 +356,9 @@ def run_study(
             _note(stream, text)
         stored, stored_failed = store.stored_ids(), store.n_failed()
         bar = _progress(study.n_runs, len(stored), stored_failed, stream, enabled=progress)
-        collector = _Collector(store, study.config["outputs"], bar, len(stored), stored_failed, client)
-        futures = _submit(client, study, stored, run_fn)
-        if run_fn is run_one:  # while the first runs fly: the predictions' one-time set-up
-            collector.warm([s for _, s in futures.values()])
-        collector.collect(futures)
+        collector = _Collector(store, study.config["outputs"], bar, len(stored), stored_failed, client, cache)
+        collector.predictions_s = warm.elapsed_s
+        collector.collect(_submit(client, study, stored, run_fn))
         run_phase_s = time.monotonic() - t_submit
     except _Gone as exc:
         gone = exc
@@ -380,6 +383,16 @@ def run_study(
         run_phase_s,
         collector.predictions_s,
     )
+
+
+def _warm_predictions(run_fn, study: Study, done: set[int], cache: dict) -> None:
+    """:func:`hsv_jsbsim.batch.worker.warm_predictions` for the first run not yet stored (only for
+    the real :func:`run_one`: a replaced ``run_fn`` has no predictions to add)."""
+    if run_fn is not run_one:
+        return
+    first = next((i for i in range(study.n_runs) if i not in done), None)
+    if first is not None:
+        worker.warm_predictions(study.spec(first), cache)
 
 
 def _lost_message(what: str, scheduler, study: Study, out_dir, store, collector) -> str:
@@ -489,7 +502,9 @@ class _Collector:
     """Collects finished runs as they complete and writes them to the store in parts of
     ``part_rows`` rows, or sooner after ``flush_interval_s`` seconds."""
 
-    def __init__(self, store: ResultStore, outputs: dict, bar, n_stored: int, n_stored_failed: int, client=None):
+    def __init__(
+        self, store: ResultStore, outputs: dict, bar, n_stored: int, n_stored_failed: int, client=None, cache=None
+    ):
         self.store, self.bar, self.client = store, bar, client
         self.part_rows, self.flush_interval_s = outputs["part_rows"], outputs["flush_interval_s"]
         self.n_stored = n_stored
@@ -497,7 +512,7 @@ class _Collector:
         self.n_done = self.n_failed = 0
         self.buffer: list[tuple[dict, dict]] = []  # (spec, run output) until the next part
         self.first_buffered: float | None = None
-        self.cache: dict = {}  # vehicles and models of the predictions, kept between parts
+        self.cache: dict = {} if cache is None else cache  # the predictions' vehicles and models
         self.predictions_s = 0.0  # time spent predicting in this process
         self.requeued: dict[str, int] = {}
         self._health_t = time.monotonic()
@@ -613,13 +628,6 @@ class _Collector:
                 spec, out = self.buffer[i]
                 self.buffer[i] = (spec, dict(_failed_row(err), worker=out.get("worker", "")))
                 self.n_failed += 1
-
-    def warm(self, specs) -> None:
-        """Build the predictions' caches for the first spec of ``specs`` (the runs are going)."""
-        if specs:
-            t0 = time.perf_counter()
-            worker.warm_predictions(specs[0], self.cache)
-            self.predictions_s += time.perf_counter() - t0
 
 
 def _finish(collector, bar, client, cluster, store) -> None:
