@@ -20,14 +20,20 @@ Methods of :func:`growth_rate`:
   integrator with closed-form 2 x 2 exponentials (:mod:`hsv_jsbsim.stability._core.floquet`); an independent
   exact method, used for cross-checks and for multi-frequency forcing.
 * ``"paper"``: the paper's definition, k = log10(|beta(nT)| / |beta(0)|) / (nT) with beta(0) = 1,
-  beta'(0) = 0, by classical RK4 over ``n_periods`` (default 10) forcing periods.  **Fragile**:
-  beta crosses zero, so this k swings with the horizon and the initial phase and is positive at
-  many stable points (about 22 % on a 400 x 400 chart).  Kept only to compare with the paper.
+  beta'(0) = 0 over ``n_periods`` (default 10) forcing periods: only the end value beta(nT), no
+  envelope or sampling within the run.  Computed exactly from the n-th power of the one-period
+  monodromy: (beta, beta')(nT) = M^n (1, 0) (with damping, through beta = exp(-c t/2) y), M by
+  the sixth-order Magnus integrator (about 1e-11 relative), M^n by binary powering, vectorised
+  over points; its cost does not grow with n.  (It used to march classical RK4 over the n
+  periods, whose step error moved k by up to 5e-6 log10/s near zeros of beta(nT); kept as the
+  private reference ``_k_paper_rk4``.)  **Fragile**: beta crosses zero, so this k swings with
+  the horizon and the initial phase and is positive at many stable points (about 22 % on a
+  400 x 400 chart).  Kept only to compare with the paper.
 
 The damping identity, det M = exp(-c T), and k(a, -b) = k(a, b) (shift t by T/2) hold for all.
 
 **Range.**  The work of every method grows with the canonical parameters (below) as sqrt|A| and
-sqrt|q| (Hill truncation order, Magnus and RK4 steps per period), so the solvers take
+sqrt|q| (Hill truncation order, Magnus steps per period), so the solvers take
 |A| <= :data:`CANONICAL_LIMIT` and |q| <= :data:`CANONICAL_LIMIT` with A = 4 (a - c^2/4) / w^2,
 q = 2 b / w^2, w = 2 pi f.  At 1 Hz that is |a - c^2/4| <= 9.9e7 1/s^2 and |b| <= 2.0e8 1/s^2
 (the paper's vehicle has a ~ 66 1/s^2); the limits scale with f^2.  Inputs beyond it (or whose
@@ -53,7 +59,9 @@ METHODS = ("floquet", "magnus", "paper")
 #: Largest |A| and |q| of the canonical form y'' + (A - 2q cos 2z) y = 0 the solvers take
 #: (the module docstring, "Range").
 CANONICAL_LIMIT = 1e7
-#: Most RK4 steps (periods x steps per period) of ``method="paper"``.
+#: Longest horizon (forcing periods) of ``method="paper"`` (its cost grows as log2 of it).
+MAX_PAPER_PERIODS = 1_000_000_000
+#: Most RK4 steps (periods x steps per period) of the former RK4 ``method="paper"`` (``_k_paper_rk4``).
 MAX_PAPER_STEPS = 2_000_000
 #: Highest forcing frequency [Hz] (far above any pressure fluctuation; w^2 stays a float).
 MAX_FREQ_HZ = 1e9
@@ -201,7 +209,45 @@ def _ln_mu_magnus(a, b, f, c):
 
 
 def _k_paper(a, b, f, c, n_periods, steps_per_period):
-    """Paper's k = log10|beta(nT)/beta(0)| / (nT), beta(0) = 1, beta'(0) = 0, classical RK4."""
+    """Paper's k = log10|beta(NT)/beta(0)| / (NT), beta(0) = 1, beta'(0) = 0, from the monodromy's N-th power.
+
+    beta = exp(-c t/2) y with y'' + (a - c^2/4 + b sin wt) y = 0, y(0) = 1, y'(0) = c/2, so
+    beta(NT) = exp(-c N T/2) (P00 + (c/2) P01) with P = M^N, M the one-period monodromy of y
+    (sixth-order Magnus, :func:`hsv_jsbsim.stability._core.floquet.hill_monodromy`, about 1e-11
+    relative) and M^N by binary powering: exact up to that error, whatever N.  One pass per
+    distinct frequency, vectorised over the points.
+    """
+    shape = np.broadcast_shapes(a.shape, b.shape, f.shape, c.shape)
+    a_b, b_b, f_b, c_b = (np.broadcast_to(x, shape).astype(float).ravel() for x in (a, b, f, c))
+    a_eff = a_b - 0.25 * c_b * c_b
+    out = np.empty(a_b.size)
+    for fv in np.unique(f_b):
+        sel = f_b == fv
+        w = 2.0 * np.pi * float(fv)
+        if steps_per_period is None:
+            n = _fl.hill_steps(a_eff[sel], b_b[sel], w)
+        else:
+            with np.errstate(over="ignore", invalid="ignore"):
+                nu_T = float(np.sqrt(np.max(np.abs(a_eff[sel]) + np.abs(b_b[sel]), initial=0.0))) / float(fv)
+            if not steps_per_period >= nu_T:
+                raise InputError(
+                    f"steps_per_period = {steps_per_period!r} is too few at {float(fv):g} Hz: the motion turns "
+                    f"sqrt(|a - c^2/4| + |b|) T = {nu_T:.3g} rad per period, and a step may take at most 1 rad"
+                )
+            n = _fl.checked_steps(float(steps_per_period), f"method='paper' at {float(fv):g} Hz")
+        M, L = _fl.hill_monodromy(a_eff[sel], b_b[sel], w, n)
+        P, L_P = _fl.matrix_power_scaled(M, L, n_periods)
+        y = P[..., 0, 0] + 0.5 * c_b[sel] * P[..., 0, 1]
+        with np.errstate(divide="ignore"):
+            out[sel] = (np.log(np.abs(y)) + L_P) * (float(fv) / n_periods) / LN10 - c_b[sel] / (2.0 * LN10)
+    return out.reshape(shape)
+
+
+def _k_paper_rk4(a, b, f, c, n_periods, steps_per_period):
+    """The former ``method="paper"``: k = log10|beta(nT)/beta(0)| / (nT), beta(0) = 1, beta'(0) = 0,
+    by classical RK4 over the n periods (time marching, vectorised over points).  Kept as a private
+    reference for the tests and the benchmark: its step error is about 1e-8 log10/s (more where
+    beta(nT) is near a zero), and it is ~70 times slower than :func:`_k_paper`."""
     shape = np.broadcast_shapes(a.shape, b.shape, f.shape, c.shape)
     a_b, b_b, f_b, c_b = (np.broadcast_to(x, shape).astype(float) for x in (a, b, f, c))
     T = 1.0 / f_b
@@ -249,9 +295,12 @@ def growth_rate(a, b, freq_hz, damping=0.0, method="floquet", n_periods=10, step
     freq_hz : array_like, Hz -- forcing frequency f (> 0).
     damping : array_like, 1/s -- c (0 in the paper).
     method : "floquet" (exact, default), "magnus" (exact, independent integrator) or "paper"
-        (the paper's RK4 definition, fragile; see the module docstring).
-    n_periods, steps_per_period : only for ``method="paper"`` (horizon nT, RK4 steps per period;
-        default resolved from sqrt(|a| + |b|) T).
+        (the paper's definition log10|beta(nT)|/(nT) from beta(0) = 1, beta'(0) = 0, fragile; see
+        the module docstring).
+    n_periods, steps_per_period : only for ``method="paper"``: the horizon n (1 to
+        :data:`MAX_PAPER_PERIODS` periods) and the sixth-order Magnus steps per period of the
+        monodromy (rounded up to a multiple of 4; default 32 + 13 sqrt(|a - c^2/4| + |b|) T, about
+        1e-11 relative; at least sqrt(|a - c^2/4| + |b|) T, one radian per step).
 
     All array arguments broadcast; returns a float for scalar input, else an array.
     k = ln|mu_max| / (T ln 10); b = 0 gives k = 0 for a > 0 and sqrt(-a)/ln 10 for a < 0.
@@ -272,6 +321,8 @@ def growth_rate(a, b, freq_hz, damping=0.0, method="floquet", n_periods=10, step
         return _to_result(_ln_mu_magnus(a, b, f, c) * f / LN10)
     if int(n_periods) != n_periods or n_periods < 1:
         raise InputError(f"n_periods must be a positive integer, got {n_periods!r}")
+    if n_periods > MAX_PAPER_PERIODS:
+        raise InputError(f"n_periods = {n_periods!r} is above the limit of {MAX_PAPER_PERIODS:.0e} periods")
     if steps_per_period is not None and (int(steps_per_period) != steps_per_period or steps_per_period < 4):
         raise InputError(f"steps_per_period must be an integer >= 4, got {steps_per_period!r}")
     return _to_result(_k_paper(a, b, f, c, int(n_periods), steps_per_period))

@@ -18,6 +18,11 @@ do not overflow.
   theta^2 < 0).
 * :func:`linear_monodromy` -- general x' = (A0 + A1 sin(w t)) x, A0, A1 of shape (..., n, n),
   with a batched scaled-and-squared Taylor exponential (:func:`expm_batched`).
+* :func:`hill_monodromy` -- the undamped single-frequency Hill equation
+  y'' + (a + b sin(w t)) y = 0 by the **sixth-order** Magnus integrator with three Gauss-Legendre
+  nodes (Blanes et al. 2009, eqs. 251 and 257), written out in the three components of sl(2) and
+  using the equation's time-reversal symmetry, so that only two quarter periods are integrated
+  (the paper's k from the N-th power of the monodromy, ``mathieu.growth_rate(method="paper")``).
 """
 
 from __future__ import annotations
@@ -257,3 +262,192 @@ def linear_steps(A0, A1, omega_rad_s):
         period = 2.0 * np.pi / float(omega_rad_s)
         n = 16.0 + 40.0 * rho * period
     return checked_steps(n, f"x' = (A0 + A1 sin wt) x (spectral radius {rho:.3g} 1/s over the period {period:.3g} s)")
+
+
+# ----------------------------------------------------------------------------------- Hill, sixth order
+_S15 = np.sqrt(15.0)
+_GL6 = (0.5 - _S15 / 10.0, 0.5, 0.5 + _S15 / 10.0)
+#: 1/k! for the Taylor polynomials of cosh(sqrt x) and sinh(sqrt x)/sqrt x
+_INV_FACTORIAL = np.cumprod([1.0] + [1.0 / k for k in range(1, 16)])
+#: degree of those polynomials in x, and the largest |x| they are used for: the first dropped term
+#: is below 0.05^7 / 14! ~ 1e-20, far under rounding (beyond it the closed form is used)
+_SERIES_DEGREE = 6
+_SERIES_MAX_X = 0.05
+#: elements (steps x points) per block of step maps of :func:`hill_monodromy`
+_HILL_BLOCK_ELEMENTS = 1 << 15
+
+
+def _cosh_sinhc(x):
+    """C = cosh(sqrt x), S = sinh(sqrt x)/sqrt x (cos / sin continued for x < 0), elementwise."""
+    if float(np.max(np.abs(x), initial=0.0)) <= _SERIES_MAX_X:  # Taylor in x: no branch, no transcendental
+        C = _INV_FACTORIAL[2 * _SERIES_DEGREE]
+        S = _INV_FACTORIAL[2 * _SERIES_DEGREE + 1]
+        for j in range(_SERIES_DEGREE - 1, -1, -1):
+            C = C * x + _INV_FACTORIAL[2 * j]
+            S = S * x + _INV_FACTORIAL[2 * j + 1]
+        return C, S
+    return _cos_sinc(-x)
+
+
+def _hill_step_maps(a, b, h, s2, u, v):
+    """Sixth-order Magnus step maps of y'' + (a + b sin wt) y = 0 as the four entries (e00, e01, e10, e11).
+
+    ``a``, ``b`` [1/s^2] and the step terms broadcast: s2 = sin(w t_2) at the middle node,
+    u = -(sqrt(15)/3) h (sin w t_3 - sin w t_1), v = -(10/3) h (sin w t_3 - 2 sin w t_2 + sin w t_1).
+    With A(t) = [[0, 1], [-q, 0]], the Magnus terms alpha_1 = h A(t_2), alpha_2 = (0, 0, b u),
+    alpha_3 = (0, 0, b v) in components (x, y, z) of [[x, y], [z, -x]], and
+    Omega = alpha_1 + alpha_3/12 + [-20 alpha_1 - alpha_3 + C_1, alpha_2 + C_2] / 240,
+    C_1 = [alpha_1, alpha_2], C_2 = -[alpha_1, 2 alpha_3 + C_1] / 60, expanded by hand (all
+    commutators of sl(2) elements with x = 0).  exp(Omega) = cosh(r) I + sinh(r)/r Omega,
+    r^2 = x^2 + y z (Omega^2 = r^2 I); det = 1 exactly.
+    """
+    q2 = a + b * s2
+    z2 = b * u
+    z3 = b * v
+    c = h * h / 30.0
+    ox = z2 * (-20.0 * h - (40.0 * h * c) * q2 + c * z3) * (1.0 / 240.0)
+    oy = h + (c / 120.0) * (h * z2 * z2 - 20.0 * z3)
+    oz = (
+        -h * q2
+        + z3 * (1.0 / 12.0)
+        + (1.0 / 120.0) * ((-2.0 * h * h / 3.0) * q2 * z3 + (h / 30.0) * z3 * z3 - h * z2 * z2 * (1.0 + c * q2))
+    )
+    C, S = _cosh_sinhc(ox * ox + oy * oz)
+    Sx = S * ox
+    return C + Sx, S * oy, S * oz, C - Sx
+
+
+def _mul2(B, A):
+    """Entrywise 2 x 2 product B @ A of tuples (m00, m01, m10, m11) of arrays."""
+    b00, b01, b10, b11 = B
+    a00, a01, a10, a11 = A
+    return b00 * a00 + b01 * a10, b00 * a01 + b01 * a11, b10 * a00 + b11 * a10, b10 * a01 + b11 * a11
+
+
+def _tree2(E):
+    """Ordered product E[K-1] @ ... @ E[0] over axis 0 of the four entry arrays (pairwise)."""
+    while E[0].shape[0] > 1:
+        if E[0].shape[0] % 2:
+            E = tuple(
+                np.concatenate([m, np.full((1, *m.shape[1:]), v)]) for m, v in zip(E, (1.0, 0.0, 0.0, 1.0), strict=True)
+            )
+        E = _mul2(tuple(m[1::2] for m in E), tuple(m[0::2] for m in E))
+    return tuple(m[0] for m in E)
+
+
+def _renormalise2(M, log_scale):
+    s = np.maximum(np.maximum(np.abs(M[0]), np.abs(M[1])), np.maximum(np.abs(M[2]), np.abs(M[3])))
+    s = np.where((s > 0) & np.isfinite(s), s, 1.0)
+    return tuple(m / s for m in M), log_scale + np.log(s)
+
+
+def _hill_quarter(a, b, omega_rad_s, n_quarter, nu_h):
+    """Phi(T/4, 0) of y'' + (a + b sin wt) y = 0 (1-D a, b) in ``n_quarter`` Magnus-6 steps.
+
+    Blocks of K steps x all points (K from the memory budget: K = 1, a plain march over steps
+    vectorised over the points, for a big grid; a pairwise tree over the steps for a few points),
+    renormalised at least every ``150 / nu_h`` steps (``nu_h`` = the largest sqrt(|a| + |b|) h,
+    so no partial product can overflow).  Returns (entries, log_scale).
+    """
+    P = a.size
+    h = 0.5 * np.pi / float(omega_rad_s) / n_quarter
+    safe = max(1, int(150.0 / max(nu_h, 1e-12)))
+    K = int(min(n_quarter, safe, max(1, _HILL_BLOCK_ELEMENTS // max(P, 1))))
+    M = (np.ones(P), np.zeros(P), np.zeros(P), np.ones(P))
+    log_scale = np.zeros(P)
+    since = 0
+    for k0 in range(0, n_quarter, K):
+        k = np.arange(k0, min(k0 + K, n_quarter), dtype=float)[:, None]
+        t1, t2, t3 = ((k + g) * h for g in _GL6)
+        s1, s2, s3 = np.sin(omega_rad_s * t1), np.sin(omega_rad_s * t2), np.sin(omega_rad_s * t3)
+        u = (-_S15 / 3.0 * h) * (s3 - s1)
+        v = (-10.0 / 3.0 * h) * (s3 - 2.0 * s2 + s1)
+        E = _hill_step_maps(a[None, :], b[None, :], h, s2, u, v)
+        M = _mul2(_tree2(E), M)
+        since += k.shape[0]
+        if since + K > safe or k0 + K >= n_quarter:
+            M, log_scale = _renormalise2(M, log_scale)
+            since = 0
+    return M, log_scale
+
+
+def hill_steps(a, b, omega_rad_s, min_steps=None):
+    """Sixth-order Magnus steps per period for y'' + (a + b sin wt) y = 0 (scalar int, a multiple of 4).
+
+    32 + 13 nu T with nu = sqrt(max |a| + |b|) [1/s], T = 2 pi / w: about 1e-11 relative error of
+    the monodromy's entries (calibrated against ``solve_ivp`` DOP853 at rtol 1e-13; the error
+    falls as the sixth power of the step).
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        nu = float(
+            np.sqrt(np.max(np.abs(np.asarray(a, dtype=float)) + np.abs(np.asarray(b, dtype=float)), initial=0.0))
+        )
+        n = 32.0 + 13.0 * nu * 2.0 * np.pi / float(omega_rad_s)
+    n = checked_steps(n, f"the Hill equation (sqrt(|a| + |b|) = {nu:.3g} 1/s at w = {float(omega_rad_s):.3g} rad/s)")
+    return 4 * -(-n // 4)
+
+
+def hill_monodromy(a, b, omega_rad_s, n_steps=None):
+    """One-period monodromy of y'' + (a + b sin(w t)) y = 0 over [0, 2 pi / w], sixth-order Magnus.
+
+    ``a``, ``b`` [1/s^2]: arrays (broadcast); ``omega_rad_s`` a scalar; ``n_steps`` per period
+    (rounded up to a multiple of 4; default :func:`hill_steps`).  State (y, y').
+
+    q(t) = a + b sin(w t) is even about T/4, so Phi(T/2, T/4) = R Phi(T/4, 0)^-1 R with
+    R = diag(1, -1), and q(t + T/2) is q(t) with -b: with F(b) = Phi(T/4, 0) = [[f00, f01], [f10, f11]]
+    (det 1), the half-period map is G(b) = R F^-1 R F = [[d, 2 f01 f11], [2 f00 f10, d]],
+    d = f00 f11 + f01 f10, and M = G(-b) G(b).  Only the two quarter periods F(b) and F(-b) are
+    integrated, vectorised over all points.
+
+    Returns ``(M, log_scale)`` as in :func:`mathieu_monodromy`.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    shape = np.broadcast_shapes(a.shape, b.shape)
+    w = float(omega_rad_s)
+    n = hill_steps(a, b, w) if n_steps is None else 4 * -(-int(n_steps) // 4)
+    n_quarter = n // 4
+    with np.errstate(over="ignore", invalid="ignore"):
+        nu = float(np.sqrt(np.max(np.abs(a) + np.abs(b), initial=0.0)))
+    nu_h = nu * 0.5 * np.pi / w / n_quarter
+    a_f = np.broadcast_to(a, shape).ravel()
+    b_f = np.broadcast_to(b, shape).ravel()
+    halves = []
+    log_scale = np.zeros(a_f.size)
+    for sign in (1.0, -1.0):
+        (f00, f01, f10, f11), lf = _hill_quarter(a_f, sign * b_f, w, n_quarter, nu_h)
+        d = f00 * f11 + f01 * f10
+        halves.append((d, 2.0 * f01 * f11, 2.0 * f00 * f10, d))
+        log_scale = log_scale + 2.0 * lf
+    M, log_scale = _renormalise2(_mul2(halves[1], halves[0]), log_scale)
+    return np.stack(M, axis=-1).reshape(*shape, 2, 2), log_scale.reshape(shape)
+
+
+def matrix_power_scaled(M, log_scale, n):
+    """``(P, log_P)`` with (M exp(log_scale))^n = P exp(log_P) for a stack M (..., k, k), integer n >= 1.
+
+    Binary powering (about 2 log2 n products), each partial product renormalised by its largest entry.
+    """
+    n = int(n)
+    if n < 1:
+        raise InputError(f"the power must be a positive integer, got {n!r}")
+    M = np.asarray(M, dtype=float)
+    log_scale = np.asarray(log_scale, dtype=float)
+
+    def scaled(X, L):
+        s = np.max(np.abs(X), axis=(-2, -1))
+        s = np.where((s > 0) & np.isfinite(s), s, 1.0)
+        return X / s[..., None, None], L + np.log(s)
+
+    result, result_log = None, None
+    base, base_log = scaled(M, log_scale)
+    while True:
+        if n & 1:
+            if result is None:
+                result, result_log = base, base_log
+            else:
+                result, result_log = scaled(np.matmul(base, result), result_log + base_log)
+        n >>= 1
+        if not n:
+            return result, result_log
+        base, base_log = scaled(np.matmul(base, base), 2.0 * base_log)
