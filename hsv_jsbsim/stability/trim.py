@@ -27,31 +27,54 @@ from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
 __all__ = ["StaticAero", "static_coefficients", "vertical_trim", "pitch_trim_elevator", "short_period_derivatives"]
 
 
+def _cell(axis, x):
+    """Lower breakpoint index i (0 .. n-2) and fraction t in [0, 1] of each ``x`` (already clipped
+    to the axis) in the strictly increasing ``axis``: x = (1 - t) axis[i] + t axis[i + 1]."""
+    i = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, axis.size - 2)
+    return i, (x - axis[i]) / (axis[i + 1] - axis[i])
+
+
 class StaticAero:
     """The aircraft's static coefficients as its JSBSim tables give them (prepared once).
 
     Multilinear interpolation of the body table over (Mach, alpha, beta) plus each surface's
     table at its own deflection (channel mixing, then the channel and surface limits), with the
     lookups clamped to the grid as JSBSim clamps them.
+
+    The six coefficients of every table are stacked and interpolated together: the cell and the
+    weights in (Mach, alpha, beta) are found once per call and shared by the body and all
+    surfaces (only the deflection's differs per surface), so one call costs a few array
+    operations, not one ``RegularGridInterpolator`` per coefficient and surface (the same
+    multilinear interpolation, to rounding: tests/test_trim_fast.py).
     """
 
     def __init__(self, vehicle, components):
         self.vehicle = vehicle
         self.axes, body, surfaces, _ = check_components(vehicle, components)
         ax = self.axes
-        grid3 = (ax["mach"], ax["alpha"], ax["beta"])
-        self._body = {c: RegularGridInterpolator(grid3, body[c]) for c in BODY_COEFFICIENTS}
-        self._surf = {
-            s.name: {
-                c: RegularGridInterpolator((*grid3, ax["deflection"]), surfaces[s.name][c]) for c in BODY_COEFFICIENTS
-            }
-            for s in vehicle.control_surfaces
-        }
+        self._grid3 = tuple(np.asarray(ax[k], dtype=float) for k in ("mach", "alpha", "beta"))
+        self._defl = np.asarray(ax["deflection"], dtype=float)
+        nm, na, nb = (g.size for g in self._grid3)
+        nd = self._defl.size
+        # (mach, alpha, beta) flattened, the coefficients last: one gather serves all six
+        self._body = np.stack([body[c] for c in BODY_COEFFICIENTS], axis=-1).reshape(nm * na * nb, -1)
+        self._strides3 = (na * nb, nb, 1)
+        bits = np.array([[(k >> (2 - d)) & 1 for k in range(8)] for d in range(3)], dtype=bool)  # (axis, corner)
+        self._corner_bits = tuple(bits)
+        self._corner_offsets = (bits.T.astype(int) @ np.array(self._strides3))[None, :]
+        names = [s.name for s in vehicle.control_surfaces]
+        self._surf = (
+            np.stack([np.stack([surfaces[n][c] for c in BODY_COEFFICIENTS], axis=-1) for n in names]).reshape(
+                len(names), nm * na * nb * nd, -1
+            )
+            if names
+            else None
+        )
+        self._nd = nd
         self._limits = {c: channel_limits(vehicle, c) for c in CHANNELS}
 
     def __call__(self, mach, alpha_deg, beta_deg, **channels_deg) -> dict[str, np.ndarray]:
         """``{CX, CY, CZ, Cl, Cm, Cn}`` at broadcast (mach, alpha_deg, beta_deg) and channel deflections [deg]."""
-        ax = self.axes
         for key in channels_deg:
             if key not in CHANNELS:
                 raise InputError(f"unknown channel {key!r} (channels are {', '.join(CHANNELS)})")
@@ -59,22 +82,37 @@ class StaticAero:
             *(np.asarray(x, dtype=float) for x in (mach, alpha_deg, beta_deg)),
             *(np.asarray(channels_deg.get(c, 0.0), dtype=float) for c in CHANNELS),
         )
-        m, a, b = arrays[:3]
-        shape = m.shape
-        pts3 = np.stack(
-            [np.clip(x, ax[k][0], ax[k][-1]).ravel() for x, k in ((m, "mach"), (a, "alpha"), (b, "beta"))], axis=-1
-        )
-        chans = {}
-        for c, v in zip(CHANNELS, arrays[3:], strict=True):
-            chans[c] = np.clip(v, *self._limits[c]) if self._limits[c] is not None else v
-        out = {c: self._body[c](pts3) for c in BODY_COEFFICIENTS}
-        for s in self.vehicle.control_surfaces:
-            d = np.clip(s.surface_deflection_deg(**chans), *s.deflection_limits_deg)
-            d = np.clip(np.broadcast_to(d, shape), ax["deflection"][0], ax["deflection"][-1]).ravel()
-            pts4 = np.concatenate([pts3, d[:, None]], axis=-1)
-            for c in BODY_COEFFICIENTS:
-                out[c] = out[c] + self._surf[s.name][c](pts4)
-        return {c: v.reshape(shape) for c, v in out.items()}
+        shape = arrays[0].shape
+        cells = [_cell(g, np.clip(x, g[0], g[-1]).ravel()) for g, x in zip(self._grid3, arrays[:3], strict=True)]
+        # the 8 corners of each point's (Mach, alpha, beta) cell: flat indices and weights (P, 8)
+        idx = sum(i * st for (i, _), st in zip(cells, self._strides3, strict=True))[:, None] + self._corner_offsets
+        w = np.ones((idx.shape[0], 1))
+        for (_, t), bits in zip(cells, self._corner_bits, strict=True):
+            w = w * np.where(bits, t[:, None], 1.0 - t[:, None])
+        out = np.einsum("pk,pkc->pc", w, self._body[idx])
+        if self._surf is not None:
+            chans = {}
+            for c, v in zip(CHANNELS, arrays[3:], strict=True):
+                chans[c] = np.clip(v, *self._limits[c]) if self._limits[c] is not None else v
+            g = self._defl
+            ju = [
+                _cell(
+                    g,
+                    np.clip(
+                        np.broadcast_to(np.clip(sf.surface_deflection_deg(**chans), *sf.deflection_limits_deg), shape),
+                        g[0],
+                        g[-1],
+                    ).ravel(),
+                )
+                for sf in self.vehicle.control_surfaces
+            ]
+            j = np.stack([x[0] for x in ju])[:, :, None]  # (surfaces, P, 1)
+            u = np.stack([x[1] for x in ju])[:, :, None, None]
+            i4 = idx[None] * self._nd + j  # (surfaces, P, 8)
+            s_ix = np.arange(self._surf.shape[0])[:, None, None]
+            vals = (1.0 - u) * self._surf[s_ix, i4] + u * self._surf[s_ix, i4 + 1]  # (surfaces, P, 8, 6)
+            out = out + np.einsum("pk,spkc->pc", w, vals)
+        return {c: out[:, n].reshape(shape) for n, c in enumerate(BODY_COEFFICIENTS)}
 
 
 def static_coefficients(vehicle, components, mach, alpha_deg, beta_deg, **channels_deg) -> dict[str, np.ndarray]:

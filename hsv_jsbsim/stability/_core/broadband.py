@@ -32,7 +32,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.fft
-import scipy.signal
 
 from hsv_jsbsim.errors import InputError, check_finite
 from hsv_jsbsim.stability._core.floquet import _cos_sinc, chain_product_scaled
@@ -144,7 +143,9 @@ def sample_paths(spectrum, n_paths, n_steps, dt_s, rng):
         rho = np.exp(-dt_s / spec["tau_s"])
         x0 = rng.standard_normal(n_paths) * np.sqrt(var)
         z = rng.standard_normal((n_paths, n_steps)) * np.sqrt(var * (1.0 - rho * rho))
-        out, _ = scipy.signal.lfilter([1.0], [1.0, -rho], z, axis=-1, zi=(rho * x0)[:, None])
+        from scipy.signal import lfilter  # scipy.signal is heavy (about 0.5 s): imported where needed
+
+        out, _ = lfilter([1.0], [1.0, -rho], z, axis=-1, zi=(rho * x0)[:, None])
         return out
     L = scipy.fft.next_fast_len(max(n_steps, 2), real=True)
     f = np.fft.rfftfreq(L, dt_s)

@@ -27,6 +27,8 @@ do not overflow.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from hsv_jsbsim.errors import InputError
@@ -36,6 +38,10 @@ _G2 = 0.5 + np.sqrt(3.0) / 6.0
 _C4 = np.sqrt(3.0) / 12.0
 #: elements per chunk of step matrices (memory bound: ~8 arrays of this many floats)
 _CHUNK_ELEMENTS = 1_000_000
+#: elements per chunk of :func:`linear_monodromy`'s step matrices: small enough that a chunk's
+#: arrays stay in the processor's cache (numpy's stacked small-matrix products are about three
+#: times slower on arrays of 8 MB than of 1 MB)
+_LINEAR_CHUNK_ELEMENTS = 1 << 17
 #: Most Magnus-4 steps one monodromy takes (the solvers' range: about a minute of work, and
 #: round-off over more steps would swamp the growth rate); :func:`mathieu_steps` and
 #: :func:`linear_steps` refuse a system that needs more.
@@ -53,24 +59,81 @@ def checked_steps(n: float, what: str) -> int:
     return int(np.ceil(n))
 
 
-def expm_batched(X, degree=18, theta=0.5):
+#: Unit roundoff target of :func:`expm_batched`'s Taylor remainder (half the double's epsilon).
+_EXPM_TOL = 2.0**-54
+_INV_FACT_18 = [1.0 / math.factorial(k) for k in range(19)]
+
+
+def _expm_plan(norm, degree=None):
+    """(s, m, q) for :func:`expm_batched`: 2^-s scaling, Taylor degree m, Paterson-Stockmeyer
+    block size q; the fewest matrix products (q - 1 powers, ceil((m + 1)/q) - 1 Horner steps,
+    s squarings) among the scalings that bring the 1-norm theta = norm 2^-s to at most 1 with the
+    remainder bound theta^(m+1)/(m+1)! e^theta <= 2^-54 (m <= 18; ``degree`` fixes m)."""
+    best = None
+    s0 = max(0, math.ceil(math.log2(norm))) if norm > 1.0 else 0
+    for s in range(s0, s0 + 8):
+        th = norm / 2.0**s
+        if degree is None:
+            m = 1
+            while m < 18 and th ** (m + 1) * _INV_FACT_18[m + 1] * math.exp(th) > _EXPM_TOL:
+                m += 1
+        else:
+            m = int(degree)
+        q = max(1, round(math.sqrt(m)))
+        cost = (q - 1) + (-(-(m + 1) // q) - 1) + s
+        if best is None or cost < best[0]:
+            best = (cost, s, m, q)
+        if th == 0.0:
+            break
+    return best[1:]
+
+
+def expm_batched(X, degree=None, norm=None):
     """exp of a stack of square matrices (..., n, n): scaling and squaring with a Taylor core.
 
-    One scaling 2^-s for the whole stack (s from the largest 1-norm, so that each scaled matrix
-    has norm <= theta = 0.5), Taylor degree 18 by Horner (truncation < 0.5^19/19! ~ 1e-23
-    relative), then s squarings (Higham 2005, SIAM J. Matrix Anal. Appl. 26, 1179, sec. 2).
-    Vectorised over the stack; much faster than ``scipy.linalg.expm`` for many tiny matrices.
+    One scaling 2^-s for the whole stack (from the largest 1-norm), a Taylor polynomial of degree
+    m (default: the smallest with remainder theta^(m+1)/(m+1)! e^theta below 2^-54 for the scaled
+    norm theta <= 1; at most 18) evaluated by Paterson-Stockmeyer (about 2 sqrt(m) products
+    instead of m), then s squarings (Higham 2005, SIAM J. Matrix Anal. Appl. 26, 1179, sec. 2;
+    Paterson & Stockmeyer 1973); (s, m) minimise the number of products.  Vectorised over the
+    stack; much faster than ``scipy.linalg.expm`` for many tiny matrices, and within a few
+    rounding errors of it (tests/test_floquet_kernel.py).  ``norm``: an upper bound on the
+    stack's largest 1-norm, if the caller knows one (else it is computed).
     """
     X = np.asarray(X, dtype=float)
-    norm = float(np.max(np.sum(np.abs(X), axis=-2), initial=0.0))
-    s = max(0, int(np.ceil(np.log2(norm / theta)))) if norm > 0 else 0
-    Y = X / (2.0**s)
-    eye = np.eye(X.shape[-1])
-    E = eye + Y / degree
-    for j in range(degree - 1, 0, -1):
-        E = eye + np.matmul(Y, E) / j
-    for _ in range(s):
-        E = np.matmul(E, E)
+    norm = float(np.max(np.sum(np.abs(X), axis=-2), initial=0.0)) if norm is None else float(norm)
+    if not np.isfinite(norm):  # an overflowed stack: NaN out, for the caller's finiteness check
+        return np.full(X.shape, np.nan)
+    s, m, q = _expm_plan(norm, degree)
+    Y = X * (1.0 / 2.0**s) if s else X
+    powers = [Y]
+    for _ in range(2, q + 1):
+        powers.append(np.matmul(powers[-1], Y))
+    r = m // q
+    # every block sum_{0 < j < q} c_{iq+j} Y^j at once: one (blocks x q-1) by (q-1 x stack) product
+    coef = np.array(
+        [[_INV_FACT_18[i * q + j] if i * q + j <= m else 0.0 for j in range(1, q)] for i in range(r + 1)]
+    ).reshape(r + 1, q - 1)
+    if q > 1:
+        blocks = np.tensordot(coef, np.stack(powers[: q - 1]), axes=1)
+    else:
+        blocks = np.zeros((r + 1, *Y.shape))
+
+    def block(i):  # sum_{j < q} c_{iq+j} Y^j
+        B = blocks[i]
+        np.einsum("...ii->...i", B)[...] += _INV_FACT_18[i * q]
+        return B
+
+    r = m // q
+    E = block(r)
+    for i in range(r - 1, -1, -1):
+        E = np.matmul(powers[q - 1], E)
+        E += block(i)
+    if s:
+        T = np.empty_like(E)
+        for _ in range(s):
+            np.matmul(E, E, out=T)
+            E, T = T, E
     return E
 
 
@@ -217,32 +280,97 @@ def linear_monodromy(A0, A1, omega_rad_s, n_steps):
     A0, A1 = np.broadcast_arrays(A0, A1)
     lead = A0.shape[:-2]
     n = A0.shape[-1]
+    # integrate D^-1 x instead of x (D diagonal, powers of 2: exact): same monodromy, smaller step norms
+    d = balancing_scales(np.abs(A0) + np.abs(A1))
+    A0 = A0 * (d[..., None, :] / d[..., :, None])
+    A1 = A1 * (d[..., None, :] / d[..., :, None])
     with np.errstate(over="ignore", invalid="ignore"):
         comm = A1 @ A0 - A0 @ A1
     period = 2.0 * np.pi / float(omega_rad_s)
     n_steps = int(n_steps)
     h = period / n_steps
     npts = max(int(np.prod(lead)), 1) * n * n
-    chunk = max(1, min(n_steps, _CHUNK_ELEMENTS // npts))
+    chunk = max(1, min(n_steps, _LINEAR_CHUNK_ELEMENTS // npts))
     M = np.broadcast_to(np.eye(n), (*lead, n, n)).copy()
     log_scale = np.zeros(lead)
     with np.errstate(over="ignore", invalid="ignore"):  # a system beyond range overflows: the caller checks M
         M, log_scale = _linear_chunks(A0, A1, comm, omega_rad_s, h, n_steps, chunk, M, log_scale)
+        M = M * (d[..., :, None] / d[..., None, :])  # back to x: D M D^-1 (exact)
     return M, log_scale
+
+
+def balancing_scales(Z, sweeps=12):
+    """Diagonal scales d (..., n), powers of 2, that balance the non-negative matrices Z (..., n, n):
+    the off-diagonal row and column sums of D^-1 Z D (entries Z_ij d_j / d_i) agree within a
+    factor 4 (Parlett & Reinsch 1969, vectorised over the stack; rows or columns that are zero
+    keep scale 1).  Multiplying by powers of 2 is exact, so a similarity by D changes no number,
+    only the norms the matrix exponential sees (the lateral model mixes rad and rad/s states:
+    its 1-norm is many times its spectral radius)."""
+    Z = np.array(Z, dtype=float)
+    n = Z.shape[-1]
+    idx = np.arange(n)
+    Z[..., idx, idx] = 0.0
+    logd = np.zeros(Z.shape[:-1])
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for _ in range(int(sweeps)):
+            changed = False
+            for i in range(n):
+                d = np.exp2(logd)
+                c = np.einsum("...j,...j->...", Z[..., :, i], 1.0 / d) * d[..., i]  # column i of D^-1 Z D
+                r = np.einsum("...j,...j->...", Z[..., i, :], d) / d[..., i]  # row i
+                ok = (c > 0) & (r > 0) & np.isfinite(c) & np.isfinite(r)
+                f = np.where(ok, np.round(0.5 * np.log2(np.where(ok, r, 1.0) / np.where(ok, c, 1.0))), 0.0)
+                f = np.clip(f, -64, 64)
+                if np.any(f):
+                    changed = True
+                    logd[..., i] += f
+            if not changed:
+                break
+    return np.exp2(logd)
 
 
 def _linear_chunks(A0, A1, comm, omega_rad_s, h, n_steps, chunk, M, log_scale):
-    """The chunked step products of :func:`linear_monodromy`."""
+    """The chunked step products of :func:`linear_monodromy`.
+
+    The 1-norm of every step's Omega is bounded once, h |A0| + max|alpha| |A1| + max|gamma| |C|
+    over the points, which fixes the exponential's scaling and degree for all chunks; where that
+    bound times the chunk's steps is below 300 the chunk's product cannot overflow (its norm is
+    at most exp(300)) and is taken without the per-level renormalisation.
+    """
+    k_all = np.arange(n_steps)
+    a_max = float(
+        np.max(np.abs(0.5 * h * (np.sin(omega_rad_s * (k_all + _G1) * h) + np.sin(omega_rad_s * (k_all + _G2) * h))))
+    )
+    g_max = float(
+        np.max(
+            np.abs(_C4 * h * h * (np.sin(omega_rad_s * (k_all + _G2) * h) - np.sin(omega_rad_s * (k_all + _G1) * h)))
+        )
+    )
+    norm1 = lambda X: np.max(np.sum(np.abs(X), axis=-2), axis=-1)  # noqa: E731
+    bound = float(np.max(h * norm1(A0) + a_max * norm1(A1) + g_max * norm1(comm), initial=0.0))
+    safe = bound * chunk < 300.0
+    terms = np.stack([h * A0, A1, comm])  # Omega_k = (1, alpha_k, gamma_k) . terms
     for k0 in range(0, n_steps, chunk):
-        k = np.arange(k0, min(k0 + chunk, n_steps))
+        k = k_all[k0 : k0 + chunk]
         s1 = np.sin(omega_rad_s * (k + _G1) * h)
         s2 = np.sin(omega_rad_s * (k + _G2) * h)
-        alpha = (0.5 * h * (s1 + s2))[:, None, None]
-        gamma = (_C4 * h * h * (s2 - s1))[:, None, None]
-        omega = h * A0[..., None, :, :] + alpha * A1[..., None, :, :] + gamma * comm[..., None, :, :]
-        E = expm_batched(omega)
-        M, log_scale = _accumulate(M, log_scale, *chain_product_scaled(E))
+        coef = np.stack([np.ones(k.size), 0.5 * h * (s1 + s2), _C4 * h * h * (s2 - s1)], axis=-1)
+        E = expm_batched(np.tensordot(coef, terms, axes=1), norm=bound)  # (steps, ..., n, n)
+        if safe:
+            P, P_log = _chain_product_first(E), 0.0
+        else:
+            P, P_log = chain_product_scaled(np.moveaxis(E, 0, -3))
+        M, log_scale = _accumulate(M, log_scale, P, P_log)
     return M, log_scale
+
+
+def _chain_product_first(E):
+    """Ordered product E[K-1] @ ... @ E[0] over the first axis (pairwise tree, contiguous halves)."""
+    while E.shape[0] > 1:
+        if E.shape[0] % 2:
+            E = np.concatenate([E, np.broadcast_to(np.eye(E.shape[-1]), (1, *E.shape[1:]))])
+        E = np.matmul(E[1::2], E[0::2])
+    return E[0]
 
 
 def linear_steps(A0, A1, omega_rad_s):
