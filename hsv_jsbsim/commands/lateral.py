@@ -104,22 +104,12 @@ def _maps_kw(args):
 
 
 def _stability_maps(veh, args, kw):
-    """:func:`hsv_jsbsim.stability.lateral.stability_maps` one frequency at a time, so that the
-    progress (about 5 s per frequency on the default grids) shows on stderr; the same Dataset."""
-    import xarray as xr
-
+    """:func:`hsv_jsbsim.stability.lateral.stability_maps` with its progress (one step per
+    frequency; the first also designs the vehicle's SAS schedule, about 1-2 s) on stderr."""
     from hsv_jsbsim.stability import lateral
 
-    parts = []
     with progress_callback("lateral maps", unit="freq", enabled=not args.quiet, total=len(args.freq)) as update:
-        for i, f in enumerate(args.freq):
-            parts.append(lateral.stability_maps(veh, [f], **kw))
-            update(i + 1, len(args.freq))
-    if len(parts) == 1:
-        return parts[0]
-    return xr.concat(
-        parts, dim="freq", data_vars="minimal", coords="minimal", compat="override", combine_attrs="override"
-    )
+        return lateral.stability_maps(veh, args.freq, progress=update, **kw)
 
 
 def _write_maps(out_dir, ds):
@@ -141,7 +131,9 @@ def _chart(args):
 
     check_output_dir(args.out)  # before the maps
     ds = _stability_maps(_vehicle(args), args, _maps_kw(args))
-    paths = save_maps_figures(args.out, ds)
+    n_fig = int(ds.sizes["freq"])
+    with progress_callback("lateral figures", unit="figure", enabled=not args.quiet, total=n_fig) as update:
+        paths = save_maps_figures(args.out, ds, progress=update)
     paths += _write_maps(args.out, ds)
     for f in ds["freq"].values:
         s = ds.sel(freq=f)

@@ -115,7 +115,7 @@ def progress_callback(
             if bar.total != total:
                 bar.total = total
             bar.update(done - bar.n)
-            if done >= total:
+            if done >= total and getattr(bar, "_shown_n", None) != bar.n:
                 bar.refresh()  # the final count even when the last update fell inside min_interval_s
 
         yield update

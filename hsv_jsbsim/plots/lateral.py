@@ -108,9 +108,10 @@ def maps_figure(ds, freq_hz):
     return fig
 
 
-def save_maps_figures(out_dir, ds):
+def save_maps_figures(out_dir, ds, progress=None):
     """Write ``lateral_maps_<f>Hz.png`` per frequency of the maps ``ds`` (from
-    :func:`lateral.stability_maps`) into ``out_dir`` (created); returns the paths."""
+    :func:`lateral.stability_maps`) into ``out_dir`` (created); returns the paths.
+    ``progress(done, total)`` is called after each figure (about a second each)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -121,7 +122,8 @@ def save_maps_figures(out_dir, ds):
         raise InputError(f"--out {str(out)!r} exists and is not a directory")
     make_output_dir(out)
     paths = []
-    for f in ds["freq"].values:
+    freqs = ds["freq"].values
+    for i, f in enumerate(freqs):
         fig = maps_figure(ds, float(f))
         p = out / f"lateral_maps_{float(f):g}Hz.png"
         try:
@@ -129,4 +131,6 @@ def save_maps_figures(out_dir, ds):
         finally:
             plt.close(fig)
         paths.append(p)
+        if progress is not None:
+            progress(i + 1, len(freqs))
     return paths

@@ -801,6 +801,7 @@ def stability_maps(
     mach=None,
     map_scale=None,
     alpha_deg=None,
+    progress=None,
     **model_kw,
 ):
     """k of the full lateral model beside the paper's 1-DOF k, on two maps per frequency.
@@ -816,6 +817,10 @@ def stability_maps(
     (freq, altitude, scale) and ``k_full_ma`` / ``k_paper_ma`` (freq, mach, altitude) [log10/s],
     the paper's ``a_ma``, ``b_ma`` [1/s^2] and ``disagree_as`` / ``disagree_ma`` (True where one
     model is unstable, k > :data:`K_NEUTRAL`, and the other is not).
+
+    Each map's models are built once for all its points and its k computed in one batched
+    Floquet solve per frequency (``docs/lateral.md``); ``progress(done, total)`` is called after
+    each frequency.
     """
     d = dict(MAP_DEFAULTS)
     for key, val in (
@@ -841,11 +846,13 @@ def stability_maps(
     mod_as = linear_model(vehicle, m0, alts, al, "full", **model_kw)  # (altitude,)
     mod_ma = linear_model(vehicle, ms[:, None], alts[None, :], al, "full", **model_kw)  # (mach, altitude)
     kf_as, kp_as, kf_ma, kp_ma = [], [], [], []
-    for f in freqs:
+    for i, f in enumerate(freqs):
         kf_as.append(np.asarray(mod_as.growth_rate(f, scs[:, None])).T)  # (altitude, scale)
         kp_as.append(np.asarray(mod_as.paper_growth_rate(f, scs[:, None])).T)
         kf_ma.append(np.asarray(mod_ma.growth_rate(f, s_ma)))
         kp_ma.append(np.asarray(mod_ma.paper_growth_rate(f, s_ma)))
+        if progress is not None:
+            progress(i + 1, len(freqs))
     kf_as, kp_as, kf_ma, kp_ma = (np.stack(x) for x in (kf_as, kp_as, kf_ma, kp_ma))  # type: ignore[assignment]
     unit = {"units": "log10/s"}
     ds = xr.Dataset(
