@@ -27,10 +27,16 @@ from hsv_jsbsim.names import BODY_COEFFICIENTS, CHANNELS
 __all__ = ["StaticAero", "static_coefficients", "vertical_trim", "pitch_trim_elevator", "short_period_derivatives"]
 
 
+def _clip(x, lo, hi):
+    """``np.clip(x, lo, hi)`` (the same min(max(x, lo), hi)) without its dispatch overhead, which
+    dominates on the one-point calls of the trim's fallback solver."""
+    return np.minimum(np.maximum(x, lo), hi)
+
+
 def _cell(axis, x):
     """Lower breakpoint index i (0 .. n-2) and fraction t in [0, 1] of each ``x`` (already clipped
     to the axis) in the strictly increasing ``axis``: x = (1 - t) axis[i] + t axis[i + 1]."""
-    i = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, axis.size - 2)
+    i = _clip(np.searchsorted(axis, x, side="right") - 1, 0, axis.size - 2)
     return i, (x - axis[i]) / (axis[i + 1] - axis[i])
 
 
@@ -83,7 +89,7 @@ class StaticAero:
             *(np.asarray(channels_deg.get(c, 0.0), dtype=float) for c in CHANNELS),
         )
         shape = arrays[0].shape
-        cells = [_cell(g, np.clip(x, g[0], g[-1]).ravel()) for g, x in zip(self._grid3, arrays[:3], strict=True)]
+        cells = [_cell(g, _clip(x, g[0], g[-1]).ravel()) for g, x in zip(self._grid3, arrays[:3], strict=True)]
         # the 8 corners of each point's (Mach, alpha, beta) cell: flat indices and weights (P, 8)
         idx = sum(i * st for (i, _), st in zip(cells, self._strides3, strict=True))[:, None] + self._corner_offsets
         w = np.ones((idx.shape[0], 1))
@@ -93,13 +99,13 @@ class StaticAero:
         if self._surf is not None:
             chans = {}
             for c, v in zip(CHANNELS, arrays[3:], strict=True):
-                chans[c] = np.clip(v, *self._limits[c]) if self._limits[c] is not None else v
+                chans[c] = _clip(v, *self._limits[c]) if self._limits[c] is not None else v
             g = self._defl
             ju = [
                 _cell(
                     g,
-                    np.clip(
-                        np.broadcast_to(np.clip(sf.surface_deflection_deg(**chans), *sf.deflection_limits_deg), shape),
+                    _clip(
+                        np.broadcast_to(_clip(sf.surface_deflection_deg(**chans), *sf.deflection_limits_deg), shape),
                         g[0],
                         g[-1],
                     ).ravel(),
