@@ -8,6 +8,9 @@ Kernel: ``hsv_jsbsim.aero.gasdynamics.oblique_shock`` on 10^6 random (Mach, thet
 pygasflow's ``oblique_shockwave_solver`` on a 10^3 subsample, timed in the same run; the
 target is a per-element speed ratio of at least 1000.  pygasflow is a test dependency, so it
 is imported here, never by the package.
+
+Database: the benchmark grid's build beside the facet kernel alone on the same grid (issue 17:
+at most 0.3 s and 3 times the kernel), and beside a Python loop of scalar calls.
 """
 
 from __future__ import annotations
@@ -74,13 +77,19 @@ def bench_oblique_shock_kernel(n=10**6, n_ref=10**3, seed=0, repeat=5):
     }
 
 
-def bench_database(repeat=3, n_loop=200, seed=0):
+def bench_database(repeat=5, n_loop=200, seed=0):
     """The aero database of the default vehicle: Mach 5..25 (21) x alpha -10..20 (31) x beta
-    -10..10 (21) x rudder (5 values) = 68355 conditions, target under 2 s; best of ``repeat``
-    after a warm-up, then the peak traced memory of one more build (tracemalloc) and the
-    process's peak RSS.  Baseline in the same run: the same per-condition work (coefficients,
-    alpha/beta derivatives, per-facet cp and p_rms, damping derivatives) done by a Python loop
-    of scalar calls on ``n_loop`` random grid points; prints the per-condition speed ratio."""
+    -10..10 (21) x rudder (5 values) = 68355 conditions x 12 facets; target (issue 17) at most
+    0.3 s and at most 3 times the facet kernel alone.
+
+    Kernel alone, in the same run: ``facetflow.local_flow`` on the grid's own 820 260
+    (Mach, local inclination) pairs, every (condition, facet) once, as one array.  The build
+    does more than that (the central differences of the pressure law for the stability and
+    damping derivatives, the loads, p_rms); the ratio says how much.  The two are timed in
+    alternation, best of ``repeat`` each, after a warm-up.  Then the peak traced memory of one
+    more build (tracemalloc), the process's peak RSS, and the old baseline: the same
+    per-condition work done by a Python loop of scalar calls on ``n_loop`` random grid points
+    (the per-condition speed ratio)."""
     import resource
     import tracemalloc
 
@@ -97,8 +106,28 @@ def bench_database(repeat=3, n_loop=200, seed=0):
         rudder=np.linspace(-20.0, 20.0, 5),
     )
     n = int(np.prod([v.size for v in grid.values()]))
+    panels = ff.prepare(vehicle)
     aerodb.build(vehicle, [10.0], [0.0], [0.0], rudder=[0.0])  # warm-up (lazy imports)
-    t_build = _best_time(lambda: aerodb.build(vehicle, **grid), repeat)
+
+    # the kernel's input: every facet's local inclination at every grid condition
+    shape = (*(v.size for v in grid.values()), panels.n_facets)
+    per_facet = ff.evaluate(
+        panels,
+        grid["mach"][:, None, None, None],
+        np.radians(grid["alpha_deg"])[None, :, None, None],
+        np.radians(grid["beta_deg"])[None, None, :, None],
+        channels_deg={"rudder": grid["rudder"][None, None, None, :]},
+        per_facet=True,
+    )
+    theta_rad = np.ascontiguousarray(per_facet.theta_rad)
+    mach = np.ascontiguousarray(np.broadcast_to(grid["mach"][:, None, None, None, None], shape))
+    base = np.ascontiguousarray(
+        np.broadcast_to(np.r_[panels.base, np.zeros(panels.n_facets - panels.base.size, bool)], shape)
+    )
+    t_build = t_kernel = np.inf
+    for _ in range(repeat):
+        t_kernel = min(t_kernel, _best_time(lambda: ff.local_flow(mach, theta_rad, base), 1))
+        t_build = min(t_build, _best_time(lambda: aerodb.build(vehicle, **grid), 1))
     tracemalloc.start()
     ds = aerodb.build(vehicle, **grid)
     _, peak = tracemalloc.get_traced_memory()
@@ -107,7 +136,6 @@ def bench_database(repeat=3, n_loop=200, seed=0):
 
     rng = np.random.default_rng(seed)
     pts = [tuple(rng.choice(v) for v in grid.values()) for _ in range(n_loop)]
-    panels = ff.prepare(vehicle)
 
     def loop():
         for m, a, b, r in pts:
@@ -120,13 +148,17 @@ def bench_database(repeat=3, n_loop=200, seed=0):
     t_loop = _best_time(loop, 1) / n_loop
     ratio = t_loop / (t_build / n)
     print(
-        f"database: {n} conditions x {ds.sizes['facet']} facets in {t_build:.3f} s (target < 2 s; "
-        f"{t_build / 2.0:.2f} of the target), {t_build / n * 1e6:.1f} us/condition; peak traced memory "
-        f"{peak / 2**20:.0f} MiB (Dataset {ds.nbytes / 2**20:.0f} MiB), peak RSS {rss_mb:.0f} MiB; "
-        f"Python loop of scalar calls {t_loop * 1e6:.0f} us/condition, speed ratio {ratio:.0f}"
+        f"database: {n} conditions x {ds.sizes['facet']} facets in {t_build:.3f} s (target <= 0.3 s), "
+        f"{t_build / n * 1e6:.1f} us/condition; facet kernel alone (local_flow on the grid's "
+        f"{theta_rad.size} (Mach, theta) pairs) {t_kernel:.3f} s; build / kernel {t_build / t_kernel:.2f} "
+        f"(target <= 3); peak traced memory {peak / 2**20:.0f} MiB (Dataset {ds.nbytes / 2**20:.0f} MiB), "
+        f"peak RSS {rss_mb:.0f} MiB; Python loop of scalar calls {t_loop * 1e6:.0f} us/condition, "
+        f"speed ratio {ratio:.0f}"
     )
     return {
         "seconds": t_build,
+        "kernel_seconds": t_kernel,
+        "build_over_kernel": t_build / t_kernel,
         "conditions": n,
         "peak_traced_bytes": peak,
         "peak_rss_mib": rss_mb,

@@ -91,8 +91,9 @@ _LONG_NAMES = {
     "CD": "drag coefficient (wind axes, against the velocity)",
 }
 
-# Conditions per evaluation chunk (bounds memory; one progress step per chunk).
-_CHUNK_CONDITIONS = 8192
+# Conditions per evaluation chunk (bounds memory, about 25 MB of temporaries; one progress step
+# per chunk).
+_CHUNK_CONDITIONS = 16384
 #: Most grid conditions (Mach x alpha x beta x deflections) one database holds: the result keeps
 #: a dozen float64 values per facet and condition (about 2 GB at this size; the default grid of
 #: ``hsv aero build --rudder=-20:20:10`` has 68 355).
@@ -222,7 +223,13 @@ def _expand(values, axis, ndim):
 def _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temperature_ratio, progress):
     """The facet flow over the grid, in chunks of Mach numbers: name -> array (coefficients,
     stability and damping derivatives, ``cp`` and ``prms_over_qbar`` per facet) and the count of
-    detached (condition, facet) pairs."""
+    detached (condition, facet) pairs.
+
+    :func:`hsv_jsbsim.aero.facetflow.evaluate_grid` solves each facet once per distinct
+    condition it depends on (the body does not see the deflections); the numbers equal those of
+    the code before, every facet at every condition through
+    :func:`hsv_jsbsim.aero.facetflow.evaluate`, bit for bit (``tests/test_aero_fast_paths.py``
+    against its copy in ``tests/aero_reference.py``)."""
     nm, na, nb = mach.size, alpha_deg.size, beta_deg.size
     grid_shape = (nm, na, nb, *(v.size for v in channels.values()))
     nfac = panels.n_facets
@@ -234,20 +241,16 @@ def _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temp
     n_detached = 0
     alpha_rad = np.radians(alpha_deg)
     beta_rad = np.radians(beta_deg)
-    ndim = len(grid_shape)
-    a_full = _expand(alpha_rad, 1, ndim)
-    b_full = _expand(beta_rad, 2, ndim)
-    ch_full = {name: _expand(v, 3 + i, ndim) for i, (name, v) in enumerate(channels.items())}
     a3 = _expand(alpha_rad, 1, 3)
     b3 = _expand(beta_rad, 2, 3)
     for i0 in range(0, nm, chunk):
         sl = slice(i0, min(nm, i0 + chunk))
-        base = ff.evaluate(
+        base = ff.evaluate_grid(
             panels,
-            _expand(mach[sl], 0, ndim),
-            a_full,
-            b_full,
-            channels_deg=ch_full,
+            mach[sl],
+            alpha_rad,
+            beta_rad,
+            channels_deg=channels,
             gamma=gamma,
             per_facet=True,
             derivatives=True,
@@ -255,18 +258,17 @@ def _evaluate_grid(panels, mach, alpha_deg, beta_deg, channels, gamma, wall_temp
         )
         n_detached += base.n_detached
         for k in COEFFICIENTS:
-            out[k][sl] = np.broadcast_to(getattr(base, k), out[k][sl].shape)
+            out[k][sl] = getattr(base, k)
         out["cp"][sl] = base.cp
         out["prms_over_qbar"][sl] = 2.0 * prms(base.rho_ratio, base.velocity_ratio, base.mach_e, wall_temperature_ratio)
         # stability derivatives (central differences of the facet pressure law, chain rule)
         assert base.d_dalpha is not None and base.d_dbeta is not None  # derivatives=True
         for name, (coef, angle) in STABILITY_DERIVATIVES.items():
-            d = (base.d_dalpha if angle == "alpha" else base.d_dbeta)[coef]
-            out[name][sl] = np.broadcast_to(d, out[name][sl].shape)
+            out[name][sl] = (base.d_dalpha if angle == "alpha" else base.d_dbeta)[coef]
         # damping derivatives at zero deflection (linearised, exact to first order in the rates)
         damp = ff.damping_derivatives(panels, _expand(mach[sl], 0, 3), a3, b3, gamma=gamma, check=False)
         for name in DAMPING_DERIVATIVES:
-            out[name][sl] = np.broadcast_to(damp[name], out[name][sl].shape)
+            out[name][sl] = damp[name]
         if progress is not None:
             progress(sl.stop, nm)
     return out, n_detached

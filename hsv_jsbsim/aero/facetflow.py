@@ -87,10 +87,12 @@ __all__ = [
     "freestream_direction",
     "is_base_facet",
     "local_flow",
+    "local_pressure",
     "prepare",
     "check_conditions",
     "surface_deflections_deg",
     "evaluate",
+    "evaluate_grid",
     "damping_derivatives",
     "DAMPING",
     "SIN_STEP",
@@ -156,6 +158,18 @@ def local_flow(mach, theta_rad, base=False, gamma=_GAMMA) -> LocalFlow:
     ``mach`` (> 1); ``base`` marks base facets.  Broadcasts its arguments; see the module
     docstring for the rules and their sources.  Ratios are to the stream reaching the facet.
     """
+    return _surface_state(mach, theta_rad, base, gamma, full=True)
+
+
+def local_pressure(mach, theta_rad, base=False, gamma=_GAMMA) -> np.ndarray:
+    """``local_flow(mach, theta_rad, base, gamma).p_ratio``, bit for bit (the same operations),
+    without the other fields: the central differences of the pressure law (angle and damping
+    derivatives) need only the pressure."""
+    return _surface_state(mach, theta_rad, base, gamma, full=False)
+
+
+def _surface_state(mach, theta_rad, base, gamma, full):
+    """:func:`local_flow` (``full``) or only its ``p_ratio``."""
     mach, theta, base = np.broadcast_arrays(
         np.asarray(mach, dtype=float), np.asarray(theta_rad, dtype=float), np.asarray(base, dtype=bool)
     )
@@ -167,11 +181,12 @@ def local_flow(mach, theta_rad, base=False, gamma=_GAMMA) -> LocalFlow:
     g = float(gamma)
     gh = 0.5 * (g - 1.0)
 
-    regime = np.empty(n, dtype=np.int8)
     p = np.empty(n)
-    rho = np.empty(n)
-    temp = np.empty(n)
-    me = np.empty(n)
+    if full:
+        regime = np.empty(n, dtype=np.int8)
+        rho = np.empty(n)
+        temp = np.empty(n)
+        me = np.empty(n)
 
     windward = th > 0.0
     base_leeward = bs & ~windward
@@ -181,14 +196,20 @@ def local_flow(mach, theta_rad, base=False, gamma=_GAMMA) -> LocalFlow:
     iw = np.flatnonzero(windward)
     if iw.size:
         mw, tw = m[iw], th[iw]
-        shock = gd.oblique_shock(mw, tw, g)
-        att = np.asarray(shock.attached, dtype=bool)
+        if full:
+            shock = gd.oblique_shock(mw, tw, g)
+            att = np.asarray(shock.attached, dtype=bool)
+            p_shock = shock.p_ratio
+        else:
+            p_shock, att = gd.oblique_shock_pressure(mw, tw, g)
+            att = np.asarray(att, dtype=bool)
         ia = iw[att]
-        regime[ia] = REGIME_SHOCK
-        p[ia] = np.asarray(shock.p_ratio)[att]
-        rho[ia] = np.asarray(shock.rho_ratio)[att]
-        temp[ia] = np.asarray(shock.T_ratio)[att]
-        me[ia] = np.asarray(shock.mach2)[att]
+        p[ia] = np.asarray(p_shock)[att]
+        if full:
+            regime[ia] = REGIME_SHOCK
+            rho[ia] = np.asarray(shock.rho_ratio)[att]
+            temp[ia] = np.asarray(shock.T_ratio)[att]
+            me[ia] = np.asarray(shock.mach2)[att]
         if not att.all():
             det = ~att
             idn = iw[det]
@@ -197,49 +218,60 @@ def local_flow(mach, theta_rad, base=False, gamma=_GAMMA) -> LocalFlow:
             tmax = np.asarray(gd.max_deflection(md, g))
             # the shock two ulps below the detachment angle: oblique_shock(M, max_deflection(M))
             # is classed detached for about 10 % of Mach numbers through rounding
-            sh_m = gd.oblique_shock(md, np.nextafter(np.nextafter(tmax, 0.0), 0.0), g)
-            p_tmax = np.asarray(sh_m.p_ratio)
+            t_below = np.nextafter(np.nextafter(tmax, 0.0), 0.0)
+            if full:
+                sh_m = gd.oblique_shock(md, t_below, g)
+                p_tmax = np.asarray(sh_m.p_ratio)
+            else:
+                p_tmax = np.asarray(gd.oblique_shock_pressure(md, t_below, g)[0])
             cp_m = (p_tmax - 1.0) / q_over_p
             cp_max = np.asarray(gd.stagnation_pressure_coefficient(md, g))
             s_m = np.sin(tmax) ** 2
             weight = (np.sin(td) ** 2 - s_m) / (1.0 - s_m)  # 0 at theta_max, 1 at 90 deg
             cp = cp_m + (cp_max - cp_m) * weight
             pd = 1.0 + q_over_p * cp
-            # stagnation pressure / p_inf: behind the detachment-point shock at theta_max (so
-            # M_e is continuous there), blended to that behind a normal shock at 90 deg
-            p0_m = p_tmax * (1.0 + gh * np.asarray(sh_m.mach2) ** 2) ** (g / (g - 1.0))
-            p0_n = 1.0 + q_over_p * cp_max
-            p0 = p0_m + (p0_n - p0_m) * weight
-            t0 = 1.0 + gh * md * md  # T_0 / T_inf
-            msq = np.maximum((np.maximum(p0 / pd, 1.0) ** ((g - 1.0) / g) - 1.0) / gh, 0.0)
-            td_ratio = t0 / (1.0 + gh * msq)
-            regime[idn] = REGIME_NEWTONIAN
             p[idn] = pd
-            temp[idn] = td_ratio
-            rho[idn] = pd / td_ratio
-            me[idn] = np.sqrt(msq)
+            if full:
+                # stagnation pressure / p_inf: behind the detachment-point shock at theta_max (so
+                # M_e is continuous there), blended to that behind a normal shock at 90 deg
+                p0_m = p_tmax * (1.0 + gh * np.asarray(sh_m.mach2) ** 2) ** (g / (g - 1.0))
+                p0_n = 1.0 + q_over_p * cp_max
+                p0 = p0_m + (p0_n - p0_m) * weight
+                t0 = 1.0 + gh * md * md  # T_0 / T_inf
+                msq = np.maximum((np.maximum(p0 / pd, 1.0) ** ((g - 1.0) / g) - 1.0) / gh, 0.0)
+                td_ratio = t0 / (1.0 + gh * msq)
+                regime[idn] = REGIME_NEWTONIAN
+                temp[idn] = td_ratio
+                rho[idn] = pd / td_ratio
+                me[idn] = np.sqrt(msq)
 
     # leeward: Prandtl-Meyer expansion from the freestream (vacuum beyond the maximum turn)
     il = np.flatnonzero(leeward)
     if il.size:
-        ex = gd.expansion(m[il], -th[il], g)
-        regime[il] = REGIME_EXPANSION
-        p[il] = ex.p_ratio
-        rho[il] = ex.rho_ratio
-        temp[il] = ex.T_ratio
-        me[il] = ex.mach2
+        if full:
+            ex = gd.expansion(m[il], -th[il], g)
+            regime[il] = REGIME_EXPANSION
+            p[il] = ex.p_ratio
+            rho[il] = ex.rho_ratio
+            temp[il] = ex.T_ratio
+            me[il] = ex.mach2
+        else:
+            p[il] = gd.expansion_pressure(m[il], -th[il], g)
 
     # base: Cp = -1/M^2, dead air at the total temperature
     ib = np.flatnonzero(base_leeward)
     if ib.size:
         mb = m[ib]
         pb = np.maximum(1.0 - 0.5 * g, 0.0) * np.ones_like(mb)  # 1 + (g/2 M^2)(-1/M^2)
-        tb = 1.0 + gh * mb * mb
-        regime[ib] = REGIME_BASE
         p[ib] = pb
-        temp[ib] = tb
-        rho[ib] = pb / tb
-        me[ib] = 0.0
+        if full:
+            tb = 1.0 + gh * mb * mb
+            regime[ib] = REGIME_BASE
+            temp[ib] = tb
+            rho[ib] = pb / tb
+            me[ib] = 0.0
+    if not full:
+        return p.reshape(shape)
 
     # V_e from the total enthalpy, conserved across shocks and expansions:
     # V_e^2 / V_inf^2 = (T_0/T_inf - T_e/T_inf) / (T_0/T_inf - 1)
@@ -580,6 +612,207 @@ def evaluate(
     )
 
 
+def _spread(x, from_shape, to_shape, other=(), last=False):
+    """Values on a grid of shape ``from_shape`` as values on ``to_shape`` (broadcastable, same
+    number of axes), C order: ``x`` is (prod(from_shape), *other), or (*other, prod(from_shape))
+    with ``last``, and so is the result.  Rows are repeated where only trailing axes grow,
+    tiled where only leading ones do (plain copies of the values), else broadcast."""
+    from_shape, to_shape = tuple(from_shape), tuple(to_shape)
+    n_to = int(np.prod(to_shape))
+    axis = len(other) if last else 0
+    x = x.reshape((*other, -1) if last else (-1, *other))
+    if from_shape == to_shape:
+        return x
+    grown = [j for j, (a, b) in enumerate(zip(from_shape, to_shape, strict=True)) if a != b]
+    times = n_to // x.shape[axis]
+    if all(a == 1 for a in from_shape[grown[0] :]):
+        return np.repeat(x, times, axis=axis)
+    if all(a == 1 for a in from_shape[: grown[-1] + 1]):
+        reps = [1] * x.ndim
+        reps[axis] = times
+        return np.tile(x, reps)
+    if last:
+        return np.broadcast_to(x.reshape(other + from_shape), other + to_shape).reshape((*other, n_to))
+    return np.broadcast_to(x.reshape(from_shape + other), to_shape + other).reshape((n_to, *other))
+
+
+def evaluate_grid(
+    vehicle,
+    mach,
+    alpha_rad,
+    beta_rad,
+    channels_deg=None,
+    gamma=_GAMMA,
+    per_facet=False,
+    derivatives=False,
+    check=True,
+) -> FacetAero:
+    """:func:`evaluate` over the outer product of 1-D axes: the condition shape is
+    ``(mach, alpha, beta, *channels_deg)``, the channels in the order given.
+
+    The numbers are those of :func:`evaluate` on the broadcast grid, bit for bit
+    (``tests/test_facetflow.py``); the work is less.  Each body normal group depends only on
+    (Mach, alpha, beta), and each control-surface plate only on the channel axes along which its
+    deflection changes, so every one is solved once per distinct condition it sees and then
+    broadcast (on the default vehicle the body and the pitch rudders do not move with the rudder
+    channel: 8 of 12 facets).  The element sines, the pressure law (:func:`local_flow`) and the
+    sums over facets are the same floating-point operations in the same order as in
+    :func:`evaluate`; only repeated ones are left out.
+
+    Parameters are those of :func:`evaluate`, except that ``mach``, ``alpha_rad``, ``beta_rad``
+    [rad] and each entry of ``channels_deg`` [deg] are 1-D axes, and ``rates`` is not taken.
+    With ``per_facet`` the per-facet fields are ``cp``, ``rho_ratio``, ``velocity_ratio`` and
+    ``mach_e``, those of the aero database (the others are left None: :func:`evaluate` gives
+    them).
+    """
+    panels = prepare(vehicle)
+    channels = dict(channels_deg or {})
+    axes = {"mach": mach, "alpha_rad": alpha_rad, "beta_rad": beta_rad}
+    axes.update({f"{name} deflection (deg)": v for name, v in channels.items()})
+    axes = {name: np.asarray(v, dtype=float) for name, v in axes.items()}
+    for name, v in axes.items():
+        if v.ndim != 1 or v.size == 0:
+            raise InputError(f"{name} must be a non-empty 1-D axis, got shape {v.shape}")
+    ndim = len(axes)
+    shape = tuple(v.size for v in axes.values())
+    nc = int(np.prod(shape))
+
+    def along(v, i):
+        return v.reshape([v.size if j == i else 1 for j in range(ndim)])
+
+    m_ax, a_ax, b_ax, *ch_ax = (along(v, i) for i, v in enumerate(axes.values()))
+    # the (Mach, alpha, beta) conditions, shape (nm, na, nb, 1, ..., 1), flattened to N3
+    c3 = _setup(panels, m_ax, a_ax, b_ax, None, None, check)
+    shape3, n3, u = c3["shape"], c3["nc"], c3["u"]
+    deltas = surface_deflections_deg(panels, dict(zip(channels, ch_ax, strict=True)), check=check)
+    plates = _plates(panels, deltas)
+    s_rxn = [np.cross(a, n1) for a, n1 in zip(plates.arms_m, plates.normals, strict=True)]
+
+    # one block of elements per part: the body normal groups on the (M, alpha, beta) conditions,
+    # then each plate's two faces on the conditions of its own shape (axes along which its
+    # deflection is constant are dropped)
+    nk = len(panels.surfaces)
+    nb = panels.group_normals.shape[0]
+    plate_n, plate_rxn, plate_shape = [], [], []
+    for k in range(nk):
+        d = np.asarray(deltas[k], dtype=float)
+        d = d.reshape((1,) * (ndim - d.ndim) + d.shape)
+        n1 = plates.normals[k].reshape((*d.shape, 3))
+        rxn = s_rxn[k].reshape((*d.shape, 3))
+        for j in range(ndim):
+            if d.shape[j] > 1 and np.all(d == d.take([0], axis=j)):
+                d, n1, rxn = d.take([0], axis=j), n1.take([0], axis=j), rxn.take([0], axis=j)
+        plate_n.append(n1)
+        plate_rxn.append(rxn)
+        plate_shape.append(np.broadcast_shapes(shape3, d.shape))
+
+    def spread3(x, to_shape, tail=(3,)):
+        """A (Mach, alpha, beta) array (N3, *tail) as (prod(to_shape), *tail)."""
+        return _spread(x, shape3, to_shape, tail)
+
+    plate_n_flat = [_spread(n1, n1.shape[:-1], rs, (3,)) for n1, rs in zip(plate_n, plate_shape, strict=True)]
+
+    def sines(direction):
+        """sin(inclination) of every element for a wind ``direction`` (N3, 3): the body block
+        (N3, nb), then one (N_k, 2) block per plate."""
+        out = [direction @ panels.group_normals.T]
+        for n1, rs in zip(plate_n_flat, plate_shape, strict=True):
+            s1 = np.einsum("ni,ni->n", n1, spread3(direction, rs))
+            out.append(np.stack([s1, -s1], axis=1))
+        return out
+
+    blocks = [np.clip(s, -1.0, 1.0) for s in sines(u)]
+    sizes = [b.size for b in blocks]
+    sin_t = np.concatenate([b.ravel() for b in blocks])
+    m_el = np.concatenate([np.repeat(c3["m"], nb)] + [np.repeat(spread3(c3["m"], rs, ()), 2) for rs in plate_shape])
+    base = np.concatenate([np.tile(panels.group_base, n3), np.zeros(sin_t.size - nb * n3, dtype=bool)])
+    q_over_p = 0.5 * gamma * m_el * m_el
+    dcp_ds = None
+    flow = local_flow(m_el, np.arcsin(sin_t), base, gamma)
+    cp = (flow.p_ratio - 1.0) / q_over_p
+    if derivatives:
+        s_hi = np.minimum(sin_t + SIN_STEP, 1.0)
+        s_lo = np.maximum(sin_t - SIN_STEP, -1.0)
+        cp2 = (local_pressure(m_el, np.arcsin(np.stack([s_hi, s_lo])), base, gamma) - 1.0) / q_over_p
+        dcp_ds = (cp2[0] - cp2[1]) / (s_hi - s_lo)
+    cuts = np.cumsum(sizes)[:-1]
+
+    def split(x):
+        """A per-element array as its blocks, (N3, nb) then (N_k, 2)."""
+        return [p.reshape(-1, b.shape[1]) for p, b in zip(np.split(x, cuts), blocks, strict=True)]
+
+    # the plates' n and r x n per element, component first: (3, N_k)
+    plate_n_t = [np.ascontiguousarray(n1.T) for n1 in plate_n_flat]
+    plate_rxn_t = [
+        np.ascontiguousarray(_spread(r, r.shape[:-1], rs, (3,)).T) for r, rs in zip(plate_rxn, plate_shape, strict=True)
+    ]
+
+    def loads(parts):
+        """sum Cp A n and sum Cp A (r x n) over body and plates, (nc, 3) each: the sums of
+        :func:`_solve_uniform` in its order, on (3, conditions) arrays that are spread to a
+        plate's conditions only when it needs them (long rows, no broadcasting in the sums)."""
+        f = np.ascontiguousarray((parts[0] @ panels.group_an).T)
+        mo = np.ascontiguousarray((parts[0] @ panels.group_arn).T)
+        at = shape3
+        for k in range(nk):
+            x = parts[1 + k]
+            dcp = (x[:, 0] - x[:, 1]) * plates.areas_m2[k]
+            fk, mk = dcp * plate_n_t[k], dcp * plate_rxn_t[k]
+            to = np.broadcast_shapes(at, plate_shape[k])
+            f, mo = (_spread(y, at, to, (3,), last=True) for y in (f, mo))
+            fk, mk = (_spread(y, plate_shape[k], to, (3,), last=True) for y in (fk, mk))
+            f = f + fk
+            mo = mo + mk
+            at = to
+        return (_spread(y, at, shape, (3,), last=True).T for y in (f, mo))
+
+    full = {key: spread3(c3[key], shape, ()) for key in ("ca", "sa", "cb", "sb")}
+    c = _coefficients(panels, *loads(split(cp)))
+    _add_wind_axes(c, full)
+    d_dalpha = d_dbeta = None
+    if derivatives:
+        ca, sa, cb, sb = c3["ca"], c3["sa"], c3["cb"], c3["sb"]
+        du_da = np.stack([-sa * cb, np.zeros_like(sa), ca * cb], axis=-1)
+        du_db = np.stack([-ca * sb, cb, -sa * sb], axis=-1)
+        dcp_parts = split(dcp_ds)
+        da, db = (
+            _coefficients(panels, *loads([x * ds for x, ds in zip(dcp_parts, sines(du), strict=True)]))
+            for du in (du_da, du_db)
+        )
+        _add_wind_axis_derivatives(da, db, c, full)
+        d_dalpha, d_dbeta = ({k: v.reshape(shape) for k, v in d.items()} for d in (da, db))
+    counts = np.bincount(panels.group_index, minlength=nb)
+    det = split(flow.detached)
+    n_detached = int((det[0] * counts[None, :]).sum()) * (nc // n3)
+    n_detached += sum(int(x.sum()) * (nc // x.shape[0]) for x in det[1:])
+    extra = {}
+    if per_facet:
+        nfb = panels.normals.shape[0]
+
+        def per_facet_field(x):
+            parts = split(x)
+            out = np.empty((nc, nfb + 2 * nk), dtype=x.dtype)
+            out[:, :nfb] = _spread(parts[0][:, panels.group_index], shape3, shape, (nfb,))
+            for k in range(nk):
+                out[:, nfb + 2 * k : nfb + 2 * k + 2] = _spread(parts[1 + k], plate_shape[k], shape, (2,))
+            return out.reshape((*shape, nfb + 2 * nk))
+
+        extra = dict(
+            cp=per_facet_field(cp),
+            rho_ratio=per_facet_field(flow.rho_ratio),
+            velocity_ratio=per_facet_field(flow.velocity_ratio),
+            mach_e=per_facet_field(flow.mach),
+        )
+    return FacetAero(
+        **{k: v.reshape(shape) for k, v in c.items()},
+        n_detached=n_detached,
+        facet_names=panels.facet_names,
+        d_dalpha=d_dalpha,
+        d_dbeta=d_dbeta,
+        **extra,
+    )
+
+
 @dataclass(frozen=True)
 class _Plates:
     """Control-surface plates at the distinct deflections (broadcast on use): the unit normal of
@@ -751,7 +984,6 @@ def _angle_derivatives(panels, c0, plates, sol, c):
     """d/dalpha and d/dbeta of all eight coefficients [1/rad] (see :func:`evaluate`)."""
     shape = c0["shape"]
     ca, sa, cb, sb = c0["ca"], c0["sa"], c0["cb"], c0["sb"]
-    cx, cy, cz = c["CX"], c["CY"], c["CZ"]
     du_da = np.stack([-sa * cb, np.zeros_like(sa), ca * cb], axis=-1)
     du_db = np.stack([-ca * sb, cb, -sa * sb], axis=-1)
     out = []
@@ -759,12 +991,19 @@ def _angle_derivatives(panels, c0, plates, sol, c):
         ds_dangle = np.concatenate([du @ panels.group_normals.T, *_plate_sines(c0, plates, du)], axis=1)
         out.append(_coefficients(panels, *sol.loads(sol.dcp_ds * ds_dangle)))
     da, db = out
-    # wind-axis coefficients: product rule with the axis rotation
+    _add_wind_axis_derivatives(da, db, c, c0)
+    return ({k: v.reshape(shape) for k, v in da.items()}, {k: v.reshape(shape) for k, v in db.items()})
+
+
+def _add_wind_axis_derivatives(da, db, c, c0) -> None:
+    """dCL and dCD per alpha (``da``) and beta (``db``) from the body-axis derivatives: the
+    product rule with the rotation of the wind axes (see :func:`_add_wind_axes`)."""
+    ca, sa, cb, sb = c0["ca"], c0["sa"], c0["cb"], c0["sb"]
+    cx, cy, cz = c["CX"], c["CY"], c["CZ"]
     da["CL"] = da["CX"] * sa + cx * ca - da["CZ"] * ca + cz * sa
     da["CD"] = -(da["CX"] * ca * cb - cx * sa * cb + da["CY"] * sb + da["CZ"] * sa * cb + cz * ca * cb)
     db["CL"] = db["CX"] * sa - db["CZ"] * ca
     db["CD"] = -(db["CX"] * ca * cb - cx * ca * sb + db["CY"] * sb + cy * cb + db["CZ"] * sa * cb - cz * sa * sb)
-    return ({k: v.reshape(shape) for k, v in da.items()}, {k: v.reshape(shape) for k, v in db.items()})
 
 
 def _per_facet_state(panels, c0, plates, sol) -> dict:
@@ -867,30 +1106,48 @@ def damping_derivatives(vehicle, mach, alpha_rad, beta_rad, gamma=_GAMMA, check=
     s_hi, s_lo = np.minimum(s0 + SIN_STEP, 1.0), np.maximum(s0 - SIN_STEP, -1.0)
     m_col = np.broadcast_to(m[:, None], s0.shape)
     mach4 = np.stack([m_col, m_col, m_col * (1 + MACH_STEP), m_col * (1 - MACH_STEP)])
-    fl = local_flow(mach4, np.arcsin(np.stack([s_hi, s_lo, s0, s0])), e_base[None, :], gamma)
+    p4 = local_pressure(mach4, np.arcsin(np.stack([s_hi, s_lo, s0, s0])), e_base[None, :], gamma)
     q_over_p = 0.5 * gamma * m * m
-    cp4 = (fl.p_ratio - 1.0) / q_over_p[:, None]  # on the (unchanged) freestream q
+    cp4 = (p4 - 1.0) / q_over_p[:, None]  # on the (unchanged) freestream q
     dcp_ds = (cp4[0] - cp4[1]) / (s_hi - s_lo)
     dcp_dm = (cp4[2] - cp4[3]) / (2 * MACH_STEP * m[:, None])
-    a_vec = e_n[None, :, :] - s0[..., None] * u[:, None, :]  # (N, E, 3)
-    b_vec = dcp_ds[..., None] * a_vec + (dcp_dm * m[:, None])[..., None] * u[:, None, :]
-    grad = np.cross(e_r[None], b_vec)  # dCp(centroid)/d omega_hat, (N, E, 3)
-    # loads: F = -sum A n Cp, M = -sum A (r x n) Cp - (second-moment term)
-    dF = -np.einsum("e,ei,nej->nij", e_a, e_n, grad)  # (N, 3 force, 3 omega)
+    # The rest in the layout (element, component, condition), conditions last so that every
+    # array operation runs over long rows; element by element the same operations as in
+    # (condition, element, component) order.
+    u_t = np.ascontiguousarray(u.T)[None]  # (1, 3, N)
+    a_vec = e_n[:, :, None] - s0.T[:, None, :] * u_t  # (E, 3, N)
+    b_vec = dcp_ds.T[:, None, :] * a_vec + (dcp_dm * m[:, None]).T[:, None, :] * u_t
+    grad = np.cross(e_r[:, :, None], b_vec, axis=1)  # dCp(centroid)/d omega_hat, (E, 3 omega, N)
+    # loads: F = -sum A n Cp, M = -sum A (r x n) Cp - (second-moment term), (3 force or
+    # moment, 3 omega, N).  The terms of the contractions sum_e A n_i grad_j and
+    # sum_e sum_k ([n]x J)_ik ([b]x)_kj are formed at once and reduced over the leading axis,
+    # which adds them one after another in element (then k) order (bit for bit the einsum
+    # "e,ei,nej->nij" and "eik,nekj->nij" of earlier versions, tested)
     rxn = np.cross(e_r, e_n)
-    k_e = np.einsum("eik,ekl->eil", _skew(e_n), e_j)  # [n]x J
-    dM = -np.einsum("e,ei,nej->nij", e_a, rxn, grad) + np.einsum("eik,nekj->nij", k_e, _skew(b_vec))
+    k_e = np.einsum("eik,ekl->eil", _skew(e_n), e_j)  # [n]x J, (E, 3, 3)
+    g = grad[:, None, :, :]
+    dF = -((e_a[:, None] * e_n)[:, :, None, None] * g).sum(axis=0)
+    skew_b = np.zeros((e_n.shape[0], 3, 3, grad.shape[-1]))  # [b]x, (E, k, j, N)
+    bx, by, bz = b_vec[:, 0], b_vec[:, 1], b_vec[:, 2]
+    skew_b[:, 0, 1], skew_b[:, 0, 2] = -bz, by
+    skew_b[:, 1, 0], skew_b[:, 1, 2] = bz, -bx
+    skew_b[:, 2, 0], skew_b[:, 2, 1] = -by, bx
+    k_e_t = np.ascontiguousarray(k_e.transpose(0, 2, 1))  # (E, k, i): C order, so is the product
+    terms = k_e_t[:, :, :, None, None] * skew_b[:, :, None, :, :]  # (E, k, i, j, N)
+    dM = -((e_a[:, None] * rxn)[:, :, None, None] * g).sum(axis=0) + terms.reshape((-1, 3, 3, grad.shape[-1])).sum(
+        axis=0
+    )
     s_ref, b_ref, c_ref = panels.s_ref_m2, panels.b_ref_m, panels.c_ref_m
     # d omega_hat / d(nondimensional rate): p: 2/b (x), q: 2/c (y), r: 2/b (z)
-    scale = np.array([2.0 / b_ref, 2.0 / c_ref, 2.0 / b_ref])
+    scale = np.array([2.0 / b_ref, 2.0 / c_ref, 2.0 / b_ref])[:, None]
     dF = dF * scale / s_ref  # dF, dM are already d(F/q), d(M/q)
     dM = dM * scale / s_ref
     out = {}
     for j, rate in enumerate("pqr"):
-        out[f"CX_{rate}"] = dF[:, 0, j]
-        out[f"CY_{rate}"] = dF[:, 1, j]
-        out[f"CZ_{rate}"] = dF[:, 2, j]
-        out[f"Cl_{rate}"] = dM[:, 0, j] / b_ref
-        out[f"Cm_{rate}"] = dM[:, 1, j] / c_ref
-        out[f"Cn_{rate}"] = dM[:, 2, j] / b_ref
+        out[f"CX_{rate}"] = dF[0, j]
+        out[f"CY_{rate}"] = dF[1, j]
+        out[f"CZ_{rate}"] = dF[2, j]
+        out[f"Cl_{rate}"] = dM[0, j] / b_ref
+        out[f"Cm_{rate}"] = dM[1, j] / c_ref
+        out[f"Cn_{rate}"] = dM[2, j] / b_ref
     return {k: v.reshape(shape) for k, v in out.items()}

@@ -40,12 +40,14 @@ __all__ = [
     "NormalShock",
     "Expansion",
     "oblique_shock",
+    "oblique_shock_pressure",
     "max_deflection",
     "normal_shock",
     "prandtl_meyer_angle",
     "max_prandtl_meyer_angle",
     "inverse_prandtl_meyer",
     "expansion",
+    "expansion_pressure",
     "stagnation_pressure_coefficient",
     "newtonian_cp",
     "INVERSE_PM_NEWTON_ITERATIONS",
@@ -167,10 +169,15 @@ def _blocked(core, *args):
 # normal and oblique shocks
 
 
+def _shock_pressure(mn1_sq, g):
+    """Normal-shock pressure ratio from the upstream normal Mach number squared (NACA 1135)."""
+    return 1.0 + 2.0 * g / (g + 1.0) * (mn1_sq - 1.0)
+
+
 def _shock_jump(mn1_sq, g):
     """Normal-shock relations from the upstream normal Mach number squared (NACA 1135;
     Anderson 2003, ch. 3): p, rho, T ratios and the downstream normal Mach number squared."""
-    p = 1.0 + 2.0 * g / (g + 1.0) * (mn1_sq - 1.0)
+    p = _shock_pressure(mn1_sq, g)
     rho = (g + 1.0) * mn1_sq / ((g - 1.0) * mn1_sq + 2.0)
     mn2_sq = ((g - 1.0) * mn1_sq + 2.0) / (2.0 * g * mn1_sq - (g - 1.0))
     return p, rho, p / rho, mn2_sq
@@ -289,8 +296,23 @@ def oblique_shock(mach, theta_rad, gamma=1.4):
     return ObliqueShock(*_blocked(_oblique_block, m1, th, g))
 
 
-def _oblique_block(m1, th, g):
-    """Weak oblique shock on 1-D arrays (see :func:`oblique_shock` for the formulas)."""
+def oblique_shock_pressure(mach, theta_rad, gamma=1.4):
+    """``(p_ratio, attached)`` of :func:`oblique_shock`, bit for bit (the same operations),
+    without the shock angle and the downstream Mach number, density and temperature: for
+    pressure-only work such as central differences of a pressure law."""
+    m1 = _check_mach(mach)
+    th = _check_nonnegative("theta_rad", theta_rad, "a shock; a negative deflection is an expansion")
+    g = _check_gamma(gamma)
+    return tuple(_blocked(_oblique_pressure_block, m1, th, g))
+
+
+def _oblique_pressure_block(m1, th, g):
+    return _oblique_block(m1, th, g, full=False)
+
+
+def _oblique_block(m1, th, g, full=True):
+    """Weak oblique shock on 1-D arrays (see :func:`oblique_shock` for the formulas); with
+    ``full=False`` only ``(p_ratio, attached)``."""
     msq = m1 * m1
     # detachment (see max_deflection): tan(theta_max); attached iff tan(theta) <= it
     tan_max = _tan_theta_from_beta(msq, _detachment_sin2_beta(msq, g), g)
@@ -322,9 +344,14 @@ def _oblique_block(m1, th, g):
     # 2 m sin^2(phi/2) + (m - lambda) cos(phi) + sqrt(3) lambda sin(phi)
     num = 2.0 * m * hh + (abu3 / s) * (1.0 - 2.0 * hh) + (2.0 * _SQRT3) * lam * h * c
     den = 3.0 * a * t
-    beta = np.arctan2(num, den)
     r = np.hypot(num, den)
     sb = num / r
+    if not full:
+        if np.any(mach_wave):
+            sb = np.where(mach_wave, 1.0 / m1, sb)
+        p = _shock_pressure(msq * sb * sb, g)
+        return (p if all_safe else np.where(attached, p, np.nan)), attached
+    beta = np.arctan2(num, den)
     cb = den / r
     if np.any(mach_wave):
         sb = np.where(mach_wave, 1.0 / m1, sb)
@@ -477,8 +504,22 @@ def expansion(mach, turn_rad, gamma=1.4):
     return Expansion(*_blocked(_expansion_block, m1, turn, g))
 
 
-def _expansion_block(m1, turn, g):
-    """Prandtl-Meyer expansion on validated 1-D arrays (see :func:`expansion`)."""
+def expansion_pressure(mach, turn_rad, gamma=1.4):
+    """``p_ratio`` of :func:`expansion`, bit for bit (the same operations), without the
+    downstream density (one power fewer): for pressure-only work."""
+    m1 = _check_mach(mach)
+    turn = _check_nonnegative("turn_rad", turn_rad, "an expansion; compressions go through oblique_shock")
+    g = _check_gamma(gamma)
+    return _blocked(_expansion_pressure_block, m1, turn, g)[0]
+
+
+def _expansion_pressure_block(m1, turn, g):
+    return _expansion_block(m1, turn, g, full=False)
+
+
+def _expansion_block(m1, turn, g, full=True):
+    """Prandtl-Meyer expansion on validated 1-D arrays (see :func:`expansion`); with
+    ``full=False`` only ``(p_ratio,)``."""
     k = _k(g)
     sk = np.sqrt(k)
     nu_max = 0.5 * np.pi * (sk - 1.0)
@@ -495,6 +536,8 @@ def _expansion_block(m1, turn, g):
         m2 = np.where(no_turn, m1, m2)
         temp = np.where(no_turn, 1.0, temp)
     p = temp ** (g / (g - 1.0))
+    if not full:
+        return (p,)
     rho = temp ** (1.0 / (g - 1.0))
     return m2, p, rho, temp
 
