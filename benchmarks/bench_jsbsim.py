@@ -8,7 +8,12 @@ Prints, for the same aircraft and the same trimmed run:
   stride) and their ratio to the baseline (target: at most 10 % slower),
 * the wall time of a 60 s run at dt 1 ms through :func:`hsv_jsbsim.jsbsim.simulation.simulate`
   (target: under 2 s), with the full model and with the paper's assumptions (whose loop also
-  computes the per-step compensation).
+  computes the per-step compensation);
+* first, the time JSBSim takes to load the aircraft (``load_model``) in the compact table text
+  of issue 17 against the indented layout of earlier versions, both written from the same
+  database into a temporary folder (the same doubles; ``tests/test_jsbsim_tables.py``), loaded
+  in alternation, ``--load-repeats`` times each, in process CPU time; the ratio compact /
+  indented.
 
 Each loop runs ``--repeats`` segments from the same initial condition, interleaved with the
 others; each segment is timed in process CPU time (``time.process_time``: the machine is
@@ -16,19 +21,59 @@ shared, and wall time counts the time other processes hold the core) and the fas
 kept.  The 60 s runs are timed in wall time.  Usage::
 
     python benchmarks/bench_jsbsim.py [--vehicle htv2_like] [--root DIR] [--steps 3000] [--repeats 25]
+                                      [--load-repeats 15] [--load-only]
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import tempfile
 import time
+from pathlib import Path
 
 from hsv_jsbsim.jsbsim import fdm as fdm_mod
 from hsv_jsbsim.jsbsim import loop as loop_mod
 from hsv_jsbsim.jsbsim import simulation as sim
 from hsv_jsbsim.jsbsim import trim as trim_mod
 from hsv_jsbsim.prms.signals import synthesise
+
+
+def bench_load(vehicle_name, repeats):
+    """Load time of the aircraft in both table layouts (see the module docstring); returns
+    ``{layout: (size_bytes, best_s, median_s)}``."""
+    from hsv_jsbsim.aero.components import build_default_components
+    from hsv_jsbsim.jsbsim import aircraft as jm
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
+
+    vehicle = load_vehicle(vehicle_name)
+    components = build_default_components(vehicle)
+    layouts = {"indented (before issue 17)": False, "compact": True}
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        roots = {}
+        for label, compact in layouts.items():
+            root = Path(tmp) / ("compact" if compact else "indented")
+            xml = jm.write_files(jm.aircraft_files(vehicle, components, compact_tables=compact), root)[0]
+            roots[label] = (root, xml.stat().st_size)
+        times = {label: [] for label in layouts}
+        for _ in range(repeats):
+            for label, (root, _) in roots.items():
+                t0 = time.process_time()
+                fdm = jm.load_aircraft(root, vehicle.name)
+                times[label].append(time.process_time() - t0)
+                del fdm
+    for label, (_, size) in roots.items():
+        out[label] = (size, min(times[label]), statistics.median(times[label]))
+    (s_old, b_old, m_old), (s_new, b_new, m_new) = out.values()
+    print(f"aircraft {vehicle.name}: JSBSim load_model, best of {repeats} interleaved, process CPU time")
+    for label, (size, best, med) in out.items():
+        print(f"  {label:27s} {size / 1e6:5.2f} MB  best {best * 1e3:6.1f} ms  median {med * 1e3:6.1f} ms")
+    print(
+        f"  compact / indented: size {s_new / s_old:.3f}, load time best {b_new / b_old:.3f}, "
+        f"median {m_new / m_old:.3f}"
+    )
+    return out
 
 
 def main(argv=None):
@@ -39,7 +84,13 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=25, help="interleaved segments per loop (fastest kept)")
     ap.add_argument("--altitude", type=float, default=20000.0)
     ap.add_argument("--mach", type=float, default=10.0)
+    ap.add_argument("--load-repeats", type=int, default=15, help="loads per table layout (0: skip)")
+    ap.add_argument("--load-only", action="store_true", help="only the load-time comparison")
     args = ap.parse_args(argv)
+    if args.load_repeats > 0:
+        bench_load(args.vehicle, args.load_repeats)
+    if args.load_only:
+        return
 
     dt = 0.001
     n = args.steps

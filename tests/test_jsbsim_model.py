@@ -480,7 +480,8 @@ def test_cli_writes_loadable_aircraft(tmp_path, monkeypatch, vehicle):
     assert hsv_main(["build-aircraft", "--root", str(tmp_path / "f.txt"), "--vehicle", "no_such_vehicle"]) == 2
 
 
-_NUMBER = re.compile(r"-?\d+\.\d*(?:e[-+]?\d+)?|-?\d+e[-+]?\d+")
+# numbers as the writer prints them: shortest repr, and in tables compact (.5, -.25, 10, 1e-5)
+_NUMBER = re.compile(r"-?(?:\d+\.\d*|\.\d+|\d+)(?:e[-+]?\d+)?")
 
 
 def _same_text_and_numbers(a: str, b: str) -> bool:

@@ -22,8 +22,8 @@ from hsv_jsbsim.names import BODY_COEFFICIENTS, DAMPING_NAMES
 
 __all__ = ["DEFAULT_GRID", "build_default_components", "check_components", "channel_limits", "vehicle_key"]
 
-#: The default database grid of :func:`build_default_components` (the committed aircraft), chosen
-#: to keep each aircraft file below 4 MB (3.6 MB for the default vehicle): Mach 5-25 (finer where the paper's cases
+#: The default database grid of :func:`build_default_components` (the committed aircraft; 6.7 MB
+#: per aircraft file for the default vehicle, tests keep it below 8 MB): Mach 5-25 (finer where the paper's cases
 #: lie), alpha -10..20 deg (every 2.5 deg within +-5 deg), beta -10..10 deg (every 1 deg within +-2 deg, where
 #: the lateral runs live), deflection -25..25 deg (every 3 deg near 0, where the SAS works; the
 #: grid is clipped to the range every surface allows and that range's ends are added).

@@ -5,6 +5,15 @@ output is byte-for-byte reproducible: fixed indentation, attributes in the order
 floats written with :func:`fmt` (Python's shortest repr that round-trips exactly, so JSBSim's
 ``strtod`` reads back the very same double).
 
+Tables are written compactly by default (``compact=True``, :func:`fmt_compact`): the same
+shortest digits without a leading ``0`` before the point (``-.0683`` for ``-0.0683``), without
+``.0`` on whole numbers (``10``) and with a bare exponent (``1e-5`` for ``1e-05``), and the data
+lines of ``<tableData>`` not indented.  The numbers are the same decimals, hence the same doubles
+(JSBSim's table reader, ``FGTable``, trims every data line and reads the numbers with C++
+``operator>>``); the aircraft's text is 12 % shorter and JSBSim loads it in about 0.9 of the
+time (``benchmarks/bench_jsbsim.py --load-only``).  ``compact=False`` writes the indented layout
+of earlier versions.
+
 N-dimensional tables follow JSBSim 1.3.3's layout (measured on this machine, see
 ``docs/jsbsim_aircraft.md``): for a table over ``(row, column, table, axis4)`` the outermost
 ``<tableData breakPoint=...>`` level runs over the *last* axis (``axis4``), the next level over
@@ -31,11 +40,33 @@ def fmt(value) -> str:
     return repr(v + 0.0)
 
 
-def fmt_array(values) -> list[str]:
-    """:func:`fmt` over an array (flattened, C order)."""
+def _compact(text: str) -> str:
+    """The shortest-repr text ``text`` without the characters that do not change its value: a
+    leading ``0`` before the point, a trailing ``.0``, an exponent's ``+`` and leading zeros."""
+    mantissa, e, exponent = text.partition("e")
+    if mantissa.endswith(".0"):
+        mantissa = mantissa[:-2]
+    elif mantissa.startswith("0."):
+        mantissa = mantissa[1:]
+    elif mantissa.startswith("-0."):
+        mantissa = "-" + mantissa[2:]
+    return f"{mantissa}e{int(exponent)}" if e else mantissa
+
+
+def fmt_compact(value) -> str:
+    """:func:`fmt` without the characters that do not change the value: ``.5`` for ``0.5``,
+    ``-.25``, ``10`` for ``10.0``, ``0`` for ``0.0``, ``1e-5`` for ``1e-05``, ``1e16`` for
+    ``1e+16``.  The same decimal number, so ``float(fmt_compact(x)) == x`` exactly."""
+    return _compact(fmt(value))
+
+
+def fmt_array(values, compact: bool = False) -> list[str]:
+    """:func:`fmt` (or with ``compact`` :func:`fmt_compact`) over an array (flattened, C order)."""
     arr = np.asarray(values, dtype=float).ravel() + 0.0
     if not np.all(np.isfinite(arr)):
         raise ValueError("cannot write non-finite numbers into JSBSim XML")
+    if compact:
+        return [_compact(repr(v)) for v in arr.tolist()]
     return [repr(v) for v in arr.tolist()]
 
 
@@ -58,7 +89,7 @@ def location(name: str | None, xyz, unit: str, indent: int) -> str:
     return f"{pad}<location{attrs(name=name, unit=unit)}><x>{x}</x><y>{y}</y><z>{z}</z></location>"
 
 
-def table(lookups, breakpoints, data, indent: int) -> str:
+def table(lookups, breakpoints, data, indent: int, compact: bool = True) -> str:
     """A JSBSim ``<table>`` over 1 to 5 axes.
 
     Parameters
@@ -69,6 +100,9 @@ def table(lookups, breakpoints, data, indent: int) -> str:
         Strictly increasing breakpoints of each axis (at least 2 each for axes 1 and 2).
     data : ndarray
         Values with shape ``tuple(len(b) for b in breakpoints)``.
+    compact : bool
+        Numbers as :func:`fmt_compact` and data lines not indented (see the module docstring);
+        False: :func:`fmt` and indented data lines.  The same doubles either way.
     """
     data = np.asarray(data, dtype=float)
     ndim = data.ndim
@@ -81,27 +115,29 @@ def table(lookups, breakpoints, data, indent: int) -> str:
     for i, prop in enumerate(lookups):
         lookup = LOOKUP_NAMES[i] if ndim > 1 else None
         lines.append(elem("independentVar", prop, indent + 2, lookup=lookup))
+    data_pad = "" if compact else f"{pad}    "
     if ndim == 1:
         lines.append(f"{pad}  <tableData>")
-        for b, v in zip(fmt_array(breakpoints[0]), fmt_array(data), strict=True):
-            lines.append(f"{pad}    {b} {v}")
+        for b, v in zip(fmt_array(breakpoints[0], compact), fmt_array(data, compact), strict=True):
+            lines.append(f"{data_pad}{b} {v}")
         lines.append(f"{pad}  </tableData>")
     else:
-        _table_levels(lines, breakpoints, data, indent + 2, breakpoint=None)
+        _table_levels(lines, breakpoints, data, indent + 2, breakpoint=None, compact=compact)
     lines.append(f"{pad}</table>")
     return "\n".join(lines)
 
 
-def _table_levels(lines, breakpoints, data, indent, breakpoint):
+def _table_levels(lines, breakpoints, data, indent, breakpoint, compact):
     pad = " " * indent
+    data_pad = "" if compact else f"{pad}  "
     open_tag = f"{pad}<tableData{attrs(breakPoint=breakpoint)}>"
     if data.ndim == 2:
         lines.append(open_tag)
-        lines.append(f"{pad}  " + " ".join(fmt_array(breakpoints[1])))
-        rows = fmt_array(breakpoints[0])
-        values = np.asarray(fmt_array(data), dtype=object).reshape(data.shape)
+        lines.append(data_pad + " ".join(fmt_array(breakpoints[1], compact)))
+        rows = fmt_array(breakpoints[0], compact)
+        values = np.asarray(fmt_array(data, compact), dtype=object).reshape(data.shape)
         for r, row in zip(rows, values, strict=True):
-            lines.append(f"{pad}  {r} " + " ".join(row))
+            lines.append(f"{data_pad}{r} " + " ".join(row))
         lines.append(f"{pad}</tableData>")
         return
     # The outermost level runs over the last axis.
@@ -111,13 +147,13 @@ def _table_levels(lines, breakpoints, data, indent, breakpoint):
         inner_indent = indent + 2
     else:
         inner_indent = indent
-    for k, bp in enumerate(fmt_array(last)):
-        _table_levels(lines, breakpoints[:-1], data[..., k], inner_indent, breakpoint=bp)
+    for k, bp in enumerate(fmt_array(last, compact)):
+        _table_levels(lines, breakpoints[:-1], data[..., k], inner_indent, breakpoint=bp, compact=compact)
     if breakpoint is not None:
         lines.append(f"{pad}</tableData>")
 
 
-def nd_table(lookups, breakpoints, data, indent: int) -> str:
+def nd_table(lookups, breakpoints, data, indent: int, compact: bool = True) -> str:
     """A JSBSim table over any number of axes, built on :func:`table`.
 
     Up to ``len(LOOKUP_NAMES)`` axes: one native ``<table>``. More: an exact multilinear split,
@@ -125,17 +161,19 @@ def nd_table(lookups, breakpoints, data, indent: int) -> str:
     breakpoints (interpolate1d is linear and holds its end values, as tables do).
     """
     if len(lookups) <= len(LOOKUP_NAMES):
-        return table(lookups, breakpoints, data, indent)
+        return table(lookups, breakpoints, data, indent, compact)
     pad = " " * indent
     lines = [f"{pad}<interpolate1d>", elem("property", lookups[0], indent + 2)]
     for k, bp in enumerate(np.asarray(breakpoints[0], dtype=float)):
         lines.append(elem("value", float(bp), indent + 2))
-        lines.append(nd_table(lookups[1:], breakpoints[1:], data[k], indent + 2))
+        lines.append(nd_table(lookups[1:], breakpoints[1:], data[k], indent + 2, compact))
     lines.append(f"{pad}</interpolate1d>")
     return "\n".join(lines)
 
 
-def table_function(name: str, lookups, breakpoints, data, indent: int, description: str | None = None) -> str:
+def table_function(
+    name: str, lookups, breakpoints, data, indent: int, description: str | None = None, compact: bool = True
+) -> str:
     """A JSBSim ``<function name=...>`` whose value is the N-D table ``data`` (:func:`nd_table`).
 
     The ``<function>`` tags sit at ``indent``; the optional ``<description>`` line and the table
@@ -143,7 +181,7 @@ def table_function(name: str, lookups, breakpoints, data, indent: int, descripti
     ``breakpoints``: each axis's strictly increasing breakpoints. This is the one writer of a
     tabulated aerodynamic function, used by the export's ``<aerodynamics>`` section (and meant
     for the aircraft writer's).  With no axes (``data`` a single value: every grid dimension held
-    fixed) the function is that constant, ``<value>``.
+    fixed) the function is that constant, ``<value>``.  ``compact``: see :func:`table`.
     """
     pad = " " * indent
     lines = [f"{pad}<function{attrs(name=name)}>"]
@@ -152,6 +190,6 @@ def table_function(name: str, lookups, breakpoints, data, indent: int, descripti
     if len(lookups) == 0 and np.ndim(data) == 0:
         lines.append(elem("value", float(data), indent + 2))
     else:
-        lines.append(nd_table(lookups, breakpoints, data, indent + 2))
+        lines.append(nd_table(lookups, breakpoints, data, indent + 2, compact))
     lines.append(f"{pad}</function>")
     return "\n".join(lines)

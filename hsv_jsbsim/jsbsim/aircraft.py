@@ -399,7 +399,9 @@ def _v(value) -> str:
     return f"<value>{fmt(value)}</value>"
 
 
-def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float], schedule=None) -> str:
+def _flight_control(
+    vehicle, sas: dict[str, float], pitch: dict[str, float], schedule=None, compact: bool = True
+) -> str:
     L = ['  <flight_control name="hsv_fcs">']
     L.append("    <!-- switches and injection inputs (declared here so that the aerodynamics and")
     L.append("         external reactions can read them); all SI, all writable at run time -->")
@@ -482,7 +484,7 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float], sch
     )
     lqr_terms = {"aileron": "", "rudder": ""}
     if schedule is not None:
-        L.extend(_schedule_functions(schedule, 6))
+        L.extend(_schedule_functions(schedule, 6, compact))
         state_expr = {
             "beta": "<product>" + _p(SAS_BETA_PROP) + r2d + "</product>",
             "p": "<product>" + _p("velocities/p-rad_sec") + r2d + "</product>",
@@ -640,7 +642,7 @@ def _flight_control(vehicle, sas: dict[str, float], pitch: dict[str, float], sch
     return "\n".join(L)
 
 
-def _schedule_functions(schedule, indent: int) -> list[str]:
+def _schedule_functions(schedule, indent: int, compact: bool = True) -> list[str]:
     """FCS functions of the scheduled laws (:mod:`hsv_jsbsim.stability.schedule`): log10 qbar,
     the gain factor s = qbar_ref / max(qbar, qbar_min) and one table over (Mach, log10 qbar) per
     normalised gain (bilinear, ends held: the same interpolation as
@@ -664,13 +666,13 @@ def _schedule_functions(schedule, indent: int) -> list[str]:
     for prop, data in tables.items():
         out.append(f'{pad}<fcs_function name="{prop}">')
         out.append(f"{pad}  <function>")
-        out.append(table(look, (ms, lq), np.asarray(data, dtype=float), indent + 4))
+        out.append(table(look, (ms, lq), np.asarray(data, dtype=float), indent + 4, compact))
         out.append(f"{pad}  </function>")
         out.append(f"{pad}</fcs_function>")
     return out
 
 
-def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
+def _aerodynamics(vehicle, axes, body, surfaces, damping, compact: bool = True) -> str:
     L = ["  <aerodynamics>"]
     L.append("    <!-- static coefficients (body axes, JSBSim signs, moments about the CG):")
     L.append(
@@ -680,7 +682,11 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
     bp3 = (axes["mach"], axes["alpha"], axes["beta"])
     look3 = (_LOOKUP_MACH, _LOOKUP_ALPHA, _LOOKUP_BETA)
     for c in AXES.values():
-        L.append(table_function(f"hsv/aero/{c}-body", look3, bp3, body[c], 4, description=f"{c} of the closed body"))
+        L.append(
+            table_function(
+                f"hsv/aero/{c}-body", look3, bp3, body[c], 4, description=f"{c} of the closed body", compact=compact
+            )
+        )
         for s in vehicle.control_surfaces:
             L.append(
                 table_function(
@@ -690,6 +696,7 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
                     surfaces[s.name][c],
                     4,
                     description=f"{c} of control surface {s.name} alone at its own deflection",
+                    compact=compact,
                 )
             )
         terms = _p(f"hsv/aero/{c}-body") + "".join(_p(f"hsv/aero/{c}-{s.name}") for s in vehicle.control_surfaces)
@@ -699,7 +706,7 @@ def _aerodynamics(vehicle, axes, body, surfaces, damping) -> str:
         L.append("    </function>")
     L.append("    <!-- damping derivatives over (Mach, alpha, beta), per radian of p b/2V, q c/2V, r b/2V -->")
     for d in _DAMPING_NAMES:
-        L.append(table_function(f"hsv/aero/{d}", look3, bp3, damping[d], 4))
+        L.append(table_function(f"hsv/aero/{d}", look3, bp3, damping[d], 4, compact=compact))
 
     qs = _p("aero/qbar-psf") + _p("metrics/Sw-sqft")
     for axis, c in AXES.items():
@@ -759,11 +766,16 @@ def _external_reactions(cg_s) -> str:
     return "\n".join(L)
 
 
-def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | None = None) -> str:
+def aircraft_xml(
+    vehicle, components, *, ixz_zero: bool = False, name: str | None = None, compact_tables: bool = True
+) -> str:
     """The text of the JSBSim aircraft file for ``vehicle`` and its component database.
 
     ``ixz_zero`` writes Ixz = 0 (the paper's assumption (2)); ``name`` defaults to the vehicle's
-    name (``<name>_paper`` with ``ixz_zero``).  See the module docstring for the content.
+    name (``<name>_paper`` with ``ixz_zero``).  ``compact_tables``: the tables' numbers and data
+    lines as :func:`hsv_jsbsim.io.jsbsim_xml.table` writes them by default (the same doubles as
+    ``compact_tables=False``, the indented layout of earlier versions, in about 12 % less text;
+    ``docs/jsbsim_aircraft.md``).  See the module docstring for the content.
     """
     name = _check_name("aircraft name", name or (paper_name(vehicle.name) if ixz_zero else vehicle.name))
     for s in vehicle.control_surfaces:
@@ -800,8 +812,8 @@ def aircraft_xml(vehicle, components, *, ixz_zero: bool = False, name: str | Non
         _mass_balance(mp, cg_s, ixz_zero),
         _ground_reactions(vehicle, mp.mass),
         "  <propulsion/>",
-        _flight_control(vehicle, sas, pitch, schedule),
-        _aerodynamics(vehicle, axes, body, surfaces, damping),
+        _flight_control(vehicle, sas, pitch, schedule, compact_tables),
+        _aerodynamics(vehicle, axes, body, surfaces, damping, compact_tables),
         _external_reactions(cg_s),
         "</fdm_config>",
         "",
@@ -837,15 +849,17 @@ def _write_if_changed(path: Path, text: str) -> None:
     atomic_write_text(path, text)
 
 
-def aircraft_files(vehicle, components, *, ixz_zero: bool = False, name: str | None = None) -> dict[str, str]:
+def aircraft_files(
+    vehicle, components, *, ixz_zero: bool = False, name: str | None = None, compact_tables: bool = True
+) -> dict[str, str]:
     """Every file of the aircraft, ``{path relative to the JSBSim root: text}``, nothing written.
 
-    ``aircraft/<name>/<name>.xml`` and the initialisation files of :data:`INIT_CONDITIONS`, plus
-    ``init_20km_mach10_trim.xml`` at the vertical-plane trim's angle of attack
-    (:func:`vertical_trim`) when the vehicle can trim there.
+    ``aircraft/<name>/<name>.xml`` (:func:`aircraft_xml`) and the initialisation files of
+    :data:`INIT_CONDITIONS`, plus ``init_20km_mach10_trim.xml`` at the vertical-plane trim's
+    angle of attack (:func:`vertical_trim`) when the vehicle can trim there.
     """
     name = name or (paper_name(vehicle.name) if ixz_zero else vehicle.name)
-    text = aircraft_xml(vehicle, components, ixz_zero=ixz_zero, name=name)
+    text = aircraft_xml(vehicle, components, ixz_zero=ixz_zero, name=name, compact_tables=compact_tables)
     folder = f"aircraft/{name}"
     files = {f"{folder}/{name}.xml": text}
     for init_name, (alt, mach, alpha) in INIT_CONDITIONS.items():
