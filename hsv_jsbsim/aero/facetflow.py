@@ -651,7 +651,7 @@ def evaluate_grid(
     ``(mach, alpha, beta, *channels_deg)``, the channels in the order given.
 
     The numbers are those of :func:`evaluate` on the broadcast grid, bit for bit
-    (``tests/test_facetflow.py``); the work is less.  Each body normal group depends only on
+    (``tests/test_aero_fast_paths.py``); the work is less.  Each body normal group depends only on
     (Mach, alpha, beta), and each control-surface plate only on the channel axes along which its
     deflection changes, so every one is solved once per distinct condition it sees and then
     broadcast (on the default vehicle the body and the pitch rudders do not move with the rudder
