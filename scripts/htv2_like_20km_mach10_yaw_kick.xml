@@ -8,8 +8,8 @@
       <set name="simulation/integrator/rate/rotational" value="3.0"/>
       <set name="simulation/integrator/position/rotational" value="3.0"/>
       <set name="hsv/sas/pitch-hold-on" value="1.0"/>
-      <set name="hsv/sas/pitch-hold-alpha-cmd-deg" value="1.1478837237634438"/>
-      <set name="fcs/elevator-cmd-deg" value="-1.9669993184863295"/>
+      <set name="hsv/sas/pitch-hold-alpha-cmd-deg" value="1.147883723763457"/>
+      <set name="fcs/elevator-cmd-deg" value="-1.9669993184863237"/>
     </event>
     <event name="yaw kick on">
       <condition>simulation/sim-time-sec ge 1.0</condition>

@@ -9,7 +9,7 @@
       <set name="simulation/integrator/position/rotational" value="3.0"/>
       <set name="hsv/sas/pitch-hold-on" value="1.0"/>
       <set name="hsv/sas/pitch-hold-alpha-cmd-deg" value="5.0"/>
-      <set name="fcs/elevator-cmd-deg" value="1.158129760480582"/>
+      <set name="fcs/elevator-cmd-deg" value="1.1581297604805803"/>
     </event>
     <event name="yaw kick on">
       <condition>simulation/sim-time-sec ge 1.0</condition>

@@ -9,13 +9,13 @@
       <set name="simulation/integrator/position/rotational" value="3.0"/>
       <set name="hsv/sas/pitch-hold-on" value="1.0"/>
       <set name="hsv/sas/pitch-hold-alpha-cmd-deg" value="5.0"/>
-      <set name="fcs/elevator-cmd-deg" value="1.158129760480582"/>
+      <set name="fcs/elevator-cmd-deg" value="1.1581297604805803"/>
     </event>
     <event name="below 30000.0 m: descend at alpha 2.0 deg">
       <condition>position/h-sl-meters le 30000.0</condition>
       <set name="hsv/sas/pitch-hold-on" value="1.0"/>
       <set name="hsv/sas/pitch-hold-alpha-cmd-deg" value="2.0"/>
-      <set name="fcs/elevator-cmd-deg" value="-1.5991291633385185"/>
+      <set name="fcs/elevator-cmd-deg" value="-1.5991291633385203"/>
     </event>
     <event name="reached 20 km">
       <condition>position/h-sl-meters le 20000.0</condition>

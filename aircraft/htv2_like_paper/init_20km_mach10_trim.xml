@@ -5,7 +5,7 @@
   <longitude unit="DEG">0.0</longitude>
   <altitude unit="M">20000.0</altitude>
   <mach>10.0</mach>
-  <alpha unit="DEG">1.1478837237634438</alpha>
+  <alpha unit="DEG">1.147883723763457</alpha>
   <beta unit="DEG">0.0</beta>
   <gamma unit="DEG">0.0</gamma>
   <phi unit="DEG">0.0</phi>
