@@ -35,3 +35,25 @@ def mounts():
         yield m
     finally:
         m.close()
+
+
+#: Modules whose module-scoped fixtures are expensive (a whole ``hsv reproduce``, a wheel build,
+#: JSBSim runs, a Dask cluster): their tests run in one pytest-xdist worker (``--dist loadgroup``
+#: in pyproject.toml), so that the fixture is made once, not once per worker.  Every other test
+#: goes to whichever worker is free.
+ONE_WORKER_MODULES = (
+    "test_reproduce",
+    "test_wheel",
+    "test_lateral",
+    "test_montecarlo",
+    "test_determinism",
+    "test_store_faults",
+    "test_simulation",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        module = item.module.__name__.rsplit(".", 1)[-1] if item.module is not None else ""
+        if module in ONE_WORKER_MODULES:
+            item.add_marker(pytest.mark.xdist_group(module))

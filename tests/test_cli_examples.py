@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import argparse
 import ast
+import os
 import re
 import shlex
+import shutil
 from pathlib import Path
 
 import pytest
@@ -62,11 +64,14 @@ TOO_SLOW = {
     "hsv aero build --out aero.nc": "hsv aero build --out aero.nc --mach 8:10:2 --alpha 0:2:2 --beta=-2:2:2",
 }
 
-#: Examples that read a file another example writes: run the writer first (a short form of it).
+#: Examples that read a file another example writes: run the writer first (a short form of it)
+#: -> (the writer, the name the example reads its output under).  The writer's output is the
+#: last word of its command line; it is made once per session and copied in under that name.
+SMOKE_RUN = "hsv mc run data/studies/smoke.toml --out mc_smoke"
 PREREQUISITES = {
-    "run.parquet": "hsv simulate --duration 1 --out run.parquet",
-    "mc_smoke": "hsv mc run data/studies/smoke.toml --out mc_smoke",
-    "out_dir --out out_dir2": "hsv mc run data/studies/smoke.toml --out out_dir",
+    "run.parquet": ("hsv simulate --duration 1 --out run.parquet", "run.parquet"),
+    "mc_smoke": (SMOKE_RUN, "mc_smoke"),
+    "out_dir --out out_dir2": (SMOKE_RUN, "out_dir"),
 }
 
 #: Examples that take more than a few seconds (marked slow).
@@ -200,13 +205,44 @@ def _run(cmd: str) -> int:
         return int(exc.code or 0)
 
 
+LINKED = ("data", "aircraft", "scripts")
+
+
+def _link_repository(folder: Path) -> None:
+    for name in LINKED:
+        (folder / name).symlink_to(REPO / name)
+
+
 @pytest.fixture
 def workdir(tmp_path, monkeypatch):
-    for name in ("data", "aircraft", "scripts"):
-        (tmp_path / name).symlink_to(REPO / name)
+    _link_repository(tmp_path)
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     return tmp_path
+
+
+@pytest.fixture(scope="session")
+def prerequisite_outputs(tmp_path_factory):
+    """What a prerequisite writes, made once per session (``hsv mc run`` of the smoke study is
+    the input of several examples): writer command -> the folder it ran in.  The example's own
+    command still runs in its own folder, on a copy of these outputs."""
+    made: dict[str, Path] = {}
+
+    def outputs_of(writer: str, capsys) -> Path:
+        if writer not in made:
+            folder = tmp_path_factory.mktemp("prerequisite")
+            _link_repository(folder)
+            cwd = Path.cwd()
+            os.chdir(folder)
+            try:
+                status = _run(writer)
+            finally:
+                os.chdir(cwd)
+            assert status == 0, f"prerequisite {writer!r} failed:\n{capsys.readouterr().err}"
+            made[writer] = folder
+        return made[writer]
+
+    return outputs_of
 
 
 def test_examples_are_found():
@@ -231,9 +267,10 @@ def test_runnable_rule():
 
 
 @pytest.mark.parametrize("cmd", list(_params()))
-def test_example_runs(cmd, workdir, capsys):
-    for needs, writer in PREREQUISITES.items():
+def test_example_runs(cmd, workdir, capsys, prerequisite_outputs):
+    for needs, (writer, name) in PREREQUISITES.items():
         if needs in cmd and writer != cmd:
-            assert _run(writer) == 0, f"prerequisite {writer!r} failed:\n{capsys.readouterr().err}"
+            written = prerequisite_outputs(writer, capsys) / shlex.split(writer)[-1]
+            (shutil.copytree if written.is_dir() else shutil.copy2)(written, workdir / name)
     status = _run(cmd)
     assert status == 0, f"{cmd!r} exited with {status}:\n{capsys.readouterr().err[-3000:]}"

@@ -148,6 +148,9 @@ def test_a_signal_ends_a_command_cleanly(name, sig, group, tmp_path):
 # ------------------------------------------------------------------------------------------
 # hsv mc run: the workers of the local Dask cluster get Ctrl-C too
 
+#: 6 runs of 50 000 steps each (about a second apiece): a signal after the first run is stored
+#: lands while the others are going, and the resume has only a few runs left to do
+N_RUNS = 6
 STUDY = """
 [study]
 name = "interrupted"
@@ -157,7 +160,7 @@ seed = 16
 retries = 0
 
 [simulation]
-duration_s = 300.0
+duration_s = 100.0
 dt_s = 0.002
 
 [nominal]
@@ -166,8 +169,8 @@ freq_hz = 1.0
 beta0_deg = 1.0
 
 [dispersions]
-altitude_m = { start = 20000.0, stop = 30000.0, num = 3 }
-mach = [6.0, 8.0, 10.0, 12.0]
+altitude_m = { start = 20000.0, stop = 30000.0, num = 2 }
+mach = [6.0, 8.0, 10.0]
 
 [outputs]
 part_rows = 1
@@ -199,10 +202,10 @@ def test_mc_run_interrupted_keeps_its_store_and_resumes(sig, group, tmp_path):
     leftovers = [p for p in files_under(tmpdir) if "dask-scratch-space" not in p.parts]
     assert leftovers == [], leftovers
     stored = _stored_run_ids(results) if (results / "results").is_dir() else []
-    assert len(set(stored)) == len(stored) < 12
+    assert len(set(stored)) == len(stored) < N_RUNS
     done = run_hsv("mc", "run", study, "--workers", "2", "--resume", "--no-progress", "--out", results, TMPDIR=tmpdir)
     assert done.returncode == 0, done.stderr
-    assert _stored_run_ids(results) == list(range(12))  # every run once: the kept ones and the rest
+    assert _stored_run_ids(results) == list(range(N_RUNS))  # every run once: the kept ones and the rest
     assert f"{len(stored)} already stored" in done.stdout
 
 
