@@ -63,6 +63,7 @@ from hsv_jsbsim.aero.atmosphere import check_altitude
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.toml import Table, read_toml
 from hsv_jsbsim.prms.levels import mathieu_coefficients
+from hsv_jsbsim.stability.fin_batch import FIN_COLUMNS, TargetFlow, fin_plates
 from hsv_jsbsim.units import RAD_PER_DEG
 from hsv_jsbsim.vehicle import fins as fingeo
 from hsv_jsbsim.vehicle.geometry import Vehicle, load_vehicle
@@ -418,6 +419,36 @@ class _Problem:
             out[follower] = replace(fingeo.mirror_parameters(out[leader]), hinge_chord_fraction=hinge)
         return out
 
+    def fin_columns(self, thetas) -> dict:
+        """:meth:`fin_params` of the S parameter sets ``thetas`` (S, n) at once: fin name ->
+        {parameter: (S,) array} (the columns of :func:`hsv_jsbsim.stability.fin_batch.fin_plates`),
+        the same numbers."""
+        thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
+        n = thetas.shape[0]
+        out = {}
+        for name, p in self.params0.items():
+            if name in self.mirror:
+                continue
+            cols = {k: np.full(n, float(getattr(p, k))) for k in FIN_COLUMNS}
+            for j, f in enumerate(self.free):
+                if f.fin == name:
+                    cols[f.param] = thetas[:, j].copy()
+            if name in self.root_on:
+                # root_contact_z_m: the plane's largest z over the leading edge and the aft end
+                # of the root chord under the body (its trailing edge or the base)
+                x_le = cols["x_m"]
+                x_aft = np.maximum(x_le - cols["root_chord_m"], self.base_x)
+                xs = np.stack([x_le, np.minimum(x_aft, x_le)], axis=1)
+                z = fingeo.surface_plane_z_m(self.vehicle, self.root_on[name], xs, cols["y_m"][:, None])
+                cols["z_m"] = np.max(z, axis=1)
+            out[name] = cols
+        for follower, leader in self.mirror.items():
+            cols = dict(out[leader])
+            cols["y_m"], cols["cant_deg"] = -cols["y_m"], -cols["cant_deg"]
+            cols["hinge_chord_fraction"] = np.full(n, float(self.params0[follower].hinge_chord_fraction))
+            out[follower] = cols
+        return out
+
     def surfaces(self, params) -> list:
         return [fingeo.build_fin(c, params[c.name]) if c.name in params else c for c in self.vehicle.control_surfaces]
 
@@ -427,6 +458,51 @@ class _Problem:
 
     def overhangs(self, vehicle) -> dict:
         return {c.name: fingeo.overhang_m(vehicle, c) for c in vehicle.control_surfaces}
+
+    def residual_function(self, targets):
+        """``residuals(thetas)``: the residuals (S, m) of the S parameter sets ``thetas`` (S, n)
+        (rows of :meth:`residuals_of` for each, the same numbers), in one batched facet-flow
+        call of :class:`hsv_jsbsim.stability.fin_batch.TargetFlow`."""
+        targets = list(targets)
+        flow = TargetFlow(self.vehicle, targets, tuple(self.params0))
+        fixed_min_x = {
+            c.name: float(np.min(np.asarray(c.vertices_m)[:, 0]))
+            for c in self.vehicle.control_surfaces
+            if c.name not in self.params0
+        }
+        names = [c.name for c in self.vehicle.control_surfaces]
+
+        def residuals(thetas):
+            cols = self.fin_columns(thetas)
+            n = np.shape(np.atleast_2d(thetas))[0]
+            every = fin_plates({k: np.concatenate([cols[name][k] for name in self.params0]) for k in FIN_COLUMNS})
+            plates = {name: every.take(slice(j * n, (j + 1) * n)) for j, name in enumerate(self.params0)}
+            qs = flow.quantities(plates)
+            r = [t.residuals(q) for t, q in zip(targets, qs, strict=True)]
+            if self.max_overhang_m is not None:
+                # overhang_m per surface, base x - the aftmost vertex x, the largest of all surfaces
+                pen = []
+                for i in range(n):
+                    oh = max(
+                        self.base_x - (fixed_min_x[n] if n in fixed_min_x else float(plates[n].min_x_m[i]))
+                        for n in names
+                    )
+                    pen.append(max(0.0, oh - self.max_overhang_m) / OVERHANG_PENALTY_M)
+                r.append(np.array(pen)[:, None])
+            return np.concatenate(r, axis=1)
+
+        return residuals
+
+    def residuals_of(self, theta, targets):
+        """The residuals of one parameter set ``theta`` (the fit's reference path: the candidate
+        vehicle built, :func:`derivatives` on it)."""
+        cand, _ = self.candidate(theta)
+        qs = derivatives(cand, targets)
+        r = [t.residuals(q) for t, q in zip(targets, qs, strict=True)]
+        if self.max_overhang_m is not None:
+            oh = max(self.overhangs(cand).values())
+            r.append(np.array([max(0.0, oh - self.max_overhang_m) / OVERHANG_PENALTY_M]))
+        return np.concatenate(r)
 
     def theta0(self) -> np.ndarray:
         return np.array([getattr(self.params0[f.fin], f.param) for f in self.free])
@@ -516,6 +592,94 @@ def _active_bounds(problem, theta, overhang, rtol=1e-4) -> list:
     return out
 
 
+#: Relative step of the forward differences of the fit's Jacobian (in the unit-box variables).
+DIFF_STEP = 1e-6
+
+
+def _forward_difference_jacobian(batch, u, rel_step, lb=0.0, ub=1.0):
+    """The Jacobian (m, n) of the residuals at ``u`` (n,) by forward differences, all n + 1
+    points in one call ``batch(us)`` (us (n + 1, n) -> residuals (n + 1, m)).
+
+    The steps, their flips at the box [lb, ub] and the differences are those of
+    ``scipy.optimize.least_squares(..., jac="2-point", diff_step=rel_step)`` (scipy's
+    ``approx_derivative``: ``h = rel_step sign(u) |u|``, ``sqrt(eps) sign(u) max(1, |u|)``
+    where that step vanishes, a step that would leave the box reversed, columns
+    ``(f(u + h_i e_i) - f(u)) / ((u_i + h_i) - u_i)``), and so is the memory layout of the
+    result, so the fit follows the same path as with scipy's differences (tested)."""
+    return _jacobian_from(_difference_points(u, rel_step, lb, ub), batch)
+
+
+def _difference_points(u, rel_step, lb=0.0, ub=1.0) -> np.ndarray:
+    """``u`` and its n forward-difference neighbours, (n + 1, n) (:func:`_forward_difference_jacobian`)."""
+    u = np.asarray(u, dtype=float)
+    n = u.size
+    sign = (u >= 0).astype(float) * 2 - 1
+    h = rel_step * sign * np.abs(u)
+    dx = (u + h) - u
+    h = np.where(dx == 0, np.finfo(np.float64).eps ** 0.5 * sign * np.maximum(1.0, np.abs(u)), h)
+    lb = np.broadcast_to(np.asarray(lb, dtype=float), u.shape)
+    ub = np.broadcast_to(np.asarray(ub, dtype=float), u.shape)
+    x = u + h
+    violated = (x < lb) | (x > ub)
+    fitting = np.abs(h) <= np.maximum(u - lb, ub - u)
+    h[violated & fitting] *= -1
+    forward = (ub - u >= u - lb) & ~fitting
+    h[forward] = (ub - u)[forward]
+    backward = (ub - u < u - lb) & ~fitting
+    h[backward] = -(u - lb)[backward]
+    points = np.repeat(u[None, :], n + 1, axis=0)
+    for i in range(n):
+        points[1 + i, i] = u[i] + h[i]
+    return points
+
+
+def _jacobian_from(points, f) -> np.ndarray:
+    """The forward-difference Jacobian (m, n) from the points of :func:`_difference_points` and
+    the residuals there, (n + 1, m) (or a function that gives them)."""
+    if callable(f):
+        f = f(points)
+    u = points[0]
+    n = u.size
+    jt = np.empty((n, f.shape[1]))
+    for i in range(n):
+        jt[i] = (f[1 + i] - f[0]) / (points[1 + i, i] - u[i])
+    if f.shape[1] == 1:
+        return np.atleast_2d(np.ravel(jt))
+    return jt.T
+
+
+class _Residuals:
+    """The fit's residuals and Jacobian in the unit-box variables u (theta = lo + u scale), on a
+    batched residual function ``batch(thetas)`` (:meth:`_Problem.residual_function`).
+
+    :meth:`residuals` evaluates u together with its forward-difference neighbours (one batch,
+    little dearer than u alone) and keeps the Jacobian: least_squares asks for the Jacobian at
+    every point whose step it accepts, right after evaluating it, so :meth:`jacobian` mostly
+    returns the one kept.  Rows of a batch are independent, so the numbers are the same as
+    evaluating each point alone."""
+
+    def __init__(self, batch, lo, scale):
+        self.batch = batch
+        self.lo = lo
+        self.scale = scale
+        self._kept = None
+
+    def _evaluate(self, u):
+        points = _difference_points(u, DIFF_STEP)
+        f = self.batch(self.lo + points * self.scale)
+        self._kept = (points[0].copy(), _jacobian_from(points, f))
+        return f[0]
+
+    def residuals(self, u):
+        return self._evaluate(u)
+
+    def jacobian(self, u):
+        if self._kept is None or not np.array_equal(self._kept[0], u):
+            self._evaluate(u)
+        assert self._kept is not None
+        return self._kept[1]
+
+
 def fit_fins(
     vehicle,
     targets,
@@ -529,6 +693,7 @@ def fit_fins(
     seed=0,
     warn=True,
     max_nfev=400,
+    _reference=False,
 ) -> FinFit:
     """Fit fin parameters of ``vehicle`` to ``targets`` within ``bounds`` (module docstring).
 
@@ -568,18 +733,6 @@ def fit_fins(
     problem = _Problem(vehicle, bounds, mirror, root_on, max_overhang_m)
     scale = problem.hi - problem.lo
 
-    def residuals_of(theta):
-        cand, _ = problem.candidate(theta)
-        qs = derivatives(cand, targets)
-        r = [t.residuals(q) for t, q in zip(targets, qs, strict=True)]
-        if problem.max_overhang_m is not None:
-            oh = max(problem.overhangs(cand).values())
-            r.append(np.array([max(0.0, oh - problem.max_overhang_m) / OVERHANG_PENALTY_M]))
-        return np.concatenate(r)
-
-    def fun(u):
-        return residuals_of(problem.lo + u * scale)
-
     start = problem.theta0()
     if x0 is not None:
         for (fin, param), val in dict(x0).items():
@@ -592,14 +745,26 @@ def fit_fins(
     if n_starts >= 2:
         starts.append(np.full(len(problem.free), 0.5))
     starts += [rng.uniform(0.05, 0.95, len(problem.free)) for _ in range(max(0, n_starts - 2))]
+    if _reference:
+        # the one-set-at-a-time path (the candidate vehicle built, derivatives() on it) with
+        # scipy's own forward differences: the reference the batched path is tested against
+        def fun(u):
+            return problem.residuals_of(problem.lo + u * scale, targets)
+
+        jac = "2-point"
+    else:
+        batched = _Residuals(problem.residual_function(targets), problem.lo, scale)
+        fun, jac = batched.residuals, batched.jacobian
+
     best, nfev = None, 0
     for u0 in starts:
         sol = least_squares(
             fun,
             u0,
+            jac=jac,
             bounds=(0.0, 1.0),
             x_scale=1.0,
-            diff_step=1e-6,
+            diff_step=DIFF_STEP,
             max_nfev=max_nfev,
             xtol=1e-10,
             ftol=1e-12,
