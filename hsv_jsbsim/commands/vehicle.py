@@ -13,14 +13,16 @@ the residuals and the active bounds, and writes
   Pareto sweep over the overhang limit), when asked for.
 
 Targets not met within the bounds: the best fit is still written, the warning is printed on
-stderr (``hsv: warning: ...``) and the exit status is 3 (``--allow-unmet``: 0).
+stderr (``hsv: warning: ...``) and the exit status is 3 (``--allow-unmet``: 0).  Progress over
+the trade-off's fits goes to stderr (``--quiet``: none).  The example takes a few seconds (the
+fits evaluate their fin layouts in batches: :mod:`hsv_jsbsim.stability.fin_batch`).
 """
 
 from __future__ import annotations
 
 import sys
 
-from hsv_jsbsim.commands._common import plain
+from hsv_jsbsim.commands._common import add_quiet, plain, progress_callback
 from hsv_jsbsim.errors import InputError
 
 #: Exit status when the fit could not meet the targets within the bounds.
@@ -76,7 +78,9 @@ def _cmd_fit(args):
         markdown_table(fit.residuals.drop(columns=["unit"]), floatfmt="{:.5g}"),
     ]
     if spec.tradeoff_overhangs_m:
-        table = spec.tradeoff()
+        n_limits = len(spec.tradeoff_overhangs_m)
+        with progress_callback("trade-off fits", unit="limit", enabled=not args.quiet, total=n_limits) as update:
+            table = spec.tradeoff(progress=update)
         csv_path = Path(f"{stem}_tradeoff.csv")
         png_path = Path(f"{stem}_tradeoff.png")
         atomic_write_text(csv_path, table.to_csv(index=False, float_format="%.6g", lineterminator="\n"))
@@ -118,6 +122,7 @@ def register(subparsers):
     f.add_argument("targets", metavar="TARGETS.toml", help="targets file (see data/vehicles/targets/paper_tables.toml)")
     f.add_argument("--out", required=True, help="the fitted vehicle file to write (.toml)")
     f.add_argument("--allow-unmet", action="store_true", help="exit 0 even if targets are not met (still warns)")
+    add_quiet(f, "no progress on stderr over the trade-off's fits")
     f.set_defaults(func=_cmd_fit)
 
     def _help(args):

@@ -31,11 +31,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from hsv_jsbsim.aero import facetflow
-from hsv_jsbsim.prms.levels import BETA_STEP_RAD, mathieu_coefficients
+from hsv_jsbsim.aero.atmosphere import atmosphere, check_altitude
+from hsv_jsbsim.errors import check_finite
+from hsv_jsbsim.prms.levels import BETA_STEP_RAD
 from hsv_jsbsim.units import RAD_PER_DEG
 from hsv_jsbsim.vehicle.geometry import ControlSurface
 
-__all__ = ["FIN_COLUMNS", "FinPlates", "fin_plates", "parameter_columns", "TargetFlow"]
+__all__ = ["FIN_COLUMNS", "FinPlates", "fin_plates", "parameter_columns", "stack_conditions", "TargetFlow"]
 
 _GAMMA = 1.4
 _XHAT = np.array([1.0, 0.0, 0.0])
@@ -146,6 +148,22 @@ def fin_plates(columns) -> FinPlates:
         area[i] = cs.area_m2
         min_x[i] = float(np.min(np.asarray(cs.vertices_m)[:, 0]))
     return FinPlates(normal=normal, centroid_m=centroid, hinge_point_m=hinge, area_m2=area, min_x_m=min_x)
+
+
+def stack_conditions(targets):
+    """The concatenated conditions (mach, altitude_m, alpha_deg) of the lateral targets and of
+    the Cm_alpha targets, and each target's (is Cm_alpha, slice) in them."""
+    lat: list[list] = [[], [], []]
+    lon: list[list] = [[], [], []]
+    where: list[tuple[bool, slice]] = []
+    for t in targets:
+        bucket = lon if t.quantity == "Cm_alpha" else lat
+        start = sum(len(x) for x in bucket[0])
+        for store, arr in zip(bucket, (t.mach, t.altitude_m, t.alpha_deg), strict=True):
+            store.append(arr)
+        where.append((t.quantity == "Cm_alpha", slice(start, start + t.mach.size)))
+    cat = [np.concatenate(b) if b else np.zeros(0) for b in lat], [np.concatenate(b) if b else np.zeros(0) for b in lon]
+    return cat[0], cat[1], where
 
 
 # --------------------------------------------------------------------------------------
@@ -266,13 +284,10 @@ class TargetFlow:
     layout."""
 
     def __init__(self, vehicle, targets, moving, gamma=_GAMMA):
-        from hsv_jsbsim.stability.fins import _stack_conditions, derivatives
-
         self.targets = list(targets)
         self.moving = tuple(moving)
         self.gamma = gamma
-        derivatives(vehicle, self.targets)  # the inputs checked as the one-at-a-time path checks them
-        lat, lon, self.where = _stack_conditions(self.targets)
+        lat, lon, self.where = stack_conditions(self.targets)
         panels = facetflow.prepare(vehicle)
         self.panels = panels
         names = [cs.name for cs in panels.surfaces]
@@ -283,13 +298,16 @@ class TargetFlow:
         self.surface_names = names
         self.lateral = self.longitudinal = None
         if lat[0].size:
-            # mathieu_coefficients' conditions: beta = +-h on a leading axis, its qbar
-            mc = mathieu_coefficients(vehicle, lat[0], lat[1], lat[2])
-            mach_arr, alpha_rad, _ = facetflow.check_conditions(lat[0], np.radians(lat[2]), 0.0)
+            # mathieu_coefficients: its checks, beta = +-h on a leading axis, facet_prms' qbar
+            check_altitude(lat[1])
+            mach_arr, alpha_rad, _ = facetflow.check_conditions(
+                lat[0], np.radians(check_finite("alpha_deg", lat[2])), 0.0
+            )
             h = float(BETA_STEP_RAD)
             beta = np.array([h, -h]).reshape((2,) + (1,) * np.broadcast(mach_arr, alpha_rad, lat[1]).ndim)
             self.beta_step = h
-            self.qsb = np.asarray(mc.qbar_Pa) * panels.s_ref_m2 * panels.b_ref_m
+            qbar = 0.5 * gamma * atmosphere(lat[1]).pressure_Pa * mach_arr * mach_arr
+            self.qsb = qbar * panels.s_ref_m2 * panels.b_ref_m
             self.lateral = _Block(panels, mach_arr, alpha_rad, beta, set(self.moving), False, gamma)
         if lon[0].size:
             m, a, b = facetflow.check_conditions(lon[0], np.radians(lon[2]), 0.0)

@@ -63,7 +63,7 @@ from hsv_jsbsim.aero.atmosphere import check_altitude
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.toml import Table, read_toml
 from hsv_jsbsim.prms.levels import mathieu_coefficients
-from hsv_jsbsim.stability.fin_batch import FIN_COLUMNS, TargetFlow, fin_plates
+from hsv_jsbsim.stability.fin_batch import FIN_COLUMNS, TargetFlow, fin_plates, stack_conditions
 from hsv_jsbsim.units import RAD_PER_DEG
 from hsv_jsbsim.vehicle import fins as fingeo
 from hsv_jsbsim.vehicle.geometry import Vehicle, load_vehicle
@@ -210,27 +210,12 @@ class Target:
 # the derivatives, vectorised over all targets' conditions
 
 
-def _stack_conditions(targets):
-    """Concatenated conditions of the lateral and the Cm_alpha targets, and each target's slice."""
-    lat: list[list] = [[], [], []]
-    lon: list[list] = [[], [], []]
-    where: list[tuple[bool, slice]] = []
-    for t in targets:
-        bucket = lon if t.quantity == "Cm_alpha" else lat
-        start = sum(len(x) for x in bucket[0])
-        for store, arr in zip(bucket, (t.mach, t.altitude_m, t.alpha_deg), strict=True):
-            store.append(arr)
-        where.append((t.quantity == "Cm_alpha", slice(start, start + t.mach.size)))
-    cat = [np.concatenate(b) if b else np.zeros(0) for b in lat], [np.concatenate(b) if b else np.zeros(0) for b in lon]
-    return cat[0], cat[1], where
-
-
 def derivatives(vehicle, targets) -> list[np.ndarray]:
     """Each target's quantity at its conditions (a list of 1-D arrays, units of :data:`QUANTITIES`):
     one :func:`mathieu_coefficients` call for all lateral targets, one facet-flow call for all
     Cm_alpha targets."""
     targets = list(targets)
-    lat, lon, where = _stack_conditions(targets)
+    lat, lon, where = stack_conditions(targets)
     values: dict[str, np.ndarray] = {}
     if lat[0].size:
         mc = mathieu_coefficients(vehicle, lat[0], lat[1], lat[2])
@@ -459,12 +444,19 @@ class _Problem:
     def overhangs(self, vehicle) -> dict:
         return {c.name: fingeo.overhang_m(vehicle, c) for c in vehicle.control_surfaces}
 
-    def residual_function(self, targets):
+    def residual_function(self, targets, flows=None):
         """``residuals(thetas)``: the residuals (S, m) of the S parameter sets ``thetas`` (S, n)
         (rows of :meth:`residuals_of` for each, the same numbers), in one batched facet-flow
-        call of :class:`hsv_jsbsim.stability.fin_batch.TargetFlow`."""
+        call of :class:`hsv_jsbsim.stability.fin_batch.TargetFlow`.  ``flows``: a dict that
+        keeps the TargetFlow by the moving fins' names for the next fit of the same vehicle
+        and targets (:func:`overhang_tradeoff`: its body and fixed fins are solved once)."""
         targets = list(targets)
-        flow = TargetFlow(self.vehicle, targets, tuple(self.params0))
+        moving = tuple(self.params0)
+        flow = None if flows is None else flows.get(moving)
+        if flow is None:
+            flow = TargetFlow(self.vehicle, targets, moving)
+            if flows is not None:
+                flows[moving] = flow
         fixed_min_x = {
             c.name: float(np.min(np.asarray(c.vertices_m)[:, 0]))
             for c in self.vehicle.control_surfaces
@@ -694,6 +686,7 @@ def fit_fins(
     warn=True,
     max_nfev=400,
     _reference=False,
+    _flows=None,
 ) -> FinFit:
     """Fit fin parameters of ``vehicle`` to ``targets`` within ``bounds`` (module docstring).
 
@@ -722,6 +715,12 @@ def fit_fins(
         Warn with :class:`UnreachableTargetWarning` if a target is not met.
 
     Returns a :class:`FinFit`.  Raises InputError for infeasible bounds (they name the bound).
+
+    The residuals of a candidate layout and of its forward-difference neighbours are evaluated
+    in one batched call (:mod:`hsv_jsbsim.stability.fin_batch`), with the steps of scipy's
+    ``jac="2-point"``; ``_reference=True`` (private) takes the former path, one candidate
+    vehicle at a time through :func:`derivatives` and scipy's own differences, which gives the
+    same fit (``tests/test_fin_batch.py``) about ten to twenty times slower.
     """
     vehicle = load_vehicle(vehicle)
     targets = list(targets)
@@ -753,7 +752,7 @@ def fit_fins(
 
         jac = "2-point"
     else:
-        batched = _Residuals(problem.residual_function(targets), problem.lo, scale)
+        batched = _Residuals(problem.residual_function(targets, _flows), problem.lo, scale)
         fun, jac = batched.residuals, batched.jacobian
 
     best, nfev = None, 0
@@ -836,10 +835,11 @@ def fit_fins(
     return fit
 
 
-def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, **kwargs) -> pd.DataFrame:
+def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, *, progress=None, **kwargs) -> pd.DataFrame:
     """A Pareto sweep: :func:`fit_fins` under each overhang limit in ``overhangs_m`` [m] (from the
     loosest down; at each limit the better of a start from the previous limit's fit and one from
-    the base vehicle's fins), the match error against the overhang.
+    the base vehicle's fins), the match error against the overhang.  ``progress``: an optional
+    ``callback(done, total)`` called after each limit (``hsv vehicle fit`` draws its bar).
 
     Columns: max_overhang_m, overhang_m (reached), rms_error_pct (over the equality targets'
     conditions), max_abs_error_pct, one ``error_pct: <label>`` column per equality-target
@@ -848,11 +848,15 @@ def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, **kwargs) -> pd.Dat
     limits = np.sort(np.atleast_1d(np.asarray(overhangs_m, dtype=float)))
     if limits.size == 0 or not np.all(np.isfinite(limits)):
         raise InputError(f"overhangs_m must be finite numbers, got {overhangs_m!r}")
+    vehicle = load_vehicle(vehicle)
     kwargs = dict(kwargs)
     kwargs.pop("max_overhang_m", None)
+    kwargs.setdefault("_flows", {})  # every fit has the same vehicle, targets and moving fins
     rows, x0 = [], kwargs.pop("x0", None)
     n_first = kwargs.pop("n_starts", 3)
-    for lim in limits[::-1]:  # from the loosest limit down
+    if progress is not None:
+        progress(0, limits.size)
+    for done, lim in enumerate(limits[::-1], start=1):  # from the loosest limit down
         # two starts per limit: warm (the previous limit's fit) and the base vehicle's fins; the
         # better is kept (a warm start alone follows one branch of local minima down the sweep)
         fits = [
@@ -892,6 +896,8 @@ def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, **kwargs) -> pd.Dat
         )
         row["met"] = fit.met
         rows.append(row)
+        if progress is not None:
+            progress(done, limits.size)
     return pd.DataFrame(rows[::-1])
 
 
