@@ -210,3 +210,32 @@ def test_paper_tables_fit_and_tradeoff_equal_the_reference_path():
     )
     assert new["met"].tolist() == old["met"].tolist()
     assert math.isfinite(new["rms_error_pct"].iloc[0])
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_cli_shows_progress_over_the_tradeoff_fits_unless_quiet(tmp_path, capsys, quiet):
+    from hsv_jsbsim import cli
+
+    base = data_path("vehicles", "htv2_like_low_fins.toml").as_posix()
+    path = tmp_path / "targets.toml"
+    path.write_text(f'''base_vehicle = "{base}"
+name = "fitted_test"
+tradeoff_overhangs_m = [0.40, 0.60]
+[[target]]
+quantity = "N_beta"
+mach = 10.0
+altitude_m = 20000.0
+value = 500.0
+[[fin]]
+name = "rudder_right_yaw"
+mirrored_by = "rudder_left_yaw"
+bounds = {{ span_m = [0.4, 0.9] }}
+''')
+    argv = ["vehicle", "fit", str(path), "--out", str(tmp_path / "fitted.toml")] + (["--quiet"] if quiet else [])
+    assert cli.main(argv) == 0
+    cap = capsys.readouterr()
+    assert "trade-off (match error against overhang)" in cap.out
+    if quiet:
+        assert "trade-off fits" not in cap.err
+    else:
+        assert "trade-off fits: 100% 2/2" in cap.err

@@ -124,7 +124,7 @@ def fin_plates(columns) -> FinPlates:
     # _polygon_properties (hsv_jsbsim.vehicle.geometry): Newell's vector area, fan centroid
     cr = _cross(verts, verts[:, [1, 2, 3, 0]])  # np.roll(verts, -1) over the vertices
     newell = 0.5 * (((cr[:, 0] + cr[:, 1]) + cr[:, 2]) + cr[:, 3])
-    area = np.array([float(np.linalg.norm(v)) for v in newell])
+    area = np.array([math.sqrt(v.dot(v)) for v in newell])  # np.linalg.norm: sqrt(v.dot(v))
     normal = newell / area[:, None]
     a, b, c = verts[:, 0], verts[:, 1:-1], verts[:, 2:]
     tri = 0.5 * _cross(b - a[:, None, :], c - a[:, None, :])  # (S, 2, 3)
