@@ -63,6 +63,7 @@ from hsv_jsbsim.aero.atmosphere import check_altitude
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.toml import Table, read_toml
 from hsv_jsbsim.prms.levels import mathieu_coefficients
+from hsv_jsbsim.stability.fin_batch import FIN_COLUMNS, TargetFlow, fin_plates, stack_conditions
 from hsv_jsbsim.units import RAD_PER_DEG
 from hsv_jsbsim.vehicle import fins as fingeo
 from hsv_jsbsim.vehicle.geometry import Vehicle, load_vehicle
@@ -209,27 +210,12 @@ class Target:
 # the derivatives, vectorised over all targets' conditions
 
 
-def _stack_conditions(targets):
-    """Concatenated conditions of the lateral and the Cm_alpha targets, and each target's slice."""
-    lat: list[list] = [[], [], []]
-    lon: list[list] = [[], [], []]
-    where: list[tuple[bool, slice]] = []
-    for t in targets:
-        bucket = lon if t.quantity == "Cm_alpha" else lat
-        start = sum(len(x) for x in bucket[0])
-        for store, arr in zip(bucket, (t.mach, t.altitude_m, t.alpha_deg), strict=True):
-            store.append(arr)
-        where.append((t.quantity == "Cm_alpha", slice(start, start + t.mach.size)))
-    cat = [np.concatenate(b) if b else np.zeros(0) for b in lat], [np.concatenate(b) if b else np.zeros(0) for b in lon]
-    return cat[0], cat[1], where
-
-
 def derivatives(vehicle, targets) -> list[np.ndarray]:
     """Each target's quantity at its conditions (a list of 1-D arrays, units of :data:`QUANTITIES`):
     one :func:`mathieu_coefficients` call for all lateral targets, one facet-flow call for all
     Cm_alpha targets."""
     targets = list(targets)
-    lat, lon, where = _stack_conditions(targets)
+    lat, lon, where = stack_conditions(targets)
     values: dict[str, np.ndarray] = {}
     if lat[0].size:
         mc = mathieu_coefficients(vehicle, lat[0], lat[1], lat[2])
@@ -418,6 +404,36 @@ class _Problem:
             out[follower] = replace(fingeo.mirror_parameters(out[leader]), hinge_chord_fraction=hinge)
         return out
 
+    def fin_columns(self, thetas) -> dict:
+        """:meth:`fin_params` of the S parameter sets ``thetas`` (S, n) at once: fin name ->
+        {parameter: (S,) array} (the columns of :func:`hsv_jsbsim.stability.fin_batch.fin_plates`),
+        the same numbers."""
+        thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
+        n = thetas.shape[0]
+        out = {}
+        for name, p in self.params0.items():
+            if name in self.mirror:
+                continue
+            cols = {k: np.full(n, float(getattr(p, k))) for k in FIN_COLUMNS}
+            for j, f in enumerate(self.free):
+                if f.fin == name:
+                    cols[f.param] = thetas[:, j].copy()
+            if name in self.root_on:
+                # root_contact_z_m: the plane's largest z over the leading edge and the aft end
+                # of the root chord under the body (its trailing edge or the base)
+                x_le = cols["x_m"]
+                x_aft = np.maximum(x_le - cols["root_chord_m"], self.base_x)
+                xs = np.stack([x_le, np.minimum(x_aft, x_le)], axis=1)
+                z = fingeo.surface_plane_z_m(self.vehicle, self.root_on[name], xs, cols["y_m"][:, None])
+                cols["z_m"] = np.max(z, axis=1)
+            out[name] = cols
+        for follower, leader in self.mirror.items():
+            cols = dict(out[leader])
+            cols["y_m"], cols["cant_deg"] = -cols["y_m"], -cols["cant_deg"]
+            cols["hinge_chord_fraction"] = np.full(n, float(self.params0[follower].hinge_chord_fraction))
+            out[follower] = cols
+        return out
+
     def surfaces(self, params) -> list:
         return [fingeo.build_fin(c, params[c.name]) if c.name in params else c for c in self.vehicle.control_surfaces]
 
@@ -427,6 +443,58 @@ class _Problem:
 
     def overhangs(self, vehicle) -> dict:
         return {c.name: fingeo.overhang_m(vehicle, c) for c in vehicle.control_surfaces}
+
+    def residual_function(self, targets, flows=None):
+        """``residuals(thetas)``: the residuals (S, m) of the S parameter sets ``thetas`` (S, n)
+        (rows of :meth:`residuals_of` for each, the same numbers), in one batched facet-flow
+        call of :class:`hsv_jsbsim.stability.fin_batch.TargetFlow`.  ``flows``: a dict that
+        keeps the TargetFlow by the moving fins' names for the next fit of the same vehicle
+        and targets (:func:`overhang_tradeoff`: its body and fixed fins are solved once)."""
+        targets = list(targets)
+        moving = tuple(self.params0)
+        flow = None if flows is None else flows.get(moving)
+        if flow is None:
+            flow = TargetFlow(self.vehicle, targets, moving)
+            if flows is not None:
+                flows[moving] = flow
+        fixed_min_x = {
+            c.name: float(np.min(np.asarray(c.vertices_m)[:, 0]))
+            for c in self.vehicle.control_surfaces
+            if c.name not in self.params0
+        }
+        names = [c.name for c in self.vehicle.control_surfaces]
+
+        def residuals(thetas):
+            cols = self.fin_columns(thetas)
+            n = np.shape(np.atleast_2d(thetas))[0]
+            every = fin_plates({k: np.concatenate([cols[name][k] for name in self.params0]) for k in FIN_COLUMNS})
+            plates = {name: every.take(slice(j * n, (j + 1) * n)) for j, name in enumerate(self.params0)}
+            qs = flow.quantities(plates)
+            r = [t.residuals(q) for t, q in zip(targets, qs, strict=True)]
+            if self.max_overhang_m is not None:
+                # overhang_m per surface, base x - the aftmost vertex x, the largest of all surfaces
+                pen = []
+                for i in range(n):
+                    oh = max(
+                        self.base_x - (fixed_min_x[n] if n in fixed_min_x else float(plates[n].min_x_m[i]))
+                        for n in names
+                    )
+                    pen.append(max(0.0, oh - self.max_overhang_m) / OVERHANG_PENALTY_M)
+                r.append(np.array(pen)[:, None])
+            return np.concatenate(r, axis=1)
+
+        return residuals
+
+    def residuals_of(self, theta, targets):
+        """The residuals of one parameter set ``theta`` (the fit's reference path: the candidate
+        vehicle built, :func:`derivatives` on it)."""
+        cand, _ = self.candidate(theta)
+        qs = derivatives(cand, targets)
+        r = [t.residuals(q) for t, q in zip(targets, qs, strict=True)]
+        if self.max_overhang_m is not None:
+            oh = max(self.overhangs(cand).values())
+            r.append(np.array([max(0.0, oh - self.max_overhang_m) / OVERHANG_PENALTY_M]))
+        return np.concatenate(r)
 
     def theta0(self) -> np.ndarray:
         return np.array([getattr(self.params0[f.fin], f.param) for f in self.free])
@@ -516,6 +584,94 @@ def _active_bounds(problem, theta, overhang, rtol=1e-4) -> list:
     return out
 
 
+#: Relative step of the forward differences of the fit's Jacobian (in the unit-box variables).
+DIFF_STEP = 1e-6
+
+
+def _forward_difference_jacobian(batch, u, rel_step, lb=0.0, ub=1.0):
+    """The Jacobian (m, n) of the residuals at ``u`` (n,) by forward differences, all n + 1
+    points in one call ``batch(us)`` (us (n + 1, n) -> residuals (n + 1, m)).
+
+    The steps, their flips at the box [lb, ub] and the differences are those of
+    ``scipy.optimize.least_squares(..., jac="2-point", diff_step=rel_step)`` (scipy's
+    ``approx_derivative``: ``h = rel_step sign(u) |u|``, ``sqrt(eps) sign(u) max(1, |u|)``
+    where that step vanishes, a step that would leave the box reversed, columns
+    ``(f(u + h_i e_i) - f(u)) / ((u_i + h_i) - u_i)``), and so is the memory layout of the
+    result, so the fit follows the same path as with scipy's differences (tested)."""
+    return _jacobian_from(_difference_points(u, rel_step, lb, ub), batch)
+
+
+def _difference_points(u, rel_step, lb=0.0, ub=1.0) -> np.ndarray:
+    """``u`` and its n forward-difference neighbours, (n + 1, n) (:func:`_forward_difference_jacobian`)."""
+    u = np.asarray(u, dtype=float)
+    n = u.size
+    sign = (u >= 0).astype(float) * 2 - 1
+    h = rel_step * sign * np.abs(u)
+    dx = (u + h) - u
+    h = np.where(dx == 0, np.finfo(np.float64).eps ** 0.5 * sign * np.maximum(1.0, np.abs(u)), h)
+    lb = np.broadcast_to(np.asarray(lb, dtype=float), u.shape)
+    ub = np.broadcast_to(np.asarray(ub, dtype=float), u.shape)
+    x = u + h
+    violated = (x < lb) | (x > ub)
+    fitting = np.abs(h) <= np.maximum(u - lb, ub - u)
+    h[violated & fitting] *= -1
+    forward = (ub - u >= u - lb) & ~fitting
+    h[forward] = (ub - u)[forward]
+    backward = (ub - u < u - lb) & ~fitting
+    h[backward] = -(u - lb)[backward]
+    points = np.repeat(u[None, :], n + 1, axis=0)
+    for i in range(n):
+        points[1 + i, i] = u[i] + h[i]
+    return points
+
+
+def _jacobian_from(points, f) -> np.ndarray:
+    """The forward-difference Jacobian (m, n) from the points of :func:`_difference_points` and
+    the residuals there, (n + 1, m) (or a function that gives them)."""
+    if callable(f):
+        f = f(points)
+    u = points[0]
+    n = u.size
+    jt = np.empty((n, f.shape[1]))
+    for i in range(n):
+        jt[i] = (f[1 + i] - f[0]) / (points[1 + i, i] - u[i])
+    if f.shape[1] == 1:
+        return np.atleast_2d(np.ravel(jt))
+    return jt.T
+
+
+class _Residuals:
+    """The fit's residuals and Jacobian in the unit-box variables u (theta = lo + u scale), on a
+    batched residual function ``batch(thetas)`` (:meth:`_Problem.residual_function`).
+
+    :meth:`residuals` evaluates u together with its forward-difference neighbours (one batch,
+    little dearer than u alone) and keeps the Jacobian: least_squares asks for the Jacobian at
+    every point whose step it accepts, right after evaluating it, so :meth:`jacobian` mostly
+    returns the one kept.  Rows of a batch are independent, so the numbers are the same as
+    evaluating each point alone."""
+
+    def __init__(self, batch, lo, scale):
+        self.batch = batch
+        self.lo = lo
+        self.scale = scale
+        self._kept = None
+
+    def _evaluate(self, u):
+        points = _difference_points(u, DIFF_STEP)
+        f = self.batch(self.lo + points * self.scale)
+        self._kept = (points[0].copy(), _jacobian_from(points, f))
+        return f[0]
+
+    def residuals(self, u):
+        return self._evaluate(u)
+
+    def jacobian(self, u):
+        if self._kept is None or not np.array_equal(self._kept[0], u):
+            self._evaluate(u)
+        assert self._kept is not None
+        return self._kept[1]
+
+
 def fit_fins(
     vehicle,
     targets,
@@ -529,6 +685,8 @@ def fit_fins(
     seed=0,
     warn=True,
     max_nfev=400,
+    _reference=False,
+    _flows=None,
 ) -> FinFit:
     """Fit fin parameters of ``vehicle`` to ``targets`` within ``bounds`` (module docstring).
 
@@ -557,6 +715,12 @@ def fit_fins(
         Warn with :class:`UnreachableTargetWarning` if a target is not met.
 
     Returns a :class:`FinFit`.  Raises InputError for infeasible bounds (they name the bound).
+
+    The residuals of a candidate layout and of its forward-difference neighbours are evaluated
+    in one batched call (:mod:`hsv_jsbsim.stability.fin_batch`), with the steps of scipy's
+    ``jac="2-point"``; ``_reference=True`` (private) takes the former path, one candidate
+    vehicle at a time through :func:`derivatives` and scipy's own differences, which gives the
+    same fit (``tests/test_fin_batch.py``) about ten to twenty times slower.
     """
     vehicle = load_vehicle(vehicle)
     targets = list(targets)
@@ -567,18 +731,6 @@ def fit_fins(
             raise InputError(f"fit_fins: targets must be Target objects, got {type(t).__name__}")
     problem = _Problem(vehicle, bounds, mirror, root_on, max_overhang_m)
     scale = problem.hi - problem.lo
-
-    def residuals_of(theta):
-        cand, _ = problem.candidate(theta)
-        qs = derivatives(cand, targets)
-        r = [t.residuals(q) for t, q in zip(targets, qs, strict=True)]
-        if problem.max_overhang_m is not None:
-            oh = max(problem.overhangs(cand).values())
-            r.append(np.array([max(0.0, oh - problem.max_overhang_m) / OVERHANG_PENALTY_M]))
-        return np.concatenate(r)
-
-    def fun(u):
-        return residuals_of(problem.lo + u * scale)
 
     start = problem.theta0()
     if x0 is not None:
@@ -592,14 +744,26 @@ def fit_fins(
     if n_starts >= 2:
         starts.append(np.full(len(problem.free), 0.5))
     starts += [rng.uniform(0.05, 0.95, len(problem.free)) for _ in range(max(0, n_starts - 2))]
+    if _reference:
+        # the one-set-at-a-time path (the candidate vehicle built, derivatives() on it) with
+        # scipy's own forward differences: the reference the batched path is tested against
+        def fun(u):
+            return problem.residuals_of(problem.lo + u * scale, targets)
+
+        jac = "2-point"
+    else:
+        batched = _Residuals(problem.residual_function(targets, _flows), problem.lo, scale)
+        fun, jac = batched.residuals, batched.jacobian
+
     best, nfev = None, 0
     for u0 in starts:
         sol = least_squares(
             fun,
             u0,
+            jac=jac,
             bounds=(0.0, 1.0),
             x_scale=1.0,
-            diff_step=1e-6,
+            diff_step=DIFF_STEP,
             max_nfev=max_nfev,
             xtol=1e-10,
             ftol=1e-12,
@@ -671,10 +835,11 @@ def fit_fins(
     return fit
 
 
-def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, **kwargs) -> pd.DataFrame:
+def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, *, progress=None, **kwargs) -> pd.DataFrame:
     """A Pareto sweep: :func:`fit_fins` under each overhang limit in ``overhangs_m`` [m] (from the
     loosest down; at each limit the better of a start from the previous limit's fit and one from
-    the base vehicle's fins), the match error against the overhang.
+    the base vehicle's fins), the match error against the overhang.  ``progress``: an optional
+    ``callback(done, total)`` called after each limit (``hsv vehicle fit`` draws its bar).
 
     Columns: max_overhang_m, overhang_m (reached), rms_error_pct (over the equality targets'
     conditions), max_abs_error_pct, one ``error_pct: <label>`` column per equality-target
@@ -683,11 +848,15 @@ def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, **kwargs) -> pd.Dat
     limits = np.sort(np.atleast_1d(np.asarray(overhangs_m, dtype=float)))
     if limits.size == 0 or not np.all(np.isfinite(limits)):
         raise InputError(f"overhangs_m must be finite numbers, got {overhangs_m!r}")
+    vehicle = load_vehicle(vehicle)
     kwargs = dict(kwargs)
     kwargs.pop("max_overhang_m", None)
+    kwargs.setdefault("_flows", {})  # every fit has the same vehicle, targets and moving fins
     rows, x0 = [], kwargs.pop("x0", None)
     n_first = kwargs.pop("n_starts", 3)
-    for lim in limits[::-1]:  # from the loosest limit down
+    if progress is not None:
+        progress(0, limits.size)
+    for done, lim in enumerate(limits[::-1], start=1):  # from the loosest limit down
         # two starts per limit: warm (the previous limit's fit) and the base vehicle's fins; the
         # better is kept (a warm start alone follows one branch of local minima down the sweep)
         fits = [
@@ -727,6 +896,8 @@ def overhang_tradeoff(vehicle, targets, bounds, overhangs_m, **kwargs) -> pd.Dat
         )
         row["met"] = fit.met
         rows.append(row)
+        if progress is not None:
+            progress(done, limits.size)
     return pd.DataFrame(rows[::-1])
 
 
