@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from hsv_jsbsim import cli
@@ -240,6 +240,9 @@ def test_fuzz_lateral_k(mach, altitude, freq, scale, gain):
     damping=numbers(0.0, 2.0, [1e300, -5.0]),
     orders=st.one_of(st.integers(0, 4), st.sampled_from([-1, 10**9])),
 )
+# found by the fuzzer: a subnormal damping made every k a subnormal decay, and the colour bar over
+# that range could not be drawn (a matplotlib traceback)
+@example(n=8, freq=[1.0], damping=2.225073858507203e-309, orders=0)
 def test_fuzz_mathieu_chart(n, freq, damping, orders):
     with tempfile.TemporaryDirectory() as tmp:
         out_dir = Path(tmp) / "chart"
@@ -417,6 +420,21 @@ def vehicle_texts(draw):
     if draw(st.integers(0, 9)) == 9:
         lines.insert(1, draw(st.sampled_from(["colour = 'red'", "density_kg_m3 = 'heavy'", "[reference"])))
     return "\n".join(lines) + "\n"
+
+
+def test_a_fin_of_absurd_size_is_refused_in_one_line(tmp_path):
+    """Found by the fuzzer: a fin spanning 1e300 m overflowed in the plate's area check (an
+    OverflowError traceback); its vertices now meet the body's coordinate bound first."""
+    from hsv_jsbsim.vehicle.geometry import MAX_COORDINATE_M
+
+    text = (Path(__file__).resolve().parents[1] / "data" / "vehicles" / "htv2_like.toml").read_text()
+    assert "span_m = 0.36312" in text
+    path = tmp_path / "huge_fin.toml"
+    path.write_text(text.replace("span_m = 0.36312", "span_m = 1e300", 1))
+    argv = ["geometry", "--vehicle", path, "--json"]
+    status, out, err = run_cli(argv)
+    check_outcome(argv, status, out, err)
+    assert status == 2 and f"beyond the limit {MAX_COORDINATE_M:g} m" in err, err
 
 
 def _vehicle_commands(path: Path):

@@ -46,7 +46,10 @@ def _panel(ax, chart, curves, points, title):
     k = chart.values
     kmax = max(float(np.nanmax(k)), 1e-6)
     kmin = float(np.nanmin(k))
-    if kmin >= 0.0:  # undamped: k >= 0, white where stable (k = 0)
+    # undamped: k >= 0, white where stable (k = 0); a decay slower than the colour scale's floor
+    # (1e-6 log10/s, e.g. a damping of 1e-300) is drawn as neutral too (a colour bar spanning a
+    # subnormal range cannot be drawn)
+    if kmin >= -1e-6:
         norm, cmap = mcolors.Normalize(vmin=0.0, vmax=kmax), "Reds"
     else:  # damped: blue decaying, red growing, white at k = 0
         norm, cmap = mcolors.TwoSlopeNorm(vmin=kmin, vcenter=0.0, vmax=max(kmax, -1e-3 * kmin)), "RdBu_r"

@@ -315,6 +315,9 @@ class ControlSurface:
             raise InputError(
                 f"{where}: vertices_m must be a list of at least 3 points [x, y, z], got shape {verts.shape}"
             )
+        big = float(np.max(np.abs(verts)))
+        if big > MAX_COORDINATE_M:  # the same bound as the body's vertices
+            raise InputError(f"{where}: a vertex coordinate is {big:.3g} m, beyond the limit {MAX_COORDINATE_M:g} m")
         hp = check_finite(f"{where} hinge_point_m", self.hinge_point_m)
         ax = check_finite(f"{where} hinge_axis", self.hinge_axis)
         if hp.shape != (3,) or ax.shape != (3,):
