@@ -6,7 +6,9 @@ kept: the machine is shared), and prints from its stderr the time of each stage 
 done (x s)`` lines of :func:`hsv_jsbsim.report.document.run_stages`) and the ``cluster`` line of
 the shared local cluster (started in the background while the first stages run), then the wall
 time of the whole command beside its target: <= 15 s for the default pass, <= 6 s for
-``--quick`` (ratio = time / target: at most 1 meets it).  The load of the machine is printed
+``--quick`` (ratio = time / target: at most 1 meets it), and the CPU time of all its processes
+(the command, the Dask workers), which a loaded machine does not inflate as much as the wall
+time.  The load of the machine is printed
 beside it (the 1-minute load average, and the speed-up two CPU-bound processes get right now,
 2.0 on two idle cores: ``benchmarks/bench_montecarlo.py``'s ``machine_ceiling``).
 
@@ -19,6 +21,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -47,15 +50,23 @@ def run_once(mode: str, workers: int | None, repo: Path) -> dict:
             argv.append("--quick")
         if workers is not None:
             argv += ["--workers", str(workers)]
+        cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         # cwd: ``python -m`` puts the working folder first on the path, so run from the tree
         proc = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=1800, cwd=repo)
         wall = time.perf_counter() - t0
+        cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     if proc.returncode != 0:
         raise SystemExit(f"hsv reproduce failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
     stages = [(int(i), title, float(s)) for i, _, title, s in _DONE.findall(proc.stderr)]
     cl = _CLUSTER.search(proc.stderr)
-    return {"wall": wall, "stages": stages, "cluster": (int(cl.group(1)), float(cl.group(2))) if cl else None}
+    return {
+        "wall": wall,
+        "cpu": cpu,
+        "stages": stages,
+        "cluster": (int(cl.group(1)), float(cl.group(2))) if cl else None,
+    }
 
 
 def main(argv=None) -> int:
@@ -88,6 +99,11 @@ def main(argv=None) -> int:
         print(
             f"  whole command {best['wall']:.1f} s; target <= {target:g} s; ratio {best['wall'] / target:.2f} "
             f"({'meets' if best['wall'] <= target else 'misses'} it)"
+        )
+        print(
+            f"  CPU time of all its processes {best['cpu']:.1f} s (wall x cores used: "
+            f"{best['cpu'] / best['wall']:.2f}; on {os.cpu_count()} idle cores the wall time is at least "
+            f"{best['cpu'] / (os.cpu_count() or 1):.1f} s)"
         )
     print(
         f"\nmachine_ceiling = {ceiling:.3f}   (two CPU-bound processes side by side vs one after the "
