@@ -47,9 +47,10 @@ def check_workers_option(workers) -> int | None:
     return workers
 
 
-def start_local_cluster(n_workers: int | None = None):
+def start_local_cluster(n_workers: int | None = None, dashboard: bool = True):
     """``(cluster, client)``: a new local cluster of ``n_workers`` (default: the number of cores)
-    single-threaded worker processes and a client connected to it (module docstring)."""
+    single-threaded worker processes and a client connected to it (module docstring);
+    ``dashboard=False``: no Dask dashboard (it costs this process about 0.7 s of CPU)."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -63,7 +64,7 @@ def start_local_cluster(n_workers: int | None = None):
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
-                dashboard_address="127.0.0.1:0",
+                dashboard_address="127.0.0.1:0" if dashboard else None,
                 silence_logs=logging.CRITICAL,
                 local_directory=scratch,
                 # JSBSIM_DEBUG=0: JSBSim prints its banner at every FGFDMExec construction otherwise
@@ -144,7 +145,7 @@ class SharedCluster:
             from hsv_jsbsim.batch.runner import _check_workers, _QuietDask, run_one
 
             self._quiet = _QuietDask().__enter__()  # distributed's loggers, for the cluster's life
-            self._cluster, self._client = start_local_cluster(self.workers)
+            self._cluster, self._client = start_local_cluster(self.workers, dashboard=False)
             _check_workers(self._client, run_one)  # the workers import the package now, in parallel
         except BaseException as exc:  # noqa: BLE001 - handed to the main thread by client()
             self._error = exc
