@@ -177,6 +177,16 @@ part_rows = 1
 """
 
 
+def _wait_for_a_part(job: Hsv, results: Path) -> None:
+    """Until the store holds a part (a run stored): sooner than the progress line, which a
+    non-terminal shows every 10 s, by which time a fast study may be done."""
+    t0 = time.monotonic()
+    while not list((results / "results").glob("part-*.parquet")):
+        assert job.proc.poll() is None, f"the process ended before the signal:\n{job.err}"
+        assert time.monotonic() - t0 < WAIT_S, f"no part after {WAIT_S:g} s:\n{job.err}"
+        time.sleep(0.05)
+
+
 def _stored_run_ids(results: Path) -> list[int]:
     from hsv_jsbsim.batch.store import load_results
 
@@ -194,7 +204,8 @@ def test_mc_run_interrupted_keeps_its_store_and_resumes(sig, group, tmp_path):
     results, tmpdir = tmp_path / "results", tmp_path / "tmpdir"
     tmpdir.mkdir()
     job = Hsv(["mc", "run", study, "--workers", "2", "--out", results], tmpdir)
-    job.wait_busy(stderr_marker="hsv mc run:", runs_done=1)  # one run stored, the others going
+    job.wait_busy(stderr_marker="hsv mc run:")
+    _wait_for_a_part(job, results)  # one run stored, the others going
     status, _, err = job.signal(sig, group)
     _assert_clean_exit(status, err, sig)  # no worker tracebacks either
     assert partial_files(results) == []
