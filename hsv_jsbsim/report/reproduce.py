@@ -8,6 +8,7 @@ the stages (one module each).
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 from hsv_jsbsim.batch.cluster import SharedCluster, check_workers_option
@@ -80,12 +81,15 @@ def reproduce(
     out = Path(out_dir)
     make_output_dir(out)
     v = default_vehicle() if vehicle is None else load_vehicle(vehicle)
-    with SharedCluster(workers, progress=progress, label="hsv reproduce") as cluster:
+    users = [fn for _, fn in STAGES if fn in CLUSTER_STAGES]
+    with contextlib.ExitStack() as stack:
+        cluster = None
+        if users:  # started now, in the background; closed after the last stage that uses it
+            cluster = stack.enter_context(SharedCluster(workers, progress=progress, label="hsv reproduce"))
         ctx = Context(out_dir=out, quick=quick, vehicle=v, progress=progress, cluster=cluster)
-        last = max(i for i, (_, fn) in enumerate(STAGES) if fn in CLUSTER_STAGES)
 
         def after(fn):
-            if fn is STAGES[last][1]:
+            if cluster is not None and fn is users[-1]:
                 cluster.close(wait=False)  # while the conclusions compute
 
         sections = run_stages(ctx, STAGES, after_stage=after)
