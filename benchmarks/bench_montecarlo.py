@@ -7,7 +7,10 @@ each, into fresh folders; the fastest of each is kept (the machine is shared).  
 
 * ``speedup_2_vs_1``: wall time of the whole ``run_study`` call with 1 worker / with 2 workers
   (target >= 1.85), and the same for the run phase alone (after the cluster is up, before it is
-  closed: the part that grows with the number of runs);
+  closed: the part that grows with the number of runs).  The whole call carries the cluster's
+  fixed start-up and shut-down F (about 2.5 s: the worker processes start and import the
+  package), so with a 1-worker run phase R its speed-up is at most (F + R) / (F + R/2): about
+  1.7 for the default 40 runs of about 0.27 s each, 1.9 for ``--runs 120``;
 * ``machine_ceiling``: the speed-up the machine gives at that moment to two independent
   CPU-bound pure-Python processes (2.0 on two idle cores), the baseline for the above, and
   ``efficiency`` = speedup / ceiling; the load average says how busy the machine was;
