@@ -75,7 +75,7 @@ def start_local_cluster(n_workers: int | None = None, dashboard: bool = True):
     except BaseException:
         shutil.rmtree(scratch, ignore_errors=True)
         raise
-    cluster._hsv_scratch = scratch  # removed by close_local_cluster
+    cluster._hsv_scratch = scratch  # type: ignore[attr-defined]  # removed by close_local_cluster
     try:
         client = Client(cluster)
     except BaseException:
@@ -127,7 +127,8 @@ class SharedCluster:
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
         self._closer: threading.Thread | None = None
-        self._t0 = self._ready_s = None
+        self._t0: float | None = None
+        self._ready_s: float | None = None
         self._said = False
         self._quiet = None  # runner._QuietDask while the cluster lives
 
@@ -164,6 +165,7 @@ class SharedCluster:
             raise self._error
         if not self._said:
             self._said = True
+            assert self._client is not None
             n = len(self._client.nthreads())
             note(
                 f"{self.label}: local Dask cluster of {n} worker{'s' if n != 1 else ''} ready after "
@@ -249,7 +251,7 @@ def simulate_many(vehicle, jobs: list[dict], cluster: SharedCluster | None = Non
     futures = {client.submit(worker.simulate_task, shared, jobs[i], pure=False): i for i in order}
     side = Background(while_waiting)  # this process's own work, in a thread: the bar moves meanwhile
     try:
-        out: list = [None] * n
+        out = [None] * n
         for f in as_completed(list(futures)):
             out[futures[f]] = f.result()
             f.release()

@@ -328,7 +328,7 @@ class TargetFlow:
             axis=1,
         )
         panels = self.panels
-        values = {}
+        values: dict = {}
         if self.lateral is not None:
             (_, mo), _ = self.lateral.loads(normals, areas, arms)
             shape = self.lateral.c0["shape"]

@@ -53,6 +53,7 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -750,7 +751,7 @@ def fit_fins(
         def fun(u):
             return problem.residuals_of(problem.lo + u * scale, targets)
 
-        jac = "2-point"
+        jac: Any = "2-point"
     else:
         batched = _Residuals(problem.residual_function(targets, _flows), problem.lo, scale)
         fun, jac = batched.residuals, batched.jacobian

@@ -91,7 +91,8 @@ class StaticAero:
         shape = arrays[0].shape
         cells = [_cell(g, _clip(x, g[0], g[-1]).ravel()) for g, x in zip(self._grid3, arrays[:3], strict=True)]
         # the 8 corners of each point's (Mach, alpha, beta) cell: flat indices and weights (P, 8)
-        idx = sum(i * st for (i, _), st in zip(cells, self._strides3, strict=True))[:, None] + self._corner_offsets
+        flat: np.ndarray = sum(i * st for (i, _), st in zip(cells, self._strides3, strict=True))  # type: ignore[assignment]
+        idx = flat[:, None] + self._corner_offsets
         w = np.ones((idx.shape[0], 1))
         for (_, t), bits in zip(cells, self._corner_bits, strict=True):
             w = w * np.where(bits, t[:, None], 1.0 - t[:, None])

@@ -85,6 +85,7 @@ def _expm_plan(norm, degree=None):
             best = (cost, s, m, q)
         if th == 0.0:
             break
+    assert best is not None  # the loop runs at least once
     return best[1:]
 
 
