@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import gc
 import importlib
 import os
 import signal
@@ -113,14 +114,29 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(text.split()) or type(exc).__name__
 
 
-#: Delay [s] before a signal that arrived inside an import is delivered again.
+#: Delay [s] before a signal that arrived inside an import (or a GC callback) is delivered again.
 _IMPORT_RETRY_S = 0.05
 
 
+def _gc_callback_codes() -> set:
+    """The code objects of the functions in :data:`gc.callbacks` (bound methods included)."""
+    codes = set()
+    for cb in gc.callbacks:
+        code = getattr(getattr(cb, "__func__", cb), "__code__", None)
+        if code is not None:
+            codes.add(code)
+    return codes
+
+
 def _in_import(frame) -> bool:
-    """True if ``frame`` (or a caller) is Python's import machinery running a module's code."""
+    """True if ``frame`` (or a caller) runs where Python swallows an exception: the import
+    machinery running a module's code (libraries that catch every exception around their
+    optional imports), a garbage-collector callback (distributed's GC diagnosis, in every
+    process that runs a local Dask cluster) or a ``__del__`` method ("Exception ignored in")."""
+    gc_codes = _gc_callback_codes()
     while frame is not None:
-        if "importlib._bootstrap" in frame.f_code.co_filename:
+        code = frame.f_code
+        if "importlib._bootstrap" in code.co_filename or code in gc_codes or code.co_name == "__del__":
             return True
         frame = frame.f_back
     return False
@@ -135,7 +151,9 @@ class _Signals:
     A signal that arrives while a module is being imported is delivered again a moment later,
     once the import is done: an exception raised inside an import leaves a half-made module
     behind (a later NameError in scipy), and some libraries catch every exception around their
-    optional imports (trimesh turns it into a placeholder module), which swallowed Ctrl-C."""
+    optional imports (trimesh turns it into a placeholder module), which swallowed Ctrl-C.  The
+    same holds for a signal inside a garbage-collector callback or a ``__del__`` method, where
+    Python prints "Exception ignored" and goes on (``hsv reproduce`` then ran to its end)."""
 
     def __init__(self):
         self.raised = False

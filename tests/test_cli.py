@@ -364,3 +364,43 @@ def test_lateral_maps_one_frequency_at_a_time_equal_the_library_call():
     veh = load_vehicle("htv2_like")
     kw = cmd._maps_kw(args)
     xr.testing.assert_identical(cmd._stability_maps(veh, args, kw), lateral.stability_maps(veh, [1.0, 10.0], **kw))
+
+
+GC_CALLBACK_SIGNAL = """
+import gc, os, signal, time
+from hsv_jsbsim import cli
+
+fired = []
+
+
+def callback(phase, info):  # a SIGTERM that lands inside a GC callback, as distributed's has
+    if phase == "start" and not fired:
+        fired.append(1)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.01)
+
+
+gc.callbacks.append(callback)
+
+
+def work(argv):
+    gc.collect()
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 5.0:
+        time.sleep(0.01)
+    return 0
+
+
+cli._main = work
+print("status", cli.main([]))
+"""
+
+
+def test_a_signal_inside_a_gc_callback_is_not_swallowed():
+    """Python swallows an exception raised in a garbage-collector callback ("Exception ignored
+    in"): a SIGTERM that landed in distributed's GC diagnosis let ``hsv reproduce`` run to its
+    end with status 0.  The handler sees the callback and delivers the signal again after it."""
+    proc = subprocess.run([sys.executable, "-c", GC_CALLBACK_SIGNAL], capture_output=True, text=True, timeout=60)
+    assert "status 143" in proc.stdout, proc.stdout + proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == "hsv: terminated", proc.stderr
+    assert "Exception ignored" not in proc.stderr, proc.stderr
