@@ -128,7 +128,7 @@ def _gc_callback_codes() -> set:
     return codes
 
 
-def _in_import(frame) -> bool:
+def _in_swallowing_frame(frame) -> bool:
     """True if ``frame`` (or a caller) runs where Python swallows an exception: the import
     machinery running a module's code (libraries that catch every exception around their
     optional imports), a garbage-collector callback (distributed's GC diagnosis, in every
@@ -167,7 +167,7 @@ class _Signals:
     def _handle(self, signum, frame):
         if self.raised:
             return
-        if _in_import(frame):
+        if _in_swallowing_frame(frame):
             timer = threading.Timer(_IMPORT_RETRY_S, self._again, (signum,))
             timer.daemon = True
             timer.start()
