@@ -1,0 +1,1022 @@
+"""Stability along a trajectory: frozen-time predictions beside the growth measured in windows.
+
+A JSBSim run along a script (a glide, a pull-up, a bank reversal) changes its flight condition
+as it flies.  :func:`stability_along` compares, along such a run's time history,
+
+* the **frozen-time predictions** at instants every ``sample_s``: the 4-state lateral model
+  (:func:`hsv_jsbsim.stability.lateral.linear_model`, one vectorised call for all instants) at
+  the instant's Mach, altitude, angle of attack and elevator deflection, its least-stable root,
+  the unforced k, the forced k (:func:`forced_growth`: Floquet for a sine, the small-noise
+  formula for broadband), the paper's 1-DOF a, b and k, the Dutch-roll frequency and damping,
+  the mechanism (:func:`hsv_jsbsim.stability.mechanism.linear_mechanism`, then
+  ``control_saturation`` where the surface demand exceeds 1, as
+  :func:`hsv_jsbsim.stability.lateral.classify_conditions` decides it) and the slow-variation
+  measures (:func:`slow_variation`);
+* the **measured k** of windows of the free response (:func:`compare_along`): in each free
+  segment (between kicks or command changes) the automatic window of
+  :func:`hsv_jsbsim.stability.growth.estimate_growth` (interval and verdict), and sliding windows
+  of length W with 50 % overlap inside it when it is at least 2 W long;
+* the **like-for-like prediction of a window**: the least-squares slope of log A(t) over
+  [t0, t1], where d log A/dt = k(t), is the weighted mean (:func:`ls_slope_kernel`)
+
+      k_window = int k(s) K(s) ds,   K(s) = 6 (s - t0)(t1 - s) / W^3,   int K ds = 1,
+
+  exact for the state-norm fit whatever k(t) does (integrate the slope formula by parts), and
+  equal to k at the window centre when k is linear in t;
+* the **integrated amplification**: the predicted int k dt beside the measured change of
+  log10 of the state norm sqrt(beta^2 + (c beta')^2) (c = rms beta / rms beta', as the
+  state-norm fit takes it), each end averaged over one cycle.  When the condition does not vary
+  slowly, this comparison is the one that holds (WKB: the amplitude follows exp(int lambda dt)
+  to first order even where a windowed rate blurs).
+
+**Slow-variation criterion** (columns ``eps_adiabatic``, ``delta_period``; window flag ``slow``):
+
+1. eps_adiabatic(t) = |d lambda_s/dt| / |lambda_s|^2 <= ``slow_eps`` (0.05), lambda_s the
+   least-stable root of A0 (tracked through the instants by continuity): the frozen mode's rate
+   changes little over one of its own time constants.  This is the WKB / adiabatic condition
+   |omega'|/omega^2 << 1 (Bender & Orszag, *Advanced Mathematical Methods for Scientists and
+   Engineers*, 1978, sec. 10.1; Landau & Lifshitz, *Mechanics*, sec. 49); Desoer (1969, IEEE
+   Trans. Autom. Control 14:780, "Slowly varying system x' = A(t) x") proves that frozen-time
+   stability carries over when ||A'|| is small against the frozen stability margin.
+2. With a periodic forcing of period T_f: delta_period = T_f (||A0'||/||A0|| + ||A1'||/||A1||)
+   <= ``slow_eps`` (Frobenius norms): A must look frozen over the period that the monodromy (and
+   the one-period map fit) assumes.
+3. In a window: max k - min k of the frozen prediction <= ``k_rel_tol`` |k_window| (10 %), so
+   that one k describes the window.
+
+A window is ``slow`` when 1 and 2 hold at all its instants and 3 holds.  ``agree`` is the issue's
+criterion |k_JSBSim - k_window| <= max(``k_rel_tol`` |k_window|, the half-width of the window's
+95 % interval).  A window that overlaps a command change or a kick (``forced``) holds a
+particular solution, not a free growth: it is reported but not judged.
+
+The module is pure numpy/pandas on a time history; :func:`hsv_jsbsim.jsbsim.trajectory.run_trajectory`
+runs a script and its no-kick baseline and calls :func:`stability_along`.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pandas as pd
+from scipy.interpolate import CubicSpline
+
+from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.prms.levels import mathieu_coefficients
+from hsv_jsbsim.prms.signals import FluctuationSpec
+from hsv_jsbsim.stability import mathieu
+from hsv_jsbsim.stability.growth import FLOOR_MARGIN_DECADES, GrowthWarning, estimate_growth
+from hsv_jsbsim.stability.lateral import ALPHA_RANGE_DEG, MACH_RANGE, linear_model, surface_demand
+from hsv_jsbsim.stability.mechanism import linear_mechanism, run_mechanism
+from hsv_jsbsim.vehicle.geometry import available_vehicles, load_vehicle
+
+__all__ = [
+    "SLOW_EPS",
+    "K_REL_TOL",
+    "AMP_TOL_DECADES",
+    "KICK_RISE_DECADES",
+    "KICK_BLOCK_S",
+    "SETTLE_RATIO",
+    "BROADBAND_METHOD",
+    "ls_slope_kernel",
+    "window_prediction",
+    "slow_variation",
+    "forced_growth",
+    "frozen_predictions",
+    "free_segments",
+    "compare_along",
+    "stability_along",
+]
+
+#: Threshold of the slow-variation measures eps_adiabatic and delta_period [1] (module docstring).
+SLOW_EPS = 0.05
+#: Relative tolerance on k [1]: of the agreement, and of the frozen k's range within a window.
+K_REL_TOL = 0.1
+#: Tolerance of the integrated amplification over the run [decades] (issue 18).
+AMP_TOL_DECADES = 0.2
+#: A rise of the block envelope of the free response by more than this [decades] within one
+#: block of :data:`KICK_BLOCK_S` is a kick (5 log10/s: far above any free growth of the
+#: vehicles, far below a kick's rise from the baseline's round-off, about 8 decades).
+KICK_RISE_DECADES = 0.5
+KICK_BLOCK_S = 0.1
+#: A free segment starts when the other modes have decayed to this share of the least-stable
+#: one (their transient would otherwise bias the window's k and amplification; 1 %: 0.004 decade).
+SETTLE_RATIO = 0.01
+#: A free segment that decays by more than this [decades] is cut before its floor (:func:`_floor_cut`).
+FLOOR_DECADES = 3.0
+#: The broadband forced k used (:func:`forced_growth`), written in the ``k_forced_method`` column.
+BROADBAND_METHOD = "small-noise 1-DOF (damped Mathieu of the Dutch-roll mode, unit variance)"
+
+_LN10 = math.log(10.0)
+_INSTANT_COLUMNS = ("mach", "altitude_m", "alpha_deg", "phi_deg", "elevator_pos_deg", "qbar_Pa")
+
+
+# ------------------------------------------------------------------------------------ kernels
+def ls_slope_kernel(time_s, t0, t1):
+    """The weight K(s) = 6 (s - t0)(t1 - s) / W^3 [1/s] at ``time_s`` (0 outside [t0, t1]) of the
+    least-squares slope over [t0, t1] of a curve f with f' = k: slope = int k K ds (module docstring)."""
+    s = np.asarray(time_s, dtype=float)
+    w = float(t1) - float(t0)
+    if not w > 0:
+        raise InputError(f"window (t0, t1) = ({t0!r}, {t1!r}) must have t1 > t0")
+    return np.where((s >= t0) & (s <= t1), 6.0 * (s - t0) * (t1 - s) / w**3, 0.0)
+
+
+def window_prediction(time_s, k_log10_per_s, t0, t1, n=401):
+    """(k_window, k_min, k_max) [log10/s] of the frozen-time k over [t0, t1] [s]: the
+    least-squares-slope kernel mean (:func:`ls_slope_kernel`) and the range, with k interpolated
+    linearly between the instants ``time_s`` on ``n`` points (NaN where k is NaN)."""
+    t = np.asarray(time_s, dtype=float)
+    k = np.asarray(k_log10_per_s, dtype=float)
+    s = np.linspace(float(t0), float(t1), int(n))
+    ks = np.interp(s, t, k)
+    if not np.all(np.isfinite(ks)):
+        return math.nan, math.nan, math.nan
+    kern = ls_slope_kernel(s, t0, t1)
+    return float(np.trapezoid(ks * kern, s)), float(ks.min()), float(ks.max())
+
+
+def _integral(time_s, k, t0, t1, n=401):
+    """int_t0^t1 k dt [decades] with k interpolated linearly between the instants."""
+    if not t1 > t0:
+        return 0.0
+    s = np.linspace(float(t0), float(t1), int(n))
+    return float(np.trapezoid(np.interp(s, time_s, k), s))
+
+
+def slow_variation(time_s, lambda_slow, A0=None, A1=None, freq_hz=None, eigenvalues=None):
+    """(eps_adiabatic, delta_period) [1] at the instants ``time_s`` [s].
+
+    eps_adiabatic = |d lambda_s/dt| / |lambda_s|^2 with ``lambda_slow`` [1/s] (complex) the
+    least-stable root; with ``eigenvalues`` (n, m) the derivative follows the root nearest to
+    lambda_s at the neighbouring instants (a central difference that does not jump when another
+    root becomes the least stable).  delta_period = T_f (||A0'||/||A0|| + ||A1'||/||A1||) with
+    T_f = 1/``freq_hz`` (NaN without a frequency or matrices).  Derivatives by central
+    differences (one-sided at the ends).
+    """
+    t = np.asarray(time_s, dtype=float)
+    lam = np.asarray(lambda_slow, dtype=complex)
+    n = t.size
+    if n < 2:
+        return np.full(n, np.nan), np.full(n, np.nan)
+    if eigenvalues is not None:
+        ev = np.asarray(eigenvalues, dtype=complex)
+        idx_prev = np.r_[0, np.arange(n - 1)]
+        idx_next = np.r_[np.arange(1, n), n - 1]
+
+        def near(j):
+            d = np.abs(ev[j] - lam[:, None])
+            return np.take_along_axis(ev[j], np.argmin(d, axis=-1)[:, None], axis=-1)[:, 0]
+
+        dlam = (near(idx_next) - near(idx_prev)) / (t[idx_next] - t[idx_prev])
+    else:
+        dlam = np.gradient(lam, t)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eps = np.abs(dlam) / np.abs(lam) ** 2
+    delta = np.full(n, np.nan)
+    if freq_hz is not None and A0 is not None:
+        parts = []
+        for A in (A0, A1):
+            if A is None:
+                continue
+            A = np.asarray(A, dtype=float)
+            norm = np.linalg.norm(A, axis=(-2, -1))
+            rate = np.linalg.norm(np.gradient(A, t, axis=0), axis=(-2, -1))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                parts.append(np.where(norm > 0, rate / norm, 0.0))
+        delta = np.sum(parts, axis=0) / float(freq_hz)
+    return eps, delta
+
+
+# ------------------------------------------------------------------------------ predictions
+def forced_growth(model, spec, tau_s=None):
+    """(k_forced [log10/s] array, method str) of the 4-state ``model`` under the fluctuation ``spec``.
+
+    * none or ``sine-additive`` (a forced, not parametric, term): the unforced k;
+    * ``sine``: the Floquet k of the 4-state model at ``spec.peak_scale``
+      (:meth:`~hsv_jsbsim.stability.lateral.LateralModel.growth_rate`);
+    * ``multi-sine`` with one frequency: the same at ``peak_scale`` times its amplitude; with
+      several, the damped 1-DOF equation of the Dutch-roll mode
+      (:meth:`~hsv_jsbsim.stability.lateral.LateralModel.damped_mathieu`) under
+      :func:`hsv_jsbsim.stability.mathieu.multi_frequency_growth_rate`;
+    * ``broadband``: :data:`BROADBAND_METHOD`: the Dutch-roll exponent plus the small-noise shift
+      b^2 Phi(2 sqrt a)/(8 a) of :func:`hsv_jsbsim.stability.mathieu.asymptotic_lyapunov`
+      (OU spectrum with ``tau_s``, unit variance of g, valid below pi/dt), and no less than the
+      unforced k (a slower real root is not moved by a small noise on the beta column).
+
+    Where there is no oscillatory pair (an overdamped model) the 1-DOF methods fall back to the
+    unforced k, and the method says so.  This is the one function to switch when the 4-state
+    broadband/multi-sine exponents exist.
+    """
+    lam = np.asarray(model.eigenvalues())
+    k_unf = lam.real.max(axis=-1) / _LN10
+    if spec is None or spec.model == "sine-additive":
+        return k_unf, "unforced" if spec is None else "unforced (forced, not parametric, term)"
+    if spec.model == "sine" or (spec.model == "multi-sine" and len(spec.freqs_hz) == 1):
+        f = spec.freq_hz if spec.model == "sine" else spec.freqs_hz[0]
+        amp = spec.peak_scale * (1.0 if spec.model == "sine" else spec.amplitudes[0])
+        return np.asarray(model.growth_rate(f, amp), dtype=float), "floquet 4-state"
+    dm = model.damped_mathieu()
+    a, b, c = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (dm.a, dm.b, dm.damping))
+    ok = np.isfinite(a) & np.isfinite(b) & np.isfinite(c) & (a > 0)
+    k = np.array(np.broadcast_to(k_unf, a.shape), dtype=float)
+    if spec.model == "broadband":
+        if tau_s is None:
+            raise InputError("a broadband fluctuation needs tau_s (the run's attrs['tau_s'])")
+        if np.any(ok):
+            shift = mathieu.asymptotic_lyapunov(
+                a[ok], spec.scale * b[ok], {"model": "ou", "tau_s": float(tau_s), "variance": 1.0}
+            )
+            k_dr = -c[ok] / (2.0 * _LN10) + np.asarray(shift, dtype=float)
+            k[ok] = np.maximum(k[ok], k_dr)
+        method = BROADBAND_METHOD
+    else:
+        amps = [spec.peak_scale * float(x) * b[ok] for x in spec.amplitudes]
+        if np.any(ok):
+            res = mathieu.multi_frequency_growth_rate(a[ok], amps, spec.freqs_hz, spec.phases_rad, damping=c[ok])
+            k[ok] = np.maximum(k[ok], np.asarray(res.k, dtype=float))
+        method = "multi-sine 1-DOF (damped Mathieu of the Dutch-roll mode)"
+    if not np.all(ok):
+        method += "; the unforced k where there is no oscillatory pair"
+    return k.reshape(np.shape(k_unf)), method
+
+
+def _paper_k(a, b, spec, tau_s):
+    """The paper's 1-DOF k [log10/s] (undamped) at a, b [1/s^2] under ``spec``."""
+    if spec is None or spec.model == "sine-additive":
+        return np.asarray(mathieu.growth_rate(a, 0.0 * a, 1.0), dtype=float)
+    if spec.model == "sine":
+        return np.asarray(mathieu.growth_rate(a, spec.peak_scale * b, spec.freq_hz), dtype=float)
+    if spec.model == "broadband":
+        if tau_s is None:
+            return np.full(np.shape(a), np.nan)
+        return np.asarray(
+            mathieu.asymptotic_lyapunov(a, spec.scale * b, {"model": "ou", "tau_s": float(tau_s), "variance": 1.0}),
+            dtype=float,
+        )
+    amps = [spec.peak_scale * float(x) * b for x in spec.amplitudes]
+    return np.asarray(mathieu.multi_frequency_growth_rate(a, amps, spec.freqs_hz, spec.phases_rad).k, dtype=float)
+
+
+def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injection_alpha_deg=None) -> pd.DataFrame:
+    """The frozen-time predictions at the ``instants`` (a frame with ``time_s, mach, altitude_m,
+    alpha_deg, elevator_deg`` [s, -, m, deg, deg]).
+
+    One :func:`hsv_jsbsim.stability.lateral.linear_model` ("full", ``aero="tables"``) over all
+    instants at their Mach, altitude, alpha and elevator deflection.  The fluctuation matrix A1
+    uses N_betaf, L_betaf of :func:`hsv_jsbsim.prms.levels.mathieu_coefficients` at
+    ``injection_alpha_deg`` (a float: the alpha at which the run's injection evaluates them; None:
+    each instant's own alpha), so the model carries the moments the run injected.  Instants
+    outside the tables' envelope (Mach, alpha) get NaN and ``mechanism`` "".
+
+    Columns added: ``lambda_slow_re_per_s, lambda_slow_im_rad_s, mode_gap_per_s`` (Re lambda_s
+    minus the largest real part of the other roots [1/s]: the rate at which the other modes die
+    out relative to it), ``k_unforced_log10_per_s,
+    k_forced_log10_per_s, k_forced_method, a_per_s2, b_per_s2, k_mathieu_log10_per_s,
+    N_betaf_Nm, dutch_roll_freq_hz, dutch_roll_zeta, mechanism, surface_demand, eps_adiabatic,
+    delta_period, slow_instant``.
+    """
+    spec = FluctuationSpec.from_dict(fluctuation) if fluctuation is not None else None
+    out = instants.copy()
+    M = out["mach"].to_numpy(dtype=float)
+    H = out["altitude_m"].to_numpy(dtype=float)
+    A = out["alpha_deg"].to_numpy(dtype=float)
+    E = out["elevator_deg"].to_numpy(dtype=float)
+    ok = (
+        np.isfinite(M)
+        & np.isfinite(H)
+        & np.isfinite(A)
+        & np.isfinite(E)
+        & (M >= MACH_RANGE[0])
+        & (M <= MACH_RANGE[1])
+        & (A >= ALPHA_RANGE_DEG[0])
+        & (A <= ALPHA_RANGE_DEG[1])
+        & (H >= 0.0)
+    )
+    n = len(out)
+    nan = np.full(n, np.nan)
+    cols = {
+        "lambda_slow_re_per_s": nan.copy(),
+        "lambda_slow_im_rad_s": nan.copy(),
+        "mode_gap_per_s": nan.copy(),
+        "k_unforced_log10_per_s": nan.copy(),
+        "k_forced_log10_per_s": nan.copy(),
+        "a_per_s2": nan.copy(),
+        "b_per_s2": nan.copy(),
+        "k_mathieu_log10_per_s": nan.copy(),
+        "N_betaf_Nm": nan.copy(),
+        "dutch_roll_freq_hz": nan.copy(),
+        "dutch_roll_zeta": nan.copy(),
+        "surface_demand": nan.copy(),
+        "eps_adiabatic": nan.copy(),
+        "delta_period": nan.copy(),
+    }
+    mech = np.full(n, "", dtype=object)
+    method = ""
+    if np.any(ok):
+        model = linear_model(vehicle, M[ok], H[ok], A[ok], "full", elevator_deg=E[ok])
+        a_inj = A[ok] if injection_alpha_deg is None else np.full(int(ok.sum()), float(injection_alpha_deg))
+        mc = mathieu_coefficients(vehicle, M[ok], H[ok], a_inj)
+        Nf, Lf = np.asarray(mc.N_betaf, dtype=float), np.asarray(mc.L_betaf, dtype=float)
+        d = model.derivatives
+        ix, iz, ixz = float(d["Ix"]), float(d["Iz"]), float(d["Ixz"])
+        det = ix * iz - ixz * ixz
+        A1 = np.zeros_like(model.A1)
+        A1[..., 1, 0] = (iz * Lf + ixz * Nf) / det
+        A1[..., 2, 0] = (ixz * Lf + ix * Nf) / det
+        from dataclasses import replace
+
+        model = replace(model, A1=A1)
+        lam = np.asarray(model.eigenvalues())
+        i_s = np.argmax(lam.real, axis=-1)
+        lam_s = np.take_along_axis(lam, i_s[:, None], axis=-1)[:, 0]
+        tol = 1e-9 * np.maximum(np.abs(lam_s), 1e-300)[:, None]
+        own = (np.abs(lam - lam_s[:, None]) <= tol) | (np.abs(lam - np.conj(lam_s)[:, None]) <= tol)
+        gap = lam_s.real - np.where(own, -np.inf, lam.real).max(axis=-1)
+        k_unf = lam.real.max(axis=-1) / _LN10
+        k_f, method = forced_growth(model, spec, tau_s)
+        dm = model.damped_mathieu()
+        a_p = np.asarray(model.coefficients.a, dtype=float)
+        b_p = Nf / float(mc.Iz) - np.radians(A[ok]) * Lf / float(mc.Ix)
+        m_lin = np.asarray(linear_mechanism(lam, np.nan_to_num(k_f, nan=0.0)), dtype=object)
+        demand = surface_demand(vehicle, model, E[ok]).max(axis=-1)
+        demand = np.where(lam.real.max(axis=-1) > 0, np.inf, demand)
+        m_lin = np.where((m_lin == "stable") & (demand > 1.0), "control_saturation", m_lin)
+        f = spec.periodic_freq_hz if spec is not None else None
+        t_ok = out["time_s"].to_numpy(dtype=float)[ok]
+        eps, delta = slow_variation(t_ok, lam_s, model.A0, model.A1, f, eigenvalues=lam)
+        vals = {
+            "lambda_slow_re_per_s": lam_s.real,
+            "lambda_slow_im_rad_s": np.abs(lam_s.imag),
+            "mode_gap_per_s": gap,
+            "k_unforced_log10_per_s": k_unf,
+            "k_forced_log10_per_s": k_f,
+            "a_per_s2": a_p,
+            "b_per_s2": b_p,
+            "k_mathieu_log10_per_s": _paper_k(a_p, b_p, spec, tau_s),
+            "N_betaf_Nm": Nf,
+            "dutch_roll_freq_hz": dm.dutch_roll_frequency_hz,
+            "dutch_roll_zeta": dm.dutch_roll_damping_ratio,
+            "surface_demand": demand,
+            "eps_adiabatic": eps,
+            "delta_period": delta,
+        }
+        for key, v in vals.items():
+            cols[key][ok] = np.asarray(v, dtype=float)
+        mech[ok] = m_lin
+    for key, v in cols.items():
+        out[key] = v
+    out["k_forced_method"] = method
+    out["mechanism"] = mech
+    return out
+
+
+# ------------------------------------------------------------------------------ segments
+def _block_envelope(t, y, block_s):
+    """(block start times, log10 max |y| per block; -inf for an all-zero block)."""
+    idx = np.floor((t - t[0]) / block_s + 1e-9).astype(int)
+    starts = np.flatnonzero(np.r_[True, idx[1:] != idx[:-1]])
+    peak = np.maximum.reduceat(np.abs(y), starts)
+    with np.errstate(divide="ignore"):
+        return t[starts], np.log10(peak)
+
+
+def _command_spans(history, margin_s):
+    """Spans [s] where any recorded command column (``*_cmd_deg``) changes, widened by
+    ``margin_s`` after the last change; [] without command columns."""
+    cmd = [c for c in history.columns if c.endswith("_cmd_deg")]
+    if not cmd:
+        return None
+    t = history["time_s"].to_numpy(dtype=float)
+    vals = history[cmd].to_numpy(dtype=float)
+    changed = np.r_[False, np.any(np.abs(np.diff(vals, axis=0)) > 0, axis=1)]
+    spans = []
+    rows = np.flatnonzero(changed)
+    if rows.size == 0:
+        return spans
+    groups = np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1)
+    for g in groups:
+        spans.append((float(t[max(g[0] - 1, 0)]), float(t[g[-1]]) + margin_s))
+    return spans
+
+
+def free_segments(time_s, beta_free, *, history=None, segments=None):
+    """(segments, forced_spans): the free-response stretches [(t0, t1), ...] [s] and the spans
+    that are forced (a command change or a kick).
+
+    ``segments`` given: those, and no forced spans.  Else with recorded command columns in
+    ``history`` (``*_cmd_deg``, :func:`hsv_jsbsim.jsbsim.simulation.run_script`'s
+    ``record_properties``): a segment starts two recorded rows after the last change of any
+    command and ends at the next change.  Else kicks are detected as rises of the block envelope
+    of |beta_free| by more than :data:`KICK_RISE_DECADES` within one :data:`KICK_BLOCK_S` block;
+    a segment runs from one kick's envelope peak to the next kick.
+    """
+    t = np.asarray(time_s, dtype=float)
+    y = np.asarray(beta_free, dtype=float)
+    if segments is not None:
+        segs = []
+        for s in segments:
+            t0, t1 = (float(x) for x in s)
+            if not t1 > t0:
+                raise InputError(f"segment {s!r} must be (t0, t1) with t1 > t0")
+            segs.append((t0, t1))
+        return segs, []
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    spans = _command_spans(history, 2.0 * dt) if history is not None else None
+    if spans is None:
+        tb, env = _block_envelope(t, y, KICK_BLOCK_S)
+        rise = np.diff(env, prepend=-np.inf)
+        kicks = np.flatnonzero((rise > KICK_RISE_DECADES) & np.isfinite(env))
+        spans = []
+        for j, i in enumerate(kicks):
+            end = kicks[j + 1] if j + 1 < len(kicks) else env.size
+            peak = i + int(np.argmax(env[i:end]))
+            t_start = tb[i - 1] if i > 0 else tb[0]
+            t_peak = tb[peak + 1] if peak + 1 < tb.size else t[-1]
+            spans.append((float(t_start), float(t_peak)))
+    segs = []
+    edges = [t[0], *[x for s in spans for x in s], t[-1]]
+    for a, b in zip(edges[0::2], edges[1::2], strict=False):
+        if b - a > 8 * dt:
+            segs.append((float(a), float(b)))
+    return segs, spans
+
+
+# ------------------------------------------------------------------------------ windows
+def _estimate(t, y, freq_hz, window_s=None):
+    """estimate_growth with the state-norm fallback of a too-short periodic window; (est, note)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GrowthWarning)
+        try:
+            return estimate_growth(t, y, freq_hz=freq_hz, window_s=window_s), ""
+        except InputError as exc:
+            if freq_hz is None:
+                raise
+            return estimate_growth(t, y, freq_hz=None, window_s=window_s), f"state-norm fit: {exc}"
+
+
+def _floor_cut(t, y):
+    """The end [s] of a free decay before its floor: where a segment decays by more than
+    :data:`FLOOR_DECADES` from its peak, it ends where the block envelope
+    (:data:`KICK_BLOCK_S` blocks) first comes within :data:`~hsv_jsbsim.stability.growth.FLOOR_MARGIN_DECADES`
+    of its lowest level over the segment's last second (the floor of the difference to the
+    baseline: the kick's small permanent change of the longitudinal state, about 1e-9 deg on
+    the default vehicle, below which beta - beta_baseline is no longer the lateral mode)."""
+    tb, env = _block_envelope(t, y, KICK_BLOCK_S)
+    fin = np.isfinite(env)
+    if fin.sum() < 4:
+        return float(t[-1])
+    top = float(np.max(env[fin]))
+    tail = env[(tb >= t[-1] - 1.0) & fin]
+    low = float(np.min(tail)) if tail.size else float(env[fin][-1])
+    if top - low <= FLOOR_DECADES:
+        return float(t[-1])
+    i_peak = int(np.argmax(np.where(fin, env, -np.inf)))
+    below = np.flatnonzero((np.arange(env.size) > i_peak) & ~(env > low + FLOOR_MARGIN_DECADES))
+    return float(tb[below[0]]) if below.size else float(t[-1])
+
+
+def _fit_freq(pred, freq_hz, t0, t1):
+    """(freq_hz or None, note): the one-period map fits an oscillation; where the frozen
+    least-stable mode is real over the segment (an overdamped decay, beta and beta' collinear)
+    its 2-D map is ill-posed and the state-norm fit is used, and the note says so."""
+    if freq_hz is None or "lambda_slow_im_rad_s" not in pred:
+        return freq_hz, ""
+    sel = (pred["time_s"] >= t0) & (pred["time_s"] <= t1)
+    im = pred.loc[sel, "lambda_slow_im_rad_s"].to_numpy(dtype=float)
+    if im.size and np.all(np.isfinite(im)) and np.median(im) == 0.0:
+        return None, "state-norm fit: the frozen least-stable mode is real (no oscillation for the one-period map)"
+    return freq_hz, ""
+
+
+def _log_norm(t, y):
+    """log10 of the state norm sqrt(y^2 + (c y')^2), c = rms y / rms y' (the state-norm fit's)."""
+    dy = CubicSpline(t, y)(t, 1)
+    rms_y, rms_dy = np.sqrt(np.mean(y**2)), np.sqrt(np.mean(dy**2))
+    c = rms_y / rms_dy if rms_dy > 0 else 0.0
+    with np.errstate(divide="ignore"):
+        return np.log10(np.sqrt(y**2 + (c * dy) ** 2))
+
+
+def _cycle_s(pred, freq_hz, t0, t1):
+    """The averaging span [s] at a window's ends: one forcing period, else one Dutch-roll period,
+    at least :data:`KICK_BLOCK_S`."""
+    if freq_hz:
+        return max(1.0 / float(freq_hz), KICK_BLOCK_S)
+    sel = (pred["time_s"] >= t0) & (pred["time_s"] <= t1)
+    fr = pred.loc[sel, "dutch_roll_freq_hz"].to_numpy(dtype=float)
+    fr = fr[np.isfinite(fr) & (fr > 0)]
+    return max(1.0 / float(np.median(fr)), KICK_BLOCK_S) if fr.size else KICK_BLOCK_S
+
+
+def _window_length(pred, freq_hz, t0, t1, window_s):
+    """The sliding window length W [s]: ``window_s``, else max(10 forcing periods, 10 cycles of
+    the least-stable mode when it oscillates, 1 s) (:data:`~hsv_jsbsim.stability.growth.MIN_PERIODS_RELIABLE`
+    periods; ``freq_hz`` None where the state-norm fit is used)."""
+    if window_s is not None:
+        return float(window_s)
+    w = 1.0
+    if freq_hz:
+        w = max(w, 10.0 / float(freq_hz))
+    sel = (pred["time_s"] >= t0) & (pred["time_s"] <= t1)
+    if "lambda_slow_im_rad_s" in pred:
+        im = pred.loc[sel, "lambda_slow_im_rad_s"].to_numpy(dtype=float)
+        im = im[np.isfinite(im) & (im > 0)]
+        if im.size:
+            w = max(w, 10.0 * 2.0 * np.pi / float(np.median(im)))
+    return w
+
+
+def compare_along(
+    time_s,
+    beta_free,
+    predictions,
+    *,
+    freq_hz=None,
+    segments,
+    forced_spans=(),
+    window_s=None,
+    slow_eps=SLOW_EPS,
+    k_rel_tol=K_REL_TOL,
+    surfaces_at_stop=None,
+    departed=False,
+    k_column="k_forced_log10_per_s",
+    settle=True,
+):
+    """(windows, summary): the measured k of the free response ``beta_free`` (any unit) at
+    ``time_s`` [s] in windows of the free ``segments``, beside the frozen-time ``predictions``
+    (a frame with ``time_s``, ``k_column`` [log10/s], ``eps_adiabatic``, ``delta_period``,
+    optionally ``mechanism`` and ``dutch_roll_freq_hz``).
+
+    With ``settle`` (and a ``mode_gap_per_s`` column) each segment starts ln(1/:data:`SETTLE_RATIO`)
+    / gap later, when the other modes of the frozen model have died out to :data:`SETTLE_RATIO`
+    of the least-stable one (at most half the segment); a decay is cut before its floor
+    (:func:`_floor_cut`).  Per segment the automatic window of
+    :func:`~hsv_jsbsim.stability.growth.estimate_growth` (``kind`` "auto"; the state-norm fit where
+    the frozen least-stable mode is real, :func:`_fit_freq`), and when it is at least 2 W long
+    sliding windows of length W (``window_s`` or max(10/f, 10 cycles of the least-stable mode,
+    1 s)) with 50 % overlap inside it (``kind`` "sliding").
+    Window columns: ``window_id, kind, segment, t0_s, t1_s, k_jsbsim, ci_lo, ci_hi, verdict,
+    method, too_short, k_pred_window, k_pred_min, k_pred_max, amp_pred_decades,
+    amp_meas_decades, eps_max, delta_max, slow, forced, agree, mechanism, mechanism_run,
+    status, reason``.  ``summary``: the integrated amplification over the auto windows (the
+    whole free response, each stretch once), and the counts.
+    """
+    t = np.asarray(time_s, dtype=float)
+    y = np.asarray(beta_free, dtype=float)
+    pt = predictions["time_s"].to_numpy(dtype=float)
+    kp = predictions[k_column].to_numpy(dtype=float)
+    eps = predictions["eps_adiabatic"].to_numpy(dtype=float)
+    dper = predictions["delta_period"].to_numpy(dtype=float)
+    mech_i = predictions["mechanism"].to_numpy(dtype=object) if "mechanism" in predictions else None
+    stop = None if surfaces_at_stop is None else np.asarray(surfaces_at_stop, dtype=float)
+    rows = []
+
+    def judge(kind, seg, t0, t1, est, note, h):
+        kw, kmin, kmax = window_prediction(pt, kp, t0, t1)
+        inside = (pt >= t0) & (pt <= t1)
+        e_max = float(np.nanmax(eps[inside])) if np.any(inside & np.isfinite(eps)) else math.nan
+        d_max = float(np.nanmax(dper[inside])) if np.any(inside & np.isfinite(dper)) else math.nan
+        c1 = not (e_max > slow_eps)
+        c2 = not (d_max > slow_eps)
+        c3 = bool(np.isfinite(kw) and (kmax - kmin) <= k_rel_tol * abs(kw))
+        slow = bool(c1 and c2 and c3 and np.isfinite(kw))
+        forced = any(a < t1 and b > t0 for a, b in forced_spans)
+        sel = (t >= t0) & (t <= t1)
+        ln = _log_norm(t[sel], y[sel])
+        ts = t[sel]
+        h = min(h, 0.25 * (t1 - t0))
+        a0 = float(np.mean(ln[ts <= t0 + h]))
+        a1 = float(np.mean(ln[ts >= t1 - h]))
+        amp_meas = a1 - a0
+        amp_pred = _integral(pt, kp, t0 + 0.5 * h, t1 - 0.5 * h)
+        k = float(est.k_log10_per_s) if est is not None else math.nan
+        lo, hi = (float(x) for x in est.k_ci_log10_per_s) if est is not None else (math.nan, math.nan)
+        half = 0.5 * (hi - lo) if np.isfinite(lo) and np.isfinite(hi) else 0.0
+        agree = bool(np.isfinite(k) and np.isfinite(kw) and abs(k - kw) <= max(k_rel_tol * abs(kw), half))
+        if mech_i is not None and np.any(inside):
+            vals, counts = np.unique(mech_i[inside].astype(str), return_counts=True)
+            mech = str(vals[np.argmax(counts)])
+        else:
+            mech = ""
+        share = float(np.mean(stop[sel] > 0)) if stop is not None and np.all(np.isfinite(stop[sel])) else 0.0
+        at_end = bool(departed and t1 >= t[-1] - 1e-9)
+        mrun = run_mechanism(mech, departed=at_end, saturated_share=share) if mech else ""
+        why = []
+        if not c1:
+            why.append(f"eps_adiabatic {e_max:.3g} > {slow_eps:g}")
+        if not c2:
+            why.append(f"delta_period {d_max:.3g} > {slow_eps:g}")
+        if np.isfinite(kw) and not c3:
+            why.append(f"frozen k ranges {kmin:+.3f}..{kmax:+.3f} (more than {100 * k_rel_tol:g} % of {kw:+.3f})")
+        if est is None:
+            status = "no fit"
+        elif forced:
+            status = "forced (a command change or kick in the window): not judged"
+        elif not np.isfinite(kw):
+            status = "no prediction (outside the model's envelope)"
+        elif not slow:
+            status = "slow variation fails: " + "; ".join(why) + ("; k agrees" if agree else "; k differs")
+        else:
+            status = "agree" if agree else "disagree"
+        rows.append(
+            {
+                "kind": kind,
+                "segment": seg,
+                "t0_s": float(t0),
+                "t1_s": float(t1),
+                "k_jsbsim": k,
+                "ci_lo": lo,
+                "ci_hi": hi,
+                "verdict": est.verdict if est is not None else "undetermined",
+                "method": est.method if est is not None else "",
+                "too_short": bool(est.too_short) if est is not None else True,
+                "k_pred_window": kw,
+                "k_pred_min": kmin,
+                "k_pred_max": kmax,
+                "amp_pred_decades": amp_pred,
+                "amp_meas_decades": amp_meas,
+                "eps_max": e_max,
+                "delta_max": d_max,
+                "slow": slow,
+                "forced": bool(forced),
+                "agree": agree,
+                "mechanism": mech,
+                "mechanism_run": mrun,
+                "status": status,
+                "reason": "; ".join(x for x in (note, est.reason if est is not None else "") if x),
+            }
+        )
+
+    gap_i = predictions["mode_gap_per_s"].to_numpy(dtype=float) if "mode_gap_per_s" in predictions else None
+    for i, (s0, s1) in enumerate(segments):
+        if gap_i is not None and settle:
+            g = float(np.interp(s0, pt, gap_i))
+            if np.isfinite(g) and g > 0:
+                s0 = min(s0 + math.log(1.0 / SETTLE_RATIO) / g, 0.5 * (s0 + s1))
+        sel = (t >= s0) & (t <= s1)
+        ts, ys = t[sel], y[sel]
+        if ts.size < 8 or not np.any(ys != 0):
+            continue
+        s1_cut = _floor_cut(ts, ys)
+        if s1_cut < s1:
+            s1 = s1_cut
+            sel = (t >= s0) & (t <= s1)
+            ts, ys = t[sel], y[sel]
+            if ts.size < 8:
+                continue
+        f_fit, note0 = _fit_freq(predictions, freq_hz, s0, s1)
+        try:
+            est, note = _estimate(ts, ys, f_fit)
+            note = "; ".join(x for x in (note0, note) if x)
+        except InputError as exc:
+            rows.append(_failed_row("auto", i, s0, s1, str(exc)))
+            continue
+        w0, w1 = (float(x) for x in est.window_s)
+        h = _cycle_s(predictions, freq_hz, w0, w1)
+        judge("auto", i, w0, w1, est, note, h)
+        W = min(_window_length(predictions, f_fit, w0, w1, window_s), w1 - w0)
+        if w1 - w0 >= 2.0 * W:
+            n = int(np.floor((w1 - w0 - W) / (0.5 * W) + 1e-9)) + 1
+            for j in range(n):
+                a = w0 + 0.5 * W * j
+                try:
+                    e2, note2 = _estimate(ts, ys, f_fit, window_s=(a, a + W))
+                    note2 = "; ".join(x for x in (note0, note2) if x)
+                except InputError as exc:
+                    rows.append(_failed_row("sliding", i, a, a + W, str(exc)))
+                    continue
+                judge("sliding", i, a, a + W, e2, note2, min(h, 0.25 * W))
+    windows = pd.DataFrame(rows, columns=_WINDOW_COLUMNS[1:])
+    windows.insert(0, "window_id", np.arange(len(windows)))
+    auto = windows[(windows["kind"] == "auto") & np.isfinite(windows["k_jsbsim"])]
+    judged = windows[~windows["forced"] & np.isfinite(windows["k_jsbsim"]) & np.isfinite(windows["k_pred_window"])]
+    pred_sum = float(auto["amp_pred_decades"].sum())
+    meas_sum = float(auto["amp_meas_decades"].sum())
+    summary = {
+        "amp_pred_decades": pred_sum,
+        "amp_meas_decades": meas_sum,
+        "amp_diff_decades": meas_sum - pred_sum,
+        "amp_agree": bool(len(auto) and abs(meas_sum - pred_sum) <= AMP_TOL_DECADES),
+        "amp_tol_decades": AMP_TOL_DECADES,
+        "amp_span_s": float((auto["t1_s"] - auto["t0_s"]).sum()),
+        "n_windows": int(len(windows)),
+        "n_auto_windows": int(len(auto)),
+        "n_judged": int(len(judged)),
+        "n_slow": int(judged["slow"].sum()),
+        "n_slow_agree": int((judged["slow"] & judged["agree"]).sum()),
+        "n_not_slow": int((~judged["slow"]).sum()),
+        "n_forced": int(windows["forced"].sum()),
+    }
+    return windows, summary
+
+
+_WINDOW_COLUMNS = (
+    "window_id",
+    "kind",
+    "segment",
+    "t0_s",
+    "t1_s",
+    "k_jsbsim",
+    "ci_lo",
+    "ci_hi",
+    "verdict",
+    "method",
+    "too_short",
+    "k_pred_window",
+    "k_pred_min",
+    "k_pred_max",
+    "amp_pred_decades",
+    "amp_meas_decades",
+    "eps_max",
+    "delta_max",
+    "slow",
+    "forced",
+    "agree",
+    "mechanism",
+    "mechanism_run",
+    "status",
+    "reason",
+)
+
+
+def _failed_row(kind, seg, t0, t1, reason):
+    nan = math.nan
+    return {
+        "kind": kind,
+        "segment": seg,
+        "t0_s": float(t0),
+        "t1_s": float(t1),
+        "k_jsbsim": nan,
+        "ci_lo": nan,
+        "ci_hi": nan,
+        "verdict": "undetermined",
+        "method": "",
+        "too_short": True,
+        "k_pred_window": nan,
+        "k_pred_min": nan,
+        "k_pred_max": nan,
+        "amp_pred_decades": nan,
+        "amp_meas_decades": nan,
+        "eps_max": nan,
+        "delta_max": nan,
+        "slow": False,
+        "forced": False,
+        "agree": False,
+        "mechanism": "",
+        "mechanism_run": "",
+        "status": "no fit",
+        "reason": reason,
+    }
+
+
+# ------------------------------------------------------------------------------ instants
+def _instants(history, sample_s):
+    """Bin means over blocks of ``sample_s`` [s] of the condition columns: the instants."""
+    t = history["time_s"].to_numpy(dtype=float)
+    idx = np.floor((t - t[0]) / sample_s + 1e-9).astype(int)
+    cnt = np.bincount(idx)
+    keep = cnt > 0
+    out = {"time_s": (np.bincount(idx, t) / np.maximum(cnt, 1))[keep]}
+    for c in _INSTANT_COLUMNS:
+        if c in history:
+            v = history[c].to_numpy(dtype=float)
+            out["elevator_deg" if c == "elevator_pos_deg" else c] = (np.bincount(idx, v) / np.maximum(cnt, 1))[keep]
+    frame = pd.DataFrame(out)
+    if "elevator_deg" not in frame:
+        frame["elevator_deg"] = 0.0
+    frame["elevator_deg"] = frame["elevator_deg"].fillna(0.0)
+    return frame
+
+
+def _cumulative(pred, t, y, windows, freq_hz):
+    """Per instant: the auto window holding it (``window_id``, -1 if none), the cumulative
+    predicted and measured amplification [decades] over the auto windows up to it, and
+    log10 |beta_free| (block max over the instant)."""
+    pt = pred["time_s"].to_numpy(dtype=float)
+    kp = pred["k_forced_log10_per_s"].to_numpy(dtype=float)
+    wid = np.full(pt.size, -1)
+    cum_p = np.full(pt.size, np.nan)
+    cum_m = np.full(pt.size, np.nan)
+    base_p = base_m = 0.0
+    last_t1 = -np.inf
+    auto = windows[(windows["kind"] == "auto") & np.isfinite(windows["k_jsbsim"])].sort_values("t0_s")
+    for _, w in auto.iterrows():
+        t0, t1 = w["t0_s"], w["t1_s"]
+        inside = (pt >= t0) & (pt <= t1)
+        gap = (pt < t0) & (pt > last_t1)
+        if np.isfinite(last_t1):
+            cum_p[gap], cum_m[gap] = base_p, base_m
+        wid[inside] = int(w["window_id"])
+        h = min(_cycle_s(pred, freq_hz, t0, t1), 0.25 * (t1 - t0))
+        sel = (t >= t0) & (t <= t1)
+        ts, ln = t[sel], _log_norm(t[sel], y[sel])
+        a0 = float(np.mean(ln[ts <= t0 + h]))
+        for j in np.flatnonzero(inside):
+            m = np.abs(ts - pt[j]) <= 0.5 * h
+            cum_m[j] = base_m + (float(np.mean(ln[m])) - a0 if np.any(m) else np.nan)
+            cum_p[j] = base_p + _integral(pt, kp, t0 + 0.5 * h, max(pt[j], t0 + 0.5 * h))
+        base_p += float(w["amp_pred_decades"])
+        base_m += float(w["amp_meas_decades"])
+        last_t1 = t1
+    if np.isfinite(last_t1):
+        after = pt > last_t1
+        cum_p[after], cum_m[after] = base_p, base_m
+    return wid, cum_p, cum_m
+
+
+# ------------------------------------------------------------------------------ entry point
+def _vehicle_for(history, vehicle):
+    if vehicle is not None:
+        return load_vehicle(vehicle) if isinstance(vehicle, (str, bytes)) or hasattr(vehicle, "__fspath__") else vehicle
+    name = str(history.attrs.get("aircraft") or "")
+    base = name[: -len("_paper")] if name.endswith("_paper") else name
+    if base not in available_vehicles():
+        raise InputError(
+            f"the history's aircraft {name!r} is no known vehicle: pass vehicle= (a Vehicle, name or file)"
+        )
+    return load_vehicle(base)
+
+
+def _subtract_baseline(history, baseline):
+    t = history["time_s"].to_numpy(dtype=float)
+    tb = baseline["time_s"].to_numpy(dtype=float)
+    n = min(t.size, tb.size)
+    if n < 8 or not np.allclose(t[:n], tb[:n], rtol=0.0, atol=1e-9):
+        raise InputError(
+            "the baseline must be recorded on the run's time grid (the same script without its kicks, the same "
+            f"dt and record_every): its first {n} times differ"
+        )
+    return n, history["beta_deg"].to_numpy(dtype=float)[:n] - baseline["beta_deg"].to_numpy(dtype=float)[:n]
+
+
+def stability_along(
+    history,
+    vehicle=None,
+    fluctuation="attrs",
+    *,
+    baseline=None,
+    sample_s=0.1,
+    segments=None,
+    window_s=None,
+    tau_s=None,
+    slow_eps=SLOW_EPS,
+    k_rel_tol=K_REL_TOL,
+    injection_alpha_deg="attrs",
+) -> pd.DataFrame:
+    """Frozen-time stability predictions along a run beside the growth measured in windows.
+
+    Parameters
+    ----------
+    history : DataFrame
+        A run's time history (:data:`hsv_jsbsim.jsbsim.history.COLUMNS`, optionally command
+        columns ``*_cmd_deg``) with its attrs.
+    vehicle : Vehicle, name or file, optional
+        Default: the vehicle of ``attrs["aircraft"]`` (without ``_paper``).
+    fluctuation : dict or None
+        Default ``attrs["fluctuation"]``; None: no fluctuation.
+    baseline : DataFrame, optional
+        The same script without its kicks, on the same time grid: the free response is
+        beta - beta_baseline, and the frozen models are taken at the baseline's condition (the
+        unperturbed flight) (exact by superposition while the motion is linear, the
+        parametric moment included; it removes the drifting offsets of a glide or a steady bank).
+        Without it beta is used as it is, and ``attrs["notes"]`` says so.
+    sample_s : float
+        Spacing [s] of the prediction instants (bin means of the condition over each span).
+    segments : [(t0, t1), ...], optional
+        The free segments [s]; default from the command columns or the kicks (:func:`free_segments`).
+    window_s : float, optional
+        Length [s] of the sliding windows (default max(10/f, 10 cycles of the least-stable mode, 1 s);
+        10/f only where the one-period map is fitted).
+    tau_s : float, optional
+        Broadband correlation time [s]; default ``attrs["tau_s"]`` (the run draws one tau at its start).
+    slow_eps, k_rel_tol : float
+        Thresholds of the slow-variation criterion and of the agreement (module docstring).
+    injection_alpha_deg : float, None or "attrs"
+        The alpha [deg] at which the run's injection evaluates N_betaf, L_betaf: "attrs" takes
+        ``attrs["injection_alpha_deg"]`` when the run recorded it, None when
+        ``attrs["injection_follows_alpha"]`` is true, else the history's first alpha (the run's
+        start, where :func:`~hsv_jsbsim.jsbsim.simulation.run_script` evaluates them); None: each
+        instant's own alpha.
+
+    Returns
+    -------
+    DataFrame over the instants: the columns of :func:`frozen_predictions` plus ``window_id``
+    (the auto window holding the instant, -1 if none), ``amp_pred_cum_decades``,
+    ``amp_meas_cum_decades`` (cumulative over the auto windows) and ``log10_beta_free_deg``
+    (log10 of the largest |beta_free| [deg] over the instant's span), ``beta_deg`` (the mean
+    beta over it).  ``attrs``: ``windows`` (the window table of :func:`compare_along`, as a list of
+    records), ``summary``, ``criteria``, ``vehicle``, ``fluctuation``, ``tau_s``,
+    ``injection_alpha_deg``, ``notes``.  :func:`hsv_jsbsim.jsbsim.history.save_history` writes it.
+    """
+    if not isinstance(history, pd.DataFrame) or not {"time_s", "beta_deg"} <= set(history.columns):
+        raise InputError("history must be a run's time history (a DataFrame with time_s and beta_deg)")
+    if len(history) < 8:
+        raise InputError(f"the history holds {len(history)} rows: at least 8 are needed")
+    sample_s = float(sample_s)
+    if not (math.isfinite(sample_s) and sample_s > 0):
+        raise InputError(f"sample_s must be a positive time step [s], got {sample_s!r}")
+    for name, v in (("slow_eps", slow_eps), ("k_rel_tol", k_rel_tol)):
+        if not (math.isfinite(float(v)) and float(v) > 0):
+            raise InputError(f"{name} must be positive, got {v!r}")
+    if window_s is not None and not (math.isfinite(float(window_s)) and float(window_s) > 0):
+        raise InputError(f"window_s must be a positive length [s], got {window_s!r}")
+    attrs = dict(history.attrs)
+    v = _vehicle_for(history, vehicle)
+    fl = attrs.get("fluctuation") if isinstance(fluctuation, str) and fluctuation == "attrs" else fluctuation
+    spec = FluctuationSpec.from_dict(fl) if fl else None
+    tau = tau_s if tau_s is not None else attrs.get("tau_s")
+    if spec is not None and spec.model == "broadband" and spec.tau_s is not None:
+        tau = spec.tau_s if tau_s is None else tau_s
+    notes = []
+    if baseline is not None:
+        n, y = _subtract_baseline(history, baseline)
+        hist = history.iloc[:n]
+        notes.append("free response: beta - beta of the no-kick baseline")
+    else:
+        hist = history
+        y = history["beta_deg"].to_numpy(dtype=float)
+        notes.append("no baseline: beta as it is (its floor is the run's own offsets and drifts)")
+    t = hist["time_s"].to_numpy(dtype=float)
+    if isinstance(injection_alpha_deg, str) and injection_alpha_deg == "attrs":
+        if attrs.get("injection_follows_alpha"):
+            inj_alpha = None
+        elif attrs.get("injection_alpha_deg") is not None:
+            inj_alpha = float(attrs["injection_alpha_deg"])
+        else:
+            inj_alpha = float(hist["alpha_deg"].iloc[0])
+    else:
+        inj_alpha = None if injection_alpha_deg is None else float(injection_alpha_deg)
+    notes.append(
+        "A1 at each instant's alpha"
+        if inj_alpha is None
+        else f"A1 (N_betaf, L_betaf) at the injection's alpha {inj_alpha:.4g} deg"
+    )
+    # the linearisation point: the unperturbed flight (the baseline's condition, so that the kick's
+    # own coupling into alpha and the elevator does not move the frozen model)
+    inst = _instants(baseline.iloc[: len(hist)] if baseline is not None else hist, sample_s)
+    pred = frozen_predictions(v, inst, spec, tau, inj_alpha)
+    freq = spec.periodic_freq_hz if spec is not None else None
+    segs, spans = free_segments(t, y, history=hist, segments=segments)
+    stop = hist["surfaces_at_stop"].to_numpy(dtype=float) if "surfaces_at_stop" in hist else None
+    windows, summary = compare_along(
+        t,
+        y,
+        pred,
+        freq_hz=freq,
+        segments=segs,
+        forced_spans=spans,
+        window_s=window_s,
+        slow_eps=slow_eps,
+        k_rel_tol=k_rel_tol,
+        surfaces_at_stop=stop,
+        departed=bool(attrs.get("diverged")),
+    )
+    wid, cum_p, cum_m = _cumulative(pred, t, y, windows, freq)
+    pred["window_id"] = wid
+    pred["amp_pred_cum_decades"] = cum_p
+    pred["amp_meas_cum_decades"] = cum_m
+    idx = np.floor((t - t[0]) / sample_s + 1e-9).astype(int)
+    keep = np.bincount(idx) > 0
+    peak = np.zeros(idx.max() + 1)
+    np.maximum.at(peak, idx, np.abs(y))
+    with np.errstate(divide="ignore"):
+        pred["log10_beta_free_deg"] = np.log10(peak[keep])
+    cnt = np.bincount(idx)
+    pred["beta_deg"] = (np.bincount(idx, hist["beta_deg"].to_numpy(dtype=float)) / np.maximum(cnt, 1))[keep]
+    if summary["n_not_slow"]:
+        notes.append(
+            f"{summary['n_not_slow']} judged window(s) fail the slow-variation condition: there the "
+            "integrated amplification is the comparison that holds"
+        )
+    pred.attrs = {
+        "windows": windows.to_dict(orient="records"),
+        "summary": summary,
+        "segments": [list(s) for s in segs],
+        "forced_spans": [list(s) for s in spans],
+        "criteria": {
+            "slow_eps": float(slow_eps),
+            "k_rel_tol": float(k_rel_tol),
+            "amp_tol_decades": AMP_TOL_DECADES,
+            "slow": "eps_adiabatic = |dlambda_s/dt|/|lambda_s|^2 <= slow_eps and delta_period = "
+            "T_f (|A0'|/|A0| + |A1'|/|A1|) <= slow_eps at every instant of the window, and "
+            "max k - min k <= k_rel_tol |k_window| (WKB/adiabatic: Bender & Orszag 1978 sec. 10.1; "
+            "Desoer 1969, IEEE TAC 14:780)",
+            "agree": "|k_jsbsim - k_window| <= max(k_rel_tol |k_window|, CI half-width)",
+        },
+        "vehicle": getattr(v, "name", str(v)),
+        "fluctuation": fl,
+        "tau_s": tau,
+        "injection_alpha_deg": inj_alpha,
+        "k_forced_method": str(pred["k_forced_method"].iloc[0]) if len(pred) else "",
+        "sample_s": sample_s,
+        "source": {k: attrs.get(k) for k in ("script", "aircraft", "dt_s", "seed") if k in attrs},
+        "notes": notes,
+    }
+    return pred
+
+
+def windows_frame(frame) -> pd.DataFrame:
+    """The window table of a :func:`stability_along` frame (``attrs["windows"]``) as a DataFrame."""
+    return pd.DataFrame(frame.attrs.get("windows") or [], columns=list(_WINDOW_COLUMNS))
