@@ -13,9 +13,9 @@ as it flies.  :func:`stability_along` compares, along such a run's time history,
   :func:`hsv_jsbsim.stability.lateral.classify_conditions` decides it) and the slow-variation
   measures (:func:`slow_variation`);
 * the **measured k** of windows of the free response (:func:`compare_along`): in each free
-  segment (between kicks or command changes) the automatic window of
+  segment (between kicks or command changes) the whole segment, the automatic window of
   :func:`hsv_jsbsim.stability.growth.estimate_growth` (interval and verdict), and sliding windows
-  of length W with 50 % overlap inside it when it is at least 2 W long;
+  of length W with 50 % overlap when the segment is at least 2 W long;
 * the **like-for-like prediction of a window**: the least-squares slope of log A(t) over
   [t0, t1], where d log A/dt = k(t), is the weighted mean (:func:`ls_slope_kernel`)
 
@@ -60,6 +60,7 @@ import warnings
 
 import numpy as np
 import pandas as pd
+from scipy.integrate import simpson
 from scipy.interpolate import CubicSpline
 
 from hsv_jsbsim.errors import InputError
@@ -125,8 +126,9 @@ def ls_slope_kernel(time_s, t0, t1):
 
 def window_prediction(time_s, k_log10_per_s, t0, t1, n=401):
     """(k_window, k_min, k_max) [log10/s] of the frozen-time k over [t0, t1] [s]: the
-    least-squares-slope kernel mean (:func:`ls_slope_kernel`) and the range, with k interpolated
-    linearly between the instants ``time_s`` on ``n`` points (NaN where k is NaN)."""
+    least-squares-slope kernel mean (:func:`ls_slope_kernel`, Simpson's rule: exact for a k linear
+    over the window) and the range, with k interpolated linearly between the instants ``time_s``
+    on ``n`` (odd) points (NaN where k is NaN)."""
     t = np.asarray(time_s, dtype=float)
     k = np.asarray(k_log10_per_s, dtype=float)
     s = np.linspace(float(t0), float(t1), int(n))
@@ -134,7 +136,7 @@ def window_prediction(time_s, k_log10_per_s, t0, t1, n=401):
     if not np.all(np.isfinite(ks)):
         return math.nan, math.nan, math.nan
     kern = ls_slope_kernel(s, t0, t1)
-    return float(np.trapezoid(ks * kern, s)), float(ks.min()), float(ks.max())
+    return float(simpson(ks * kern, x=s)), float(ks.min()), float(ks.max())
 
 
 def _integral(time_s, k, t0, t1, n=401):
@@ -426,7 +428,8 @@ def free_segments(time_s, beta_free, *, history=None, segments=None):
     spans = _command_spans(history, 2.0 * dt) if history is not None else None
     if spans is None:
         tb, env = _block_envelope(t, y, KICK_BLOCK_S)
-        rise = np.diff(env, prepend=-np.inf)
+        with np.errstate(invalid="ignore"):
+            rise = np.diff(env, prepend=-np.inf)  # -inf - -inf (zero blocks): NaN, no kick
         kicks = np.flatnonzero((rise > KICK_RISE_DECADES) & np.isfinite(env))
         spans = []
         for j, i in enumerate(kicks):
@@ -457,23 +460,27 @@ def _estimate(t, y, freq_hz, window_s=None):
 
 
 def _floor_cut(t, y):
-    """The end [s] of a free decay before its floor: where a segment decays by more than
-    :data:`FLOOR_DECADES` from its peak, it ends where the block envelope
-    (:data:`KICK_BLOCK_S` blocks) first comes within :data:`~hsv_jsbsim.stability.growth.FLOOR_MARGIN_DECADES`
-    of its lowest level over the segment's last second (the floor of the difference to the
-    baseline: the kick's small permanent change of the longitudinal state, about 1e-9 deg on
-    the default vehicle, below which beta - beta_baseline is no longer the lateral mode)."""
+    """The end [s] of a free decay before its floor.  A segment that ends in a decay more than
+    :data:`FLOOR_DECADES` below its peak, with its lowest block envelope (:data:`KICK_BLOCK_S`
+    blocks) over its last second within one decade of its lowest level after the peak (it did
+    not grow back), ends where the envelope first comes within
+    :data:`~hsv_jsbsim.stability.growth.FLOOR_MARGIN_DECADES` of that last-second level: the floor
+    of the difference to the baseline (the kick's small permanent change of the longitudinal
+    state, about 1e-9 deg on the default vehicle, below which beta - beta_baseline is no longer
+    the lateral mode).  A clean decay loses its last two decades, never more."""
     tb, env = _block_envelope(t, y, KICK_BLOCK_S)
     fin = np.isfinite(env)
     if fin.sum() < 4:
         return float(t[-1])
-    top = float(np.max(env[fin]))
+    i_peak = int(np.argmax(np.where(fin, env, -np.inf)))
+    top = float(env[i_peak])
     tail = env[(tb >= t[-1] - 1.0) & fin]
     low = float(np.min(tail)) if tail.size else float(env[fin][-1])
-    if top - low <= FLOOR_DECADES:
+    after = (np.arange(env.size) >= i_peak) & fin
+    lowest = float(np.min(env[after]))
+    if top - low <= FLOOR_DECADES or low - lowest > 1.0:
         return float(t[-1])
-    i_peak = int(np.argmax(np.where(fin, env, -np.inf)))
-    below = np.flatnonzero((np.arange(env.size) > i_peak) & ~(env > low + FLOOR_MARGIN_DECADES))
+    below = np.flatnonzero(after & ~(env > low + FLOOR_MARGIN_DECADES))
     return float(tb[below[0]]) if below.size else float(t[-1])
 
 
@@ -552,16 +559,19 @@ def compare_along(
     With ``settle`` (and a ``mode_gap_per_s`` column) each segment starts ln(1/:data:`SETTLE_RATIO`)
     / gap later, when the other modes of the frozen model have died out to :data:`SETTLE_RATIO`
     of the least-stable one (at most half the segment); a decay is cut before its floor
-    (:func:`_floor_cut`).  Per segment the automatic window of
-    :func:`~hsv_jsbsim.stability.growth.estimate_growth` (``kind`` "auto"; the state-norm fit where
-    the frozen least-stable mode is real, :func:`_fit_freq`), and when it is at least 2 W long
-    sliding windows of length W (``window_s`` or max(10/f, 10 cycles of the least-stable mode,
-    1 s)) with 50 % overlap inside it (``kind`` "sliding").
+    (:func:`_floor_cut`; a saturated growth below its plateau).  Per segment three kinds of window,
+    each fitted by :func:`~hsv_jsbsim.stability.growth.estimate_growth` (the state-norm fit where
+    the frozen least-stable mode is real, :func:`_fit_freq`): ``"segment"``, the whole trimmed
+    segment (its amplification is the one summed over the run); ``"auto"``, the estimator's own
+    window inside it; and when the segment is at least 2 W long, ``"sliding"`` windows of
+    length W (``window_s`` or max(10/f, 10 cycles of the least-stable mode, 1 s)) with 50 %
+    overlap.
     Window columns: ``window_id, kind, segment, t0_s, t1_s, k_jsbsim, ci_lo, ci_hi, verdict,
     method, too_short, k_pred_window, k_pred_min, k_pred_max, amp_pred_decades,
     amp_meas_decades, eps_max, delta_max, slow, forced, agree, mechanism, mechanism_run,
-    status, reason``.  ``summary``: the integrated amplification over the auto windows (the
-    whole free response, each stretch once), and the counts.
+    status, reason``.  ``summary``: the integrated amplification summed over the ``"segment"``
+    windows (the whole free response, each stretch once; ``amp_agree`` within
+    :data:`AMP_TOL_DECADES`), the largest per-segment difference, and the counts.
     """
     t = np.asarray(time_s, dtype=float)
     y = np.asarray(beta_free, dtype=float)
@@ -673,14 +683,23 @@ def compare_along(
         except InputError as exc:
             rows.append(_failed_row("auto", i, s0, s1, str(exc)))
             continue
+        if est.saturated:  # a growth that stopped on a plateau: the segment ends below it
+            s1 = float(est.window_s[1])
+            sel = (t >= s0) & (t <= s1)
+            ts, ys = t[sel], y[sel]
+        h = _cycle_s(predictions, freq_hz, s0, s1)
+        try:
+            e_seg, note_seg = _estimate(ts, ys, f_fit, window_s=(s0, s1))
+            judge("segment", i, s0, s1, e_seg, "; ".join(x for x in (note0, note_seg) if x), h)
+        except InputError as exc:
+            rows.append(_failed_row("segment", i, s0, s1, str(exc)))
         w0, w1 = (float(x) for x in est.window_s)
-        h = _cycle_s(predictions, freq_hz, w0, w1)
-        judge("auto", i, w0, w1, est, note, h)
-        W = min(_window_length(predictions, f_fit, w0, w1, window_s), w1 - w0)
-        if w1 - w0 >= 2.0 * W:
-            n = int(np.floor((w1 - w0 - W) / (0.5 * W) + 1e-9)) + 1
+        judge("auto", i, w0, w1, est, note, _cycle_s(predictions, freq_hz, w0, w1))
+        W = min(_window_length(predictions, f_fit, s0, s1, window_s), s1 - s0)
+        if s1 - s0 >= 2.0 * W:
+            n = int(np.floor((s1 - s0 - W) / (0.5 * W) + 1e-9)) + 1
             for j in range(n):
-                a = w0 + 0.5 * W * j
+                a = s0 + 0.5 * W * j
                 try:
                     e2, note2 = _estimate(ts, ys, f_fit, window_s=(a, a + W))
                     note2 = "; ".join(x for x in (note0, note2) if x)
@@ -690,7 +709,7 @@ def compare_along(
                 judge("sliding", i, a, a + W, e2, note2, min(h, 0.25 * W))
     windows = pd.DataFrame(rows, columns=_WINDOW_COLUMNS[1:])
     windows.insert(0, "window_id", np.arange(len(windows)))
-    auto = windows[(windows["kind"] == "auto") & np.isfinite(windows["k_jsbsim"])]
+    auto = windows[(windows["kind"] == "segment") & np.isfinite(windows["amp_meas_decades"])]
     judged = windows[~windows["forced"] & np.isfinite(windows["k_jsbsim"]) & np.isfinite(windows["k_pred_window"])]
     pred_sum = float(auto["amp_pred_decades"].sum())
     meas_sum = float(auto["amp_meas_decades"].sum())
@@ -699,10 +718,13 @@ def compare_along(
         "amp_meas_decades": meas_sum,
         "amp_diff_decades": meas_sum - pred_sum,
         "amp_agree": bool(len(auto) and abs(meas_sum - pred_sum) <= AMP_TOL_DECADES),
+        "amp_max_segment_diff_decades": float(
+            np.max(np.abs(auto["amp_meas_decades"] - auto["amp_pred_decades"])) if len(auto) else math.nan
+        ),
         "amp_tol_decades": AMP_TOL_DECADES,
         "amp_span_s": float((auto["t1_s"] - auto["t0_s"]).sum()),
         "n_windows": int(len(windows)),
-        "n_auto_windows": int(len(auto)),
+        "n_segments": int(len(auto)),
         "n_judged": int(len(judged)),
         "n_slow": int(judged["slow"].sum()),
         "n_slow_agree": int((judged["slow"] & judged["agree"]).sum()),
@@ -791,8 +813,8 @@ def _instants(history, sample_s):
 
 
 def _cumulative(pred, t, y, windows, freq_hz):
-    """Per instant: the auto window holding it (``window_id``, -1 if none), the cumulative
-    predicted and measured amplification [decades] over the auto windows up to it, and
+    """Per instant: the segment window holding it (``window_id``, -1 if none), the cumulative
+    predicted and measured amplification [decades] over the segment windows up to it, and
     log10 |beta_free| (block max over the instant)."""
     pt = pred["time_s"].to_numpy(dtype=float)
     kp = pred["k_forced_log10_per_s"].to_numpy(dtype=float)
@@ -801,7 +823,7 @@ def _cumulative(pred, t, y, windows, freq_hz):
     cum_m = np.full(pt.size, np.nan)
     base_p = base_m = 0.0
     last_t1 = -np.inf
-    auto = windows[(windows["kind"] == "auto") & np.isfinite(windows["k_jsbsim"])].sort_values("t0_s")
+    auto = windows[(windows["kind"] == "segment") & np.isfinite(windows["amp_meas_decades"])].sort_values("t0_s")
     for _, w in auto.iterrows():
         t0, t1 = w["t0_s"], w["t1_s"]
         inside = (pt >= t0) & (pt <= t1)
@@ -903,8 +925,8 @@ def stability_along(
     Returns
     -------
     DataFrame over the instants: the columns of :func:`frozen_predictions` plus ``window_id``
-    (the auto window holding the instant, -1 if none), ``amp_pred_cum_decades``,
-    ``amp_meas_cum_decades`` (cumulative over the auto windows) and ``log10_beta_free_deg``
+    (the segment window holding the instant, -1 if none), ``amp_pred_cum_decades``,
+    ``amp_meas_cum_decades`` (cumulative over the segment windows) and ``log10_beta_free_deg``
     (log10 of the largest |beta_free| [deg] over the instant's span), ``beta_deg`` (the mean
     beta over it).  ``attrs``: ``windows`` (the window table of :func:`compare_along`, as a list of
     records), ``summary``, ``criteria``, ``vehicle``, ``fluctuation``, ``tau_s``,
