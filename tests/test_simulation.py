@@ -281,6 +281,39 @@ def test_script_runner(vehicle, tmp_path):
         run_script(tmp_path / "missing.xml")
 
 
+def test_script_runner_records_extra_properties(vehicle, tmp_path):
+    """record_properties adds columns after COLUMNS (the commands the script sets, read at the
+    recorded rows) and changes nothing else; bad mappings are InputErrors naming the problem."""
+    from hsv_jsbsim.jsbsim.simulation import COMMAND_PROPERTIES
+
+    ref = resolve_aircraft(vehicle, "full")
+    scripts = tmp_path / "scripts"
+    scripts.mkdir()
+    script = scripts / "kick.xml"
+    committed = (ref.root_dir / "scripts" / f"{ref.name}_50km_mach10_yaw_kick.xml").read_text()
+    script.write_text(committed.replace('end="20.0"', 'end="1.5"'))
+    fl = {"model": "sine", "freq_hz": 2.0, "scale": 1.0}
+    plain = run_script(script, fluctuation=fl, root_dir=ref.root_dir)
+    df = run_script(script, fluctuation=fl, root_dir=ref.root_dir, record_properties=COMMAND_PROPERTIES)
+    assert tuple(df.columns) == COLUMNS + tuple(COMMAND_PROPERTIES)
+    for c in COLUMNS:  # the same run, bit for bit
+        np.testing.assert_array_equal(df[c].to_numpy(), plain[c].to_numpy())
+    assert df.attrs["recorded_properties"] == COMMAND_PROPERTIES and "recorded_properties" not in plain.attrs
+    t = df["time_s"].to_numpy()
+    # the script's kick: rudder command 2 deg from 1.0 s to 1.2 s; alpha command 5 deg from the start
+    kick = (t > 1.0 + 1e-9) & (t < 1.2 - 1e-9)
+    assert np.all(df["rudder_cmd_deg"].to_numpy()[kick] == 2.0)
+    assert np.all(df["rudder_cmd_deg"].to_numpy()[(t < 0.99) | (t > 1.21)] == 0.0)
+    assert np.all(df["alpha_cmd_deg"].to_numpy()[t > 0.0] == 5.0)
+    assert np.all(df["phi_cmd_deg"].to_numpy() == 0.0)
+    with pytest.raises(InputError, match="no/such"):
+        run_script(script, root_dir=ref.root_dir, record_properties={"x": "no/such"})
+    with pytest.raises(InputError, match="already columns"):
+        run_script(script, root_dir=ref.root_dir, record_properties={"beta_deg": "aero/beta-deg"})
+    with pytest.raises(InputError, match="mapping"):
+        run_script(script, root_dir=ref.root_dir, record_properties=["fcs/rudder-cmd-deg"])
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [

@@ -105,7 +105,8 @@ def history(out, diverged, attrs, spec, growth_window_s):
 
 
 def _frame(out):
-    return pd.DataFrame({c: out[c] for c in COLUMNS})
+    """:data:`COLUMNS`, then any extra recorded columns in their order."""
+    return pd.DataFrame({c: out[c] for c in (*COLUMNS, *(k for k in out if k not in COLUMNS))})
 
 
 def _growth_attrs(df, freq_hz, window_s=None):

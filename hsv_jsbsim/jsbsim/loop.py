@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from hsv_jsbsim.aero.atmosphere import MAX_ALTITUDE_M
+from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.jsbsim.aircraft import (
     CHANNEL_CMD_PROPS,
     CHANNEL_POS_PROPS,
@@ -213,6 +214,7 @@ def run_loop(
     pitch_sas=None,
     alpha_limit_rad=None,
     surfaces=None,
+    extra_record=None,
 ):
     """Step JSBSim ``n_steps`` times (or until the script ends); return (arrays, diverged, script_ended).
 
@@ -230,8 +232,18 @@ def run_loop(
     an aircraft without them) and, with ``surfaces`` (a list of (position property, lower,
     upper limit [deg]) of the control surfaces), the number of surfaces within
     :data:`STOP_TOL_DEG` of a limit (NaN without ``surfaces``) are read.
+
+    ``extra_record``: a mapping ``{column: JSBSim property}`` of more columns to record (read
+    only at recorded rows, as JSBSim gives them: name the column in the property's unit), after
+    the columns of :data:`~hsv_jsbsim.jsbsim.history.COLUMNS` in ``arrays``; InputError for a
+    property the aircraft lacks or a column name already taken.
     """
+    extra = dict(extra_record or {})
+    taken = [c for c in extra if c in COLUMNS]
+    if taken:
+        raise InputError(f"extra recorded columns {taken} are already columns of every history")
     read_paths = [p for _, p, _ in RECORD]
+    read_paths += [p for p in extra.values() if p not in read_paths]
     write_paths = [INJECTED_ROLL_MOMENT_PROP, INJECTED_YAW_MOMENT_PROP]
     if paper is not None:
         read_paths += list(PAPER_READ)
@@ -244,7 +256,7 @@ def run_loop(
     run = fdm.run
     n_max = int(n_steps)
     stride = max(1, int(record_every))
-    cols = [[0.0] * (n_max // stride + 2) for _ in range(len(COLUMNS))]
+    cols = [[0.0] * (n_max // stride + 2) for _ in range(len(COLUMNS) + len(extra))]
     (
         c_t,
         c_beta,
@@ -264,7 +276,8 @@ def run_loop(
         c_da,
         c_dr,
         c_stop,
-    ) = cols
+    ) = cols[: len(COLUMNS)]
+    extras = [(col, node[p].get_double_value) for col, p in zip(cols[len(COLUMNS) :], extra.values(), strict=True)]
     pm = fdm.get_property_manager()
     nan = math.nan
 
@@ -326,6 +339,8 @@ def run_loop(
                 if d <= lo or d >= hi:
                     k += 1
             c_stop[i] = float(k)
+        for col, get in extras:
+            col[i] = get()
         return alpha
 
     i = 0
@@ -398,15 +413,15 @@ def run_loop(
         # the state at the end of the run (no moment acts after it)
         record(i, n_max, g_beta(), 0.0, 0.0)
         i += 1
-    out, finite = _arrays(cols, i)
+    out, finite = _arrays(cols, i, tuple(extra))
     return out, diverged or not finite, ended
 
 
-def _arrays(cols, n_rec):
+def _arrays(cols, n_rec, extra_names=()):
     """The recorded rows as arrays in the columns' units, cut before the first non-finite row;
-    (arrays, whether every row was finite)."""
+    (arrays, whether every row was finite).  ``extra_names``: the columns after :data:`COLUMNS`."""
     out = {}
-    extra = tuple((c, None, 1.0) for c in COLUMNS[len(RECORD) + 1 :])
+    extra = tuple((c, None, 1.0) for c in (*COLUMNS[len(RECORD) + 1 :], *extra_names))
     for (name, _, fac), col in zip((("time_s", None, 1.0), *RECORD, *extra), cols, strict=True):
         arr = np.array(col[:n_rec], dtype=float)
         out[name] = arr * fac if fac != 1.0 else arr

@@ -139,6 +139,7 @@ from hsv_jsbsim.vehicle.geometry import Vehicle, available_vehicles, load_vehicl
 __all__ = [
     "ASSUMPTIONS",
     "COLUMNS",
+    "COMMAND_PROPERTIES",
     "AircraftRef",
     "FDMPool",
     "aircraft_envelope",
@@ -774,6 +775,34 @@ def simulate(
 # ---------------------------------------------------------------------------------------------
 
 
+#: The commands a script sets, as extra recorded columns (``run_script(..., record_properties=
+#: COMMAND_PROPERTIES)``): the bank command of the roll hold and the lateral LQR, the pitch SAS's
+#: alpha command and the three channel commands [deg].
+COMMAND_PROPERTIES = {
+    "phi_cmd_deg": SAS_PROPS["roll_hold_phi_command_deg"],
+    "alpha_cmd_deg": PITCH_SAS_PROPS["alpha_command_deg"],
+    "rudder_cmd_deg": CHANNEL_CMD_PROPS["rudder"],
+    "aileron_cmd_deg": CHANNEL_CMD_PROPS["aileron"],
+    "elevator_cmd_deg": CHANNEL_CMD_PROPS["elevator"],
+}
+
+
+def _record_properties(record_properties) -> dict[str, str]:
+    """``record_properties`` checked: a mapping of column names (str) to property paths (str)."""
+    if record_properties is None:
+        return {}
+    if not hasattr(record_properties, "items"):
+        raise InputError(
+            f"record_properties must be a mapping {{column: JSBSim property}}, got {type(record_properties).__name__}"
+        )
+    out = {}
+    for col, prop in record_properties.items():
+        if not (isinstance(col, str) and col and isinstance(prop, str) and prop):
+            raise InputError(f"record_properties needs non-empty strings, got {col!r}: {prop!r}")
+        out[col] = prop
+    return out
+
+
 def run_script(
     script_path,
     fluctuation=None,
@@ -784,13 +813,20 @@ def run_script(
     duration_s=None,
     record_every=None,
     growth_window_s=None,
+    record_properties=None,
 ) -> pd.DataFrame:
     """Run a JSBSim script with the fluctuation hook active; return the time history.
 
     The script's aircraft is loaded from ``root_dir`` (default: the repository, the folder that
     holds ``scripts/``).  JSBSim's dt and end time come from the script (``duration_s`` cuts it
     shorter); the rotational integrators are set to Adams-Bashforth 2 after loading.  The
-    fluctuation coefficients follow the current Mach and altitude (``update_interval_s``).
+    fluctuation coefficients follow the current Mach, altitude and angle of attack
+    (``update_interval_s``).
+
+    ``record_properties``: a mapping ``{column: JSBSim property}`` of extra columns recorded after
+    :data:`COLUMNS` at every recorded row, the property's value as JSBSim gives it (e.g.
+    :data:`COMMAND_PROPERTIES`, the commands a script sets); None (default): :data:`COLUMNS` only.
+    ``attrs["recorded_properties"]`` keeps the mapping.
     """
     import jsbsim
 
@@ -866,6 +902,9 @@ def run_script(
         constant=False,
     )
     attrs.update({k: inj.attrs[k] for k in ("fluctuation", "tau_s") if k in inj.attrs})
+    extra = _record_properties(record_properties)
+    if extra:
+        attrs["recorded_properties"] = dict(extra)
     out, diverged, _ended = run_loop(
         fdm,
         n_steps,
@@ -879,5 +918,6 @@ def run_script(
         paper=None,
         stop_on_script_end=True,
         surfaces=_surfaces(vehicle),
+        extra_record=extra,
     )
     return history(out, diverged, attrs, spec, growth_window_s)
