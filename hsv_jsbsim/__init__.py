@@ -46,6 +46,8 @@ _API = {
     "estimate_growth": ("hsv_jsbsim.stability.growth", "estimate_growth"),
     "simulate": ("hsv_jsbsim.jsbsim.simulation", "simulate"),
     "run_script": ("hsv_jsbsim.jsbsim.simulation", "run_script"),
+    "stability_along": ("hsv_jsbsim.stability.trajectory", "stability_along"),
+    "run_trajectory": ("hsv_jsbsim.jsbsim.trajectory", "run_trajectory"),
     "write_aircraft": ("hsv_jsbsim.jsbsim.aircraft", "write_aircraft"),
     "load_study": ("hsv_jsbsim.batch.study", "load_study"),
     "run_study": ("hsv_jsbsim.batch.runner", "run_study"),

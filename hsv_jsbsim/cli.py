@@ -68,6 +68,7 @@ COMMAND_MODULES = (
     "mathieu",
     "build_aircraft",
     "simulate",
+    "trajectory",
     "lateral",
     "mc",
     "export",

@@ -73,10 +73,12 @@ def test_slow_variation_closed_form():
     eps, delta = tr.slow_variation(t, lam)
     np.testing.assert_allclose(eps, 0.05 / np.abs(lam) ** 2, rtol=1e-9)
     assert np.all(np.isnan(delta))
-    # A(t) = (1 + 0.1 t) A: ||A'||/||A|| = 0.1/(1 + 0.1 t); T_f = 0.5 s with both matrices
+    # delta_period = T_f |dk/dt| ln10 / |lambda|: k = Re lambda / ln 10, T_f = 0.5 s
+    _, d = tr.slow_variation(t, lam, lam.real / LN10, freq_hz=2.0)
+    np.testing.assert_allclose(d, 0.5 * 0.05 / np.abs(lam), rtol=1e-9)
+    # A(t) = (1 + 0.1 t) A: ||A'||/||A|| = 0.1/(1 + 0.1 t), twice for two such matrices
     A = (1.0 + 0.1 * t)[:, None, None] * np.array([[1.0, 2.0], [3.0, 4.0]])
-    _, d = tr.slow_variation(t, lam, A, A, freq_hz=2.0)
-    np.testing.assert_allclose(d[1:-1], 0.5 * 2 * 0.1 / (1.0 + 0.1 * t[1:-1]), rtol=1e-9)
+    np.testing.assert_allclose(tr.matrix_rate(t, A, A)[1:-1], 2 * 0.1 / (1.0 + 0.1 * t[1:-1]), rtol=1e-9)
 
 
 def test_slowly_varying_k_window_and_integral():

@@ -38,9 +38,12 @@ as it flies.  :func:`stability_along` compares, along such a run's time history,
    Engineers*, 1978, sec. 10.1; Landau & Lifshitz, *Mechanics*, sec. 49); Desoer (1969, IEEE
    Trans. Autom. Control 14:780, "Slowly varying system x' = A(t) x") proves that frozen-time
    stability carries over when ||A'|| is small against the frozen stability margin.
-2. With a periodic forcing of period T_f: delta_period = T_f (||A0'||/||A0|| + ||A1'||/||A1||)
-   <= ``slow_eps`` (Frobenius norms): A must look frozen over the period that the monodromy (and
-   the one-period map fit) assumes.
+2. With a periodic forcing of period T_f: delta_period = T_f |dk/dt| ln 10 / |lambda_s| <=
+   ``slow_eps``, k the frozen forced (Floquet) exponent: the system must look frozen over the
+   period that the monodromy (and the one-period map fit) assumes, as far as its growth goes.
+   (The matrices' own rate ||A'||/||A||, column ``A_rate_per_s``, is not the measure: on the
+   glide it follows qbar, 4-6 %/s, 9-22 % per 1 Hz period, and is dominated by the stiff roll
+   entries, while the frozen k changes by 1-2 % per period and JSBSim follows it.)
 3. In a window: max k - min k of the frozen prediction <= ``k_rel_tol`` |k_window| (10 %), so
    that one k describes the window.
 
@@ -83,6 +86,8 @@ __all__ = [
     "ls_slope_kernel",
     "window_prediction",
     "slow_variation",
+    "matrix_rate",
+    "adiabatic_correction",
     "forced_growth",
     "frozen_predictions",
     "free_segments",
@@ -147,15 +152,16 @@ def _integral(time_s, k, t0, t1, n=401):
     return float(np.trapezoid(np.interp(s, time_s, k), s))
 
 
-def slow_variation(time_s, lambda_slow, A0=None, A1=None, freq_hz=None, eigenvalues=None):
+def slow_variation(time_s, lambda_slow, k_forced_log10_per_s=None, freq_hz=None, eigenvalues=None):
     """(eps_adiabatic, delta_period) [1] at the instants ``time_s`` [s].
 
     eps_adiabatic = |d lambda_s/dt| / |lambda_s|^2 with ``lambda_slow`` [1/s] (complex) the
     least-stable root; with ``eigenvalues`` (n, m) the derivative follows the root nearest to
     lambda_s at the neighbouring instants (a central difference that does not jump when another
-    root becomes the least stable).  delta_period = T_f (||A0'||/||A0|| + ||A1'||/||A1||) with
-    T_f = 1/``freq_hz`` (NaN without a frequency or matrices).  Derivatives by central
-    differences (one-sided at the ends).
+    root becomes the least stable).  delta_period = T_f |dk/dt| ln 10 / |lambda_s| with
+    T_f = 1/``freq_hz`` and k the frozen forced exponent ``k_forced_log10_per_s`` [log10/s]: the
+    change of the frozen Floquet exponent over one forcing period, on the scale of the mode's
+    own rate (NaN without a frequency).  Derivatives by central differences (one-sided at the ends).
     """
     t = np.asarray(time_s, dtype=float)
     lam = np.asarray(lambda_slow, dtype=complex)
@@ -177,18 +183,68 @@ def slow_variation(time_s, lambda_slow, A0=None, A1=None, freq_hz=None, eigenval
     with np.errstate(divide="ignore", invalid="ignore"):
         eps = np.abs(dlam) / np.abs(lam) ** 2
     delta = np.full(n, np.nan)
-    if freq_hz is not None and A0 is not None:
-        parts = []
-        for A in (A0, A1):
-            if A is None:
-                continue
-            A = np.asarray(A, dtype=float)
-            norm = np.linalg.norm(A, axis=(-2, -1))
-            rate = np.linalg.norm(np.gradient(A, t, axis=0), axis=(-2, -1))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                parts.append(np.where(norm > 0, rate / norm, 0.0))
-        delta = np.sum(parts, axis=0) / float(freq_hz)
+    if freq_hz is not None and k_forced_log10_per_s is not None:
+        k = np.asarray(k_forced_log10_per_s, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            delta = np.abs(np.gradient(k, t)) * _LN10 / (float(freq_hz) * np.abs(lam))
     return eps, delta
+
+
+def matrix_rate(time_s, *matrices):
+    """Sum over ``matrices`` (each (n, m, m)) of ||A'|| / ||A|| [1/s] (Frobenius norms, central
+    differences): how fast the model's matrices change (informational: on a glide it is set by
+    qbar, 4-6 %/s, and dominated by the stiff roll entries, which do not move the slowest mode)."""
+    t = np.asarray(time_s, dtype=float)
+    out = np.zeros(t.size)
+    if t.size < 2:
+        return np.full(t.size, np.nan)
+    for A in matrices:
+        A = np.asarray(A, dtype=float)
+        norm = np.linalg.norm(A, axis=(-2, -1))
+        rate = np.linalg.norm(np.gradient(A, t, axis=0), axis=(-2, -1))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out += np.where(norm > 0, rate / norm, 0.0)
+    return out
+
+
+def adiabatic_correction(time_s, A0):
+    """First-order adiabatic correction [log10/s] of the least-stable root's growth rate, at the
+    instants ``time_s`` [s] of the matrices ``A0`` (n, m, m): -Re(w_s . dv_s/dt) / ln 10.
+
+    Writing x = sum_j c_j v_j(t) in the frozen right eigenvectors v_j of A0(t) (left w_j,
+    w_j v_k = delta_jk), c_s' = (lambda_s - w_s v_s') c_s - sum_{j != s} (w_s v_j') c_j: to first
+    order in A0' the amplitude of the least-stable mode grows at Re(lambda_s - w_s v_s'), the
+    frozen rate plus the eigenvector-rotation term (the adiabatic theorem; Kato 1950, J. Phys.
+    Soc. Japan 5:435; for x' = A(t) x, Desoer 1969).  The gauge of v_s is its sideslip
+    component = 1, so that c_s is the sideslip amplitude a beta record measures.  The derivative
+    follows the root nearest to lambda_s at the neighbouring instants (central differences).
+    Returns (correction, lambda_s, eigenvalues); NaN where the mode has no sideslip component.
+    """
+    t = np.asarray(time_s, dtype=float)
+    A = np.asarray(A0, dtype=float)
+    lam, V = np.linalg.eig(A)
+    W = np.linalg.inv(V)
+    n = t.size
+    i_s = np.argmax(lam.real, axis=-1)
+    lam_s = lam[np.arange(n), i_s]
+    if n < 2:
+        return np.full(n, np.nan), lam_s, lam
+
+    def mode(j):  # (v, w) at instants j of the root nearest lambda_s, gauge v[beta] = 1
+        k = np.argmin(np.abs(lam[j] - lam_s[:, None]), axis=-1)
+        v = V[j, :, k]
+        w = W[j, k, :]
+        a = v[:, 0]
+        small = np.abs(a) <= 1e-9 * np.linalg.norm(v, axis=-1)
+        a = np.where(small, np.nan, a)
+        return v / a[:, None], w * a[:, None]
+
+    prev = np.r_[0, np.arange(n - 1)]
+    nxt = np.r_[np.arange(1, n), n - 1]
+    _, w_s = mode(np.arange(n))
+    dv = (mode(nxt)[0] - mode(prev)[0]) / (t[nxt] - t[prev])[:, None]
+    corr = -np.real(np.einsum("ni,ni->n", w_s, dv)) / _LN10
+    return corr, lam_s, lam
 
 
 # ------------------------------------------------------------------------------ predictions
@@ -277,7 +333,7 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
     out relative to it), ``k_unforced_log10_per_s,
     k_forced_log10_per_s, k_forced_method, a_per_s2, b_per_s2, k_mathieu_log10_per_s,
     N_betaf_Nm, dutch_roll_freq_hz, dutch_roll_zeta, mechanism, surface_demand, eps_adiabatic,
-    delta_period, slow_instant``.
+    delta_period`` (:func:`slow_variation`) and ``A_rate_per_s`` (:func:`matrix_rate`).
     """
     spec = FluctuationSpec.from_dict(fluctuation) if fluctuation is not None else None
     out = instants.copy()
@@ -304,6 +360,8 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
         "mode_gap_per_s": nan.copy(),
         "k_unforced_log10_per_s": nan.copy(),
         "k_forced_log10_per_s": nan.copy(),
+        "k_adiabatic_corr_log10_per_s": nan.copy(),
+        "k_adiabatic_log10_per_s": nan.copy(),
         "a_per_s2": nan.copy(),
         "b_per_s2": nan.copy(),
         "k_mathieu_log10_per_s": nan.copy(),
@@ -313,6 +371,7 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
         "surface_demand": nan.copy(),
         "eps_adiabatic": nan.copy(),
         "delta_period": nan.copy(),
+        "A_rate_per_s": nan.copy(),
     }
     mech = np.full(n, "", dtype=object)
     method = ""
@@ -330,9 +389,8 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
         from dataclasses import replace
 
         model = replace(model, A1=A1)
-        lam = np.asarray(model.eigenvalues())
-        i_s = np.argmax(lam.real, axis=-1)
-        lam_s = np.take_along_axis(lam, i_s[:, None], axis=-1)[:, 0]
+        t_ok = out["time_s"].to_numpy(dtype=float)[ok]
+        corr, lam_s, lam = adiabatic_correction(t_ok, model.A0)
         tol = 1e-9 * np.maximum(np.abs(lam_s), 1e-300)[:, None]
         own = (np.abs(lam - lam_s[:, None]) <= tol) | (np.abs(lam - np.conj(lam_s)[:, None]) <= tol)
         gap = lam_s.real - np.where(own, -np.inf, lam.real).max(axis=-1)
@@ -346,14 +404,16 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
         demand = np.where(lam.real.max(axis=-1) > 0, np.inf, demand)
         m_lin = np.where((m_lin == "stable") & (demand > 1.0), "control_saturation", m_lin)
         f = spec.periodic_freq_hz if spec is not None else None
-        t_ok = out["time_s"].to_numpy(dtype=float)[ok]
-        eps, delta = slow_variation(t_ok, lam_s, model.A0, model.A1, f, eigenvalues=lam)
+        eps, delta = slow_variation(t_ok, lam_s, k_f, f, eigenvalues=lam)
+        a_rate = matrix_rate(t_ok, model.A0, model.A1)
         vals = {
             "lambda_slow_re_per_s": lam_s.real,
             "lambda_slow_im_rad_s": np.abs(lam_s.imag),
             "mode_gap_per_s": gap,
             "k_unforced_log10_per_s": k_unf,
             "k_forced_log10_per_s": k_f,
+            "k_adiabatic_corr_log10_per_s": corr,
+            "k_adiabatic_log10_per_s": k_f + corr,
             "a_per_s2": a_p,
             "b_per_s2": b_p,
             "k_mathieu_log10_per_s": _paper_k(a_p, b_p, spec, tau_s),
@@ -363,6 +423,7 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
             "surface_demand": demand,
             "eps_adiabatic": eps,
             "delta_period": delta,
+            "A_rate_per_s": a_rate,
         }
         for key, v in vals.items():
             cols[key][ok] = np.asarray(v, dtype=float)
@@ -384,33 +445,35 @@ def _block_envelope(t, y, block_s):
         return t[starts], np.log10(peak)
 
 
-def _command_spans(history, margin_s):
-    """Spans [s] where any recorded command column (``*_cmd_deg``) changes, widened by
-    ``margin_s`` after the last change; [] without command columns."""
+def _command_spans(history, margin_s, baseline=None):
+    """Spans [s] where any recorded command column (``*_cmd_deg``) changes, or differs from the
+    ``baseline``'s (a kick: the rudder command held for 0.2 s), widened by ``margin_s`` after the
+    last such row; None without command columns."""
     cmd = [c for c in history.columns if c.endswith("_cmd_deg")]
     if not cmd:
         return None
     t = history["time_s"].to_numpy(dtype=float)
     vals = history[cmd].to_numpy(dtype=float)
-    changed = np.r_[False, np.any(np.abs(np.diff(vals, axis=0)) > 0, axis=1)]
-    spans = []
-    rows = np.flatnonzero(changed)
+    flag = np.r_[False, np.any(np.abs(np.diff(vals, axis=0)) > 0, axis=1)]
+    if baseline is not None and all(c in baseline for c in cmd):
+        base = baseline[cmd].to_numpy(dtype=float)[: len(vals)]
+        flag[: len(base)] |= np.any(np.abs(vals[: len(base)] - base) > 0, axis=1)
+    rows = np.flatnonzero(flag)
     if rows.size == 0:
-        return spans
+        return []
     groups = np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1)
-    for g in groups:
-        spans.append((float(t[max(g[0] - 1, 0)]), float(t[g[-1]]) + margin_s))
-    return spans
+    return [(float(t[max(g[0] - 1, 0)]), float(t[g[-1]]) + margin_s) for g in groups]
 
 
-def free_segments(time_s, beta_free, *, history=None, segments=None):
+def free_segments(time_s, beta_free, *, history=None, segments=None, baseline=None):
     """(segments, forced_spans): the free-response stretches [(t0, t1), ...] [s] and the spans
     that are forced (a command change or a kick).
 
     ``segments`` given: those, and no forced spans.  Else with recorded command columns in
     ``history`` (``*_cmd_deg``, :func:`hsv_jsbsim.jsbsim.simulation.run_script`'s
     ``record_properties``): a segment starts two recorded rows after the last change of any
-    command and ends at the next change.  Else kicks are detected as rises of the block envelope
+    command (or the last row where a command differs from the ``baseline``'s) and ends at the
+    next one.  Else kicks are detected as rises of the block envelope
     of |beta_free| by more than :data:`KICK_RISE_DECADES` within one :data:`KICK_BLOCK_S` block;
     a segment runs from one kick's envelope peak to the next kick.
     """
@@ -425,7 +488,7 @@ def free_segments(time_s, beta_free, *, history=None, segments=None):
             segs.append((t0, t1))
         return segs, []
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
-    spans = _command_spans(history, 2.0 * dt) if history is not None else None
+    spans = _command_spans(history, 2.0 * dt, baseline) if history is not None else None
     if spans is None:
         tb, env = _block_envelope(t, y, KICK_BLOCK_S)
         with np.errstate(invalid="ignore"):
@@ -571,7 +634,9 @@ def compare_along(
     amp_meas_decades, eps_max, delta_max, slow, forced, agree, mechanism, mechanism_run,
     status, reason``.  ``summary``: the integrated amplification summed over the ``"segment"``
     windows (the whole free response, each stretch once; ``amp_agree`` within
-    :data:`AMP_TOL_DECADES`), the largest per-segment difference, and the counts.
+    :data:`AMP_TOL_DECADES`), with the first-order adiabatic correction (``*_adiabatic_*``) and
+    over the slowly varying segments only (``amp_slow_*``); per segment, the largest difference
+    and how many segments agree within :data:`AMP_TOL_DECADES`; and the window counts.
     """
     t = np.asarray(time_s, dtype=float)
     y = np.asarray(beta_free, dtype=float)
@@ -579,6 +644,11 @@ def compare_along(
     kp = predictions[k_column].to_numpy(dtype=float)
     eps = predictions["eps_adiabatic"].to_numpy(dtype=float)
     dper = predictions["delta_period"].to_numpy(dtype=float)
+    kc = (
+        predictions["k_adiabatic_corr_log10_per_s"].to_numpy(dtype=float)
+        if "k_adiabatic_corr_log10_per_s" in predictions
+        else None
+    )
     mech_i = predictions["mechanism"].to_numpy(dtype=object) if "mechanism" in predictions else None
     stop = None if surfaces_at_stop is None else np.asarray(surfaces_at_stop, dtype=float)
     rows = []
@@ -591,7 +661,12 @@ def compare_along(
         c1 = not (e_max > slow_eps)
         c2 = not (d_max > slow_eps)
         c3 = bool(np.isfinite(kw) and (kmax - kmin) <= k_rel_tol * abs(kw))
-        slow = bool(c1 and c2 and c3 and np.isfinite(kw))
+        if kc is not None:
+            cw = window_prediction(pt, np.nan_to_num(kc, nan=0.0), t0, t1)[0]
+        else:
+            cw = math.nan
+        c4 = not (abs(cw) > k_rel_tol * abs(kw))
+        slow = bool(c1 and c2 and c3 and c4 and np.isfinite(kw))
         forced = any(a < t1 and b > t0 for a, b in forced_spans)
         sel = (t >= t0) & (t <= t1)
         ln = _log_norm(t[sel], y[sel])
@@ -601,6 +676,9 @@ def compare_along(
         a1 = float(np.mean(ln[ts >= t1 - h]))
         amp_meas = a1 - a0
         amp_pred = _integral(pt, kp, t0 + 0.5 * h, t1 - 0.5 * h)
+        amp_ad = amp_pred + (
+            _integral(pt, np.nan_to_num(kc, nan=0.0), t0 + 0.5 * h, t1 - 0.5 * h) if kc is not None else 0.0
+        )
         k = float(est.k_log10_per_s) if est is not None else math.nan
         lo, hi = (float(x) for x in est.k_ci_log10_per_s) if est is not None else (math.nan, math.nan)
         half = 0.5 * (hi - lo) if np.isfinite(lo) and np.isfinite(hi) else 0.0
@@ -618,6 +696,8 @@ def compare_along(
             why.append(f"eps_adiabatic {e_max:.3g} > {slow_eps:g}")
         if not c2:
             why.append(f"delta_period {d_max:.3g} > {slow_eps:g}")
+        if not c4:
+            why.append(f"adiabatic correction {cw:+.3f} beyond {100 * k_rel_tol:g} % of {kw:+.3f}")
         if np.isfinite(kw) and not c3:
             why.append(f"frozen k ranges {kmin:+.3f}..{kmax:+.3f} (more than {100 * k_rel_tol:g} % of {kw:+.3f})")
         if est is None:
@@ -645,7 +725,9 @@ def compare_along(
                 "k_pred_window": kw,
                 "k_pred_min": kmin,
                 "k_pred_max": kmax,
+                "k_adiabatic_corr": cw,
                 "amp_pred_decades": amp_pred,
+                "amp_pred_adiabatic_decades": amp_ad,
                 "amp_meas_decades": amp_meas,
                 "eps_max": e_max,
                 "delta_max": d_max,
@@ -713,11 +795,22 @@ def compare_along(
     judged = windows[~windows["forced"] & np.isfinite(windows["k_jsbsim"]) & np.isfinite(windows["k_pred_window"])]
     pred_sum = float(auto["amp_pred_decades"].sum())
     meas_sum = float(auto["amp_meas_decades"].sum())
+    ad_sum = float(auto["amp_pred_adiabatic_decades"].sum())
+    slow_seg = auto[auto["slow"]]
     summary = {
+        "amp_pred_adiabatic_decades": ad_sum,
+        "amp_diff_adiabatic_decades": meas_sum - ad_sum,
+        "amp_slow_pred_decades": float(slow_seg["amp_pred_decades"].sum()),
+        "amp_slow_meas_decades": float(slow_seg["amp_meas_decades"].sum()),
+        "amp_slow_diff_decades": float((slow_seg["amp_meas_decades"] - slow_seg["amp_pred_decades"]).sum()),
+        "n_slow_segments": int(len(slow_seg)),
         "amp_pred_decades": pred_sum,
         "amp_meas_decades": meas_sum,
         "amp_diff_decades": meas_sum - pred_sum,
         "amp_agree": bool(len(auto) and abs(meas_sum - pred_sum) <= AMP_TOL_DECADES),
+        "n_segments_amp_agree": int(
+            (np.abs(auto["amp_meas_decades"] - auto["amp_pred_decades"]) <= AMP_TOL_DECADES).sum()
+        ),
         "amp_max_segment_diff_decades": float(
             np.max(np.abs(auto["amp_meas_decades"] - auto["amp_pred_decades"])) if len(auto) else math.nan
         ),
@@ -749,7 +842,9 @@ _WINDOW_COLUMNS = (
     "k_pred_window",
     "k_pred_min",
     "k_pred_max",
+    "k_adiabatic_corr",
     "amp_pred_decades",
+    "amp_pred_adiabatic_decades",
     "amp_meas_decades",
     "eps_max",
     "delta_max",
@@ -779,7 +874,9 @@ def _failed_row(kind, seg, t0, t1, reason):
         "k_pred_window": nan,
         "k_pred_min": nan,
         "k_pred_max": nan,
+        "k_adiabatic_corr": nan,
         "amp_pred_decades": nan,
+        "amp_pred_adiabatic_decades": nan,
         "amp_meas_decades": nan,
         "eps_max": nan,
         "delta_max": nan,
@@ -812,15 +909,17 @@ def _instants(history, sample_s):
     return frame
 
 
-def _cumulative(pred, t, y, windows, freq_hz):
+def _cumulative(pred, t, y, windows, freq_hz, sample_s):
     """Per instant: the segment window holding it (``window_id``, -1 if none), the cumulative
-    predicted and measured amplification [decades] over the segment windows up to it, and
-    log10 |beta_free| (block max over the instant)."""
+    predicted and measured amplification [decades] over the segment windows up to it, and the
+    frozen-time envelope log10 |beta_free| [deg]: the largest |beta_free| over the window's first
+    instant plus int k dt from there (NaN outside the segment windows)."""
     pt = pred["time_s"].to_numpy(dtype=float)
     kp = pred["k_forced_log10_per_s"].to_numpy(dtype=float)
     wid = np.full(pt.size, -1)
     cum_p = np.full(pt.size, np.nan)
     cum_m = np.full(pt.size, np.nan)
+    env_p = np.full(pt.size, np.nan)
     base_p = base_m = 0.0
     last_t1 = -np.inf
     auto = windows[(windows["kind"] == "segment") & np.isfinite(windows["amp_meas_decades"])].sort_values("t0_s")
@@ -835,17 +934,23 @@ def _cumulative(pred, t, y, windows, freq_hz):
         sel = (t >= t0) & (t <= t1)
         ts, ln = t[sel], _log_norm(t[sel], y[sel])
         a0 = float(np.mean(ln[ts <= t0 + h]))
+        lo, hi = t0 + 0.5 * h, t1 - 0.5 * h  # the span of the averaged end points
         for j in np.flatnonzero(inside):
-            m = np.abs(ts - pt[j]) <= 0.5 * h
+            tj = min(max(pt[j], lo), hi)
+            m = np.abs(ts - tj) <= 0.5 * h
             cum_m[j] = base_m + (float(np.mean(ln[m])) - a0 if np.any(m) else np.nan)
-            cum_p[j] = base_p + _integral(pt, kp, t0 + 0.5 * h, max(pt[j], t0 + 0.5 * h))
+            cum_p[j] = base_p + _integral(pt, kp, lo, tj)
+            # the frozen-time envelope of beta_free from the window's first instant
+            j0 = int(np.flatnonzero(inside)[0])
+            near0 = (t >= pt[j0] - 0.5 * sample_s) & (t < pt[j0] + 0.5 * sample_s)
+            env_p[j] = np.log10(np.max(np.abs(y[near0]))) + _integral(pt, kp, pt[j0], pt[j])
         base_p += float(w["amp_pred_decades"])
         base_m += float(w["amp_meas_decades"])
         last_t1 = t1
     if np.isfinite(last_t1):
         after = pt > last_t1
         cum_p[after], cum_m[after] = base_p, base_m
-    return wid, cum_p, cum_m
+    return wid, cum_p, cum_m, env_p
 
 
 # ------------------------------------------------------------------------------ entry point
@@ -862,13 +967,17 @@ def _vehicle_for(history, vehicle):
 
 
 def _subtract_baseline(history, baseline):
+    """(n, beta - beta_baseline over the first n rows): the rows where both are on one time grid
+    (the last row of a run that stopped is recorded off the grid, so one row may be dropped)."""
     t = history["time_s"].to_numpy(dtype=float)
     tb = baseline["time_s"].to_numpy(dtype=float)
-    n = min(t.size, tb.size)
-    if n < 8 or not np.allclose(t[:n], tb[:n], rtol=0.0, atol=1e-9):
+    m = min(t.size, tb.size)
+    same = np.abs(t[:m] - tb[:m]) <= 1e-9
+    n = m if same.all() else int(np.argmin(same))
+    if n < 8 or n < m - 1:
         raise InputError(
             "the baseline must be recorded on the run's time grid (the same script without its kicks, the same "
-            f"dt and record_every): its first {n} times differ"
+            f"dt and record_every): the times differ from row {n} (t = {t[n]:g} s against {tb[n]:g} s)"
         )
     return n, history["beta_deg"].to_numpy(dtype=float)[:n] - baseline["beta_deg"].to_numpy(dtype=float)[:n]
 
@@ -926,8 +1035,9 @@ def stability_along(
     -------
     DataFrame over the instants: the columns of :func:`frozen_predictions` plus ``window_id``
     (the segment window holding the instant, -1 if none), ``amp_pred_cum_decades``,
-    ``amp_meas_cum_decades`` (cumulative over the segment windows) and ``log10_beta_free_deg``
-    (log10 of the largest |beta_free| [deg] over the instant's span), ``beta_deg`` (the mean
+    ``amp_meas_cum_decades`` (cumulative over the segment windows), ``log10_beta_free_deg``
+    (log10 of the largest |beta_free| [deg] over the instant's span), ``log10_beta_pred_deg`` (the
+    frozen-time envelope: that at a segment window's first instant plus int k dt), ``beta_deg`` (the mean
     beta over it).  ``attrs``: ``windows`` (the window table of :func:`compare_along`, as a list of
     records), ``summary``, ``criteria``, ``vehicle``, ``fluctuation``, ``tau_s``,
     ``injection_alpha_deg``, ``notes``.  :func:`hsv_jsbsim.jsbsim.history.save_history` writes it.
@@ -980,7 +1090,7 @@ def stability_along(
     inst = _instants(baseline.iloc[: len(hist)] if baseline is not None else hist, sample_s)
     pred = frozen_predictions(v, inst, spec, tau, inj_alpha)
     freq = spec.periodic_freq_hz if spec is not None else None
-    segs, spans = free_segments(t, y, history=hist, segments=segments)
+    segs, spans = free_segments(t, y, history=hist, segments=segments, baseline=baseline)
     stop = hist["surfaces_at_stop"].to_numpy(dtype=float) if "surfaces_at_stop" in hist else None
     windows, summary = compare_along(
         t,
@@ -995,8 +1105,9 @@ def stability_along(
         surfaces_at_stop=stop,
         departed=bool(attrs.get("diverged")),
     )
-    wid, cum_p, cum_m = _cumulative(pred, t, y, windows, freq)
+    wid, cum_p, cum_m, env_p = _cumulative(pred, t, y, windows, freq, sample_s)
     pred["window_id"] = wid
+    pred["log10_beta_pred_deg"] = env_p
     pred["amp_pred_cum_decades"] = cum_p
     pred["amp_meas_cum_decades"] = cum_m
     idx = np.floor((t - t[0]) / sample_s + 1e-9).astype(int)
@@ -1022,7 +1133,7 @@ def stability_along(
             "k_rel_tol": float(k_rel_tol),
             "amp_tol_decades": AMP_TOL_DECADES,
             "slow": "eps_adiabatic = |dlambda_s/dt|/|lambda_s|^2 <= slow_eps and delta_period = "
-            "T_f (|A0'|/|A0| + |A1'|/|A1|) <= slow_eps at every instant of the window, and "
+            "T_f |dk/dt| ln10/|lambda_s| <= slow_eps at every instant of the window, and "
             "max k - min k <= k_rel_tol |k_window| (WKB/adiabatic: Bender & Orszag 1978 sec. 10.1; "
             "Desoer 1969, IEEE TAC 14:780)",
             "agree": "|k_jsbsim - k_window| <= max(k_rel_tol |k_window|, CI half-width)",
