@@ -21,6 +21,7 @@ from hsv_jsbsim.cli import main as hsv_main
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.jsbsim import aircraft as jm
 from hsv_jsbsim.jsbsim.fdm import set_initial_conditions
+from hsv_jsbsim.units import PSF_PA
 from hsv_jsbsim.vehicle.geometry import Vehicle, default_vehicle, load_vehicle
 
 jsbsim.FGJSBBase().debug_lvl = 0
@@ -498,11 +499,116 @@ def _same_text_and_numbers(a: str, b: str) -> bool:
     return x.shape == y.shape and bool(np.allclose(x, y, rtol=1e-12, atol=1e-10))
 
 
+def test_script_events_ramps_delays_and_functions():
+    """The script writer's <event>: steps, FG_RAMP sets, function-valued sets and <delay>; bad
+    ramps and delays are InputErrors."""
+    text = jm._event(
+        "e",
+        "simulation/sim-time-sec ge 1.0",
+        {"a/b": 2.0, "c/d": jm.Ramp(30.0, 2.5), "e/f": jm.Function("<value>3.0</value>")},
+        delay_s=1.5,
+    )
+    assert text.splitlines() == [
+        '    <event name="e">',
+        "      <condition>simulation/sim-time-sec ge 1.0</condition>",
+        "      <delay>1.5</delay>",
+        '      <set name="a/b" value="2.0"/>',
+        '      <set name="c/d" value="30.0" action="FG_RAMP" tc="2.5"/>',
+        '      <set name="e/f">',
+        "        <function><value>3.0</value></function>",
+        "      </set>",
+        "    </event>",
+    ]
+    with pytest.raises(InputError, match="tc_s"):
+        jm._event("e", "x ge 1", {"a": jm.Ramp(1.0, 0.0)})
+    with pytest.raises(InputError, match="delay"):
+        jm._event("e", "x ge 1", {"a": 1.0}, delay_s=-1.0)
+
+
+def test_kick_events_and_baseline_names():
+    """Kicks at given times (on at t, off at t + length) or after a trigger (<delay>), optionally
+    scaled by 1/sqrt(qbar); the baseline of X_kicks.xml is X.xml."""
+    ev = jm.kick_events([3.0, 11.0], rudder_deg=1.5, length_s=0.2)
+    assert len(ev) == 4
+    assert "sim-time-sec ge 3.0<" in ev[0] and 'value="1.5"' in ev[0]
+    assert "sim-time-sec ge 3.2<" in ev[1] and 'value="0.0"' in ev[1]
+    assert "sim-time-sec ge 11.2<" in ev[3]
+    ev = jm.kick_events(trigger="position/h-sl-meters le 25000.0", delays_s=[0.1], qbar_ref_Pa=5000.0)
+    assert "<delay>0.1</delay>" in ev[0] and "<delay>0.3</delay>" in ev[1]
+    assert "<property>aero/qbar-psf</property>" in ev[0]
+    assert f"<value>{5000.0 / PSF_PA!r}</value>" in ev[0]
+    with pytest.raises(InputError, match="either"):
+        jm.kick_events()
+    with pytest.raises(InputError, match="length_s"):
+        jm.kick_events([1.0], length_s=0.0)
+    with pytest.raises(InputError, match="qbar_ref_Pa"):
+        jm.kick_events([1.0], qbar_ref_Pa=-1.0)
+    assert jm.kick_baseline_name("htv2_like_glide_50km_to_20km_kicks.xml") == "htv2_like_glide_50km_to_20km.xml"
+    assert jm.kick_baseline_name("scripts/x_pullup_25km_kicks.xml") == "scripts/x_pullup_25km.xml"
+    assert jm.kick_baseline_name("x_pullup_25km.xml") is None
+    times = jm.glide_kick_times_s()
+    assert times[0] == jm.KICK_FIRST_S and np.allclose(np.diff(times), jm.KICK_INTERVAL_S)
+    assert times[-1] <= jm.KICKS_UNTIL_S < times[-1] + jm.KICK_INTERVAL_S
+
+
+def _run_children(text):
+    """The <event> elements of a script's <run>, as XML text, by name."""
+    import xml.etree.ElementTree as ET
+
+    run = ET.fromstring(text).find("run")
+    return {e.get("name"): ET.tostring(e, encoding="unicode") for e in run.findall("event")}, dict(run.attrib)
+
+
+def test_each_kicked_script_is_its_baseline_plus_kicks(vehicle, components):
+    """Every *_kicks.xml script has a baseline (kick_baseline_name) among the scripts, with the
+    same aircraft, initialisation, run and events except the yaw kicks."""
+    texts = jm.script_texts(vehicle, components)
+    kicked = [n for n in texts if jm.kick_baseline_name(n)]
+    assert sorted(kicked) == sorted(
+        f"{vehicle.name}_{s}_kicks.xml" for s in ("glide_50km_to_20km", "pullup_25km", "bank_reversal_30km")
+    )
+    for name in kicked:
+        base = jm.kick_baseline_name(name)
+        assert base in texts
+        ev_k, run_k = _run_children(texts[name])
+        ev_b, run_b = _run_children(texts[base])
+        assert run_k == run_b
+        kicks = {n for n in ev_k if n.startswith("yaw kick")}
+        assert len(kicks) >= 4 and len(kicks) % 2 == 0
+        assert {n: v for n, v in ev_k.items() if n not in kicks} == ev_b
+        assert re.search(r'<use aircraft="[^"]+" initialize="[^"]+"/>', texts[name]).group(0) in texts[base]
+
+
+@pytest.mark.slow
+def test_kicked_glide_flies_its_baseline_until_the_first_kick(repo_root, vehicle):
+    """In plain JSBSim the kicked glide and the glide are the same flight, bit for bit, until the
+    first kick (so beta - beta_baseline is the kicks' response), and differ after it."""
+
+    def run(script, t_end):
+        f = jsbsim.FGFDMExec(str(repo_root))
+        f.set_debug_level(0)
+        assert f.load_script(f"scripts/{vehicle.name}_{script}.xml")
+        assert f.run_ic()
+        rows = []
+        while f["simulation/sim-time-sec"] < t_end and f.run():
+            rows.append((f["simulation/sim-time-sec"], f["aero/beta-deg"], f["fcs/rudder-cmd-deg"]))
+        return np.array(rows)
+
+    t_end = jm.KICK_FIRST_S + 1.0
+    k = run("glide_50km_to_20km_kicks", t_end)
+    b = run("glide_50km_to_20km", t_end)
+    assert k.shape == b.shape
+    before = k[:, 0] <= jm.KICK_FIRST_S + 1e-9
+    np.testing.assert_array_equal(k[before, 1], b[before, 1])
+    assert np.all(b[:, 2] == 0.0) and k[:, 2].max() > 0.5
+    assert np.abs(k[~before, 1] - b[~before, 1]).max() > 1e-3
+
+
 @pytest.mark.slow
 def test_committed_aircraft_and_scripts_are_current(repo_root, vehicle):
     """aircraft/ and scripts/ in the repository are what the writer produces now (`hsv build-aircraft`)."""
     files = jm.build_aircraft_files(vehicle)
-    assert len(files) == 11
+    assert len(files) == 16
     for rel, text in files.items():
         path = repo_root / rel
         assert path.is_file(), f"{rel} is missing: run `hsv build-aircraft`"
@@ -512,30 +618,71 @@ def test_committed_aircraft_and_scripts_are_current(repo_root, vehicle):
     assert jm.build_aircraft_files(vehicle) == files
 
 
+SCRIPTS = (
+    "20km_mach10_yaw_kick",
+    "50km_mach10_yaw_kick",
+    "glide_50km_to_20km",
+    "glide_50km_to_20km_kicks",
+    "pullup_25km",
+    "pullup_25km_kicks",
+    "bank_reversal_30km",
+    "bank_reversal_30km_kicks",
+)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("script", ["20km_mach10_yaw_kick", "50km_mach10_yaw_kick", "glide_50km_to_20km"])
+@pytest.mark.parametrize("script", SCRIPTS)
 def test_committed_scripts_run_in_plain_jsbsim(repo_root, vehicle, script):
-    """Each example script runs in JSBSim alone (no Python hook) and its SAS keeps the vehicle upright."""
+    """Each example script runs in JSBSim alone (no Python hook), its SAS keeps the vehicle
+    upright and the manoeuvres fly as commanded."""
     f = jsbsim.FGFDMExec(str(repo_root))
     f.set_debug_level(0)
     assert f.load_script(f"scripts/{vehicle.name}_{script}.xml")
     assert f.run_ic()
     h0 = f["position/h-sl-meters"]
-    beta_max = phi_max = 0.0
+    beta_max = phi_max = phi_min = alpha_max = gamma_max = 0.0
+    cmd_jump = 0.0  # the largest change of the bank or alpha command in one step [deg]
+    last = (0.0, 0.0)
+    phi_cmd = jm.SAS_PROPS["roll_hold_phi_command_deg"]
+    alpha_cmd = jm.PITCH_SAS_PROPS["alpha_command_deg"]
+    t_pass = None
     while f.run():
         beta_max = max(beta_max, abs(f["aero/beta-deg"]))
-        phi_max = max(phi_max, abs(f["attitude/phi-deg"]))
+        phi_max = max(phi_max, f["attitude/phi-deg"])
+        phi_min = min(phi_min, f["attitude/phi-deg"])
+        h = f["position/h-sl-meters"]
+        if h < 29000.0 and f["simulation/sim-time-sec"] > 0.01:  # after the start, away from the 30 km alpha step
+            alpha_max = max(alpha_max, f["aero/alpha-deg"])
+            gamma_max = max(gamma_max, f["flight-path/gamma-deg"])
+            cmd_jump = max(cmd_jump, abs(f[phi_cmd] - last[0]), abs(f[alpha_cmd] - last[1]))
+        if t_pass is None and h <= 30000.0:
+            t_pass = f["simulation/sim-time-sec"]
+        last = (f[phi_cmd], f[alpha_cmd])
     t = f["simulation/sim-time-sec"]
     assert math.isfinite(f["aero/beta-deg"]) and math.isfinite(f["position/h-sl-meters"])
     assert f["simulation/integrator/rate/rotational"] == 3  # Adams-Bashforth 2
     # the default vehicle flies the scheduled LQR lateral law and the scheduled pitch gains
     assert f[jm.SAS_PROPS["lqr_schedule_enabled"]] == 1.0 and f[jm.SAS_PROPS["pitch_schedule_enabled"]] == 1.0
     assert f[jm.SAS_ROLL_HOLD_ON_PROP] == 0.0 and f[jm.PITCH_SAS_PROPS["enabled"]] == 1.0
-    assert beta_max < 5.0 and phi_max < 10.0  # no roll-over, no divergence
+    assert beta_max < 5.0  # no divergence
+    # the commands ramp (FG_RAMP: at most 20 deg/s of bank, 3 deg/s of alpha, at 1 ms)
+    assert cmd_jump < 0.021
+    if script.startswith("bank_reversal"):
+        assert phi_max == pytest.approx(jm.BANK_DEG, abs=1.0) and phi_min == pytest.approx(-jm.BANK_DEG, abs=1.0)
+        assert f[phi_cmd] == -jm.BANK_DEG
+        # ends BANK_END_S after passing 30 km, or at 20 km first
+        assert t == pytest.approx(t_pass + jm.BANK_END_S, abs=0.01) or f["position/h-sl-meters"] <= 20000.0
+    else:
+        assert max(phi_max, -phi_min) < 10.0  # no roll-over
+    if script.startswith("pullup"):
+        assert alpha_max == pytest.approx(jm.PULLUP_ALPHA_DEG, abs=0.2) and gamma_max > 0.5  # pulled up
+        assert f[alpha_cmd] == jm.GLIDE_LOW_ALPHA_DEG and f["position/h-sl-meters"] < jm.PULLUP_ALTITUDE_M + 2000.0
     if script.startswith("glide"):
         assert h0 == pytest.approx(50000.0, abs=1.0)
         assert f["position/h-sl-meters"] <= 20000.0 and t < 600.0  # reached 20 km
         assert 5.0 <= f["velocities/mach"] <= 25.0  # inside the tables
-    else:
+    elif "mach10" in script:
         assert t == pytest.approx(20.0, abs=0.01)  # ran to the end: no divergence stop
         assert beta_max > 1e-3  # the rudder kick excited the lateral motion
+    if script.endswith("_kicks"):
+        assert beta_max > 0.05  # the kicks excited the lateral motion

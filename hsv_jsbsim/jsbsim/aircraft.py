@@ -66,6 +66,7 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -92,7 +93,7 @@ from hsv_jsbsim.stability.trim import (
     static_coefficients,
     vertical_trim,
 )
-from hsv_jsbsim.units import DEG_PER_RAD, FT_M, G0_M_S2, LBF_N, SLUG_FT2_KG_M2, SLUG_KG, body_to_structural
+from hsv_jsbsim.units import DEG_PER_RAD, FT_M, G0_M_S2, LBF_N, PSF_PA, SLUG_FT2_KG_M2, SLUG_KG, body_to_structural
 
 __all__ = [
     "AXES",
@@ -987,7 +988,31 @@ SCRIPT_INTEGRATORS = {
 SCRIPT_BETA_LIMIT_DEG = 30.0
 
 
-def _event(name: str, condition: str | list[str], sets: dict, indent: int = 4, logic: str | None = None) -> str:
+class Ramp(NamedTuple):
+    """A scripted ``<set>`` that ramps the property linearly to ``value`` over ``tc_s`` seconds
+    (JSBSim's ``action="FG_RAMP"``); a plain number in an event's sets is a step (FG_STEP)."""
+
+    value: float
+    tc_s: float
+
+
+class Function(NamedTuple):
+    """A scripted ``<set>`` whose value is a JSBSim ``<function>`` (its inner XML, e.g.
+    ``<product>...</product>``), evaluated once when the event fires."""
+
+    xml: str
+
+
+def _event(
+    name: str,
+    condition: str | list[str],
+    sets: dict,
+    indent: int = 4,
+    logic: str | None = None,
+    delay_s: float | None = None,
+) -> str:
+    """One script ``<event>``: ``sets`` maps a property to a value (a step) or a :class:`Ramp`;
+    ``delay_s`` [s] delays the sets after the condition first holds (JSBSim's ``<delay>``)."""
     pad = " " * indent
     lines = [condition] if isinstance(condition, str) else list(condition)
     if len(lines) == 1:
@@ -996,8 +1021,21 @@ def _event(name: str, condition: str | list[str], sets: dict, indent: int = 4, l
         out = [f'{pad}<event name="{name}">', f"{pad}  <condition{attrs(logic=logic)}>"]
         out += [f"{pad}    {c}" for c in lines]
         out.append(f"{pad}  </condition>")
+    if delay_s is not None:
+        if not (math.isfinite(float(delay_s)) and float(delay_s) >= 0.0):
+            raise InputError(f"an event's delay must be a finite number of seconds >= 0, got {delay_s!r}")
+        out.append(f"{pad}  <delay>{fmt(delay_s)}</delay>")
     for prop, value in sets.items():
-        out.append(f'{pad}  <set name="{prop}" value="{fmt(value)}"/>')
+        if isinstance(value, Ramp):
+            if not (math.isfinite(float(value.tc_s)) and float(value.tc_s) > 0.0):
+                raise InputError(f"a ramp's time tc_s must be positive, got {value.tc_s!r}")
+            out.append(
+                f'{pad}  <set name="{prop}" value="{fmt(value.value)}" action="FG_RAMP" tc="{fmt(value.tc_s)}"/>'
+            )
+        elif isinstance(value, Function):
+            out += [f'{pad}  <set name="{prop}">', f"{pad}    <function>{value.xml}</function>", f"{pad}  </set>"]
+        else:
+            out.append(f'{pad}  <set name="{prop}" value="{fmt(value)}"/>')
     out.append(f"{pad}</event>")
     return "\n".join(out)
 
@@ -1040,6 +1078,21 @@ def _script_xml(
 #: script's trim leaves, enough for a decaying verdict (a 0.2 deg kick left 4 decades and an
 #: interval straddling 0).
 YAW_KICK_DEG = 2.0
+#: How long the rudder kick lasts [s].
+YAW_KICK_LENGTH_S = 0.2
+#: The trajectory scripts scale their kicks with the dynamic pressure:
+#: rudder = YAW_KICK_DEG min(1, (qbar_ref / qbar)^YAW_KICK_QBAR_EXPONENT), qbar_ref that of the
+#: glide's start (50 km, Mach 10).  The sideslip a fixed kick gives grows about as qbar^0.55 on the
+#: default vehicle (0.09 deg at 50 km, 0.92 deg at 21 km) and as qbar on ``htv2_like_low_fins``,
+#: which a fixed 2 deg kick departs at 24 km; scaled, the kicks stay near 0.1 deg (0.5 deg on
+#: low fins) from 50 to 20 km with no surface at a stop.
+YAW_KICK_QBAR_EXPONENT = 0.5
+#: The trajectory scripts' repeated kicks: the first at this time [s], then every
+#: :data:`KICK_INTERVAL_S`, up to :data:`KICKS_UNTIL_S` (the glide reaches 20 km at about 116 s).
+#: At the default vehicle's k of about -0.9 log10/s a kick decays 5 decades in 5.5 s.
+KICK_FIRST_S = 3.0
+KICK_INTERVAL_S = 8.0
+KICKS_UNTIL_S = 200.0
 #: Angle of attack [deg] the glide script and the 50 km script hold.
 GLIDE_ALPHA_DEG = 5.0
 #: The glide holds :data:`GLIDE_ALPHA_DEG` (it skips between 25 and 45 km) until it first passes
@@ -1049,12 +1102,109 @@ GLIDE_ALPHA_DEG = 5.0
 #: the whole glide (slowest root below -3 1/s, Mach 6-12, 20-50 km, alpha 0-5 deg).
 GLIDE_SWITCH_ALTITUDE_M = 30000.0
 GLIDE_LOW_ALPHA_DEG = 2.0
+#: The pull-up script: below this altitude [m] the alpha command ramps from
+#: :data:`GLIDE_LOW_ALPHA_DEG` to :data:`PULLUP_ALPHA_DEG` over :data:`PULLUP_RAMP_S` (the elevator
+#: command to the pitch trim there, at :data:`PULLUP_TRIM_MACH`); once the flight path turns up
+#: (gamma >= 0) it ramps back; the script ends :data:`PULLUP_END_S` after the pull-up began.
+PULLUP_ALTITUDE_M = 25000.0
+PULLUP_ALPHA_DEG = 8.0
+PULLUP_RAMP_S = 2.0
+PULLUP_TRIM_MACH = 10.5
+PULLUP_END_S = 30.0
+#: The bank-reversal script: :data:`BANK_START_DELAY_S` after passing this altitude [m] (where the
+#: glide's alpha command steps to :data:`GLIDE_LOW_ALPHA_DEG`; the delay lets that pitch transient
+#: settle) the bank command ramps 0 -> +BANK over :data:`BANK_RAMP_S`, holds, then
+#: :data:`BANK_HOLD_S` after the ramp's end reverses to -BANK over :data:`BANK_REVERSAL_S` (HTV-2's
+#: first flight departed in such a manoeuvre), and holds; the script ends :data:`BANK_END_S` after
+#: passing the altitude (or at 20 km).
+BANK_ALTITUDE_M = 30000.0
+BANK_START_DELAY_S = 3.0
+BANK_DEG = 30.0
+BANK_RAMP_S = 2.0
+BANK_HOLD_S = 8.0
+BANK_REVERSAL_S = 3.0
+BANK_END_S = 30.0
+#: A kick follows each manoeuvre ramp's end by this [s] (the forced motion of the ramp has decayed).
+KICK_AFTER_RAMP_S = 3.0
+#: The file-name suffix of a script with repeated yaw kicks; the same name without it is the
+#: script's baseline (the same text minus the kicks, see :func:`kick_baseline_name`).
+KICKS_SUFFIX = "_kicks"
+
+
+def kick_events(
+    times_s=None,
+    *,
+    trigger: str | None = None,
+    delays_s=None,
+    rudder_deg: float = YAW_KICK_DEG,
+    length_s: float = YAW_KICK_LENGTH_S,
+    label: str = "yaw kick",
+    qbar_ref_Pa: float | None = None,
+    qbar_exponent: float = YAW_KICK_QBAR_EXPONENT,
+) -> list[str]:
+    """The events of yaw kicks: the rudder command ``fcs/rudder-cmd-deg`` at ``rudder_deg`` [deg]
+    for ``length_s`` [s], then back to 0.  Either at the simulation times ``times_s`` [s], or
+    ``delays_s`` [s] after the condition ``trigger`` first holds (JSBSim ``<delay>``).  With
+    ``qbar_ref_Pa`` [Pa] the command is ``rudder_deg min(1, (qbar_ref / qbar)^qbar_exponent)``
+    at the kick's start (a JSBSim function of ``aero/qbar-psf``)."""
+    if (times_s is None) == (trigger is None):
+        raise InputError("kick_events needs either times_s or trigger with delays_s")
+    if not (math.isfinite(float(length_s)) and float(length_s) > 0.0):
+        raise InputError(f"kick length_s must be positive, got {length_s!r}")
+    rud = CHANNEL_CMD_PROPS["rudder"]
+    on: float | Function = float(rudder_deg)
+    if qbar_ref_Pa is not None:
+        if not (math.isfinite(float(qbar_ref_Pa)) and float(qbar_ref_Pa) > 0.0):
+            raise InputError(f"kick qbar_ref_Pa must be positive, got {qbar_ref_Pa!r}")
+        on = Function(
+            f"<product><value>{fmt(rudder_deg)}</value><min><value>1.0</value><pow><quotient>"
+            f"<value>{fmt(float(qbar_ref_Pa) / PSF_PA)}</value><property>aero/qbar-psf</property></quotient>"
+            f"<value>{fmt(qbar_exponent)}</value></pow></min></product>"
+        )
+    out = []
+    if times_s is not None:
+        for t in times_s:
+            t = float(t)
+            out.append(_event(f"{label} at {fmt(t)} s", f"simulation/sim-time-sec ge {fmt(t)}", {rud: on}))
+            out.append(
+                _event(
+                    f"{label} at {fmt(t)} s off",
+                    f"simulation/sim-time-sec ge {fmt(round(t + float(length_s), 9))}",
+                    {rud: 0.0},
+                )
+            )
+        return out
+    for d in delays_s if delays_s is not None else ():
+        d = float(d)
+        out.append(_event(f"{label} {fmt(d)} s after: {trigger}", trigger, {rud: on}, delay_s=d))
+        out.append(
+            _event(
+                f"{label} {fmt(d)} s after: {trigger} off", trigger, {rud: 0.0}, delay_s=round(d + float(length_s), 9)
+            )
+        )
+    return out
+
+
+def kick_baseline_name(script_name: str) -> str | None:
+    """The baseline of a kicked script (the same script without its kicks): the file name without
+    :data:`KICKS_SUFFIX` (``<name>_glide_50km_to_20km_kicks.xml`` -> ``<name>_glide_50km_to_20km.xml``);
+    None for a name without the suffix.  Accepts a bare name or a path (the folder is kept)."""
+    p = Path(script_name)
+    if not p.stem.endswith(KICKS_SUFFIX):
+        return None
+    return str(p.with_name(p.stem[: -len(KICKS_SUFFIX)] + p.suffix))
+
+
+def glide_kick_times_s(until_s: float = KICKS_UNTIL_S) -> list[float]:
+    """The kick times [s] of the kicked glide: :data:`KICK_FIRST_S`, then every :data:`KICK_INTERVAL_S`."""
+    n = int(math.floor((float(until_s) - KICK_FIRST_S) / KICK_INTERVAL_S + 1e-9)) + 1
+    return [KICK_FIRST_S + i * KICK_INTERVAL_S for i in range(max(n, 0))]
 
 
 def script_texts(vehicle, components, name: str | None = None) -> dict[str, str]:
     """The example JSBSim scripts for aircraft ``name`` (default the vehicle's): file name -> text.
 
-    All three fly with the pitch SAS (the default vehicle is statically unstable in pitch), the
+    All fly with the pitch SAS (the default vehicle is statically unstable in pitch), the
     elevator command at the pitch trim of the commanded alpha, and the aircraft's lateral SAS (the
     vehicle file's gains):
 
@@ -1067,21 +1217,190 @@ def script_texts(vehicle, components, name: str | None = None) -> dict[str, str]
       :data:`GLIDE_ALPHA_DEG` down to :data:`GLIDE_SWITCH_ALTITUDE_M`, then
       :data:`GLIDE_LOW_ALPHA_DEG`: an unpowered descent that stops when the altitude passes 20 km
       (or at 600 s), at 1 ms.
+    * ``<name>_glide_50km_to_20km_kicks.xml``: the glide with a yaw kick every
+      :data:`KICK_INTERVAL_S` (:func:`glide_kick_times_s`).
+    * ``<name>_pullup_25km.xml``: the glide, and below :data:`PULLUP_ALTITUDE_M` a pull-up to alpha
+      :data:`PULLUP_ALPHA_DEG` (ramped), back to :data:`GLIDE_LOW_ALPHA_DEG` once the flight path
+      turns up; ``_kicks``: kicks 0.1 s after the pull-up began and :data:`KICK_AFTER_RAMP_S` after
+      its ramp ended.
+    * ``<name>_bank_reversal_30km.xml``: the glide, and :data:`BANK_START_DELAY_S` after passing
+      :data:`BANK_ALTITUDE_M` a bank to +:data:`BANK_DEG`, then a reversal to -:data:`BANK_DEG`; ``_kicks``: a kick
+      :data:`KICK_AFTER_RAMP_S` after each ramp's end.
+
+    Each ``*_kicks.xml`` is its baseline (:func:`kick_baseline_name`) plus the kick events: the
+    two run the same flight until the first kick, so beta(kicks) - beta(baseline) is the kicks'
+    free response.
     """
     name = name or vehicle.name
     alpha20, elev20 = vertical_trim(vehicle, components, 20000.0, 10.0)
     elev_glide = pitch_trim_elevator(vehicle, components, 10.0, GLIDE_ALPHA_DEG)
     elev_low = pitch_trim_elevator(vehicle, components, 10.0, GLIDE_LOW_ALPHA_DEG)
+    elev_pull = pitch_trim_elevator(vehicle, components, PULLUP_TRIM_MACH, PULLUP_ALPHA_DEG)
+    elev_back = pitch_trim_elevator(vehicle, components, PULLUP_TRIM_MACH, GLIDE_LOW_ALPHA_DEG)
+    qref = float(dynamic_pressure_Pa(50000.0, 10.0))  # the kicks' reference: the glide's start
     P = PITCH_SAS_PROPS
+    E = CHANNEL_CMD_PROPS["elevator"]
+    PHI = SAS_PROPS["roll_hold_phi_command_deg"]
 
     def controls(case, alpha_cmd, elevator):
         # the lateral SAS is the aircraft's own (vehicle file); the scripts engage the pitch SAS
-        return {P["enabled"]: 1.0, P["alpha_command_deg"]: alpha_cmd, CHANNEL_CMD_PROPS["elevator"]: elevator}
+        return {P["enabled"]: 1.0, P["alpha_command_deg"]: alpha_cmd, E: elevator}
 
     kick = [
         _event("yaw kick on", "simulation/sim-time-sec ge 1.0", {CHANNEL_CMD_PROPS["rudder"]: YAW_KICK_DEG}),
         _event("yaw kick off", "simulation/sim-time-sec ge 1.2", {CHANNEL_CMD_PROPS["rudder"]: 0.0}),
     ]
+    glide_desc = (
+        f"From 50 km, Mach 10: the pitch SAS holds alpha {fmt(GLIDE_ALPHA_DEG)} deg (elevator command"
+        f" {elev_glide:.4f} deg) down to {fmt(GLIDE_SWITCH_ALTITUDE_M)} m, then {fmt(GLIDE_LOW_ALPHA_DEG)} deg"
+        f" (elevator command {elev_low:.4f} deg); lateral SAS on; an unpowered descent"
+    )
+    glide_switch = _event(
+        f"below {fmt(GLIDE_SWITCH_ALTITUDE_M)} m: descend at alpha {fmt(GLIDE_LOW_ALPHA_DEG)} deg",
+        f"position/h-sl-meters le {fmt(GLIDE_SWITCH_ALTITUDE_M)}",
+        dict(controls("glide_below_30km", GLIDE_LOW_ALPHA_DEG, elev_low)),
+    )
+    kick_what = (
+        f"a rudder command of {fmt(YAW_KICK_DEG)} min(1, (qbar_ref/qbar)^{fmt(YAW_KICK_QBAR_EXPONENT)}) deg,"
+        f" qbar_ref = {qref:.1f} Pa, for {fmt(YAW_KICK_LENGTH_S)} s"
+    )
+    at_20km = _event("reached 20 km", "position/h-sl-meters le 20000.0", {"simulation/terminate": 1})
+
+    def glide(kicks: bool) -> str:
+        times = glide_kick_times_s()
+        base = f"{name}_glide_50km_to_20km.xml"
+        extra = kick_events(times, qbar_ref_Pa=qref) if kicks else []
+        desc = glide_desc + " that stops when the altitude passes 20 km (or at 600 s)."
+        if kicks:
+            desc += (
+                f" Yaw kicks ({kick_what}) every"
+                f" {fmt(KICK_INTERVAL_S)} s from {fmt(KICK_FIRST_S)} s excite the lateral modes; the same script"
+                f" without them is {base}."
+            )
+        return _script_xml(
+            name,
+            f"{name}: glide from 50 km to 20 km" + (" with yaw kicks" if kicks else ""),
+            desc,
+            "init_50km_mach10",
+            600.0,
+            0.001,
+            controls("glide_50km_to_20km", GLIDE_ALPHA_DEG, elev_glide),
+            [glide_switch, at_20km, *extra],
+        )
+
+    def pullup(kicks: bool) -> str:
+        trig = f"position/h-sl-meters le {fmt(PULLUP_ALTITUDE_M)}"
+        up = "flight-path/gamma-deg ge 0.0"
+        events = [
+            glide_switch,
+            _event(
+                f"below {fmt(PULLUP_ALTITUDE_M)} m: pull up to alpha {fmt(PULLUP_ALPHA_DEG)} deg",
+                trig,
+                {P["alpha_command_deg"]: Ramp(PULLUP_ALPHA_DEG, PULLUP_RAMP_S), E: Ramp(elev_pull, PULLUP_RAMP_S)},
+            ),
+            _event(
+                f"flight path up: back to alpha {fmt(GLIDE_LOW_ALPHA_DEG)} deg",
+                [trig, up],
+                {P["alpha_command_deg"]: Ramp(GLIDE_LOW_ALPHA_DEG, PULLUP_RAMP_S), E: Ramp(elev_back, PULLUP_RAMP_S)},
+                logic="AND",
+            ),
+            _event(
+                f"{fmt(PULLUP_END_S)} s after the pull-up began: end",
+                trig,
+                {"simulation/terminate": 1},
+                delay_s=PULLUP_END_S,
+            ),
+            at_20km,
+        ]
+        if kicks:
+            # a <delay>ed event evaluates its values when its condition first holds, so the second
+            # kick waits for the end of the ramp itself (the command at its target)
+            events += kick_events(trigger=trig, delays_s=[0.1], qbar_ref_Pa=qref)
+            events += kick_events(
+                trigger=f"{P['alpha_command_deg']} ge {fmt(PULLUP_ALPHA_DEG)}",
+                delays_s=[KICK_AFTER_RAMP_S],
+                qbar_ref_Pa=qref,
+            )
+        base = f"{name}_pullup_25km.xml"
+        desc = (
+            glide_desc
+            + f"; below {fmt(PULLUP_ALTITUDE_M)} m the alpha command ramps to {fmt(PULLUP_ALPHA_DEG)} deg over"
+            f" {fmt(PULLUP_RAMP_S)} s (elevator command to {elev_pull:.4f} deg, the pitch trim at Mach"
+            f" {fmt(PULLUP_TRIM_MACH)}) and, once the flight path turns up (gamma >= 0), back to"
+            f" {fmt(GLIDE_LOW_ALPHA_DEG)} deg (elevator {elev_back:.4f} deg); the script ends {fmt(PULLUP_END_S)} s"
+            " after the pull-up began (or at 20 km, or at 600 s)."
+        )
+        if kicks:
+            desc += (
+                f" Yaw kicks ({kick_what}) 0.1 s after"
+                f" the pull-up began and {fmt(KICK_AFTER_RAMP_S)} s after its ramp ended; the same script"
+                f" without them is {base}."
+            )
+        return _script_xml(
+            name,
+            f"{name}: pull-up at 25 km" + (" with yaw kicks" if kicks else ""),
+            desc,
+            "init_50km_mach10",
+            600.0,
+            0.001,
+            controls("glide_50km_to_20km", GLIDE_ALPHA_DEG, elev_glide),
+            events,
+        )
+
+    def bank_reversal(kicks: bool) -> str:
+        trig = f"position/h-sl-meters le {fmt(BANK_ALTITUDE_M)}"
+        # JSBSim takes a <delay>ed ramp's start value when the condition first holds, so the
+        # reversal is keyed on the bank command at its target, not on the altitude
+        banked = f"{PHI} ge {fmt(BANK_DEG)}"
+        reversed_ = f"{PHI} le {fmt(-BANK_DEG)}"
+        events = [
+            glide_switch,
+            _event(
+                f"{fmt(BANK_START_DELAY_S)} s below {fmt(BANK_ALTITUDE_M)} m: bank to {fmt(BANK_DEG)} deg",
+                trig,
+                {PHI: Ramp(BANK_DEG, BANK_RAMP_S)},
+                delay_s=BANK_START_DELAY_S,
+            ),
+            _event(
+                f"{fmt(BANK_HOLD_S)} s after the bank: reverse to {fmt(-BANK_DEG)} deg",
+                banked,
+                {PHI: Ramp(-BANK_DEG, BANK_REVERSAL_S)},
+                delay_s=BANK_HOLD_S,
+            ),
+            _event(
+                f"{fmt(BANK_END_S)} s below {fmt(BANK_ALTITUDE_M)} m: end",
+                trig,
+                {"simulation/terminate": 1},
+                delay_s=BANK_END_S,
+            ),
+            at_20km,
+        ]
+        if kicks:
+            events += kick_events(trigger=banked, delays_s=[KICK_AFTER_RAMP_S], qbar_ref_Pa=qref)
+            events += kick_events(trigger=reversed_, delays_s=[KICK_AFTER_RAMP_S], qbar_ref_Pa=qref)
+        base = f"{name}_bank_reversal_30km.xml"
+        desc = (
+            glide_desc + f"; {fmt(BANK_START_DELAY_S)} s after passing {fmt(BANK_ALTITUDE_M)} m the bank command"
+            f" (hsv/sas/roll-hold-phi-cmd-deg) ramps to {fmt(BANK_DEG)} deg over {fmt(BANK_RAMP_S)} s, holds"
+            f" {fmt(BANK_HOLD_S)} s and reverses to {fmt(-BANK_DEG)} deg over {fmt(BANK_REVERSAL_S)} s; the script"
+            f" ends {fmt(BANK_END_S)} s after passing {fmt(BANK_ALTITUDE_M)} m (or at 20 km, or at 600 s)."
+        )
+        if kicks:
+            desc += (
+                f" Yaw kicks ({kick_what})"
+                f" {fmt(KICK_AFTER_RAMP_S)} s after each ramp ended; the same script without them is {base}."
+            )
+        return _script_xml(
+            name,
+            f"{name}: bank reversal at 30 km" + (" with yaw kicks" if kicks else ""),
+            desc,
+            "init_50km_mach10",
+            600.0,
+            0.001,
+            controls("glide_50km_to_20km", GLIDE_ALPHA_DEG, elev_glide),
+            events,
+        )
+
     return {
         f"{name}_20km_mach10_yaw_kick.xml": _script_xml(
             name,
@@ -1106,26 +1425,12 @@ def script_texts(vehicle, components, name: str | None = None) -> dict[str, str]
             controls("50km_mach10_yaw_kick", GLIDE_ALPHA_DEG, elev_glide),
             kick,
         ),
-        f"{name}_glide_50km_to_20km.xml": _script_xml(
-            name,
-            f"{name}: glide from 50 km to 20 km",
-            f"From 50 km, Mach 10: the pitch SAS holds alpha {fmt(GLIDE_ALPHA_DEG)} deg (elevator command"
-            f" {elev_glide:.4f} deg) down to {fmt(GLIDE_SWITCH_ALTITUDE_M)} m, then {fmt(GLIDE_LOW_ALPHA_DEG)} deg"
-            f" (elevator command {elev_low:.4f} deg); lateral SAS on; an unpowered descent that"
-            " stops when the altitude passes 20 km (or at 600 s).",
-            "init_50km_mach10",
-            600.0,
-            0.001,
-            controls("glide_50km_to_20km", GLIDE_ALPHA_DEG, elev_glide),
-            [
-                _event(
-                    f"below {fmt(GLIDE_SWITCH_ALTITUDE_M)} m: descend at alpha {fmt(GLIDE_LOW_ALPHA_DEG)} deg",
-                    f"position/h-sl-meters le {fmt(GLIDE_SWITCH_ALTITUDE_M)}",
-                    dict(controls("glide_below_30km", GLIDE_LOW_ALPHA_DEG, elev_low)),
-                ),
-                _event("reached 20 km", "position/h-sl-meters le 20000.0", {"simulation/terminate": 1}),
-            ],
-        ),
+        f"{name}_glide_50km_to_20km.xml": glide(False),
+        f"{name}_glide_50km_to_20km{KICKS_SUFFIX}.xml": glide(True),
+        f"{name}_pullup_25km.xml": pullup(False),
+        f"{name}_pullup_25km{KICKS_SUFFIX}.xml": pullup(True),
+        f"{name}_bank_reversal_30km.xml": bank_reversal(False),
+        f"{name}_bank_reversal_30km{KICKS_SUFFIX}.xml": bank_reversal(True),
     }
 
 
