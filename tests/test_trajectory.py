@@ -154,6 +154,7 @@ def test_command_columns_give_the_segments():
     assert segs[0][1] == pytest.approx(spans[0][0]) and segs[1][0] == pytest.approx(spans[0][1])
 
 
+@pytest.mark.slow
 def test_stability_along_constant_condition_default_vehicle():
     # a synthetic run at one condition whose beta decays at the frozen model's own slowest root:
     # the whole pipeline (linear_model at the instants, mechanism, segments=, windows) without JSBSim

@@ -2,8 +2,8 @@
 :func:`hsv_jsbsim.stability.trajectory.stability_along`).
 
 :func:`trajectory_figure` draws four panels against time: (1) altitude [km] and Mach (twin axes)
-with alpha and phi; (2) the frozen-time k [log10/s] (unforced dashed, forced solid, the paper's
-1-DOF dotted) and the JSBSim k of each window as a bar over the window with its 95 % interval as
+with alpha and phi; (2) the frozen-time k [log10/s] (unforced dashed, forced solid, with the
+first-order adiabatic correction thin green, the paper's 1-DOF dotted) and the JSBSim k of each window as a bar over the window with its 95 % interval as
 a box; (3) |beta_free| [deg] on a log scale with the cumulative amplification, predicted and
 measured [decades]; (4) the mechanism as a colour band (:data:`hsv_jsbsim.plots.mechanism.COLOURS`)
 with the spans where the slow-variation condition fails hatched.
@@ -75,6 +75,14 @@ def trajectory_figure(frame, path=None, title=None):
         ax.plot(t, frame["k_unforced_log10_per_s"], color="0.4", ls="--", lw=1.0, label="frozen k, unforced")
     method = frame.attrs.get("k_forced_method") or ""
     ax.plot(t, frame["k_forced_log10_per_s"], color="tab:blue", lw=1.5, label=f"frozen k, forced ({method})")
+    if "k_adiabatic_log10_per_s" in frame:
+        ax.plot(
+            t,
+            frame["k_adiabatic_log10_per_s"],
+            color="tab:green",
+            lw=0.9,
+            label="frozen k + first-order adiabatic term",
+        )
     if "k_mathieu_log10_per_s" in frame:
         ax.plot(t, frame["k_mathieu_log10_per_s"], color="tab:purple", ls=":", lw=1.2, label="paper 1-DOF k (undamped)")
     if len(win):
@@ -84,7 +92,7 @@ def trajectory_figure(frame, path=None, title=None):
                 lo, hi = float(w["ci_lo"]), float(w["ci_hi"])
                 if np.isfinite(lo) and np.isfinite(hi):
                     ax.add_patch(
-                        Rectangle((w["t0_s"], lo), w["t1_s"] - w["t0_s"], hi - lo, color=colour, alpha=0.15, lw=0)
+                        Rectangle((w["t0_s"], lo), w["t1_s"] - w["t0_s"], hi - lo, color=colour, alpha=0.12, lw=0)
                     )
                 ax.hlines(
                     w["k_jsbsim"],

@@ -47,7 +47,15 @@ as it flies.  :func:`stability_along` compares, along such a run's time history,
 3. In a window: max k - min k of the frozen prediction <= ``k_rel_tol`` |k_window| (10 %), so
    that one k describes the window.
 
-A window is ``slow`` when 1 and 2 hold at all its instants and 3 holds.  ``agree`` is the issue's
+4. In a window: the first-order adiabatic correction of the least-stable mode,
+   -Re(w_s . dv_s/dt) / ln 10 (:func:`adiabatic_correction`: the rotation of its eigenvector,
+   the term by which the amplitude of x' = A(t) x departs from exp(int lambda_s dt) at first
+   order in A'), kernel-averaged over the window, is at most ``k_rel_tol`` |k_window|.  Measured
+   on the default vehicle's glide: below 45 km the eigenvalue barely moves (eps <= 0.007) but
+   the eigenvectors turn with the qbar schedule, and this term (-0.03 to -0.13 log10/s) is what
+   separates the JSBSim k from the frozen k; criterion 1 alone does not see it.
+
+A window is ``slow`` when 1 and 2 hold at all its instants and 3 and 4 hold.  ``agree`` is the issue's
 criterion |k_JSBSim - k_window| <= max(``k_rel_tol`` |k_window|, the half-width of the window's
 95 % interval).  A window that overlaps a command change or a kick (``forced``) holds a
 particular solution, not a free growth: it is reported but not judged.
@@ -111,6 +119,8 @@ KICK_BLOCK_S = 0.1
 SETTLE_RATIO = 0.01
 #: A free segment that decays by more than this [decades] is cut before its floor (:func:`_floor_cut`).
 FLOOR_DECADES = 3.0
+#: A free segment shorter than this [s] after the settle and floor cuts is not fitted.
+MIN_SEGMENT_S = 1.0
 #: The broadband forced k used (:func:`forced_growth`), written in the ``k_forced_method`` column.
 BROADBAND_METHOD = "small-noise 1-DOF (damped Mathieu of the Dutch-roll mode, unit variance)"
 
@@ -522,19 +532,30 @@ def _estimate(t, y, freq_hz, window_s=None):
             return estimate_growth(t, y, freq_hz=None, window_s=window_s), f"state-norm fit: {exc}"
 
 
-def _floor_cut(t, y):
-    """The end [s] of a free decay before its floor.  A segment that ends in a decay more than
-    :data:`FLOOR_DECADES` below its peak, with its lowest block envelope (:data:`KICK_BLOCK_S`
-    blocks) over its last second within one decade of its lowest level after the peak (it did
-    not grow back), ends where the envelope first comes within
-    :data:`~hsv_jsbsim.stability.growth.FLOOR_MARGIN_DECADES` of that last-second level: the floor
-    of the difference to the baseline (the kick's small permanent change of the longitudinal
-    state, about 1e-9 deg on the default vehicle, below which beta - beta_baseline is no longer
-    the lateral mode).  A clean decay loses its last two decades, never more."""
+def _floor_cut(t, y, floor=None):
+    """(end [s], floor level [log10 of y] or None) of a free decay before its floor.
+
+    A segment that ends in a decay more than :data:`FLOOR_DECADES` below its peak, with its
+    lowest block envelope (:data:`KICK_BLOCK_S` blocks) over its last second within one decade
+    of its lowest level after the peak (it did not grow back), ends where the envelope first
+    comes within :data:`~hsv_jsbsim.stability.growth.FLOOR_MARGIN_DECADES` of that last-second
+    level: the floor of the difference to the baseline (the kick's small permanent change of
+    the longitudinal state, about 1e-9 deg on the default vehicle, below which
+    beta - beta_baseline is no longer the lateral mode).  A clean decay loses its last two
+    decades, never more.  With ``floor`` (the run's floor level, log10) instead: where the
+    envelope, after its peak, first comes within the margin of that level.
+    """
     tb, env = _block_envelope(t, y, KICK_BLOCK_S)
+    if floor is not None:
+        fin = np.isfinite(env)
+        if not fin.any():
+            return float(t[-1]), None
+        i_peak = int(np.argmax(np.where(fin, env, -np.inf)))
+        low = np.flatnonzero((np.arange(env.size) >= i_peak) & fin & ~(env > floor + FLOOR_MARGIN_DECADES))
+        return (float(tb[low[0]]) if low.size else float(t[-1])), None
     fin = np.isfinite(env)
     if fin.sum() < 4:
-        return float(t[-1])
+        return float(t[-1]), None
     i_peak = int(np.argmax(np.where(fin, env, -np.inf)))
     top = float(env[i_peak])
     tail = env[(tb >= t[-1] - 1.0) & fin]
@@ -542,9 +563,9 @@ def _floor_cut(t, y):
     after = (np.arange(env.size) >= i_peak) & fin
     lowest = float(np.min(env[after]))
     if top - low <= FLOOR_DECADES or low - lowest > 1.0:
-        return float(t[-1])
+        return float(t[-1]), None
     below = np.flatnonzero(after & ~(env > low + FLOOR_MARGIN_DECADES))
-    return float(tb[below[0]]) if below.size else float(t[-1])
+    return (float(tb[below[0]]) if below.size else float(t[-1])), low
 
 
 def _fit_freq(pred, freq_hz, t0, t1):
@@ -622,7 +643,9 @@ def compare_along(
     With ``settle`` (and a ``mode_gap_per_s`` column) each segment starts ln(1/:data:`SETTLE_RATIO`)
     / gap later, when the other modes of the frozen model have died out to :data:`SETTLE_RATIO`
     of the least-stable one (at most half the segment); a decay is cut before its floor
-    (:func:`_floor_cut`; a saturated growth below its plateau).  Per segment three kinds of window,
+    (:func:`_floor_cut`: its own, and the run's, the median of the segments' floors), a
+    saturated growth below its plateau, and a segment left shorter than :data:`MIN_SEGMENT_S`
+    is reported unfitted.  Per segment three kinds of window,
     each fitted by :func:`~hsv_jsbsim.stability.growth.estimate_growth` (the state-norm fit where
     the frozen least-stable mode is real, :func:`_fit_freq`): ``"segment"``, the whole trimmed
     segment (its amplification is the one summed over the run); ``"auto"``, the estimator's own
@@ -742,22 +765,34 @@ def compare_along(
         )
 
     gap_i = predictions["mode_gap_per_s"].to_numpy(dtype=float) if "mode_gap_per_s" in predictions else None
+    trimmed, floors = [], []
     for i, (s0, s1) in enumerate(segments):
         if gap_i is not None and settle:
             g = float(np.interp(s0, pt, gap_i))
             if np.isfinite(g) and g > 0:
                 s0 = min(s0 + math.log(1.0 / SETTLE_RATIO) / g, 0.5 * (s0 + s1))
         sel = (t >= s0) & (t <= s1)
-        ts, ys = t[sel], y[sel]
-        if ts.size < 8 or not np.any(ys != 0):
+        if np.count_nonzero(sel) < 8 or not np.any(y[sel] != 0):
             continue
-        s1_cut = _floor_cut(ts, ys)
-        if s1_cut < s1:
-            s1 = s1_cut
+        s1_cut, low = _floor_cut(t[sel], y[sel])
+        if low is not None:
+            floors.append(low)
+        trimmed.append((i, s0, min(s1, s1_cut)))
+    # the run's floor: the median level at which its decays flatten (one floor for the run: the
+    # kicks' permanent change of the longitudinal state is about the same each time)
+    floor = float(np.median(floors)) if floors else None
+    for i, s0, s1 in trimmed:
+        sel = (t >= s0) & (t <= s1)
+        if floor is not None and np.count_nonzero(sel) >= 8:
+            s1 = min(s1, _floor_cut(t[sel], y[sel], floor)[0])
             sel = (t >= s0) & (t <= s1)
-            ts, ys = t[sel], y[sel]
-            if ts.size < 8:
-                continue
+        ts, ys = t[sel], y[sel]
+        if ts.size < 8 or s1 - s0 < MIN_SEGMENT_S:
+            why = f"{s1 - s0:.3g} s of free response above the floor" + (
+                f" (10^{floor:.1f} + {FLOOR_MARGIN_DECADES:g} decades)" if floor is not None else ""
+            )
+            rows.append(_failed_row("segment", i, s0, max(s1, s0 + 1e-9), f"{why}: shorter than {MIN_SEGMENT_S:g} s"))
+            continue
         f_fit, note0 = _fit_freq(predictions, freq_hz, s0, s1)
         try:
             est, note = _estimate(ts, ys, f_fit)
@@ -1133,9 +1168,10 @@ def stability_along(
             "k_rel_tol": float(k_rel_tol),
             "amp_tol_decades": AMP_TOL_DECADES,
             "slow": "eps_adiabatic = |dlambda_s/dt|/|lambda_s|^2 <= slow_eps and delta_period = "
-            "T_f |dk/dt| ln10/|lambda_s| <= slow_eps at every instant of the window, and "
-            "max k - min k <= k_rel_tol |k_window| (WKB/adiabatic: Bender & Orszag 1978 sec. 10.1; "
-            "Desoer 1969, IEEE TAC 14:780)",
+            "T_f |dk/dt| ln10/|lambda_s| <= slow_eps at every instant of the window, "
+            "max k - min k <= k_rel_tol |k_window|, and the first-order adiabatic correction "
+            "-Re(w_s v_s')/ln10 (kernel mean over the window) <= k_rel_tol |k_window| (WKB/adiabatic: "
+            "Bender & Orszag 1978 sec. 10.1; Kato 1950; Desoer 1969, IEEE TAC 14:780)",
             "agree": "|k_jsbsim - k_window| <= max(k_rel_tol |k_window|, CI half-width)",
         },
         "vehicle": getattr(v, "name", str(v)),
