@@ -153,6 +153,7 @@ HEAVY = ("matplotlib", "jsbsim", "dask", "distributed", "xarray", "scipy", "pand
         "build_aircraft",
         "lateral",
         "simulate",
+        "trajectory",
     ],
 )
 def test_registering_a_command_imports_no_heavy_library(name):

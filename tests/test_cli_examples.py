@@ -79,6 +79,7 @@ SLOW_WORDS = (
     "reproduce",
     "simulate",
     "hsv run",
+    "hsv trajectory",
     "mc ",
     "chart",
     "mechanism",

@@ -1,12 +1,13 @@
 """``hsv trajectory SCRIPT.xml``: frozen-time stability along a JSBSim script beside the 6-DOF run.
 
-``hsv trajectory scripts/htv2_like_glide_50km_to_20km_kicks.xml --fluctuation sine --freq 1 --out
-traj.parquet --windows-out windows.csv --figure traj.png`` runs the script with the p_rms hook and
+``hsv trajectory scripts/htv2_like_glide_50km_to_20km_kicks.xml --fluctuation sine --freq 1 --duration 30
+--out traj.parquet --windows-out windows.csv --figure traj.png`` runs the script with the p_rms hook and
 its no-kick baseline (:func:`hsv_jsbsim.jsbsim.trajectory.run_trajectory`), and prints per window
 the JSBSim k with its 95 % interval and verdict, the frozen-time prediction over the window, and
 whether they agree or the slow-variation condition fails there
 (:func:`hsv_jsbsim.stability.trajectory.stability_along`), then the integrated amplification
 over the run.  ``--history RUN.parquet`` takes a recorded run instead of flying the script.
+The criteria and the numbers measured on the glide: ``docs/trajectory.md``.
 """
 
 from __future__ import annotations

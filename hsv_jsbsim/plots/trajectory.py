@@ -3,10 +3,12 @@
 
 :func:`trajectory_figure` draws four panels against time: (1) altitude [km] and Mach (twin axes)
 with alpha and phi; (2) the frozen-time k [log10/s] (unforced dashed, forced solid, with the
-first-order adiabatic correction thin green, the paper's 1-DOF dotted) and the JSBSim k of each window as a bar over the window with its 95 % interval as
-a box; (3) |beta_free| [deg] on a log scale with the cumulative amplification, predicted and
-measured [decades]; (4) the mechanism as a colour band (:data:`hsv_jsbsim.plots.mechanism.COLOURS`)
-with the spans where the slow-variation condition fails hatched.
+first-order adiabatic correction thin green, the paper's 1-DOF dotted, or its range in a note
+when it is off the scale) and the JSBSim k of each window as a bar over the window with its 95 %
+interval as a box; (3) |beta_free| [deg] on a log scale with the frozen-time envelope, and the
+cumulative amplification, predicted and measured [decades]; (4) the mechanism as a colour band
+(:data:`hsv_jsbsim.plots.mechanism.COLOURS`) with the spans where the slow-variation condition
+fails hatched.
 """
 
 from __future__ import annotations
@@ -114,6 +116,20 @@ def trajectory_figure(frame, path=None, title=None):
         lo, hi = np.percentile(ks, [1, 99])
         pad = 0.25 * max(hi - lo, 0.2)
         ax.set_ylim(lo - pad, hi + pad)
+        if "k_mathieu_log10_per_s" in frame:  # the paper's k off the scale: say where it is
+            km = frame["k_mathieu_log10_per_s"].to_numpy(dtype=float)
+            km = km[np.isfinite(km)]
+            if km.size and (km.min() > hi + pad or km.max() < lo - pad):
+                ax.text(
+                    0.99,
+                    0.97,
+                    f"paper 1-DOF k: {km.min():+.2f} .. {km.max():+.2f} log10/s (off the scale)",
+                    transform=ax.transAxes,
+                    ha="right",
+                    va="top",
+                    fontsize="small",
+                    color="tab:purple",
+                )
     # (3) |beta_free|, its frozen-time envelope, and the cumulative amplification
     ax = axes[2]
     if "log10_beta_free_deg" in frame:
