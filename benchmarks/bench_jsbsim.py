@@ -115,7 +115,7 @@ def main(argv=None):
     # The injection loops run the whole injection path (read beta, modulate, write both moments,
     # record every `stride` steps, check the divergence limit) with zero coefficients, so the
     # trajectory is the bare loop's exactly: same aircraft, same run, only the overhead differs.
-    def coeff_fn(m, h):
+    def coeff_fn(m, h, a):
         return 0.0, 0.0
 
     def bare():

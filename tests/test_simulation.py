@@ -17,6 +17,7 @@ import pytest
 from hsv_jsbsim import earth
 from hsv_jsbsim.aero.atmosphere import EARTH_RADIUS_M, G0
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.io.files import RESOURCE_ROOT
 from hsv_jsbsim.jsbsim.aircraft import SAS_PROPS
 from hsv_jsbsim.jsbsim.fdm import arc_pitch_rate, load, set_initial_conditions, set_integrators
 from hsv_jsbsim.jsbsim.predictions import predicted_growth, table_mathieu_a
@@ -312,6 +313,61 @@ def test_script_runner_records_extra_properties(vehicle, tmp_path):
         run_script(script, root_dir=ref.root_dir, record_properties={"beta_deg": "aero/beta-deg"})
     with pytest.raises(InputError, match="mapping"):
         run_script(script, root_dir=ref.root_dir, record_properties=["fcs/rudder-cmd-deg"])
+
+
+def test_coefficient_schedule_is_mathieu_coefficients_at_mach_altitude_and_alpha(vehicle):
+    """The injection's schedule: mathieu_coefficients itself at the grid's nodes (bit for bit at
+    the condition it was built on), within 0.2 % between them, rebuilt when the condition leaves
+    the grid, and alpha clipped inside the facet flow's range."""
+    from hsv_jsbsim.jsbsim.loop import CoefficientSchedule
+
+    sched = CoefficientSchedule(vehicle)
+    ref = mathieu_coefficients(vehicle, 10.0, 50000.0, 5.0)
+    assert sched.at(10.0, 50000.0, 5.0) == (float(ref.N_betaf), float(ref.L_betaf))
+    rng = np.random.default_rng(3)
+    for a in rng.uniform(4.6, 5.4, 8):  # along alpha (nodes 0.5 deg apart): within 0.15 %
+        want = mathieu_coefficients(vehicle, 10.0, 50000.0, a)
+        assert sched.at(10.0, 50000.0, a) == pytest.approx((float(want.N_betaf), float(want.L_betaf)), rel=1.5e-3)
+    # anywhere in the box: the (Mach, altitude) nodes 5 % and 2 km apart (the pressure's
+    # exp(-h/7 km) between nodes: up to 0.9 %) dominate
+    for m, h, a in zip(
+        rng.uniform(9.6, 10.4, 12), rng.uniform(48500, 51500, 12), rng.uniform(4.6, 5.4, 12), strict=True
+    ):
+        want = mathieu_coefficients(vehicle, m, h, a)
+        assert sched.at(m, h, a) == pytest.approx((float(want.N_betaf), float(want.L_betaf)), rel=1e-2)
+    grid = sched.grid
+    assert sched.at(10.0, 50000.0, 0.0) == pytest.approx(
+        tuple(float(x) for x in (lambda c: (c.N_betaf, c.L_betaf))(mathieu_coefficients(vehicle, 10.0, 50000.0, 0.0))),
+        rel=1e-12,
+    )
+    assert sched.grid is not grid  # rebuilt around alpha 0
+    far = sched.at(10.0, 50000.0, 150.0)  # a tumbling vehicle: the clipped alpha
+    assert far == sched.at(10.0, 50000.0, CoefficientSchedule.ALPHA_CLIP_DEG)
+
+
+def test_the_injection_follows_the_angle_of_attack():
+    """The 50 km script starts at alpha 0 and the pitch SAS takes it to 5 deg: after the first
+    update (1 s) the injected N/L ratio is N_betaf/L_betaf at the run's own alpha (2.7 at 5 deg,
+    1.05 at the start's 0 deg; it was frozen at the start's alpha before issue 18)."""
+    from hsv_jsbsim.vehicle.geometry import load_vehicle
+
+    v = load_vehicle("htv2_like")
+    df = run_script(
+        RESOURCE_ROOT / "scripts" / "htv2_like_50km_mach10_yaw_kick.xml",
+        fluctuation={"model": "sine", "freq_hz": 1.0, "scale": 1.0},
+        duration_s=2.5,
+    )
+    t = df["time_s"].to_numpy()
+    for t_up in (1.0, 2.0):
+        i = int(np.argmin(np.abs(t - t_up)))
+        row = df.iloc[i]
+        mc = mathieu_coefficients(v, row["mach"], row["altitude_m"], row["alpha_deg"])
+        want = float(mc.N_betaf) / float(mc.L_betaf)
+        assert row["alpha_deg"] == pytest.approx(5.0, abs=0.3)
+        later = (t >= t_up) & (t < t_up + 0.9) & (np.abs(df["L_injected_Nm"].to_numpy()) > 0)
+        ratio = df["N_injected_Nm"].to_numpy()[later] / df["L_injected_Nm"].to_numpy()[later]
+        assert ratio == pytest.approx(np.full(ratio.shape, want), rel=2e-3)
+        assert want > 2.4
 
 
 @pytest.mark.parametrize(

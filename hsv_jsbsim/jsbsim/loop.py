@@ -31,7 +31,7 @@ from hsv_jsbsim.jsbsim.aircraft import (
 from hsv_jsbsim.jsbsim.fdm import nodes
 from hsv_jsbsim.jsbsim.history import COLUMNS, RECORD, SURFACE_CHANNELS
 from hsv_jsbsim.prms.levels import mathieu_coefficients
-from hsv_jsbsim.units import FT_M, LBF_N, LBFFT_NM
+from hsv_jsbsim.units import DEG_PER_RAD, FT_M, LBF_N, LBFFT_NM
 
 __all__ = ["PAPER_READ", "STOP_TOL_DEG", "CoefficientSchedule", "paper_compensation", "run_loop"]
 
@@ -54,18 +54,27 @@ PAPER_READ = (
 
 
 class CoefficientSchedule:
-    """N_betaf, L_betaf [N m/rad] at (Mach, altitude), bilinear on a local 3x3 grid of
-    :func:`hsv_jsbsim.prms.levels.mathieu_coefficients` (rebuilt when the vehicle leaves it)."""
+    """N_betaf, L_betaf [N m/rad] at (Mach, altitude, angle of attack), trilinear on a local
+    3x3x3 grid of :func:`hsv_jsbsim.prms.levels.mathieu_coefficients` (rebuilt, centred on the
+    current condition, when the vehicle leaves it).
+
+    The half-widths (:attr:`DM` relative Mach, :attr:`DH` [m], :attr:`DA` [deg]) keep the
+    interpolation error small: N_betaf of the default vehicle at 50 km, Mach 10 goes from 12.8 to
+    36.0 N m/rad between alpha 0 and 5 deg with a second difference below 0.9 N m/rad/deg^2, so
+    linear interpolation over 0.5 deg is within 0.03 N m/rad of it.  The angle of attack is
+    clipped to +-:attr:`ALPHA_CLIP_DEG` (a tumbling vehicle, which the alpha limit stops, stays
+    inside the facet flow's |alpha| < 90 deg)."""
 
     DM = 0.05  # relative Mach half-width of the local grid
     DH = 2000.0  # altitude half-width [m]
+    DA = 0.5  # angle-of-attack half-width [deg]
+    ALPHA_CLIP_DEG = 80.0
 
-    def __init__(self, vehicle, alpha_deg):
+    def __init__(self, vehicle):
         self.vehicle = vehicle
-        self.alpha_deg = alpha_deg
-        self.grid: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.grid: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def _build(self, mach, alt) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _build(self, mach, alt, alpha) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         ms = mach * np.array([1 - self.DM, 1.0, 1 + self.DM])
         hs = np.clip(alt + np.array([-self.DH, 0.0, self.DH]), 0.0, MAX_ALTITUDE_M)
         if hs[0] == hs[1]:
@@ -74,26 +83,36 @@ class CoefficientSchedule:
         if hs[2] == hs[1]:
             hs[1] = hs[2] - self.DH
             hs[0] = hs[1] - self.DH
-        mc = mathieu_coefficients(self.vehicle, ms[:, None], hs[None, :], self.alpha_deg)
-        self.grid = (ms, hs, np.asarray(mc.N_betaf, float), np.asarray(mc.L_betaf, float))
+        as_ = alpha + np.array([-self.DA, 0.0, self.DA])
+        mc = mathieu_coefficients(self.vehicle, ms[:, None, None], hs[None, :, None], as_[None, None, :])
+        self.grid = (ms, hs, as_, np.asarray(mc.N_betaf, float), np.asarray(mc.L_betaf, float))
         return self.grid
 
-    def at(self, mach, alt):
-        """(N_betaf, L_betaf) [N m/rad] at Mach ``mach`` and altitude ``alt`` [m]."""
+    def at(self, mach, alt, alpha_deg):
+        """(N_betaf, L_betaf) [N m/rad] at Mach ``mach``, altitude ``alt`` [m] and angle of
+        attack ``alpha_deg`` [deg]."""
+        a = min(max(float(alpha_deg), -self.ALPHA_CLIP_DEG), self.ALPHA_CLIP_DEG)
         grid = self.grid
-        if grid is None or not (grid[0][0] <= mach <= grid[0][-1] and grid[1][0] <= alt <= grid[1][-1]):
-            grid = self._build(mach, alt)
-        ms, hs, nf, lf = grid
+        if grid is None or not (
+            grid[0][0] <= mach <= grid[0][-1] and grid[1][0] <= alt <= grid[1][-1] and grid[2][0] <= a <= grid[2][-1]
+        ):
+            grid = self._build(mach, alt, a)
+        ms, hs, as_, nf, lf = grid
         i = min(max(int(np.searchsorted(ms, mach) - 1), 0), 1)
         j = min(max(int(np.searchsorted(hs, alt) - 1), 0), 1)
+        k = min(max(int(np.searchsorted(as_, a) - 1), 0), 1)
         u = (mach - ms[i]) / (ms[i + 1] - ms[i])
         v = (alt - hs[j]) / (hs[j + 1] - hs[j])
-        w = ((1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v)
+        w = (a - as_[k]) / (as_[k + 1] - as_[k])
 
-        def bil(a):
-            return float(w[0] * a[i, j] + w[1] * a[i + 1, j] + w[2] * a[i, j + 1] + w[3] * a[i + 1, j + 1])
+        def tri(c):
+            c0 = (1 - u) * (1 - v) * c[i, j, k] + u * (1 - v) * c[i + 1, j, k]
+            c0 += (1 - u) * v * c[i, j + 1, k] + u * v * c[i + 1, j + 1, k]
+            c1 = (1 - u) * (1 - v) * c[i, j, k + 1] + u * (1 - v) * c[i + 1, j, k + 1]
+            c1 += (1 - u) * v * c[i, j + 1, k + 1] + u * v * c[i + 1, j + 1, k + 1]
+            return float((1 - w) * c0 + w * c1)
 
-        return bil(nf), bil(lf)
+        return tri(nf), tri(lf)
 
 
 def paper_compensation(fdm, paper, node, g_phi, g_theta, g_psi, g_alpha, set_L, set_N):
@@ -218,9 +237,10 @@ def run_loop(
 ):
     """Step JSBSim ``n_steps`` times (or until the script ends); return (arrays, diverged, script_ended).
 
-    ``g``: list of the modulation per step (or None: no injection); ``coeff_fn(mach, alt)`` ->
-    (N_coef, L_coef) [N m per unit g (per rad of beta if parametric)], re-evaluated at the first
-    recorded row at or after every ``update_every`` steps; ``paper``: the compensation constants
+    ``g``: list of the modulation per step (or None: no injection); ``coeff_fn(mach, alt,
+    alpha_deg)`` -> (N_coef, L_coef) [N m per unit g (per rad of beta if parametric)] at the
+    current Mach, altitude [m] and angle of attack [deg], re-evaluated at the first recorded row
+    at or after every ``update_every`` steps; ``paper``: the compensation constants
     of the paper's assumptions or None; ``pitch_sas``: the Python pitch SAS (trim elevator
     [deg], gains [deg/rad, deg/(rad/s)], trim alpha [rad] and q [rad/s]) or None.  The run stops
     (diverged) when |beta| reaches ``beta_limit_rad`` (every step), alpha departs from its
@@ -348,7 +368,7 @@ def run_loop(
     while n < n_max:
         # a recorded row: coefficient update, checks, the record
         if inject and n >= next_update:
-            cN, cL = coeff_fn(g_mach(), g_h() * FT_M)
+            cN, cL = coeff_fn(g_mach(), g_h() * FT_M, g_alpha() * DEG_PER_RAD)
             next_update += update_every
         b = g_beta()
         if not (-lim < b < lim):  # also catches NaN

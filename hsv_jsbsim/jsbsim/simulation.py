@@ -66,9 +66,10 @@ How a run is set up (each step measured on this machine, see ``docs/jsbsim_facts
   (JSBSim silently creates a property on write).  A moment written before ``fdm.run()`` acts over
   that step, computed from the state at its start (one step late, a k change below 3e-5).
 * **Fluctuation coefficients**: N_betaf, L_betaf [N m/rad] of ``mathieu_coefficients`` at the
-  current Mach and altitude (and the trim alpha), re-evaluated every ``update_interval_s``
-  (default 1 s) of simulated time from a 3 x 3 (Mach, altitude) grid around the current
-  condition, bilinearly interpolated (the grid is rebuilt when the vehicle leaves it).  With
+  current Mach, altitude and angle of attack, re-evaluated every ``update_interval_s``
+  (default 1 s) of simulated time from a 3 x 3 x 3 (Mach, altitude, alpha) grid around the
+  current condition, trilinearly interpolated (the grid is rebuilt when the vehicle leaves it;
+  :class:`hsv_jsbsim.jsbsim.loop.CoefficientSchedule`).  With
   ``assumptions="paper"`` they stay at the initial condition (the paper's constant b).
 * **Divergence**: the run stops cleanly when |beta| exceeds ``beta_limit_deg`` (every step),
   alpha departs from its initial value by more than ``alpha_limit_deg`` (every recorded row) or
@@ -529,8 +530,8 @@ def _set_up_full(fdm, altitude_m, mach, alpha_deg, beta0_deg, hold_mach, pitch_h
 
 @dataclass
 class _Injection:
-    """What the step loop injects: the modulation per step ``g`` (list), ``coeff_fn(mach, alt)``
-    -> (N, L) [N m per unit g, per rad of beta if ``parametric``], re-evaluated every
+    """What the step loop injects: the modulation per step ``g`` (list), ``coeff_fn(mach, alt,
+    alpha_deg)`` -> (N, L) [N m per unit g, per rad of beta if ``parametric``], re-evaluated every
     ``update_every`` steps, and the run attrs it adds."""
 
     g: list | None = None
@@ -543,17 +544,17 @@ class _Injection:
 def _injection(spec, vehicle, n_steps, dt_s, seed, mach, altitude_m, alpha_deg, beta_ref_deg, constant):
     """The fluctuation injection of ``spec`` at the start condition (``mach``, ``altitude_m``,
     ``alpha_deg``); ``beta_ref_deg`` sets a non-parametric model's amplitude; ``constant``: the
-    coefficients stay at the start condition (else they follow the Mach and altitude every
-    ``spec.update_interval_s``)."""
+    coefficients stay at the start condition (else they follow the Mach, altitude and angle of
+    attack every ``spec.update_interval_s``)."""
     if spec is None:
         return _Injection(update_every=n_steps + 1, attrs={})
     tau = spec.tau_s
     if spec.model == "broadband" and tau is None:
         tau = broadband_tau_s(vehicle, mach, altitude_m, alpha_deg)
     g = synthesise(spec, n_steps, dt_s, seed=seed, tau_s=tau).tolist()
-    coeffs = CoefficientSchedule(vehicle, alpha_deg)
+    coeffs = CoefficientSchedule(vehicle)
     parametric = spec.parametric
-    nb0, lb0 = coeffs.at(mach, altitude_m)
+    nb0, lb0 = coeffs.at(mach, altitude_m, alpha_deg)
     amp = spec.scale if parametric else spec.scale * math.radians(beta_ref_deg)
     fixed_n, fixed_l = spec.N_amplitude_Nm, spec.L_amplitude_Nm
     ui = spec.update_interval_s
@@ -564,12 +565,12 @@ def _injection(spec, vehicle, n_steps, dt_s, seed, mach, altitude_m, alpha_deg, 
     if constant:
         const = (fixed_n if fixed_n is not None else amp * nb0, fixed_l if fixed_l is not None else amp * lb0)
 
-        def coeff_fn(m, h):
+        def coeff_fn(m, h, a):
             return const
     else:
 
-        def coeff_fn(m, h):
-            nb, lb = coeffs.at(m, h)
+        def coeff_fn(m, h, a):
+            nb, lb = coeffs.at(m, h, a)
             return (fixed_n if fixed_n is not None else amp * nb, fixed_l if fixed_l is not None else amp * lb)
 
     attrs = {

@@ -181,7 +181,7 @@ class FluctuationSpec:
     ``freqs_hz``, ``amplitudes``, ``phases_rad``, ``random_phase`` (multi-sine);
     ``tau_s`` and ``sampling`` (broadband; tau_s default from the flight condition);
     ``update_interval_s`` (how often the coefficients N_betaf, L_betaf are re-evaluated at
-    the current Mach and altitude; default 1 s; 0 or None = only at the start);
+    the current Mach, altitude and angle of attack; default 1 s; 0 or None = only at the start);
     ``beta_ref_deg``, ``N_amplitude_Nm``, ``L_amplitude_Nm`` (sine-additive);
     ``amplitude`` (one of :data:`AMPLITUDES`: ``"peak"``, the default, peak = p_rms as in the
     paper, or ``"rms"``, peak = sqrt(2) p_rms, equal rms with the broadband model; it applies to
