@@ -194,7 +194,9 @@ def test_stability_along_constant_condition_default_vehicle():
     assert auto["k_jsbsim"] == pytest.approx(k0, rel=0.01)
     assert auto["slow"] and auto["agree"]
     assert fr.attrs["summary"]["amp_agree"]
-    assert fr.attrs["injection_alpha_deg"] == pytest.approx(alpha)
+    assert fr.attrs["injection_alpha_deg"] is None  # the injection follows alpha
+    hist.attrs["injection_follows_alpha"] = False  # a run whose injection kept its start alpha
+    assert tr.stability_along(hist, sample_s=1.0, segments=[(0.5, 6.0)]).attrs["injection_alpha_deg"] == alpha
     with pytest.raises(InputError, match="sample_s"):
         tr.stability_along(hist, sample_s=0.0)
     bad = hist.copy()

@@ -50,7 +50,9 @@ as it flies.  :func:`stability_along` compares, along such a run's time history,
 4. In a window: the first-order adiabatic correction of the least-stable mode,
    -Re(w_s . dv_s/dt) / ln 10 (:func:`adiabatic_correction`: the rotation of its eigenvector,
    the term by which the amplitude of x' = A(t) x departs from exp(int lambda_s dt) at first
-   order in A'), kernel-averaged over the window, is at most ``k_rel_tol`` |k_window|.  Measured
+   order in A'), kernel-averaged over the window, is at most ``adiabatic_tol`` |k_window|
+   (default half of ``k_rel_tol``, 5 %: the other half of the agreement's 10 % is left to the
+   model's own error at fixed conditions, 2-4 % against JSBSim on the default vehicle).  Measured
    on the default vehicle's glide: below 45 km the eigenvalue barely moves (eps <= 0.007) but
    the eigenvectors turn with the qbar schedule, and this term (-0.03 to -0.13 log10/s) is what
    separates the JSBSim k from the frozen k; criterion 1 alone does not see it.
@@ -634,6 +636,7 @@ def compare_along(
     departed=False,
     k_column="k_forced_log10_per_s",
     settle=True,
+    adiabatic_tol=None,
 ):
     """(windows, summary): the measured k of the free response ``beta_free`` (any unit) at
     ``time_s`` [s] in windows of the free ``segments``, beside the frozen-time ``predictions``
@@ -661,6 +664,7 @@ def compare_along(
     over the slowly varying segments only (``amp_slow_*``); per segment, the largest difference
     and how many segments agree within :data:`AMP_TOL_DECADES`; and the window counts.
     """
+    adiabatic_tol = 0.5 * k_rel_tol if adiabatic_tol is None else float(adiabatic_tol)
     t = np.asarray(time_s, dtype=float)
     y = np.asarray(beta_free, dtype=float)
     pt = predictions["time_s"].to_numpy(dtype=float)
@@ -688,7 +692,7 @@ def compare_along(
             cw = window_prediction(pt, np.nan_to_num(kc, nan=0.0), t0, t1)[0]
         else:
             cw = math.nan
-        c4 = not (abs(cw) > k_rel_tol * abs(kw))
+        c4 = not (abs(cw) > adiabatic_tol * abs(kw))
         slow = bool(c1 and c2 and c3 and c4 and np.isfinite(kw))
         forced = any(a < t1 and b > t0 for a, b in forced_spans)
         sel = (t >= t0) & (t <= t1)
@@ -720,7 +724,7 @@ def compare_along(
         if not c2:
             why.append(f"delta_period {d_max:.3g} > {slow_eps:g}")
         if not c4:
-            why.append(f"adiabatic correction {cw:+.3f} beyond {100 * k_rel_tol:g} % of {kw:+.3f}")
+            why.append(f"adiabatic correction {cw:+.3f} beyond {100 * adiabatic_tol:g} % of {kw:+.3f}")
         if np.isfinite(kw) and not c3:
             why.append(f"frozen k ranges {kmin:+.3f}..{kmax:+.3f} (more than {100 * k_rel_tol:g} % of {kw:+.3f})")
         if est is None:
@@ -1030,6 +1034,7 @@ def stability_along(
     slow_eps=SLOW_EPS,
     k_rel_tol=K_REL_TOL,
     injection_alpha_deg="attrs",
+    adiabatic_tol=None,
 ) -> pd.DataFrame:
     """Frozen-time stability predictions along a run beside the growth measured in windows.
 
@@ -1057,14 +1062,15 @@ def stability_along(
         10/f only where the one-period map is fitted).
     tau_s : float, optional
         Broadband correlation time [s]; default ``attrs["tau_s"]`` (the run draws one tau at its start).
-    slow_eps, k_rel_tol : float
-        Thresholds of the slow-variation criterion and of the agreement (module docstring).
+    slow_eps, k_rel_tol, adiabatic_tol : float
+        Thresholds of the slow-variation criterion and of the agreement (module docstring;
+        ``adiabatic_tol`` defaults to half of ``k_rel_tol``).
     injection_alpha_deg : float, None or "attrs"
-        The alpha [deg] at which the run's injection evaluates N_betaf, L_betaf: "attrs" takes
-        ``attrs["injection_alpha_deg"]`` when the run recorded it, None when
-        ``attrs["injection_follows_alpha"]`` is true, else the history's first alpha (the run's
-        start, where :func:`~hsv_jsbsim.jsbsim.simulation.run_script` evaluates them); None: each
-        instant's own alpha.
+        The alpha [deg] at which the run's injection evaluates N_betaf, L_betaf; None: each
+        instant's own alpha (the injection of :func:`~hsv_jsbsim.jsbsim.simulation.run_script`
+        follows the angle of attack).  "attrs" (default): ``attrs["injection_alpha_deg"]`` when
+        the run recorded one, the history's first alpha when ``attrs["injection_follows_alpha"]``
+        is False (a run of an injection frozen at its start alpha), else None.
 
     Returns
     -------
@@ -1107,12 +1113,12 @@ def stability_along(
         notes.append("no baseline: beta as it is (its floor is the run's own offsets and drifts)")
     t = hist["time_s"].to_numpy(dtype=float)
     if isinstance(injection_alpha_deg, str) and injection_alpha_deg == "attrs":
-        if attrs.get("injection_follows_alpha"):
-            inj_alpha = None
-        elif attrs.get("injection_alpha_deg") is not None:
+        if attrs.get("injection_alpha_deg") is not None:
             inj_alpha = float(attrs["injection_alpha_deg"])
-        else:
+        elif attrs.get("injection_follows_alpha") is False:
             inj_alpha = float(hist["alpha_deg"].iloc[0])
+        else:  # the runs' injection follows the angle of attack (CoefficientSchedule, since 0.2)
+            inj_alpha = None
     else:
         inj_alpha = None if injection_alpha_deg is None else float(injection_alpha_deg)
     notes.append(
@@ -1137,6 +1143,7 @@ def stability_along(
         window_s=window_s,
         slow_eps=slow_eps,
         k_rel_tol=k_rel_tol,
+        adiabatic_tol=adiabatic_tol,
         surfaces_at_stop=stop,
         departed=bool(attrs.get("diverged")),
     )
@@ -1166,11 +1173,12 @@ def stability_along(
         "criteria": {
             "slow_eps": float(slow_eps),
             "k_rel_tol": float(k_rel_tol),
+            "adiabatic_tol": float(0.5 * k_rel_tol if adiabatic_tol is None else adiabatic_tol),
             "amp_tol_decades": AMP_TOL_DECADES,
             "slow": "eps_adiabatic = |dlambda_s/dt|/|lambda_s|^2 <= slow_eps and delta_period = "
             "T_f |dk/dt| ln10/|lambda_s| <= slow_eps at every instant of the window, "
             "max k - min k <= k_rel_tol |k_window|, and the first-order adiabatic correction "
-            "-Re(w_s v_s')/ln10 (kernel mean over the window) <= k_rel_tol |k_window| (WKB/adiabatic: "
+            "-Re(w_s v_s')/ln10 (kernel mean over the window) <= adiabatic_tol |k_window| (WKB/adiabatic: "
             "Bender & Orszag 1978 sec. 10.1; Kato 1950; Desoer 1969, IEEE TAC 14:780)",
             "agree": "|k_jsbsim - k_window| <= max(k_rel_tol |k_window|, CI half-width)",
         },
