@@ -45,7 +45,8 @@ def _summary_lines(along):
         f"windows: {s.get('n_windows', 0)} ({s.get('n_forced', 0)} forced, not judged); slowly varying "
         f"{s.get('n_slow', 0)}, of which agree {s.get('n_slow_agree', 0)}; slow variation fails in "
         f"{s.get('n_not_slow', 0)}",
-        f"slow variation: {crit.get('slow', '')}",
+        f"slow variation: {crit.get('slow', '')} (slow_eps {crit.get('slow_eps', 0.05):g}, adiabatic_tol "
+        f"{crit.get('adiabatic_tol', 0.05):g})",
         f"agreement: {crit.get('agree', '')} (k_rel_tol {crit.get('k_rel_tol', 0.1):g})",
         f"forced k: {along.attrs.get('k_forced_method', '')}",
     ]

@@ -593,14 +593,19 @@ def _log_norm(t, y):
 
 
 def _cycle_s(pred, freq_hz, t0, t1):
-    """The averaging span [s] at a window's ends: one forcing period, else one Dutch-roll period,
-    at least :data:`KICK_BLOCK_S`."""
+    """The averaging span [s] at a window's ends: the longest of one forcing period and one cycle
+    of the least-stable mode when it oscillates (both ripple the state norm), at least
+    :data:`KICK_BLOCK_S`."""
+    h = KICK_BLOCK_S
     if freq_hz:
-        return max(1.0 / float(freq_hz), KICK_BLOCK_S)
-    sel = (pred["time_s"] >= t0) & (pred["time_s"] <= t1)
-    fr = pred.loc[sel, "dutch_roll_freq_hz"].to_numpy(dtype=float)
-    fr = fr[np.isfinite(fr) & (fr > 0)]
-    return max(1.0 / float(np.median(fr)), KICK_BLOCK_S) if fr.size else KICK_BLOCK_S
+        h = max(h, 1.0 / float(freq_hz))
+    if "lambda_slow_im_rad_s" in pred:
+        sel = (pred["time_s"] >= t0) & (pred["time_s"] <= t1)
+        im = pred.loc[sel, "lambda_slow_im_rad_s"].to_numpy(dtype=float)
+        im = im[np.isfinite(im) & (im > 0)]
+        if im.size:
+            h = max(h, 2.0 * np.pi / float(np.median(im)))
+    return h
 
 
 def _window_length(pred, freq_hz, t0, t1, window_s):
