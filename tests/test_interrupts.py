@@ -32,6 +32,23 @@ pytestmark = pytest.mark.slow
 WAIT_S = 300.0  # longest wait for a process to get busy, or to exit after a signal
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _sigint_not_ignored():
+    """Start the ``hsv`` processes with SIGINT at its default, as a terminal's foreground job has
+    it.  A suite started as a background job of a non-interactive shell (``cmd &`` in a script)
+    inherits SIGINT ignored, and so would every child; ``hsv`` then rightly leaves it ignored
+    (the nohup convention, tests/test_cli.py) and no SIGINT case here could pass.  A Python
+    handler in this process is reset to the default by exec in the children."""
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        yield
+        return
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _cpu_seconds(pid: int) -> float:
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -40,7 +57,7 @@ def _cpu_seconds(pid: int) -> float:
 class Hsv:
     """An ``hsv`` process in its own process group (as a shell job), its stderr collected."""
 
-    def __init__(self, argv, tmpdir: Path):
+    def __init__(self, argv, tmpdir: Path, *, sigint_ignored: bool = False):
         if not Path("/proc/self/stat").exists():
             pytest.skip("needs /proc (Linux) to see when the process is busy")
         self.err = ""
@@ -51,6 +68,7 @@ class Hsv:
             text=True,
             start_new_session=True,
             env=hsv_env(TMPDIR=tmpdir),
+            preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if sigint_ignored else None,
         )
         os.set_blocking(self.proc.stderr.fileno(), False)
 
@@ -115,6 +133,17 @@ COMMANDS = {
     "lateral-chart": (["lateral", "chart", "--out", "OUT/maps"], {"stderr_marker": "lateral maps", "cpu_s": 4.0}),
     "reproduce": (["reproduce", "--quick", "--out", "OUT/report"], {"stderr_marker": "[2/", "cpu_s": 4.0}),
 }
+
+
+def test_a_command_started_with_sigint_ignored_keeps_it_ignored(tmp_path):
+    """The nohup / background-job convention: a process started with SIGINT ignored leaves it
+    ignored, so a Ctrl-C meant for the terminal's foreground job does not end it."""
+    job = Hsv(["mathieu", "chart", "--n", "300", "--out", tmp_path / "chart"], tmp_path, sigint_ignored=True)
+    job.wait_busy(stderr_marker="hsv mathieu chart", cpu_s=2.0)
+    status, _, err = job.signal(signal.SIGINT, True)
+    assert status == 0, f"exit status {status}\n{err}"
+    assert "hsv: interrupted" not in err, err
+    assert (tmp_path / "chart").is_dir()
 
 
 @pytest.mark.parametrize(
