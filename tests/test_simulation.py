@@ -370,6 +370,54 @@ def test_the_injection_follows_the_angle_of_attack():
         assert want > 2.4
 
 
+def test_simulate_command_broadband_prediction_is_the_batch_workers(monkeypatch, capsys):
+    """`hsv simulate` and a Monte Carlo run of the same broadband condition hand the same
+    prediction (unit variance of g, the run's tau) to predicted_growth: k_mathieu bit for bit
+    (issue 18: the command passed the step-averaged sequence's variance, 0.37 at 20 km, and
+    underestimated the broadband correction by that factor).  `hsv run` passes unit variance too."""
+    from hsv_jsbsim import cli
+    from hsv_jsbsim.batch import worker
+    from hsv_jsbsim.jsbsim import predictions
+
+    seen = []
+    real = predictions.predicted_growth
+
+    def spy(*args, **kwargs):
+        out = real(*args, **kwargs)
+        seen.append((kwargs, out))
+        return out
+
+    monkeypatch.setattr(predictions, "predicted_growth", spy)
+    cond = {"altitude_m": 20000.0, "mach": 10.0, "beta0_deg": 0.2, "duration_s": 1.0, "seed": 3, "scale": 50.0}
+    argv = ["simulate", "--assumptions", "paper", "--altitude", "20000", "--mach", "10", "--beta0", "0.2"]
+    argv += ["--duration", "1", "--fluctuation", "broadband", "--scale", "50", "--seed", "3"]
+    assert cli.main(argv) == 0
+    capsys.readouterr()
+    ((kw, pred),) = seen
+    assert kw["variance"] == 1.0
+    spec = {
+        "vehicle": "htv2_like",
+        "cg_offset_m": 0.0,
+        "altitude_m": cond["altitude_m"],
+        "mach": cond["mach"],
+        "alpha_deg": 0.0,
+        "beta0_deg": cond["beta0_deg"],
+        "duration_s": cond["duration_s"],
+        "dt_s": 0.001,
+        "fluctuation": "broadband",
+        "prms_scale": cond["scale"],
+        "seed": cond["seed"],
+        "assumptions": "paper",
+    }
+    row = worker.evaluate(spec, worker.worker_cache())
+    assert pred["k_mathieu"] == row["k_mathieu"]
+    assert row["k_mathieu"] > 0.0  # the paper's undamped equation: only the broadband correction
+    script = str(RESOURCE_ROOT / "scripts" / "htv2_like_20km_mach10_yaw_kick.xml")
+    assert cli.main(["run", script, "--duration", "0.2", "--fluctuation", "broadband", "--seed", "1"]) == 0
+    capsys.readouterr()
+    assert seen[-1][0]["variance"] == 1.0 and seen[-1][0]["tau_s"] > 0.0
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [

@@ -207,13 +207,14 @@ def _predict(
     return pred
 
 
-def _variance(df):
-    fl = df.attrs.get("fluctuation") or {}
-    if fl.get("model") == "broadband" and fl.get("sampling", "average") == "average" and df.attrs.get("tau_s"):
-        from hsv_jsbsim.prms.signals import ou_average_rms
-
-        return ou_average_rms(df.attrs["tau_s"], df.attrs["dt_s"]) ** 2
-    return 1.0
+#: The variance of g handed to the broadband prediction (``predicted_growth(..., variance=)``),
+#: as the batch worker does: the small-noise formula needs g's spectral density at 2 omega
+#: (a few Hz), far below pi/dt, where the step-averaged OU sequence the run injects keeps the
+#: density 2 tau of the unit-variance process (measured: dt sum_k R_k = 4.77e-4 s against
+#: 2 tau = 4.78e-4 s, tau 2.39e-4 s, dt 1 ms, 2e6 steps), not 2 tau var_avg with the averaged
+#: sequence's own variance (``ou_average_rms**2``, 0.37 there), which this command and ``hsv run``
+#: used before issue 18.
+BROADBAND_VARIANCE = 1.0
 
 
 def history_min_bytes(duration_s, dt_s) -> int:
@@ -298,7 +299,7 @@ def _cmd_simulate(args):
         fl,
         args.assumptions,
         df.attrs.get("tau_s"),
-        _variance(df),
+        BROADBAND_VARIANCE,
         aircraft_xml=ref.xml_path,
         attrs=df.attrs,
         df=df,
@@ -339,7 +340,7 @@ def _cmd_run(args):
             fl,
             "full",
             df.attrs.get("tau_s"),
-            _variance(df),
+            BROADBAND_VARIANCE,
             df=df,
         )
     print(_report(df, pred))
