@@ -418,6 +418,38 @@ def test_simulate_command_broadband_prediction_is_the_batch_workers(monkeypatch,
     assert seen[-1][0]["variance"] == 1.0 and seen[-1][0]["tau_s"] > 0.0
 
 
+@pytest.mark.slow
+def test_kicked_glide_minus_its_baseline_decays_cleanly_after_every_kick():
+    """The trajectory measurement's excitation (issue 18): beta(glide_kicks) - beta(glide) is 0
+    until the first kick, then after every kick, from 50 km to 20 km, decays more than 5 decades
+    within 6.5 s (the next kick comes at 8 s), and the kicks put no surface at a stop that the baseline does not."""
+    from hsv_jsbsim.jsbsim import aircraft as jm
+    from hsv_jsbsim.jsbsim.simulation import COMMAND_PROPERTIES
+
+    scripts = RESOURCE_ROOT / "scripts"
+    k = run_script(scripts / "htv2_like_glide_50km_to_20km_kicks.xml", record_properties=COMMAND_PROPERTIES)
+    b = run_script(scripts / "htv2_like_glide_50km_to_20km.xml")
+    n = min(len(k), len(b))
+    t = k["time_s"].to_numpy()[:n]
+    d = np.abs(k["beta_deg"].to_numpy()[:n] - b["beta_deg"].to_numpy()[:n])
+    assert np.all(d[t <= jm.KICK_FIRST_S] == 0.0)
+    rud = k["rudder_cmd_deg"].to_numpy()[:n]
+    starts = t[1:][(rud[1:] != 0.0) & (rud[:-1] == 0.0)]
+    np.testing.assert_allclose(starts, jm.glide_kick_times_s()[: len(starts)], atol=0.011)
+    assert len(starts) >= 13
+    h = k["altitude_m"].to_numpy()[:n]
+    for t0 in starts:
+        if t0 + 6.5 > t[-1]:
+            break
+        peak = d[(t >= t0) & (t < t0 + 1.0)].max()
+        late = d[(t >= t0 + 6.0) & (t < t0 + 6.5)].max()
+        assert 0.05 < peak < 0.5, (t0, peak)  # about 0.1 deg at every altitude (qbar-scaled kick)
+        assert np.log10(peak / late) > 5.0, (t0, h[t >= t0][0], peak, late)
+    extra_stops = (k["surfaces_at_stop"].to_numpy()[:n] > 0) & (b["surfaces_at_stop"].to_numpy()[:n] == 0)
+    assert not extra_stops.any(), t[extra_stops][:5]
+    assert h[t >= starts[0]][0] > 49000.0 and h[-1] < 20100.0  # the kicks span 50 km to 20 km
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [
