@@ -1174,6 +1174,7 @@ def kick_events(
                 )
             )
         return out
+    assert trigger is not None  # (checked above: exactly one of times_s and trigger)
     for d in delays_s if delays_s is not None else ():
         d = float(d)
         out.append(_event(f"{label} {fmt(d)} s after: {trigger}", trigger, {rud: on}, delay_s=d))
