@@ -370,6 +370,86 @@ def test_the_injection_follows_the_angle_of_attack():
         assert want > 2.4
 
 
+def test_simulate_command_broadband_prediction_is_the_batch_workers(monkeypatch, capsys):
+    """`hsv simulate` and a Monte Carlo run of the same broadband condition hand the same
+    prediction (unit variance of g, the run's tau) to predicted_growth: k_mathieu bit for bit
+    (issue 18: the command passed the step-averaged sequence's variance, 0.37 at 20 km, and
+    underestimated the broadband correction by that factor).  `hsv run` passes unit variance too."""
+    from hsv_jsbsim import cli
+    from hsv_jsbsim.batch import worker
+    from hsv_jsbsim.jsbsim import predictions
+
+    seen = []
+    real = predictions.predicted_growth
+
+    def spy(*args, **kwargs):
+        out = real(*args, **kwargs)
+        seen.append((kwargs, out))
+        return out
+
+    monkeypatch.setattr(predictions, "predicted_growth", spy)
+    cond = {"altitude_m": 20000.0, "mach": 10.0, "beta0_deg": 0.2, "duration_s": 1.0, "seed": 3, "scale": 50.0}
+    argv = ["simulate", "--assumptions", "paper", "--altitude", "20000", "--mach", "10", "--beta0", "0.2"]
+    argv += ["--duration", "1", "--fluctuation", "broadband", "--scale", "50", "--seed", "3"]
+    assert cli.main(argv) == 0
+    capsys.readouterr()
+    ((kw, pred),) = seen
+    assert kw["variance"] == 1.0
+    spec = {
+        "vehicle": "htv2_like",
+        "cg_offset_m": 0.0,
+        "altitude_m": cond["altitude_m"],
+        "mach": cond["mach"],
+        "alpha_deg": 0.0,
+        "beta0_deg": cond["beta0_deg"],
+        "duration_s": cond["duration_s"],
+        "dt_s": 0.001,
+        "fluctuation": "broadband",
+        "prms_scale": cond["scale"],
+        "seed": cond["seed"],
+        "assumptions": "paper",
+    }
+    row = worker.evaluate(spec, worker.worker_cache())
+    assert pred["k_mathieu"] == row["k_mathieu"]
+    assert row["k_mathieu"] > 0.0  # the paper's undamped equation: only the broadband correction
+    script = str(RESOURCE_ROOT / "scripts" / "htv2_like_20km_mach10_yaw_kick.xml")
+    assert cli.main(["run", script, "--duration", "0.2", "--fluctuation", "broadband", "--seed", "1"]) == 0
+    capsys.readouterr()
+    assert seen[-1][0]["variance"] == 1.0 and seen[-1][0]["tau_s"] > 0.0
+
+
+@pytest.mark.slow
+def test_kicked_glide_minus_its_baseline_decays_cleanly_after_every_kick():
+    """The trajectory measurement's excitation (issue 18): beta(glide_kicks) - beta(glide) is 0
+    until the first kick, then after every kick, from 50 km to 20 km, decays more than 5 decades
+    within 6.5 s (the next kick comes at 8 s), and the kicks put no surface at a stop that the baseline does not."""
+    from hsv_jsbsim.jsbsim import aircraft as jm
+    from hsv_jsbsim.jsbsim.simulation import COMMAND_PROPERTIES
+
+    scripts = RESOURCE_ROOT / "scripts"
+    k = run_script(scripts / "htv2_like_glide_50km_to_20km_kicks.xml", record_properties=COMMAND_PROPERTIES)
+    b = run_script(scripts / "htv2_like_glide_50km_to_20km.xml")
+    n = min(len(k), len(b))
+    t = k["time_s"].to_numpy()[:n]
+    d = np.abs(k["beta_deg"].to_numpy()[:n] - b["beta_deg"].to_numpy()[:n])
+    assert np.all(d[t <= jm.KICK_FIRST_S] == 0.0)
+    rud = k["rudder_cmd_deg"].to_numpy()[:n]
+    starts = t[1:][(rud[1:] != 0.0) & (rud[:-1] == 0.0)]
+    np.testing.assert_allclose(starts, jm.glide_kick_times_s()[: len(starts)], atol=0.011)
+    assert len(starts) >= 13
+    h = k["altitude_m"].to_numpy()[:n]
+    for t0 in starts:
+        if t0 + 6.5 > t[-1]:
+            break
+        peak = d[(t >= t0) & (t < t0 + 1.0)].max()
+        late = d[(t >= t0 + 6.0) & (t < t0 + 6.5)].max()
+        assert 0.05 < peak < 0.5, (t0, peak)  # about 0.1 deg at every altitude (qbar-scaled kick)
+        assert np.log10(peak / late) > 5.0, (t0, h[t >= t0][0], peak, late)
+    extra_stops = (k["surfaces_at_stop"].to_numpy()[:n] > 0) & (b["surfaces_at_stop"].to_numpy()[:n] == 0)
+    assert not extra_stops.any(), t[extra_stops][:5]
+    assert h[t >= starts[0]][0] > 49000.0 and h[-1] < 20100.0  # the kicks span 50 km to 20 km
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [
