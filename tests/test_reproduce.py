@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from hsv_jsbsim.report.paper import paper_numbers
+from hsv_jsbsim.report.verdicts import threshold, verdict
 from hsv_jsbsim.stability.mechanism import MECHANISMS
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -25,7 +26,13 @@ EXPECTED_TABLES = [
     "jsbsim_runs.csv",
     "montecarlo_runs.csv",
 ]
-EXPECTED_FIGURES = ["figure3_prms.png", "figure4_mathieu.png", "jsbsim_beta.png", "montecarlo_summary/k_map.png"]
+EXPECTED_FIGURES = [
+    "figure3_prms.png",
+    "figure4_mathieu.png",
+    "jsbsim_beta.png",
+    "montecarlo_summary/k_map.png",
+    "trajectory_glide.png",
+]
 
 
 def test_paper_numbers_are_the_papers(shared_dir):
@@ -79,9 +86,9 @@ def report_dir(tmp_path_factory):
 def test_every_stage_ran(report_dir):
     out, stderr = report_dir
     text = (out / "report.md").read_text()
-    for n in range(1, 8):
+    for n in range(1, 9):
         assert re.search(rf"^## {n}\. ", text, re.M), f"stage {n} missing from the report"
-        assert f"[{n}/7]" in stderr and "done" in stderr, f"no progress line for stage {n}"
+        assert f"[{n}/8]" in stderr and "done" in stderr, f"no progress line for stage {n}"
 
 
 @pytest.mark.slow
@@ -144,6 +151,32 @@ def test_every_number_is_finite(report_dir):
             frame = frame.drop(columns="error")
         numeric = frame.select_dtypes(include=[np.number])
         assert np.isfinite(numeric.to_numpy()).all(), f"non-finite value in {name}"
+
+
+@pytest.mark.slow
+def test_the_trajectory_stage_compares_every_window_it_judges(report_dir):
+    """Stage 7 (issue 18): the glide's windows with their intervals, and verdicts that follow
+    from its own table and the thresholds file, not fixed text."""
+    out, _ = report_dir
+    windows = pd.read_csv(out / "trajectory_windows.csv")
+    along = pd.read_csv(out / "trajectory_glide.csv")
+    assert len(along) > 100 and np.isfinite(along["k_forced_log10_per_s"]).all()
+    segs = windows[windows["kind"] == "segment"]
+    assert len(segs) >= 2, windows
+    fitted = windows[np.isfinite(windows["k_jsbsim"])]
+    assert (fitted["ci_lo"] <= fitted["k_jsbsim"]).all() and (fitted["k_jsbsim"] <= fitted["ci_hi"]).all()
+    judged = fitted[fitted["slow"] & ~fitted["forced"]]
+    tol = threshold("trajectory_k_rel_tol")
+    agree = (judged["k_jsbsim"] - judged["k_pred_window"]).abs() <= np.maximum(
+        tol * judged["k_pred_window"].abs(), (judged["ci_hi"] - judged["ci_lo"]) / 2
+    )
+    assert (agree == judged["agree"]).all()
+    text = (out / "report.md").read_text()
+    section = text.split("## 7. ", 1)[1].split("## 8. ", 1)[0]
+    want = verdict(bool(agree.all())) if len(judged) else verdict(None)
+    assert re.search(rf"within the window's interval, where the conditions vary slowly: \*\*{want}\*\*", section), (
+        section
+    )
 
 
 @pytest.mark.slow

@@ -16,7 +16,7 @@ from hsv_jsbsim.io.files import make_output_dir
 from hsv_jsbsim.report.analyses import tongue_scale
 from hsv_jsbsim.report.document import Context, Section, run_stages, write_report
 from hsv_jsbsim.report.paper import paper_numbers
-from hsv_jsbsim.report.stages import conclusions, geometry, jsbsim, mathieu, montecarlo, prms, tables
+from hsv_jsbsim.report.stages import conclusions, geometry, jsbsim, mathieu, montecarlo, prms, tables, trajectory
 from hsv_jsbsim.report.stages.conclusions import stage_conclusions
 from hsv_jsbsim.report.stages.geometry import stage_geometry
 from hsv_jsbsim.report.stages.jsbsim import GROWING_BETA0_DEG, _jsbsim_cases, stage_jsbsim
@@ -24,6 +24,7 @@ from hsv_jsbsim.report.stages.mathieu import stage_mathieu
 from hsv_jsbsim.report.stages.montecarlo import STUDIES_DIR, stage_montecarlo
 from hsv_jsbsim.report.stages.prms import stage_prms
 from hsv_jsbsim.report.stages.tables import stage_tables
+from hsv_jsbsim.report.stages.trajectory import stage_trajectory
 from hsv_jsbsim.vehicle.geometry import default_vehicle, load_vehicle
 
 __all__ = [
@@ -44,6 +45,7 @@ __all__ = [
     "stage_mathieu",
     "stage_jsbsim",
     "stage_montecarlo",
+    "stage_trajectory",
     "stage_conclusions",
 ]
 
@@ -59,12 +61,13 @@ STAGES = [
     (mathieu.TITLE, stage_mathieu),
     (jsbsim.TITLE, stage_jsbsim),
     (montecarlo.TITLE, stage_montecarlo),
+    (trajectory.TITLE, stage_trajectory),
     (conclusions.TITLE, stage_conclusions),
 ]
 
 
 #: The stages whose JSBSim runs use the shared local Dask cluster (it closes after the last).
-CLUSTER_STAGES = (stage_jsbsim, stage_montecarlo)
+CLUSTER_STAGES = (stage_jsbsim, stage_montecarlo, stage_trajectory)
 
 
 def reproduce(
@@ -75,8 +78,8 @@ def reproduce(
     ``progress``: a line per stage and the long stages' progress bars on stderr (False: none).
     ``workers``: worker processes of the one local Dask cluster that every stage's JSBSim runs
     share (default: one per core; :class:`hsv_jsbsim.batch.cluster.SharedCluster`): it starts
-    in the background with the first stage, runs stage 5's runs in parallel and stage 6's
-    Monte Carlo, and closes while the last stage computes."""
+    in the background with the first stage, runs stage 5's runs in parallel, stage 6's
+    Monte Carlo and stage 7's glide and its baseline, and closes while the last stage computes."""
     check_workers_option(workers)
     out = Path(out_dir)
     make_output_dir(out)

@@ -1,4 +1,4 @@
-"""Stage 7: the paper's conclusions checked one by one against what the stages measured.
+"""Stage 8: the paper's conclusions checked one by one against what the stages measured.
 
 The numbers come from :func:`hsv_jsbsim.report.analyses.conclusion_numbers` (and the earlier
 stages' ``ctx.results``); every verdict is :func:`hsv_jsbsim.report.verdicts.verdict` of a
@@ -18,7 +18,7 @@ from hsv_jsbsim.report.document import Context, Section
 from hsv_jsbsim.report.paper import paper_numbers
 from hsv_jsbsim.report.verdicts import threshold, verdict
 
-TITLE = "7. The paper's conclusions, one by one"
+TITLE = "8. The paper's conclusions, one by one"
 
 
 def _sas_words(vehicle) -> str:
@@ -244,7 +244,7 @@ def conclusions_text(
 
 
 def stage_conclusions(ctx: Context) -> Section:
-    """Stage 7: the paper's conclusions checked one by one against what the stages measured."""
+    """Stage 8: the paper's conclusions checked one by one against what the stages measured."""
     paper = paper_numbers()
     runs = ctx.results.get("jsbsim")
     c = conclusion_numbers(
