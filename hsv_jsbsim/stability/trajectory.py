@@ -561,13 +561,13 @@ def _floor_cut(t, y, floor=None):
     i_peak = int(np.argmax(np.where(fin, env, -np.inf)))
     top = float(env[i_peak])
     tail = env[(tb >= t[-1] - 1.0) & fin]
-    low = float(np.min(tail)) if tail.size else float(env[fin][-1])
+    level = float(np.min(tail)) if tail.size else float(env[fin][-1])
     after = (np.arange(env.size) >= i_peak) & fin
     lowest = float(np.min(env[after]))
-    if top - low <= FLOOR_DECADES or low - lowest > 1.0:
+    if top - level <= FLOOR_DECADES or level - lowest > 1.0:
         return float(t[-1]), None
-    below = np.flatnonzero(after & ~(env > low + FLOOR_MARGIN_DECADES))
-    return (float(tb[below[0]]) if below.size else float(t[-1])), low
+    below = np.flatnonzero(after & ~(env > level + FLOOR_MARGIN_DECADES))
+    return (float(tb[below[0]]) if below.size else float(t[-1])), level
 
 
 def _fit_freq(pred, freq_hz, t0, t1):
