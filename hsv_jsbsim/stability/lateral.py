@@ -96,6 +96,8 @@ __all__ = [
     "K_NEUTRAL",
     "LateralModel",
     "DampedMathieu",
+    "SmallNoiseLyapunov",
+    "SMALL_NOISE_VALID_RATIO",
     "YawDamperResult",
     "linear_model",
     "default_steps",
@@ -148,6 +150,28 @@ class DampedMathieu:
     def growth_rate(self, freq_hz, scale=1.0):
         """k [log10/s] of the damped Mathieu equation at ``scale`` b (:func:`mathieu.growth_rate`)."""
         return mathieu.growth_rate(self.a, np.asarray(scale, dtype=float) * self.b, freq_hz, damping=self.damping)
+
+
+#: :meth:`LateralModel.small_noise_lyapunov` calls its formula valid where the validity ratio is below this.
+SMALL_NOISE_VALID_RATIO = 0.1
+
+
+@dataclass(frozen=True)
+class SmallNoiseLyapunov:
+    """Result of :meth:`LateralModel.small_noise_lyapunov` (arrays of the condition shape).
+
+    ``k_log10_per_s``: the small-noise Lyapunov exponent; ``k_unforced_log10_per_s``: Re lam_1 /
+    ln 10 of the dominant root it shifts [log10/s]; ``validity_ratio``: the size of the
+    second-order terms over the spectral gap (``linear_small_noise``); ``valid``: ratio below
+    :data:`SMALL_NOISE_VALID_RATIO`; ``tau_s`` [s], ``variance`` of the OU process.
+    """
+
+    k_log10_per_s: np.ndarray
+    k_unforced_log10_per_s: np.ndarray
+    validity_ratio: np.ndarray
+    valid: np.ndarray
+    tau_s: np.ndarray
+    variance: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -213,6 +237,181 @@ class LateralModel:
         f = check_freq(freq_hz)
         s = check_finite("scale", scale)
         return mathieu.growth_rate(self.coefficients.a, s * self.coefficients.b, f)
+
+    # ------------------------------------------------------------------ broadband and multi-sine
+    def lyapunov_broadband(
+        self,
+        tau_s,
+        scale=1.0,
+        duration_s=20.0,
+        n_paths=16,
+        seed=0,
+        dt_s=0.001,
+        burn_in_fraction=0.1,
+        sampling="average",
+    ):
+        """Largest Lyapunov exponent [log10/s] of x' = (A0 + scale g(t) A1) x under JSBSim's broadband g.
+
+        g is the process :mod:`hsv_jsbsim.jsbsim.simulation` injects (``fluctuation={"model":
+        "broadband", "tau_s": tau_s, "scale": scale}``): the unit-variance Ornstein-Uhlenbeck
+        process of correlation time ``tau_s`` [s], step-averaged (``sampling``) and held over
+        steps of ``dt_s`` [s] (JSBSim's dt, default 1 ms), synthesised by
+        :func:`hsv_jsbsim.prms.signals.synthesise`; path i has the seed ``seed + i`` (or
+        ``seed[i]`` for a sequence of seeds), so it is the g of a JSBSim run of ``duration_s``
+        [s] with that seed.  Each path is integrated exactly for its held g
+        (:func:`hsv_jsbsim.stability._core.broadband.linear_lyapunov`), its log-norm growth
+        counted after ``burn_in_fraction`` of the duration.
+
+        Returns :class:`hsv_jsbsim.stability.mathieu.LyapunovEstimate`: ``k`` the mean over the
+        paths, ``stderr`` std/sqrt(n_paths) [log10/s], ``k_paths`` each path's exponent, the
+        ``lambda_per_s`` natural-log values, ``spectrum`` the OU spectrum (variance 1).  Arrays
+        of the model's condition shape (the same paths at every condition).
+        """
+        from hsv_jsbsim.prms.signals import synthesise
+        from hsv_jsbsim.stability._core import broadband as _bb
+
+        tau = float(check_finite("tau_s", tau_s))
+        if not tau > 0:
+            raise InputError(f"tau_s must be positive, got {tau_s!r}")
+        sc = float(check_finite("scale", scale))
+        dur = float(check_finite("duration_s", duration_s))
+        dt = float(check_finite("dt_s", dt_s))
+        if not (dt > 0 and dur >= 10 * dt):
+            raise InputError(f"need dt_s > 0 and duration_s >= 10 dt_s, got dt_s={dt_s!r}, duration_s={duration_s!r}")
+        if not 0.0 <= float(burn_in_fraction) < 1.0:
+            raise InputError(f"burn_in_fraction must be in [0, 1), got {burn_in_fraction!r}")
+        if np.ndim(seed):
+            seeds = [int(x) for x in np.ravel(seed)]
+        else:
+            if int(n_paths) != n_paths or n_paths < 2:
+                raise InputError(f"n_paths must be an integer >= 2 (for a standard error), got {n_paths!r}")
+            seeds = [int(seed) + i for i in range(int(n_paths))]
+        if len(seeds) < 2:
+            raise InputError(f"need at least 2 seeds for a standard error, got {seeds!r}")
+        n_steps = int(round(dur / dt))
+        burn = int(float(burn_in_fraction) * n_steps)
+        spec = {"model": "broadband", "tau_s": tau, "sampling": sampling}
+        g = np.stack([synthesise(spec, n_steps, dt, seed=sd) for sd in seeds])
+        A0 = self.A0.reshape(-1, 4, 4)
+        A1 = self.A1.reshape(-1, 4, 4)
+        lam = np.stack([_bb.linear_lyapunov(A0[i], sc * A1[i], g, dt, burn)[0] for i in range(A0.shape[0])])
+        lam = lam.reshape((*self.shape, len(seeds)))
+        mean = lam.mean(axis=-1)
+        se = lam.std(axis=-1, ddof=1) / np.sqrt(len(seeds))
+        return _bb.LyapunovEstimate(
+            k=_out(mean / _LN10),
+            stderr=_out(se / _LN10),
+            lambda_per_s=_out(mean),
+            stderr_per_s=_out(se),
+            n_paths=len(seeds),
+            duration_s=n_steps * dt,
+            dt_s=dt,
+            burn_in_s=burn * dt,
+            spectrum={"model": "ou", "tau_s": tau, "variance": 1.0, "sampling": sampling, "seeds": seeds},
+            k_paths=lam / _LN10,
+        )
+
+    def small_noise_lyapunov(self, tau_s, scale=1.0, variance=1.0):
+        """Small-noise (second-order averaging) Lyapunov exponent [log10/s] under an OU modulation.
+
+        x' = (A0 + scale xi(t) A1) x with xi an Ornstein-Uhlenbeck process of correlation time
+        ``tau_s`` [s] and ``variance`` (1 for JSBSim's injection: its step-averaged g has the
+        low-frequency density 2 tau of the unit-variance process below pi/dt, docs/lateral.md);
+        the formula and its validity ratio are those of
+        :func:`hsv_jsbsim.stability._core.broadband.linear_small_noise` (the dominant root
+        lam_1 of A0 shifted by the modal couplings C_1j C_j1 times the OU integral
+        tau / (1 + (lam_1 - lam_j) tau)).  With ``assumptions="paper"`` it equals the 1-DOF
+        :func:`hsv_jsbsim.stability.mathieu.asymptotic_lyapunov` (b^2 Phi(2 sqrt a) / (8 a)).
+        Cheap (one eigen-decomposition and one 4 x 4 solve per condition); check it against
+        :meth:`lyapunov_broadband` where ``valid`` is False.  Returns :class:`SmallNoiseLyapunov`.
+        """
+        from hsv_jsbsim.stability._core import broadband as _bb
+
+        tau = check_finite("tau_s", tau_s)
+        if np.any(tau <= 0):
+            raise InputError(f"tau_s must be positive, got {tau_s!r}")
+        var = check_finite("variance", variance)
+        if np.any(var <= 0):
+            raise InputError(f"variance must be positive, got {variance!r}")
+        A0, A1 = self._stack(check_finite("scale", scale))
+        lam, lam0, rho = _bb.linear_small_noise(A0, A1, tau, var)
+        return SmallNoiseLyapunov(
+            k_log10_per_s=_out(lam / _LN10),
+            k_unforced_log10_per_s=_out(lam0 / _LN10),
+            validity_ratio=_out(rho),
+            valid=np.asarray(rho) < SMALL_NOISE_VALID_RATIO,
+            tau_s=_out(tau),
+            variance=_out(var),
+        )
+
+    def multi_frequency_growth_rate(
+        self, freqs_hz, amplitudes=None, phases_rad=None, scale=1.0, max_common_periods=200, duration_s=None, steps=None
+    ):
+        """Growth rate [log10/s] of x' = (A0 + scale g(t) A1) x with g = sum_j A_j sin(2 pi f_j t + phi_j).
+
+        The multi-sine of :mod:`hsv_jsbsim.prms.signals` (``amplitudes`` A_j default 1,
+        ``phases_rad`` default 0; ``scale`` the peak scale, ``FluctuationSpec.peak_scale``),
+        ``freqs_hz`` [Hz].  If the frequencies are commensurate
+        (:func:`hsv_jsbsim.stability.mathieu.common_period_s`) with a common period T of at most
+        ``max_common_periods`` periods of the slowest, k = ln max|eig M(T)| / (T ln 10) from the
+        monodromy over T (exact up to the Magnus-4 error); otherwise the finite-time exponent
+        ln ||Phi(t)||_2 / (t ln 10) over ``duration_s`` [s] (default 400 periods of the slowest),
+        with an O(1/duration) error.  One kernel for both and for the single sine
+        (:func:`hsv_jsbsim.stability._core.floquet.linear_monodromy_g`, g at the Gauss points);
+        ``steps`` Magnus-4 steps over the horizon (default 16 per fastest period plus 20 per unit
+        of (|Im lam|_max + sqrt(max|scale A1| sum|A_j|)) t, as :func:`default_steps`).
+        Returns :class:`hsv_jsbsim.stability.mathieu.MultiFrequencyResult`.
+        """
+        from hsv_jsbsim.stability._core import floquet as _fl
+
+        freqs = [float(x) for x in np.atleast_1d(check_finite("freqs_hz", freqs_hz)).ravel()]
+        if not freqs or any(not f > 0 for f in freqs):
+            raise InputError(f"freqs_hz must be positive frequencies, got {freqs_hz!r}")
+        amps = (
+            [1.0] * len(freqs)
+            if amplitudes is None
+            else [float(x) for x in np.ravel(check_finite("amplitudes", amplitudes))]
+        )
+        phases = (
+            [0.0] * len(freqs)
+            if phases_rad is None
+            else [float(x) for x in np.ravel(check_finite("phases_rad", phases_rad))]
+        )
+        if not len(amps) == len(phases) == len(freqs):
+            raise InputError(
+                f"freqs_hz, amplitudes and phases_rad need equal lengths, got {len(freqs)}, {len(amps)}, {len(phases)}"
+            )
+        A0, A1 = self._stack(check_finite("scale", scale))
+        T = mathieu.common_period_s(freqs)
+        T_slow = 1.0 / min(freqs)
+        periodic = T is not None and T <= max_common_periods * T_slow * (1 + 1e-12)
+        if periodic:
+            horizon = T
+        else:
+            horizon = 400.0 * T_slow if duration_s is None else float(check_finite("duration_s", duration_s))
+            if not horizon > 0:
+                raise InputError(f"duration_s must be positive, got {duration_s!r}")
+        if steps is None:
+            lam = np.linalg.eigvals(A0)
+            om = float(np.max(np.abs(lam.imag), initial=0.0))
+            amp = float(np.sqrt(np.max(np.abs(A1), initial=0.0) * sum(abs(a) for a in amps)))
+            steps = 16.0 * max(freqs) * horizon + 20.0 * (om + amp) * horizon
+        n = _fl.checked_steps(float(steps), f"the multi-sine lateral model over {horizon:.3g} s")
+        h = horizon / n
+        w = [2.0 * np.pi * f for f in freqs]
+
+        def g_at(u):
+            t = u * h
+            return sum(a * np.sin(wj * t + ph) for a, wj, ph in zip(amps, w, phases, strict=True))
+
+        M, L = _fl.linear_monodromy_g(A0, A1, g_at, horizon, n)
+        if not np.all(np.isfinite(M)):
+            raise InputError("the multi-sine lateral model's transition matrix overflowed (outside the solver's range)")
+        if periodic:
+            ln_mu = np.log(np.max(np.abs(np.linalg.eigvals(M)), axis=-1)) + L
+            return mathieu.MultiFrequencyResult(_out(ln_mu / (T * _LN10)), "monodromy", T, None)
+        ln_norm = np.log(np.linalg.norm(M, ord=2, axis=(-2, -1))) + L
+        return mathieu.MultiFrequencyResult(_out(ln_norm / (horizon * _LN10)), "lyapunov", None, horizon)
 
     # ------------------------------------------------------------------ variants
     def with_yaw_damper(self, kr_deg_per_deg_s):

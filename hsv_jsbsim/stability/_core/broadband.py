@@ -28,6 +28,7 @@ Two results:
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -278,3 +279,152 @@ def lyapunov_estimate(a, b, spectrum, duration_s, n_paths, seed=None, damping=0.
 def _first_counted(n_burn, chunk):
     """First step index whose growth is counted: the first chunk boundary at or after n_burn."""
     return int(np.ceil(n_burn / chunk) * chunk) if n_burn > 0 else 0
+
+
+# ----------------------------------------------------------------------------------- linear systems
+#: floats of step matrices (paths x steps x n x n) that :func:`linear_lyapunov` forms at once:
+#: small enough that a chunk's arrays stay near the processor's cache
+_LINEAR_CHUNK_FLOATS = 1 << 19
+
+
+def linear_lyapunov(A0, A1, g_paths, dt_s, burn_in_steps=0, x0=None):
+    """Top Lyapunov exponent of x' = (A0 + g(t) A1) x for step-held g, path by path.
+
+    ``A0``, ``A1``: (n, n) [1/s] (one condition; the modulation's scale is in A1 or in g);
+    ``g_paths``: (n_paths, n_steps), the dimensionless g held over each step [t_k, t_k + dt_s)
+    (what JSBSim injects: :func:`hsv_jsbsim.prms.signals.synthesise`); ``dt_s`` [s];
+    ``burn_in_steps``: steps whose growth is not counted (the initial vector turning into the
+    Oseledets direction); ``x0``: the initial vector (n,) (default the first state, sideslip).
+
+    Every step's propagator is exact for the held g: E_k = expm((A0 + g_k A1) dt) (batched,
+    :func:`hsv_jsbsim.stability._core.floquet.expm_batched`, after an exact power-of-2 balancing
+    of the state); the ordered product of a chunk of steps is a pairwise tree
+    (:func:`chain_product_scaled`, no overflow), the state is advanced by each chunk's product and
+    renormalised, and log|x| grows by the chunk's log-norm.  The path's exponent is that log
+    growth after the burn-in divided by the counted time (natural log per second).  No Python loop
+    over steps: O(n_steps / chunk) array operations.
+
+    Returns ``(lambda_paths [1/s] of shape (n_paths,), counted time [s])``.
+    """
+    from hsv_jsbsim.stability._core.floquet import balancing_scales, expm_batched
+
+    A0 = np.asarray(A0, dtype=float)
+    A1 = np.asarray(A1, dtype=float)
+    g = np.atleast_2d(np.asarray(g_paths, dtype=float))
+    n = A0.shape[-1]
+    if A0.shape != (n, n) or A1.shape != (n, n):
+        raise InputError(f"A0 and A1 must both have shape (n, n), got {A0.shape} and {A1.shape}")
+    check_finite("g_paths", g)
+    n_paths, n_steps = g.shape
+    burn = int(burn_in_steps)
+    if not 0 <= burn < n_steps:
+        raise InputError(f"burn_in_steps must be in [0, n_steps = {n_steps}), got {burn_in_steps!r}")
+    dt = float(dt_s)
+    g_max = float(np.max(np.abs(g), initial=0.0))
+    d = balancing_scales(np.abs(A0) + g_max * np.abs(A1))
+    Ab0 = A0 * (d[None, :] / d[:, None]) * dt
+    Ab1 = A1 * (d[None, :] / d[:, None]) * dt
+    norm1 = lambda X: float(np.max(np.sum(np.abs(X), axis=-2)))  # noqa: E731
+    bound = norm1(Ab0) + g_max * norm1(Ab1)  # every step's 1-norm is below it: one scaling for all
+    v = np.zeros((n_paths, n)) if x0 is None else np.broadcast_to(np.asarray(x0, float) / d, (n_paths, n)).copy()
+    if x0 is None:
+        v[:, 0] = 1.0 / d[0]
+    v /= np.linalg.norm(v * d, axis=-1, keepdims=True)
+    chunk = max(8, min(4096, _LINEAR_CHUNK_FLOATS // (n_paths * n * n)))
+    edges = sorted({*range(0, n_steps, chunk), burn, n_steps})
+    log_norm = np.zeros(n_paths)
+    for k0, k1 in itertools.pairwise(edges):
+        X = Ab0 + g[:, k0:k1, None, None] * Ab1  # (paths, K, n, n)
+        P, P_log = chain_product_scaled(expm_batched(X, norm=bound))
+        v = np.einsum("pij,pj->pi", P, v)
+        nrm = np.linalg.norm(v * d, axis=-1)
+        v = v / nrm[:, None]
+        if k0 >= burn:
+            log_norm += np.log(nrm) + P_log
+    t_count = dt * (n_steps - burn)
+    return log_norm / t_count, t_count
+
+
+def _dominant_mode(A0, A1):
+    """Eigen-data of the dominant mode of A0 (..., n, n): (lam_1, v_1, w_1, lam, C) with w_1 v_1 = 1,
+    lam all eigenvalues and C = W A1 V in the modal coordinates (W = V^-1).  The dominant mode has
+    the largest real part; among modes within 1e-9 of it (a tie: the paper's undamped oscillator
+    beside its two neutral roll modes) the one the modulation couples most, |A1 v| |w A1|, and
+    of a complex pair the one with Im > 0.  (Rows of W for defective other roots may be
+    meaningless; only w_1 and the coupling test of the validity ratio read them.)"""
+    lam, V = np.linalg.eig(A0)
+    with np.errstate(over="ignore", invalid="ignore"):  # defective non-dominant roots: their rows are unused
+        W = np.linalg.inv(V)
+        C = W @ A1.astype(complex) @ V
+    re = lam.real
+    scale = np.maximum(np.max(np.abs(lam), axis=-1, keepdims=True), 1e-300)
+    tie = re >= np.max(re, axis=-1, keepdims=True) - 1e-9 * scale
+    couple = np.linalg.norm(A1 @ V, axis=-2)  # how much the modulation moves each (unit) eigenvector
+    couple = couple * (1.0 + 1e-6 * (lam.imag > 0))  # a pair: the Im > 0 member
+    idx = np.argmax(np.where(tie, couple, -np.inf), axis=-1)
+    lam1 = np.take_along_axis(lam, idx[..., None], axis=-1)[..., 0]
+    v1 = np.take_along_axis(V, idx[..., None, None], axis=-1)[..., 0]
+    w1 = np.take_along_axis(W, idx[..., None, None], axis=-2)[..., 0, :]
+    return lam1, v1, w1, lam, C, idx
+
+
+def linear_small_noise(A0, A1, tau_s, variance=1.0):
+    """Small-noise top Lyapunov exponent of x' = (A0 + xi(t) A1) x, xi Ornstein-Uhlenbeck [1/s].
+
+    xi stationary Gaussian with R(u) = variance exp(-|u|/tau_s).  Second-order averaging in the
+    modal coordinates z = W x (W = V^-1, A0 V = V diag(lam)), C = W A1 V, lam_1 the dominant root
+    (:func:`_dominant_mode`): with z_j = y_j z_1, y_j to first order in xi and (log z_1)' averaged,
+
+        lambda_top = Re lam_1 + Re sum_{j != 1} C_1j C_j1 int_0^inf R(u) e^{(lam_j - lam_1) u} du
+                   = Re lam_1 + variance Re sum_{j != 1} C_1j C_j1 tau / (1 + (lam_1 - lam_j) tau),
+
+    the sum taking the conjugate of a complex lam_1 too (C_11 only adds a random walk to log|z_1|,
+    no drift).  Evaluated without the other eigenvectors, as a resolvent (exact also when the
+    other roots are defective):
+
+        sum = w_1 A1 [(s I - A0)^-1 - tau v_1 w_1] A1 v_1,   s = lam_1 + 1/tau.
+
+    For the undamped oscillator beta'' + (a + b xi) beta = 0 this is b^2 Phi(2 sqrt a) / (8 a)
+    (:func:`asymptotic_lyapunov`; Stratonovich 1967; Arnold, Papanicolaou & Wihstutz 1986); for
+    linear systems see Arnold, Kliemann & Oeljeklaus 1986 (Lecture Notes in Math. 1186) -- the
+    4-state form here is derived for this project and checked against :func:`linear_lyapunov`
+    (tests/test_broadband_lateral.py).
+
+    Validity: the ratio rho = variance sum_{j != 1} |C_1j C_j1| |tau / (1 + (lam_1 - lam_j) tau)| / gap,
+    gap the smallest |Re(lam_1 - lam_j)| over the coupled other roots (2 |Im lam_1| for the
+    conjugate of a pair), must be small (rho < 0.1 is called valid).
+
+    ``A0``, ``A1`` (..., n, n) [1/s] broadcast; ``tau_s`` [s] and ``variance`` scalars or arrays of
+    the condition shape.  Returns ``(lambda [1/s], lambda_unforced = Re lam_1 [1/s], rho)``.
+    """
+    A0, A1 = np.broadcast_arrays(np.asarray(A0, dtype=float), np.asarray(A1, dtype=float))
+    n = A0.shape[-1]
+    tau = np.broadcast_to(np.asarray(tau_s, dtype=float), A0.shape[:-2])
+    var = np.broadcast_to(np.asarray(variance, dtype=float), A0.shape[:-2])
+    if np.any(~np.isfinite(tau) | (tau <= 0)):
+        raise InputError(f"tau_s must be positive and finite, got {tau_s!r}")
+    lam1, v1, w1, lam, C, idx = _dominant_mode(A0, A1)
+    s = lam1 + 1.0 / tau
+    Au = np.einsum("...ij,...j->...i", A1.astype(complex), v1)  # A1 v_1
+    R_Au = np.linalg.solve(s[..., None, None] * np.eye(n) - A0, Au[..., None])[..., 0]
+    wA = np.einsum("...i,...ij->...j", w1, A1.astype(complex))  # w_1 A1
+    c11 = np.einsum("...i,...i->...", wA, v1)
+    total = np.einsum("...i,...i->...", wA, R_Au) - tau * c11 * c11
+    lam_top = lam1.real + var * total.real
+    # validity ratio from the modal terms
+    c1j = np.take_along_axis(C, idx[..., None, None], axis=-2)[..., 0, :]  # C_1j
+    cj1 = np.take_along_axis(C, idx[..., None, None], axis=-1)[..., 0]  # C_j1
+    with np.errstate(over="ignore", invalid="ignore"):
+        prod = np.nan_to_num(np.abs(c1j * cj1), nan=0.0, posinf=0.0)
+    mask = np.arange(n) != idx[..., None]
+    big = np.max(np.where(mask, prod, 0.0), axis=-1, keepdims=True)
+    coupled = mask & (prod > 1e-9 * np.maximum(big, 1e-300))
+    conj = np.abs(lam - np.conj(lam1)[..., None]) <= 1e-9 * np.maximum(np.abs(lam1)[..., None], 1e-300)
+    conj &= np.abs(lam1.imag)[..., None] > 0
+    gap_j = np.where(conj, 2.0 * np.abs(lam1.imag)[..., None], np.abs(lam1.real[..., None] - lam.real))
+    gap = np.min(np.where(coupled, gap_j, np.inf), axis=-1)
+    tau_e = tau[..., None]
+    size = var * np.sum(np.where(coupled, prod * np.abs(tau_e / (1.0 + (lam1[..., None] - lam) * tau_e)), 0.0), axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rho = np.where(gap > 0, size / gap, np.where(size > 0, np.inf, 0.0))
+    return lam_top, lam1.real, rho

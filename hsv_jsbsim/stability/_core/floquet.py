@@ -17,7 +17,8 @@ do not overflow.
   form: Omega^2 = -theta^2 I, exp(Omega) = cos(theta) I + sin(theta)/theta Omega (cosh/sinh when
   theta^2 < 0).
 * :func:`linear_monodromy` -- general x' = (A0 + A1 sin(w t)) x, A0, A1 of shape (..., n, n),
-  with a batched scaled-and-squared Taylor exponential (:func:`expm_batched`).
+  with a batched scaled-and-squared Taylor exponential (:func:`expm_batched`);
+  :func:`linear_monodromy_g` the same kernel for any scalar modulation g(t) (a sum of sines).
 * :func:`hill_monodromy` -- the undamped single-frequency Hill equation
   y'' + (a + b sin(w t)) y = 0 by the **sixth-order** Magnus integrator with three Gauss-Legendre
   nodes (Blanes et al. 2009, eqs. 251 and 257), written out in the three components of sl(2) and
@@ -274,7 +275,30 @@ def linear_monodromy(A0, A1, omega_rad_s, n_steps):
 
     ``A0``, ``A1``: arrays (..., n, n) (broadcast); returns ``(M, log_scale)`` as in
     :func:`mathieu_monodromy`.  Uses [A(t2), A(t1)] = (s2 - s1) [A1, A0] (s_i = sin(w t_i)), so
-    Omega_k = h A0 + h (s1 + s2)/2 A1 + (sqrt(3)/12) h^2 (s2 - s1) [A1, A0].
+    Omega_k = h A0 + h (s1 + s2)/2 A1 + (sqrt(3)/12) h^2 (s2 - s1) [A1, A0].  The sine case of
+    :func:`linear_monodromy_g` (the same kernel, bit for bit).
+    """
+    period = 2.0 * np.pi / float(omega_rad_s)
+    n_steps = int(n_steps)
+    h = period / n_steps
+    w = float(omega_rad_s)
+    return linear_monodromy_g(A0, A1, lambda u: np.sin(w * u * h), period, n_steps)
+
+
+def linear_monodromy_g(A0, A1, g_at, duration_s, n_steps):
+    """Transition matrix of x' = (A0 + g(t) A1) x over [0, duration_s] by Magnus-4.
+
+    ``A0``, ``A1``: arrays (..., n, n) [1/s] (broadcast); ``g_at(u)``: the scalar modulation g at
+    the times t = u h (``u`` an array of step units, h = duration_s / n_steps; the Gauss nodes
+    are u = k + 1/2 -+ sqrt(3)/6 for step k), dimensionless; ``n_steps`` Magnus-4 steps.  With
+    [A(t2), A(t1)] = (g2 - g1) [A1, A0]::
+
+        Omega_k = h A0 + alpha_k A1 + gamma_k [A1, A0],
+        alpha_k = h (g1 + g2) / 2,   gamma_k = (sqrt(3)/12) h^2 (g2 - g1).
+
+    g = sin(w t) over one period is :func:`linear_monodromy`; a sum of sines over their common
+    period is the multi-sine monodromy; a g held constant over each step (g1 = g2: gamma = 0) makes
+    each step's exponential exact.  Returns ``(M, log_scale)`` as in :func:`mathieu_monodromy`.
     """
     A0 = np.asarray(A0, dtype=float)
     A1 = np.asarray(A1, dtype=float)
@@ -287,15 +311,14 @@ def linear_monodromy(A0, A1, omega_rad_s, n_steps):
     A1 = A1 * (d[..., None, :] / d[..., :, None])
     with np.errstate(over="ignore", invalid="ignore"):
         comm = A1 @ A0 - A0 @ A1
-    period = 2.0 * np.pi / float(omega_rad_s)
     n_steps = int(n_steps)
-    h = period / n_steps
+    h = float(duration_s) / n_steps
     npts = max(int(np.prod(lead)), 1) * n * n
     chunk = max(1, min(n_steps, _LINEAR_CHUNK_ELEMENTS // npts))
     M = np.broadcast_to(np.eye(n), (*lead, n, n)).copy()
     log_scale = np.zeros(lead)
     with np.errstate(over="ignore", invalid="ignore"):  # a system beyond range overflows: the caller checks M
-        M, log_scale = _linear_chunks(A0, A1, comm, omega_rad_s, h, n_steps, chunk, M, log_scale)
+        M, log_scale = _linear_chunks(A0, A1, comm, g_at, h, n_steps, chunk, M, log_scale)
         M = M * (d[..., :, None] / d[..., None, :])  # back to x: D M D^-1 (exact)
     return M, log_scale
 
@@ -330,8 +353,8 @@ def balancing_scales(Z, sweeps=12):
     return np.exp2(logd)
 
 
-def _linear_chunks(A0, A1, comm, omega_rad_s, h, n_steps, chunk, M, log_scale):
-    """The chunked step products of :func:`linear_monodromy`.
+def _linear_chunks(A0, A1, comm, g_at, h, n_steps, chunk, M, log_scale):
+    """The chunked step products of :func:`linear_monodromy_g` (``g_at`` as there).
 
     The 1-norm of every step's Omega is bounded once, h |A0| + max|alpha| |A1| + max|gamma| |C|
     over the points, which fixes the exponential's scaling and degree for all chunks; where that
@@ -339,23 +362,18 @@ def _linear_chunks(A0, A1, comm, omega_rad_s, h, n_steps, chunk, M, log_scale):
     at most exp(300)) and is taken without the per-level renormalisation.
     """
     k_all = np.arange(n_steps)
-    a_max = float(
-        np.max(np.abs(0.5 * h * (np.sin(omega_rad_s * (k_all + _G1) * h) + np.sin(omega_rad_s * (k_all + _G2) * h))))
-    )
-    g_max = float(
-        np.max(
-            np.abs(_C4 * h * h * (np.sin(omega_rad_s * (k_all + _G2) * h) - np.sin(omega_rad_s * (k_all + _G1) * h)))
-        )
-    )
+    g1_all = np.asarray(g_at(k_all + _G1), dtype=float)
+    g2_all = np.asarray(g_at(k_all + _G2), dtype=float)
+    a_max = float(np.max(np.abs(0.5 * h * (g1_all + g2_all))))
+    g_max = float(np.max(np.abs(_C4 * h * h * (g2_all - g1_all))))
     norm1 = lambda X: np.max(np.sum(np.abs(X), axis=-2), axis=-1)  # noqa: E731
     bound = float(np.max(h * norm1(A0) + a_max * norm1(A1) + g_max * norm1(comm), initial=0.0))
     safe = bound * chunk < 300.0
     terms = np.stack([h * A0, A1, comm])  # Omega_k = (1, alpha_k, gamma_k) . terms
     for k0 in range(0, n_steps, chunk):
-        k = k_all[k0 : k0 + chunk]
-        s1 = np.sin(omega_rad_s * (k + _G1) * h)
-        s2 = np.sin(omega_rad_s * (k + _G2) * h)
-        coef = np.stack([np.ones(k.size), 0.5 * h * (s1 + s2), _C4 * h * h * (s2 - s1)], axis=-1)
+        s1 = g1_all[k0 : k0 + chunk]
+        s2 = g2_all[k0 : k0 + chunk]
+        coef = np.stack([np.ones(s1.size), 0.5 * h * (s1 + s2), _C4 * h * h * (s2 - s1)], axis=-1)
         E = expm_batched(np.tensordot(coef, terms, axes=1), norm=bound)  # (steps, ..., n, n)
         if safe:
             P, P_log = _chain_product_first(E), 0.0
