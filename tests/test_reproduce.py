@@ -121,12 +121,9 @@ def test_every_number_is_finite(report_dir):
     for name in EXPECTED_TABLES:
         frame = pd.read_csv(out / name)
         if name == "jsbsim_runs.csv":
-            # the 4-state lateral model is a single-frequency Floquet model: it has no k for
-            # the broadband case (the report says n/a); every other prediction is there
-            broadband = frame["case"].str.startswith("broadband")
-            assert frame.loc[broadband, "k_lateral"].isna().all()
-            assert np.isfinite(frame.loc[~broadband, "k_lateral"]).all()
-            frame = frame.drop(columns="k_lateral")
+            # every run has a 4-state prediction: the Floquet k, and for the broadband case the
+            # small-noise Lyapunov exponent (LateralModel.small_noise_lyapunov, issue 18)
+            assert np.isfinite(frame["k_lateral"]).all()
         if name == "figure4_operating_points.csv":
             # onset_scale is NaN where no scale up to the threshold file's onset_scale_max is
             # unstable; at 20 km, 1 Hz it exists (the paper's Mathieu chart has tongues there)

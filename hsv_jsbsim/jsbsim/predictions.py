@@ -75,12 +75,16 @@ def predicted_growth(
     :func:`~hsv_jsbsim.stability.mathieu.multi_frequency_growth_rate` for ``"multi-sine"``;
     :func:`~hsv_jsbsim.stability.mathieu.asymptotic_lyapunov` with the OU spectrum (``tau_s``,
     ``variance`` of g) for ``"broadband"``.  ``k_lateral``: the 4-state lateral model of
-    :mod:`hsv_jsbsim.stability.lateral` for single-frequency and unforced runs (None for broadband and
-    multi-sine, and ``lateral_note`` says so).
+    :mod:`hsv_jsbsim.stability.lateral`: the Floquet k for single-frequency and unforced runs,
+    :meth:`~hsv_jsbsim.stability.lateral.LateralModel.multi_frequency_growth_rate` for
+    ``"multi-sine"``, and for ``"broadband"`` the small-noise Lyapunov exponent
+    (:meth:`~hsv_jsbsim.stability.lateral.LateralModel.small_noise_lyapunov`, the same OU
+    spectrum; ``lateral_note`` gives its validity ratio, and where it is not valid the Monte
+    Carlo :meth:`~hsv_jsbsim.stability.lateral.LateralModel.lyapunov_broadband` is the
+    reference); None only for broadband without a ``tau_s``.
     ``k_lateral_unforced``: the largest real part of the lateral model's unforced eigenvalues
     / ln 10 [log10/s]; ``mechanism_linear``: :func:`hsv_jsbsim.stability.mechanism.linear_mechanism`
-    of those eigenvalues and the forced k (the lateral model's; the 1-DOF k for broadband and
-    multi-sine, where the lateral model has none), with ``mechanism_linear_note``;
+    of those eigenvalues and the forced k (the lateral model's), with ``mechanism_linear_note``;
     ``mechanism_paper``: :func:`~hsv_jsbsim.stability.mechanism.paper_mechanism` of the 1-DOF a, k.
     ``k_mathieu_table`` (sine only, with ``aircraft_xml``): the same 1-DOF k with the a that the
     aircraft's tables give at small beta (:func:`table_mathieu_a`).
@@ -149,7 +153,7 @@ def _predicted_growth_reference(
     model = lateral.linear_model(
         vehicle, float(mach), float(altitude_m), alpha_deg=al_lat, assumptions=assumptions, **kw
     )
-    _lateral_part(out, model, spec, assumptions, al_lat, elevator, trim_note)
+    _lateral_part(out, model, spec, assumptions, al_lat, elevator, trim_note, tau_s=tau_s, variance=variance)
     return out
 
 
@@ -236,7 +240,7 @@ def predicted_growth_batch(
         lam = np.asarray(model.eigenvalues())
         for j, i in enumerate(idx):
             one = replace(model, A0=np.array(model.A0[j]), A1=np.array(model.A1[j]))
-            _lateral_part(outs[i], one, specs[i], asm, conds[i][0], conds[i][1], conds[i][2], lam=lam[j])
+            _lateral_part(outs[i], one, specs[i], asm, *conds[i], lam=lam[j], tau_s=taus[i], variance=variance)
     return outs
 
 
@@ -291,29 +295,44 @@ def _lateral_condition(vehicle, altitude_m, mach, alpha_deg, assumptions, alpha_
     return al_lat, elevator, trim_note
 
 
-def _lateral_part(out: dict, model, spec, assumptions, al_lat, elevator, trim_note, lam=None) -> None:
+def _lateral_part(
+    out: dict, model, spec, assumptions, al_lat, elevator, trim_note, lam=None, tau_s=None, variance=1.0
+) -> None:
     """The lateral part of :func:`predicted_growth`, added to ``out``: the lateral model's k (at one
-    condition), its unforced roots (``lam``: their eigenvalues when already computed) and the
-    mechanisms."""
+    condition; broadband: the small-noise formula with the OU ``tau_s`` [s] and ``variance``), its
+    unforced roots (``lam``: their eigenvalues when already computed) and the mechanisms."""
     scale = spec.peak_scale if spec is not None else 0.0
     lam = np.asarray(model.eigenvalues() if lam is None else lam)
     out["k_lateral_unforced"] = float(np.max(lam.real) / math.log(10.0))
     out["lateral_alpha_deg"] = al_lat
     out["lateral_elevator_deg"] = float(0.0 if elevator is None else elevator)
+    tau = None if spec is None or spec.model != "broadband" else (spec.tau_s if spec.tau_s is not None else tau_s)
     if spec is None or spec.model in ("sine", "sine-additive"):
         f = spec.freq_hz if spec is not None else 1.0
         s = scale if spec is not None and spec.parametric else 0.0
         out["k_lateral"] = float(model.growth_rate(f, s))
         out["lateral_note"] = f"4-state lateral model ({assumptions}{trim_note})"
         k_forced, forced_note = out["k_lateral"], "forced k of the lateral model"
-    else:
-        out["lateral_note"] = f"lateral model: single-frequency only, not {spec.model!r}"
-        k_forced = out["k_mathieu"] if out["k_mathieu"] is not None else 0.0
-        forced_note = (
-            "forced k of the 1-DOF equation (the lateral model is single-frequency only)"
-            if out["k_mathieu"] is not None
-            else "no forced k (unforced roots only)"
+    elif spec.model == "multi-sine":
+        res = model.multi_frequency_growth_rate(
+            list(spec.freqs_hz), list(spec.amplitudes), phases_rad=spec.phases_rad, scale=scale
         )
+        out["k_lateral"] = float(res.k)
+        out["lateral_note"] = f"4-state lateral model, multi-sine ({res.method}; {assumptions}{trim_note})"
+        k_forced, forced_note = out["k_lateral"], "forced k of the lateral model"
+    elif tau is not None:
+        sn = model.small_noise_lyapunov(float(tau), scale, variance=float(variance))
+        out["k_lateral"] = float(sn.k_log10_per_s)
+        verdict = "valid" if bool(sn.valid) else "NOT valid: use LateralModel.lyapunov_broadband"
+        out["lateral_note"] = (
+            f"4-state small-noise Lyapunov exponent, OU tau = {float(tau):.3g} s, validity ratio "
+            f"{float(sn.validity_ratio):.3g} ({verdict}; {assumptions}{trim_note})"
+        )
+        k_forced, forced_note = out["k_lateral"], "forced k of the lateral model"
+    else:
+        out["lateral_note"] = "broadband: no tau_s"
+        k_forced = out["k_mathieu"] if out["k_mathieu"] is not None else 0.0
+        forced_note = "no forced k (unforced roots only)"
     out["mechanism_linear"] = str(linear_mechanism(lam, k_forced))
     out["mechanism_linear_note"] = (
         f"unforced roots of the 4-state lateral model ({assumptions}{trim_note}) and the {forced_note}"
