@@ -44,12 +44,24 @@ def test_small_noise_of_the_paper_model_is_the_1dof_formula(paper_model):
     m = lateral.linear_model(
         load_vehicle("htv2_like"), np.array([6.0, 8.0, 10.0]), np.array([20000.0, 30000.0, 20000.0]), 0.0, "paper"
     )
-    for scale, tau in ((1.0, 2.4e-4), (40.0, 0.02), (10.0, 0.3)):
+    for scale, tau, valid in ((1.0, 2.4e-4, True), (40.0, 0.02, True), (10.0, 0.3, False)):
         got = m.small_noise_lyapunov(tau, scale)
         want = mathieu.asymptotic_lyapunov(m.coefficients.a, scale * m.coefficients.b, {"model": "ou", "tau_s": tau})
         np.testing.assert_allclose(got.k_log10_per_s, want, rtol=1e-12, atol=0.0)
         np.testing.assert_array_equal(got.k_unforced_log10_per_s, 0.0)
-        assert np.all(got.valid)
+        assert bool(got.valid[2]) == valid  # 20 km, Mach 10: the point the next test checks
+
+
+@pytest.mark.slow
+def test_a_slow_noise_breaks_the_small_noise_formula_and_it_says_so(paper_model):
+    """The 1-DOF oscillator at scale 10, tau 0.3 s: rho is small (0.007) but the Kubo number
+    alpha tau is 0.41 (the noise turns the oscillator's phase within one correlation time); the
+    formula (+0.0098) is 47 % below the 1-DOF Monte Carlo (+0.0144 +- 0.0009)."""
+    a, b = paper_model.coefficients.a, paper_model.coefficients.b
+    sn = paper_model.small_noise_lyapunov(0.3, 10.0)
+    assert float(sn.validity_ratio) < 0.01 and float(sn.kubo_number) > 0.3 and not bool(sn.valid)
+    mc = mathieu.lyapunov_broadband(a, 10.0 * b, {"model": "ou", "tau_s": 0.3}, 400.0, 32, seed=5, dt_s=2e-3)
+    assert float(mc.k) - float(sn.k_log10_per_s) > 3.0 * float(mc.stderr)
 
 
 def test_small_noise_with_variance_scales_the_shift(low_fins):
@@ -148,6 +160,28 @@ def test_small_noise_fails_where_its_ratio_says_invalid(low_fins):
     assert not bool(bad.valid) and float(bad.validity_ratio) > 0.2
     mc_bad = low_fins.lyapunov_broadband(0.02, 200.0, duration_s=40.0, n_paths=16, seed=100)
     assert float(bad.k_log10_per_s) - float(mc_bad.k) > 5.0 * float(mc_bad.stderr)
+
+
+@pytest.mark.slow
+def test_slow_noise_invalid_and_the_frozen_limit(low_fins):
+    """Where the noise is slow the small-noise formula fails (and says so) and the frozen,
+    quasi-static average E_g[max Re eig(A0 + s g A1)] takes over; where it is fast the frozen
+    average is wrong.  Low fins, 20 km: scale 25, tau 0.1 s (Kubo 0.22): formula -1.3999, MC
+    -1.3914 +- 0.0019; scale 100, tau 0.5 and 2 s: frozen -0.5405, MC -0.541 +- 0.032 and
+    -0.497 +- 0.056; scale 100, tau 0.02 s: frozen -0.54, MC -0.925."""
+    sn = low_fins.small_noise_lyapunov(0.1, 25.0)
+    assert not bool(sn.valid) and float(sn.validity_ratio) < 0.05  # rho alone would call it valid
+    mc = low_fins.lyapunov_broadband(0.1, 25.0, duration_s=100.0, n_paths=32, seed=9)
+    assert float(mc.k) - float(sn.k_log10_per_s) > 3.0 * float(mc.stderr)
+    for tau in (0.5, 2.0):
+        sn = low_fins.small_noise_lyapunov(tau, 100.0)
+        mc = low_fins.lyapunov_broadband(tau, 100.0, duration_s=200.0, n_paths=16, seed=3000)
+        assert not bool(sn.valid) and float(sn.noise_slowness) > 10.0
+        assert abs(float(mc.k) - float(sn.k_frozen_log10_per_s)) <= 3.0 * float(mc.stderr)
+        assert float(mc.k) - float(sn.k_log10_per_s) > 5.0 * float(mc.stderr)
+    fast = low_fins.small_noise_lyapunov(0.02, 100.0)
+    mc = low_fins.lyapunov_broadband(0.02, 100.0, duration_s=100.0, n_paths=16, seed=3000)
+    assert float(fast.k_frozen_log10_per_s) - float(mc.k) > 10.0 * float(mc.stderr)
 
 
 @pytest.mark.slow

@@ -326,7 +326,8 @@ def _lateral_part(
         verdict = "valid" if bool(sn.valid) else "NOT valid: use LateralModel.lyapunov_broadband"
         out["lateral_note"] = (
             f"4-state small-noise Lyapunov exponent, OU tau = {float(tau):.3g} s, validity ratio "
-            f"{float(sn.validity_ratio):.3g} ({verdict}; {assumptions}{trim_note})"
+            f"{float(sn.validity_ratio):.3g}, Kubo number {float(sn.kubo_number):.3g} ({verdict}; "
+            f"{assumptions}{trim_note})"
         )
         k_forced, forced_note = out["k_lateral"], "forced k of the lateral model"
     else:

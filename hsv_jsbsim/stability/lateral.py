@@ -152,7 +152,8 @@ class DampedMathieu:
         return mathieu.growth_rate(self.a, np.asarray(scale, dtype=float) * self.b, freq_hz, damping=self.damping)
 
 
-#: :meth:`LateralModel.small_noise_lyapunov` calls its formula valid where the validity ratio is below this.
+#: :meth:`LateralModel.small_noise_lyapunov` calls its formula valid where the validity ratio is below
+#: this and the Kubo number below 0.2 (:func:`hsv_jsbsim.stability._core.broadband.linear_small_noise`).
 SMALL_NOISE_VALID_RATIO = 0.1
 
 
@@ -161,9 +162,14 @@ class SmallNoiseLyapunov:
     """Result of :meth:`LateralModel.small_noise_lyapunov` (arrays of the condition shape).
 
     ``k_log10_per_s``: the small-noise Lyapunov exponent; ``k_unforced_log10_per_s``: Re lam_1 /
-    ln 10 of the dominant root it shifts [log10/s]; ``validity_ratio``: the size of the
-    second-order terms over the spectral gap (``linear_small_noise``); ``valid``: ratio below
-    :data:`SMALL_NOISE_VALID_RATIO`; ``tau_s`` [s], ``variance`` of the OU process.
+    ln 10 of the dominant root it shifts [log10/s]; ``validity_ratio``: rho, the size of the
+    second-order terms over the spectral gap; ``kubo_number``: K = alpha tau, the modulation's
+    rate on the dominant mode times the correlation time; ``valid``: rho below
+    :data:`SMALL_NOISE_VALID_RATIO` and K below 0.2 (see
+    :func:`hsv_jsbsim.stability._core.broadband.linear_small_noise`); ``noise_slowness``:
+    kappa = tau min|lam_1 - lam_j|; ``k_frozen_log10_per_s``: the quasi-static limit
+    E_g[max Re eig(A0 + scale g A1)] / ln 10 that a noise slower than every time scale of the
+    model approaches (a diagnostic); ``tau_s`` [s], ``variance`` of the OU process.
     """
 
     k_log10_per_s: np.ndarray
@@ -172,6 +178,9 @@ class SmallNoiseLyapunov:
     valid: np.ndarray
     tau_s: np.ndarray
     variance: np.ndarray
+    kubo_number: np.ndarray
+    noise_slowness: np.ndarray
+    k_frozen_log10_per_s: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -334,14 +343,17 @@ class LateralModel:
         if np.any(var <= 0):
             raise InputError(f"variance must be positive, got {variance!r}")
         A0, A1 = self._stack(check_finite("scale", scale))
-        lam, lam0, rho = _bb.linear_small_noise(A0, A1, tau, var)
+        r = _bb.linear_small_noise(A0, A1, tau, var)
         return SmallNoiseLyapunov(
-            k_log10_per_s=_out(lam / _LN10),
-            k_unforced_log10_per_s=_out(lam0 / _LN10),
-            validity_ratio=_out(rho),
-            valid=np.asarray(rho) < SMALL_NOISE_VALID_RATIO,
+            k_log10_per_s=_out(r["lambda_per_s"] / _LN10),
+            k_unforced_log10_per_s=_out(r["lambda_unforced_per_s"] / _LN10),
+            validity_ratio=_out(r["rho"]),
+            valid=_out(r["valid"]) if np.ndim(r["valid"]) else bool(r["valid"]),
             tau_s=_out(tau),
             variance=_out(var),
+            kubo_number=_out(r["kubo"]),
+            noise_slowness=_out(r["kappa"]),
+            k_frozen_log10_per_s=_out(r["lambda_frozen_per_s"] / _LN10),
         )
 
     def multi_frequency_growth_rate(

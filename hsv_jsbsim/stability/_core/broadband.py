@@ -390,12 +390,26 @@ def linear_small_noise(A0, A1, tau_s, variance=1.0):
     4-state form here is derived for this project and checked against :func:`linear_lyapunov`
     (tests/test_broadband_lateral.py).
 
-    Validity: the ratio rho = variance sum_{j != 1} |C_1j C_j1| |tau / (1 + (lam_1 - lam_j) tau)| / gap,
-    gap the smallest |Re(lam_1 - lam_j)| over the coupled other roots (2 |Im lam_1| for the
-    conjugate of a pair), must be small (rho < 0.1 is called valid).
+    Validity, two conditions (measured against :func:`linear_lyapunov`, docs/lateral.md):
+
+    * rho = variance sum_{j != 1} |C_1j C_j1| |tau / (1 + (lam_1 - lam_j) tau)| / gap, gap the
+      smallest |Re(lam_1 - lam_j)| over the coupled other roots (2 |Im lam_1| for the conjugate of
+      a pair): the second-order terms small against the gap (rho < 0.1);
+    * the Kubo number K = alpha tau, alpha = sqrt(variance) max(|C_11|, max_j sqrt|C_1j C_j1|)
+      the modulation's rate on the dominant mode: the noise must not turn or damp that mode much
+      within one correlation time (K < 0.2).  This is the expansion parameter alpha tau_c of van
+      Kampen's cumulant expansion (Physica 74, 215 and 239, 1974); a slow noise (large tau) breaks
+      it however small rho, through the phase diffusion of the Dutch-roll pair (Im C_11).
+
+    Diagnostics: kappa = tau min_j |lam_1 - lam_j| (the noise's slowness against the modes it
+    couples) and the quasi-static limit E_g[max Re eig(A0 + sqrt(variance) g A1)] (g ~ N(0, 1),
+    Gauss-Hermite), the growth of frozen systems averaged over the noise, which a noise slower
+    than every time scale of the model approaches (kappa >> 1).
 
     ``A0``, ``A1`` (..., n, n) [1/s] broadcast; ``tau_s`` [s] and ``variance`` scalars or arrays of
-    the condition shape.  Returns ``(lambda [1/s], lambda_unforced = Re lam_1 [1/s], rho)``.
+    the condition shape.  Returns a dict of arrays: ``lambda_per_s`` (the formula),
+    ``lambda_unforced_per_s`` (Re lam_1), ``rho``, ``kubo``, ``kappa``, ``lambda_frozen_per_s``
+    and ``valid`` (bool) [1/s for the rates].
     """
     A0, A1 = np.broadcast_arrays(np.asarray(A0, dtype=float), np.asarray(A1, dtype=float))
     n = A0.shape[-1]
@@ -427,4 +441,30 @@ def linear_small_noise(A0, A1, tau_s, variance=1.0):
     size = var * np.sum(np.where(coupled, prod * np.abs(tau_e / (1.0 + (lam1[..., None] - lam) * tau_e)), 0.0), axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         rho = np.where(gap > 0, size / gap, np.where(size > 0, np.inf, 0.0))
-    return lam_top, lam1.real, rho
+        dist = np.abs(lam1[..., None] - lam)
+        kappa = tau * np.min(np.where(coupled, dist, np.inf), axis=-1)
+        c11 = np.abs(np.take_along_axis(c1j, idx[..., None], axis=-1)[..., 0])
+        alpha = np.sqrt(var) * np.maximum(c11, np.sqrt(np.max(np.where(coupled, prod, 0.0), axis=-1)))
+        kubo = alpha * tau
+    nodes, weights = np.polynomial.hermite_e.hermegauss(_FROZEN_NODES)
+    weights = weights / weights.sum()
+    g = np.sqrt(var)[..., None, None, None] * nodes[:, None, None]  # (..., nodes, 1, 1)
+    top = np.max(np.linalg.eigvals(A0[..., None, :, :] + g * A1[..., None, :, :]).real, axis=-1)
+    valid = (rho < SMALL_NOISE_RHO_MAX) & (kubo < SMALL_NOISE_KUBO_MAX)
+    return {
+        "lambda_per_s": lam_top,
+        "lambda_unforced_per_s": lam1.real,
+        "rho": rho,
+        "kubo": kubo,
+        "kappa": kappa,
+        "lambda_frozen_per_s": np.sum(weights * top, axis=-1),
+        "valid": valid,
+    }
+
+
+#: Gauss-Hermite nodes of the frozen average in :func:`linear_small_noise`
+_FROZEN_NODES = 40
+#: :func:`linear_small_noise` is valid where rho is below this ...
+SMALL_NOISE_RHO_MAX = 0.1
+#: ... and its Kubo number below this
+SMALL_NOISE_KUBO_MAX = 0.2
