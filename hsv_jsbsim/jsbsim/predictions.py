@@ -240,7 +240,8 @@ def predicted_growth_batch(
         lam = np.asarray(model.eigenvalues())
         for j, i in enumerate(idx):
             one = replace(model, A0=np.array(model.A0[j]), A1=np.array(model.A1[j]))
-            _lateral_part(outs[i], one, specs[i], asm, *conds[i], lam=lam[j], tau_s=taus[i], variance=variance)
+            al_i, el_i, note_i = conds[i]
+            _lateral_part(outs[i], one, specs[i], asm, al_i, el_i, note_i, lam=lam[j], tau_s=taus[i], variance=variance)
     return outs
 
 

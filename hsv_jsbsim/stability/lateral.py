@@ -175,7 +175,7 @@ class SmallNoiseLyapunov:
     k_log10_per_s: np.ndarray
     k_unforced_log10_per_s: np.ndarray
     validity_ratio: np.ndarray
-    valid: np.ndarray
+    valid: np.ndarray  #: bool array (0-d for one condition: ``bool(valid)``)
     tau_s: np.ndarray
     variance: np.ndarray
     kubo_number: np.ndarray
@@ -348,7 +348,7 @@ class LateralModel:
             k_log10_per_s=_out(r["lambda_per_s"] / _LN10),
             k_unforced_log10_per_s=_out(r["lambda_unforced_per_s"] / _LN10),
             validity_ratio=_out(r["rho"]),
-            valid=_out(r["valid"]) if np.ndim(r["valid"]) else bool(r["valid"]),
+            valid=np.asarray(r["valid"], dtype=bool),
             tau_s=_out(tau),
             variance=_out(var),
             kubo_number=_out(r["kubo"]),
