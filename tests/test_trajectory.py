@@ -207,7 +207,7 @@ def test_stability_along_constant_condition_default_vehicle():
 
 def test_forced_growth_on_the_paper_model_is_the_1dof_equation():
     # assumptions="paper" is beta'' + (a + b g) beta = 0 exactly: the 4-state Floquet k is the
-    # Hill-method 1-DOF k, and the broadband method (damped_mathieu projection, c = 0) is the
+    # Hill-method 1-DOF k, and the 4-state small-noise broadband exponent is the 1-DOF
     # small-noise formula on the paper's a, b (independent routes to one number)
     from hsv_jsbsim.prms.signals import FluctuationSpec
     from hsv_jsbsim.stability import mathieu
@@ -216,17 +216,17 @@ def test_forced_growth_on_the_paper_model_is_the_1dof_equation():
     model = linear_model("htv2_like", np.array([8.0, 10.0]), np.array([25000.0, 30000.0]), 1.0, "paper")
     a, b = model.coefficients.a, model.coefficients.b
     sine = FluctuationSpec.from_dict({"model": "sine", "freq_hz": 1.0, "scale": 3.0})
-    k, method = tr.forced_growth(model, sine)
-    assert method == "floquet 4-state"
+    k, method, valid = tr.forced_growth(model, sine)
+    assert method == "floquet 4-state" and valid.all()
     np.testing.assert_allclose(k, mathieu.growth_rate(a, 3.0 * b, 1.0), atol=1e-7)
     bb = FluctuationSpec.from_dict({"model": "broadband", "scale": 50.0})
-    k, method = tr.forced_growth(model, bb, tau_s=0.01)
-    assert method.startswith(tr.BROADBAND_METHOD)
+    k, method, valid = tr.forced_growth(model, bb, tau_s=0.01)
+    assert method == tr.BROADBAND_METHOD and valid.shape == k.shape
     ref = mathieu.asymptotic_lyapunov(a, 50.0 * b, {"model": "ou", "tau_s": 0.01, "variance": 1.0})
     assert np.all(ref > 0)
     np.testing.assert_allclose(k, ref, rtol=1e-6)
     with pytest.raises(InputError, match="tau_s"):
         tr.forced_growth(model, bb)
-    k0, method = tr.forced_growth(model, None)
+    k0, method, _ = tr.forced_growth(model, None)
     assert method == "unforced"
     np.testing.assert_allclose(k0, np.linalg.eigvals(model.A0).real.max(-1) / LN10)

@@ -38,6 +38,21 @@ def test_public_names():
     assert hsv_jsbsim.run_trajectory is run_trajectory
 
 
+def test_a_broadband_run_and_its_baseline_share_one_drawn_seed():
+    """Without a seed both runs get one drawn seed: the same noise, so before the first kick (3 s)
+    the free response is exactly 0 (with a fresh seed each it was 1e-7..1e-6 deg, and the
+    kicks' decays sank into that difference)."""
+    run = run_trajectory(GLIDE_KICKS, {"model": "broadband", "scale": 100.0}, duration_s=3.5)
+    seed = run.history.attrs["seed"]
+    assert isinstance(seed, int) and run.baseline.attrs["seed"] == seed
+    t = run.history["time_s"].to_numpy()
+    before = t < 2.99
+    diff = run.history["beta_deg"].to_numpy()[before] - run.baseline["beta_deg"].to_numpy()[before]
+    assert before.sum() > 1000 and np.all(diff == 0.0)
+    after = t > 3.1
+    assert np.abs(run.history["beta_deg"].to_numpy()[after] - run.baseline["beta_deg"].to_numpy()[after]).max() > 1e-3
+
+
 @pytest.mark.slow
 def test_glide_kicks_first_30_s_agree_with_the_frozen_model():
     """The default vehicle from 50 km (k about -1.08 log10/s, a real least-stable root): every

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from hsv_jsbsim.errors import InputError
@@ -84,6 +85,7 @@ def run_trajectory(
     script_path : path of a JSBSim script (e.g. ``scripts/htv2_like_glide_50km_to_20km_kicks.xml``).
     fluctuation, seed : the injection (:func:`hsv_jsbsim.jsbsim.simulation.run_script`); the baseline
         gets the same (a broadband run the same g sequence, so the difference is the free response).
+        ``seed=None`` draws one seed for both runs (kept in ``history.attrs["seed"]``).
     root_dir : JSBSim root (default: the folder above ``scripts/``).
     baseline : ``"auto"`` (:func:`baseline_script`; none found: no baseline, and the notes say so),
         ``"none"``/None, or a script path.
@@ -109,6 +111,10 @@ def run_trajectory(
     if base_path is not None and base_path.resolve() == p.resolve():
         raise InputError(f"the baseline {str(base_path)!r} is the script itself")
     kw = dict(root_dir=root_dir, beta_limit_deg=beta_limit_deg, duration_s=duration_s)
+    if history is None and seed is None:
+        # one seed for both runs: with a fresh one each, a broadband run and its baseline would
+        # get different noise and their difference would not be the free response
+        seed = int(np.random.SeedSequence().generate_state(1)[0])
     if history is None:
         history = run_script(p, fluctuation, seed, record_properties=COMMAND_PROPERTIES, **kw)
         fl_used = fluctuation

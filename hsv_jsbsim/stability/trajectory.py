@@ -6,8 +6,9 @@ as it flies.  :func:`stability_along` compares, along such a run's time history,
 * the **frozen-time predictions** at instants every ``sample_s``: the 4-state lateral model
   (:func:`hsv_jsbsim.stability.lateral.linear_model`, one vectorised call for all instants) at
   the instant's Mach, altitude, angle of attack and elevator deflection, its least-stable root,
-  the unforced k, the forced k (:func:`forced_growth`: Floquet for a sine, the small-noise
-  formula for broadband), the paper's 1-DOF a, b and k, the Dutch-roll frequency and damping,
+  the unforced k, the forced k (:func:`forced_growth`: Floquet for a sine, the 4-state
+  monodromy for a multi-sine, the 4-state small-noise Lyapunov exponent for broadband, with its
+  validity flag), the paper's 1-DOF a, b and k, the Dutch-roll frequency and damping,
   the mechanism (:func:`hsv_jsbsim.stability.mechanism.linear_mechanism`, then
   ``control_saturation`` where the surface demand exceeds 1, as
   :func:`hsv_jsbsim.stability.lateral.classify_conditions` decides it) and the slow-variation
@@ -124,7 +125,7 @@ FLOOR_DECADES = 3.0
 #: A free segment shorter than this [s] after the settle and floor cuts is not fitted.
 MIN_SEGMENT_S = 1.0
 #: The broadband forced k used (:func:`forced_growth`), written in the ``k_forced_method`` column.
-BROADBAND_METHOD = "small-noise 1-DOF (damped Mathieu of the Dutch-roll mode, unit variance)"
+BROADBAND_METHOD = "small-noise 4-state (second-order averaging, OU process of unit variance)"
 
 _LN10 = math.log(10.0)
 _INSTANT_COLUMNS = ("mach", "altitude_m", "alpha_deg", "phi_deg", "elevator_pos_deg", "qbar_Pa")
@@ -261,55 +262,37 @@ def adiabatic_correction(time_s, A0):
 
 # ------------------------------------------------------------------------------ predictions
 def forced_growth(model, spec, tau_s=None):
-    """(k_forced [log10/s] array, method str) of the 4-state ``model`` under the fluctuation ``spec``.
+    """(k_forced [log10/s], method str, valid bool array) of the 4-state ``model`` under ``spec``.
 
     * none or ``sine-additive`` (a forced, not parametric, term): the unforced k;
     * ``sine``: the Floquet k of the 4-state model at ``spec.peak_scale``
       (:meth:`~hsv_jsbsim.stability.lateral.LateralModel.growth_rate`);
-    * ``multi-sine`` with one frequency: the same at ``peak_scale`` times its amplitude; with
-      several, the damped 1-DOF equation of the Dutch-roll mode
-      (:meth:`~hsv_jsbsim.stability.lateral.LateralModel.damped_mathieu`) under
-      :func:`hsv_jsbsim.stability.mathieu.multi_frequency_growth_rate`;
-    * ``broadband``: :data:`BROADBAND_METHOD`: the Dutch-roll exponent plus the small-noise shift
-      b^2 Phi(2 sqrt a)/(8 a) of :func:`hsv_jsbsim.stability.mathieu.asymptotic_lyapunov`
-      (OU spectrum with ``tau_s``, unit variance of g, valid below pi/dt), and no less than the
-      unforced k (a slower real root is not moved by a small noise on the beta column).
-
-    Where there is no oscillatory pair (an overdamped model) the 1-DOF methods fall back to the
-    unforced k, and the method says so.  This is the one function to switch when the 4-state
-    broadband/multi-sine exponents exist.
+    * ``multi-sine``: the 4-state monodromy over the common period (a finite-time exponent when
+      the frequencies are incommensurate,
+      :meth:`~hsv_jsbsim.stability.lateral.LateralModel.multi_frequency_growth_rate`);
+    * ``broadband``: :data:`BROADBAND_METHOD`, the 4-state small-noise Lyapunov exponent under the
+      OU process of correlation time ``tau_s`` and unit variance (JSBSim's injection,
+      :meth:`~hsv_jsbsim.stability.lateral.LateralModel.small_noise_lyapunov`); ``valid`` is its
+      validity flag (the second-order terms small against the spectral gap and a Kubo number
+      below 0.2), True for the other methods.
     """
     lam = np.asarray(model.eigenvalues())
     k_unf = lam.real.max(axis=-1) / _LN10
+    yes = np.ones(np.shape(k_unf), dtype=bool)
     if spec is None or spec.model == "sine-additive":
-        return k_unf, "unforced" if spec is None else "unforced (forced, not parametric, term)"
-    if spec.model == "sine" or (spec.model == "multi-sine" and len(spec.freqs_hz) == 1):
-        f = spec.freq_hz if spec.model == "sine" else spec.freqs_hz[0]
-        amp = spec.peak_scale * (1.0 if spec.model == "sine" else spec.amplitudes[0])
-        return np.asarray(model.growth_rate(f, amp), dtype=float), "floquet 4-state"
-    dm = model.damped_mathieu()
-    a, b, c = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (dm.a, dm.b, dm.damping))
-    ok = np.isfinite(a) & np.isfinite(b) & np.isfinite(c) & (a > 0)
-    k = np.array(np.broadcast_to(k_unf, a.shape), dtype=float)
+        return k_unf, ("unforced" if spec is None else "unforced (forced, not parametric, term)"), yes
+    if spec.model == "sine":
+        return np.asarray(model.growth_rate(spec.freq_hz, spec.peak_scale), dtype=float), "floquet 4-state", yes
     if spec.model == "broadband":
         if tau_s is None:
             raise InputError("a broadband fluctuation needs tau_s (the run's attrs['tau_s'])")
-        if np.any(ok):
-            shift = mathieu.asymptotic_lyapunov(
-                a[ok], spec.scale * b[ok], {"model": "ou", "tau_s": float(tau_s), "variance": 1.0}
-            )
-            k_dr = -c[ok] / (2.0 * _LN10) + np.asarray(shift, dtype=float)
-            k[ok] = np.maximum(k[ok], k_dr)
-        method = BROADBAND_METHOD
-    else:
-        amps = [spec.peak_scale * float(x) * b[ok] for x in spec.amplitudes]
-        if np.any(ok):
-            res = mathieu.multi_frequency_growth_rate(a[ok], amps, spec.freqs_hz, spec.phases_rad, damping=c[ok])
-            k[ok] = np.maximum(k[ok], np.asarray(res.k, dtype=float))
-        method = "multi-sine 1-DOF (damped Mathieu of the Dutch-roll mode)"
-    if not np.all(ok):
-        method += "; the unforced k where there is no oscillatory pair"
-    return k.reshape(np.shape(k_unf)), method
+        sn = model.small_noise_lyapunov(float(tau_s), spec.scale, variance=1.0)
+        k = np.broadcast_to(np.asarray(sn.k_log10_per_s, dtype=float), np.shape(k_unf))
+        valid = np.broadcast_to(np.asarray(sn.valid, dtype=bool), np.shape(k_unf))
+        return np.array(k), BROADBAND_METHOD, np.array(valid)
+    res = model.multi_frequency_growth_rate(spec.freqs_hz, spec.amplitudes, spec.phases_rad, scale=spec.peak_scale)
+    k = np.broadcast_to(np.asarray(res.k, dtype=float), np.shape(k_unf))
+    return np.array(k), "multi-sine 4-state", yes
 
 
 def _paper_k(a, b, spec, tau_s):
@@ -343,7 +326,9 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
     Columns added: ``lambda_slow_re_per_s, lambda_slow_im_rad_s, mode_gap_per_s`` (Re lambda_s
     minus the largest real part of the other roots [1/s]: the rate at which the other modes die
     out relative to it), ``k_unforced_log10_per_s,
-    k_forced_log10_per_s, k_forced_method, a_per_s2, b_per_s2, k_mathieu_log10_per_s,
+    k_forced_log10_per_s, k_forced_method, k_forced_valid`` (whether the forced k's method holds
+    there: the small-noise formula's validity for broadband, True otherwise), ``a_per_s2, b_per_s2,
+    k_mathieu_log10_per_s,
     N_betaf_Nm, dutch_roll_freq_hz, dutch_roll_zeta, mechanism, surface_demand, eps_adiabatic,
     delta_period`` (:func:`slow_variation`) and ``A_rate_per_s`` (:func:`matrix_rate`).
     """
@@ -386,6 +371,7 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
         "A_rate_per_s": nan.copy(),
     }
     mech = np.full(n, "", dtype=object)
+    valid = np.zeros(n, dtype=bool)
     method = ""
     if np.any(ok):
         model = linear_model(vehicle, M[ok], H[ok], A[ok], "full", elevator_deg=E[ok])
@@ -407,7 +393,7 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
         own = (np.abs(lam - lam_s[:, None]) <= tol) | (np.abs(lam - np.conj(lam_s)[:, None]) <= tol)
         gap = lam_s.real - np.where(own, -np.inf, lam.real).max(axis=-1)
         k_unf = lam.real.max(axis=-1) / _LN10
-        k_f, method = forced_growth(model, spec, tau_s)
+        k_f, method, k_valid = forced_growth(model, spec, tau_s)
         dm = model.damped_mathieu()
         a_p = np.asarray(model.coefficients.a, dtype=float)
         b_p = Nf / float(mc.Iz) - np.radians(A[ok]) * Lf / float(mc.Ix)
@@ -440,9 +426,11 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
         for key, v in vals.items():
             cols[key][ok] = np.asarray(v, dtype=float)
         mech[ok] = m_lin
+        valid[ok] = k_valid
     for key, v in cols.items():
         out[key] = v
     out["k_forced_method"] = method
+    out["k_forced_valid"] = valid
     out["mechanism"] = mech
     return out
 
