@@ -14,13 +14,22 @@ waits for it (and raises what its start raised); :meth:`~SharedCluster.close` st
 also when the command is interrupted (Ctrl-C, SIGTERM: the main thread's clean-up waits for a
 start in progress, then closes).  Every part uses the same worker processes, each with its own
 JSBSim FDMs (:class:`hsv_jsbsim.jsbsim.fdm.FDMPool`, bit for bit the runs of a fresh FDM).
+
+The worker processes are forked from one fork server per command (:func:`start_forkserver`,
+Dask's ``forkserver`` multiprocessing method) that has imported distributed, JSBSim and the
+package once (:mod:`hsv_jsbsim.batch.forkserver_preload`): a worker starts in a fraction of a
+second instead of importing them itself (1.5-2 s of CPU each).  A command starts the server
+as early as it can (``hsv reproduce`` and ``hsv mc run`` before their own imports), so that it
+imports while the command does.
 """
 
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import os
 import shutil
+import signal
 import tempfile
 import threading
 import time
@@ -35,7 +44,39 @@ __all__ = [
     "check_workers_option",
     "simulate_many",
     "Background",
+    "start_forkserver",
+    "FORKSERVER_PRELOAD",
 ]
+
+#: The module the fork server of the workers imports (:mod:`hsv_jsbsim.batch.forkserver_preload`).
+FORKSERVER_PRELOAD = "hsv_jsbsim.batch.forkserver_preload"
+_forkserver_lock = threading.Lock()
+
+
+def start_forkserver() -> bool:
+    """Start this process's multiprocessing fork server, preloaded with
+    :data:`FORKSERVER_PRELOAD`, unless it runs already; return True if it runs.  It returns at
+    once: the server imports in the background (its first fork waits for that).  Callable from
+    any thread.
+
+    SIGINT is blocked in the calling thread while the server is spawned (as the standard
+    library's resource tracker does), so that the server starts with it blocked: a Ctrl-C
+    during the server's start-up is dropped once its preload ignores SIGINT and unblocks it (a
+    SIGTERM ends it at once, silently, as it ends a spawned worker).  Where there is no fork
+    server (not POSIX), nothing is started and False is returned (the workers are spawned)."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    from multiprocessing import forkserver
+
+    with _forkserver_lock:
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload([FORKSERVER_PRELOAD])
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            forkserver.ensure_running()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    return True
 
 
 def check_workers_option(workers) -> int | None:
@@ -55,10 +96,12 @@ def start_local_cluster(n_workers: int | None = None, dashboard: bool = True):
     from distributed import Client, LocalCluster
 
     n = n_workers or os.cpu_count() or 1
+    method = "forkserver" if start_forkserver() else "spawn"
     scratch = tempfile.mkdtemp(prefix="hsv-dask-")
     try:
-        # the scheduler's scratch space too (it takes dask's temporary-directory, not local_directory)
-        with dask.config.set({"temporary-directory": scratch}):
+        # the scheduler's scratch space too (it takes dask's temporary-directory, not local_directory);
+        # the workers forked from the preloaded fork server (module docstring)
+        with dask.config.set({"temporary-directory": scratch, "distributed.worker.multiprocessing-method": method}):
             cluster = LocalCluster(
                 n_workers=n,
                 threads_per_worker=1,

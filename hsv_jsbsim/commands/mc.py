@@ -79,7 +79,7 @@ def register(subparsers) -> None:
 
 
 def _run(args) -> int:
-    from hsv_jsbsim.batch.runner import run_study
+    from hsv_jsbsim.batch.cluster import start_forkserver
     from hsv_jsbsim.batch.study import load_study
 
     # SIGTERM, like Ctrl-C, keeps every finished run: hsv_jsbsim.cli raises it as a
@@ -88,6 +88,10 @@ def _run(args) -> int:
     # and an unwritable or full folder before Dask starts (room at least for the study's copy
     # and its manifest, which holds the study again)
     check_output_dir(args.out, needed_bytes=2 * len(study.source_text.encode()))
+    if args.scheduler is None:  # the local cluster's workers: their fork server imports meanwhile
+        start_forkserver()
+    from hsv_jsbsim.batch.runner import run_study
+
     outcome = run_study(
         study,
         args.out,

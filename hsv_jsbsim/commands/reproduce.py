@@ -45,11 +45,13 @@ def register(sub):
 
 
 def run(args):
-    from hsv_jsbsim.batch.cluster import check_workers_option  # inside: see hsv_jsbsim.commands._common
-    from hsv_jsbsim.report.reproduce import reproduce
+    from hsv_jsbsim.batch.cluster import check_workers_option, start_forkserver  # inside: see commands._common
 
     check_workers_option(args.workers)  # before the folder is made
     check_output_dir(args.out)
+    start_forkserver()  # the workers' fork server imports while this process does
+    from hsv_jsbsim.report.reproduce import reproduce
+
     jsbsim_console(args.verbose)
     path = reproduce(args.out, quick=args.quick, vehicle=args.vehicle, progress=not args.quiet, workers=args.workers)
     print(path)
