@@ -21,6 +21,13 @@ each, into fresh folders; the fastest of each is kept (the machine is shared).  
   time the client spent predicting (most of it while the worker flies the next runs); and the
   same share of the whole call, cluster start-up and shut-down included.
 
+The worker processes are forked from a preloaded fork server (:func:`hsv_jsbsim.batch.cluster.start_forkserver`,
+issue 17); the baseline in the same run spawns them (each imports the package itself:
+``WORKER_START_METHOD = "spawn"``, the code before), and its rows are printed beside
+(``spawn:``).  The fork server starts once per process: the first call of each method is printed
+on its own line (``first call``), since ``hsv mc run`` (one call per command) pays that start
+(it begins it before its own imports).
+
 Every number is a ratio of times measured in the same run.  Usage:
 ``python benchmarks/bench_montecarlo.py [--runs 40] [--duration 10] [--repeat 2]``.
 """
@@ -82,9 +89,11 @@ def machine_ceiling(n: int = 4_000_000) -> float:
     return serial / parallel
 
 
-def _once(study, out, workers):
+def _once(study, out, workers, method="forkserver"):
+    from hsv_jsbsim.batch import cluster
     from hsv_jsbsim.batch.runner import load_results, run_study
 
+    cluster.WORKER_START_METHOD = method
     t0 = time.perf_counter()
     outcome = run_study(study, out, workers=workers, progress=False)
     elapsed = time.perf_counter() - t0
@@ -112,32 +121,51 @@ def main(argv=None) -> int:
     n_alt = 5
     study = load_study(STUDY.format(duration=args.duration, n_alt=n_alt, n_mach=max(1, args.runs // n_alt)))
     tmp = Path(tempfile.mkdtemp(prefix="bench_mc_"))
-    best: dict[int, dict] = {}
+    best: dict[tuple[str, int], dict] = {}
+    first: dict[str, dict] = {}
+    methods = ("spawn", "forkserver")
     try:
         ceilings, ceiling_loads = [], []
         for rep in range(args.repeat):
             ceilings.append(machine_ceiling())
             ceiling_loads.append(os.getloadavg()[0])
-            for workers in (1, 2):
-                r = _once(study, tmp / f"w{workers}-{rep}", workers)
-                print(
-                    f"workers={workers} repeat={rep}: {study.n_runs} runs of {args.duration:g} s: "
-                    f"{r['elapsed']:.2f} s in all, start-up {r['startup']:.2f} s, run phase "
-                    f"{r['phase']:.2f} s; sum of JSBSim runs {r['sim']:.2f} s, of run_one "
-                    f"{r['run_one']:.2f} s, client predictions {r['predictions']:.2f} s; load {r['load']:.2f}"
-                )
-                if workers not in best or r["elapsed"] < best[workers]["elapsed"]:
-                    best[workers] = r
+            for method in methods:
+                for workers in (1, 2):
+                    r = _once(study, tmp / f"{method}-w{workers}-{rep}", workers, method)
+                    print(
+                        f"{method}: workers={workers} repeat={rep}: {study.n_runs} runs of {args.duration:g} s: "
+                        f"{r['elapsed']:.2f} s in all, start-up {r['startup']:.2f} s, run phase "
+                        f"{r['phase']:.2f} s; sum of JSBSim runs {r['sim']:.2f} s, of run_one "
+                        f"{r['run_one']:.2f} s, client predictions {r['predictions']:.2f} s; load {r['load']:.2f}"
+                    )
+                    first.setdefault(method, r)
+                    key = (method, workers)
+                    if key not in best or r["elapsed"] < best[key]["elapsed"]:
+                        best[key] = r
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    one, two = best[1], best[2]
     ceiling = max(ceilings)
-    speedup = one["elapsed"] / two["elapsed"]
+    for method in methods:
+        one, two = best[(method, 1)], best[(method, 2)]
+        speedup = one["elapsed"] / two["elapsed"]
+        tag = "" if method == "forkserver" else "spawn: "
+        print(
+            f"{tag}speedup_2_vs_1 = {speedup:.3f}   (whole call, workers {method}; target >= 1.85; machine_ceiling "
+            f"{ceiling:.3f}, efficiency {speedup / ceiling:.3f}); start-up 1 worker {one['startup']:.2f} s, "
+            f"2 workers {two['startup']:.2f} s"
+        )
+        print(f"{tag}speedup_2_vs_1_run_phase = {one['phase'] / two['phase']:.3f}")
+    for w in (1, 2):
+        print(
+            f"whole call, {w} worker{'s' if w > 1 else ''}: forkserver / spawn = "
+            f"{best[('forkserver', w)]['elapsed'] / best[('spawn', w)]['elapsed']:.3f}"
+        )
     print(
-        f"speedup_2_vs_1 = {speedup:.3f}   (whole call; target >= 1.85; machine_ceiling {ceiling:.3f}, "
-        f"efficiency {speedup / ceiling:.3f})"
+        f"first call of the process (1 worker; the fork server starts in it): forkserver "
+        f"{first['forkserver']['elapsed']:.2f} s (start-up {first['forkserver']['startup']:.2f} s), spawn "
+        f"{first['spawn']['elapsed']:.2f} s (start-up {first['spawn']['startup']:.2f} s)"
     )
-    print(f"speedup_2_vs_1_run_phase = {one['phase'] / two['phase']:.3f}")
+    one = best[("forkserver", 1)]
     print(
         f"machine_ceiling = {ceiling:.3f}   (two CPU-bound pure-Python processes side by "
         f"side vs one after the other, same run: the most any 2-worker run could gain now; "

@@ -46,7 +46,14 @@ __all__ = [
     "Background",
     "start_forkserver",
     "FORKSERVER_PRELOAD",
+    "WORKER_START_METHOD",
 ]
+
+#: How :func:`start_local_cluster` starts its worker processes: ``"forkserver"`` (forked from the
+#: preloaded fork server, :func:`start_forkserver`; spawned where there is none) or ``"spawn"``
+#: (each a fresh interpreter that imports the package itself: the old way, kept as the
+#: baseline of ``benchmarks/bench_montecarlo.py``).
+WORKER_START_METHOD = "forkserver"
 
 #: The module the fork server of the workers imports (:mod:`hsv_jsbsim.batch.forkserver_preload`).
 FORKSERVER_PRELOAD = "hsv_jsbsim.batch.forkserver_preload"
@@ -66,11 +73,15 @@ def start_forkserver() -> bool:
     server (not POSIX), nothing is started and False is returned (the workers are spawned)."""
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return False
-    from multiprocessing import forkserver
+    from multiprocessing import forkserver, resource_tracker
 
     with _forkserver_lock:
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload([FORKSERVER_PRELOAD])
+        # first the resource tracker that the server's start needs: starting it unblocks SIGINT
+        # in the calling thread afterwards (multiprocessing.resource_tracker), which would undo
+        # the block below
+        resource_tracker.ensure_running()
         old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
             forkserver.ensure_running()
@@ -96,7 +107,7 @@ def start_local_cluster(n_workers: int | None = None, dashboard: bool = True):
     from distributed import Client, LocalCluster
 
     n = n_workers or os.cpu_count() or 1
-    method = "forkserver" if start_forkserver() else "spawn"
+    method = "forkserver" if WORKER_START_METHOD == "forkserver" and start_forkserver() else "spawn"
     scratch = tempfile.mkdtemp(prefix="hsv-dask-")
     try:
         # the scheduler's scratch space too (it takes dask's temporary-directory, not local_directory);

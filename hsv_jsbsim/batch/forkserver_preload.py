@@ -16,10 +16,12 @@ import main; main(...)'``, where it is the first preload):
   unblocked once it is ignored.  The forked workers inherit the ignored SIGINT (and set it
   again in :mod:`hsv_jsbsim.batch.worker_signals`).  SIGTERM is left alone;
 * sets ``JSBSIM_DEBUG`` to 0 unless it is set (JSBSim's banner at every FDM otherwise);
-* imports what a worker needs: distributed's worker side, :mod:`hsv_jsbsim.batch.worker_signals`
-  and :mod:`hsv_jsbsim.batch.worker` (the JSBSim run and everything it imports).
+* imports what a worker needs: distributed's worker side, JSBSim,
+  :mod:`hsv_jsbsim.batch.worker_signals` and :mod:`hsv_jsbsim.batch.worker` (the JSBSim run and
+  everything it imports).
 
-Elsewhere (a process that is not such a fork server) importing it does nothing but import.
+Imported anywhere else (not from the fork server's ``main``, found on the call stack) it does
+nothing.
 """
 
 from __future__ import annotations
@@ -30,9 +32,15 @@ import sys
 
 
 def _in_forkserver() -> bool:
-    """True in the multiprocessing fork server's process (``python -c``, multiprocessing's
-    ``forkserver.main`` running)."""
-    return sys.argv == ["-c"] and "multiprocessing.forkserver" in sys.modules
+    """True when this import runs inside :func:`multiprocessing.forkserver.main` (the fork
+    server's preload), found on the call stack."""
+    frame = sys._getframe(1)
+    tail = os.path.join("multiprocessing", "forkserver.py")
+    while frame is not None:
+        if frame.f_code.co_name == "main" and frame.f_code.co_filename.endswith(tail):
+            return True
+        frame = frame.f_back
+    return False
 
 
 if _in_forkserver():
@@ -41,6 +49,7 @@ if _in_forkserver():
     os.environ.setdefault("JSBSIM_DEBUG", "0")
     import distributed.nanny  # the worker process's side of distributed
     import distributed.worker  # noqa: F401
+    import jsbsim  # noqa: F401 - imported where a run first needs it otherwise
 
     import hsv_jsbsim.batch.worker  # the run and what it imports
     import hsv_jsbsim.batch.worker_signals  # noqa: F401
