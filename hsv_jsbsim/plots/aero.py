@@ -9,6 +9,8 @@ beside the paper's.  The numbers it draws are computed by
 
 from __future__ import annotations
 
+from hsv_jsbsim.plots.layout import colorbar_beside, grid_margins
+
 __all__ = ["figure3"]
 
 
@@ -28,8 +30,10 @@ def figure3(data, vehicle_name: str):
     # the p_rms panels side by side, the envelope below at full width: at a page's text width the
     # legends stay readable (a single row of three panels shrinks them)
     n = len(surfaces)
-    fig = plt.figure(figsize=(10.0, 9.5), constrained_layout=True)
-    grid = fig.add_gridspec(2, n, height_ratios=(1.0, 0.9))
+    # a fixed layout (hsv_jsbsim.plots.layout); the envelope's colour bar in the right margin
+    fig = plt.figure(figsize=(10.0, 9.5), layout="none")
+    margins = grid_margins(fig, left=0.8, right=1.25, bottom=0.5, top=0.7, wspace=0.95, hspace=0.85, ncols=n, nrows=2)
+    grid = fig.add_gridspec(2, n, height_ratios=(1.0, 0.9), **margins)
     axes = [fig.add_subplot(grid[0, i]) for i in range(n)] + [fig.add_subplot(grid[1, :])]
     markers = "osd^v<>ph*"
     for ax, s, p in zip(axes[:n], surfaces, curves.prms_Pa, strict=True):
@@ -51,7 +55,7 @@ def figure3(data, vehicle_name: str):
         ax.legend(fontsize=8.5, ncol=2)
     ax = axes[-1]
     cs = ax.contourf(env.mach, env.altitude_m / 1e3, env.spl_db.T, levels=20, cmap="viridis")
-    fig.colorbar(cs, ax=ax, label="peak SPL on " + "/".join(surfaces) + " [dB re 20 uPa]")
+    colorbar_beside(fig, cs, ax, pad=0.45, label="peak SPL on " + "/".join(surfaces) + " [dB re 20 uPa]")
     ax.plot(
         env.peak_mach,
         env.peak_altitude_m / 1e3,

@@ -17,6 +17,7 @@ import numpy as np
 
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import make_output_dir, save_figure
+from hsv_jsbsim.plots.layout import colorbar_beside, panel_grid
 from hsv_jsbsim.stability import lateral
 
 #: Disagreement classes (value, label, colour) of the third column.
@@ -43,7 +44,9 @@ def maps_figure(ds, freq_hz):
         raise InputError(f"freq_hz {freq_hz!r} is not in the maps' frequencies {ds['freq'].values.tolist()}")
     sub = ds.sel(freq=freq_hz, method="nearest")
     eps = float(ds.attrs.get("k_neutral_log10_per_s", lateral.K_NEUTRAL))
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5), constrained_layout=True)
+    # a fixed layout (hsv_jsbsim.plots.layout): the colour bars of the first two columns sit in
+    # the gaps after them
+    fig, axes = panel_grid(2, 3, (15, 8.5), left=0.65, right=0.15, bottom=0.55, top=0.8, wspace=1.75, hspace=0.9)
     cmap_cls = mcolors.ListedColormap([c for _, _, c in CLASSES])
     norm_cls = mcolors.BoundaryNorm(np.arange(-0.5, len(CLASSES) + 0.5), len(CLASSES))
     rows = (
@@ -79,7 +82,7 @@ def maps_figure(ds, freq_hz):
             ax.set_title(f"k, {title}\n{cond}, {freq_hz:g} Hz", fontsize=9)
             ax.set_xlabel(xl)
             ax.set_ylabel(yl)
-            fig.colorbar(mesh, ax=ax, label="k [log10/s]")
+            colorbar_beside(fig, mesh, ax, label="k [log10/s]")
         ax = axes[r, 2]
         cls = _classes(kf, kp, eps)
         ax.pcolormesh(x, y, cls, cmap=cmap_cls, norm=norm_cls, shading="auto", rasterized=True)

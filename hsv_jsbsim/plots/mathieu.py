@@ -14,6 +14,7 @@ import numpy as np
 
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import atomic_output, make_output_dir, save_figure
+from hsv_jsbsim.plots.layout import colorbar_beside, panel_grid
 from hsv_jsbsim.stability import mathieu
 
 #: main-panel window of the paper's Figure 4 [1/s^2]
@@ -105,7 +106,6 @@ def stability_figure(
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
 
     freqs = [float(f) for f in np.atleast_1d(freqs_hz)]
     if not freqs:
@@ -120,7 +120,19 @@ def stability_figure(
         for p in points:
             if len(p) != 3:
                 raise InputError(f"each operating point must be (label, a, b), got {p!r}")
-    fig, axes = plt.subplots(len(freqs), 2, figsize=(10, 3.6 * len(freqs)), squeeze=False, constrained_layout=True)
+    # a fixed layout (hsv_jsbsim.plots.layout): each panel's colour bar in the gap right of it
+    fig, axes = panel_grid(
+        len(freqs),
+        2,
+        (10, 3.6 * len(freqs)),
+        left=0.65,
+        right=1.05,
+        bottom=0.5,
+        top=0.72,
+        wspace=1.65,
+        hspace=0.75,
+        squeeze=False,
+    )
     charts = {}
     letters = "abcdefghijklmnopqrstuvwxyz"
     for row, f in enumerate(freqs):
@@ -134,7 +146,7 @@ def stability_figure(
             label = letters[2 * row + col]
             title = f"({label}) Stability region of {f:g} Hz" if key == "main" else f"({label}) Enlarged, {f:g} Hz"
             mesh = _panel(axes[row, col], chart, curves, points, title)
-            fig.colorbar(mesh, ax=axes[row, col], label="k [log$_{10}$/s]")
+            colorbar_beside(fig, mesh, axes[row, col], label="k [log$_{10}$/s]")
             if progress is not None:
                 progress(2 * row + col + 1, 2 * len(freqs))
     fig.suptitle(

@@ -40,6 +40,7 @@ from hsv_jsbsim.batch.summary import (
 )
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io.files import make_output_dir, save_figure
+from hsv_jsbsim.plots.layout import colorbar_beside, panel_grid
 
 __all__ = ["summarize", "DEFAULT_K_THRESHOLD"]
 
@@ -109,9 +110,21 @@ _MECHANISM_MARKERS = {
 def _k_map(ok, plan, sampled, path, plt):
     """k over Mach x altitude drawn as the sampled points (coloured by k; marker by mechanism when
     the results carry one), not as contours interpolated between a few points."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), sharey=True, constrained_layout=True)
     alt_km = ok["altitude_m"] / 1000.0
     others = [s for s in sampled if s not in ("altitude_m", "mach")]
+    # a fixed layout (hsv_jsbsim.plots.layout): each panel's colour bar in the gap right of it;
+    # room at the top for the suptitle when there is one
+    fig, axes = panel_grid(
+        1,
+        2,
+        (11, 4.8),
+        left=0.6,
+        right=1.25,
+        bottom=0.5,
+        top=0.35 + (0.25 if others else 0.0),
+        wspace=1.25,
+        sharey=True,
+    )
     averaged = bool(others) and is_altitude_mach_grid(ok, plan)
     both = pd.concat([ok["k_jsbsim"], ok["k_mathieu"]])
     norm = _norm(both)
@@ -167,7 +180,7 @@ def _k_map(ok, plan, sampled, path, plt):
                 zorder=3,
             )
         if sc is not None:
-            fig.colorbar(sc, ax=ax, label="k [log10/s]")
+            colorbar_beside(fig, sc, ax, label="k [log10/s]")
         ax.margins(0.08)
         ax.grid(alpha=0.3)
         ax.set_xlabel("Mach")

@@ -14,6 +14,7 @@ from hsv_jsbsim.batch.cluster import simulate_many
 from hsv_jsbsim.io.files import save_figure
 from hsv_jsbsim.io.markdown import markdown_table
 from hsv_jsbsim.jsbsim.predictions import predicted_growth_batch, warm_up
+from hsv_jsbsim.plots.layout import panel_grid
 from hsv_jsbsim.prms import levels as fluctuation
 from hsv_jsbsim.report.analyses import jsbsim_errors, tongue_scale
 from hsv_jsbsim.report.document import Context, Section
@@ -161,7 +162,8 @@ def _beta_figure(histories, frame, path):
 
     styles = ["-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (1, 1))]
     markers = "os^vDx"
-    fig, axes = plt.subplots(2, 1, figsize=(10, 8.5), sharex=True, constrained_layout=True)
+    # a fixed layout (hsv_jsbsim.plots.layout)
+    fig, axes = panel_grid(2, 1, (10, 8.5), left=0.8, right=0.15, bottom=0.55, top=0.35, hspace=0.4, sharex=True)
     for ax, assumptions in zip(axes, ("paper", "full"), strict=True):
         runs = [(label, df) for (label, asm), df in histories.items() if asm == assumptions]
         for i, (label, df) in enumerate(runs):
