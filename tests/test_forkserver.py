@@ -167,17 +167,55 @@ def test_importing_the_preload_elsewhere_does_nothing():
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stdout + out.stderr
 
 
-def test_start_forkserver_is_idempotent_and_keeps_the_callers_mask():
+def test_start_forkserver_is_idempotent_and_keeps_the_callers_mask_and_environment():
     out = _python(
         """
-        import signal
+        import os, signal
         from multiprocessing import forkserver
         from hsv_jsbsim.batch.cluster import start_forkserver
 
+        os.environ["OMP_NUM_THREADS"] = "7"
+        os.environ.pop("PYTHONHASHSEED", None)
         before = signal.pthread_sigmask(signal.SIG_BLOCK, [])
         assert start_forkserver() and start_forkserver()
         assert signal.pthread_sigmask(signal.SIG_BLOCK, []) == before
+        assert os.environ["OMP_NUM_THREADS"] == "7" and "PYTHONHASHSEED" not in os.environ
         print(forkserver._forkserver._forkserver_pid > 0)
         """
     )
     assert out.returncode == 0 and out.stdout.strip() == "True", out.stdout + out.stderr
+
+
+def test_forked_workers_get_the_environment_of_spawned_ones():
+    """The fork server starts with distributed's pre-spawn environment (one BLAS thread, the
+    Nanny's hash seed), so a forked worker hashes and threads as a spawned one does; and
+    PRE_SPAWN_ENV is what distributed sets."""
+    out = _python(
+        """
+        import os
+        from distributed.nanny import _get_env_variables
+        from hsv_jsbsim.batch import cluster
+
+        KEYS = sorted(cluster.PRE_SPAWN_ENV)
+
+        def probe():
+            return hash("hsv_jsbsim"), [os.environ.get(k) for k in KEYS]
+
+        if __name__ == "__main__":
+            want = dict(_get_env_variables("distributed.nanny.pre-spawn-environ"))
+            want.setdefault("PYTHONHASHSEED", "6640")
+            assert want == cluster.PRE_SPAWN_ENV, (want, cluster.PRE_SPAWN_ENV)
+            seen = {}
+            for method in ("spawn", "forkserver"):
+                cluster.WORKER_START_METHOD = method
+                cl, client = cluster.start_local_cluster(1, dashboard=False)
+                try:
+                    (seen[method],) = client.run(probe).values()
+                finally:
+                    cluster.close_local_cluster(client, cl)
+            assert seen["spawn"] == seen["forkserver"], seen
+            print("same")
+        """
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert out.stdout.strip() == "same", out.stdout

@@ -47,6 +47,7 @@ __all__ = [
     "start_forkserver",
     "FORKSERVER_PRELOAD",
     "WORKER_START_METHOD",
+    "PRE_SPAWN_ENV",
 ]
 
 #: How :func:`start_local_cluster` starts its worker processes: ``"forkserver"`` (forked from the
@@ -54,6 +55,19 @@ __all__ = [
 #: (each a fresh interpreter that imports the package itself: the old way, kept as the
 #: baseline of ``benchmarks/bench_montecarlo.py``).
 WORKER_START_METHOD = "forkserver"
+
+#: The environment distributed gives a worker before it spawns it (its
+#: ``distributed.nanny.pre-spawn-environ``, and the fixed ``PYTHONHASHSEED`` of its Nanny): one
+#: BLAS/OpenMP thread, the malloc trim threshold, one hash seed for every worker.  A forked
+#: worker inherits the fork server's, so the server is started with these
+#: (``tests/test_forkserver.py`` checks them against distributed's).
+PRE_SPAWN_ENV = {
+    "MALLOC_TRIM_THRESHOLD_": "65536",
+    "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "PYTHONHASHSEED": "6640",
+}
 
 #: The module the fork server of the workers imports (:mod:`hsv_jsbsim.batch.forkserver_preload`).
 FORKSERVER_PRELOAD = "hsv_jsbsim.batch.forkserver_preload"
@@ -69,8 +83,10 @@ def start_forkserver() -> bool:
     SIGINT is blocked in the calling thread while the server is spawned (as the standard
     library's resource tracker does), so that the server starts with it blocked: a Ctrl-C
     during the server's start-up is dropped once its preload ignores SIGINT and unblocks it (a
-    SIGTERM ends it at once, silently, as it ends a spawned worker).  Where there is no fork
-    server (not POSIX), nothing is started and False is returned (the workers are spawned)."""
+    SIGTERM ends it at once, silently, as it ends a spawned worker).  The server starts with the
+    environment distributed gives a spawned worker (:data:`PRE_SPAWN_ENV`; this process's own
+    is restored at once).  Where there is no fork server (not POSIX), nothing is started and
+    False is returned (the workers are spawned)."""
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return False
     from multiprocessing import forkserver, resource_tracker
@@ -82,11 +98,19 @@ def start_forkserver() -> bool:
         # in the calling thread afterwards (multiprocessing.resource_tracker), which would undo
         # the block below
         resource_tracker.ensure_running()
+        # the server inherits this process's environment: the workers' (PRE_SPAWN_ENV) for the spawn
+        saved = {k: os.environ.get(k) for k in PRE_SPAWN_ENV}
         old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
+            os.environ.update(PRE_SPAWN_ENV)
             forkserver.ensure_running()
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
     return True
 
 
