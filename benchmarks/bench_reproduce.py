@@ -8,12 +8,15 @@ the shared local cluster (started in the background while the first stages run),
 time of the whole command beside its target: <= 15 s for the default pass, <= 6 s for
 ``--quick`` (ratio = time / target: at most 1 meets it), and the CPU time of all its processes
 (the command, the Dask workers), which a loaded machine does not inflate as much as the wall
-time.  The load of the machine is printed
+time (sampled from /proc for every process of the command's session: the fork server and its
+workers are not waited for by the command, so its children's rusage misses them).  The load
+of the machine is printed
 beside it (the 1-minute load average, and the speed-up two CPU-bound processes get right now,
 2.0 on two idle cores: ``benchmarks/bench_montecarlo.py``'s ``machine_ceiling``).
 
 Usage: ``python benchmarks/bench_reproduce.py [--repeat 1] [--only quick|default] [--workers N]
-[--repo PATH]`` (``--repo``: another source tree to time, e.g. a checkout of the commit before).
+[--repo PATH] [--baseline PATH]`` (``--repo``: the source tree to time; ``--baseline``: another
+one, e.g. a checkout of the commit before, run alternately with it, and the ratios).
 """
 
 from __future__ import annotations
@@ -36,6 +39,22 @@ _DONE = re.compile(r"^\[(\d+)/(\d+)\] (.*): done \(([\d.]+) s\)$", re.M)
 _CLUSTER = re.compile(r"^hsv reproduce: local Dask cluster of (\d+) workers? ready after ([\d.]+) s", re.M)
 
 
+def _session_cpu(sid: int, seen: dict) -> None:
+    """Add to ``seen`` (pid -> CPU seconds) every process of session ``sid`` (its own user +
+    system time, read from /proc: the fork server and its workers are not children that the
+    command waits for, so ``RUSAGE_CHILDREN`` misses them)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            fields = Path(f"/proc/{d}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[3]) == sid:  # field 6 of stat: the session id
+            seen[int(d)] = max(seen.get(int(d), 0.0), (int(fields[11]) + int(fields[12])) / tick)
+
+
 def run_once(mode: str, workers: int | None, repo: Path) -> dict:
     """One ``hsv reproduce`` (``mode`` "quick" or "default") of the source tree ``repo`` into a
     fresh folder: its wall time, each stage's time [s] and the cluster's start-up line."""
@@ -52,21 +71,49 @@ def run_once(mode: str, workers: int | None, repo: Path) -> dict:
             argv += ["--workers", str(workers)]
         cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        # cwd: ``python -m`` puts the working folder first on the path, so run from the tree
-        proc = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=1800, cwd=repo)
-        wall = time.perf_counter() - t0
+        # cwd: ``python -m`` puts the working folder first on the path, so run from the tree; a
+        # session of its own, whose processes' CPU time is sampled from /proc (_session_cpu)
+        with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+            proc = subprocess.Popen(argv, stdout=out, stderr=err, text=True, env=env, cwd=repo, start_new_session=True)
+            seen: dict = {}
+            while proc.poll() is None:
+                _session_cpu(proc.pid, seen)
+                time.sleep(0.05)
+            wall = time.perf_counter() - t0
+            err.seek(0)
+            stderr = err.read()
         cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
+        waited = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
+        cpu = max(waited, sum(seen.values()))
     if proc.returncode != 0:
-        raise SystemExit(f"hsv reproduce failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
-    stages = [(int(i), title, float(s)) for i, _, title, s in _DONE.findall(proc.stderr)]
-    cl = _CLUSTER.search(proc.stderr)
+        raise SystemExit(f"hsv reproduce failed ({proc.returncode}):\n{stderr[-3000:]}")
+    stages = [(int(i), title, float(s)) for i, _, title, s in _DONE.findall(stderr)]
+    cl = _CLUSTER.search(stderr)
     return {
         "wall": wall,
         "cpu": cpu,
         "stages": stages,
         "cluster": (int(cl.group(1)), float(cl.group(2))) if cl else None,
     }
+
+
+def _report(mode: str, best: dict) -> None:
+    print(f"\nhsv reproduce{' --quick' if mode == 'quick' else ''}:")
+    for i, title, s in best["stages"]:
+        print(f"  stage {i} {title:<48s} {s:6.1f} s")
+    if best["cluster"] is not None:
+        n, s = best["cluster"]
+        print(f"  local Dask cluster ({n} workers) ready after {s:.1f} s (in the background)")
+    target = TARGETS_S[mode]
+    print(
+        f"  whole command {best['wall']:.1f} s; target <= {target:g} s; ratio {best['wall'] / target:.2f} "
+        f"({'meets' if best['wall'] <= target else 'misses'} it)"
+    )
+    print(
+        f"  CPU time of all its processes {best['cpu']:.1f} s (wall x cores used: "
+        f"{best['cpu'] / best['wall']:.2f}; on {os.cpu_count()} idle cores the wall time is at least "
+        f"{best['cpu'] / (os.cpu_count() or 1):.1f} s)"
+    )
 
 
 def main(argv=None) -> int:
@@ -78,33 +125,39 @@ def main(argv=None) -> int:
         "--repo",
         type=Path,
         default=Path(__file__).resolve().parents[1],
-        help="the source tree to run (default: this checkout; another one, e.g. a checkout of an "
-        "earlier commit, gives the before-and-after in the same session)",
+        help="the source tree to run (default: this checkout)",
+    )
+    ap.add_argument(
+        "--baseline",
+        type=Path,
+        help="another source tree (e.g. a checkout of an earlier commit) run alternately with --repo "
+        "in the same session; its rows and the ratios repo / baseline are printed too",
     )
     args = ap.parse_args(argv)
     modes = [args.only] if args.only else ["quick", "default"]
-    print(f"source tree {args.repo}; load average (1 min) {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    trees = [args.repo.resolve()] + ([args.baseline.resolve()] if args.baseline else [])
+    print(f"source tree {trees[0]}; load average (1 min) {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     ceiling = machine_ceiling()
     for mode in modes:
-        best = min(
-            (run_once(mode, args.workers, args.repo.resolve()) for _ in range(args.repeat)), key=lambda r: r["wall"]
-        )
-        print(f"\nhsv reproduce{' --quick' if mode == 'quick' else ''}:")
-        for i, title, s in best["stages"]:
-            print(f"  stage {i} {title:<48s} {s:6.1f} s")
-        if best["cluster"] is not None:
-            n, s = best["cluster"]
-            print(f"  local Dask cluster ({n} workers) ready after {s:.1f} s (in the background)")
-        target = TARGETS_S[mode]
-        print(
-            f"  whole command {best['wall']:.1f} s; target <= {target:g} s; ratio {best['wall'] / target:.2f} "
-            f"({'meets' if best['wall'] <= target else 'misses'} it)"
-        )
-        print(
-            f"  CPU time of all its processes {best['cpu']:.1f} s (wall x cores used: "
-            f"{best['cpu'] / best['wall']:.2f}; on {os.cpu_count()} idle cores the wall time is at least "
-            f"{best['cpu'] / (os.cpu_count() or 1):.1f} s)"
-        )
+        runs: dict = {t: [] for t in trees}
+        for _ in range(args.repeat):
+            for t in trees:  # alternately, so that both see the same load
+                runs[t].append(run_once(mode, args.workers, t))
+        best = {t: min(r, key=lambda x: x["wall"]) for t, r in runs.items()}
+        for t in trees:
+            if len(trees) > 1:
+                print(f"\n[{'this tree' if t == trees[0] else 'baseline'} {t}]", end="")
+            _report(mode, best[t])
+        if len(trees) > 1:
+            a, b = best[trees[0]], best[trees[1]]
+            print(
+                f"  ratio this / baseline: wall {a['wall'] / b['wall']:.3f}, CPU {a['cpu'] / b['cpu']:.3f}; "
+                + ", ".join(
+                    f"stage {i} {sa / sb:.2f}"
+                    for (i, _, sa), (_, _, sb) in zip(a["stages"], b["stages"], strict=False)
+                    if sb > 0
+                )
+            )
     print(
         f"\nmachine_ceiling = {ceiling:.3f}   (two CPU-bound processes side by side vs one after the "
         f"other, measured before the runs; 2.0 on two idle cores); load average now {os.getloadavg()[0]:.2f}"
