@@ -230,6 +230,26 @@ def test_montecarlo_k_map(tmp_path, monkeypatch, mechanism, others):
     assert check.n == 1
 
 
+def test_montecarlo_scatter_and_histograms(tmp_path, monkeypatch):
+    from hsv_jsbsim.plots import montecarlo as mc
+
+    check = _Checked(mc.save_figure)
+    monkeypatch.setattr(mc, "save_figure", check)
+    n = 1200
+    rng = np.random.default_rng(2)
+    ok = pd.DataFrame(
+        {
+            "k_jsbsim": rng.normal(-0.5, 0.4, n),
+            "k_mathieu": rng.normal(0.1, 0.3, n),
+            "k_lateral": rng.normal(-0.5, 0.4, n),
+            "max_abs_beta_deg": np.abs(rng.normal(0.0, 30.0, n)),
+        }
+    )
+    mc._k_scatter(ok, tmp_path / "s.png", plt)
+    mc._histograms(ok, tmp_path / "h.png", plt)
+    assert check.n == 2
+
+
 def test_the_check_finds_an_overlap():
     """The check itself: a colour bar squeezed against the next panel fails it."""
     from hsv_jsbsim.plots.layout import colorbar_beside, panel_grid

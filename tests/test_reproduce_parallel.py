@@ -179,3 +179,29 @@ def test_workers_must_be_a_positive_integer(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.strip().splitlines() == ["hsv: error: --workers must be a positive integer, got 0"], err
     assert not (tmp_path / "r").exists()  # refused before the folder is made
+
+
+def test_the_schedule_designed_on_a_worker_is_the_local_one(cluster):
+    """``hsv reproduce`` designs the SAS gain schedule in a worker while its first stages run
+    (``report.reproduce._schedule_on_worker``) and keeps it as this process's
+    ``schedule_for``: identical to the design made here, every variable ``array_equal``."""
+    import xarray as xr
+
+    from hsv_jsbsim.report import reproduce as rep
+    from hsv_jsbsim.stability import schedule
+
+    v = default_vehicle()
+    local = schedule.design_schedule(v)
+    saved = dict(schedule._SCHEDULE_CACHE)
+    schedule._SCHEDULE_CACHE.clear()
+    try:
+        rep._schedule_on_worker(cluster, v)
+        assert len(schedule._SCHEDULE_CACHE) == 1
+        (remote,) = schedule._SCHEDULE_CACHE.values()
+        assert schedule.schedule_for(v) is remote  # what the predictions use now
+        xr.testing.assert_identical(remote, local)
+        for k in local.data_vars:
+            assert np.array_equal(remote[k].values, local[k].values), k
+    finally:
+        schedule._SCHEDULE_CACHE.clear()
+        schedule._SCHEDULE_CACHE.update(saved)

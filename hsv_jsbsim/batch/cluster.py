@@ -231,9 +231,10 @@ class SharedCluster:
         finally:
             self._ready_s = time.monotonic() - (self._t0 or time.monotonic())
 
-    def client(self):
+    def client(self, *, say: bool = True):
         """The cluster's :class:`distributed.Client`, once it is up (started now if it was not);
-        raises what starting it raised."""
+        raises what starting it raised.  ``say=False``: not the call that says the cluster is
+        ready (a background task's, which should not write into another stage's progress)."""
         if self._closer is not None:
             raise RuntimeError("the shared Dask cluster is closed")
         self.start()
@@ -241,7 +242,7 @@ class SharedCluster:
         self._thread.join()
         if self._error is not None:
             raise self._error
-        if not self._said:
+        if say and not self._said:
             self._said = True
             assert self._client is not None
             n = len(self._client.nthreads())

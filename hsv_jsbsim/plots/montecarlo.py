@@ -196,7 +196,7 @@ def _k_map(ok, plan, sampled, path, plt):
 
 
 def _k_scatter(ok, path, plt):
-    fig, ax = plt.subplots(figsize=(5.5, 5), constrained_layout=True)
+    fig, ax = panel_grid(1, 1, (5.5, 5), left=0.85, right=0.2, bottom=0.55, top=0.4)  # hsv_jsbsim.plots.layout
     vals = [ok["k_jsbsim"]]
     m = ok["k_mathieu"].notna() & ok["k_jsbsim"].notna()
     ax.scatter(ok.loc[m, "k_mathieu"], ok.loc[m, "k_jsbsim"], s=16, label="1-DOF Mathieu")
@@ -222,7 +222,7 @@ def _k_scatter(ok, path, plt):
 
 
 def _histograms(ok, path, plt):
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    fig, axes = panel_grid(1, 2, (10, 4), left=0.75, right=0.2, bottom=0.55, top=0.2, wspace=0.85)
     for ax, col, label in (
         (axes[0], "k_jsbsim", "k from JSBSim [log10/s]"),
         (axes[1], "max_abs_beta_deg", "max |beta| [deg]"),

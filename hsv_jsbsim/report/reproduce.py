@@ -11,7 +11,7 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-from hsv_jsbsim.batch.cluster import SharedCluster, check_workers_option
+from hsv_jsbsim.batch.cluster import Background, SharedCluster, check_workers_option
 from hsv_jsbsim.io.files import make_output_dir
 from hsv_jsbsim.report.analyses import tongue_scale
 from hsv_jsbsim.report.document import Context, Section, run_stages, write_report
@@ -67,6 +67,24 @@ STAGES = [
 CLUSTER_STAGES = (stage_jsbsim, stage_montecarlo)
 
 
+def _schedule_on_worker(cluster: SharedCluster, vehicle) -> None:
+    """:func:`hsv_jsbsim.stability.schedule.schedule_for` of ``vehicle`` designed in a worker of
+    ``cluster`` and kept in this process's cache (the same numbers bit for bit:
+    ``tests/test_reproduce_parallel.py``).  Only a head start: if it fails, or stage 5 comes
+    first, this process designs it itself (an error here is left for that design to raise)."""
+    import logging
+
+    from hsv_jsbsim.stability import schedule
+
+    try:
+        client = cluster.client(say=False)
+        ds = client.submit(schedule.schedule_for, vehicle, pure=False).result()
+    except Exception:
+        logging.getLogger(__name__).debug("designing the SAS schedule on a worker failed", exc_info=True)
+        return
+    schedule.remember_schedule(vehicle, ds)
+
+
 def reproduce(
     out_dir="reproduce_out", quick: bool = False, vehicle=None, *, progress: bool = True, workers: int | None = None
 ) -> Path:
@@ -86,6 +104,9 @@ def reproduce(
         cluster = None
         if users:  # started now, in the background; closed after the last stage that uses it
             cluster = stack.enter_context(SharedCluster(workers, progress=progress, label="hsv reproduce"))
+            # the lateral model's SAS gain schedule (stage 5's predictions need it; seconds) is
+            # designed on a worker, idle until stage 5, while stages 1-4 compute here
+            Background(_schedule_on_worker, cluster, v)
         ctx = Context(out_dir=out, quick=quick, vehicle=v, progress=progress, cluster=cluster)
 
         def after(fn):

@@ -84,6 +84,7 @@ __all__ = [
     "bandwidth_limited_lqr",
     "design_schedule",
     "schedule_for",
+    "remember_schedule",
     "scheduled_gains",
     "gain_scale",
 ]
@@ -353,6 +354,17 @@ def schedule_for(vehicle, sas=None) -> xr.Dataset:
             _SCHEDULE_CACHE.clear()
         _SCHEDULE_CACHE[key] = design_schedule(vehicle, sas=sas)
     return _SCHEDULE_CACHE[key]
+
+
+def remember_schedule(vehicle, schedule: xr.Dataset, sas=None) -> None:
+    """Keep ``schedule`` as :func:`schedule_for` of ``vehicle`` and ``sas``: a
+    :func:`design_schedule` of them computed elsewhere (``hsv reproduce`` designs it in an idle
+    worker process while its first stages compute, the same numbers bit for bit)."""
+    values = sas_values(vehicle, sas)
+    key = (vehicle_key(vehicle), tuple(float(values[k]) for k in LQR_DEFAULTS))
+    if len(_SCHEDULE_CACHE) > 8:
+        _SCHEDULE_CACHE.clear()
+    _SCHEDULE_CACHE.setdefault(key, schedule)
 
 
 def gain_scale(schedule: xr.Dataset, qbar_Pa):
