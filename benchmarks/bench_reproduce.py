@@ -40,7 +40,7 @@ _CLUSTER = re.compile(r"^hsv reproduce: local Dask cluster of (\d+) workers? rea
 
 
 def _session_cpu(sid: int, seen: dict) -> None:
-    """Add to ``seen`` (pid -> CPU seconds) every process of session ``sid`` (its own user +
+    """Add to ``seen`` (pid -> [CPU seconds, parent pid, command line]) every process of session ``sid`` (its own user +
     system time, read from /proc: the fork server and its workers are not children that the
     command waits for, so ``RUSAGE_CHILDREN`` misses them)."""
     tick = os.sysconf("SC_CLK_TCK")
@@ -52,7 +52,31 @@ def _session_cpu(sid: int, seen: dict) -> None:
         except OSError:
             continue
         if int(fields[3]) == sid:  # field 6 of stat: the session id
-            seen[int(d)] = max(seen.get(int(d), 0.0), (int(fields[11]) + int(fields[12])) / tick)
+            pid, ppid = int(d), int(fields[1])
+            if pid not in seen:
+                try:
+                    cmd = Path(f"/proc/{d}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+                except OSError:
+                    cmd = ""
+                seen[pid] = [0.0, ppid, cmd]
+            seen[pid][0] = max(seen[pid][0], (int(fields[11]) + int(fields[12])) / tick)
+
+
+def _roles(main_pid: int, seen: dict) -> dict:
+    """CPU seconds of the command's processes by role: the command itself, the fork server, the
+    workers (its children, or the command's spawned children), the rest (resource tracker)."""
+    server = next((p for p, (_, pp, cmd) in seen.items() if pp == main_pid and "forkserver" in cmd), None)
+    out = {"command": 0.0, "fork server": 0.0, "workers": 0.0, "other": 0.0}
+    for pid, (cpu, ppid, cmd) in seen.items():
+        if pid == main_pid:
+            out["command"] += cpu
+        elif pid == server:
+            out["fork server"] += cpu
+        elif ppid == server or (ppid == main_pid and "spawn_main" in cmd):
+            out["workers"] += cpu
+        else:
+            out["other"] += cpu
+    return out
 
 
 def run_once(mode: str, workers: int | None, repo: Path) -> dict:
@@ -84,7 +108,8 @@ def run_once(mode: str, workers: int | None, repo: Path) -> dict:
             stderr = err.read()
         cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
         waited = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
-        cpu = max(waited, sum(seen.values()))
+        cpu = max(waited, sum(v[0] for v in seen.values()))
+        roles = _roles(proc.pid, seen)
     if proc.returncode != 0:
         raise SystemExit(f"hsv reproduce failed ({proc.returncode}):\n{stderr[-3000:]}")
     stages = [(int(i), title, float(s)) for i, _, title, s in _DONE.findall(stderr)]
@@ -94,6 +119,7 @@ def run_once(mode: str, workers: int | None, repo: Path) -> dict:
         "cpu": cpu,
         "stages": stages,
         "cluster": (int(cl.group(1)), float(cl.group(2))) if cl else None,
+        "roles": roles,
     }
 
 
@@ -114,6 +140,7 @@ def _report(mode: str, best: dict) -> None:
         f"{best['cpu'] / best['wall']:.2f}; on {os.cpu_count()} idle cores the wall time is at least "
         f"{best['cpu'] / (os.cpu_count() or 1):.1f} s)"
     )
+    print("  of which " + ", ".join(f"{k} {v:.1f} s" for k, v in best["roles"].items()))
 
 
 def main(argv=None) -> int:
