@@ -53,13 +53,12 @@ def _session_cpu(sid: int, seen: dict) -> None:
             continue
         if int(fields[3]) == sid:  # field 6 of stat: the session id
             pid, ppid = int(d), int(fields[1])
-            if pid not in seen:
-                try:
-                    cmd = Path(f"/proc/{d}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-                except OSError:
-                    cmd = ""
-                seen[pid] = [0.0, ppid, cmd]
-            seen[pid][0] = max(seen[pid][0], (int(fields[11]) + int(fields[12])) / tick)
+            try:  # read each time: a process seen between its fork and its exec shows its parent's
+                cmd = Path(f"/proc/{d}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            except OSError:
+                cmd = ""
+            old = seen.get(pid, [0.0, ppid, ""])
+            seen[pid] = [max(old[0], (int(fields[11]) + int(fields[12])) / tick), ppid, cmd or old[2]]
 
 
 def _roles(main_pid: int, seen: dict) -> dict:
