@@ -14,13 +14,22 @@ waits for it (and raises what its start raised); :meth:`~SharedCluster.close` st
 also when the command is interrupted (Ctrl-C, SIGTERM: the main thread's clean-up waits for a
 start in progress, then closes).  Every part uses the same worker processes, each with its own
 JSBSim FDMs (:class:`hsv_jsbsim.jsbsim.fdm.FDMPool`, bit for bit the runs of a fresh FDM).
+
+The worker processes are forked from one fork server per command (:func:`start_forkserver`,
+Dask's ``forkserver`` multiprocessing method) that has imported distributed, JSBSim and the
+package once (:mod:`hsv_jsbsim.batch.forkserver_preload`): a worker starts in a fraction of a
+second instead of importing them itself (1.5-2 s of CPU each).  A command starts the server
+as early as it can (``hsv reproduce`` and ``hsv mc run`` before their own imports), so that it
+imports while the command does.
 """
 
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import os
 import shutil
+import signal
 import tempfile
 import threading
 import time
@@ -35,7 +44,74 @@ __all__ = [
     "check_workers_option",
     "simulate_many",
     "Background",
+    "start_forkserver",
+    "FORKSERVER_PRELOAD",
+    "WORKER_START_METHOD",
+    "PRE_SPAWN_ENV",
 ]
+
+#: How :func:`start_local_cluster` starts its worker processes: ``"forkserver"`` (forked from the
+#: preloaded fork server, :func:`start_forkserver`; spawned where there is none) or ``"spawn"``
+#: (each a fresh interpreter that imports the package itself: the old way, kept as the
+#: baseline of ``benchmarks/bench_montecarlo.py``).
+WORKER_START_METHOD = "forkserver"
+
+#: The environment distributed gives a worker before it spawns it (its
+#: ``distributed.nanny.pre-spawn-environ``, and the fixed ``PYTHONHASHSEED`` of its Nanny): one
+#: BLAS/OpenMP thread, the malloc trim threshold, one hash seed for every worker.  A forked
+#: worker inherits the fork server's, so the server is started with these
+#: (``tests/test_forkserver.py`` checks them against distributed's).
+PRE_SPAWN_ENV = {
+    "MALLOC_TRIM_THRESHOLD_": "65536",
+    "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "PYTHONHASHSEED": "6640",
+}
+
+#: The module the fork server of the workers imports (:mod:`hsv_jsbsim.batch.forkserver_preload`).
+FORKSERVER_PRELOAD = "hsv_jsbsim.batch.forkserver_preload"
+_forkserver_lock = threading.Lock()
+
+
+def start_forkserver() -> bool:
+    """Start this process's multiprocessing fork server, preloaded with
+    :data:`FORKSERVER_PRELOAD`, unless it runs already; return True if it runs.  It returns at
+    once: the server imports in the background (its first fork waits for that).  Callable from
+    any thread.
+
+    SIGINT is blocked in the calling thread while the server is spawned (as the standard
+    library's resource tracker does), so that the server starts with it blocked: a Ctrl-C
+    during the server's start-up is dropped once its preload ignores SIGINT and unblocks it (a
+    SIGTERM ends it at once, silently, as it ends a spawned worker).  The server starts with the
+    environment distributed gives a spawned worker (:data:`PRE_SPAWN_ENV`; this process's own
+    is restored at once).  Where there is no fork server (not POSIX), nothing is started and
+    False is returned (the workers are spawned)."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    from multiprocessing import forkserver, resource_tracker
+
+    with _forkserver_lock:
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload([FORKSERVER_PRELOAD])
+        # first the resource tracker that the server's start needs: starting it unblocks SIGINT
+        # in the calling thread afterwards (multiprocessing.resource_tracker), which would undo
+        # the block below
+        resource_tracker.ensure_running()
+        # the server inherits this process's environment: the workers' (PRE_SPAWN_ENV) for the spawn
+        saved = {k: os.environ.get(k) for k in PRE_SPAWN_ENV}
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            os.environ.update(PRE_SPAWN_ENV)
+            forkserver.ensure_running()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+    return True
 
 
 def check_workers_option(workers) -> int | None:
@@ -55,10 +131,12 @@ def start_local_cluster(n_workers: int | None = None, dashboard: bool = True):
     from distributed import Client, LocalCluster
 
     n = n_workers or os.cpu_count() or 1
+    method = "forkserver" if WORKER_START_METHOD == "forkserver" and start_forkserver() else "spawn"
     scratch = tempfile.mkdtemp(prefix="hsv-dask-")
     try:
-        # the scheduler's scratch space too (it takes dask's temporary-directory, not local_directory)
-        with dask.config.set({"temporary-directory": scratch}):
+        # the scheduler's scratch space too (it takes dask's temporary-directory, not local_directory);
+        # the workers forked from the preloaded fork server (module docstring)
+        with dask.config.set({"temporary-directory": scratch, "distributed.worker.multiprocessing-method": method}):
             cluster = LocalCluster(
                 n_workers=n,
                 threads_per_worker=1,
@@ -153,9 +231,10 @@ class SharedCluster:
         finally:
             self._ready_s = time.monotonic() - (self._t0 or time.monotonic())
 
-    def client(self):
+    def client(self, *, say: bool = True):
         """The cluster's :class:`distributed.Client`, once it is up (started now if it was not);
-        raises what starting it raised."""
+        raises what starting it raised.  ``say=False``: not the call that says the cluster is
+        ready (a background task's, which should not write into another stage's progress)."""
         if self._closer is not None:
             raise RuntimeError("the shared Dask cluster is closed")
         self.start()
@@ -163,7 +242,7 @@ class SharedCluster:
         self._thread.join()
         if self._error is not None:
             raise self._error
-        if not self._said:
+        if say and not self._said:
             self._said = True
             assert self._client is not None
             n = len(self._client.nthreads())
