@@ -29,12 +29,13 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import types
 
 
 def _in_forkserver() -> bool:
     """True when this import runs inside :func:`multiprocessing.forkserver.main` (the fork
     server's preload), found on the call stack."""
-    frame = sys._getframe(1)
+    frame: types.FrameType | None = sys._getframe(1)
     tail = os.path.join("multiprocessing", "forkserver.py")
     while frame is not None:
         if frame.f_code.co_name == "main" and frame.f_code.co_filename.endswith(tail):
