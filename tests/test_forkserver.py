@@ -22,13 +22,13 @@ from faultfs import hsv_env
 pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="the fork server is POSIX; /proc for the checks")
 
 
-def _python(code: str, timeout=600) -> subprocess.CompletedProcess:
+def _python(code: str, timeout=600, **env) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-c", textwrap.dedent(code)],
         capture_output=True,
         text=True,
         timeout=timeout,
-        env=hsv_env(),
+        env=hsv_env(**env),
         start_new_session=True,  # the SIGINTs of a test stay in its own process group
     )
 
@@ -152,6 +152,29 @@ def test_the_runs_equal_those_of_spawned_workers(tmp_path):
     )
     assert out.returncode == 0, out.stdout + out.stderr
     assert out.stdout.strip().endswith("equal"), out.stdout
+
+
+def test_a_tmpdir_too_long_for_the_servers_socket_spawns_the_workers(tmp_path):
+    """The fork server's Unix socket lives under $TMPDIR; a long $TMPDIR cannot hold it
+    ("AF_UNIX path too long": `hsv mc run` failed with an internal error).  Then there is no
+    server and the cluster's workers are spawned, and the study runs."""
+    tmpdir = tmp_path / ("t" * 110)
+    tmpdir.mkdir()
+    out = _python(
+        """
+        from hsv_jsbsim.batch.cluster import close_local_cluster, start_forkserver, start_local_cluster
+        assert start_forkserver() is False
+        cluster, client = start_local_cluster(1, dashboard=False)
+        try:
+            assert client.submit(sum, [1, 2]).result() == 3
+        finally:
+            close_local_cluster(client, cluster)
+        print("ok")
+        """,
+        TMPDIR=tmpdir,
+    )
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stdout + out.stderr
+    assert list(tmpdir.iterdir()) == []
 
 
 def test_importing_the_preload_elsewhere_does_nothing():

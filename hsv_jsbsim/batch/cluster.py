@@ -85,8 +85,9 @@ def start_forkserver() -> bool:
     during the server's start-up is dropped once its preload ignores SIGINT and unblocks it (a
     SIGTERM ends it at once, silently, as it ends a spawned worker).  The server starts with the
     environment distributed gives a spawned worker (:data:`PRE_SPAWN_ENV`; this process's own
-    is restored at once).  Where there is no fork server (not POSIX), nothing is started and
-    False is returned (the workers are spawned)."""
+    is restored at once).  Where there is no fork server (not POSIX) or it cannot start (its
+    Unix socket's path under a long ``$TMPDIR`` is too long), nothing is started and False is
+    returned (the workers are spawned)."""
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return False
     from multiprocessing import forkserver, resource_tracker
@@ -104,6 +105,11 @@ def start_forkserver() -> bool:
         try:
             os.environ.update(PRE_SPAWN_ENV)
             forkserver.ensure_running()
+        except OSError as exc:
+            # e.g. "AF_UNIX path too long": its socket lives under $TMPDIR, and a long $TMPDIR
+            # (over about 100 characters) cannot hold it; the workers are spawned instead
+            logging.getLogger(__name__).debug("no fork server (%s): the workers are spawned", exc)
+            return False
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
             for k, v in saved.items():
