@@ -36,6 +36,19 @@ def run_hsv(*argv, timeout=600, **env) -> subprocess.CompletedProcess:
     return subprocess.run(hsv_cmd(*argv), capture_output=True, text=True, timeout=timeout, env=hsv_env(**env))
 
 
+def run_cli(capfd, *argv) -> subprocess.CompletedProcess:
+    """``hsv ARGV`` in this process (:func:`hsv_jsbsim.cli.main`), with what it wrote to the file
+    descriptors 1 and 2 (``capfd``: JSBSim's console output too), as a finished process: for
+    the checks that are about the command, not about the process (a refusal before the work).
+    """
+    from hsv_jsbsim import cli
+
+    capfd.readouterr()
+    status = cli.main([str(a) for a in argv])
+    out, err = capfd.readouterr()
+    return subprocess.CompletedProcess(["hsv", *map(str, argv)], status, out, err)
+
+
 def error_lines(stderr: str) -> list[str]:
     return [ln for ln in stderr.splitlines() if ln.startswith("hsv: error: ")]
 

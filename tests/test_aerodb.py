@@ -115,6 +115,7 @@ def _laganelli_behind_oblique_shock(mach, theta_rad, gamma=1.4):
     return 0.006 * dr * velocity_ratio**2 / (1.0 + 0.13 * md * md)
 
 
+@pytest.mark.slow
 def test_prms_over_qbar_on_the_windward_face_matches_pygasflow_and_laganelli(ds, vehicle):
     """The lower surface ABC at alpha = 8 deg: the stored p_rms/qbar (database) and the
     p_rms of :func:`hsv_jsbsim.prms.levels.facet_prms` at two altitudes against the shock

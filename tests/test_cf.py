@@ -49,6 +49,7 @@ def cf_report(path, tmp_path):
     return msgs("high_priorities"), msgs("medium_priorities")
 
 
+@pytest.mark.slow
 def test_plain_xarray_file_fails_the_suite(db, tmp_path):
     """The reference can fail: xarray's defaults (NaN _FillValue on coordinates, Cl and CL) are flagged."""
     path = tmp_path / "plain.nc"
@@ -58,6 +59,7 @@ def test_plain_xarray_file_fails_the_suite(db, tmp_path):
     assert any("not case sensitive" in w for w in warnings)
 
 
+@pytest.mark.slow
 def test_export_passes_cf_1_10(db, tmp_path):
     path = export.write_netcdf(db, tmp_path / "aero.nc")
     errors, warnings = cf_report(path, tmp_path)
@@ -65,6 +67,7 @@ def test_export_passes_cf_1_10(db, tmp_path):
     assert warnings == []
 
 
+@pytest.mark.slow
 def test_aerodb_save_passes_cf_1_10(db, tmp_path):
     path = aerodb.save(db, tmp_path / "db.nc")
     errors, warnings = cf_report(path, tmp_path)

@@ -340,6 +340,7 @@ def test_run_prints_no_jsbsim_banner_unless_verbose():
     assert "JSBSim startup beginning" in loud.stdout + loud.stderr
 
 
+@pytest.mark.slow
 def test_lateral_chart_shows_progress_and_quiet_silences_it(tmp_path, capsys):
     small = ["--freq", "1", "10", "--n-alt", "2", "--n-scale", "2", "--n-mach", "2"]
     assert cli.main(["lateral", "chart", *small, "--out", str(tmp_path / "a")]) == 0

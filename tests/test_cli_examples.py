@@ -9,12 +9,18 @@ it holds a choice (``a|b``), an ellipsis or a placeholder; placeholders (``DIR``
 ``STUDY.toml`` ...) are replaced by :data:`PLACEHOLDERS`.  An example whose input is the output
 of another example (``hsv plot run.parquet``) first runs the one that writes it
 (:data:`PREREQUISITES`).
+
+Work is not done twice: an example that is a prerequisite runs once as such; the examples of
+the smoke study's run keep to one xdist worker; ``hsv reproduce --quick`` (and an example with
+its arguments but another ``--out``) is the real ``hsv`` process that tests/test_reproduce.py
+checks (conftest's ``quick_reproduction``).
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+import functools
 import os
 import re
 import shlex
@@ -23,6 +29,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import link_repository
 from hsv_jsbsim import cli
 
 REPO = Path(__file__).resolve().parents[1]
@@ -72,7 +79,18 @@ PREREQUISITES = {
     "run.parquet": ("hsv simulate --duration 1 --out run.parquet", "run.parquet"),
     "mc_smoke": (SMOKE_RUN, "mc_smoke"),
     "out_dir --out out_dir2": (SMOKE_RUN, "out_dir"),
+    # "continue a study already in DIR": the smoke study's store, complete (nothing left to run)
+    "smoke.toml --out out_dir --resume": (SMOKE_RUN, "out_dir"),
 }
+
+#: The README's ``hsv reproduce --quick`` is the real process that tests/test_reproduce.py checks
+#: (conftest's ``quick_reproduction``, made once in the ``test_reproduce`` xdist group); so is an
+#: example whose arguments are the same but for ``--out`` (the test checks that they are).
+QUICK_REPRODUCTION = "hsv reproduce --quick"
+SAME_RUN_AS_QUICK_REPRODUCTION = (QUICK_REPRODUCTION, "hsv reproduce --out out_dir --quick")
+#: The examples that read or are the smoke study's run share one worker (an xdist group), so
+#: that the run is made once.
+SMOKE_GROUP = "cli_examples_mc_smoke"
 
 #: Examples that take more than a few seconds (marked slow).
 SLOW_WORDS = (
@@ -93,9 +111,15 @@ SLOW_WORDS = (
 _PLACEHOLDER_TOKEN = re.compile(r"\b[A-Z][A-Z0-9_]*(?::[A-Z]+)?\b")
 
 
+@functools.cache
+def _parser() -> argparse.ArgumentParser:
+    """The ``hsv`` parser, built once for the collection (it is only read: about 0.1 s each)."""
+    return cli.build_parser()
+
+
 def _has_arguments(tokens) -> bool:
     """True if ``tokens`` (after ``hsv``) hold more than a path of command and subcommand names."""
-    parser = cli.build_parser()
+    parser = _parser()
     for tok in tokens:
         subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
         if subs and tok in subs[0].choices:
@@ -193,7 +217,18 @@ EXAMPLES = collect()
 def _params():
     for cmd, where in EXAMPLES.items():
         marks = [pytest.mark.slow] if any(w in cmd for w in SLOW_WORDS) else []
+        if cmd in SAME_RUN_AS_QUICK_REPRODUCTION:
+            marks.append(pytest.mark.xdist_group("test_reproduce"))
+        elif cmd == SMOKE_RUN or any(needs in cmd and w == SMOKE_RUN for needs, (w, _) in PREREQUISITES.items()):
+            marks.append(pytest.mark.xdist_group(SMOKE_GROUP))
         yield pytest.param(cmd, id=f"{where}: {cmd}", marks=marks)
+
+
+def _arguments_but_out(cmd: str) -> dict:
+    """The parsed arguments of ``cmd`` without ``--out``."""
+    args = vars(_parser().parse_args(shlex.split(cmd)[1:]))
+    args.pop("out")
+    return args
 
 
 def _run(cmd: str) -> int:
@@ -205,17 +240,9 @@ def _run(cmd: str) -> int:
         return int(exc.code or 0)
 
 
-LINKED = ("data", "aircraft", "scripts")
-
-
-def _link_repository(folder: Path) -> None:
-    for name in LINKED:
-        (folder / name).symlink_to(REPO / name)
-
-
 @pytest.fixture
 def workdir(tmp_path, monkeypatch):
-    _link_repository(tmp_path)
+    link_repository(tmp_path)
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     return tmp_path
@@ -231,7 +258,7 @@ def prerequisite_outputs(tmp_path_factory):
     def outputs_of(writer: str, capsys) -> Path:
         if writer not in made:
             folder = tmp_path_factory.mktemp("prerequisite")
-            _link_repository(folder)
+            link_repository(folder)
             cwd = Path.cwd()
             os.chdir(folder)
             try:
@@ -267,7 +294,15 @@ def test_runnable_rule():
 
 
 @pytest.mark.parametrize("cmd", list(_params()))
-def test_example_runs(cmd, workdir, capsys, prerequisite_outputs):
+def test_example_runs(cmd, workdir, capsys, prerequisite_outputs, request):
+    if cmd in SAME_RUN_AS_QUICK_REPRODUCTION:  # the real process that tests/test_reproduce.py checks
+        assert _arguments_but_out(cmd) == _arguments_but_out(QUICK_REPRODUCTION)
+        _, proc = request.getfixturevalue("quick_reproduction")
+        assert proc.returncode == 0, f"{cmd!r} exited with {proc.returncode}:\n{proc.stderr[-3000:]}"
+        return
+    if cmd in (w for w, _ in PREREQUISITES.values()):  # the example is a prerequisite: made once
+        prerequisite_outputs(cmd, capsys)
+        return
     for needs, (writer, name) in PREREQUISITES.items():
         if needs in cmd and writer != cmd:
             written = prerequisite_outputs(writer, capsys) / shlex.split(writer)[-1]

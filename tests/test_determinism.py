@@ -87,6 +87,7 @@ def assert_frames_equal(a: pd.DataFrame, b: pd.DataFrame) -> None:
 
 
 # ============================================================================ the FDM
+@pytest.mark.slow
 def test_initial_conditions_do_not_depend_on_what_was_set_before():
     """JSBSim's IC setters keep the wind, the airspeed direction, the Euler angles and the kind
     of speed/altitude/latitude set last: set_initial_conditions starts from the canonical IC, so
@@ -122,6 +123,7 @@ def test_initial_conditions_do_not_depend_on_what_was_set_before():
     assert max(abs(a[f"ic/vw-{c}-fps"]) for c in ("north", "east", "down")) < 1e-9
 
 
+@pytest.mark.slow
 def test_a_reused_fdm_is_reset_to_the_state_of_a_fresh_one():
     """After a pooled FDM flew a diverging run, its reset and a set of initial conditions leave
     every property as on a freshly loaded FDM, and so do 200 steps after it."""
@@ -152,6 +154,7 @@ def test_a_reused_fdm_is_reset_to_the_state_of_a_fresh_one():
     assert differing(catalog(fresh), catalog(reused)) == []
 
 
+@pytest.mark.slow
 def test_a_run_on_a_pooled_fdm_equals_one_on_a_fresh_fdm_bit_for_bit():
     """simulate with an FDMPool that flew other conditions, the paper's assumptions and a
     diverging run first gives the run of a freshly loaded FDM, every column and attr."""

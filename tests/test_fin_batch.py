@@ -163,6 +163,7 @@ def _compare_fits(new, old):
     assert new.overhang_m == pytest.approx(old.overhang_m, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_fit_equals_the_reference_path(vehicle):
     # the fit of tests/test_fins.py from a perturbed start (3 parameters, a mirror pair)
     targets = [
@@ -177,6 +178,7 @@ def test_fit_equals_the_reference_path(vehicle):
     )
 
 
+@pytest.mark.slow
 def test_fit_with_bound_targets_cm_alpha_and_overhang_limit_equals_the_reference_path(vehicle):
     targets = [
         fit.Target("Cn_beta", [8.0, 10.0], 30000.0, 0.0, minimum=0.12, scale=0.01),
@@ -213,6 +215,7 @@ def test_paper_tables_fit_and_tradeoff_equal_the_reference_path():
 
 
 @pytest.mark.parametrize("quiet", [False, True])
+@pytest.mark.slow
 def test_cli_shows_progress_over_the_tradeoff_fits_unless_quiet(tmp_path, capsys, quiet):
     from hsv_jsbsim import cli
 

@@ -56,6 +56,7 @@ def test_balancing_scales_exact_and_balanced():
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(B)), np.sort_complex(np.linalg.eigvals(Z)), rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_linear_monodromy_stiff_unbalanced_against_solve_ivp():
     # a lateral-like system: rad and rad/s states, a fast real pole and a 6 rad/s oscillation
     A0 = np.array(

@@ -122,6 +122,7 @@ def test_bad_input(vehicle, call, match):
         call(vehicle)
 
 
+@pytest.mark.slow
 def test_cli_prms_plot(tmp_path):
     out_file = tmp_path / "fig3.png"
     out, err = io.StringIO(), io.StringIO()

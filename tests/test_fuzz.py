@@ -145,6 +145,7 @@ def opt(name, value) -> str:
     damping=numbers(-100, 100, [*EDGES, 2e4]),
     method=st.sampled_from(["floquet", "magnus"]),
 )
+@pytest.mark.slow
 def test_fuzz_mathieu_k(a, b, freq, damping, method):
     argv = ["mathieu", "k", opt("a", a), opt("b", b), opt("freq", freq), opt("damping", damping), "--method", method]
     status, out, err = run_cli(argv)
@@ -174,6 +175,7 @@ def test_fuzz_mathieu_k_paper_method(a, b, freq, periods):
     beta=numbers(-90.0, 90.0),
     rudder=st.one_of(st.none(), numbers(-30.0, 30.0)),
 )
+@pytest.mark.slow
 def test_fuzz_aero_table(mach, altitude, alpha, beta, rudder):
     argv = ["aero", "table", "--csv", opt("mach", mach), opt("altitude", altitude), opt("alpha", alpha)]
     argv += [opt("beta", beta)] + ([] if rudder is None else [opt("rudder", rudder)])
@@ -190,6 +192,7 @@ def test_fuzz_aero_table(mach, altitude, alpha, beta, rudder):
     altitudes=st.lists(numbers(0.0, 86000.0), min_size=1, max_size=3),
     alpha=numbers(-90.0, 90.0),
 )
+@pytest.mark.slow
 def test_fuzz_aero_mathieu(mach, altitudes, alpha):
     argv = [
         "aero",
@@ -209,6 +212,7 @@ def test_fuzz_aero_mathieu(mach, altitudes, alpha):
     alpha=numbers(-90.0, 90.0),
     walls=st.lists(numbers(1.0, 5000.0, [0.0, -1.0, 1e300]), max_size=2),
 )
+@pytest.mark.slow
 def test_fuzz_prms_spl(mach, altitude, alpha, walls):
     argv = ["prms", "spl", opt("mach", mach), opt("altitude", altitude), opt("alpha", alpha)]
     if walls:
@@ -243,6 +247,7 @@ def test_fuzz_lateral_k(mach, altitude, freq, scale, gain):
 # found by the fuzzer: a subnormal damping made every k a subnormal decay, and the colour bar over
 # that range could not be drawn (a matplotlib traceback)
 @example(n=8, freq=[1.0], damping=2.225073858507203e-309, orders=0)
+@pytest.mark.slow
 def test_fuzz_mathieu_chart(n, freq, damping, orders):
     with tempfile.TemporaryDirectory() as tmp:
         out_dir = Path(tmp) / "chart"
@@ -271,6 +276,7 @@ def test_fuzz_mathieu_chart(n, freq, damping, orders):
     altitude=st.sampled_from(["20000", "0", "86000"] * 2 + ["-1", "1e9", "nan", "1,2"]),
     ratio=numbers(0.1, 10.0, [0.0, -1.0, 1e300]),
 )
+@pytest.mark.slow
 def test_fuzz_aero_build(mach, alpha, beta, altitude, ratio):
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "aero.nc"
@@ -342,6 +348,7 @@ def grid_texts(draw):
 
 @fuzz(60)
 @given(text=grid_texts(), fmt=st.sampled_from(["csv", "netcdf", "jsbsim", "daveml", "mat"]))
+@pytest.mark.slow
 def test_fuzz_export_grid(text, fmt):
     with tempfile.TemporaryDirectory() as tmp:
         grid = Path(tmp) / "grid.toml"
@@ -452,6 +459,7 @@ def _vehicle_commands(path: Path):
 
 @fuzz(80)
 @given(text=vehicle_texts())
+@pytest.mark.slow
 def test_fuzz_vehicle_toml(text):
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "fuzz.toml"
@@ -487,6 +495,7 @@ def mesh_texts(draw):
 
 @fuzz(80)
 @given(text=mesh_texts())
+@pytest.mark.slow
 def test_fuzz_mesh(text):
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "body.obj"
@@ -566,6 +575,7 @@ def study_texts(draw):
 
 @fuzz(150)
 @given(text=study_texts())
+@pytest.mark.slow
 def test_fuzz_study_toml(text):
     from hsv_jsbsim.batch.study import load_study
     from hsv_jsbsim.errors import InputError

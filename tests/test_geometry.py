@@ -578,6 +578,7 @@ def test_cli_bad_input_one_line_exit_2(tmp_path, capsys):
     assert "absent.stl" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_console_script_end_to_end(tmp_path):
     """The installed ``hsv`` entry point: JSON on success; one stderr line, exit 2, on bad input."""
     ok = subprocess.run(

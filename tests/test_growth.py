@@ -335,6 +335,7 @@ def test_weak_growth_in_heavy_noise_is_undetermined():
     assert n_undetermined >= 8
 
 
+@pytest.mark.slow
 def test_interval_coverage_stroboscopic():
     """Over 120 noisy copies of an exact damped Mathieu record the 95 % interval holds the exact
     Floquet k in 90-99.5 % of cases (the jackknife standard error is honest)."""

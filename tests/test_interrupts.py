@@ -37,6 +37,15 @@ def _cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def _as_a_foreground_job() -> None:
+    """In the child before exec: SIGINT and SIGQUIT at their defaults, as a shell sets them for a
+    foreground job.  A suite started in the background (``pytest &``, nohup) has them ignored,
+    and an ignored disposition is inherited through exec: Python would then never see the
+    Ctrl-C these tests send."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGQUIT, signal.SIG_DFL)
+
+
 class Hsv:
     """An ``hsv`` process in its own process group (as a shell job), its stderr collected."""
 
@@ -51,6 +60,7 @@ class Hsv:
             text=True,
             start_new_session=True,
             env=hsv_env(TMPDIR=tmpdir),
+            preexec_fn=_as_a_foreground_job,
         )
         os.set_blocking(self.proc.stderr.fileno(), False)
 
@@ -148,8 +158,9 @@ def test_a_signal_ends_a_command_cleanly(name, sig, group, tmp_path):
 # ------------------------------------------------------------------------------------------
 # hsv mc run: the workers of the local Dask cluster get Ctrl-C too
 
-#: 6 runs of 50 000 steps each (about a second apiece): a signal after the first run is stored
-#: lands while the others are going, and the resume has only a few runs left to do
+#: 6 runs of 12 500 steps each (a few tenths of a second of JSBSim apiece, a second or more with
+#: the predictions): a signal once the first run is stored lands while the others are going (it
+#: is sent within 0.05 s of the part), and the resume has only a few runs left to do
 N_RUNS = 6
 STUDY = """
 [study]
@@ -160,7 +171,7 @@ seed = 16
 retries = 0
 
 [simulation]
-duration_s = 100.0
+duration_s = 25.0
 dt_s = 0.002
 
 [nominal]

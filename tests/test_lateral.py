@@ -98,6 +98,7 @@ def test_paper_damped_mathieu_is_the_paper(paper20):
 
 
 # ----------------------------------------------------------------------------- full model
+@pytest.mark.slow
 def test_inertia_coupling_matches_euler_equations(vehicle):
     """Rows p', r' of A0 (no SAS) equal J^-1 M with J the 3 x 3 inertia tensor of the vehicle
     (standard tensor, off-diagonal -Ixz: Euler's equations J w' = M linearised)."""
@@ -423,6 +424,7 @@ def test_jsbsim_a0_matches_lateral_model(vehicle, jsbsim_chain):
     np.testing.assert_allclose(lin_j.A0[~big], lin.A0[~big], atol=2e-4)
 
 
+@pytest.mark.slow
 def test_yaw_damper_gain_confirmed_in_jsbsim(low_fins):
     """With the roll hold alone (no interconnect, no sideslip feedback) the vehicle departs
     (LCDP < 0); the yaw-damper gain the lateral model says brings k to 0 at 1 Hz, scale 1, flown
@@ -443,6 +445,7 @@ def test_yaw_damper_gain_confirmed_in_jsbsim(low_fins):
 
 
 # ----------------------------------------------------------------------------- mechanism map
+@pytest.mark.slow
 def test_mechanism_map_categories_are_linear_mechanism_pointwise(low_fins, tmp_path):
     """Each cell of the (vectorised) map is linear_mechanism of the model built at that point
     alone; Mach 20 at 20 km (alpha 0) has a real root in the right half-plane (a static

@@ -272,6 +272,7 @@ def test_sampled_paths_have_the_spectrum_covariance(spec):
 @pytest.mark.parametrize(
     "spec,b", [({"model": "ou", "tau_s": 0.25}, 0.8), ({"model": "band-limited-white", "f_max_hz": 1.0}, 0.8)]
 )
+@pytest.mark.slow
 def test_broadband_matches_small_noise_asymptotics(spec, b):
     a = 4.0
     est = m.lyapunov_broadband(a, b, spec, duration_s=1500.0, n_paths=80, seed=2024)
@@ -322,6 +323,7 @@ def test_cli_k_prints_number_last(capsys):
     assert "freq_hz" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_cli_chart_writes_figure(tmp_path):
     import xarray as xr
 

@@ -785,6 +785,7 @@ def test_the_envelope_is_the_aircraft_tables_and_distributions_must_stay_inside(
         load_study(study_text("mach = [8.0]", nominal="freq_hz = 1.25"))
 
 
+@pytest.mark.slow
 def test_a_cg_offset_moves_the_cg_of_the_jsbsim_aircraft_by_that_much():
     from hsv_jsbsim.batch import worker as mcrun
     from hsv_jsbsim.jsbsim import simulation

@@ -131,6 +131,7 @@ def test_a_run_does_not_depend_on_the_runs_beside_it(vehicle, reference):
                 assert g == reference[i], (size, RUNS[i])
 
 
+@pytest.mark.slow
 def test_many_paper_runs_equal_their_own_runs(vehicle):
     """40 random paper-assumption conditions (the Monte Carlo case): the batch == per run."""
     rng = np.random.default_rng(3)

@@ -8,6 +8,8 @@ import io
 import re
 from pathlib import Path
 
+import pytest
+
 from hsv_jsbsim import cli
 from hsv_jsbsim.io.progress import note, progress_callback
 
@@ -42,6 +44,7 @@ def test_note_is_one_line_or_nothing():
     assert buf.getvalue() == "[1/7] a stage ...\n"
 
 
+@pytest.mark.slow
 def test_mathieu_chart_shows_progress_on_stderr_and_quiet_silences_it(tmp_path, capsys):
     small = ["mathieu", "chart", "--freq", "1", "10", "--n", "16", "--orders", "2"]
     assert cli.main([*small, "--out", str(tmp_path / "a")]) == 0

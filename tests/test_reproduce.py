@@ -2,7 +2,6 @@
 every number in the report is finite."""
 
 import re
-import subprocess
 import sys
 from pathlib import Path
 
@@ -62,16 +61,12 @@ def test_paper_text_N_beta_matches_its_table():
 
 
 @pytest.fixture(scope="module")
-def report_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce")
-    proc = subprocess.run(
-        [sys.executable, "-m", "hsv_jsbsim", "reproduce", "--quick", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+def report_dir(quick_reproduction):
+    """The report of ``hsv reproduce --quick``, a real process made once (conftest.py; the README's
+    example of tests/test_cli_examples.py is the same run): ``(out, stderr)``."""
+    out, proc = quick_reproduction
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert proc.stdout.strip().splitlines()[-1] == str(out / "report.md")
+    assert (out.parent / proc.stdout.strip().splitlines()[-1]).resolve() == (out / "report.md").resolve()
     return out, proc.stderr
 
 

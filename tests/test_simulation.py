@@ -73,6 +73,7 @@ def tongue_scale(coeffs):
     return float(scales[idx[0]])
 
 
+@pytest.mark.slow
 def test_history_columns_and_stable_baseline(vehicle):
     # paper assumptions, parametric sine at 1 Hz with scale 0: a pure undamped oscillation, so k
     # must be 0 (no spurious growth from the integrator, the injection or trim drift)
@@ -128,6 +129,7 @@ def _table_a(vehicle, coeffs):
     return a_table, beta1
 
 
+@pytest.mark.slow
 def test_paper_mode_reproduces_the_mathieu_growth_rate_in_a_tongue(vehicle, coeffs):
     a_table, beta1 = _table_a(vehicle, coeffs)
     assert a_table == pytest.approx(float(coeffs.a), rel=0.03)
@@ -177,6 +179,7 @@ def test_divergence_stops_cleanly(vehicle, coeffs, tongue_scale):
     assert np.isfinite(df.to_numpy()).all()
 
 
+@pytest.mark.slow
 def test_full_mode_is_trimmed_and_reports_drift(vehicle):
     # no sideslip, no fluctuation: the trim (alpha, elevator) and the pitch SAS alone must hold
     # the flight condition (untrimmed, the vehicle falls; without the pitch SAS, the statically
@@ -208,6 +211,7 @@ def test_full_mode_is_trimmed_and_reports_drift(vehicle):
     assert (df["beta_deg"].abs().iloc[:-1] < 20.0).all()
 
 
+@pytest.mark.slow
 def test_broadband_and_multisine_injection(vehicle):
     fl = {"model": "broadband", "tau_s": 0.01, "scale": 5.0}
     d1 = simulate(vehicle, ALT, MACH, beta0_deg=0.2, duration_s=2.0, fluctuation=fl, seed=4, assumptions="paper")
@@ -363,6 +367,7 @@ def test_cli_simulate_and_plot(tmp_path):
     assert res.returncode == 2 and "error" in res.stderr and len(res.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_predicted_growth_uses_the_runs_trim(vehicle):
     """predicted_growth builds the lateral model at the run's trim (alpha_trim_deg,
     elevator_trim_deg): its k_lateral is JSBSim's k of that run (full physics, SAS-damped Dutch
@@ -452,6 +457,7 @@ def test_pitch_sas_places_the_short_period_roots():
     assert miss["new"][1] < 5e-3 < 1e-2 < miss["old"][1]
 
 
+@pytest.mark.slow
 def test_gravity_is_jsbsims():
     """hsv_jsbsim.earth.gravity_m_s2 (WGS84 J2) equals JSBSim's own accelerations/gravity-ft_sec2
     on a loaded aircraft at the equator to 1e-8 (and at 30 deg latitude to 1e-6), 0 to 80 km;
@@ -476,6 +482,7 @@ def test_gravity_is_jsbsims():
                 assert abs(g_inverse_square / g_jsbsim - 1.0) > 5e-4
 
 
+@pytest.mark.slow
 def test_the_record_holds_the_surface_positions_and_their_stops():
     """A trimmed full run at 20 km, Mach 10: the elevator channel starts at JSBSim's own trim
     elevator, no surface reaches its stop, saturated_share is 0; a run that stops at its beta

@@ -9,7 +9,10 @@
 * Every writer of the package goes through :mod:`hsv_jsbsim.io.files` (a source scan).
 
 The mounts are real tmpfs file systems mounted in the test (read-only, or a few kilobytes),
-which needs root; elsewhere the tests skip with the reason (``tests/faultfs.py``).
+which needs root; elsewhere the tests skip with the reason (``tests/faultfs.py``).  A refusal
+before the work runs the command in this process (:func:`faultfs.run_cli`: ``cli.main`` with
+the file descriptors' output captured, JSBSim's console too); a write that fails during the
+work runs a real ``hsv`` process (its reference run, onto a roomy disk, runs here).
 """
 
 from __future__ import annotations
@@ -30,14 +33,24 @@ from faultfs import (
     files_under,
     fill,
     partial_files,
+    run_cli,
     run_hsv,
 )
+from hsv_jsbsim import cli
 from hsv_jsbsim.errors import InputError
 from hsv_jsbsim.io import files
 
 SCRIPT = REPO_ROOT / "scripts" / "htv2_like_20km_mach10_yaw_kick.xml"
 STUDY = REPO_ROOT / "data" / "studies" / "smoke.toml"
 TARGETS = REPO_ROOT / "data" / "vehicles" / "targets" / "paper_weathercock.toml"
+
+
+def _reference(argv, capsys) -> None:
+    """The same command onto a roomy disk, here through :func:`hsv_jsbsim.cli.main` (the
+    reference numbers; the process with the fault is the real one): status 0."""
+    status = cli.main([str(a) for a in argv])
+    assert status == 0, capsys.readouterr().err[-3000:]
+    capsys.readouterr()
 
 
 def _history(folder: Path) -> Path:
@@ -50,27 +63,26 @@ def _history(folder: Path) -> Path:
     return path
 
 
-#: (id, argv with OUT for the output inside the mount, slow?) of every command that writes
+#: (id, argv with OUT for the output inside the mount) of every command that writes
 WRITERS = [
-    ("simulate", ["simulate", "--duration", "2", "--out", "OUT/run.csv"], False),
-    ("export-csv", ["export", "--format", "csv", "--grid", "export_small", "--out", "OUT/aero.csv"], False),
-    ("run", ["run", SCRIPT, "--duration", "2", "--out", "OUT/kick.parquet"], True),
-    ("export-netcdf", ["export", "--format", "netcdf", "--grid", "export_small", "--out", "OUT/aero.nc"], True),
-    ("export-daveml", ["export", "--format", "daveml", "--grid", "export_small", "--out", "OUT/aero.dml"], True),
-    ("aero-build", ["aero", "build", "--quiet", "--mach", "5:6:1", "--out", "OUT/aero.nc"], True),
-    ("prms-plot", ["prms", "plot", "--out", "OUT/fig3.png"], True),
-    ("plot", ["plot", "HISTORY", "--out", "OUT/run.png"], True),
-    ("mathieu-chart", ["mathieu", "chart", "--n", "40", "--out", "OUT/chart"], True),
+    ("simulate", ["simulate", "--duration", "2", "--out", "OUT/run.csv"]),
+    ("export-csv", ["export", "--format", "csv", "--grid", "export_small", "--out", "OUT/aero.csv"]),
+    ("run", ["run", SCRIPT, "--duration", "2", "--out", "OUT/kick.parquet"]),
+    ("export-netcdf", ["export", "--format", "netcdf", "--grid", "export_small", "--out", "OUT/aero.nc"]),
+    ("export-daveml", ["export", "--format", "daveml", "--grid", "export_small", "--out", "OUT/aero.dml"]),
+    ("aero-build", ["aero", "build", "--quiet", "--mach", "5:6:1", "--out", "OUT/aero.nc"]),
+    ("prms-plot", ["prms", "plot", "--out", "OUT/fig3.png"]),
+    ("plot", ["plot", "HISTORY", "--out", "OUT/run.png"]),
+    ("mathieu-chart", ["mathieu", "chart", "--n", "40", "--out", "OUT/chart"]),
     (
         "lateral-chart",
         ["lateral", "chart", "--quiet", "--freq", "1", "--n-alt", "3", "--n-scale", "3", "--out", "OUT/maps"],
-        True,
     ),
-    ("lateral-mechanism", ["lateral", "mechanism", "--n-alt", "2", "--n-mach", "2", "--out", "OUT/mech"], True),
-    ("build-aircraft", ["build-aircraft", "--no-scripts", "--root", "OUT/jsbsim"], True),
-    ("reproduce", ["reproduce", "--quick", "--out", "OUT/report"], True),
-    ("mc-run", ["mc", "run", STUDY, "--no-progress", "--out", "OUT/mc"], True),
-    ("vehicle-fit", ["vehicle", "fit", TARGETS, "--allow-unmet", "--out", "OUT/fitted.toml"], True),
+    ("lateral-mechanism", ["lateral", "mechanism", "--n-alt", "2", "--n-mach", "2", "--out", "OUT/mech"]),
+    ("build-aircraft", ["build-aircraft", "--no-scripts", "--root", "OUT/jsbsim"]),
+    ("reproduce", ["reproduce", "--quick", "--out", "OUT/report"]),
+    ("mc-run", ["mc", "run", STUDY, "--no-progress", "--out", "OUT/mc"]),
+    ("vehicle-fit", ["vehicle", "fit", TARGETS, "--allow-unmet", "--out", "OUT/fitted.toml"]),
 ]
 
 
@@ -84,16 +96,13 @@ def _argv(template, out: Path, tmp_path: Path):
     return argv
 
 
-@pytest.mark.parametrize(
-    "name, template",
-    [pytest.param(n, t, id=n, marks=[pytest.mark.slow] if slow else []) for n, t, slow in WRITERS],
-)
-def test_read_only_folder_is_refused_before_the_work(name, template, mounts, tmp_path):
+@pytest.mark.parametrize("name, template", [pytest.param(n, t, id=n) for n, t in WRITERS])
+def test_read_only_folder_is_refused_before_the_work(name, template, mounts, tmp_path, capfd):
     """A read-only output folder: one line naming it, status 2, before any computation (the
     message is the preflight's: ``cannot write into`` / ``cannot create``, not the write's
     ``could not write``), and nothing written."""
     ro = mounts.tmpfs(tmp_path / "ro", size="1m", read_only=True)
-    proc = run_hsv(*_argv(template, ro, tmp_path))
+    proc = run_cli(capfd, *_argv(template, ro, tmp_path))
     line = assert_one_error_line(proc, "Read-only file system", str(ro))
     assert "cannot write into" in line or "cannot create" in line, line
     assert files_under(ro) == []
@@ -104,16 +113,16 @@ def test_read_only_folder_is_refused_before_the_work(name, template, mounts, tmp
     "argv",
     [
         ["simulate", "--duration", "20", "--out", "OUT/run.csv"],
-        pytest.param(["aero", "build", "--quiet", "--out", "OUT/aero.nc"], marks=pytest.mark.slow),
-        pytest.param(["export", "--format", "netcdf", "--out", "OUT/aero.nc"], marks=pytest.mark.slow),
+        ["aero", "build", "--quiet", "--out", "OUT/aero.nc"],
+        ["export", "--format", "netcdf", "--out", "OUT/aero.nc"],
     ],
     ids=["simulate", "aero-build", "export"],
 )
-def test_too_small_disk_is_refused_before_the_work(argv, mounts, tmp_path):
+def test_too_small_disk_is_refused_before_the_work(argv, mounts, tmp_path, capfd):
     """A 64 KiB file system and an output whose estimated size is larger: refused up front,
     naming the folder, its free space and the estimate."""
     small = mounts.tmpfs(tmp_path / "small", size="64k")
-    proc = run_hsv(*[a.replace("OUT", str(small)) for a in argv])
+    proc = run_cli(capfd, *[a.replace("OUT", str(small)) for a in argv])
     assert_one_error_line(proc, str(small), "free, too little for the output (about")
     assert files_under(small) == [] and proc.stdout == ""
 
@@ -122,28 +131,29 @@ def test_too_small_disk_is_refused_before_the_work(argv, mounts, tmp_path):
     "argv",
     [
         ["mathieu", "chart", "--n", "40", "--out", "OUT/chart"],
-        pytest.param(["mc", "run", str(STUDY), "--no-progress", "--out", "OUT/mc"], marks=pytest.mark.slow),
+        ["mc", "run", str(STUDY), "--no-progress", "--out", "OUT/mc"],
     ],
     ids=["mathieu-chart", "mc-run"],
 )
-def test_full_disk_is_refused_before_the_work(argv, mounts, tmp_path):
+def test_full_disk_is_refused_before_the_work(argv, mounts, tmp_path, capfd):
     """A disk with no room left: even an output of unknown size is refused (it needs at least
     one block), and the output folder the preflight made is removed again."""
     full = mounts.tmpfs(tmp_path / "full", size="64k")
     filler = fill(full)
-    proc = run_hsv(*[a.replace("OUT", str(full)) for a in argv])
+    proc = run_cli(capfd, *[a.replace("OUT", str(full)) for a in argv])
     assert_one_error_line(proc, str(full), "free, too little")
     assert files_under(full) == [filler] and sorted(full.iterdir()) == [filler]
 
 
-def test_disk_full_while_writing_netcdf_leaves_no_partial_file(mounts, tmp_path):
+@pytest.mark.slow
+def test_disk_full_while_writing_netcdf_leaves_no_partial_file(mounts, tmp_path, capsys):
     """The estimate fits, the file does not: netCDF4 fails inside HDF5 ("NetCDF: HDF error",
     no errno); the user sees the file system's reason, one line, and no partial file."""
     from hsv_jsbsim.aero.export import SMALL_GRID, load_grid
 
     estimate = load_grid(SMALL_GRID).min_file_bytes("netcdf")
     reference = tmp_path / "reference.nc"
-    assert run_hsv("export", "--format", "netcdf", "--grid", "export_small", "--out", reference).returncode == 0
+    _reference(["export", "--format", "netcdf", "--grid", "export_small", "--out", reference], capsys)
     size = reference.stat().st_size
     assert estimate + files.MIN_FREE_BYTES < 32 * 1024 < size  # the set-up: passes the preflight, cannot fit
     disk = mounts.tmpfs(tmp_path / "disk", size="32k")
@@ -168,7 +178,8 @@ def _simulate_argv(out, duration):
     ]
 
 
-def test_simulate_rescues_its_history_when_the_disk_fills(mounts, tmp_path):
+@pytest.mark.slow
+def test_simulate_rescues_its_history_when_the_disk_fills(mounts, tmp_path, capsys):
     """``hsv simulate`` onto a disk that passes the preflight but fills during the write: the
     report is printed, the history goes to a rescue file in $TMPDIR named on the one error line,
     and it holds exactly the numbers of the same run written to a roomy disk."""
@@ -177,8 +188,7 @@ def test_simulate_rescues_its_history_when_the_disk_fills(mounts, tmp_path):
 
     duration = 5.0
     reference = tmp_path / "reference.csv"
-    ok = run_hsv(*_simulate_argv(reference, duration))
-    assert ok.returncode == 0, ok.stderr
+    _reference(_simulate_argv(reference, duration), capsys)
     size = reference.stat().st_size
     estimate = history_min_bytes(duration, 0.001)
     disk_kib = 64
@@ -198,13 +208,13 @@ def test_simulate_rescues_its_history_when_the_disk_fills(mounts, tmp_path):
 
 
 @pytest.mark.slow
-def test_run_rescues_its_history_when_the_disk_fills(mounts, tmp_path):
+def test_run_rescues_its_history_when_the_disk_fills(mounts, tmp_path, capsys):
     """The same for ``hsv run`` (a JSBSim script), to Parquet."""
     from hsv_jsbsim.jsbsim.simulation import load_history
 
     argv = ["run", SCRIPT, "--duration", "4"]
     reference = tmp_path / "reference.parquet"
-    assert run_hsv(*argv, "--out", reference).returncode == 0
+    _reference([*argv, "--out", reference], capsys)
     assert reference.stat().st_size > 48 * 1024
     disk = mounts.tmpfs(tmp_path / "disk", size="48k")
     rescue_dir = tmp_path / "tmpdir"
@@ -311,9 +321,9 @@ def test_folders_made_for_a_failed_command_are_removed_if_empty(tmp_path):
     assert (tmp_path / "ok").is_dir()
 
 
-def test_a_refused_chart_leaves_no_output_folder(tmp_path):
+def test_a_refused_chart_leaves_no_output_folder(tmp_path, capfd):
     """``hsv mathieu chart --n 0``: the preflight made the folder, the chart refused n: gone."""
-    proc = run_hsv("mathieu", "chart", "--n", "0", "--out", tmp_path / "chart")
+    proc = run_cli(capfd, "mathieu", "chart", "--n", "0", "--out", tmp_path / "chart")
     assert_one_error_line(proc, "n must be an integer")
     assert not (tmp_path / "chart").exists()
 
@@ -372,7 +382,7 @@ seed = 16
 retries = 0
 
 [simulation]
-duration_s = 20.0
+duration_s = 6.0
 dt_s = 0.002
 
 [nominal]
