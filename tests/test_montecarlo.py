@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from faultfs import run_cli
 from hsv_jsbsim.batch import runner as mc
 from hsv_jsbsim.batch.envelope import flight_envelope
 from hsv_jsbsim.batch.store import ResultStore, schema
@@ -654,7 +655,7 @@ def test_a_killed_worker_does_not_lose_runs(real_study, reference, tmp_path):
 
 
 @pytest.mark.slow
-def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_study, reference, tmp_path):
+def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_study, reference, tmp_path, capfd):
     out = tmp_path / "out"
     proc = subprocess.Popen(
         _hsv("run", str(real_study), "--out", str(out), "--workers", "2"),
@@ -675,9 +676,7 @@ def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_s
     partial = _stored_ids(out)
     assert len(partial) == len(set(partial)) and set(before) <= set(partial)
     assert len(partial) < N_REAL, "the kill came too late to test anything"
-    refused = subprocess.run(
-        _hsv("run", str(real_study), "--out", str(out)), capture_output=True, text=True, timeout=120
-    )
+    refused = run_cli(capfd, "mc", "run", real_study, "--out", out)  # refused before any work: here
     assert refused.returncode == 2 and "pass --resume" in refused.stderr
     res = subprocess.run(
         _hsv("run", str(real_study), "--out", str(out), "--workers", "2", "--resume"),
@@ -724,26 +723,21 @@ def test_summarize_writes_tables_and_figures(reference, tmp_path):
         assert r["ci95_low"] == pytest.approx(ci.low) and r["ci95_high"] == pytest.approx(ci.high)
 
 
-@pytest.mark.slow
-def test_bad_inputs_at_the_command_line_are_one_line_and_status_2(real_study, tmp_path):
+def test_bad_inputs_at_the_command_line_are_one_line_and_status_2(real_study, tmp_path, capfd):
+    """Refused before any work (the command in this process, its file descriptors' output)."""
     bad = tmp_path / "bad.toml"
     bad.write_text(
         REAL_STUDY.replace(
             "mach = [6.0, 7.0, 8.0, 9.0, 10.0]", 'mach = {dist = "uniform", low = 4.0, high = 9.0}'
         ).replace('plan = "grid"', 'plan = "lhs"\nruns = 8')
     )
-    res = subprocess.run(
-        _hsv("run", str(bad), "--out", str(tmp_path / "o")), capture_output=True, text=True, timeout=120
-    )
+    res = run_cli(capfd, "mc", "run", bad, "--out", tmp_path / "o")
     assert res.returncode == 2
     assert res.stderr.strip().count("\n") == 0
     assert "mach: the uniform distribution [4, 9] lies outside the flight envelope" in res.stderr
     assert not (tmp_path / "o").exists()
-    res = subprocess.run(
-        _hsv("run", str(real_study), "--out", str(tmp_path / "o"), "--scheduler", f"tcp://127.0.0.1:{_free_port()}"),
-        capture_output=True,
-        text=True,
-        timeout=120,
+    res = run_cli(
+        capfd, "mc", "run", real_study, "--out", tmp_path / "o", "--scheduler", f"tcp://127.0.0.1:{_free_port()}"
     )
     assert res.returncode == 2 and "unreachable" in res.stderr
 
