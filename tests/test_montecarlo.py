@@ -696,10 +696,8 @@ def test_kill_9_of_the_whole_run_then_resume_stores_each_run_exactly_once(real_s
 
 
 @pytest.mark.slow
-def test_summarize_writes_tables_and_figures(reference, tmp_path):
-    res = subprocess.run(
-        _hsv("summarize", str(reference[0]), "--out", str(tmp_path / "s")), capture_output=True, text=True, timeout=300
-    )
+def test_summarize_writes_tables_and_figures(reference, tmp_path, capfd):
+    res = run_cli(capfd, "mc", "summarize", reference[0], "--out", tmp_path / "s")  # here: not about the process
     assert res.returncode == 0, res.stderr
     names = {Path(line).name for line in res.stdout.split()}
     assert {
