@@ -3,7 +3,8 @@
 ``python -m build`` makes an sdist and, from it, a wheel; the wheel goes into a fresh virtual
 environment in ``tmp_path`` (outside the clone), where ``hsv reproduce --quick`` and
 ``hsv export --format daveml`` must find the vehicles, studies, grids, references, aircraft and
-scripts the wheel ships in ``hsv_jsbsim/_data``.  To stay fast and offline the wheel is installed
+scripts the wheel ships in ``hsv_jsbsim/_data``.  To stay fast and offline the venv is made
+without pip (the test environment's pip installs into it, ``pip --python``), the wheel is installed
 with ``--no-deps`` and the venv finds the dependencies in the site-packages of the environment
 running the tests, appended to its path by a ``.pth`` file (plain path lines: the ``.pth`` files
 there, among them the clone's editable install, are not processed); the test checks that the
@@ -73,10 +74,10 @@ def test_the_wheel_ships_the_data_aircraft_and_scripts(wheel):
 
 def test_the_wheel_runs_in_a_fresh_venv_outside_the_clone(wheel, tmp_path):
     env_dir = tmp_path / "venv"
-    venv.EnvBuilder(with_pip=True).create(env_dir)
+    venv.EnvBuilder(with_pip=False).create(env_dir)  # this environment's pip installs into it (--python)
     bindir = env_dir / ("Scripts" if os.name == "nt" else "bin")
     python, hsv = bindir / "python", bindir / "hsv"
-    _run([python, "-m", "pip", "install", "--no-deps", "--no-index", wheel], cwd=tmp_path)
+    _run([sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--no-index", wheel], cwd=tmp_path)
     site = Path(
         _run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], cwd=tmp_path).stdout.strip()
     )
