@@ -32,26 +32,23 @@ pytestmark = pytest.mark.slow
 WAIT_S = 300.0  # longest wait for a process to get busy, or to exit after a signal
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _sigint_not_ignored():
-    """Start the ``hsv`` processes with SIGINT at its default, as a terminal's foreground job has
-    it.  A suite started as a background job of a non-interactive shell (``cmd &`` in a script)
-    inherits SIGINT ignored, and so would every child; ``hsv`` then rightly leaves it ignored
-    (the nohup convention, tests/test_cli.py) and no SIGINT case here could pass.  A Python
-    handler in this process is reset to the default by exec in the children."""
-    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
-        yield
-        return
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _cpu_seconds(pid: int) -> float:
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _as_a_foreground_job() -> None:
+    """In the child before exec: SIGINT and SIGQUIT at their defaults, as a shell sets them for a
+    foreground job.  A suite started in the background (``pytest &``, nohup) has them ignored,
+    and an ignored disposition is inherited through exec: Python would then never see the
+    Ctrl-C these tests send."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGQUIT, signal.SIG_DFL)
+
+
+def _ignoring_sigint() -> None:
+    """In the child before exec: SIGINT ignored, as nohup or a background job starts it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 class Hsv:
@@ -68,7 +65,7 @@ class Hsv:
             text=True,
             start_new_session=True,
             env=hsv_env(TMPDIR=tmpdir),
-            preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if sigint_ignored else None,
+            preexec_fn=_ignoring_sigint if sigint_ignored else _as_a_foreground_job,
         )
         os.set_blocking(self.proc.stderr.fileno(), False)
 
@@ -177,8 +174,9 @@ def test_a_signal_ends_a_command_cleanly(name, sig, group, tmp_path):
 # ------------------------------------------------------------------------------------------
 # hsv mc run: the workers of the local Dask cluster get Ctrl-C too
 
-#: 6 runs of 50 000 steps each (about a second apiece): a signal after the first run is stored
-#: lands while the others are going, and the resume has only a few runs left to do
+#: 6 runs of 12 500 steps each (a few tenths of a second of JSBSim apiece, a second or more with
+#: the predictions): a signal once the first run is stored lands while the others are going (it
+#: is sent within 0.05 s of the part), and the resume has only a few runs left to do
 N_RUNS = 6
 STUDY = """
 [study]
@@ -189,7 +187,7 @@ seed = 16
 retries = 0
 
 [simulation]
-duration_s = 100.0
+duration_s = 25.0
 dt_s = 0.002
 
 [nominal]
