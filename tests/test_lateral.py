@@ -423,6 +423,113 @@ def test_jsbsim_a0_matches_lateral_model(vehicle, jsbsim_chain):
     np.testing.assert_allclose(lin_j.A0[~big], lin.A0[~big], atol=2e-4)
 
 
+def test_flight_path_angle_enters_kinematics_only(vehicle, full20):
+    """flight_path_deg = gamma_0 sets theta_0 = alpha_0 + gamma_0 in phi' = p + r tan theta_0 and
+    in the gravity entry g cos theta_0 / V, and nothing else; 0 is the default bit for bit."""
+    base = lateral.linear_model(vehicle, 10.9, 33000.0, 5.0, elevator_deg=1.8)
+    np.testing.assert_array_equal(
+        lateral.linear_model(vehicle, 10.9, 33000.0, 5.0, elevator_deg=1.8, flight_path_deg=0.0).A0, base.A0
+    )
+    glide = lateral.linear_model(vehicle, 10.9, 33000.0, 5.0, elevator_deg=1.8, flight_path_deg=-6.7)
+    theta0 = np.radians(5.0 - 6.7)
+    assert glide.A0[IPHI, IR] == pytest.approx(np.tan(theta0), rel=1e-14)
+    g_over_v = base.derivatives["g_m_s2"] / base.derivatives["V_m_s"]
+    assert glide.A0[IB, IPHI] - base.A0[IB, IPHI] == pytest.approx(
+        g_over_v * (np.cos(theta0) - np.cos(np.radians(5.0))), rel=1e-9
+    )
+    same = np.ones((4, 4), dtype=bool)
+    same[IPHI, IR] = same[IB, IPHI] = False
+    np.testing.assert_array_equal(glide.A0[same], base.A0[same])
+    np.testing.assert_array_equal(glide.A1, base.A1)
+    # vectorised over instants
+    both = lateral.linear_model(vehicle, [10.9, 10.9], 33000.0, 5.0, elevator_deg=1.8, flight_path_deg=[0.0, -6.7])
+    np.testing.assert_array_equal(both.A0[1], glide.A0)
+    np.testing.assert_array_equal(both.A0[0], base.A0)
+    with pytest.raises(InputError, match="flight_path_deg"):
+        lateral.linear_model(vehicle, 10.0, 20000.0, flight_path_deg=95.0)
+    with pytest.raises(InputError, match="flight_path_deg"):
+        lateral.linear_model(vehicle, 10.0, 20000.0, flight_path_deg=[0.0, -6.7])
+    with pytest.raises(InputError, match="flight_path_deg"):
+        lateral.linear_model(vehicle, 10.0, 20000.0, flight_path_deg=float("nan"))
+    with pytest.raises(InputError, match="flight_path_deg"):
+        lateral.linear_model(vehicle, 10.0, 20000.0, assumptions="paper", flight_path_deg=-5.0)
+
+
+def _jsbsim_glide_a0(vehicle, mach, altitude_m, alpha_deg, gamma_deg, elevator_deg):
+    """The aircraft's own lateral A0 at a descending wings-level state (JSBSim's initial
+    condition with ``ic/gamma-deg``, not a trim), by central differences of the state
+    derivatives, each over the state change JSBSim actually set (with gamma != 0 JSBSim's
+    initial condition turns a requested sideslip step into a slightly smaller one)."""
+    from hsv_jsbsim.jsbsim.aircraft import CHANNEL_CMD_PROPS
+    from hsv_jsbsim.jsbsim.fdm import load, reset_initial_condition
+    from hsv_jsbsim.jsbsim.simulation import resolve_aircraft
+    from hsv_jsbsim.units import FT_M
+
+    fdm = load(resolve_aircraft(vehicle, "full", None))
+    fdm.set_dt(0.001)
+    fdm[CHANNEL_CMD_PROPS["elevator"]] = float(elevator_deg)
+
+    def at(beta_deg=0.0, p=0.0, r=0.0, phi_deg=0.0):
+        reset_initial_condition(fdm)
+        for k, val in (
+            ("lat-geod-deg", 0.0),
+            ("long-gc-deg", 0.0),
+            ("h-sl-ft", altitude_m / FT_M),
+            ("mach", mach),
+            ("alpha-deg", alpha_deg),
+            ("beta-deg", beta_deg),
+            ("psi-true-deg", 0.0),
+            ("gamma-deg", gamma_deg),
+            ("phi-deg", phi_deg),
+            ("p-rad_sec", p),
+            ("q-rad_sec", 0.0),
+            ("r-rad_sec", r),
+        ):
+            fdm[f"ic/{k}"] = val
+        assert fdm.run_ic()
+        x = [fdm[k] for k in ("aero/beta-rad", "velocities/p-rad_sec", "velocities/r-rad_sec", "attitude/phi-rad")]
+        dx = [
+            fdm[k]
+            for k in (
+                "aero/betadot-rad_sec",
+                "accelerations/pdot-rad_sec2",
+                "accelerations/rdot-rad_sec2",
+                "velocities/phidot-rad_sec",
+            )
+        ]
+        return np.array(x), np.array(dx)
+
+    A0 = np.empty((4, 4))
+    for j, (key, h) in enumerate(zip(("beta_deg", "p", "r", "phi_deg"), linearization.JSBSIM_FD_STEPS, strict=True)):
+        (xp, fp), (xm, fm) = at(**{key: h}), at(**{key: -h})
+        A0[:, j] = (fp - fm) / (xp[j] - xm[j])
+    return A0
+
+
+@pytest.mark.slow
+def test_jsbsim_glide_a0_needs_flight_path_angle(vehicle):
+    """On the glide (33 km, Mach 10.9, alpha 5 deg, gamma -6.7 deg: the 50 -> 20 km script at
+    73 s) JSBSim's own A0 has phi'/r = tan(alpha + gamma), which linear_model gives with
+    flight_path_deg (and not without: tan 5 deg against tan -1.7 deg); the roll and yaw rows
+    (aerodynamics, LQR schedule, inertia) agree within 1e-4, and the least-stable root within
+    2e-4 relative with gamma, while without it the root is 1 % off."""
+    pytest.importorskip("jsbsim")
+    cond = dict(mach=10.9, altitude_m=33000.0, alpha_deg=5.0)
+    A_j = _jsbsim_glide_a0(vehicle, **cond, gamma_deg=-6.7, elevator_deg=1.8)
+    level = lateral.linear_model(vehicle, **cond, elevator_deg=1.8).A0
+    glide = lateral.linear_model(vehicle, **cond, elevator_deg=1.8, flight_path_deg=-6.7).A0
+    assert A_j[IPHI, IR] == pytest.approx(glide[IPHI, IR], abs=1e-9)
+    assert abs(A_j[IPHI, IR] - level[IPHI, IR]) > 0.1
+    np.testing.assert_allclose(A_j[IP : IR + 1], glide[IP : IR + 1], rtol=1e-4, atol=1e-3)
+    np.testing.assert_allclose(A_j[IB, IP:], glide[IB, IP:], rtol=1e-4, atol=2e-5)
+
+    def slow(A):
+        return np.linalg.eigvals(A).real.max()
+
+    assert slow(glide) == pytest.approx(slow(A_j), rel=2e-4)
+    assert abs(slow(level) / slow(A_j) - 1.0) > 0.005
+
+
 def test_yaw_damper_gain_confirmed_in_jsbsim(low_fins):
     """With the roll hold alone (no interconnect, no sideslip feedback) the vehicle departs
     (LCDP < 0); the yaw-damper gain the lateral model says brings k to 0 at 1 Hz, scale 1, flown

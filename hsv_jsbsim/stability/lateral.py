@@ -12,7 +12,7 @@ L > 0 right wing down; N > 0 nose right), SI units, angles in radians::
 
     beta' = Y/(m V) + p sin(alpha_0) - r cos(alpha_0) + (g cos(theta_0) / V) phi
     Ix p' - Ixz r' = L,        Iz r' - Ixz p' = N            (Ixz = +int x z dm)
-    phi'  = p + r tan(theta_0),                               theta_0 = alpha_0 (level flight)
+    phi'  = p + r tan(theta_0),                               theta_0 = alpha_0 + gamma_0
 
     Y = q S (CY_beta beta + (b/2V)(CY_p p + CY_r r) + CY_da da + CY_dr dr)
     L = q S b (Cl_beta beta + (b/2V)(Cl_p p + Cl_r r) + Cl_da da + Cl_dr dr) + L_inj
@@ -655,6 +655,7 @@ def linear_model(
     yaw_damper=None,
     yaw_damper_gain_deg_per_deg_s=None,
     elevator_deg=0.0,
+    flight_path_deg=0.0,
     deflection_step_deg=DEFLECTION_STEP_DEG,
     beta_step_deg=BETA_STEP_DEG,
     sas=None,
@@ -668,7 +669,8 @@ def linear_model(
     mach : array_like, freestream Mach number in :data:`MACH_RANGE` (the JSBSim tables' range).
     altitude_m : array_like, geometric altitude [m] (US Standard Atmosphere 1976, 0-86 km).
     alpha_deg : array_like, trim angle of attack alpha_0 [deg] in :data:`ALPHA_RANGE_DEG`;
-        theta_0 = alpha_0 (level flight).  ``mach``, ``altitude_m`` and ``alpha_deg`` broadcast.
+        theta_0 = alpha_0 + gamma_0 (wings level, beta 0).  ``mach``, ``altitude_m`` and
+        ``alpha_deg`` broadcast.
     assumptions : "full" (default: everything above, the roll hold as ``vehicle.sas`` says) or
         "paper" (Wei & Huang's (1)-(4), no SAS: reduces exactly to their Mathieu equation).
     roll_hold, yaw_damper : bool, optional -- override the vehicle's SAS switches ("full" only;
@@ -678,6 +680,11 @@ def linear_model(
         elevator channel deflection [deg] at which the aerodynamic derivatives of the "full"
         model are taken (the trim elevator of a JSBSim run,
         ``df.attrs["elevator_trim_deg"]``: it moves the pitch fins, which also act laterally).
+    flight_path_deg : float or array broadcastable to the condition shape -- "full" only: the
+        flight-path angle gamma_0 [deg] of the reference flight (0: level; negative: descending),
+        so that theta_0 = alpha_0 + gamma_0 in the kinematics (phi' = p + r tan theta_0) and the
+        gravity coupling (g cos theta_0 / V) phi.  On the 50 -> 20 km glide (gamma_0 down to
+        -6.7 deg at alpha_0 5 deg) it moves k by up to 1 % (docs/lateral.md).
     deflection_step_deg : half-step [deg] of the control-derivative central differences.
     beta_step_deg : float or None -- "full" only: take CY_beta, Cl_beta, Cn_beta as central
         differences over +-beta_step_deg (default :data:`BETA_STEP_DEG`, the first beta
@@ -706,6 +713,15 @@ def linear_model(
     if elev.ndim and aero == "facet":
         raise InputError("an array elevator_deg needs aero='tables' (the facet database takes one deflection)")
     elev = float(elev) if elev.ndim == 0 else np.broadcast_to(elev, np.shape(m_b)).astype(float)
+    gam = check_finite("flight_path_deg", flight_path_deg)
+    if np.any(np.abs(gam) >= 90.0):
+        raise InputError(f"flight_path_deg must be in (-90, 90) deg, got {float(gam.ravel()[0])!r}")
+    try:
+        gam = np.broadcast_to(gam, np.shape(m_b)).astype(float)
+    except ValueError:
+        raise InputError(
+            f"flight_path_deg of shape {gam.shape} does not broadcast to the condition shape {np.shape(m_b)}"
+        ) from None
     if beta_step_deg is not None:
         beta_step_deg = float(check_finite("beta_step_deg", beta_step_deg))
         if not 0.0 < beta_step_deg <= 5.0:
@@ -722,6 +738,8 @@ def linear_model(
                 "assumptions='paper' uses the zero-deflection analytic derivatives of "
                 "fluctuation.mathieu_coefficients: elevator_deg applies to 'full'"
             )
+        if np.any(gam != 0.0):
+            raise InputError("assumptions='paper' has no gravity or roll kinematics: flight_path_deg applies to 'full'")
         rh = yd = False
     else:
         rh = bool(sas["roll_hold_enabled"]) if roll_hold is None else bool(roll_hold)
@@ -741,7 +759,7 @@ def linear_model(
             ad = _table_derivatives(vehicle, m_b, al_b, elev)
         else:
             ad = _aero_derivatives(vehicle, m_b, al_b, h_b, step, elev, beta_step_deg)
-        A0, A1, B_r, deriv = _full_matrices(vehicle, mc, ad, m_b, al_b, h_b, sas, rh, yd)
+        A0, A1, B_r, deriv = _full_matrices(vehicle, mc, ad, m_b, al_b, h_b, sas, rh, yd, gam)
     return LateralModel(
         A0=A0,
         A1=A1,
@@ -845,10 +863,11 @@ def _sas_rows(sas, sched, shape, roll_hold, yaw_damper, lqr=None):
     return K_a, K_r
 
 
-def _full_matrices(vehicle, mc, ad, mach, alpha_deg, altitude_m, sas, roll_hold, yaw_damper):
+def _full_matrices(vehicle, mc, ad, mach, alpha_deg, altitude_m, sas, roll_hold, yaw_damper, flight_path_deg=0.0):
     """A0, A1, B_rudder and the derivatives of the full model (module docstring) from the
-    coefficient derivatives ``ad`` [per rad]."""
+    coefficient derivatives ``ad`` [per rad] (theta_0 = alpha_0 + ``flight_path_deg``)."""
     shape = alpha_deg.shape
+    theta0 = np.radians(alpha_deg + flight_path_deg)
     ix, iz = float(mc.Ix), float(mc.Iz)
     Nf, Lf = np.broadcast_to(mc.N_betaf, shape), np.broadcast_to(mc.L_betaf, shape)
     alpha0 = np.radians(alpha_deg)
@@ -871,9 +890,9 @@ def _full_matrices(vehicle, mc, ad, mach, alpha_deg, altitude_m, sas, roll_hold,
         A0[..., _IR, col] += jpr * L[key] + jrr * N[key]
     A0[..., _IB, _IP] += np.sin(alpha0)
     A0[..., _IB, _IR] += -np.cos(alpha0)
-    A0[..., _IB, _IPHI] += g * np.cos(alpha0) / V
+    A0[..., _IB, _IPHI] += g * np.cos(theta0) / V
     A0[..., _IPHI, _IP] = 1.0
-    A0[..., _IPHI, _IR] = np.tan(alpha0)
+    A0[..., _IPHI, _IR] = np.tan(theta0)
     # control inputs: d x'/d(channel) [per rad]
     B_a = np.stack(
         [Y["da"] / mV, jpp * L["da"] + jpr * N["da"], jpr * L["da"] + jrr * N["da"], np.zeros(shape)], axis=-1
