@@ -141,3 +141,27 @@ def test_cli_user_errors(tmp_path, capsys):
     assert cli.main([*base, "--sample", "0"]) == 2
     assert cli.main(["trajectory", str(tmp_path / "missing.xml")]) == 2
     assert "no JSBSim script" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_whole_glide_meets_issue_18():
+    """The issue's done-when on the whole 110-s glide (14 kicks): where the conditions vary
+    slowly every window's JSBSim k agrees with the frozen-time prediction (10 % or its interval)
+    and every segment's amplification within 0.2 decades; each segment that misses by more is
+    one the output marks 'slow variation fails'; and to first order (frozen k + adiabatic
+    correction) the integrated amplification over the run is within 0.2 decades."""
+    run = run_trajectory(GLIDE_KICKS, {"model": "sine", "freq_hz": 1.0, "scale": 1.0}, seed=1)
+    w = run.windows
+    judged = w[~w["forced"] & np.isfinite(w["k_jsbsim"])]
+    slow = judged[judged["slow"]]
+    assert len(slow) >= 40 and slow["agree"].all()
+    seg = judged[judged["kind"] == "segment"]
+    assert len(seg) >= 12
+    miss = (seg["amp_meas_decades"] - seg["amp_pred_decades"]).abs() > 0.2
+    assert miss.any()  # the comparison can fail: the frozen k alone misses where eigenvectors turn
+    assert not seg.loc[miss, "slow"].any(), seg.loc[miss, ["t0_s", "t1_s", "status"]]
+    assert seg.loc[miss, "status"].str.startswith("slow variation fails").all()
+    s = run.summary
+    assert s["amp_adiabatic_agree"] and abs(s["amp_diff_adiabatic_decades"]) <= 0.2, s
+    assert s["amp_slow_max_segment_diff_decades"] <= 0.2, s
+    assert any("least-stable mode's amplitude" in n for n in run.along.attrs["notes"])

@@ -32,6 +32,15 @@ def _window_line(w):
     )
 
 
+def _amp_line(label, pred, diff, agree, largest, crit) -> str:
+    """One line of the integrated amplification: predicted, difference, within the tolerance."""
+    tol = crit.get("amp_tol_decades", 0.2)
+    return (
+        f"{label}: predicted {_fmt(pred, '+.3f')}, difference {_fmt(diff, '+.3f')} decades "
+        f"({'within' if agree else 'outside'} {tol:g}; largest per segment {_fmt(largest, '.3f')})"
+    )
+
+
 def _summary_lines(along):
     s = along.attrs.get("summary") or {}
     crit = along.attrs.get("criteria") or {}
@@ -42,6 +51,22 @@ def _summary_lines(along):
         f"{_fmt(s.get('amp_diff_decades'), '+.3f')} ({'within' if s.get('amp_agree') else 'outside'} "
         f"{crit.get('amp_tol_decades', 0.2):g} decades; largest per segment "
         f"{_fmt(s.get('amp_max_segment_diff_decades'), '.3f')})",
+        _amp_line(
+            f"  over the {s.get('n_slow_segments', 0)} slowly varying segment(s)",
+            s.get("amp_slow_pred_decades"),
+            s.get("amp_slow_diff_decades"),
+            s.get("amp_slow_agree"),
+            s.get("amp_slow_max_segment_diff_decades"),
+            crit,
+        ),
+        _amp_line(
+            "  to first order in the slow variation (frozen k + adiabatic correction), all segments",
+            s.get("amp_pred_adiabatic_decades"),
+            s.get("amp_diff_adiabatic_decades"),
+            s.get("amp_adiabatic_agree"),
+            s.get("amp_max_segment_diff_adiabatic_decades"),
+            crit,
+        ),
         f"windows: {s.get('n_windows', 0)} ({s.get('n_forced', 0)} forced, not judged); slowly varying "
         f"{s.get('n_slow', 0)}, of which agree {s.get('n_slow_agree', 0)}; slow variation fails in "
         f"{s.get('n_not_slow', 0)}",

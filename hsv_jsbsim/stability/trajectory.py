@@ -128,7 +128,10 @@ MIN_SEGMENT_S = 1.0
 BROADBAND_METHOD = "small-noise 4-state (second-order averaging, OU process of unit variance)"
 
 _LN10 = math.log(10.0)
-_INSTANT_COLUMNS = ("mach", "altitude_m", "alpha_deg", "phi_deg", "elevator_pos_deg", "qbar_Pa")
+_INSTANT_COLUMNS = ("mach", "altitude_m", "alpha_deg", "theta_deg", "phi_deg", "elevator_pos_deg", "qbar_Pa")
+#: The free state, in the order of the lateral model (beta, p, r, phi) and its units there.
+_STATE_COLUMNS = (("beta_deg", math.pi / 180.0), ("p_rad_s", 1.0), ("r_rad_s", 1.0), ("phi_deg", math.pi / 180.0))
+_W_COLUMNS = tuple(f"w_slow_{n}_{part}" for n in ("beta", "p", "r", "phi") for part in ("re", "im"))
 
 
 # ------------------------------------------------------------------------------------ kernels
@@ -260,6 +263,41 @@ def adiabatic_correction(time_s, A0):
     return corr, lam_s, lam
 
 
+def slow_left_eigenvector(A0):
+    """The least-stable mode's left eigenvector w_s of ``A0`` (n, m, m), complex (n, m), in the
+    gauge of :func:`adiabatic_correction` (w_s v_s = 1 with the right eigenvector's sideslip
+    component v_s[0] = 1): for a state x (rad, rad/s) near that mode, w_s . x is the mode's
+    amplitude in sideslip [rad], whose log grows at Re(lambda_s - w_s v_s') (a complex pair: its
+    modulus, free of the oscillation).  NaN where the mode has no sideslip component."""
+    A = np.asarray(A0, dtype=float)
+    lam, V = np.linalg.eig(A)
+    W = np.linalg.inv(V)
+    n = np.arange(A.shape[0])
+    j = np.argmax(lam.real, axis=-1)
+    a = V[n, 0, j]
+    a = np.where(np.abs(a) <= 1e-9 * np.linalg.norm(V[n, :, j], axis=-1), np.nan, a)
+    w = W[n, j, :] * a[:, None]
+    # of a complex pair (equal real parts) always the member with Im lambda >= 0, so that w_s
+    # is continuous from one instant to the next
+    return np.where((lam[n, j].imag < 0)[:, None], np.conj(w), w)
+
+
+def slow_mode_amplitude(time_s, state, predictions):
+    """|w_s . x| at ``time_s`` [s] of the free ``state`` (n, 4: beta, p, r, phi in rad and rad/s),
+    w_s (the ``w_slow_*`` columns of ``predictions``) linear between the prediction instants:
+    the least-stable mode's amplitude [rad] (:func:`slow_left_eigenvector`), what the frozen k
+    plus the adiabatic correction predicts, unlike |beta| where other modes or the mode's own
+    roll-angle share dominate sideslip (docs/trajectory.md)."""
+    t = np.asarray(time_s, dtype=float)
+    pt = predictions["time_s"].to_numpy(dtype=float)
+    w = np.empty((t.size, 4), dtype=complex)
+    for i, name in enumerate(("beta", "p", "r", "phi")):
+        re = predictions[f"w_slow_{name}_re"].to_numpy(dtype=float)
+        im = predictions[f"w_slow_{name}_im"].to_numpy(dtype=float)
+        w[:, i] = np.interp(t, pt, re) + 1j * np.interp(t, pt, im)
+    return np.abs(np.einsum("ni,ni->n", w, np.asarray(state, dtype=float)))
+
+
 # ------------------------------------------------------------------------------ predictions
 def forced_growth(model, spec, tau_s=None):
     """(k_forced [log10/s], method str, valid bool array) of the 4-state ``model`` under ``spec``.
@@ -330,7 +368,11 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
     there: the small-noise formula's validity for broadband, True otherwise), ``a_per_s2, b_per_s2,
     k_mathieu_log10_per_s,
     N_betaf_Nm, dutch_roll_freq_hz, dutch_roll_zeta, mechanism, surface_demand, eps_adiabatic,
-    delta_period`` (:func:`slow_variation`) and ``A_rate_per_s`` (:func:`matrix_rate`).
+    delta_period`` (:func:`slow_variation`), ``A_rate_per_s`` (:func:`matrix_rate`),
+    ``flight_path_deg`` (gamma_0 = theta - alpha of the instant: the model's theta_0 = alpha_0 +
+    gamma_0, ``linear_model(flight_path_deg=...)``; 0 without a ``theta_deg`` column) and
+    ``w_slow_{beta,p,r,phi}_{re,im}`` (:func:`slow_left_eigenvector`: w_s . x, x in rad and
+    rad/s, is the least-stable mode's amplitude).
     """
     spec = FluctuationSpec.from_dict(fluctuation) if fluctuation is not None else None
     out = instants.copy()
@@ -369,12 +411,16 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
         "eps_adiabatic": nan.copy(),
         "delta_period": nan.copy(),
         "A_rate_per_s": nan.copy(),
+        **{c: nan.copy() for c in _W_COLUMNS},
     }
     mech = np.full(n, "", dtype=object)
     valid = np.zeros(n, dtype=bool)
     method = ""
+    G = out["theta_deg"].to_numpy(dtype=float) - A if "theta_deg" in out else np.zeros(len(out))
+    ok &= np.isfinite(G) & (np.abs(G) < 90.0)
+    out["flight_path_deg"] = G
     if np.any(ok):
-        model = linear_model(vehicle, M[ok], H[ok], A[ok], "full", elevator_deg=E[ok])
+        model = linear_model(vehicle, M[ok], H[ok], A[ok], "full", elevator_deg=E[ok], flight_path_deg=G[ok])
         a_inj = A[ok] if injection_alpha_deg is None else np.full(int(ok.sum()), float(injection_alpha_deg))
         mc = mathieu_coefficients(vehicle, M[ok], H[ok], a_inj)
         Nf, Lf = np.asarray(mc.N_betaf, dtype=float), np.asarray(mc.L_betaf, dtype=float)
@@ -389,6 +435,7 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
         model = replace(model, A1=A1)
         t_ok = out["time_s"].to_numpy(dtype=float)[ok]
         corr, lam_s, lam = adiabatic_correction(t_ok, model.A0)
+        w_slow = slow_left_eigenvector(model.A0)
         tol = 1e-9 * np.maximum(np.abs(lam_s), 1e-300)[:, None]
         own = (np.abs(lam - lam_s[:, None]) <= tol) | (np.abs(lam - np.conj(lam_s)[:, None]) <= tol)
         gap = lam_s.real - np.where(own, -np.inf, lam.real).max(axis=-1)
@@ -427,6 +474,9 @@ def frozen_predictions(vehicle, instants, fluctuation=None, tau_s=None, injectio
             cols[key][ok] = np.asarray(v, dtype=float)
         mech[ok] = m_lin
         valid[ok] = k_valid
+        for i, name in enumerate(("beta", "p", "r", "phi")):
+            cols[f"w_slow_{name}_re"][ok] = w_slow[:, i].real
+            cols[f"w_slow_{name}_im"][ok] = w_slow[:, i].imag
     for key, v in cols.items():
         out[key] = v
     out["k_forced_method"] = method
@@ -630,6 +680,7 @@ def compare_along(
     k_column="k_forced_log10_per_s",
     settle=True,
     adiabatic_tol=None,
+    log_amp=None,
 ):
     """(windows, summary): the measured k of the free response ``beta_free`` (any unit) at
     ``time_s`` [s] in windows of the free ``segments``, beside the frozen-time ``predictions``
@@ -656,6 +707,10 @@ def compare_along(
     :data:`AMP_TOL_DECADES`), with the first-order adiabatic correction (``*_adiabatic_*``) and
     over the slowly varying segments only (``amp_slow_*``); per segment, the largest difference
     and how many segments agree within :data:`AMP_TOL_DECADES`; and the window counts.
+
+    ``log_amp``: log10 of the least-stable mode's amplitude at ``time_s``
+    (:func:`slow_mode_amplitude`): the measured amplification is its change (and
+    ``amp_meas_beta_decades`` that of the sideslip state norm); None: the sideslip state norm's.
     """
     adiabatic_tol = 0.5 * k_rel_tol if adiabatic_tol is None else float(adiabatic_tol)
     t = np.asarray(time_s, dtype=float)
@@ -689,12 +744,14 @@ def compare_along(
         slow = bool(c1 and c2 and c3 and c4 and np.isfinite(kw))
         forced = any(a < t1 and b > t0 for a, b in forced_spans)
         sel = (t >= t0) & (t <= t1)
-        ln = _log_norm(t[sel], y[sel])
+        ln_beta = _log_norm(t[sel], y[sel])
+        ln = ln_beta if log_amp is None else np.asarray(log_amp, dtype=float)[sel]
         ts = t[sel]
         h = min(h, 0.25 * (t1 - t0))
         a0 = float(np.mean(ln[ts <= t0 + h]))
         a1 = float(np.mean(ln[ts >= t1 - h]))
         amp_meas = a1 - a0
+        amp_meas_beta = float(np.mean(ln_beta[ts >= t1 - h])) - float(np.mean(ln_beta[ts <= t0 + h]))
         amp_pred = _integral(pt, kp, t0 + 0.5 * h, t1 - 0.5 * h)
         amp_ad = amp_pred + (
             _integral(pt, np.nan_to_num(kc, nan=0.0), t0 + 0.5 * h, t1 - 0.5 * h) if kc is not None else 0.0
@@ -749,6 +806,7 @@ def compare_along(
                 "amp_pred_decades": amp_pred,
                 "amp_pred_adiabatic_decades": amp_ad,
                 "amp_meas_decades": amp_meas,
+                "amp_meas_beta_decades": amp_meas_beta,
                 "eps_max": e_max,
                 "delta_max": d_max,
                 "slow": slow,
@@ -846,6 +904,17 @@ def compare_along(
         "amp_max_segment_diff_decades": float(
             np.max(np.abs(auto["amp_meas_decades"] - auto["amp_pred_decades"])) if len(auto) else math.nan
         ),
+        "amp_adiabatic_agree": bool(len(auto) and abs(meas_sum - ad_sum) <= AMP_TOL_DECADES),
+        "amp_max_segment_diff_adiabatic_decades": float(
+            np.max(np.abs(auto["amp_meas_decades"] - auto["amp_pred_adiabatic_decades"])) if len(auto) else math.nan
+        ),
+        "amp_slow_agree": bool(
+            len(slow_seg)
+            and abs(float((slow_seg["amp_meas_decades"] - slow_seg["amp_pred_decades"]).sum())) <= AMP_TOL_DECADES
+        ),
+        "amp_slow_max_segment_diff_decades": float(
+            np.max(np.abs(slow_seg["amp_meas_decades"] - slow_seg["amp_pred_decades"])) if len(slow_seg) else math.nan
+        ),
         "amp_tol_decades": AMP_TOL_DECADES,
         "amp_span_s": float((auto["t1_s"] - auto["t0_s"]).sum()),
         "n_windows": int(len(windows)),
@@ -878,6 +947,7 @@ _WINDOW_COLUMNS = (
     "amp_pred_decades",
     "amp_pred_adiabatic_decades",
     "amp_meas_decades",
+    "amp_meas_beta_decades",
     "eps_max",
     "delta_max",
     "slow",
@@ -910,6 +980,7 @@ def _failed_row(kind, seg, t0, t1, reason):
         "amp_pred_decades": nan,
         "amp_pred_adiabatic_decades": nan,
         "amp_meas_decades": nan,
+        "amp_meas_beta_decades": nan,
         "eps_max": nan,
         "delta_max": nan,
         "slow": False,
@@ -941,7 +1012,7 @@ def _instants(history, sample_s):
     return frame
 
 
-def _cumulative(pred, t, y, windows, freq_hz, sample_s):
+def _cumulative(pred, t, y, windows, freq_hz, sample_s, log_amp=None):
     """Per instant: the segment window holding it (``window_id``, -1 if none), the cumulative
     predicted and measured amplification [decades] over the segment windows up to it, and the
     frozen-time envelope log10 |beta_free| [deg]: the largest |beta_free| over the window's first
@@ -964,7 +1035,8 @@ def _cumulative(pred, t, y, windows, freq_hz, sample_s):
         wid[inside] = int(w["window_id"])
         h = min(_cycle_s(pred, freq_hz, t0, t1), 0.25 * (t1 - t0))
         sel = (t >= t0) & (t <= t1)
-        ts, ln = t[sel], _log_norm(t[sel], y[sel])
+        ts = t[sel]
+        ln = _log_norm(ts, y[sel]) if log_amp is None else np.asarray(log_amp, dtype=float)[sel]
         a0 = float(np.mean(ln[ts <= t0 + h]))
         lo, hi = t0 + 0.5 * h, t1 - 0.5 * h  # the span of the averaged end points
         for j in np.flatnonzero(inside):
@@ -1126,6 +1198,19 @@ def stability_along(
     freq = spec.periodic_freq_hz if spec is not None else None
     segs, spans = free_segments(t, y, history=hist, segments=segments, baseline=baseline)
     stop = hist["surfaces_at_stop"].to_numpy(dtype=float) if "surfaces_at_stop" in hist else None
+    log_amp = None
+    if all(c in hist for c, _ in _STATE_COLUMNS) and (
+        baseline is None or all(c in baseline for c, _ in _STATE_COLUMNS)
+    ):
+        # the measured amplification is that of the least-stable mode, w_s . x of the free state
+        x = np.stack([hist[c].to_numpy(dtype=float) * f for c, f in _STATE_COLUMNS], axis=1)
+        if baseline is not None:
+            x = x - np.stack([baseline[c].to_numpy(dtype=float)[: len(hist)] * f for c, f in _STATE_COLUMNS], axis=1)
+        with np.errstate(divide="ignore"):
+            log_amp = np.log10(slow_mode_amplitude(t, x, pred))
+        notes.append("measured amplification: the least-stable mode's amplitude w_s . x of the free state")
+    else:
+        notes.append("measured amplification: the sideslip state norm (the history lacks p, r or phi)")
     windows, summary = compare_along(
         t,
         y,
@@ -1139,8 +1224,9 @@ def stability_along(
         adiabatic_tol=adiabatic_tol,
         surfaces_at_stop=stop,
         departed=bool(attrs.get("diverged")),
+        log_amp=log_amp,
     )
-    wid, cum_p, cum_m, env_p = _cumulative(pred, t, y, windows, freq, sample_s)
+    wid, cum_p, cum_m, env_p = _cumulative(pred, t, y, windows, freq, sample_s, log_amp)
     pred["window_id"] = wid
     pred["log10_beta_pred_deg"] = env_p
     pred["amp_pred_cum_decades"] = cum_p

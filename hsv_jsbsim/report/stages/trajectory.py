@@ -120,7 +120,11 @@ def stage_trajectory(ctx: Context) -> Section:
     pred, meas = s.get("amp_slow_pred_decades", float("nan")), s.get("amp_slow_meas_decades", float("nan"))
     amp_line = (
         f"- Integrated amplification over the slowly varying free segments within {amp_tol:g} decades: "
-        f"{_v(amp_holds)} (predicted {pred:.3f}, measured {meas:.3f} decades, difference {diff:+.3f})."
+        f"{_v(amp_holds)} (predicted {pred:.3f}, measured {meas:.3f} decades, difference {diff:+.3f}; over all "
+        f"{s.get('n_segments', 0)} free segments, to first order in the slow variation (frozen k plus the "
+        f"adiabatic correction), predicted {s.get('amp_pred_adiabatic_decades', float('nan')):.3f} against "
+        f"{s.get('amp_meas_decades', float('nan')):.3f}). The amplification measured is that of the least-stable "
+        "mode, w_s . x of the free (beta, p, r, phi)."
     )
     alt = along["altitude_m"].to_numpy(dtype=float)
     text = f"""
