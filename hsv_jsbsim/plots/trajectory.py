@@ -132,23 +132,46 @@ def trajectory_figure(frame, path=None, title=None):
                 )
     # (3) |beta_free|, its frozen-time envelope, and the cumulative amplification
     ax = axes[2]
+    modal = "log10_slow_amp_deg" in frame
     if "log10_beta_free_deg" in frame:
-        ax.plot(t, frame["log10_beta_free_deg"], color="k", lw=0.9, label="log10 |beta_free| [deg] (JSBSim)")
+        ax.plot(
+            t,
+            frame["log10_beta_free_deg"],
+            color="0.6" if modal else "k",
+            lw=0.8,
+            label="log10 |beta_free| [deg] (JSBSim)",
+        )
+    if modal:
+        ax.plot(
+            t, frame["log10_slow_amp_deg"], color="k", lw=1.0, label="log10 |w_s . x_free| [deg] (slow mode, JSBSim)"
+        )
     if "log10_beta_pred_deg" in frame:
         ax.plot(t, frame["log10_beta_pred_deg"], color="tab:blue", lw=1.4, ls="--", label="frozen-time envelope")
-    ax.set_ylabel("log10 |beta_free| [deg]")
+    ax.set_ylabel("log10 amplitude [deg]")
     ax.legend(loc="lower left", fontsize="small")
     if "amp_pred_cum_decades" in frame:
         ax3 = ax.twinx()
-        ax3.plot(t, frame["amp_pred_cum_decades"], color="tab:blue", lw=1.0, alpha=0.6, label="sum k dt, predicted")
+        ax3.plot(t, frame["amp_pred_cum_decades"], color="tab:blue", lw=1.0, alpha=0.6, label="sum k dt, frozen k")
+        if "amp_pred_adiabatic_cum_decades" in frame:
+            ax3.plot(
+                t,
+                frame["amp_pred_adiabatic_cum_decades"],
+                color="tab:green",
+                lw=1.0,
+                alpha=0.8,
+                label="sum k dt, frozen k + adiabatic term",
+            )
         ax3.plot(t, frame["amp_meas_cum_decades"], color="tab:orange", lw=1.0, ls="--", label="measured log10 change")
         ax3.set_ylabel("cumulative over the free segments [decades]")
         ax3.legend(loc="upper right", fontsize="small")
     s = frame.attrs.get("summary") or {}
     if s:
         ax.set_title(
-            f"over the free segments: predicted {s.get('amp_pred_decades', np.nan):+.2f}, measured "
-            f"{s.get('amp_meas_decades', np.nan):+.2f} decades (difference {s.get('amp_diff_decades', np.nan):+.3f})",
+            f"over the free segments: measured {s.get('amp_meas_decades', np.nan):+.2f} decades; predicted "
+            f"{s.get('amp_pred_decades', np.nan):+.2f} (frozen k, difference "
+            f"{s.get('amp_diff_decades', np.nan):+.3f}), "
+            f"{s.get('amp_pred_adiabatic_decades', np.nan):+.2f} (with the adiabatic term, difference "
+            f"{s.get('amp_diff_adiabatic_decades', np.nan):+.3f})",
             fontsize="small",
         )
     # (4) mechanism band, slow variation failing hatched

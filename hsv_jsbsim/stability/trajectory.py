@@ -1019,11 +1019,17 @@ def _cumulative(pred, t, y, windows, freq_hz, sample_s, log_amp=None):
     instant plus int k dt from there (NaN outside the segment windows)."""
     pt = pred["time_s"].to_numpy(dtype=float)
     kp = pred["k_forced_log10_per_s"].to_numpy(dtype=float)
+    ka = (
+        np.where(np.isfinite(pred["k_adiabatic_log10_per_s"]), pred["k_adiabatic_log10_per_s"], kp)
+        if "k_adiabatic_log10_per_s" in pred
+        else kp
+    )
     wid = np.full(pt.size, -1)
     cum_p = np.full(pt.size, np.nan)
+    cum_pa = np.full(pt.size, np.nan)
     cum_m = np.full(pt.size, np.nan)
     env_p = np.full(pt.size, np.nan)
-    base_p = base_m = 0.0
+    base_p = base_m = base_pa = 0.0
     last_t1 = -np.inf
     auto = windows[(windows["kind"] == "segment") & np.isfinite(windows["amp_meas_decades"])].sort_values("t0_s")
     for _, w in auto.iterrows():
@@ -1031,7 +1037,7 @@ def _cumulative(pred, t, y, windows, freq_hz, sample_s, log_amp=None):
         inside = (pt >= t0) & (pt <= t1)
         gap = (pt < t0) & (pt > last_t1)
         if np.isfinite(last_t1):
-            cum_p[gap], cum_m[gap] = base_p, base_m
+            cum_p[gap], cum_m[gap], cum_pa[gap] = base_p, base_m, base_pa
         wid[inside] = int(w["window_id"])
         h = min(_cycle_s(pred, freq_hz, t0, t1), 0.25 * (t1 - t0))
         sel = (t >= t0) & (t <= t1)
@@ -1044,17 +1050,25 @@ def _cumulative(pred, t, y, windows, freq_hz, sample_s, log_amp=None):
             m = np.abs(ts - tj) <= 0.5 * h
             cum_m[j] = base_m + (float(np.mean(ln[m])) - a0 if np.any(m) else np.nan)
             cum_p[j] = base_p + _integral(pt, kp, lo, tj)
-            # the frozen-time envelope of beta_free from the window's first instant
+            cum_pa[j] = base_pa + _integral(pt, ka, lo, tj)
+            # the frozen-time envelope from the window's first instant: of the slow mode's
+            # amplitude [deg of sideslip] when it is measured, else of beta_free
             j0 = int(np.flatnonzero(inside)[0])
             near0 = (t >= pt[j0] - 0.5 * sample_s) & (t < pt[j0] + 0.5 * sample_s)
-            env_p[j] = np.log10(np.max(np.abs(y[near0]))) + _integral(pt, kp, pt[j0], pt[j])
+            start = (
+                np.log10(np.max(np.abs(y[near0])))
+                if log_amp is None
+                else float(np.max(np.asarray(log_amp)[near0])) + math.log10(180.0 / math.pi)
+            )
+            env_p[j] = start + _integral(pt, kp, pt[j0], pt[j])
         base_p += float(w["amp_pred_decades"])
+        base_pa += float(w["amp_pred_adiabatic_decades"])
         base_m += float(w["amp_meas_decades"])
         last_t1 = t1
     if np.isfinite(last_t1):
         after = pt > last_t1
-        cum_p[after], cum_m[after] = base_p, base_m
-    return wid, cum_p, cum_m, env_p
+        cum_p[after], cum_m[after], cum_pa[after] = base_p, base_m, base_pa
+    return wid, cum_p, cum_m, env_p, cum_pa
 
 
 # ------------------------------------------------------------------------------ entry point
@@ -1226,10 +1240,11 @@ def stability_along(
         departed=bool(attrs.get("diverged")),
         log_amp=log_amp,
     )
-    wid, cum_p, cum_m, env_p = _cumulative(pred, t, y, windows, freq, sample_s, log_amp)
+    wid, cum_p, cum_m, env_p, cum_pa = _cumulative(pred, t, y, windows, freq, sample_s, log_amp)
     pred["window_id"] = wid
     pred["log10_beta_pred_deg"] = env_p
     pred["amp_pred_cum_decades"] = cum_p
+    pred["amp_pred_adiabatic_cum_decades"] = cum_pa
     pred["amp_meas_cum_decades"] = cum_m
     idx = np.floor((t - t[0]) / sample_s + 1e-9).astype(int)
     keep = np.bincount(idx) > 0
@@ -1237,6 +1252,11 @@ def stability_along(
     np.maximum.at(peak, idx, np.abs(y))
     with np.errstate(divide="ignore"):
         pred["log10_beta_free_deg"] = np.log10(peak[keep])
+    if log_amp is not None:
+        amp = np.zeros(idx.max() + 1)
+        np.maximum.at(amp, idx, np.nan_to_num(10.0 ** np.asarray(log_amp), nan=0.0))
+        with np.errstate(divide="ignore"):
+            pred["log10_slow_amp_deg"] = np.log10(amp[keep] * (180.0 / math.pi))
     cnt = np.bincount(idx)
     pred["beta_deg"] = (np.bincount(idx, hist["beta_deg"].to_numpy(dtype=float)) / np.maximum(cnt, 1))[keep]
     if summary["n_not_slow"]:
