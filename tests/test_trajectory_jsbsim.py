@@ -131,6 +131,20 @@ def test_cli_on_a_recorded_history(tmp_path, capsys, monkeypatch):
     assert fig.stat().st_size > 10_000
 
 
+def test_a_run_with_no_free_segment_gives_the_predictions_only(tmp_path, capsys, monkeypatch):
+    """A run that ends before its first kick (3 s) has no free decay: the command says so in one
+    line and writes the frozen-time predictions, with an empty window table (it was a traceback)."""
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    out, wcsv, fig = tmp_path / "traj.csv", tmp_path / "w.csv", tmp_path / "traj.png"
+    argv = ["trajectory", str(GLIDE_KICKS), "--duration", "2", "--fluctuation", "sine", "--freq", "1"]
+    assert cli.main([*argv, "--out", str(out), "--windows-out", str(wcsv), "--figure", str(fig)]) == 0
+    assert "no free segment was fitted" in capsys.readouterr().out
+    back = load_history(out)
+    assert len(back) >= 15 and np.isfinite(back["k_forced_log10_per_s"]).any()
+    assert back.attrs["summary"]["n_segments"] == 0 and back.attrs["windows"] == []
+    assert len(pd.read_csv(wcsv)) == 0 and fig.stat().st_size > 10_000
+
+
 def test_cli_user_errors(tmp_path, capsys):
     hist = tmp_path / "run.parquet"
     _synthetic_history(hist)

@@ -44,6 +44,12 @@ def _amp_line(label, pred, diff, agree, largest, crit) -> str:
 def _summary_lines(along):
     s = along.attrs.get("summary") or {}
     crit = along.attrs.get("criteria") or {}
+    if not s.get("n_segments"):
+        return [
+            "no free segment was fitted: nothing to compare with the frozen-time predictions (the run needs a "
+            "kick or command change with a free decay after it; the table holds the predictions only)",
+            *(f"note: {n}" for n in along.attrs.get("notes", [])),
+        ]
     lines = [
         f"integrated amplification over {s.get('n_segments', 0)} free segment(s) "
         f"({_fmt(s.get('amp_span_s'), '.1f')} s): predicted {_fmt(s.get('amp_pred_decades'), '+.3f')}, "

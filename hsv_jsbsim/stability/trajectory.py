@@ -880,6 +880,8 @@ def compare_along(
                     continue
                 judge("sliding", i, a, a + W, e2, note2, min(h, 0.25 * W))
     windows = pd.DataFrame(rows, columns=_WINDOW_COLUMNS[1:])
+    if not rows:  # no free segment (e.g. the run ends before its first kick): typed empty columns
+        windows = windows.astype({c: type(v) for c, v in _failed_row("segment", 0, 0.0, 0.0, "").items()})
     windows.insert(0, "window_id", np.arange(len(windows)))
     auto = windows[(windows["kind"] == "segment") & np.isfinite(windows["amp_meas_decades"])]
     judged = windows[~windows["forced"] & np.isfinite(windows["k_jsbsim"]) & np.isfinite(windows["k_pred_window"])]
