@@ -230,3 +230,19 @@ def test_forced_growth_on_the_paper_model_is_the_1dof_equation():
     k0, method, _ = tr.forced_growth(model, None)
     assert method == "unforced"
     np.testing.assert_allclose(k0, np.linalg.eigvals(model.A0).real.max(-1) / LN10)
+
+
+def test_a_short_decay_into_a_floor_is_cut_and_a_clean_one_is_not():
+    """A free segment that starts late decays only 2.6 decades before the floor of the difference
+    to its baseline, then sits flat on it (the pull-up script): it is cut where it comes within
+    2 decades of the floor (before, the 19 s of floor were fitted as k = -0.05 against a
+    frozen -0.88, 'disagree'); a clean exponential of the same 2.6 decades keeps all of it."""
+    t = np.arange(0.0, 21.0, 0.01)
+    clean = 10.0 ** (-6.2 - 0.9 * t) * (1.0 + 0.3 * np.sin(2.0 * np.pi * t))
+    floored = clean + 10.0**-8.8 * (1.0 + 0.01 * np.sin(0.3 * t))
+    end_f, level = tr._floor_cut(t, floored)
+    assert level is not None and level == pytest.approx(-8.8, abs=0.1)
+    assert 0.5 < end_f < 1.5  # within 2 decades of the floor: about 0.7 s after the start
+    t_c = t[t <= 2.9]
+    end_c, level_c = tr._floor_cut(t_c, clean[: t_c.size])
+    assert level_c is None and end_c == t_c[-1]

@@ -122,6 +122,10 @@ KICK_BLOCK_S = 0.1
 SETTLE_RATIO = 0.01
 #: A free segment that decays by more than this [decades] is cut before its floor (:func:`_floor_cut`).
 FLOOR_DECADES = 3.0
+#: A shorter decay is cut at its floor too when it then flattens (:func:`_flattens`): it drops by
+#: more than this [decades] and its last quarter's slope is below this share of its first's.
+PLATEAU_MIN_DROP_DECADES = 2.0
+PLATEAU_SLOPE_RATIO = 0.2
 #: A free segment shorter than this [s] after the settle and floor cuts is not fitted.
 MIN_SEGMENT_S = 1.0
 #: The broadband forced k used (:func:`forced_growth`), written in the ``k_forced_method`` column.
@@ -581,8 +585,9 @@ def _floor_cut(t, y, floor=None):
     comes within :data:`~hsv_jsbsim.stability.growth.FLOOR_MARGIN_DECADES` of that last-second
     level: the floor of the difference to the baseline (the kick's small permanent change of
     the longitudinal state, about 1e-9 deg on the default vehicle, below which
-    beta - beta_baseline is no longer the lateral mode).  A clean decay loses its last two
-    decades, never more.  With ``floor`` (the run's floor level, log10) instead: where the
+    beta - beta_baseline is no longer the lateral mode); also one that drops less than that but
+    flattens at its end (:func:`_flattens`).  A clean decay loses its last two decades, never more.
+    With ``floor`` (the run's floor level, log10) instead: where the
     envelope, after its peak, first comes within the margin of that level.
     """
     tb, env = _block_envelope(t, y, KICK_BLOCK_S)
@@ -602,10 +607,25 @@ def _floor_cut(t, y, floor=None):
     level = float(np.min(tail)) if tail.size else float(env[fin][-1])
     after = (np.arange(env.size) >= i_peak) & fin
     lowest = float(np.min(env[after]))
-    if top - level <= FLOOR_DECADES or level - lowest > 1.0:
+    if level - lowest > 1.0 or (top - level <= FLOOR_DECADES and not _flattens(tb[after], env[after])):
         return float(t[-1]), None
     below = np.flatnonzero(after & ~(env > level + FLOOR_MARGIN_DECADES))
     return (float(tb[below[0]]) if below.size else float(t[-1])), level
+
+
+def _flattens(tb, env):
+    """Whether a decay's block envelope ``env`` (log10, at ``tb`` [s], from its peak on) drops by
+    more than :data:`PLATEAU_MIN_DROP_DECADES` and then flattens: the slope of its last quarter
+    is below :data:`PLATEAU_SLOPE_RATIO` of that of its first quarter (least squares).  A floor
+    reached after less than :data:`FLOOR_DECADES` of decay (a segment that starts late); a clean
+    exponential keeps its slope, a growth has no drop."""
+    n = env.size
+    if n < 8 or float(env[0] - np.min(env)) <= PLATEAU_MIN_DROP_DECADES:
+        return False
+    q = max(n // 4, 2)
+    head = np.polyfit(tb[:q], env[:q], 1)[0]
+    tail = np.polyfit(tb[-q:], env[-q:], 1)[0]
+    return bool(head < 0 and abs(tail) < PLATEAU_SLOPE_RATIO * abs(head))
 
 
 def _fit_freq(pred, freq_hz, t0, t1):
