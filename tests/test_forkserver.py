@@ -19,7 +19,10 @@ import pytest
 
 from faultfs import hsv_env
 
-pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="the fork server is POSIX; /proc for the checks")
+pytestmark = [
+    pytest.mark.skipif(sys.platform != "linux", reason="the fork server is POSIX; /proc for the checks"),
+    pytest.mark.slow,  # real fork servers and clusters: 2-18 s of CPU each
+]
 
 
 def _python(code: str, timeout=600, **env) -> subprocess.CompletedProcess:

@@ -181,6 +181,7 @@ def test_workers_must_be_a_positive_integer(tmp_path, capsys):
     assert not (tmp_path / "r").exists()  # refused before the folder is made
 
 
+@pytest.mark.slow
 def test_the_schedule_designed_on_a_worker_is_the_local_one(cluster):
     """``hsv reproduce`` designs the SAS gain schedule in a worker while its first stages run
     (``report.reproduce._schedule_on_worker``) and keeps it as this process's

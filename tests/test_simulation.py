@@ -374,6 +374,7 @@ def test_the_injection_follows_the_angle_of_attack():
         assert want > 2.4
 
 
+@pytest.mark.slow
 def test_simulate_command_broadband_prediction_is_the_batch_workers(monkeypatch, capsys):
     """`hsv simulate` and a Monte Carlo run of the same broadband condition hand the same
     prediction (unit variance of g, the run's tau) to predicted_growth: k_mathieu bit for bit
