@@ -286,6 +286,7 @@ def test_script_runner(vehicle, tmp_path):
         run_script(tmp_path / "missing.xml")
 
 
+@pytest.mark.slow
 def test_script_runner_records_extra_properties(vehicle, tmp_path):
     """record_properties adds columns after COLUMNS (the commands the script sets, read at the
     recorded rows) and changes nothing else; bad mappings are InputErrors naming the problem."""

@@ -131,6 +131,7 @@ def test_cli_on_a_recorded_history(tmp_path, capsys, monkeypatch):
     assert fig.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_a_run_with_no_free_segment_gives_the_predictions_only(tmp_path, capsys, monkeypatch):
     """A run that ends before its first kick (3 s) has no free decay: the command says so in one
     line and writes the frozen-time predictions, with an empty window table (it was a traceback)."""
