@@ -250,6 +250,30 @@ def test_montecarlo_scatter_and_histograms(tmp_path, monkeypatch):
     assert check.n == 2
 
 
+def test_a_histogram_of_equal_values_is_one_readable_bar(tmp_path, monkeypatch):
+    """Every run's max |beta| is its initial 1 deg (the report's stage 6): one bar over a readable
+    axis and the value written on the panel, not 1e-12-wide bins with an "1e-12+1" offset label."""
+    from hsv_jsbsim.plots import montecarlo as mc
+
+    v = 1.0 + 1e-13 * np.arange(12)
+    fig, ax = plt.subplots()
+    try:
+        mc._hist_panel(ax, v, "max |beta| [deg]")
+        fig.canvas.draw()
+        assert ax.xaxis.get_offset_text().get_text() == ""
+        lo, hi = ax.get_xlim()
+        assert hi - lo > 0.1 and lo < 1.0 < hi
+        assert any(t.get_text() == "all 12 runs: 1" for t in ax.texts)
+        assert sum(p.get_height() for p in ax.patches) == 12
+    finally:
+        plt.close(fig)
+    check = _Checked(mc.save_figure)
+    monkeypatch.setattr(mc, "save_figure", check)
+    ok = pd.DataFrame({"k_jsbsim": np.linspace(-1.0, -0.8, 12), "max_abs_beta_deg": v})
+    mc._histograms(ok, tmp_path / "h.png", plt)
+    assert check.n == 1
+
+
 def test_the_check_finds_an_overlap():
     """The check itself: a colour bar squeezed against the next panel fails it."""
     from hsv_jsbsim.plots.layout import colorbar_beside, panel_grid

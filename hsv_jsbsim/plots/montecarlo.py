@@ -221,18 +221,35 @@ def _k_scatter(ok, path, plt):
     return path
 
 
+def _hist_panel(ax, values, label):
+    """A histogram of the finite ``values`` on ``ax``.  When they are all equal to within 1e-9 of
+    their size (every run's max |beta| is its initial sideslip, say) one bar is drawn over a
+    readable range and the value is written on the panel, instead of an axis of 1e-12 wide bins
+    with an offset label."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size:
+        lo, hi = float(v.min()), float(v.max())
+        if hi - lo <= 1e-9 * max(abs(lo), abs(hi), 1e-300):
+            mid = 0.5 * (lo + hi)
+            half = max(0.05 * abs(mid), 1e-3)
+            ax.hist(v, bins=1, range=(mid - half, mid + half), color="C0", edgecolor="k", linewidth=0.4)
+            ax.set_xlim(mid - 4 * half, mid + 4 * half)
+            ax.ticklabel_format(axis="x", useOffset=False)
+            ax.text(0.03, 0.95, f"all {v.size} runs: {mid:.6g}", transform=ax.transAxes, va="top", fontsize="small")
+        else:
+            ax.hist(v, bins=min(30, max(5, int(np.sqrt(v.size)) + 1)), color="C0", edgecolor="k", linewidth=0.4)
+    ax.set_xlabel(label)
+    ax.set_ylabel("runs")
+
+
 def _histograms(ok, path, plt):
     fig, axes = panel_grid(1, 2, (10, 4), left=0.75, right=0.2, bottom=0.55, top=0.2, wspace=0.85)
     for ax, col, label in (
         (axes[0], "k_jsbsim", "k from JSBSim [log10/s]"),
         (axes[1], "max_abs_beta_deg", "max |beta| [deg]"),
     ):
-        v = ok[col].to_numpy(float)
-        v = v[np.isfinite(v)]
-        if v.size:
-            ax.hist(v, bins=min(30, max(5, int(np.sqrt(v.size)) + 1)), color="C0", edgecolor="k", linewidth=0.4)
-        ax.set_xlabel(label)
-        ax.set_ylabel("runs")
+        _hist_panel(ax, ok[col].to_numpy(float), label)
     try:
         save_figure(fig, path, dpi=110)
     finally:
