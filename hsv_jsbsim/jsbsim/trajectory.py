@@ -17,15 +17,15 @@ import numpy as np
 import pandas as pd
 
 from hsv_jsbsim.errors import InputError
+from hsv_jsbsim.jsbsim.aircraft import KICKS_SUFFIX, kick_baseline_name
 from hsv_jsbsim.jsbsim.simulation import COMMAND_PROPERTIES, DEFAULT_BETA_LIMIT_DEG, run_script
 from hsv_jsbsim.stability.trajectory import stability_along, windows_frame
 
 __all__ = ["KICKS_SUFFIX", "NOKICK_SUFFIX", "TrajectoryRun", "baseline_script", "run_trajectory"]
 
-#: A script named ``<stem>_kicks.xml`` has the baseline ``<stem>.xml`` (the same text minus its
-#: kicks, as the script writer emits them) ...
-KICKS_SUFFIX = "_kicks"
-#: ... and a script ``<stem>.xml`` with a file ``<stem>_nokick.xml`` beside it has that one.
+#: A script ``<stem>_kicks.xml`` has the baseline ``<stem>.xml`` (the script writer's rule,
+#: :func:`hsv_jsbsim.jsbsim.aircraft.kick_baseline_name`), and a script ``<stem>.xml`` with a file
+#: ``<stem>_nokick.xml`` beside it (a hand-written pair) has that one.
 NOKICK_SUFFIX = "_nokick"
 
 
@@ -55,8 +55,9 @@ def baseline_script(script_path) -> Path | None:
     for ``<stem>_kicks.xml`` the file ``<stem>.xml``; None when neither exists."""
     p = Path(script_path)
     cand = [p.with_name(p.stem + NOKICK_SUFFIX + p.suffix)]
-    if p.stem.endswith(KICKS_SUFFIX):
-        cand.append(p.with_name(p.stem[: -len(KICKS_SUFFIX)] + p.suffix))
+    kicked = kick_baseline_name(str(p))
+    if kicked is not None:
+        cand.append(Path(kicked))
     for c in cand:
         if c.is_file():
             return c

@@ -168,10 +168,10 @@ measures in `trajectory_windows.csv`): {len(slow)}; not slowly varying: {not_slo
 
 def _shown_path(path: Path) -> str:
     """``scripts/NAME`` for a script of the repository, else the full path."""
-    from hsv_jsbsim.jsbsim.simulation import _REPO_ROOT
+    from hsv_jsbsim.io.files import RESOURCE_ROOT
 
     try:
-        return str(path.resolve().relative_to(Path(_REPO_ROOT).resolve()))
+        return str(path.resolve().relative_to(Path(RESOURCE_ROOT).resolve()))
     except ValueError:
         return str(path)
 
